@@ -1,0 +1,38 @@
+# Message types: C++ headers for the processes, a jar of the same types for lcm-spy.
+file(GLOB EMS_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)
+set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(EMS_LCM_HEADERS)
+set(EMS_LCM_JAVA)
+foreach(lcm_file ${EMS_LCM_FILES})
+  get_filename_component(type_name ${lcm_file} NAME_WE)
+  list(APPEND EMS_LCM_HEADERS ${gen_dir}/cpp/ems/${type_name}.hpp)
+  list(APPEND EMS_LCM_JAVA ${gen_dir}/java/ems/${type_name}.java)
+endforeach()
+
+add_custom_command(
+  OUTPUT ${EMS_LCM_HEADERS}
+  COMMAND ${LCM_GEN} --cpp --cpp-hpath ${gen_dir}/cpp ${EMS_LCM_FILES}
+  DEPENDS ${EMS_LCM_FILES}
+  COMMENT "lcm-gen --cpp (ems types)")
+add_custom_target(ems_lcmtypes_cpp DEPENDS ${EMS_LCM_HEADERS})
+
+add_library(lcmtypes INTERFACE)
+add_dependencies(lcmtypes ems_lcmtypes_cpp)
+target_include_directories(lcmtypes INTERFACE ${gen_dir}/cpp)
+target_link_libraries(lcmtypes INTERFACE lcm::lcm)
+
+# The spy jar. Built only when a JDK and lcm.jar are present (./ems spy needs them).
+find_package(Java COMPONENTS Development QUIET)
+if(Java_FOUND AND LCM_JAR)
+  set(jar_file ${CMAKE_BINARY_DIR}/ems_lcmtypes.jar)
+  add_custom_command(
+    OUTPUT ${jar_file}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${gen_dir}/java ${gen_dir}/classes
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}/java ${gen_dir}/classes
+    COMMAND ${LCM_GEN} --java --jpath ${gen_dir}/java ${EMS_LCM_FILES}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${LCM_JAR} -d ${gen_dir}/classes ${EMS_LCM_JAVA}
+    COMMAND ${Java_JAR_EXECUTABLE} cf ${jar_file} -C ${gen_dir}/classes .
+    DEPENDS ${EMS_LCM_FILES}
+    COMMENT "lcm-gen --java + javac (ems types jar for lcm-spy)")
+  add_custom_target(ems_lcmtypes_jar ALL DEPENDS ${jar_file})
+endif()

@@ -1,0 +1,84 @@
+#include "procs/flags.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+namespace ems::procs {
+
+Flags::Flags(int argc, char** argv, const char* usage, std::set<std::string> valued,
+             std::set<std::string> switches) {
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(usage, stdout);
+      std::exit(0);
+    }
+    if (arg.rfind("--", 0) != 0) {
+      positional_.push_back(arg);
+      continue;
+    }
+    std::string name = arg.substr(2), value;
+    const size_t equals = name.find('=');
+    const bool inline_value = equals != std::string::npos;
+    if (inline_value) {
+      value = name.substr(equals + 1);
+      name = name.substr(0, equals);
+    }
+    if (switches.count(name)) {
+      if (inline_value) throw std::invalid_argument("flag --" + name + " takes no value");
+      values_[name] = "1";
+    } else if (valued.count(name)) {
+      if (!inline_value) {
+        if (i + 1 >= argc) throw std::invalid_argument("flag --" + name + " needs a value");
+        value = argv[++i];
+      }
+      values_[name] = value;
+    } else {
+      throw std::invalid_argument("unknown flag --" + name + " (see --help)");
+    }
+  }
+}
+
+std::string Flags::Get(const std::string& name, const std::string& fallback) const {
+  const auto it = values_.find(name);
+  return it == values_.end() ? fallback : it->second;
+}
+
+long long Flags::GetInt64(const std::string& name, long long fallback) const {
+  const auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  size_t used = 0;
+  long long value = 0;
+  try {
+    value = std::stoll(it->second, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != it->second.size() || it->second.empty()) {
+    throw std::invalid_argument("flag --" + name + " expects an integer, got '" + it->second + "'");
+  }
+  return value;
+}
+
+int Flags::GetInt(const std::string& name, int fallback) const {
+  return static_cast<int>(GetInt64(name, fallback));
+}
+
+double Flags::GetDouble(const std::string& name, double fallback) const {
+  const auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(it->second, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != it->second.size() || it->second.empty()) {
+    throw std::invalid_argument("flag --" + name + " expects a number, got '" + it->second + "'");
+  }
+  return value;
+}
+
+}  // namespace ems::procs

@@ -1,0 +1,29 @@
+#pragma once
+
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace ems::procs {
+
+// Minimal `--name value` / `--name=value` / `--switch` parsing for the mains. Unknown
+// flags, missing values and malformed numbers throw std::invalid_argument naming the
+// flag; `--help` prints `usage` and exits 0.
+class Flags {
+ public:
+  Flags(int argc, char** argv, const char* usage, std::set<std::string> valued, std::set<std::string> switches);
+
+  bool Has(const std::string& name) const { return values_.count(name) > 0; }
+  std::string Get(const std::string& name, const std::string& fallback) const;
+  int GetInt(const std::string& name, int fallback) const;
+  long long GetInt64(const std::string& name, long long fallback) const;
+  double GetDouble(const std::string& name, double fallback) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  std::map<std::string, std::string> values_;
+  std::vector<std::string> positional_;
+};
+
+}  // namespace ems::procs

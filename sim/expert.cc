@@ -1,0 +1,197 @@
+#include "sim/expert.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ems::sim {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double WrapAngle(double angle) { return std::remainder(angle, 2 * kPi); }
+
+// Gripper pointing down (TCP z = -world z) with the TCP x axis at `yaw`.
+Eigen::Matrix3d DownOrientation(double yaw) {
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0.0);
+  r.col(2) = Eigen::Vector3d(0.0, 0.0, -1.0);
+  r.col(1) = r.col(2).cross(r.col(0));
+  return r;
+}
+
+double TcpYaw(const Eigen::Isometry3d& tcp) {
+  const Eigen::Vector3d x = tcp.linear().col(0);
+  return std::atan2(x.y(), x.x());
+}
+
+}  // namespace
+
+ExpertPolicy::ExpertPolicy(ExpertConfig config) : config_(config) {}
+
+const char* ExpertPolicy::PhaseName(Phase phase) {
+  switch (phase) {
+    case Phase::kApproach: return "approach";
+    case Phase::kDescend: return "descend";
+    case Phase::kGrasp: return "grasp";
+    case Phase::kLift: return "lift";
+    case Phase::kCarry: return "carry";
+    case Phase::kLower: return "lower";
+    case Phase::kRelease: return "release";
+    case Phase::kRetreat: return "retreat";
+    case Phase::kDone: return "done";
+  }
+  return "unknown";
+}
+
+void ExpertPolicy::Reset(const World& world, uint64_t seed) {
+  rng_ = SplitMix64(seed * 0x2545f4914f6cdd1dULL + 17);
+  phase_ = world.task().goals.empty() ? Phase::kDone : Phase::kApproach;
+  goal_index_ = 0;
+  phase_ticks_ = 0;
+  carry_height_m_ = config_.carry_height_m + rng_.Uniform(-0.02, 0.02);
+  const double w = config_.waypoint_noise_m;
+  grasp_offset_m_ = Eigen::Vector2d(rng_.Uniform(-w, w), rng_.Uniform(-w, w));
+  place_offset_m_ = Eigen::Vector2d(rng_.Uniform(-2 * w, 2 * w), rng_.Uniform(-2 * w, 2 * w));
+  grasp_yaw_ = GraspYaw(world);
+}
+
+Eigen::Vector3d ExpertPolicy::GraspPoint(const World& world) const {
+  const Goal& goal = world.task().goals[goal_index_];
+  const ObjectState object = world.Object(goal.object);
+  const ShapeGeometry geometry = GeometryOf(ObjectShapeOf(world.task(), goal.object));
+  Eigen::Vector3d point = object.position_m;
+  point.head<2>() += grasp_offset_m_;
+  point.z() = object.position_m.z() - geometry.rest_height_m + geometry.grasp_height_m;
+  return point;
+}
+
+Eigen::Vector3d ExpertPolicy::PlacePoint(const World& world) const {
+  const Goal& goal = world.task().goals[goal_index_];
+  const ObjectState destination = world.Object(goal.destination);
+  const ShapeGeometry object = GeometryOf(ObjectShapeOf(world.task(), goal.object));
+  const ShapeGeometry support = GeometryOf(ObjectShapeOf(world.task(), goal.destination));
+  Eigen::Vector3d point = destination.position_m;
+  point.head<2>() += place_offset_m_;
+  // Let go with the object's bottom a little above the support surface.
+  point.z() = destination.position_m.z() + support.support_height_m + object.grasp_height_m + 0.012;
+  return point;
+}
+
+double ExpertPolicy::GraspYaw(const World& world) const {
+  const double current = TcpYaw(world.TcpPose());
+  if (phase_ == Phase::kDone) return current;
+  const Goal& goal = world.task().goals[goal_index_];
+  if (ObjectShapeOf(world.task(), goal.object) != ObjectShape::kCube) return current;
+  // A cube can be held across either pair of faces: pick the yaw nearest the current one.
+  const double object_yaw = world.Object(goal.object).yaw_rad;
+  double best = current, best_distance = 1e9;
+  for (int k = -4; k <= 4; ++k) {
+    const double candidate = object_yaw + k * kPi / 2;
+    const double distance = std::abs(WrapAngle(candidate - current));
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = current + WrapAngle(candidate - current);
+    }
+  }
+  return best;
+}
+
+bool ExpertPolicy::Reached(const World& world, const Eigen::Vector3d& target, double tolerance_m) const {
+  return (world.TcpPose().translation() - target).norm() < tolerance_m;
+}
+
+bool ExpertPolicy::HoldingObject(const World& world) const {
+  const Goal& goal = world.task().goals[goal_index_];
+  const Eigen::Vector3d object = world.Object(goal.object).position_m;
+  const Eigen::Vector3d tcp = world.TcpPose().translation();
+  return (object - tcp).head<2>().norm() < 0.03 && world.FingerOpening() > 0.004;
+}
+
+robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d& target, double yaw,
+                                      double gripper) {
+  const Eigen::Isometry3d tcp = world.TcpPose();
+  const double max_translation_m = robot::OscPoseConfig().max_translation_m;
+  const double max_rotation_rad = robot::OscPoseConfig().max_rotation_rad;
+  Eigen::Vector3d translation = (target - tcp.translation()) / max_translation_m;
+  if (translation.norm() > config_.max_speed) translation *= config_.max_speed / translation.norm();
+  for (int k = 0; k < 3; ++k) translation[k] += config_.action_noise_std * rng_.Normal();
+  const Eigen::Vector3d rotation =
+      robot::OrientationError(DownOrientation(yaw), tcp.linear()) / max_rotation_rad;
+  robot::ArmAction action;
+  action.head<3>() = translation;
+  action.segment<3>(3) = rotation;
+  action[6] = gripper;
+  return action.cwiseMax(-1.0).cwiseMin(1.0);
+}
+
+robot::ArmAction ExpertPolicy::Act(const World& world) {
+  constexpr double kOpen = -1.0, kClosed = 1.0;
+  ++phase_ticks_;
+  auto enter = [this](Phase next) {
+    phase_ = next;
+    phase_ticks_ = 0;
+  };
+  if (phase_ == Phase::kDone) {
+    return MoveTo(world, world.TcpPose().translation(), TcpYaw(world.TcpPose()), kOpen);
+  }
+  const Eigen::Vector3d grasp = GraspPoint(world);
+  const Eigen::Vector3d above_grasp = grasp + Eigen::Vector3d(0, 0, config_.approach_height_m);
+  const Eigen::Vector3d place = PlacePoint(world);
+  const double carry_z = kTableTopZ_m + carry_height_m_;
+  switch (phase_) {
+    case Phase::kApproach:
+      grasp_yaw_ = GraspYaw(world);
+      if (Reached(world, above_grasp, 2 * config_.position_tolerance_m)) enter(Phase::kDescend);
+      return MoveTo(world, above_grasp, grasp_yaw_, kOpen);
+    case Phase::kDescend:
+      if (Reached(world, grasp, config_.position_tolerance_m)) enter(Phase::kGrasp);
+      return MoveTo(world, grasp, grasp_yaw_, kOpen);
+    case Phase::kGrasp:
+      if (phase_ticks_ >= config_.grasp_ticks) enter(Phase::kLift);
+      return MoveTo(world, grasp, grasp_yaw_, kClosed);
+    case Phase::kLift: {
+      const Eigen::Vector3d lifted(grasp.x(), grasp.y(), carry_z);
+      if (!HoldingObject(world)) {
+        enter(Phase::kApproach);
+        return MoveTo(world, lifted, grasp_yaw_, kOpen);
+      }
+      if (std::abs(world.TcpPose().translation().z() - carry_z) < 0.02) enter(Phase::kCarry);
+      return MoveTo(world, Eigen::Vector3d(world.TcpPose().translation().x(), world.TcpPose().translation().y(),
+                                           carry_z),
+                    grasp_yaw_, kClosed);
+    }
+    case Phase::kCarry: {
+      const Eigen::Vector3d above_place(place.x(), place.y(), std::max(carry_z, place.z()));
+      if (!HoldingObject(world)) {
+        enter(Phase::kApproach);
+        return MoveTo(world, world.TcpPose().translation(), grasp_yaw_, kOpen);
+      }
+      if ((world.TcpPose().translation() - above_place).head<2>().norm() < 0.01) enter(Phase::kLower);
+      return MoveTo(world, above_place, grasp_yaw_, kClosed);
+    }
+    case Phase::kLower:
+      if (Reached(world, place, config_.position_tolerance_m)) enter(Phase::kRelease);
+      return MoveTo(world, place, grasp_yaw_, kClosed);
+    case Phase::kRelease:
+      if (phase_ticks_ >= config_.release_ticks) enter(Phase::kRetreat);
+      return MoveTo(world, place, grasp_yaw_, kOpen);
+    case Phase::kRetreat: {
+      const Eigen::Vector3d up(place.x(), place.y(), carry_z);
+      if (Reached(world, up, 0.02)) {
+        if (goal_index_ + 1 < world.task().goals.size()) {
+          ++goal_index_;
+          enter(Phase::kApproach);
+        } else {
+          enter(Phase::kDone);
+        }
+      }
+      return MoveTo(world, up, grasp_yaw_, kOpen);
+    }
+    case Phase::kDone:
+      break;
+  }
+  return MoveTo(world, world.TcpPose().translation(), grasp_yaw_, kOpen);
+}
+
+}  // namespace ems::sim

@@ -1,0 +1,60 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "robot/osc_pose.h"
+#include "sim/random.h"
+#include "sim/world.h"
+
+namespace ems::sim {
+
+struct ExpertConfig {
+  double action_noise_std = 0.05;       // Gaussian noise on translation actions (action units)
+  double waypoint_noise_m = 0.004;      // per-episode offset of grasp and place points
+  double approach_height_m = 0.09;      // above the grasp point before descending
+  double carry_height_m = 0.17;         // TCP above the table while carrying (+/- 0.02 per episode)
+  double max_speed = 0.7;               // largest translation action norm
+  double position_tolerance_m = 0.006;  // waypoint reached
+  int grasp_ticks = 5;                  // ticks to close the gripper
+  int release_ticks = 4;                // ticks to open it
+};
+
+// A rule-based pick-and-place planner over privileged world state. Produces the same
+// 7-D OSC_POSE actions a policy does: approach, descend, grasp, lift, carry, lower,
+// release, retreat, goal by goal; re-approaches when a grasp is lost.
+class ExpertPolicy {
+ public:
+  enum class Phase { kApproach, kDescend, kGrasp, kLift, kCarry, kLower, kRelease, kRetreat, kDone };
+
+  explicit ExpertPolicy(ExpertConfig config = {});
+
+  // Starts an episode of `world.task()`; `seed` draws this episode's noise.
+  void Reset(const World& world, uint64_t seed);
+  robot::ArmAction Act(const World& world);
+
+  Phase phase() const { return phase_; }
+  static const char* PhaseName(Phase phase);
+
+ private:
+  Eigen::Vector3d GraspPoint(const World& world) const;
+  Eigen::Vector3d PlacePoint(const World& world) const;
+  double GraspYaw(const World& world) const;
+  robot::ArmAction MoveTo(const World& world, const Eigen::Vector3d& target, double yaw, double gripper);
+  bool Reached(const World& world, const Eigen::Vector3d& target, double tolerance_m) const;
+  bool HoldingObject(const World& world) const;
+
+  ExpertConfig config_;
+  SplitMix64 rng_{0};
+  Phase phase_ = Phase::kApproach;
+  size_t goal_index_ = 0;
+  int phase_ticks_ = 0;
+  double carry_height_m_ = 0.0;
+  double grasp_yaw_ = 0.0;
+  Eigen::Vector2d grasp_offset_m_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d place_offset_m_ = Eigen::Vector2d::Zero();
+};
+
+}  // namespace ems::sim

@@ -1,0 +1,53 @@
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "sim/scene_object.h"
+
+namespace ems::sim {
+
+// Where an object starts: uniformly in a box around `center_xy_m` on the table (world
+// xy), with yaw uniform in [-yaw_range_rad, yaw_range_rad]. When `on_top_of` names
+// another object, the object starts resting on that one's support surface instead.
+struct Placement {
+  std::string object;
+  std::array<double, 2> center_xy_m = {0.0, 0.0};
+  std::array<double, 2> half_range_xy_m = {0.03, 0.03};
+  double yaw_range_rad = 0.5;
+  std::string on_top_of;
+};
+
+// `object` must end resting on/in `destination`, released by the gripper.
+struct Goal {
+  std::string object;
+  std::string destination;
+};
+
+// A language-specified task: data only. Its success predicate is "every goal holds"
+// (sim/goal.h evaluates it on sim state).
+struct TaskSpec {
+  std::string suite;
+  std::string name;
+  std::string instruction;
+  int max_steps = 220;             // control steps (20 Hz) before a timeout
+  std::vector<ObjectSpec> objects;
+  std::vector<Placement> placements;  // one per object, sampled in this order
+  std::vector<Goal> goals;            // in execution order
+};
+
+// The object of `task` named `name`; throws std::invalid_argument if there is none.
+const ObjectSpec& ObjectOf(const TaskSpec& task, const std::string& name);
+inline ObjectShape ObjectShapeOf(const TaskSpec& task, const std::string& name) {
+  return ObjectOf(task, name).shape;
+}
+
+// Every registered task, suite by suite. The one place to add a task.
+const std::vector<TaskSpec>& AllTasks();
+std::vector<std::string> SuiteNames();
+std::vector<const TaskSpec*> TasksInSuite(const std::string& suite);
+// Throws std::invalid_argument naming the task and the known ones.
+const TaskSpec& FindTask(const std::string& name);
+
+}  // namespace ems::sim

@@ -1,0 +1,280 @@
+#include "sim/world.h"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "robot/osc_pose.h"
+#include "robot/panda_mjcf.h"
+#include "sim/random.h"
+
+namespace ems::sim {
+
+namespace {
+
+std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
+  std::ostringstream out;
+  out << "<mujoco model=\"ems_" << task.name << "\">\n"
+      << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
+      << "<option timestep=\"" << config.timestep_s
+      << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\"/>\n"
+      << "<visual>\n"
+      << "  <global offwidth=\"" << config.image_width << "\" offheight=\"" << config.image_height << "\"/>\n"
+      << "  <quality shadowsize=\"0\" offsamples=\"0\"/>\n"
+      << "  <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\" specular=\"0.1 0.1 0.1\"/>\n"
+      << "</visual>\n"
+      << "<asset>\n"
+      << "  <texture name=\"floor\" type=\"2d\" builtin=\"checker\" rgb1=\"0.32 0.34 0.36\" rgb2=\"0.26 0.28 0.3\""
+         " width=\"256\" height=\"256\"/>\n"
+      << "  <material name=\"floor\" texture=\"floor\" texrepeat=\"8 8\"/>\n"
+      << "  <material name=\"table\" rgba=\"0.62 0.47 0.33 1\"/>\n"
+      << "</asset>\n"
+      << "<default><geom solref=\"0.004 1\" solimp=\"0.95 0.99 0.001\"/></default>\n";
+  return out.str();
+}
+
+}  // namespace
+
+Eigen::Isometry3d RobotBaseInWorld() {
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  base.translation() = Eigen::Vector3d(-0.5, 0.0, kTableTopZ_m);
+  return base;
+}
+
+std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config) {
+  const robot::ArmMjcf arm = robot::PandaArmMjcf("", RobotBaseInWorld());
+  std::ostringstream out;
+  out << SceneHeader(task, config) << "<worldbody>\n"
+      << "  <light pos=\"0.3 -0.6 2.2\" dir=\"-0.2 0.4 -1\" diffuse=\"0.6 0.6 0.6\" castshadow=\"false\"/>\n"
+      << "  <geom name=\"floor\" type=\"plane\" size=\"3 3 0.1\" material=\"floor\"/>\n"
+      << "  <geom name=\"table\" type=\"box\" pos=\"0 0 " << kTableTopZ_m - 0.025
+      << "\" size=\"0.45 0.6 0.025\" material=\"table\" friction=\"1 0.01 0.001\"/>\n";
+  for (const char* leg : {"0.4 0.55", "0.4 -0.55", "-0.4 0.55", "-0.4 -0.55"}) {
+    out << "  <geom type=\"box\" pos=\"" << leg << ' ' << (kTableTopZ_m - 0.05) / 2 << "\" size=\"0.025 0.025 "
+        << (kTableTopZ_m - 0.05) / 2 << "\" material=\"table\" contype=\"0\" conaffinity=\"0\"/>\n";
+  }
+  // Front view facing the robot across the table, as LIBERO's agentview.
+  out << "  <camera name=\"agentview\" mode=\"fixed\" pos=\"0.75 0 1.42\" xyaxes=\"0 1 0 -0.6 0 0.8\" fovy=\"45\"/>\n"
+      << arm.body;
+  for (const ObjectSpec& object : task.objects) out << ObjectMjcf(object);
+  out << "</worldbody>\n<actuator>\n" << arm.actuators << "</actuator>\n<equality>\n" << arm.equality
+      << "</equality>\n</mujoco>\n";
+  return out.str();
+}
+
+World::World(const TaskSpec& task, WorldConfig config)
+    : task_(task),
+      config_(config),
+      model_(LoadModelFromString(SceneMjcf(task, config), "task '" + task.name + "'")),
+      data_(mj_makeData(model_.get())),
+      kinematics_(RobotBaseInWorld()) {
+  const mjModel& m = *model_;
+  for (int i = 0; i < robot::kArmDof; ++i) {
+    const int joint = RequireId(m, mjOBJ_JOINT, "joint" + std::to_string(i + 1));
+    arm_qpos_[i] = m.jnt_qposadr[joint];
+    arm_dof_[i] = m.jnt_dofadr[joint];
+    arm_actuator_[i] = RequireId(m, mjOBJ_ACTUATOR, "torque" + std::to_string(i + 1));
+  }
+  finger_left_qpos_ = m.jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_left")];
+  finger_left_dof_ = m.jnt_dofadr[RequireId(m, mjOBJ_JOINT, "finger_left")];
+  finger_right_qpos_ = m.jnt_qposadr[RequireId(m, mjOBJ_JOINT, "finger_right")];
+  gripper_actuator_ = RequireId(m, mjOBJ_ACTUATOR, "gripper");
+  tcp_site_ = RequireId(m, mjOBJ_SITE, "tcp");
+  finger_body_[0] = RequireId(m, mjOBJ_BODY, "finger_left");
+  finger_body_[1] = RequireId(m, mjOBJ_BODY, "finger_right");
+  for (const Placement& placement : task_.placements) RequireId(m, mjOBJ_BODY, placement.object);
+  for (const Goal& goal : task_.goals) {
+    RequireId(m, mjOBJ_BODY, goal.object);
+    RequireId(m, mjOBJ_BODY, goal.destination);
+  }
+  const double substeps = config_.control_period_s / m.opt.timestep;
+  substeps_ = static_cast<int>(std::lround(substeps));
+  if (substeps_ < 1 || std::abs(substeps - substeps_) > 1e-9) {
+    throw std::invalid_argument("control_period_s must be a whole multiple of timestep_s");
+  }
+  full_acceleration_.assign(m.nv, 0.0);
+  servo_force_.assign(m.nv, 0.0);
+  Reset(0);
+}
+
+void World::Reset(uint64_t seed) {
+  const mjModel& m = *model_;
+  mjData& d = *data_;
+  seed_ = seed;
+  mj_resetData(&m, &d);
+  const robot::JointVector home = robot::PandaHomePose();
+  for (int i = 0; i < robot::kArmDof; ++i) d.qpos[arm_qpos_[i]] = home[i];
+  d.qpos[finger_left_qpos_] = d.qpos[finger_right_qpos_] = robot::kPandaMaxFingerOpeningM;
+
+  SplitMix64 rng(seed ^ 0x9e3779b97f4a7c15ULL);
+  std::vector<std::pair<Eigen::Vector2d, double>> occupied;  // centre, footprint radius
+  for (const Placement& placement : task_.placements) {
+    const ObjectSpec& spec = ObjectOf(task_, placement.object);
+    const ShapeGeometry geometry = GeometryOf(spec.shape);
+    Eigen::Vector3d position;
+    double yaw = rng.Uniform(-placement.yaw_range_rad, placement.yaw_range_rad);
+    if (!placement.on_top_of.empty()) {
+      const int support = RequireId(m, mjOBJ_BODY, placement.on_top_of);
+      const int support_joint = m.body_jntadr[support];
+      const double* support_qpos = d.qpos + m.jnt_qposadr[support_joint];
+      const ShapeGeometry support_geometry = GeometryOf(ObjectOf(task_, placement.on_top_of).shape);
+      position = Eigen::Vector3d(support_qpos[0], support_qpos[1],
+                                 support_qpos[2] + support_geometry.support_height_m + geometry.rest_height_m + 0.001);
+    } else {
+      bool placed = false;
+      for (int attempt = 0; attempt < 1000 && !placed; ++attempt) {
+        const Eigen::Vector2d xy(
+            placement.center_xy_m[0] + rng.Uniform(-placement.half_range_xy_m[0], placement.half_range_xy_m[0]),
+            placement.center_xy_m[1] + rng.Uniform(-placement.half_range_xy_m[1], placement.half_range_xy_m[1]));
+        placed = true;
+        for (const auto& [centre, radius] : occupied) {
+          if ((centre - xy).norm() < radius + geometry.footprint_radius_m + 0.01) placed = false;
+        }
+        position = Eigen::Vector3d(xy.x(), xy.y(), kTableTopZ_m + geometry.rest_height_m + 0.001);
+      }
+      if (!placed) {
+        throw std::runtime_error("task '" + task_.name + "': no free spot for '" + placement.object +
+                                 "' with seed " + std::to_string(seed));
+      }
+      occupied.emplace_back(position.head<2>(), geometry.footprint_radius_m);
+    }
+    const int body = RequireId(m, mjOBJ_BODY, placement.object);
+    double* qpos = d.qpos + m.jnt_qposadr[m.body_jntadr[body]];
+    for (int k = 0; k < 3; ++k) qpos[k] = position[k];
+    qpos[3] = std::cos(yaw / 2);
+    qpos[4] = qpos[5] = 0.0;
+    qpos[6] = std::sin(yaw / 2);
+  }
+  mj_forward(&m, &d);
+  previous_target_ = home;
+  d.ctrl[gripper_actuator_] = robot::kPandaMaxFingerOpeningM;
+  const int settle_steps = static_cast<int>(std::lround(config_.settle_s / m.opt.timestep));
+  for (int k = 0; k < settle_steps; ++k) {
+    mj_step1(&m, &d);
+    ApplyServo(home, robot::JointVector::Zero());
+    mj_step2(&m, &d);
+  }
+  tick_ = 0;
+  time_at_tick0_s_ = d.time;
+}
+
+void World::Step(const ArmTargets& targets) {
+  if (!targets.joints_rad.allFinite() || !std::isfinite(targets.finger_opening_m)) {
+    throw std::invalid_argument("World::Step: non-finite joint or finger target");
+  }
+  const mjModel& m = *model_;
+  mjData& d = *data_;
+  d.ctrl[gripper_actuator_] = std::clamp(targets.finger_opening_m, 0.0, robot::kPandaMaxFingerOpeningM);
+  const double ramp_s = config_.ramp_fraction * config_.control_period_s;
+  const robot::JointVector delta = targets.joints_rad - previous_target_;
+  for (int k = 0; k < substeps_; ++k) {
+    const double t = (k + 1) * m.opt.timestep;
+    const double s = std::min(1.0, t / ramp_s);
+    const robot::JointVector q_desired = previous_target_ + s * delta;
+    const robot::JointVector qd_desired = s < 1.0 ? robot::JointVector(delta / ramp_s) : robot::JointVector::Zero();
+    mj_step1(&m, &d);
+    ApplyServo(q_desired, qd_desired);
+    mj_step2(&m, &d);
+  }
+  previous_target_ = targets.joints_rad;
+  ++tick_;
+}
+
+void World::ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired) {
+  const mjModel& m = *model_;
+  mjData& d = *data_;
+  const double w = config_.servo_frequency_rad_s;
+  const double kp = w * w, kd = 2.0 * config_.servo_damping_ratio * w;
+  std::fill(full_acceleration_.begin(), full_acceleration_.end(), 0.0);
+  for (int i = 0; i < robot::kArmDof; ++i) {
+    const int dof = arm_dof_[i];
+    full_acceleration_[dof] = kp * (q_desired[i] - d.qpos[arm_qpos_[i]]) + kd * (qd_desired[i] - d.qvel[dof]);
+  }
+  // Computed torque: tau = M(q) qdd_des + bias - passive, on the arm's rows of M.
+  mj_mulM(&m, &d, servo_force_.data(), full_acceleration_.data());
+  for (int i = 0; i < robot::kArmDof; ++i) {
+    const int dof = arm_dof_[i];
+    const double torque = servo_force_[dof] + d.qfrc_bias[dof] - d.qfrc_passive[dof];
+    const double limit = m.actuator_ctrlrange[2 * arm_actuator_[i] + 1];
+    d.ctrl[arm_actuator_[i]] = std::clamp(torque, -limit, limit);
+  }
+}
+
+double World::time_s() const { return data_->time - time_at_tick0_s_; }
+
+robot::JointVector World::ArmJoints() const {
+  robot::JointVector q;
+  for (int i = 0; i < robot::kArmDof; ++i) q[i] = data_->qpos[arm_qpos_[i]];
+  return q;
+}
+
+robot::JointVector World::ArmVelocities() const {
+  robot::JointVector qd;
+  for (int i = 0; i < robot::kArmDof; ++i) qd[i] = data_->qvel[arm_dof_[i]];
+  return qd;
+}
+
+double World::FingerOpening() const { return data_->qpos[finger_left_qpos_]; }
+double World::FingerVelocity() const { return data_->qvel[finger_left_dof_]; }
+
+Eigen::Isometry3d World::TcpPose() const {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  const mjtNum* p = data_->site_xpos + 3 * tcp_site_;
+  const mjtNum* r = data_->site_xmat + 9 * tcp_site_;
+  pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+  pose.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+  return pose;
+}
+
+ObjectState World::Object(const std::string& name) const {
+  const mjModel& m = *model_;
+  const int body = RequireId(m, mjOBJ_BODY, name);
+  const int joint = m.body_jntadr[body];
+  const mjtNum* qpos = data_->qpos + m.jnt_qposadr[joint];
+  const mjtNum* qvel = data_->qvel + m.jnt_dofadr[joint];
+  ObjectState state;
+  state.position_m = Eigen::Vector3d(qpos[0], qpos[1], qpos[2]);
+  state.orientation = Eigen::Quaterniond(qpos[3], qpos[4], qpos[5], qpos[6]).normalized();
+  state.linear_velocity_m_s = Eigen::Vector3d(qvel[0], qvel[1], qvel[2]);
+  const Eigen::Vector3d x_axis = state.orientation * Eigen::Vector3d::UnitX();
+  state.yaw_rad = std::atan2(x_axis.y(), x_axis.x());
+  return state;
+}
+
+bool World::FingersTouch(const std::string& object) const {
+  const mjModel& m = *model_;
+  const int body = RequireId(m, mjOBJ_BODY, object);
+  for (int i = 0; i < data_->ncon; ++i) {
+    const int b1 = m.geom_bodyid[data_->contact[i].geom1];
+    const int b2 = m.geom_bodyid[data_->contact[i].geom2];
+    for (int finger : finger_body_) {
+      if ((b1 == body && b2 == finger) || (b2 == body && b1 == finger)) return true;
+    }
+  }
+  return false;
+}
+
+bool World::GoalHolds(const Goal& goal) const {
+  const ObjectState object = Object(goal.object);
+  const ObjectState destination = Object(goal.destination);
+  const ShapeGeometry object_geometry = GeometryOf(ObjectOf(task_, goal.object).shape);
+  const ShapeGeometry destination_geometry = GeometryOf(ObjectOf(task_, goal.destination).shape);
+  const double xy = (object.position_m - destination.position_m).head<2>().norm();
+  const double dz = object.position_m.z() - destination.position_m.z();
+  // Resting on the support surface (upright or tipped), not held above it.
+  const bool on_support = dz > destination_geometry.support_height_m &&
+                          dz < destination_geometry.support_height_m + object_geometry.top_height_m + 0.01;
+  const bool at_rest = object.linear_velocity_m_s.norm() < 0.05;
+  return xy < destination_geometry.place_radius_m && on_support && at_rest && !FingersTouch(goal.object);
+}
+
+bool World::Succeeded() const {
+  for (const Goal& goal : task_.goals) {
+    if (!GoalHolds(goal)) return false;
+  }
+  return true;
+}
+
+
+}  // namespace ems::sim

@@ -1,0 +1,109 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "robot/panda_kinematics.h"
+#include "sim/mujoco_util.h"
+#include "sim/task.h"
+
+namespace ems::sim {
+
+constexpr double kTableTopZ_m = 0.8;
+
+struct WorldConfig {
+  double timestep_s = 0.002;             // physics step
+  double control_period_s = 0.05;        // one control tick (20 Hz, as LIBERO)
+  double servo_frequency_rad_s = 120.0;  // joint servo bandwidth (computed torque)
+  double servo_damping_ratio = 1.0;
+  double ramp_fraction = 0.8;            // targets are reached at this fraction of a tick
+  double settle_s = 0.3;                 // physics time after reset before tick 0
+  int image_width = 128;                 // off-screen buffer size written into the model
+  int image_height = 128;
+};
+
+// Joint position targets for one control tick.
+struct ArmTargets {
+  robot::JointVector joints_rad;
+  double finger_opening_m = 0.0;  // per finger, 0 closed .. 0.04 open
+};
+
+struct ObjectState {
+  Eigen::Vector3d position_m;
+  Eigen::Quaterniond orientation;
+  Eigen::Vector3d linear_velocity_m_s;
+  double yaw_rad = 0.0;
+};
+
+// The robot base pose on the table the scenes use.
+Eigen::Isometry3d RobotBaseInWorld();
+
+// The MJCF document of a task's scene: table, arm, cameras and the task's objects.
+std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config);
+
+// A task's MuJoCo world with the arm's joint servo: the robot's internal controller
+// that tracks joint position targets by computed torque with gravity compensation.
+// Not copyable (owns MuJoCo model and data).
+class World {
+ public:
+  explicit World(const TaskSpec& task, WorldConfig config = {});
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  // Deterministic reset: arm at home, gripper open, objects at the seeded layout, then
+  // `settle_s` of physics. tick() is 0 afterwards.
+  void Reset(uint64_t seed);
+
+  // Advances one control period toward `targets`. Throws std::invalid_argument on
+  // non-finite targets (callers guard before this).
+  void Step(const ArmTargets& targets);
+
+  int tick() const { return tick_; }
+  uint64_t seed() const { return seed_; }
+  // Sim time since tick 0 (s).
+  double time_s() const;
+  robot::JointVector ArmJoints() const;
+  robot::JointVector ArmVelocities() const;
+  double FingerOpening() const;  // left finger slide (m)
+  double FingerVelocity() const;
+  Eigen::Isometry3d TcpPose() const;  // from the MuJoCo site, world frame
+  ObjectState Object(const std::string& name) const;
+  bool FingersTouch(const std::string& object) const;
+  bool GoalHolds(const Goal& goal) const;
+  bool Succeeded() const;  // every goal holds
+  bool TimedOut() const { return tick_ >= task_.max_steps; }
+
+  const TaskSpec& task() const { return task_; }
+  const WorldConfig& config() const { return config_; }
+  const mjModel& model() const { return *model_; }
+  const mjData& data() const { return *data_; }
+  const robot::PandaKinematics& kinematics() const { return kinematics_; }
+
+ private:
+  void ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired);
+
+  TaskSpec task_;
+  WorldConfig config_;
+  ModelPtr model_;
+  DataPtr data_;
+  robot::PandaKinematics kinematics_;
+  int arm_qpos_[robot::kArmDof];
+  int arm_dof_[robot::kArmDof];
+  int arm_actuator_[robot::kArmDof];
+  int finger_left_qpos_ = 0, finger_right_qpos_ = 0, finger_left_dof_ = 0;
+  int gripper_actuator_ = 0;
+  int tcp_site_ = 0;
+  int finger_body_[2];
+  int substeps_ = 0;
+  robot::JointVector previous_target_;
+  std::vector<mjtNum> full_acceleration_;
+  std::vector<mjtNum> servo_force_;
+  int tick_ = 0;
+  uint64_t seed_ = 0;
+  double time_at_tick0_s_ = 0.0;
+};
+
+}  // namespace ems::sim
