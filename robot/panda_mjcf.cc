@@ -25,6 +25,8 @@ std::string Quat(const Eigen::Matrix3d& rotation) {
 
 // Link radius by joint index: shoulder links are thicker than the wrist.
 constexpr double kLinkRadiusM[kArmDof] = {0.06, 0.06, 0.06, 0.055, 0.055, 0.045, 0.04};
+// Link masses close to the Panda's published ones (kg), split between housing and segment.
+constexpr double kLinkMassKg[kArmDof] = {2.7, 2.7, 2.0, 2.0, 2.4, 1.3, 0.5};
 // Arm geoms collide with the world (objects, table) but not with each other.
 constexpr const char* kArmCollision = "contype=\"2\" conaffinity=\"1\"";
 constexpr const char* kLinkRgba = "0.92 0.92 0.94 1";
@@ -53,13 +55,15 @@ ArmMjcf PandaArmMjcf(const std::string& prefix, const Eigen::Isometry3d& base_in
          << "  <joint name=\"" << prefix << "joint" << i + 1 << "\" type=\"hinge\" axis=\"0 0 1\" range=\""
          << lower[i] << ' ' << upper[i] << "\" damping=\"0.5\" armature=\"0.1\"/>\n"
          << "  <geom type=\"cylinder\" size=\"" << kLinkRadiusM[i] << ' ' << kLinkRadiusM[i]
-         << "\" rgba=\"" << kJointRgba << "\" " << kArmCollision << "/>\n";
+         << "\" rgba=\"" << kJointRgba << "\" mass=\"" << 0.4 * kLinkMassKg[i] << "\" " << kArmCollision
+         << "/>\n";
     // The segment to the next joint's origin (or the flange), expressed in this frame.
     const Eigen::Vector3d next = i + 1 < kArmDof ? DhFixedTransform(table[i + 1]).translation()
                                                  : Eigen::Vector3d(0, 0, kPandaFlangeOffsetM);
     if (next.norm() > 1e-6) {
       body << "  <geom type=\"capsule\" fromto=\"0 0 0 " << Vec(next) << "\" size=\"" << kLinkRadiusM[i]
-           << "\" rgba=\"" << kLinkRgba << "\" " << kArmCollision << "/>\n";
+           << "\" rgba=\"" << kLinkRgba << "\" mass=\"" << 0.6 * kLinkMassKg[i] << "\" " << kArmCollision
+           << "/>\n";
     }
   }
   // The hand: flange, yawed mount, palm, two fingers sliding along the hand's y axis.
@@ -68,7 +72,7 @@ ArmMjcf PandaArmMjcf(const std::string& prefix, const Eigen::Isometry3d& base_in
   hand.rotate(Eigen::AngleAxisd(kPandaHandYawRad, Eigen::Vector3d::UnitZ()));
   body << "<body name=\"" << prefix << "hand\" pos=\"" << Vec(hand.translation()) << "\" quat=\""
        << Quat(hand.linear()) << "\">\n"
-       << "  <geom type=\"box\" size=\"0.025 0.095 0.025\" pos=\"0 0 0.03\" rgba=\"" << kLinkRgba << "\" "
+       << "  <geom type=\"box\" size=\"0.025 0.095 0.025\" pos=\"0 0 0.03\" rgba=\"" << kLinkRgba << "\" mass=\"0.7\" "
        << kArmCollision << "/>\n"
        << "  <site name=\"" << prefix << "tcp\" pos=\"0 0 " << kPandaTcpOffsetM
        << "\" size=\"0.005\" rgba=\"1 0 0 0\"/>\n"

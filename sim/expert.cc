@@ -113,7 +113,7 @@ robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d&
   const Eigen::Isometry3d tcp = world.TcpPose();
   const double max_translation_m = robot::OscPoseConfig().max_translation_m;
   const double max_rotation_rad = robot::OscPoseConfig().max_rotation_rad;
-  Eigen::Vector3d translation = (target - tcp.translation()) / max_translation_m;
+  Eigen::Vector3d translation = config_.position_gain * (target - tcp.translation()) / max_translation_m;
   if (translation.norm() > config_.max_speed) translation *= config_.max_speed / translation.norm();
   for (int k = 0; k < 3; ++k) translation[k] += config_.action_noise_std * rng_.Normal();
   const Eigen::Vector3d rotation =
@@ -136,13 +136,14 @@ robot::ArmAction ExpertPolicy::Act(const World& world) {
     return MoveTo(world, world.TcpPose().translation(), TcpYaw(world.TcpPose()), kOpen);
   }
   const Eigen::Vector3d grasp = GraspPoint(world);
-  const Eigen::Vector3d above_grasp = grasp + Eigen::Vector3d(0, 0, config_.approach_height_m);
   const Eigen::Vector3d place = PlacePoint(world);
   const double carry_z = kTableTopZ_m + carry_height_m_;
+  // Travel at carry height so the hand never sweeps through tall objects.
+  const Eigen::Vector3d above_grasp(grasp.x(), grasp.y(), std::max(carry_z, grasp.z() + 0.05));
   switch (phase_) {
     case Phase::kApproach:
       grasp_yaw_ = GraspYaw(world);
-      if (Reached(world, above_grasp, 2 * config_.position_tolerance_m)) enter(Phase::kDescend);
+      if (Reached(world, above_grasp, 2.5 * config_.position_tolerance_m)) enter(Phase::kDescend);
       return MoveTo(world, above_grasp, grasp_yaw_, kOpen);
     case Phase::kDescend:
       if (Reached(world, grasp, config_.position_tolerance_m)) enter(Phase::kGrasp);

@@ -14,9 +14,9 @@ namespace ems::sim {
 struct ExpertConfig {
   double action_noise_std = 0.05;       // Gaussian noise on translation actions (action units)
   double waypoint_noise_m = 0.004;      // per-episode offset of grasp and place points
-  double approach_height_m = 0.09;      // above the grasp point before descending
   double carry_height_m = 0.17;         // TCP above the table while carrying (+/- 0.02 per episode)
-  double max_speed = 0.7;               // largest translation action norm
+  double max_speed = 0.5;               // largest translation action norm
+  double position_gain = 0.6;           // action per metre of error, in units of a full step
   double position_tolerance_m = 0.006;  // waypoint reached
   int grasp_ticks = 5;                  // ticks to close the gripper
   int release_ticks = 4;                // ticks to open it

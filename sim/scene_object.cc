@@ -31,7 +31,7 @@ std::string Rgba(const std::array<float, 4>& c) {
 ShapeGeometry GeometryOf(ObjectShape shape) {
   switch (shape) {
     case ObjectShape::kCube:
-      return {kCubeHalfM, kCubeHalfM, 2 * kCubeHalfM, 0.035, 0.015, kCubeHalfM};
+      return {kCubeHalfM, kCubeHalfM, 2 * kCubeHalfM, 0.035, 0.02, kCubeHalfM};
     case ObjectShape::kBottle:
       return {kBottleHalfHeightM, 2 * kBottleHalfHeightM - 0.02, 2 * kBottleHalfHeightM + 0.02, 0.035, 0.0, 0.0};
     case ObjectShape::kBowl:

@@ -38,7 +38,9 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
 
 Eigen::Isometry3d RobotBaseInWorld() {
   Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  base.translation() = Eigen::Vector3d(-0.5, 0.0, kTableTopZ_m);
+  // On a mount above the table top, as robosuite mounts the Panda: the home pose then
+  // holds the gripper 0.2 m above the table, clear of every object.
+  base.translation() = Eigen::Vector3d(-0.5, 0.0, kTableTopZ_m + kRobotMountHeight_m);
   return base;
 }
 
@@ -54,6 +56,8 @@ std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config) {
     out << "  <geom type=\"box\" pos=\"" << leg << ' ' << (kTableTopZ_m - 0.05) / 2 << "\" size=\"0.025 0.025 "
         << (kTableTopZ_m - 0.05) / 2 << "\" material=\"table\" contype=\"0\" conaffinity=\"0\"/>\n";
   }
+  out << "  <geom name=\"robot_mount\" type=\"cylinder\" pos=\"-0.5 0 " << kTableTopZ_m + kRobotMountHeight_m / 2
+      << "\" size=\"0.09 " << kRobotMountHeight_m / 2 << "\" rgba=\"0.2 0.2 0.22 1\"/>\n";
   // Front view facing the robot across the table, as LIBERO's agentview.
   out << "  <camera name=\"agentview\" mode=\"fixed\" pos=\"0.75 0 1.42\" xyaxes=\"0 1 0 -0.6 0 0.8\" fovy=\"45\"/>\n"
       << arm.body;
@@ -148,11 +152,12 @@ void World::Reset(uint64_t seed) {
   }
   mj_forward(&m, &d);
   previous_target_ = home;
+  previous_end_velocity_.setZero();
   d.ctrl[gripper_actuator_] = robot::kPandaMaxFingerOpeningM;
   const int settle_steps = static_cast<int>(std::lround(config_.settle_s / m.opt.timestep));
   for (int k = 0; k < settle_steps; ++k) {
     mj_step1(&m, &d);
-    ApplyServo(home, robot::JointVector::Zero());
+    ApplyServo(home, robot::JointVector::Zero(), robot::JointVector::Zero());
     mj_step2(&m, &d);
   }
   tick_ = 0;
@@ -166,22 +171,35 @@ void World::Step(const ArmTargets& targets) {
   const mjModel& m = *model_;
   mjData& d = *data_;
   d.ctrl[gripper_actuator_] = std::clamp(targets.finger_opening_m, 0.0, robot::kPandaMaxFingerOpeningM);
-  const double ramp_s = config_.ramp_fraction * config_.control_period_s;
-  const robot::JointVector delta = targets.joints_rad - previous_target_;
+  // The joint reference is a cubic Hermite segment from the previous target (at the
+  // velocity the previous segment ended with) to the new target, ending at this
+  // segment's mean velocity: continuous in velocity across ticks, and exactly at the
+  // target at the end of the tick.
+  const double period_s = config_.control_period_s;
+  const robot::JointVector& p0 = previous_target_;
+  const robot::JointVector& p1 = targets.joints_rad;
+  const robot::JointVector v0 = previous_end_velocity_;
+  const robot::JointVector v1 = (p1 - p0) / period_s;
   for (int k = 0; k < substeps_; ++k) {
-    const double t = (k + 1) * m.opt.timestep;
-    const double s = std::min(1.0, t / ramp_s);
-    const robot::JointVector q_desired = previous_target_ + s * delta;
-    const robot::JointVector qd_desired = s < 1.0 ? robot::JointVector(delta / ramp_s) : robot::JointVector::Zero();
+    const double s = (k + 1) * m.opt.timestep / period_s;
+    const double s2 = s * s, s3 = s2 * s;
+    const robot::JointVector q_desired = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * period_s * v0 +
+                                         (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * period_s * v1;
+    const robot::JointVector qd_desired =
+        ((6 * s2 - 6 * s) * (p0 - p1) / period_s) + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1;
+    const robot::JointVector qdd_desired =
+        ((12 * s - 6) * (p0 - p1) / (period_s * period_s)) + ((6 * s - 4) * v0 + (6 * s - 2) * v1) / period_s;
     mj_step1(&m, &d);
-    ApplyServo(q_desired, qd_desired);
+    ApplyServo(q_desired, qd_desired, qdd_desired);
     mj_step2(&m, &d);
   }
+  previous_end_velocity_ = v1;
   previous_target_ = targets.joints_rad;
   ++tick_;
 }
 
-void World::ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired) {
+void World::ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired,
+                       const robot::JointVector& qdd_desired) {
   const mjModel& m = *model_;
   mjData& d = *data_;
   const double w = config_.servo_frequency_rad_s;
@@ -189,7 +207,7 @@ void World::ApplyServo(const robot::JointVector& q_desired, const robot::JointVe
   std::fill(full_acceleration_.begin(), full_acceleration_.end(), 0.0);
   for (int i = 0; i < robot::kArmDof; ++i) {
     const int dof = arm_dof_[i];
-    full_acceleration_[dof] = kp * (q_desired[i] - d.qpos[arm_qpos_[i]]) + kd * (qd_desired[i] - d.qvel[dof]);
+    full_acceleration_[dof] = qdd_desired[i] + kp * (q_desired[i] - d.qpos[arm_qpos_[i]]) + kd * (qd_desired[i] - d.qvel[dof]);
   }
   // Computed torque: tau = M(q) qdd_des + bias - passive, on the arm's rows of M.
   mj_mulM(&m, &d, servo_force_.data(), full_acceleration_.data());

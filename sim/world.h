@@ -13,13 +13,13 @@
 namespace ems::sim {
 
 constexpr double kTableTopZ_m = 0.8;
+constexpr double kRobotMountHeight_m = 0.11;  // robot base above the table top
 
 struct WorldConfig {
   double timestep_s = 0.002;             // physics step
   double control_period_s = 0.05;        // one control tick (20 Hz, as LIBERO)
-  double servo_frequency_rad_s = 120.0;  // joint servo bandwidth (computed torque)
+  double servo_frequency_rad_s = 50.0;   // joint servo bandwidth (computed torque)
   double servo_damping_ratio = 1.0;
-  double ramp_fraction = 0.8;            // targets are reached at this fraction of a tick
   double settle_s = 0.3;                 // physics time after reset before tick 0
   int image_width = 128;                 // off-screen buffer size written into the model
   int image_height = 128;
@@ -83,7 +83,8 @@ class World {
   const robot::PandaKinematics& kinematics() const { return kinematics_; }
 
  private:
-  void ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired);
+  void ApplyServo(const robot::JointVector& q_desired, const robot::JointVector& qd_desired,
+                  const robot::JointVector& qdd_desired);
 
   TaskSpec task_;
   WorldConfig config_;
@@ -99,6 +100,7 @@ class World {
   int finger_body_[2];
   int substeps_ = 0;
   robot::JointVector previous_target_;
+  robot::JointVector previous_end_velocity_;
   std::vector<mjtNum> full_acceleration_;
   std::vector<mjtNum> servo_force_;
   int tick_ = 0;
