@@ -18,7 +18,7 @@ add_custom_target(ems_lcmtypes_cpp DEPENDS ${EMS_LCM_HEADERS})
 
 add_library(lcmtypes INTERFACE)
 add_dependencies(lcmtypes ems_lcmtypes_cpp)
-target_include_directories(lcmtypes INTERFACE ${gen_dir}/cpp)
+target_include_directories(lcmtypes SYSTEM INTERFACE ${gen_dir}/cpp)
 target_link_libraries(lcmtypes INTERFACE lcm::lcm)
 
 # The spy jar. Built only when a JDK and lcm.jar are present (./ems spy needs them).
@@ -36,3 +36,7 @@ if(Java_FOUND AND LCM_JAR)
     COMMENT "lcm-gen --java + javac (ems types jar for lcm-spy)")
   add_custom_target(ems_lcmtypes_jar ALL DEPENDS ${jar_file})
 endif()
+
+# lcm-gen 1.3's decode() leaves msg_hash unset when the buffer is short (it returns
+# early); GCC's inliner then reports a false -Wmaybe-uninitialized in every user.
+target_compile_options(lcmtypes INTERFACE -Wno-maybe-uninitialized)

@@ -7,3 +7,6 @@ target_link_libraries(ems_expert PRIVATE sim analysis procs_flags nlohmann_json:
 
 add_executable(ems_render ems_render.cc)
 target_link_libraries(ems_render PRIVATE sim_render procs_flags)
+
+add_executable(ems_tasks ems_tasks.cc)
+target_link_libraries(ems_tasks PRIVATE sim procs_flags)

@@ -137,7 +137,11 @@ robot::ArmAction ExpertPolicy::Act(const World& world) {
   }
   const Eigen::Vector3d grasp = GraspPoint(world);
   const Eigen::Vector3d place = PlacePoint(world);
-  const double carry_z = kTableTopZ_m + carry_height_m_;
+  // High enough that the held object clears the destination's rim.
+  const Goal& goal = world.task().goals[goal_index_];
+  const double held_clearance_m = GeometryOf(ObjectShapeOf(world.task(), goal.object)).grasp_height_m +
+                                  GeometryOf(ObjectShapeOf(world.task(), goal.destination)).top_height_m + 0.04;
+  const double carry_z = kTableTopZ_m + std::max(carry_height_m_, held_clearance_m);
   // Travel at carry height so the hand never sweeps through tall objects.
   const Eigen::Vector3d above_grasp(grasp.x(), grasp.y(), std::max(carry_z, grasp.z() + 0.05));
   switch (phase_) {

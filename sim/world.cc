@@ -30,7 +30,7 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
       << "  <material name=\"floor\" texture=\"floor\" texrepeat=\"8 8\"/>\n"
       << "  <material name=\"table\" rgba=\"0.62 0.47 0.33 1\"/>\n"
       << "</asset>\n"
-      << "<default><geom solref=\"0.004 1\" solimp=\"0.95 0.99 0.001\"/></default>\n";
+      << "<default><geom solref=\"0.01 1\" solimp=\"0.95 0.99 0.001\"/></default>\n";
   return out.str();
 }
 

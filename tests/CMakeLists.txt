@@ -1,1 +1,17 @@
-# tests
+# GoogleTest suite; `./ems test` runs it through ctest in a private network namespace.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(ems_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+ems_test(robot_test SOURCES robot/panda_kinematics_test.cc robot/osc_pose_test.cc LIBS robot sim)
+ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert_test.cc LIBS sim)
+ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
+ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
+ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
+ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)

@@ -1,0 +1,63 @@
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "ems/camera_frame_t.hpp"
+#include "ems/robot_state_t.hpp"
+
+namespace ems {
+namespace {
+
+template <typename Message>
+Message RoundTrip(const Message& message) {
+  std::vector<uint8_t> buffer(message.getEncodedSize());
+  EXPECT_EQ(message.encode(buffer.data(), 0, static_cast<int>(buffer.size())), static_cast<int>(buffer.size()));
+  Message decoded;
+  EXPECT_EQ(decoded.decode(buffer.data(), 0, static_cast<int>(buffer.size())), static_cast<int>(buffer.size()));
+  return decoded;
+}
+
+TEST(LcmTypes, RobotStateRoundTrips) {
+  robot_state_t state{};
+  state.utime = 150000;
+  state.episode_id = 3;
+  state.tick = 3;
+  state.num_arms = 1;
+  state.ee_position_m = {{0.1, 0.2, 0.9}};
+  state.ee_quaternion_wxyz = {{1, 0, 0, 0}};
+  state.ee_axis_angle_rad = {{0, 0, 0}};
+  state.ee_linear_velocity_m_s = {{0, 0, 0}};
+  state.ee_angular_velocity_rad_s = {{0, 0, 0}};
+  state.gripper_fingers_m = {{0.04, 0.04}};
+  state.gripper_closed = {false};
+  state.num_joints = 7;
+  state.joint_position_rad = std::vector<double>(7, 0.5);
+  state.joint_velocity_rad_s = std::vector<double>(7, 0.0);
+  const robot_state_t decoded = RoundTrip(state);
+  EXPECT_EQ(decoded.ee_position_m, state.ee_position_m);
+  EXPECT_EQ(decoded.joint_position_rad, state.joint_position_rad);
+  EXPECT_EQ(decoded.tick, 3);
+}
+
+TEST(LcmTypes, CameraFrameCarriesImagesInTheCommonLayout) {
+  camera_frame_t frame{};
+  frame.num_views = 1;
+  frame.view_names = {"agentview"};
+  image_t image{};
+  image.width = 2;
+  image.height = 1;
+  image.row_stride = 6;
+  image.pixelformat = image_t::PIXEL_FORMAT_RGB;
+  image.data = {1, 2, 3, 4, 5, 6};
+  image.size = 6;
+  image.nmetadata = 0;
+  frame.images = {image};
+  const camera_frame_t decoded = RoundTrip(frame);
+  ASSERT_EQ(decoded.images.size(), 1u);
+  EXPECT_EQ(decoded.images[0].data, image.data);
+  EXPECT_EQ(image_t::PIXEL_FORMAT_RGB, 859981650);
+  EXPECT_EQ(image_t::PIXEL_FORMAT_MJPEG, 1196444237);
+}
+
+}  // namespace
+}  // namespace ems

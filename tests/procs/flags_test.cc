@@ -1,0 +1,45 @@
+#include "procs/flags.h"
+
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace ems::procs {
+namespace {
+
+Flags Parse(std::vector<std::string> args) {
+  std::vector<char*> argv;
+  static std::string program = "prog";
+  argv.push_back(program.data());
+  for (std::string& arg : args) argv.push_back(arg.data());
+  return Flags(static_cast<int>(argv.size()), argv.data(), "usage", {"trials", "suite"}, {"verbose"});
+}
+
+TEST(Flags, ParsesBothValueForms) {
+  const Flags flags = Parse({"--trials", "7", "--suite=spatial", "--verbose", "extra"});
+  EXPECT_EQ(flags.GetInt("trials", 0), 7);
+  EXPECT_EQ(flags.Get("suite", ""), "spatial");
+  EXPECT_TRUE(flags.Has("verbose"));
+  EXPECT_EQ(flags.positional(), std::vector<std::string>{"extra"});
+}
+
+TEST(Flags, ErrorsNameTheFlag) {
+  try {
+    Parse({"--trails", "3"});
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_STREQ(error.what(), "unknown flag --trails (see --help)");
+  }
+  const Flags flags = Parse({"--trials", "3x"});
+  try {
+    flags.GetInt("trials", 0);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_STREQ(error.what(), "flag --trials expects an integer, got '3x'");
+  }
+  EXPECT_THROW(Parse({"--suite"}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ems::procs

@@ -1,0 +1,89 @@
+#include "sim/renderer.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "sim/world.h"
+
+namespace ems::sim {
+namespace {
+
+struct Pixel {
+  int row = 0;
+  int col = 0;
+};
+
+// Pinhole projection of a world point through a MuJoCo camera (looks along -z, y up).
+Pixel Project(const mjModel& m, const mjData& d, int camera, const Eigen::Vector3d& point, int width, int height) {
+  const Eigen::Vector3d centre(d.cam_xpos[3 * camera], d.cam_xpos[3 * camera + 1], d.cam_xpos[3 * camera + 2]);
+  const Eigen::Matrix3d axes = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d.cam_xmat + 9 * camera);
+  const Eigen::Vector3d p = axes.transpose() * (point - centre);
+  const double focal_px = 0.5 * height / std::tan(0.5 * m.cam_fovy[camera] * M_PI / 180.0);
+  const double col = 0.5 * width + focal_px * p.x() / -p.z();
+  const double row = 0.5 * height - focal_px * p.y() / -p.z();
+  return {static_cast<int>(std::floor(row)), static_cast<int>(std::floor(col))};
+}
+
+TEST(OffscreenRenderer, ObjectAppearsWhereTheCameraModelProjectsIt) {
+  World world(FindTask("red_cube_on_plate"));
+  world.Reset(3);
+  RenderConfig config;
+  config.cameras = {"agentview"};
+  OffscreenRenderer renderer(world.model(), config);
+  const std::vector<RgbImage> images = renderer.Render(world.data().qpos);
+  ASSERT_EQ(images.size(), 1u);
+  const RgbImage& image = images[0];
+  ASSERT_EQ(image.width, 128);
+  ASSERT_EQ(image.pixels.size(), 128u * 128u * 3u);
+  const int camera = RequireId(world.model(), mjOBJ_CAMERA, "agentview");
+  // The centre of each cube's top face.
+  for (const char* name : {"red_cube", "blue_cube"}) {
+    const Eigen::Vector3d top = world.Object(name).position_m + Eigen::Vector3d(0, 0, 0.019);
+    const Pixel pixel = Project(world.model(), world.data(), camera, top, image.width, image.height);
+    ASSERT_GE(pixel.row, 0);
+    ASSERT_LT(pixel.row, image.height);
+    ASSERT_GE(pixel.col, 0);
+    ASSERT_LT(pixel.col, image.width);
+    const uint8_t* rgb = image.At(pixel.row, pixel.col);
+    const int r = rgb[0], g = rgb[1], b = rgb[2];
+    if (std::string(name) == "red_cube") {
+      EXPECT_TRUE(r > 90 && r > 2 * g && r > 2 * b) << "pixel " << pixel.row << "," << pixel.col << " = " << r
+                                                   << " " << g << " " << b;
+    } else {
+      EXPECT_TRUE(b > 90 && b > 1.5 * r && b > 1.5 * g) << "pixel " << pixel.row << "," << pixel.col << " = " << r
+                                                       << " " << g << " " << b;
+    }
+  }
+}
+
+TEST(OffscreenRenderer, RendersEveryNamedViewAtTheConfiguredSize) {
+  World world(FindTask("bottle_in_basket"));
+  RenderConfig config;
+  config.width = 96;
+  config.height = 64;
+  OffscreenRenderer renderer(world.model(), config);
+  const std::vector<RgbImage> views = renderer.Render(world.data().qpos);
+  ASSERT_EQ(views.size(), 2u);
+  for (const RgbImage& view : views) {
+    EXPECT_EQ(view.width, 96);
+    EXPECT_EQ(view.height, 64);
+  }
+  EXPECT_NE(views[0].pixels, views[1].pixels);
+  const RgbImage both = SideBySide(views);
+  EXPECT_EQ(both.width, 192);
+  EXPECT_EQ(std::vector<uint8_t>(both.At(10, 96), both.At(10, 96) + 3),
+            std::vector<uint8_t>(views[1].At(10, 0), views[1].At(10, 0) + 3));
+}
+
+TEST(OffscreenRenderer, RejectsUnknownCamerasAndWrongStateSizes) {
+  World world(FindTask("bottle_in_basket"));
+  RenderConfig config;
+  config.cameras = {"ceiling"};
+  EXPECT_THROW(OffscreenRenderer(world.model(), config), std::invalid_argument);
+  OffscreenRenderer renderer(world.model(), RenderConfig{});
+  EXPECT_THROW(renderer.Render(std::vector<double>(3, 0.0)), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ems::sim
