@@ -44,6 +44,10 @@ OffscreenRenderer::OffscreenRenderer(const mjModel& model, RenderConfig config)
   mjv_defaultOption(&option_);
   mjr_defaultContext(&context_);
   mjv_makeScene(model_.get(), &scene_, 2000);
+  // Policies see plain shaded images: no reflections, skybox or shadows to pay for.
+  scene_.flags[mjRND_SHADOW] = 0;
+  scene_.flags[mjRND_REFLECTION] = 0;
+  scene_.flags[mjRND_SKYBOX] = 0;
   mjr_makeContext(model_.get(), &context_, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &context_);
   if (context_.currentBuffer != mjFB_OFFSCREEN) {
@@ -76,12 +80,17 @@ std::vector<RgbImage> OffscreenRenderer::Render(const mjtNum* qpos) {
   const mjrRect viewport = {0, 0, config_.width, config_.height};
   std::vector<RgbImage> images;
   images.reserve(camera_ids_.size());
-  for (int camera_id : camera_ids_) {
+  for (size_t view = 0; view < camera_ids_.size(); ++view) {
     mjvCamera camera;
     mjv_defaultCamera(&camera);
     camera.type = mjCAMERA_FIXED;
-    camera.fixedcamid = camera_id;
-    mjv_updateScene(m, d, &option_, nullptr, &camera, mjCAT_ALL, &scene_);
+    camera.fixedcamid = camera_ids_[view];
+    // The geoms are the same for every view: build them once, then only move the camera.
+    if (view == 0) {
+      mjv_updateScene(m, d, &option_, nullptr, &camera, mjCAT_ALL, &scene_);
+    } else {
+      mjv_updateCamera(m, d, &camera, &scene_);
+    }
     mjr_render(viewport, &scene_, &context_);
     mjr_readPixels(bottom_up_.data(), nullptr, viewport, &context_);
     RgbImage image{config_.width, config_.height, std::vector<uint8_t>(bottom_up_.size())};
