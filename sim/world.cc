@@ -21,7 +21,7 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
       << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\"/>\n"
       << "<visual>\n"
       << "  <global offwidth=\"" << config.image_width << "\" offheight=\"" << config.image_height << "\"/>\n"
-      << "  <quality shadowsize=\"0\" offsamples=\"0\"/>\n"
+      << "  <quality shadowsize=\"0\" offsamples=\"0\" numslices=\"16\" numstacks=\"8\"/>\n"
       << "  <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\" specular=\"0.1 0.1 0.1\"/>\n"
       << "</visual>\n"
       << "<asset>\n"
@@ -49,7 +49,7 @@ std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config) {
   std::ostringstream out;
   out << SceneHeader(task, config) << "<worldbody>\n"
       << "  <light pos=\"0.3 -0.6 2.2\" dir=\"-0.2 0.4 -1\" diffuse=\"0.6 0.6 0.6\" castshadow=\"false\"/>\n"
-      << "  <geom name=\"floor\" type=\"plane\" size=\"3 3 0.1\" material=\"floor\"/>\n"
+      << "  <geom name=\"floor\" type=\"plane\" size=\"3 3 0.5\" material=\"floor\"/>\n"
       << "  <geom name=\"table\" type=\"box\" pos=\"0 0 " << kTableTopZ_m - 0.025
       << "\" size=\"0.45 0.6 0.025\" material=\"table\" friction=\"1 0.01 0.001\"/>\n";
   for (const char* leg : {"0.4 0.55", "0.4 -0.55", "-0.4 0.55", "-0.4 -0.55"}) {
@@ -59,7 +59,7 @@ std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config) {
   out << "  <geom name=\"robot_mount\" type=\"cylinder\" pos=\"-0.5 0 " << kTableTopZ_m + kRobotMountHeight_m / 2
       << "\" size=\"0.09 " << kRobotMountHeight_m / 2 << "\" rgba=\"0.2 0.2 0.22 1\"/>\n";
   // Front view facing the robot across the table, as LIBERO's agentview.
-  out << "  <camera name=\"agentview\" mode=\"fixed\" pos=\"0.75 0 1.42\" xyaxes=\"0 1 0 -0.6 0 0.8\" fovy=\"45\"/>\n"
+  out << "  <camera name=\"agentview\" mode=\"fixed\" pos=\"0.95 0 1.5\" xyaxes=\"0 1 0 -0.526 0 0.85\" fovy=\"45\"/>\n"
       << arm.body;
   for (const ObjectSpec& object : task.objects) out << ObjectMjcf(object);
   out << "</worldbody>\n<actuator>\n" << arm.actuators << "</actuator>\n<equality>\n" << arm.equality
