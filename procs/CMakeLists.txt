@@ -1,6 +1,11 @@
-# One small main per process or command-line tool, over the libraries.
+# One small main per process or command-line tool, over the libraries. The two small
+# libraries here are the process plumbing only mains (and their tests) use: flag
+# parsing and the LCM node runtime with message conversions.
 add_library(procs_flags STATIC flags.cc)
 target_include_directories(procs_flags PUBLIC ${PROJECT_SOURCE_DIR})
+
+add_library(procs_node STATIC node/lcm_node.cc node/convert.cc)
+target_link_libraries(procs_node PUBLIC lcmtypes learning robot procs_flags)
 
 add_executable(ems_expert ems_expert.cc)
 target_link_libraries(ems_expert PRIVATE sim analysis procs_flags nlohmann_json::nlohmann_json)
@@ -10,3 +15,20 @@ target_link_libraries(ems_render PRIVATE sim_render procs_flags)
 
 add_executable(ems_tasks ems_tasks.cc)
 target_link_libraries(ems_tasks PRIVATE sim procs_flags)
+
+# The rig's processes (DESIGN.md §2).
+foreach(process sim renderer state_estimator fuser switcher policy arm_driver runner)
+  add_executable(ems_${process} ${process}.cc)
+  target_link_libraries(ems_${process} PRIVATE procs_node)
+endforeach()
+target_link_libraries(ems_renderer PRIVATE sim_render opencv::imgcodecs opencv::imgproc opencv::core)
+target_link_libraries(ems_runner PRIVATE analysis)
+
+# The launcher: experiment files (yaml-cpp), process supervision.
+find_package(yaml-cpp REQUIRED)
+add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc)
+target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(launcher PUBLIC yaml-cpp learning sim)
+
+add_executable(ems_launch ems_launch.cc)
+target_link_libraries(ems_launch PRIVATE launcher analysis nlohmann_json::nlohmann_json)

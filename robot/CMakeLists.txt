@@ -1,7 +1,10 @@
-# robot: Panda kinematics, the OSC_POSE action interface and IK, the arm's MJCF.
+# robot: Panda kinematics, the OSC_POSE action interface and IK, the arm's MJCF,
+# the state estimator and the arm driver's logic.
 add_library(robot
   panda_kinematics.cc
   panda_mjcf.cc
-  osc_pose.cc)
+  osc_pose.cc
+  state_estimator.cc
+  arm_driver.cc)
 target_include_directories(robot PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(robot PUBLIC Eigen3::Eigen)

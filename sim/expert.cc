@@ -125,6 +125,32 @@ robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d&
   return action.cwiseMax(-1.0).cwiseMin(1.0);
 }
 
+void ExpertPolicy::SyncToWorld(const World& world) {
+  if (phase_ == Phase::kDone || goal_index_ >= world.task().goals.size()) return;
+  const Goal& goal = world.task().goals[goal_index_];
+  const Phase before = phase_;
+  const double opening = world.FingerOpening();
+  const bool holding = world.FingersTouch(goal.object) && opening > 0.004 && opening < 0.036;
+  const bool near_grasp = (world.TcpPose().translation() - GraspPoint(world)).norm() < 0.015;
+  if (world.GoalHolds(goal)) {
+    if (phase_ != Phase::kRetreat) phase_ = Phase::kRetreat;
+  } else if (holding) {
+    if (phase_ == Phase::kApproach || phase_ == Phase::kDescend || phase_ == Phase::kGrasp ||
+        phase_ == Phase::kRetreat) {
+      phase_ = Phase::kLift;
+    }
+  } else {
+    const bool carrying_phase = phase_ == Phase::kLift || phase_ == Phase::kCarry || phase_ == Phase::kLower;
+    if (carrying_phase || phase_ == Phase::kRetreat || (phase_ == Phase::kGrasp && !near_grasp)) {
+      phase_ = Phase::kApproach;
+    } else if ((phase_ == Phase::kApproach || phase_ == Phase::kDescend) && near_grasp && opening < 0.038) {
+      phase_ = Phase::kGrasp;  // another policy started closing on the object
+    }
+  }
+  if (phase_ != before) phase_ticks_ = 0;
+  if (phase_ == Phase::kApproach) grasp_yaw_ = GraspYaw(world);
+}
+
 robot::ArmAction ExpertPolicy::Act(const World& world) {
   constexpr double kOpen = -1.0, kClosed = 1.0;
   ++phase_ticks_;

@@ -35,6 +35,11 @@ class ExpertPolicy {
   void Reset(const World& world, uint64_t seed);
   robot::ArmAction Act(const World& world);
 
+  // Re-derives the phase from the world when this expert has not been the one acting
+  // (another policy moved the arm since its last action): e.g. an object already held
+  // means lift, a goal already met means retreat.
+  void SyncToWorld(const World& world);
+
   Phase phase() const { return phase_; }
   static const char* PhaseName(Phase phase);
 

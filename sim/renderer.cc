@@ -74,6 +74,11 @@ std::vector<RgbImage> OffscreenRenderer::Render(const std::vector<double>& qpos)
 std::vector<RgbImage> OffscreenRenderer::Render(const mjtNum* qpos) {
   mjModel* m = model_.get();
   mjData* d = data_.get();
+  // Several renderers may share a thread (one per task model): make ours current.
+  if (OSMesaGetCurrentContext() != gl_->context &&
+      !OSMesaMakeCurrent(gl_->context, gl_->buffer.data(), GL_UNSIGNED_BYTE, config_.width, config_.height)) {
+    throw std::runtime_error("OSMesaMakeCurrent failed");
+  }
   std::copy(qpos, qpos + m->nq, d->qpos);
   mj_kinematics(m, d);
   mj_camlight(m, d);

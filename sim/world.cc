@@ -1,5 +1,6 @@
 #include "sim/world.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -162,6 +163,23 @@ void World::Reset(uint64_t seed) {
   }
   tick_ = 0;
   time_at_tick0_s_ = d.time;
+}
+
+void World::SetState(const std::vector<double>& qpos, const std::vector<double>& qvel, int tick) {
+  const mjModel& m = *model_;
+  mjData& d = *data_;
+  if (static_cast<int>(qpos.size()) != m.nq || static_cast<int>(qvel.size()) != m.nv) {
+    throw std::invalid_argument("World::SetState: task '" + task_.name + "' needs " + std::to_string(m.nq) +
+                                " qpos and " + std::to_string(m.nv) + " qvel values, got " +
+                                std::to_string(qpos.size()) + " and " + std::to_string(qvel.size()));
+  }
+  std::copy(qpos.begin(), qpos.end(), d.qpos);
+  std::copy(qvel.begin(), qvel.end(), d.qvel);
+  d.time = time_at_tick0_s_ + tick * config_.control_period_s;
+  mj_forward(&m, &d);
+  previous_target_ = ArmJoints();
+  previous_end_velocity_ = ArmVelocities();
+  tick_ = tick;
 }
 
 void World::Step(const ArmTargets& targets) {

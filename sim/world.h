@@ -61,6 +61,11 @@ class World {
   // non-finite targets (callers guard before this).
   void Step(const ArmTargets& targets);
 
+  // Sets the whole world state (model.nq positions, model.nv velocities), e.g. from a
+  // received SIM_STATE, as the state at `tick`. The servo's reference restarts at the
+  // measured joints. Throws std::invalid_argument on wrong sizes.
+  void SetState(const std::vector<double>& qpos, const std::vector<double>& qvel, int tick);
+
   int tick() const { return tick_; }
   uint64_t seed() const { return seed_; }
   // Sim time since tick 0 (s).

@@ -1,0 +1,80 @@
+#include "analysis/run_results.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ems::analysis {
+
+RunSummary Summarize(const std::vector<EpisodeRecord>& episodes, const std::string& clock) {
+  if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("unknown clock '" + clock + "'");
+  RunSummary summary;
+  if (episodes.empty()) return summary;
+  long long successes = 0, slow = 0, fast = 0, executed = 0;
+  double inference_s = 0, completion_s = 0;
+  for (const EpisodeRecord& e : episodes) {
+    successes += e.success;
+    slow += e.n_slow_actions;
+    fast += e.n_fast_actions;
+    executed += e.n_slow_actions + e.n_fast_actions + e.n_fused_actions;
+    inference_s += e.inference_s_slow + e.inference_s_fast;
+    completion_s += e.completion_s;
+  }
+  summary.success_rate = static_cast<double>(successes) / episodes.size();
+  summary.rho_sw = fast > 0 ? static_cast<double>(slow) / fast : std::numeric_limits<double>::infinity();
+  const double denominator = clock == "lockstep" ? inference_s : completion_s;
+  summary.f_action_hz = denominator > 0 ? executed / denominator : 0.0;
+  summary.mean_completion_s = completion_s / episodes.size();
+  return summary;
+}
+
+nlohmann::json ToJson(const EpisodeRecord& e) {
+  return {{"task", e.task},
+          {"seed", e.seed},
+          {"success", e.success},
+          {"reason", e.reason},
+          {"steps", e.steps},
+          {"n_slow_actions", e.n_slow_actions},
+          {"n_fast_actions", e.n_fast_actions},
+          {"n_fused_actions", e.n_fused_actions},
+          {"slow_calls", e.slow_calls},
+          {"fast_calls", e.fast_calls},
+          {"inference_s_slow", e.inference_s_slow},
+          {"inference_s_fast", e.inference_s_fast},
+          {"completion_s", e.completion_s},
+          {"wait_s", e.wait_s}};
+}
+
+EpisodeRecord EpisodeFromJson(const nlohmann::json& j) {
+  EpisodeRecord e;
+  e.task = j.at("task").get<std::string>();
+  e.seed = j.at("seed").get<long long>();
+  e.success = j.at("success").get<bool>();
+  e.reason = j.value("reason", std::string());
+  e.steps = j.at("steps").get<int>();
+  e.n_slow_actions = j.at("n_slow_actions").get<long long>();
+  e.n_fast_actions = j.at("n_fast_actions").get<long long>();
+  e.n_fused_actions = j.at("n_fused_actions").get<long long>();
+  e.slow_calls = j.at("slow_calls").get<long long>();
+  e.fast_calls = j.at("fast_calls").get<long long>();
+  e.inference_s_slow = j.at("inference_s_slow").get<double>();
+  e.inference_s_fast = j.at("inference_s_fast").get<double>();
+  e.completion_s = j.at("completion_s").get<double>();
+  e.wait_s = j.at("wait_s").get<double>();
+  return e;
+}
+
+nlohmann::json ResultsJson(const std::string& experiment, const std::string& clock, const std::string& system,
+                           const std::vector<EpisodeRecord>& episodes) {
+  nlohmann::json results = {{"experiment", experiment}, {"clock", clock}, {"system", system}};
+  results["episodes"] = nlohmann::json::array();
+  for (const EpisodeRecord& e : episodes) results["episodes"].push_back(ToJson(e));
+  const RunSummary s = Summarize(episodes, clock);
+  results["summary"] = {{"success_rate", s.success_rate},
+                        {"rho_sw", std::isfinite(s.rho_sw) ? nlohmann::json(s.rho_sw) : nlohmann::json(nullptr)},
+                        {"f_action_hz", s.f_action_hz},
+                        {"mean_completion_s", s.mean_completion_s}};
+  return results;
+}
+
+}  // namespace ems::analysis

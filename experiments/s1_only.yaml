@@ -1,0 +1,8 @@
+# System 1 only: the fast, single-step policy at every decision.
+experiment: s1_only
+system: S1
+clock: lockstep
+suite: spatial
+trials: 2
+fast_policy: {kind: expert, executable: 1, redundant: 0}
+switcher: {kind: always-fast}

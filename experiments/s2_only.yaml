@@ -1,0 +1,8 @@
+# System 2 only: the slow, chunked policy at every decision (chunk 5 + 1 redundant).
+experiment: s2_only
+system: S2
+clock: lockstep
+suite: spatial
+trials: 2
+slow_policy: {kind: expert, executable: 5, redundant: 1}
+switcher: {kind: always-slow}

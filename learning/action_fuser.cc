@@ -1,0 +1,122 @@
+#include "learning/action_fuser.h"
+
+#include <stdexcept>
+
+namespace ems::learning {
+
+namespace {
+
+std::vector<float> Row(const ActionChunk& chunk, int index) {
+  return std::vector<float>(chunk.Row(index), chunk.Row(index) + chunk.action_dim);
+}
+
+std::vector<float> Average(const std::vector<float>& a, const std::vector<float>& b) {
+  std::vector<float> out(a.size());
+  for (size_t i = 0; i < a.size(); ++i) out[i] = 0.5f * (a[i] + b[i]);
+  return out;
+}
+
+}  // namespace
+
+ActionFuser::ActionFuser(FuserConfig config) : config_(config) {}
+
+void ActionFuser::StartEpisode() {
+  queue_.clear();
+  redundant_slow_.reset();
+  previous_system_ = kSystemNone;
+  next_decision_id_ = 1;
+  open_decision_ = 0;
+  decision_.reset();
+  slow_chunk_.reset();
+  fast_chunk_.reset();
+  needs_fast_step_ = false;
+  fused_count_ = 0;
+}
+
+ExecutableAction ActionFuser::Pop() {
+  if (queue_.empty()) throw std::logic_error("ActionFuser::Pop on an empty queue");
+  ExecutableAction next = std::move(queue_.front());
+  queue_.pop_front();
+  return next;
+}
+
+int64_t ActionFuser::OpenDecision() {
+  if (open_decision_ != 0) return open_decision_;
+  open_decision_ = next_decision_id_++;
+  decision_.reset();
+  slow_chunk_.reset();
+  fast_chunk_.reset();
+  return open_decision_;
+}
+
+bool ActionFuser::FastFusionStepFor(int8_t system) const {
+  return config_.fusion && system == kSystemSlow && previous_system_ == kSystemFast;
+}
+
+bool ActionFuser::OnDecision(int64_t decision_id, int8_t system) {
+  if (decision_id != open_decision_ || open_decision_ == 0 || decision_.has_value()) return false;
+  if (system != kSystemFast && system != kSystemSlow) return false;
+  decision_ = system;
+  needs_fast_step_ = FastFusionStepFor(system);
+  return true;
+}
+
+std::string ActionFuser::OnChunk(int64_t decision_id, int8_t source, const ActionChunk& chunk) {
+  if (!awaiting_chunks() || decision_id != open_decision_) {
+    return "chunk for decision " + std::to_string(decision_id) + " while decision " +
+           std::to_string(open_decision_) + " is open";
+  }
+  const std::string invalid = ValidateChunk(chunk, config_.action_dim);
+  if (!invalid.empty()) return invalid;
+  if (source == kSystemSlow) {
+    if (*decision_ != kSystemSlow) return "slow chunk for a fast decision";
+    slow_chunk_ = chunk;
+  } else if (source == kSystemFast) {
+    if (*decision_ == kSystemSlow && !needs_fast_step_) return "fast chunk for a slow decision";
+    fast_chunk_ = chunk;
+  } else {
+    return "unknown chunk source " + std::to_string(source);
+  }
+  const bool complete = *decision_ == kSystemFast ? fast_chunk_.has_value()
+                                                   : slow_chunk_.has_value() && (!needs_fast_step_ || fast_chunk_);
+  if (complete) Complete();
+  return "";
+}
+
+void ActionFuser::Complete() {
+  const int8_t system = *decision_;
+  const int64_t id = open_decision_;
+  if (system == kSystemFast) {
+    const ActionChunk& fast = *fast_chunk_;
+    int first = 0;
+    if (config_.fusion && previous_system_ == kSystemSlow && redundant_slow_) {
+      queue_.push_back({Average(Row(fast, 0), *redundant_slow_), kSourceFused, id});
+      ++fused_count_;
+      first = 1;
+    }
+    for (int i = first; i < fast.num_executable; ++i) queue_.push_back({Row(fast, i), kSystemFast, id});
+    redundant_slow_.reset();
+  } else {
+    const ActionChunk& slow = *slow_chunk_;
+    int first = 0;
+    if (needs_fast_step_) {
+      queue_.push_back({Average(Row(slow, 0), Row(*fast_chunk_, 0)), kSourceFused, id});
+      ++fused_count_;
+      first = 1;
+    }
+    for (int i = first; i < slow.num_executable; ++i) queue_.push_back({Row(slow, i), kSystemSlow, id});
+    if (slow.num_actions() > slow.num_executable) {
+      redundant_slow_ = Row(slow, slow.num_executable);
+    } else {
+      redundant_slow_.reset();
+    }
+  }
+  previous_system_ = system;
+  open_decision_ = 0;
+  decision_.reset();
+  slow_chunk_.reset();
+  fast_chunk_.reset();
+  needs_fast_step_ = false;
+}
+
+}  // namespace ems::learning

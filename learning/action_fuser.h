@@ -1,0 +1,78 @@
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "learning/action_chunk.h"
+#include "learning/switcher.h"
+
+namespace ems::learning {
+
+constexpr int8_t kSourceFused = 2;  // arm_command_t::SOURCE_FUSED
+
+struct FuserConfig {
+  bool fusion = true;   // average actions at handoffs (off for the ablation)
+  int action_dim = 7;   // 7 per arm
+};
+
+// One executable action with the system that produced it.
+struct ExecutableAction {
+  std::vector<float> action;
+  int8_t source = kSystemFast;  // kSystemFast, kSystemSlow or kSourceFused
+  int64_t decision_id = 0;
+};
+
+// The fuser's logic: the queue of executable actions, decision boundaries (the queue
+// is empty), and fusion at handoffs (DESIGN.md §1):
+//  - slow -> fast: the slow chunk's redundant action is averaged with the fast
+//    policy's first action from the newest observation;
+//  - fast -> slow: the fast policy runs one extra step, averaged with the slow chunk's
+//    first action.
+// Transport-free: the fuser process feeds it decisions and chunks from LCM.
+class ActionFuser {
+ public:
+  explicit ActionFuser(FuserConfig config = {});
+
+  void StartEpisode();
+  bool HasAction() const { return !queue_.empty(); }
+  // The next action; the queue must not be empty.
+  ExecutableAction Pop();
+
+  // Opens a boundary (queue empty): returns its decision id (1, 2, ... per episode).
+  int64_t OpenDecision();
+  bool awaiting_decision() const { return open_decision_ != 0 && !decision_.has_value(); }
+  bool awaiting_chunks() const { return open_decision_ != 0 && decision_.has_value(); }
+  int64_t open_decision() const { return open_decision_; }
+  int8_t previous_system() const { return previous_system_; }
+  // Whether a fast -> slow handoff now needs the fast policy's extra step.
+  bool FastFusionStepFor(int8_t system) const;
+
+  // Returns false (and leaves state unchanged) for a decision that is not the open one.
+  bool OnDecision(int64_t decision_id, int8_t system);
+  // Accepts a chunk for the open decision; when all awaited chunks are in, fills the
+  // queue and closes the decision. Returns an error message for a refused chunk
+  // (wrong decision, invalid values), empty otherwise.
+  std::string OnChunk(int64_t decision_id, int8_t source, const ActionChunk& chunk);
+
+  int64_t fused_count() const { return fused_count_; }
+
+ private:
+  void Complete();
+
+  FuserConfig config_;
+  std::deque<ExecutableAction> queue_;
+  std::optional<std::vector<float>> redundant_slow_;  // the slow chunk's action past its horizon
+  int8_t previous_system_ = kSystemNone;
+  int64_t next_decision_id_ = 1;
+  int64_t open_decision_ = 0;
+  std::optional<int8_t> decision_;
+  bool needs_fast_step_ = false;
+  std::optional<ActionChunk> slow_chunk_;
+  std::optional<ActionChunk> fast_chunk_;
+  int64_t fused_count_ = 0;
+};
+
+}  // namespace ems::learning

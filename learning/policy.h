@@ -1,0 +1,77 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "learning/action_chunk.h"
+#include "robot/state_estimator.h"
+
+namespace ems::learning {
+
+// One camera view, RGB8, rows top-down.
+struct CameraImage {
+  std::string name;
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgb;
+};
+
+// What a policy sees at one tick. Learned policies use images, robot state and the
+// instruction; planners (the expert) use the privileged world state instead.
+struct Observation {
+  int64_t episode_id = -1;
+  int tick = 0;
+  std::vector<CameraImage> images;
+  robot::ArmState robot;
+  std::vector<double> sim_qpos;  // privileged: the whole world, empty for learned policies
+  std::vector<double> sim_qvel;
+};
+
+struct EpisodeInfo {
+  int64_t episode_id = -1;
+  std::string suite;
+  std::string task_name;
+  std::string instruction;
+  uint64_t seed = 0;
+  int max_steps = 0;
+};
+
+// The policy contract (DESIGN.md §5), free of any transport: the slow_policy and
+// fast_policy processes adapt it to LCM, tests call it directly.
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  // Called once per episode before the first Infer.
+  virtual void StartEpisode(const EpisodeInfo& episode) = 0;
+  // One inference. The chunk's rows beyond num_executable are redundant (fusion).
+  virtual ActionChunk Infer(const Observation& observation) = 0;
+  virtual bool needs_images() const = 0;
+  virtual bool needs_sim_state() const = 0;
+  // Human-readable: kind and model, for logs and results.
+  virtual std::string description() const = 0;
+};
+
+struct PolicyConfig {
+  std::string kind = "expert";   // a registered kind (PolicyKinds())
+  int executable_actions = 1;    // N executed per inference
+  int redundant_actions = 0;     // extra predicted actions past N (1 in the slow slot, for fusion)
+  uint64_t noise_seed_offset = 0;  // separates the noise of two experts in one rig
+  std::string model_path;        // for model-file kinds
+};
+
+// The registry of policy kinds: the one place to add a kind.
+using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyConfig&)>;
+struct PolicyKind {
+  std::string name;
+  std::string description;
+  PolicyFactory make;
+};
+const std::vector<PolicyKind>& PolicyKinds();
+// Throws std::invalid_argument naming the unknown kind and the known ones, or the bad
+// field of the config.
+std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config);
+
+}  // namespace ems::learning

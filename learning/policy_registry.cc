@@ -1,0 +1,25 @@
+#include <stdexcept>
+
+#include "learning/expert_policy.h"
+#include "learning/policy.h"
+
+namespace ems::learning {
+
+const std::vector<PolicyKind>& PolicyKinds() {
+  static const std::vector<PolicyKind> kinds = {
+      {"expert", "rule-based planner over privileged sim state (Stage I demonstrations, rig tests)",
+       [](const PolicyConfig& config) { return std::make_unique<ExpertChunkPolicy>(config); }},
+  };
+  return kinds;
+}
+
+std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config) {
+  std::string known;
+  for (const PolicyKind& kind : PolicyKinds()) {
+    if (kind.name == config.kind) return kind.make(config);
+    known += (known.empty() ? "" : ", ") + kind.name;
+  }
+  throw std::invalid_argument("unknown policy kind '" + config.kind + "'; known kinds: " + known);
+}
+
+}  // namespace ems::learning

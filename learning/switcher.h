@@ -1,0 +1,57 @@
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "robot/state_estimator.h"
+
+namespace ems::learning {
+
+constexpr int8_t kSystemFast = 0;
+constexpr int8_t kSystemSlow = 1;
+constexpr int8_t kSystemNone = -1;  // before the first action of an episode
+
+// What the switcher sees at a decision boundary: the robot state only (not images).
+struct SwitchInput {
+  int64_t decision_id = 0;
+  int tick = 0;
+  int max_steps = 0;
+  int8_t previous_system = kSystemNone;
+  robot::ArmState state;
+};
+
+struct SwitchOutput {
+  int8_t system = kSystemFast;
+  std::vector<float> q_values;  // per system, empty for fixed schedules
+  std::vector<float> state;     // the state vector the decision used
+};
+
+// Picks the system that runs next; transport-free (the switcher process adapts it).
+class Switcher {
+ public:
+  virtual ~Switcher() = default;
+  virtual void StartEpisode() = 0;
+  virtual SwitchOutput Decide(const SwitchInput& input) = 0;
+  virtual std::string algorithm() const = 0;
+};
+
+struct SwitcherConfig {
+  std::string kind = "always-fast";  // a registered kind (SwitcherKinds())
+  int every_k = 4;                   // every-k: slow once every k chunk-slots
+  int slow_chunk_length = 5;         // executed actions per slow chunk (a chunk-slot)
+};
+
+using SwitcherFactory = std::function<std::unique_ptr<Switcher>(const SwitcherConfig&)>;
+struct SwitcherKind {
+  std::string name;
+  std::string description;
+  SwitcherFactory make;
+};
+// The registry of switcher algorithms: the one place to add one.
+const std::vector<SwitcherKind>& SwitcherKinds();
+std::unique_ptr<Switcher> MakeSwitcher(const SwitcherConfig& config);
+
+}  // namespace ems::learning

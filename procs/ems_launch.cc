@@ -1,0 +1,222 @@
+// ems launch: starts the process set an experiment file describes, records the run
+// (log, resolved config, git revision and diff, each process's output, results) and
+// stops everything when the runner finishes or on Ctrl-C.
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/success_rate.h"
+#include "procs/launcher/experiment.h"
+#include "procs/launcher/supervisor.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems launch EXPERIMENT.yaml [--set key=value ...] [--out DIR] [--quiet]
+
+Starts the experiment's process set on its own LCM URL (a free port, ttl=0), the
+stock lcm-logger on every channel, and the runner; waits for the runner to finish,
+then stops every process (SIGINT, grace period, SIGKILL). Crashed processes are
+respawned with back-off (10 ms doubling to 1 s). A process that exits with a usage
+or configuration error (exit code 2) stops the run with its own message.
+  --set key=value  override a field of the file (dots for nesting: switcher.kind=every-k)
+  --out DIR        run folder (default runs/<experiment>-<date>-<time>)
+Run folder: log.lcm, config.yaml (as resolved), git.txt (revision, status), git.diff,
+<process>.stdout/.stderr, events.txt (restarts), results.json.
+)";
+
+volatile std::sig_atomic_t interrupted = 0;
+void OnSignal(int) { interrupted = 1; }
+
+std::string Command(const std::string& command) {
+  std::string out;
+  if (FILE* pipe = popen(command.c_str(), "r")) {
+    char buffer[4096];
+    size_t n;
+    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out.append(buffer, n);
+    pclose(pipe);
+  }
+  return out;
+}
+
+std::string Timestamp() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y%m%d-%H%M%S", std::localtime(&now));
+  return text;
+}
+
+void PrintResults(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return;
+  const nlohmann::json results = nlohmann::json::parse(in);
+  std::map<std::string, std::pair<int, int>> per_task;
+  double steps = 0;
+  for (const auto& e : results["episodes"]) {
+    auto& [successes, trials] = per_task[e["task"].get<std::string>()];
+    successes += e["success"].get<bool>();
+    ++trials;
+    steps += e["steps"].get<int>();
+  }
+  std::printf("\n%-34s %9s\n", "task", "success");
+  int total_successes = 0, total = 0;
+  for (const auto& [task, counts] : per_task) {
+    std::printf("%-34s %4d/%-4d\n", task.c_str(), counts.first, counts.second);
+    total_successes += counts.first;
+    total += counts.second;
+  }
+  const auto& s = results["summary"];
+  const ems::analysis::Interval interval = ems::analysis::WilsonInterval(total_successes, total);
+  std::printf("\n| system | S.R. | 95%% Wilson | rho_sw | f_action (Hz) | completion (s) | mean steps |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  std::printf("| %s | %.1f %% | [%.1f, %.1f] | %s | %.1f | %.2f | %.1f |\n",
+              results["system"].get<std::string>().c_str(), 100 * s["success_rate"].get<double>(),
+              100 * interval.low, 100 * interval.high,
+              s["rho_sw"].is_null() ? "inf" : std::to_string(s["rho_sw"].get<double>()).substr(0, 5).c_str(),
+              s["f_action_hz"].get<double>(), s["mean_completion_s"].get<double>(), total ? steps / total : 0.0);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ems::launcher;
+  std::string experiment_path, out_dir;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (arg == "--set" && i + 1 < argc) {
+      overrides.push_back(argv[++i]);
+    } else if (arg.rfind("--set=", 0) == 0) {
+      overrides.push_back(arg.substr(6));
+    } else if (arg == "--out" && i + 1 < argc) {
+      out_dir = argv[++i];
+    } else if (arg == "--quiet") {
+      quiet = true;
+    } else if (arg.rfind("--", 0) == 0 || !experiment_path.empty()) {
+      std::fprintf(stderr, "ems launch: unexpected argument '%s' (see --help)\n", arg.c_str());
+      return 2;
+    } else {
+      experiment_path = arg;
+    }
+  }
+  if (experiment_path.empty()) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  const char* root_env = std::getenv("EMS_ROOT");
+  const std::filesystem::path root = root_env ? root_env : std::filesystem::current_path();
+  const std::filesystem::path bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
+
+  Experiment experiment;
+  std::filesystem::path run_dir;
+  try {
+    const YAML::Node name_probe = YAML::LoadFile(experiment_path);
+    const std::string name = name_probe["experiment"] ? name_probe["experiment"].as<std::string>()
+                                                      : std::filesystem::path(experiment_path).stem().string();
+    run_dir = out_dir.empty() ? root / "runs" / (name + "-" + Timestamp() + "-" + std::to_string(getpid()))
+                              : std::filesystem::path(out_dir);
+    std::filesystem::create_directories(run_dir);
+    run_dir = std::filesystem::canonical(run_dir);
+    experiment = LoadExperiment(experiment_path, overrides, bin_dir.string(), run_dir.string(),
+                                LocalLcmUrl(PickFreeUdpPort()));
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems launch: %s\n", error.what());
+    return 2;
+  }
+  {
+    std::ofstream(run_dir / "config.yaml") << experiment.resolved << '\n';
+    const std::string git = "git -C '" + root.string() + "' ";
+    std::ofstream(run_dir / "git.txt") << "revision: " << Command(git + "rev-parse HEAD 2>/dev/null")
+                                       << "status:\n" << Command(git + "status --short 2>/dev/null");
+    std::ofstream(run_dir / "git.diff") << Command(git + "diff HEAD 2>/dev/null");
+    std::ofstream commands(run_dir / "commands.txt");
+    for (const ProcessSpec& spec : experiment.processes) {
+      commands << spec.name << ":";
+      for (const std::string& arg : spec.argv) commands << " " << arg;
+      commands << "\n";
+    }
+  }
+  std::printf("run folder: %s\nLCM URL:    %s   (watch: ./ems spy --lcm-url '%s')\n", run_dir.c_str(),
+              experiment.lcm_url.c_str(), experiment.lcm_url.c_str());
+  std::fflush(stdout);
+
+  struct sigaction action {};
+  action.sa_handler = OnSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+
+  Supervisor supervisor(run_dir.string());
+  int exit_code = 0;
+  std::string failure;
+  try {
+    for (const ProcessSpec& spec : experiment.processes) {
+      supervisor.Start(spec);
+      // The logger must be listening before anything is published.
+      if (spec.is_logger) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    size_t events_shown = 0;
+    while (!interrupted) {
+      const std::vector<std::string> exited = supervisor.Poll();
+      for (; events_shown < supervisor.events().size(); ++events_shown) {
+        if (!quiet) std::printf("launcher: %s\n", supervisor.events()[events_shown].c_str());
+      }
+      bool finished = false;
+      for (const std::string& name : exited) {
+        const auto& child = supervisor.child(name);
+        if (child.spec.is_runner) {
+          finished = true;
+          if (child.last_exit_code != 0) {
+            exit_code = 1;
+            failure = "the runner failed (exit " + std::to_string(child.last_exit_code) + "):\n" +
+                      supervisor.StderrTail(name);
+          }
+        } else if (child.last_exit_code == 2 || child.last_exit_code == 127) {
+          // A usage or configuration error: respawning cannot help.
+          finished = true;
+          exit_code = 2;
+          failure = name + " cannot run (exit " + std::to_string(child.last_exit_code) + "):\n" +
+                    supervisor.StderrTail(name);
+        } else if (child.spec.is_logger) {
+          finished = true;
+          exit_code = 1;
+          failure = "lcm-logger stopped (exit " + std::to_string(child.last_exit_code) + "):\n" +
+                    supervisor.StderrTail(name);
+        }
+      }
+      if (finished) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (interrupted) {
+      exit_code = 130;
+      failure = "interrupted";
+    }
+  } catch (const std::exception& error) {
+    exit_code = 2;
+    failure = error.what();
+  }
+  supervisor.StopAll(experiment.stop_grace_s);
+  {
+    std::ofstream events(run_dir / "events.txt");
+    for (const std::string& event : supervisor.events()) events << event << "\n";
+  }
+  if (!failure.empty()) std::fprintf(stderr, "ems launch: %s\n", failure.c_str());
+  if (exit_code == 0) {
+    PrintResults((run_dir / "results.json").string());
+    std::printf("\nrun folder: %s\n", run_dir.c_str());
+  }
+  return exit_code;
+}

@@ -1,0 +1,211 @@
+// fuser: owns the queue of executable actions. Publishes one ARM_COMMAND per tick
+// from the queue; when the queue is empty it opens a decision boundary (BOUNDARY),
+// waits for the switcher's decision and the chosen policy's chunk (re-requesting on a
+// timeout), and fuses actions at handoffs.
+#include <cstdio>
+#include <optional>
+
+#include "ems/action_chunk_t.hpp"
+#include "ems/arm_command_t.hpp"
+#include "ems/boundary_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "learning/action_fuser.h"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/convert.h"
+#include "procs/node/lcm_node.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--clock lockstep|realtime] [--fusion true|false]
+                 [--rerequest-s S] [--hold-after N]
+
+Lockstep: each ROBOT_STATE tick gets exactly one ARM_COMMAND; at a boundary the tick
+waits for the decision and the chunk. After S seconds (default 1.0) without them the
+boundary is re-published (request_count + 1); after N re-requests (default 10) the
+tick is commanded HOLD (counted) and the request stays open. Realtime: a tick whose
+queue is empty gets no command (the arm driver holds) while the boundary is open.
+)";
+
+class FuserProcess {
+ public:
+  FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after)
+      : node_(node), lockstep_(lockstep), fusion_(config.fusion), fuser_(config), rerequest_s_(rerequest_s),
+        hold_after_(hold_after) {
+    node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
+    node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
+                                       [this](const switch_decision_t& m) { OnDecision(m); });
+    node_.Subscribe<action_chunk_t>(channels::kActionSlow, [this](const action_chunk_t& m) { OnChunk(m); });
+    node_.Subscribe<action_chunk_t>(channels::kActionFast, [this](const action_chunk_t& m) { OnChunk(m); });
+  }
+
+  void Periodic() {
+    if (fuser_.open_decision() == 0 || MonotonicS() - boundary_sent_s_ < rerequest_s_) return;
+    ++rerequests_;
+    if (lockstep_ && pending_tick_ && request_count_ > hold_after_) {
+      // Give the tick a HOLD so the world does not stall forever; the episode goes on.
+      PublishCommand(*pending_tick_, arm_command_t::SOURCE_HOLD, HoldAction(), fuser_.open_decision());
+      ++holds_;
+      pending_tick_.reset();
+    }
+    ++request_count_;
+    PublishBoundary();
+  }
+
+ private:
+  void OnState(const robot_state_t& m) {
+    if (m.episode_id != episode_id_) {
+      if (m.episode_id < episode_id_) {
+        ++node_.status().stale_messages;
+        return;
+      }
+      episode_id_ = m.episode_id;
+      node_.status().episode_id = episode_id_;
+      fuser_.StartEpisode();
+      last_commanded_tick_ = -1;
+      pending_tick_.reset();
+      last_command_.reset();
+      last_gripper_ = -1.0f;
+    }
+    latest_state_tick_ = m.tick;
+    if (m.tick <= last_commanded_tick_) {
+      // The world re-published a tick it already has a command for: the command was
+      // lost (e.g. the arm driver restarted). Send the same command again.
+      if (lockstep_ && last_command_ && last_command_->tick == m.tick) {
+        node_.Publish(channels::kArmCommand, *last_command_);
+        ++resent_;
+      }
+      return;
+    }
+    pending_tick_ = m.tick;
+    TryCommand();
+  }
+
+  void TryCommand() {
+    if (!pending_tick_) return;
+    if (fuser_.HasAction()) {
+      const learning::ExecutableAction next = fuser_.Pop();
+      PublishCommand(*pending_tick_, next.source, next.action, next.decision_id);
+      pending_tick_.reset();
+      return;
+    }
+    if (fuser_.open_decision() == 0) {
+      fuser_.OpenDecision();
+      boundary_tick_ = *pending_tick_;
+      request_count_ = 1;
+      PublishBoundary();
+    } else if (lockstep_ && request_count_ > hold_after_) {
+      // Still no chunk after every re-request: hold each further tick at once.
+      PublishCommand(*pending_tick_, arm_command_t::SOURCE_HOLD, HoldAction(), fuser_.open_decision());
+      ++holds_;
+      pending_tick_.reset();
+      return;
+    }
+    if (!lockstep_) pending_tick_.reset();  // realtime: this tick goes without a command
+  }
+
+  void OnDecision(const switch_decision_t& m) {
+    if (m.episode_id != episode_id_ || !fuser_.OnDecision(m.decision_id, m.system)) {
+      ++node_.status().stale_messages;
+    }
+  }
+
+  void OnChunk(const action_chunk_t& m) {
+    if (m.episode_id != episode_id_) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    const std::string error = fuser_.OnChunk(m.decision_id, m.source, FromMessage(m));
+    if (!error.empty()) {
+      if (error.find("expected a finite value") != std::string::npos) ++node_.status().rejected_actions;
+      else ++node_.status().stale_messages;
+      return;
+    }
+    if (!pending_tick_ && !lockstep_ && latest_state_tick_ > last_commanded_tick_) pending_tick_ = latest_state_tick_;
+    TryCommand();
+  }
+
+  void PublishBoundary() {
+    boundary_t boundary{};
+    boundary.utime = static_cast<int64_t>(boundary_tick_) * 50000;
+    boundary.episode_id = episode_id_;
+    boundary.tick = boundary_tick_;
+    boundary.decision_id = fuser_.open_decision();
+    boundary.previous_system = fuser_.previous_system();
+    boundary.request_count = request_count_;
+    boundary.fusion_enabled = fusion_;
+    node_.Publish(channels::kBoundary, boundary);
+    boundary_sent_s_ = MonotonicS();
+  }
+
+  std::vector<float> HoldAction() const {
+    std::vector<float> hold(7, 0.0f);
+    hold[6] = last_gripper_;
+    return hold;
+  }
+
+  void PublishCommand(int tick, int8_t source, const std::vector<float>& action, int64_t decision_id) {
+    arm_command_t command{};
+    command.utime = static_cast<int64_t>(tick) * 50000;
+    command.episode_id = episode_id_;
+    command.tick = tick;
+    command.decision_id = decision_id;
+    command.source = source;
+    command.action_dim = static_cast<int32_t>(action.size());
+    command.action = action;
+    node_.Publish(channels::kArmCommand, command);
+    last_command_ = command;
+    last_commanded_tick_ = tick;
+    if (action.size() >= 7) last_gripper_ = action[6];
+    node_.status().detail = "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" +
+                            std::to_string(rerequests_) + " holds=" + std::to_string(holds_) +
+                            " resent=" + std::to_string(resent_);
+  }
+
+  LcmNode& node_;
+  bool lockstep_;
+  bool fusion_;
+  learning::ActionFuser fuser_;
+  double rerequest_s_;
+  int hold_after_;
+  int64_t episode_id_ = -1;
+  int last_commanded_tick_ = -1;
+  int latest_state_tick_ = -1;
+  std::optional<int> pending_tick_;
+  std::optional<arm_command_t> last_command_;
+  float last_gripper_ = -1.0f;
+  int boundary_tick_ = 0;
+  int request_count_ = 0;
+  double boundary_sent_s_ = 0.0;
+  int64_t rerequests_ = 0, holds_ = 0, resent_ = 0;
+};
+
+bool ParseBool(const std::string& text, const std::string& flag) {
+  if (text == "true" || text == "1") return true;
+  if (text == "false" || text == "0") return false;
+  throw std::invalid_argument("--" + flag + " expects true or false, got '" + text + "'");
+}
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name"}, {});
+    const std::string clock = flags.Get("clock", "lockstep");
+    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    ems::learning::FuserConfig config;
+    config.fusion = ParseBool(flags.Get("fusion", "true"), "fusion");
+    LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""));
+    FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
+                         flags.GetInt("hold-after", 10));
+    node.Run([&] { process.Periodic(); }, 0.01);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_fuser: %s\n", error.what());
+    return 2;
+  }
+}

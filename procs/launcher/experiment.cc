@@ -1,0 +1,294 @@
+#include "procs/launcher/experiment.h"
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "learning/policy.h"
+#include "learning/switcher.h"
+#include "sim/task.h"
+
+namespace ems::launcher {
+
+namespace {
+
+// Every process of the set, in start order (the runner last).
+const std::vector<std::string>& ProcessNames() {
+  static const std::vector<std::string> names = {"sim",         "renderer",    "state_estimator", "arm_driver",
+                                                 "fuser",       "switcher",    "slow_policy",     "fast_policy",
+                                                 "runner"};
+  return names;
+}
+
+// The defaults of every field; the experiment file may only set keys that exist here.
+YAML::Node Defaults() {
+  return YAML::Load(R"(
+experiment: experiment     # name: the run folder and results.json carry it
+description: ""
+system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
+clock: lockstep            # lockstep | realtime
+lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=0
+suite: spatial
+tasks: []                  # empty: every task of the suite
+trials: 1                  # episodes per task
+seed_base: 100000          # evaluation seeds; data collection uses seeds below 100000
+fusion: true               # average actions at handoffs
+render:
+  enabled: true
+  size: 128
+  cameras: [agentview, eye_in_hand]
+  jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
+slow_policy: {kind: expert, executable: 5, redundant: 1, model: ""}
+fast_policy: {kind: expert, executable: 1, redundant: 0, model: ""}
+switcher: {kind: always-fast, every_k: 4}
+timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
+restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
+processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
+log: {enabled: true}
+stop_grace_s: 3.0
+)");
+}
+
+[[noreturn]] void Fail(const std::string& path, const std::string& key, const std::string& problem) {
+  throw std::invalid_argument(path + ": " + key + ": " + problem);
+}
+
+// Merges `overlay` into `base` key by key; keys absent from `base` are errors, except
+// under `open` maps (processes).
+void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& prefix,
+           bool open) {
+  if (!overlay.IsMap()) Fail(path, prefix.empty() ? "(top)" : prefix, "expected a mapping");
+  for (const auto& item : overlay) {
+    const std::string key = item.first.as<std::string>();
+    const std::string full = prefix.empty() ? key : prefix + "." + key;
+    if (!open && !base[key]) Fail(path, full, "unknown key");
+    YAML::Node target = base[key];
+    if (target.IsMap() && item.second.IsMap()) {
+      Merge(target, item.second, path, full, key == "processes" || open);
+    } else {
+      base[key] = item.second;
+    }
+  }
+}
+
+template <typename T>
+T Get(const YAML::Node& node, const std::string& path, const std::string& key) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    Fail(path, key, "cannot read '" + YAML::Dump(node) + "' as the expected type");
+  }
+}
+
+RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const std::string& key,
+                          RestartPolicy policy) {
+  if (!node) return policy;
+  if (node["when"]) policy.when = Get<std::string>(node["when"], path, key + ".when");
+  if (node["backoff_initial_s"]) policy.backoff_initial_s = Get<double>(node["backoff_initial_s"], path, key);
+  if (node["backoff_max_s"]) policy.backoff_max_s = Get<double>(node["backoff_max_s"], path, key);
+  if (node["max_restarts"]) policy.max_restarts = Get<int>(node["max_restarts"], path, key);
+  if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
+    Fail(path, key + ".when", "expected never, on-failure or always, got '" + policy.when + "'");
+  }
+  if (policy.backoff_initial_s <= 0 || policy.backoff_max_s < policy.backoff_initial_s) {
+    Fail(path, key, "backoff must satisfy 0 < backoff_initial_s <= backoff_max_s");
+  }
+  return policy;
+}
+
+std::string Join(const std::vector<std::string>& parts) {
+  std::string out;
+  for (const std::string& part : parts) out += (out.empty() ? "" : ",") + part;
+  return out;
+}
+
+}  // namespace
+
+void ApplyOverride(YAML::Node& config, const std::string& assignment) {
+  const size_t equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0) {
+    throw std::invalid_argument("--set expects key=value, got '" + assignment + "'");
+  }
+  const std::string key = assignment.substr(0, equals);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(equals + 1));
+  } catch (const YAML::Exception& error) {
+    throw std::invalid_argument("--set " + key + ": value is not YAML: " + error.what());
+  }
+  std::vector<std::string> parts;
+  std::stringstream stream(key);
+  std::string part;
+  while (std::getline(stream, part, '.')) parts.push_back(part);
+  // yaml-cpp nodes are handles: walking with a copy of each child edits the tree.
+  YAML::Node node = config;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!node[parts[i]] || !node[parts[i]].IsMap()) node[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    node.reset(node[parts[i]]);
+  }
+  node[parts.back()] = value;
+}
+
+int PickFreeUdpPort() {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) throw std::runtime_error("cannot create a UDP socket to pick a port");
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_ANY);
+  address.sin_port = 0;
+  socklen_t length = sizeof(address);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+    close(fd);
+    throw std::runtime_error("cannot bind a UDP socket to pick a port");
+  }
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+std::string LocalLcmUrl(int port) { return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0"; }
+
+Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url) {
+  YAML::Node file;
+  try {
+    file = YAML::LoadFile(path);
+  } catch (const YAML::Exception& error) {
+    throw std::invalid_argument("cannot read experiment " + path + ": " + error.what());
+  }
+  if (file.IsNull()) file = YAML::Node(YAML::NodeType::Map);
+  for (const std::string& assignment : overrides) ApplyOverride(file, assignment);
+  YAML::Node config = Defaults();
+  Merge(config, file, path, "", false);
+
+  Experiment experiment;
+  experiment.name = Get<std::string>(config["experiment"], path, "experiment");
+  experiment.clock = Get<std::string>(config["clock"], path, "clock");
+  if (experiment.clock != "lockstep" && experiment.clock != "realtime") {
+    Fail(path, "clock", "expected lockstep or realtime, got '" + experiment.clock + "'");
+  }
+  const std::string url = Get<std::string>(config["lcm_url"], path, "lcm_url");
+  experiment.lcm_url = url == "auto" ? lcm_url : url;
+  config["lcm_url"] = experiment.lcm_url;
+  experiment.stop_grace_s = Get<double>(config["stop_grace_s"], path, "stop_grace_s");
+
+  // Validate what the processes would otherwise only reject after start-up.
+  const std::string suite = Get<std::string>(config["suite"], path, "suite");
+  const auto tasks = Get<std::vector<std::string>>(config["tasks"], path, "tasks");
+  if (tasks.empty() && sim::TasksInSuite(suite).empty()) Fail(path, "suite", "no tasks in suite '" + suite + "'");
+  for (const std::string& task : tasks) {
+    try {
+      sim::FindTask(task);
+    } catch (const std::invalid_argument& error) {
+      Fail(path, "tasks", error.what());
+    }
+  }
+  const int trials = Get<int>(config["trials"], path, "trials");
+  if (trials < 1) Fail(path, "trials", "must be at least 1");
+  const long long seed_base = Get<long long>(config["seed_base"], path, "seed_base");
+  for (const char* slot : {"slow_policy", "fast_policy"}) {
+    learning::PolicyConfig policy;
+    policy.kind = Get<std::string>(config[slot]["kind"], path, std::string(slot) + ".kind");
+    policy.executable_actions = Get<int>(config[slot]["executable"], path, std::string(slot) + ".executable");
+    policy.redundant_actions = Get<int>(config[slot]["redundant"], path, std::string(slot) + ".redundant");
+    try {
+      learning::MakePolicy(policy);
+    } catch (const std::exception& error) {
+      Fail(path, slot, error.what());
+    }
+  }
+  learning::SwitcherConfig switcher;
+  switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
+  switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
+  switcher.slow_chunk_length = Get<int>(config["slow_policy"]["executable"], path, "slow_policy.executable");
+  try {
+    learning::MakeSwitcher(switcher);
+  } catch (const std::exception& error) {
+    Fail(path, "switcher", error.what());
+  }
+  const RestartPolicy restart = ReadRestart(config["restart"], path, "restart", RestartPolicy());
+  const YAML::Node processes = config["processes"];
+  for (const auto& item : processes) {
+    const std::string name = item.first.as<std::string>();
+    bool known = false;
+    for (const std::string& process : ProcessNames()) known = known || process == name;
+    if (!known) Fail(path, "processes." + name, "unknown process (known: " + Join(ProcessNames()) + ")");
+  }
+
+  const std::string& u = experiment.lcm_url;
+  const YAML::Node& t = config["timeouts"];
+  const YAML::Node& render = config["render"];
+  const bool render_enabled = Get<bool>(render["enabled"], path, "render.enabled");
+  const std::string fusion = Get<bool>(config["fusion"], path, "fusion") ? "true" : "false";
+  std::vector<std::string> expected;
+  for (const std::string& name : ProcessNames()) {
+    const YAML::Node overrides_node = processes[name];
+    const bool enabled = overrides_node && overrides_node["enabled"]
+                             ? Get<bool>(overrides_node["enabled"], path, "processes." + name + ".enabled")
+                             : (name != "renderer" || render_enabled);
+    if (!enabled) continue;
+    ProcessSpec spec;
+    spec.name = name;
+    spec.restart = ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), path,
+                               "processes." + name + ".restart", restart);
+    auto& a = spec.argv;
+    if (name == "sim") {
+      a = {bin_dir + "/ems_sim", "--clock", experiment.clock, "--republish-s", t["republish_s"].as<std::string>()};
+    } else if (name == "renderer") {
+      a = {bin_dir + "/ems_renderer", "--size", render["size"].as<std::string>(), "--cameras",
+           Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")), "--jpeg-quality",
+           render["jpeg_quality"].as<std::string>()};
+    } else if (name == "state_estimator") {
+      a = {bin_dir + "/ems_state_estimator"};
+    } else if (name == "arm_driver") {
+      a = {bin_dir + "/ems_arm_driver", "--clock", experiment.clock};
+    } else if (name == "fuser") {
+      a = {bin_dir + "/ems_fuser", "--clock", experiment.clock, "--fusion", fusion, "--rerequest-s",
+           t["rerequest_s"].as<std::string>(), "--hold-after", t["hold_after"].as<std::string>()};
+    } else if (name == "switcher") {
+      a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
+           "--slow-chunk", std::to_string(switcher.slow_chunk_length)};
+    } else if (name == "slow_policy" || name == "fast_policy") {
+      const YAML::Node& p = config[name];
+      a = {bin_dir + "/ems_policy", "--slot", name == "slow_policy" ? "slow" : "fast", "--kind",
+           p["kind"].as<std::string>(), "--executable", p["executable"].as<std::string>(), "--redundant",
+           p["redundant"].as<std::string>()};
+      if (!p["model"].as<std::string>().empty()) {
+        a.push_back("--model");
+        a.push_back(p["model"].as<std::string>());
+      }
+    } else if (name == "runner") {
+      spec.is_runner = true;
+      a = {bin_dir + "/ems_runner", "--experiment", experiment.name, "--system",
+           config["system"].as<std::string>(), "--clock", experiment.clock, "--suite", suite, "--tasks",
+           Join(tasks), "--trials", std::to_string(trials), "--seed-base", std::to_string(seed_base), "--out",
+           run_dir + "/results.json", "--expect", Join(expected), "--startup-timeout-s",
+           t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
+    }
+    a.insert(a.end(), {"--lcm-url", u, "--name", name});
+    if (overrides_node && overrides_node["flags"]) {
+      for (const std::string& flag :
+           Get<std::vector<std::string>>(overrides_node["flags"], path, "processes." + name + ".flags")) {
+        a.push_back(flag);
+      }
+    }
+    if (!spec.is_runner) expected.push_back(name);
+    experiment.processes.push_back(spec);
+  }
+  if (Get<bool>(config["log"]["enabled"], path, "log.enabled")) {
+    ProcessSpec logger;
+    logger.name = "lcm-logger";
+    logger.is_logger = true;
+    logger.restart.when = "never";
+    logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", run_dir + "/log.lcm"};
+    experiment.processes.insert(experiment.processes.begin(), logger);
+  }
+  experiment.resolved = config;
+  return experiment;
+}
+
+}  // namespace ems::launcher

@@ -1,0 +1,52 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace ems::launcher {
+
+struct RestartPolicy {
+  std::string when = "on-failure";  // never | on-failure | always
+  double backoff_initial_s = 0.01;  // first respawn delay, doubling per crash
+  double backoff_max_s = 1.0;       // delay cap
+  int max_restarts = 20;            // then the process stays down
+};
+
+// One process of the set, ready to exec.
+struct ProcessSpec {
+  std::string name;                // e.g. "slow_policy"
+  std::vector<std::string> argv;   // argv[0] is the executable path
+  RestartPolicy restart;
+  bool is_runner = false;          // the set stops when the runner exits
+  bool is_logger = false;          // started first, stopped last
+};
+
+// An experiment file resolved against defaults, overrides and the run folder.
+struct Experiment {
+  std::string name;
+  std::string clock;               // lockstep | realtime
+  std::string lcm_url;
+  double stop_grace_s = 3.0;       // SIGINT, then SIGKILL after this
+  YAML::Node resolved;             // the full config as run (written to the run folder)
+  std::vector<ProcessSpec> processes;
+};
+
+// Applies `key.sub=value` overrides (the value parsed as YAML) to `config`. Throws
+// std::invalid_argument naming a malformed override.
+void ApplyOverride(YAML::Node& config, const std::string& assignment);
+
+// Reads the experiment file, applies overrides, fills every default, validates every
+// field (unknown keys, bad kinds, bad numbers are errors naming the file and key), and
+// builds the process commands. `bin_dir` holds the rig's binaries; `lcm_url` is used
+// unless the file sets one; results go to `run_dir`.
+Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url);
+
+// A UDP port no socket on this host is bound to, for a run's own LCM URL.
+int PickFreeUdpPort();
+// udpm://239.255.76.67:PORT?ttl=0 (TTL 0: packets never leave the host).
+std::string LocalLcmUrl(int port);
+
+}  // namespace ems::launcher

@@ -1,0 +1,156 @@
+#include "procs/launcher/supervisor.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <stdexcept>
+#include <thread>
+
+namespace ems::launcher {
+
+double MonotonicNowS() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)) {}
+
+Supervisor::~Supervisor() {
+  for (auto& [name, child] : children_) {
+    if (child.running) kill(-child.pid, SIGKILL);
+  }
+}
+
+void Supervisor::Start(const ProcessSpec& spec) {
+  Child& child = children_[spec.name];
+  child.spec = spec;
+  child.backoff_s = spec.restart.backoff_initial_s;
+  Spawn(child);
+}
+
+void Supervisor::Spawn(Child& child) {
+  const std::string out_path = run_dir_ + "/" + child.spec.name + ".stdout";
+  const std::string err_path = run_dir_ + "/" + child.spec.name + ".stderr";
+  // A pipe closed on exec tells the parent whether exec succeeded.
+  int status_pipe[2];
+  if (pipe2(status_pipe, O_CLOEXEC) != 0) throw std::runtime_error("pipe2 failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed for " + child.spec.name);
+  if (pid == 0) {
+    setpgid(0, 0);
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (out >= 0) dup2(out, STDOUT_FILENO);
+    if (err >= 0) dup2(err, STDERR_FILENO);
+    const int null = open("/dev/null", O_RDONLY);
+    if (null >= 0) dup2(null, STDIN_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& arg : child.spec.argv) argv.push_back(const_cast<char*>(arg.c_str()));
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    const int error = errno;
+    (void)!write(status_pipe[1], &error, sizeof(error));
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  close(status_pipe[1]);
+  int exec_error = 0;
+  const ssize_t got = read(status_pipe[0], &exec_error, sizeof(exec_error));
+  close(status_pipe[0]);
+  if (got == sizeof(exec_error)) {
+    waitpid(pid, nullptr, 0);
+    throw std::runtime_error("cannot start " + child.spec.name + " (" + child.spec.argv[0] +
+                             "): " + std::strerror(exec_error));
+  }
+  child.pid = pid;
+  child.running = true;
+  child.next_start_s = 0.0;
+  ++child.starts;
+}
+
+std::vector<std::string> Supervisor::Poll() {
+  std::vector<std::string> exited;
+  int status = 0;
+  pid_t pid;
+  while ((pid = waitpid(-1, &status, WNOHANG)) > 0) {
+    for (auto& [name, child] : children_) {
+      if (child.pid != pid || !child.running) continue;
+      child.running = false;
+      child.last_exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      exited.push_back(name);
+      const RestartPolicy& policy = child.spec.restart;
+      const bool failed = child.last_exit_code != 0;
+      const bool respawn = !stopping_ && !child.spec.is_runner && child.starts <= policy.max_restarts &&
+                           (policy.when == "always" || (policy.when == "on-failure" && failed));
+      std::string event = name + ": exit " + std::to_string(child.last_exit_code);
+      if (WIFSIGNALED(status)) event += " (signal " + std::to_string(WTERMSIG(status)) + ")";
+      if (respawn) {
+        child.next_start_s = MonotonicNowS() + child.backoff_s;
+        event += ", respawn in " + std::to_string(child.backoff_s) + " s";
+        child.backoff_s = std::min(2 * child.backoff_s, policy.backoff_max_s);
+      }
+      events_.push_back(event);
+    }
+  }
+  const double now = MonotonicNowS();
+  for (auto& [name, child] : children_) {
+    if (!child.running && child.next_start_s > 0 && now >= child.next_start_s) Spawn(child);
+  }
+  return exited;
+}
+
+void Supervisor::StopGroup(bool loggers, double grace_s) {
+  for (auto& [name, child] : children_) {
+    child.next_start_s = 0.0;  // no respawns while stopping
+    if (child.running && child.spec.is_logger == loggers) kill(-child.pid, SIGINT);
+  }
+  const double deadline = MonotonicNowS() + grace_s;
+  auto any_running = [&] {
+    for (auto& [name, child] : children_) {
+      if (child.running && child.spec.is_logger == loggers) return true;
+    }
+    return false;
+  };
+  while (any_running() && MonotonicNowS() < deadline) {
+    Poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (auto& [name, child] : children_) {
+    if (child.running && child.spec.is_logger == loggers) {
+      kill(-child.pid, SIGKILL);
+      events_.push_back(name + ": did not stop within " + std::to_string(grace_s) + " s, killed");
+    }
+  }
+  while (any_running()) {
+    Poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+void Supervisor::StopAll(double grace_s) {
+  stopping_ = true;
+  StopGroup(false, grace_s);
+  // Let the logger write the last messages before it goes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  StopGroup(true, grace_s);
+}
+
+std::string Supervisor::StderrTail(const std::string& name, int lines) const {
+  std::ifstream in(run_dir_ + "/" + name + ".stderr");
+  std::deque<std::string> tail;
+  std::string line;
+  while (std::getline(in, line)) {
+    tail.push_back(line);
+    if (static_cast<int>(tail.size()) > lines) tail.pop_front();
+  }
+  std::string out;
+  for (const std::string& l : tail) out += "    " + l + "\n";
+  return out;
+}
+
+}  // namespace ems::launcher

@@ -1,0 +1,60 @@
+#pragma once
+
+#include <sys/types.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "procs/launcher/experiment.h"
+
+namespace ems::launcher {
+
+// Starts, watches, respawns and stops the processes of one set. Each child runs in
+// its own process group (the launcher alone decides the stop order), with stdout and
+// stderr appended to <run_dir>/<name>.stdout / .stderr across restarts.
+class Supervisor {
+ public:
+  struct Child {
+    ProcessSpec spec;
+    pid_t pid = -1;
+    bool running = false;
+    int starts = 0;
+    int last_exit_code = 0;        // exit status, or 128 + signal
+    double next_start_s = 0.0;     // pending respawn time (monotonic), 0 if none
+    double backoff_s = 0.0;
+  };
+
+  explicit Supervisor(std::string run_dir);
+  ~Supervisor();
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  // Throws std::runtime_error if the executable cannot be started.
+  void Start(const ProcessSpec& spec);
+  // Reaps exited children and respawns them per their restart policy. Returns the
+  // names of children that exited since the last call.
+  std::vector<std::string> Poll();
+  // SIGINT to every non-logger child, SIGKILL after `grace_s`; then the logger alike.
+  void StopAll(double grace_s);
+
+  const Child& child(const std::string& name) const { return children_.at(name); }
+  bool Has(const std::string& name) const { return children_.count(name) > 0; }
+  // The last lines of a child's stderr (for error reports).
+  std::string StderrTail(const std::string& name, int lines = 20) const;
+  // Human-readable restart log ("slow_policy: exit 137 (killed), respawn in 0.01 s").
+  const std::vector<std::string>& events() const { return events_; }
+
+ private:
+  void Spawn(Child& child);
+  void StopGroup(bool loggers, double grace_s);
+
+  std::string run_dir_;
+  std::map<std::string, Child> children_;
+  std::vector<std::string> events_;
+  bool stopping_ = false;
+};
+
+double MonotonicNowS();
+
+}  // namespace ems::launcher

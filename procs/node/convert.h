@@ -1,0 +1,25 @@
+#pragma once
+
+#include <string>
+
+#include "ems/action_chunk_t.hpp"
+#include "ems/arm_joints_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "learning/action_chunk.h"
+#include "robot/state_estimator.h"
+
+namespace ems::procs {
+
+// Message <-> library conversions. The From* functions check sizes and throw
+// std::invalid_argument naming the field, so a malformed message is counted, not used.
+robot_state_t ToMessage(const robot::ArmState& state, int64_t episode_id, int32_t tick, int64_t utime);
+robot::ArmState FromMessage(const robot_state_t& message);
+
+action_chunk_t ToMessage(const learning::ActionChunk& chunk, int64_t episode_id, int32_t observation_tick,
+                         int64_t decision_id, int8_t source, int64_t inference_us, const std::string& model);
+learning::ActionChunk FromMessage(const action_chunk_t& message);
+
+// Throws std::invalid_argument unless the message holds one 7-joint arm and 2 fingers.
+void CheckSingleArm(const arm_joints_t& message);
+
+}  // namespace ems::procs

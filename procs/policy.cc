@@ -1,0 +1,176 @@
+// slow_policy / fast_policy: hosts one Policy (any registered kind) in one slot.
+// Infers only when the switcher selects this slot (or, in the fast slot, for the
+// extra fusion step of a fast -> slow handoff), on the observation of the decision's
+// tick, and publishes the chunk on ACTION_SLOW / ACTION_FAST.
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <optional>
+
+#include "ems/action_chunk_t.hpp"
+#include "ems/camera_frame_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "ems/sim_state_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "ems/task_t.hpp"
+#include "learning/policy.h"
+#include "learning/switcher.h"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/convert.h"
+#include "procs/node/lcm_node.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL --slot slow|fast --kind KIND [--executable N]
+                  [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
+
+Hosts one policy of a registered kind (expert today) in the slow or fast slot.
+--executable N actions of each chunk are executed, R more are predicted for fusion
+(the slow slot's default is N = 5, R = 1; the fast slot's N = 1, R = 0).
+)";
+
+class PolicyProcess {
+ public:
+  PolicyProcess(LcmNode& node, int8_t slot, std::unique_ptr<learning::Policy> policy)
+      : node_(node), slot_(slot), policy_(std::move(policy)), description_(policy_->description()) {
+    node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { OnTask(m); });
+    node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
+                                       [this](const switch_decision_t& m) { OnDecision(m); });
+    node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) {
+      FromMessage(m);
+      robot_state_ = m;
+      TryInfer();
+    });
+    if (policy_->needs_sim_state()) {
+      node_.Subscribe<sim_state_t>(channels::kSimState, [this](const sim_state_t& m) {
+        sim_state_ = m;
+        TryInfer();
+      });
+    }
+    if (policy_->needs_images()) {
+      node_.Subscribe<camera_frame_t>(channels::kCameras, [this](const camera_frame_t& m) {
+        cameras_ = m;
+        TryInfer();
+      });
+    }
+  }
+
+ private:
+  const char* Channel() const { return slot_ == learning::kSystemSlow ? channels::kActionSlow : channels::kActionFast; }
+
+  void OnTask(const task_t& m) {
+    if (m.episode_id <= episode_id_) return;
+    episode_id_ = m.episode_id;
+    node_.status().episode_id = episode_id_;
+    learning::EpisodeInfo info;
+    info.episode_id = m.episode_id;
+    info.suite = m.suite;
+    info.task_name = m.task_name;
+    info.instruction = m.instruction;
+    info.seed = static_cast<uint64_t>(m.seed);
+    info.max_steps = m.max_steps;
+    policy_->StartEpisode(info);
+    answered_.clear();
+    pending_.reset();
+  }
+
+  void OnDecision(const switch_decision_t& m) {
+    if (m.episode_id != episode_id_) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    const bool mine = m.system == slot_ || (slot_ == learning::kSystemFast && m.fast_fusion_step);
+    if (!mine) return;
+    const auto answered = answered_.find(m.decision_id);
+    if (answered != answered_.end()) {  // a re-request: the chunk was lost somewhere
+      node_.Publish(Channel(), answered->second);
+      return;
+    }
+    pending_ = m;
+    TryInfer();
+  }
+
+  bool HaveObservation(int tick) const {
+    if (!robot_state_ || robot_state_->episode_id != episode_id_ || robot_state_->tick != tick) return false;
+    if (policy_->needs_sim_state() &&
+        (!sim_state_ || sim_state_->episode_id != episode_id_ || sim_state_->tick != tick)) {
+      return false;
+    }
+    if (policy_->needs_images() && (!cameras_ || cameras_->episode_id != episode_id_ || cameras_->tick != tick)) {
+      return false;
+    }
+    return true;
+  }
+
+  void TryInfer() {
+    if (!pending_ || !HaveObservation(pending_->tick)) return;
+    learning::Observation observation;
+    observation.episode_id = episode_id_;
+    observation.tick = pending_->tick;
+    observation.robot = FromMessage(*robot_state_);
+    if (policy_->needs_sim_state()) {
+      observation.sim_qpos = sim_state_->qpos;
+      observation.sim_qvel = sim_state_->qvel;
+    }
+    if (policy_->needs_images()) {
+      for (int i = 0; i < cameras_->num_views; ++i) {
+        const image_t& image = cameras_->images[i];
+        if (image.pixelformat != image_t::PIXEL_FORMAT_RGB) throw std::invalid_argument("policy needs raw RGB views");
+        observation.images.push_back({cameras_->view_names[i], image.width, image.height, image.data});
+      }
+    }
+    const auto start = std::chrono::steady_clock::now();
+    const learning::ActionChunk chunk = policy_->Infer(observation);
+    const int64_t inference_us =
+        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count();
+    action_chunk_t message =
+        ToMessage(chunk, episode_id_, pending_->tick, pending_->decision_id, slot_, inference_us, description_);
+    message.utime = robot_state_->utime;
+    node_.Publish(Channel(), message);
+    answered_[pending_->decision_id] = message;
+    pending_.reset();
+  }
+
+  LcmNode& node_;
+  int8_t slot_;
+  std::unique_ptr<learning::Policy> policy_;
+  std::string description_;
+  int64_t episode_id_ = -1;
+  std::optional<switch_decision_t> pending_;
+  std::map<int64_t, action_chunk_t> answered_;
+  std::optional<robot_state_t> robot_state_;
+  std::optional<sim_state_t> sim_state_;
+  std::optional<camera_frame_t> cameras_;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems;
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name"}, {});
+    const std::string slot = flags.Get("slot", "");
+    if (slot != "slow" && slot != "fast") throw std::invalid_argument("--slot must be slow or fast");
+    const bool slow = slot == "slow";
+    learning::PolicyConfig config;
+    config.kind = flags.Get("kind", "expert");
+    config.executable_actions = flags.GetInt("executable", slow ? 5 : 1);
+    config.redundant_actions = flags.GetInt("redundant", slow ? 1 : 0);
+    config.noise_seed_offset = static_cast<uint64_t>(flags.GetInt64("noise-seed-offset", slow ? 0 : 7919));
+    config.model_path = flags.Get("model", "");
+    auto policy = learning::MakePolicy(config);
+    LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""));
+    node.Log("hosting " + policy->description());
+    PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy));
+    node.Run(nullptr, 0.05);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_policy: %s\n", error.what());
+    return 2;
+  }
+}

@@ -1,0 +1,137 @@
+// renderer: its own copy of each task's model; on every SIM_STATE sets qpos and
+// renders every named camera off-screen (OSMesa), publishing CAMERAS.
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "ems/camera_frame_t.hpp"
+#include "ems/sim_state_t.hpp"
+#include "ems/task_t.hpp"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/lcm_node.h"
+#include "sim/renderer.h"
+#include "sim/world.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_renderer --lcm-url URL [--size PX] [--cameras a,b] [--jpeg-quality Q]
+
+Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
+(one image_t per view, rows top-down). --jpeg-quality 0 (default) sends raw RGB;
+1..100 sends JPEG (pixel format MJPEG).
+)";
+
+std::vector<std::string> Split(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream stream(text);
+  std::string part;
+  while (std::getline(stream, part, ',')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+class RendererProcess {
+ public:
+  RendererProcess(LcmNode& node, sim::RenderConfig config, int jpeg_quality)
+      : node_(node), config_(std::move(config)), jpeg_quality_(jpeg_quality) {
+    node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { OnTask(m); });
+    node_.Subscribe<sim_state_t>(channels::kSimState, [this](const sim_state_t& m) { OnState(m); });
+  }
+
+ private:
+  void OnTask(const task_t& m) {
+    auto& renderer = renderers_[m.task_name];
+    if (!renderer) {
+      const sim::World world(sim::FindTask(m.task_name));
+      renderer = std::make_unique<sim::OffscreenRenderer>(world.model(), config_);
+    }
+    episode_tasks_[m.episode_id] = renderer.get();
+  }
+
+  void OnState(const sim_state_t& m) {
+    const auto found = episode_tasks_.find(m.episode_id);
+    if (found == episode_tasks_.end()) {
+      ++node_.status().stale_messages;  // no TASK for this episode yet
+      return;
+    }
+    sim::OffscreenRenderer& renderer = *found->second;
+    if (m.nq != renderer.model().nq || static_cast<int>(m.qpos.size()) != m.nq) {
+      ++node_.status().bad_messages;
+      return;
+    }
+    node_.status().episode_id = m.episode_id;
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<sim::RgbImage> views = renderer.Render(m.qpos);
+    camera_frame_t frame{};
+    frame.utime = m.utime;
+    frame.episode_id = m.episode_id;
+    frame.tick = m.tick;
+    frame.num_views = static_cast<int32_t>(views.size());
+    frame.view_names = config_.cameras;
+    for (const sim::RgbImage& view : views) frame.images.push_back(ToImage(view, m.utime));
+    frame.render_ms = std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start).count();
+    node_.Publish(channels::kCameras, frame);
+  }
+
+  image_t ToImage(const sim::RgbImage& view, int64_t utime) const {
+    image_t image{};
+    image.utime = utime;
+    image.width = view.width;
+    image.height = view.height;
+    if (jpeg_quality_ > 0) {
+      // OpenCV encodes BGR; swap in place on a copy.
+      cv::Mat rgb(view.height, view.width, CV_8UC3, const_cast<uint8_t*>(view.pixels.data()));
+      cv::Mat bgr;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      std::vector<uint8_t> encoded;
+      cv::imencode(".jpg", bgr, encoded, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality_});
+      image.pixelformat = image_t::PIXEL_FORMAT_MJPEG;
+      image.row_stride = 0;
+      image.data = std::move(encoded);
+    } else {
+      image.pixelformat = image_t::PIXEL_FORMAT_RGB;
+      image.row_stride = view.width * 3;
+      image.data = view.pixels;
+    }
+    image.size = static_cast<int32_t>(image.data.size());
+    image.nmetadata = 0;
+    return image;
+  }
+
+  LcmNode& node_;
+  sim::RenderConfig config_;
+  int jpeg_quality_;
+  std::map<std::string, std::unique_ptr<sim::OffscreenRenderer>> renderers_;
+  std::map<int64_t, sim::OffscreenRenderer*> episode_tasks_;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage, {"lcm-url", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"}, {});
+    ems::sim::RenderConfig config;
+    config.width = config.height = flags.GetInt("size", 128);
+    if (flags.Has("cameras")) config.cameras = Split(flags.Get("cameras", ""));
+    config.llvmpipe_threads = flags.GetInt("llvmpipe-threads", 1);
+    const int quality = flags.GetInt("jpeg-quality", 0);
+    if (quality < 0 || quality > 100) throw std::invalid_argument("--jpeg-quality must be 0..100");
+    LcmNode node(flags.Get("name", "renderer"), flags.Get("lcm-url", ""));
+    RendererProcess process(node, config, quality);
+    node.Run(nullptr, 0.05);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_renderer: %s\n", error.what());
+    return 2;
+  }
+}

@@ -1,0 +1,298 @@
+// runner: runs an experiment (tasks x trials, seeded), one episode at a time: waits
+// until every expected process is alive, publishes TASK and EPISODE_CONTROL, watches
+// the episode's messages to count actions and inference time, and writes
+// results.json when all episodes are done; then shuts the set down.
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "analysis/run_results.h"
+#include "ems/action_chunk_t.hpp"
+#include "ems/arm_command_t.hpp"
+#include "ems/boundary_t.hpp"
+#include "ems/episode_control_t.hpp"
+#include "ems/episode_t.hpp"
+#include "ems/process_status_t.hpp"
+#include "ems/sim_state_t.hpp"
+#include "ems/task_t.hpp"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/lcm_node.h"
+#include "sim/task.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL --out results.json [--experiment NAME] [--system LABEL]
+                  [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
+                  [--expect name,name] [--startup-timeout-s T] [--stall-timeout-s T]
+
+Episode k of task i uses seed seed-base + k (the same seeds for every task).
+An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
+ended as a fault.
+)";
+
+std::vector<std::string> Split(const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream stream(text);
+  std::string part;
+  while (std::getline(stream, part, ',')) {
+    if (!part.empty()) parts.push_back(part);
+  }
+  return parts;
+}
+
+struct PlannedEpisode {
+  const sim::TaskSpec* task;
+  long long seed;
+};
+
+class RunnerProcess {
+ public:
+  RunnerProcess(LcmNode& node, const Flags& flags)
+      : node_(node),
+        experiment_(flags.Get("experiment", "experiment")),
+        system_(flags.Get("system", "")),
+        clock_(flags.Get("clock", "lockstep")),
+        out_path_(flags.Get("out", "")),
+        expected_(Split(flags.Get("expect", ""))),
+        startup_timeout_s_(flags.GetDouble("startup-timeout-s", 60)),
+        stall_timeout_s_(flags.GetDouble("stall-timeout-s", 30)) {
+    if (out_path_.empty()) throw std::invalid_argument("--out is required");
+    const std::vector<std::string> names = Split(flags.Get("tasks", ""));
+    std::vector<const sim::TaskSpec*> tasks;
+    if (names.empty()) {
+      tasks = sim::TasksInSuite(flags.Get("suite", "spatial"));
+      if (tasks.empty()) throw std::invalid_argument("no tasks in suite '" + flags.Get("suite", "spatial") + "'");
+    } else {
+      for (const std::string& name : names) tasks.push_back(&sim::FindTask(name));
+    }
+    const int trials = flags.GetInt("trials", 1);
+    if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
+    const long long seed_base = flags.GetInt64("seed-base", 0);
+    for (const sim::TaskSpec* task : tasks) {
+      for (int k = 0; k < trials; ++k) plan_.push_back({task, seed_base + k});
+    }
+    node_.Subscribe<process_status_t>(channels::kProcessStatus,
+                                      [this](const process_status_t& m) { alive_.insert(m.name); });
+    node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
+    node_.Subscribe<sim_state_t>(channels::kSimState, [this](const sim_state_t& m) {
+      if (m.episode_id == episode_id()) {
+        progress_s_ = MonotonicS();
+        last_tick_ = std::max(last_tick_, m.tick);
+      }
+    });
+    node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) { OnCommand(m); });
+    node_.Subscribe<action_chunk_t>(channels::kActionSlow, [this](const action_chunk_t& m) { OnChunk(m); });
+    node_.Subscribe<action_chunk_t>(channels::kActionFast, [this](const action_chunk_t& m) { OnChunk(m); });
+    node_.Subscribe<boundary_t>(channels::kBoundary, [this](const boundary_t& m) {
+      if (m.episode_id == episode_id() && m.request_count == 1) boundary_wall_s_ = MonotonicS();
+    });
+    started_s_ = MonotonicS();
+  }
+
+  void Periodic() {
+    const double now = MonotonicS();
+    if (!ready_) {
+      bool all = true;
+      for (const std::string& name : expected_) all = all && alive_.count(name);
+      if (all) {
+        ready_ = true;
+        node_.Log("all " + std::to_string(expected_.size()) + " processes alive; " + std::to_string(plan_.size()) +
+                  " episodes to run");
+        StartNext();
+      } else if (now - started_s_ > startup_timeout_s_) {
+        std::string missing;
+        for (const std::string& name : expected_) {
+          if (!alive_.count(name)) missing += " " + name;
+        }
+        throw std::runtime_error("processes not alive after " + std::to_string(startup_timeout_s_) + " s:" + missing);
+      }
+      return;
+    }
+    if (!in_episode_) return;
+    if (!started_episode_ && now - reset_sent_s_ > 2.0) {
+      ++resets_resent_;
+      SendReset();  // the world may have been restarted and missed it
+    }
+    if (started_episode_ && now - progress_s_ > stall_timeout_s_) {
+      node_.Log("episode " + std::to_string(episode_id()) + " stalled at tick " + std::to_string(last_tick_));
+      episode_control_t stop{};
+      stop.utime = WallTimeUs();
+      stop.episode_id = episode_id();
+      stop.command = episode_control_t::COMMAND_STOP;
+      node_.Publish(channels::kEpisodeControl, stop);
+      Finish(false, "fault", last_tick_ + 1);
+    }
+  }
+
+  bool done() const { return done_; }
+
+ private:
+  int64_t episode_id() const { return static_cast<int64_t>(index_) + 1; }
+
+  void StartNext() {
+    if (index_ >= plan_.size()) {
+      WriteResults();
+      episode_control_t shutdown{};
+      shutdown.utime = WallTimeUs();
+      shutdown.command = episode_control_t::COMMAND_SHUTDOWN;
+      node_.Publish(channels::kEpisodeControl, shutdown);
+      done_ = true;
+      node_.Stop();
+      return;
+    }
+    current_ = analysis::EpisodeRecord();
+    current_.task = plan_[index_].task->name;
+    current_.seed = plan_[index_].seed;
+    commanded_ticks_.clear();
+    chunks_seen_.clear();
+    holds_ = 0;
+    last_tick_ = 0;
+    boundary_wall_s_ = -1;
+    in_episode_ = true;
+    started_episode_ = false;
+    node_.status().episode_id = episode_id();
+    SendReset();
+  }
+
+  void SendReset() {
+    const sim::TaskSpec& task = *plan_[index_].task;
+    task_t message{};
+    message.utime = WallTimeUs();
+    message.episode_id = episode_id();
+    message.suite = task.suite;
+    message.task_name = task.name;
+    message.task_index = 0;
+    const auto suite_tasks = sim::TasksInSuite(task.suite);
+    for (size_t i = 0; i < suite_tasks.size(); ++i) {
+      if (suite_tasks[i] == &task) message.task_index = static_cast<int32_t>(i);
+    }
+    message.instruction = task.instruction;
+    message.seed = plan_[index_].seed;
+    message.max_steps = task.max_steps;
+    node_.Publish(channels::kTask, message);
+    episode_control_t reset{};
+    reset.utime = WallTimeUs();
+    reset.episode_id = episode_id();
+    reset.command = episode_control_t::COMMAND_RESET;
+    reset.suite = task.suite;
+    reset.task_name = task.name;
+    reset.seed = plan_[index_].seed;
+    reset.max_steps = task.max_steps;
+    node_.Publish(channels::kEpisodeControl, reset);
+    reset_sent_s_ = MonotonicS();
+  }
+
+  void OnEpisode(const episode_t& m) {
+    if (!in_episode_ || m.episode_id != episode_id()) return;
+    if (m.event == episode_t::EVENT_START) {
+      if (!started_episode_) {
+        started_episode_ = true;
+        episode_wall_start_s_ = MonotonicS();
+        progress_s_ = episode_wall_start_s_;
+      }
+      return;
+    }
+    if (m.event == episode_t::EVENT_END && started_episode_) {
+      std::string reason = m.reason;
+      if (!m.success && holds_ > 0) reason = "fault";
+      Finish(m.success, reason, m.steps);
+    }
+  }
+
+  void OnCommand(const arm_command_t& m) {
+    if (!in_episode_ || m.episode_id != episode_id() || !commanded_ticks_.insert(m.tick).second) return;
+    progress_s_ = MonotonicS();
+    switch (m.source) {
+      case arm_command_t::SOURCE_SLOW: ++current_.n_slow_actions; break;
+      case arm_command_t::SOURCE_FAST: ++current_.n_fast_actions; break;
+      case arm_command_t::SOURCE_FUSED: ++current_.n_fused_actions; break;
+      default: ++holds_; break;
+    }
+    if (clock_ == "lockstep" && boundary_wall_s_ >= 0) {
+      current_.wait_s += MonotonicS() - boundary_wall_s_;
+      boundary_wall_s_ = -1;
+    }
+  }
+
+  void OnChunk(const action_chunk_t& m) {
+    if (!in_episode_ || m.episode_id != episode_id()) return;
+    if (!chunks_seen_.insert({m.decision_id, m.source}).second) return;  // a re-sent chunk
+    progress_s_ = MonotonicS();
+    if (m.source == action_chunk_t::SOURCE_SLOW) {
+      ++current_.slow_calls;
+      current_.inference_s_slow += m.inference_us * 1e-6;
+    } else {
+      ++current_.fast_calls;
+      current_.inference_s_fast += m.inference_us * 1e-6;
+    }
+  }
+
+  void Finish(bool success, const std::string& reason, int steps) {
+    current_.success = success;
+    current_.reason = reason;
+    current_.steps = steps;
+    constexpr double kControlPeriodS = 0.05;
+    if (clock_ == "lockstep") {
+      current_.completion_s = steps * kControlPeriodS;
+    } else {
+      current_.completion_s = MonotonicS() - episode_wall_start_s_;
+      const long long idle_ticks = std::max<long long>(0, steps - static_cast<long long>(commanded_ticks_.size()));
+      current_.wait_s = idle_ticks * kControlPeriodS;
+    }
+    node_.Log(current_.task + " seed " + std::to_string(current_.seed) + ": " + reason + " in " +
+              std::to_string(steps) + " steps (slow " + std::to_string(current_.n_slow_actions) + ", fast " +
+              std::to_string(current_.n_fast_actions) + ", fused " + std::to_string(current_.n_fused_actions) + ")");
+    episodes_.push_back(current_);
+    in_episode_ = false;
+    ++index_;
+    StartNext();
+  }
+
+  void WriteResults() {
+    std::ofstream out(out_path_);
+    if (!out) throw std::runtime_error("cannot write " + out_path_);
+    out << analysis::ResultsJson(experiment_, clock_, system_, episodes_).dump(2) << '\n';
+  }
+
+  LcmNode& node_;
+  std::string experiment_, system_, clock_, out_path_;
+  std::vector<std::string> expected_;
+  double startup_timeout_s_, stall_timeout_s_;
+  std::vector<PlannedEpisode> plan_;
+  size_t index_ = 0;
+  std::set<std::string> alive_;
+  bool ready_ = false, in_episode_ = false, started_episode_ = false, done_ = false;
+  double started_s_ = 0, reset_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
+  int last_tick_ = 0;
+  int64_t holds_ = 0, resets_resent_ = 0;
+  analysis::EpisodeRecord current_;
+  std::set<int> commanded_ticks_;
+  std::set<std::pair<int64_t, int8_t>> chunks_seen_;
+  std::vector<analysis::EpisodeRecord> episodes_;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "expect",
+                 "startup-timeout-s", "stall-timeout-s", "name"},
+                {});
+    const std::string clock = flags.Get("clock", "lockstep");
+    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""));
+    RunnerProcess process(node, flags);
+    node.Run([&] { process.Periodic(); }, 0.02);
+    return process.done() ? 0 : 3;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_runner: %s\n", error.what());
+    return 2;
+  }
+}

@@ -1,0 +1,208 @@
+// sim: the MuJoCo world. Resets episodes on EPISODE_CONTROL, steps one control period
+// per JOINT_COMMAND (lockstep) or per 50 ms of wall time (realtime), publishes
+// SIM_STATE and ARM_JOINTS for every tick and EPISODE at start and end.
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+
+#include "ems/arm_joints_t.hpp"
+#include "ems/episode_control_t.hpp"
+#include "ems/episode_t.hpp"
+#include "ems/joint_command_t.hpp"
+#include "ems/sim_state_t.hpp"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/lcm_node.h"
+#include "sim/world.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_sim --lcm-url URL [--clock lockstep|realtime] [--republish-s S]
+
+The world process. Lockstep: advances one 50 ms control period when the
+JOINT_COMMAND of the current tick arrives; re-publishes the current state every S
+seconds while it waits (default 1.0) so restarted processes catch up. Realtime:
+steps every 50 ms of wall time with the latest joint targets.
+)";
+
+class SimProcess {
+ public:
+  SimProcess(LcmNode& node, bool lockstep, double republish_s)
+      : node_(node), lockstep_(lockstep), republish_s_(republish_s) {
+    node_.Subscribe<episode_control_t>(channels::kEpisodeControl,
+                                       [this](const episode_control_t& m) { OnControl(m); });
+    node_.Subscribe<joint_command_t>(channels::kJointCommand, [this](const joint_command_t& m) { OnCommand(m); });
+  }
+
+  void Periodic() {
+    if (!running_) return;
+    const double now = MonotonicS();
+    if (lockstep_) {
+      if (now - last_publish_s_ > republish_s_) {
+        ++republished_;
+        PublishState();
+      }
+    } else if (now >= next_step_s_) {
+      next_step_s_ += world_->config().control_period_s;
+      if (next_step_s_ < now) next_step_s_ = now;  // fell behind: do not try to catch up
+      StepAndPublish(latest_targets_);
+    }
+    node_.status().detail = "tick=" + std::to_string(world_ ? world_->tick() : -1) +
+                            " republished=" + std::to_string(republished_);
+  }
+
+ private:
+  void OnControl(const episode_control_t& m) {
+    if (m.command == episode_control_t::COMMAND_SHUTDOWN) {
+      node_.Stop();
+      return;
+    }
+    if (m.command == episode_control_t::COMMAND_STOP) {
+      if (running_ && m.episode_id == episode_id_) End(false, "fault");
+      return;
+    }
+    if (m.command != episode_control_t::COMMAND_RESET) return;
+    if (running_ && m.episode_id == episode_id_) {  // a repeated reset: we are already in it
+      PublishState();
+      return;
+    }
+    auto& world = worlds_[m.task_name];
+    if (!world) world = std::make_unique<sim::World>(sim::FindTask(m.task_name));
+    world_ = world.get();
+    world_->Reset(static_cast<uint64_t>(m.seed));
+    episode_id_ = m.episode_id;
+    node_.status().episode_id = episode_id_;
+    seed_ = m.seed;
+    running_ = true;
+    latest_targets_ = {world_->ArmJoints(), world_->FingerOpening()};
+    episode_t start{};
+    start.utime = 0;
+    start.episode_id = episode_id_;
+    start.event = episode_t::EVENT_START;
+    start.suite = world_->task().suite;
+    start.task_name = world_->task().name;
+    start.seed = seed_;
+    start.reason = "running";
+    node_.Publish(channels::kEpisode, start);
+    next_step_s_ = MonotonicS() + world_->config().control_period_s;
+    PublishState();
+  }
+
+  void OnCommand(const joint_command_t& m) {
+    if (!running_ || m.episode_id != episode_id_) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    if (m.num_joints != robot::kArmDof || m.num_fingers < 1) {
+      ++node_.status().bad_messages;
+      return;
+    }
+    sim::ArmTargets targets;
+    for (int i = 0; i < robot::kArmDof; ++i) targets.joints_rad[i] = m.joint_target_rad[i];
+    targets.finger_opening_m = m.finger_target_m[0];
+    if (!targets.joints_rad.allFinite() || !std::isfinite(targets.finger_opening_m)) {
+      ++node_.status().rejected_actions;
+      return;
+    }
+    if (!lockstep_) {
+      latest_targets_ = targets;
+      return;
+    }
+    if (m.tick != world_->tick()) {  // a duplicate or a late command for a past tick
+      ++node_.status().stale_messages;
+      return;
+    }
+    StepAndPublish(targets);
+  }
+
+  void StepAndPublish(const sim::ArmTargets& targets) {
+    world_->Step(targets);
+    if (world_->Succeeded()) {
+      PublishState();
+      End(true, "success");
+    } else if (world_->TimedOut()) {
+      PublishState();
+      End(false, "timeout");
+    } else {
+      PublishState();
+    }
+  }
+
+  void PublishState() {
+    const mjModel& model = world_->model();
+    const mjData& data = world_->data();
+    const int64_t utime = static_cast<int64_t>(std::llround(world_->time_s() * 1e6));
+    sim_state_t state{};
+    state.utime = utime;
+    state.episode_id = episode_id_;
+    state.tick = world_->tick();
+    state.nq = model.nq;
+    state.qpos.assign(data.qpos, data.qpos + model.nq);
+    state.nv = model.nv;
+    state.qvel.assign(data.qvel, data.qvel + model.nv);
+    node_.Publish(channels::kSimState, state);
+    arm_joints_t joints{};
+    joints.utime = utime;
+    joints.episode_id = episode_id_;
+    joints.tick = world_->tick();
+    joints.num_arms = 1;
+    joints.num_joints = robot::kArmDof;
+    const robot::JointVector q = world_->ArmJoints(), qd = world_->ArmVelocities();
+    joints.position_rad.assign(q.data(), q.data() + robot::kArmDof);
+    joints.velocity_rad_s.assign(qd.data(), qd.data() + robot::kArmDof);
+    joints.num_fingers = 2;
+    joints.finger_position_m = {world_->FingerOpening(), world_->FingerOpening()};
+    node_.Publish(channels::kArmJoints, joints);
+    last_publish_s_ = MonotonicS();
+  }
+
+  void End(bool success, const std::string& reason) {
+    running_ = false;
+    episode_t end{};
+    end.utime = static_cast<int64_t>(std::llround(world_->time_s() * 1e6));
+    end.episode_id = episode_id_;
+    end.event = episode_t::EVENT_END;
+    end.suite = world_->task().suite;
+    end.task_name = world_->task().name;
+    end.seed = seed_;
+    end.steps = world_->tick();
+    end.success = success;
+    end.reason = reason;
+    end.reward = success ? 1.0f : -1.0f;
+    node_.Publish(channels::kEpisode, end);
+  }
+
+  LcmNode& node_;
+  bool lockstep_;
+  double republish_s_;
+  std::map<std::string, std::unique_ptr<sim::World>> worlds_;  // one compiled model per task
+  sim::World* world_ = nullptr;
+  bool running_ = false;
+  int64_t episode_id_ = -1;
+  int64_t seed_ = 0;
+  sim::ArmTargets latest_targets_;
+  double last_publish_s_ = 0.0;
+  double next_step_s_ = 0.0;
+  int64_t republished_ = 0;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "republish-s", "name"}, {});
+    const std::string clock = flags.Get("clock", "lockstep");
+    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""));
+    SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0));
+    node.Run([&] { process.Periodic(); }, 0.005);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_sim: %s\n", error.what());
+    return 2;
+  }
+}

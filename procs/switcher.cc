@@ -1,0 +1,136 @@
+// switcher: answers every BOUNDARY with a SWITCH_DECISION from the configured
+// algorithm, deciding on the robot state of the boundary's tick. Re-requests of a
+// decided boundary get the same answer.
+#include <cstdio>
+#include <map>
+#include <optional>
+
+#include "ems/boundary_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "ems/task_t.hpp"
+#include "learning/switcher.h"
+#include "procs/flags.h"
+#include "procs/node/channels.h"
+#include "procs/node/convert.h"
+#include "procs/node/lcm_node.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL --kind KIND [--every-k K] [--slow-chunk N]
+
+Kinds: always-fast, always-slow, every-k (slow once every K chunk-slots of N actions;
+K = 4, N = 5 is the published fixed baseline).
+)";
+
+class SwitcherProcess {
+ public:
+  SwitcherProcess(LcmNode& node, std::unique_ptr<learning::Switcher> switcher)
+      : node_(node), switcher_(std::move(switcher)) {
+    node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { max_steps_[m.episode_id] = m.max_steps; });
+    node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
+    node_.Subscribe<boundary_t>(channels::kBoundary, [this](const boundary_t& m) { OnBoundary(m); });
+  }
+
+  void Periodic() {
+    // A boundary whose tick's state never came: decide on the newest state we have.
+    if (pending_ && latest_state_ && MonotonicS() - pending_since_s_ > 0.5) Decide(*pending_);
+  }
+
+ private:
+  void StartEpisodeIfNew(int64_t episode_id) {
+    if (episode_id <= episode_id_) return;
+    episode_id_ = episode_id;
+    node_.status().episode_id = episode_id;
+    switcher_->StartEpisode();
+    decisions_.clear();
+    pending_.reset();
+    latest_state_.reset();
+  }
+
+  void OnState(const robot_state_t& m) {
+    if (m.episode_id < episode_id_) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    StartEpisodeIfNew(m.episode_id);
+    FromMessage(m);  // validates the layout before we keep it
+    latest_state_ = m;
+    if (pending_ && pending_->tick == m.tick) Decide(*pending_);
+  }
+
+  void OnBoundary(const boundary_t& m) {
+    if (m.episode_id < episode_id_) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    StartEpisodeIfNew(m.episode_id);
+    const auto known = decisions_.find(m.decision_id);
+    if (known != decisions_.end()) {
+      node_.Publish(channels::kSwitchDecision, known->second);
+      return;
+    }
+    pending_ = m;
+    pending_since_s_ = MonotonicS();
+    if (latest_state_ && latest_state_->tick == m.tick) Decide(m);
+  }
+
+  void Decide(const boundary_t& boundary) {
+    learning::SwitchInput input;
+    input.decision_id = boundary.decision_id;
+    input.tick = boundary.tick;
+    input.max_steps = max_steps_.count(boundary.episode_id) ? max_steps_[boundary.episode_id] : 0;
+    input.previous_system = boundary.previous_system;
+    input.state = FromMessage(*latest_state_);
+    const learning::SwitchOutput output = switcher_->Decide(input);
+    switch_decision_t decision{};
+    decision.utime = boundary.utime;
+    decision.episode_id = boundary.episode_id;
+    decision.tick = boundary.tick;
+    decision.decision_id = boundary.decision_id;
+    decision.system = output.system;
+    decision.previous_system = boundary.previous_system;
+    decision.fast_fusion_step = boundary.fusion_enabled && output.system == learning::kSystemSlow &&
+                                boundary.previous_system == learning::kSystemFast;
+    decision.num_q = static_cast<int32_t>(output.q_values.size());
+    decision.q_values = output.q_values;
+    decision.state_dim = static_cast<int32_t>(output.state.size());
+    decision.state = output.state;
+    decision.algorithm = switcher_->algorithm();
+    decisions_[boundary.decision_id] = decision;
+    node_.Publish(channels::kSwitchDecision, decision);
+    pending_.reset();
+  }
+
+  LcmNode& node_;
+  std::unique_ptr<learning::Switcher> switcher_;
+  int64_t episode_id_ = -1;
+  std::map<int64_t, int> max_steps_;
+  std::map<int64_t, switch_decision_t> decisions_;
+  std::optional<boundary_t> pending_;
+  double pending_since_s_ = 0.0;
+  std::optional<robot_state_t> latest_state_;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  try {
+    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "name"}, {});
+    ems::learning::SwitcherConfig config;
+    config.kind = flags.Get("kind", "always-fast");
+    config.every_k = flags.GetInt("every-k", 4);
+    config.slow_chunk_length = flags.GetInt("slow-chunk", 5);
+    auto switcher = ems::learning::MakeSwitcher(config);
+    LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""));
+    SwitcherProcess process(node, std::move(switcher));
+    node.Run([&] { process.Periodic(); }, 0.02);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems_switcher: %s\n", error.what());
+    return 2;
+  }
+}
