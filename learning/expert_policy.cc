@@ -24,6 +24,8 @@ ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
   world_->SetState(observation.sim_qpos, observation.sim_qvel, observation.tick);
   if (!started_) {
     expert_.Reset(*world_, episode_.seed + config_.noise_seed_offset);
+    // Joining mid-episode (e.g. after a restart): take the phase from the world.
+    if (observation.tick > 0) expert_.SyncToWorld(*world_);
     started_ = true;
   } else if (observation.tick != last_tick_acted_ + 1) {
     expert_.SyncToWorld(*world_);

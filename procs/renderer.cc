@@ -52,6 +52,8 @@ class RendererProcess {
     if (!renderer) {
       const sim::World world(sim::FindTask(m.task_name));
       renderer = std::make_unique<sim::OffscreenRenderer>(world.model(), config_);
+      // llvmpipe compiles its shaders on the first frame (~0.1 s): pay it now.
+      renderer->Render(world.data().qpos);
     }
     episode_tasks_[m.episode_id] = renderer.get();
   }

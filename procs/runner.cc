@@ -15,7 +15,6 @@
 #include "ems/episode_control_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/process_status_t.hpp"
-#include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
 #include "procs/flags.h"
 #include "procs/node/channels.h"
@@ -78,12 +77,6 @@ class RunnerProcess {
     node_.Subscribe<process_status_t>(channels::kProcessStatus,
                                       [this](const process_status_t& m) { alive_.insert(m.name); });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
-    node_.Subscribe<sim_state_t>(channels::kSimState, [this](const sim_state_t& m) {
-      if (m.episode_id == episode_id()) {
-        progress_s_ = MonotonicS();
-        last_tick_ = std::max(last_tick_, m.tick);
-      }
-    });
     node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) { OnCommand(m); });
     node_.Subscribe<action_chunk_t>(channels::kActionSlow, [this](const action_chunk_t& m) { OnChunk(m); });
     node_.Subscribe<action_chunk_t>(channels::kActionFast, [this](const action_chunk_t& m) { OnChunk(m); });
@@ -117,6 +110,7 @@ class RunnerProcess {
       ++resets_resent_;
       SendReset();  // the world may have been restarted and missed it
     }
+    if (now - task_sent_s_ > 1.0) PublishTask();  // for processes that restarted mid-episode
     if (started_episode_ && now - progress_s_ > stall_timeout_s_) {
       node_.Log("episode " + std::to_string(episode_id()) + " stalled at tick " + std::to_string(last_tick_));
       episode_control_t stop{};
@@ -159,6 +153,21 @@ class RunnerProcess {
   }
 
   void SendReset() {
+    PublishTask();
+    const sim::TaskSpec& task = *plan_[index_].task;
+    episode_control_t reset{};
+    reset.utime = WallTimeUs();
+    reset.episode_id = episode_id();
+    reset.command = episode_control_t::COMMAND_RESET;
+    reset.suite = task.suite;
+    reset.task_name = task.name;
+    reset.seed = plan_[index_].seed;
+    reset.max_steps = task.max_steps;
+    node_.Publish(channels::kEpisodeControl, reset);
+    reset_sent_s_ = MonotonicS();
+  }
+
+  void PublishTask() {
     const sim::TaskSpec& task = *plan_[index_].task;
     task_t message{};
     message.utime = WallTimeUs();
@@ -174,16 +183,7 @@ class RunnerProcess {
     message.seed = plan_[index_].seed;
     message.max_steps = task.max_steps;
     node_.Publish(channels::kTask, message);
-    episode_control_t reset{};
-    reset.utime = WallTimeUs();
-    reset.episode_id = episode_id();
-    reset.command = episode_control_t::COMMAND_RESET;
-    reset.suite = task.suite;
-    reset.task_name = task.name;
-    reset.seed = plan_[index_].seed;
-    reset.max_steps = task.max_steps;
-    node_.Publish(channels::kEpisodeControl, reset);
-    reset_sent_s_ = MonotonicS();
+    task_sent_s_ = MonotonicS();
   }
 
   void OnEpisode(const episode_t& m) {
@@ -206,6 +206,7 @@ class RunnerProcess {
   void OnCommand(const arm_command_t& m) {
     if (!in_episode_ || m.episode_id != episode_id() || !commanded_ticks_.insert(m.tick).second) return;
     progress_s_ = MonotonicS();
+    last_tick_ = std::max(last_tick_, m.tick);
     switch (m.source) {
       case arm_command_t::SOURCE_SLOW: ++current_.n_slow_actions; break;
       case arm_command_t::SOURCE_FAST: ++current_.n_fast_actions; break;
@@ -266,7 +267,7 @@ class RunnerProcess {
   size_t index_ = 0;
   std::set<std::string> alive_;
   bool ready_ = false, in_episode_ = false, started_episode_ = false, done_ = false;
-  double started_s_ = 0, reset_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
+  double started_s_ = 0, reset_sent_s_ = 0, task_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
   int last_tick_ = 0;
   int64_t holds_ = 0, resets_resent_ = 0;
   analysis::EpisodeRecord current_;

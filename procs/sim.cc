@@ -1,12 +1,15 @@
 // sim: the MuJoCo world. Resets episodes on EPISODE_CONTROL, steps one control period
 // per JOINT_COMMAND (lockstep) or per 50 ms of wall time (realtime), publishes
 // SIM_STATE and ARM_JOINTS for every tick and EPISODE at start and end.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "ems/arm_joints_t.hpp"
+#include "ems/camera_frame_t.hpp"
 #include "ems/episode_control_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/joint_command_t.hpp"
@@ -20,23 +23,41 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_sim --lcm-url URL [--clock lockstep|realtime] [--republish-s S]
+               [--wait-cameras] [--camera-lag N]
 
 The world process. Lockstep: advances one 50 ms control period when the
 JOINT_COMMAND of the current tick arrives; re-publishes the current state every S
-seconds while it waits (default 1.0) so restarted processes catch up. Realtime:
-steps every 50 ms of wall time with the latest joint targets.
+seconds while it waits (default 1.0) so restarted processes catch up. With
+--wait-cameras it also never runs more than N ticks (default 2) ahead of the newest
+CAMERAS, and ends an episode only once the final state's images are out: rendering
+overlaps control and physics, yet every tick's images are in the log. (A policy
+that needs images waits for its tick's CAMERAS itself.)
+Realtime: steps every 50 ms of wall time with the latest joint targets.
 )";
 
 class SimProcess {
  public:
-  SimProcess(LcmNode& node, bool lockstep, double republish_s)
-      : node_(node), lockstep_(lockstep), republish_s_(republish_s) {
+  SimProcess(LcmNode& node, bool lockstep, double republish_s, bool wait_cameras, int camera_lag)
+      : node_(node),
+        lockstep_(lockstep),
+        republish_s_(republish_s),
+        wait_cameras_(wait_cameras && lockstep),
+        camera_lag_(camera_lag) {
+    if (wait_cameras_) {
+      node_.Subscribe<camera_frame_t>(channels::kCameras, [this](const camera_frame_t& m) {
+        if (m.episode_id != episode_id_) return;
+        latest_cameras_tick_ = std::max(latest_cameras_tick_, m.tick);
+        if (pending_end_ && latest_cameras_tick_ >= world_->tick()) FinishEnd();
+        if (running_ && pending_targets_ && CamerasCaughtUp()) StepPending();
+      });
+    }
     node_.Subscribe<episode_control_t>(channels::kEpisodeControl,
                                        [this](const episode_control_t& m) { OnControl(m); });
     node_.Subscribe<joint_command_t>(channels::kJointCommand, [this](const joint_command_t& m) { OnCommand(m); });
   }
 
   void Periodic() {
+    if (pending_end_ && MonotonicS() - pending_end_since_s_ > republish_s_) FinishEnd();  // renderer gone
     if (!running_) return;
     const double now = MonotonicS();
     if (lockstep_) {
@@ -71,7 +92,10 @@ class SimProcess {
     auto& world = worlds_[m.task_name];
     if (!world) world = std::make_unique<sim::World>(sim::FindTask(m.task_name));
     world_ = world.get();
+    if (pending_end_) FinishEnd();
     world_->Reset(static_cast<uint64_t>(m.seed));
+    pending_targets_.reset();
+    latest_cameras_tick_ = -1;
     episode_id_ = m.episode_id;
     node_.status().episode_id = episode_id_;
     seed_ = m.seed;
@@ -114,23 +138,32 @@ class SimProcess {
       ++node_.status().stale_messages;
       return;
     }
+    pending_targets_ = targets;
+    if (CamerasCaughtUp()) StepPending();
+  }
+
+  bool CamerasCaughtUp() const { return !wait_cameras_ || latest_cameras_tick_ >= world_->tick() - camera_lag_; }
+
+  void StepPending() {
+    const sim::ArmTargets targets = *pending_targets_;
+    pending_targets_.reset();
     StepAndPublish(targets);
   }
 
   void StepAndPublish(const sim::ArmTargets& targets) {
     world_->Step(targets);
-    if (world_->Succeeded()) {
-      PublishState();
-      End(true, "success");
-    } else if (world_->TimedOut()) {
-      PublishState();
-      End(false, "timeout");
+    const bool success = world_->Succeeded();
+    if (success || world_->TimedOut()) {
+      // The terminal state goes out as SIM_STATE only: without ARM_JOINTS nothing
+      // downstream starts a command for a tick that will not be executed.
+      PublishState(/*with_joints=*/false);
+      End(success, success ? "success" : "timeout");
     } else {
       PublishState();
     }
   }
 
-  void PublishState() {
+  void PublishState(bool with_joints = true) {
     const mjModel& model = world_->model();
     const mjData& data = world_->data();
     const int64_t utime = static_cast<int64_t>(std::llround(world_->time_s() * 1e6));
@@ -143,6 +176,8 @@ class SimProcess {
     state.nv = model.nv;
     state.qvel.assign(data.qvel, data.qvel + model.nv);
     node_.Publish(channels::kSimState, state);
+    last_publish_s_ = MonotonicS();
+    if (!with_joints) return;
     arm_joints_t joints{};
     joints.utime = utime;
     joints.episode_id = episode_id_;
@@ -158,8 +193,17 @@ class SimProcess {
     last_publish_s_ = MonotonicS();
   }
 
+  // Ends the episode: at once, or (waiting for cameras) once the final images are out.
   void End(bool success, const std::string& reason) {
     running_ = false;
+    pending_end_ = std::make_pair(success, reason);
+    pending_end_since_s_ = MonotonicS();
+    if (!wait_cameras_ || latest_cameras_tick_ >= world_->tick()) FinishEnd();
+  }
+
+  void FinishEnd() {
+    const auto [success, reason] = *pending_end_;
+    pending_end_.reset();
     episode_t end{};
     end.utime = static_cast<int64_t>(std::llround(world_->time_s() * 1e6));
     end.episode_id = episode_id_;
@@ -177,6 +221,12 @@ class SimProcess {
   LcmNode& node_;
   bool lockstep_;
   double republish_s_;
+  bool wait_cameras_;
+  int camera_lag_;
+  int latest_cameras_tick_ = -1;
+  std::optional<sim::ArmTargets> pending_targets_;
+  std::optional<std::pair<bool, std::string>> pending_end_;
+  double pending_end_since_s_ = 0.0;
   std::map<std::string, std::unique_ptr<sim::World>> worlds_;  // one compiled model per task
   sim::World* world_ = nullptr;
   bool running_ = false;
@@ -194,11 +244,12 @@ class SimProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "republish-s", "name"}, {});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "republish-s", "camera-lag", "name"}, {"wait-cameras"});
     const std::string clock = flags.Get("clock", "lockstep");
     if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
     LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""));
-    SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0));
+    SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0), flags.Has("wait-cameras"),
+                       flags.GetInt("camera-lag", 2));
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
   } catch (const std::exception& error) {

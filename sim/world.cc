@@ -19,7 +19,7 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
   out << "<mujoco model=\"ems_" << task.name << "\">\n"
       << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
       << "<option timestep=\"" << config.timestep_s
-      << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\"/>\n"
+      << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\" iterations=\"20\" tolerance=\"1e-6\" jacobian=\"sparse\"/>\n"
       << "<visual>\n"
       << "  <global offwidth=\"" << config.image_width << "\" offheight=\"" << config.image_height << "\"/>\n"
       << "  <quality shadowsize=\"0\" offsamples=\"0\" numslices=\"16\" numstacks=\"8\"/>\n"

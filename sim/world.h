@@ -16,7 +16,7 @@ constexpr double kTableTopZ_m = 0.8;
 constexpr double kRobotMountHeight_m = 0.11;  // robot base above the table top
 
 struct WorldConfig {
-  double timestep_s = 0.002;             // physics step
+  double timestep_s = 0.0025;            // physics step
   double control_period_s = 0.05;        // one control tick (20 Hz, as LIBERO)
   double servo_frequency_rad_s = 50.0;   // joint servo bandwidth (computed torque)
   double servo_damping_ratio = 1.0;

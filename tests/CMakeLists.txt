@@ -17,3 +17,14 @@ ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
+
+# Multi-process tests of the process set (need ./ems test's network namespace).
+add_library(rig_test_util STATIC rig/rig_test_util.cc)
+target_include_directories(rig_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rig_test_util PUBLIC logger launcher lcmtypes)
+target_compile_definitions(rig_test_util PRIVATE EMS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                 EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node nlohmann_json::nlohmann_json)
+# The rig's binaries must exist before these tests run.
+add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
+                 ems_arm_driver ems_runner)

@@ -222,7 +222,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   const std::string& u = experiment.lcm_url;
   const YAML::Node& t = config["timeouts"];
   const YAML::Node& render = config["render"];
-  const bool render_enabled = Get<bool>(render["enabled"], path, "render.enabled");
+  bool render_enabled = Get<bool>(render["enabled"], path, "render.enabled");
+  if (processes["renderer"] && processes["renderer"]["enabled"]) {
+    render_enabled = Get<bool>(processes["renderer"]["enabled"], path, "processes.renderer.enabled");
+  }
   const std::string fusion = Get<bool>(config["fusion"], path, "fusion") ? "true" : "false";
   std::vector<std::string> expected;
   for (const std::string& name : ProcessNames()) {
@@ -238,6 +241,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     auto& a = spec.argv;
     if (name == "sim") {
       a = {bin_dir + "/ems_sim", "--clock", experiment.clock, "--republish-s", t["republish_s"].as<std::string>()};
+      // Lockstep with rendering: a tick advances only once its images are out.
+      if (render_enabled && experiment.clock == "lockstep") a.push_back("--wait-cameras");
     } else if (name == "renderer") {
       a = {bin_dir + "/ems_renderer", "--size", render["size"].as<std::string>(), "--cameras",
            Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")), "--jpeg-quality",

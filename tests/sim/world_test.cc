@@ -32,7 +32,7 @@ TEST(World, StepAdvancesOneControlPeriod) {
   world.Step(hold);
   EXPECT_EQ(world.tick(), 2);
   EXPECT_NEAR(world.time_s(), 0.1, 1e-9);
-  EXPECT_NEAR(world.model().opt.timestep, 0.002, 1e-12);
+  EXPECT_NEAR(world.model().opt.timestep, 0.0025, 1e-12);
 }
 
 TEST(World, RejectsNonFiniteTargets) {

@@ -1,0 +1,352 @@
+// Multi-process tests of the LCM process set, run through the real launcher. They
+// require a private network namespace (./ems test provides one).
+#include <signal.h>
+
+#include <atomic>
+#include <cmath>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "ems/action_chunk_t.hpp"
+#include "ems/arm_command_t.hpp"
+#include "ems/boundary_t.hpp"
+#include "ems/camera_frame_t.hpp"
+#include "ems/driver_status_t.hpp"
+#include "ems/episode_t.hpp"
+#include "ems/process_status_t.hpp"
+#include "ems/sim_state_t.hpp"
+#include "ems/task_t.hpp"
+#include "procs/node/channels.h"
+#include "tests/rig/rig_test_util.h"
+
+namespace ems::rig_test {
+namespace {
+
+namespace ch = procs::channels;
+// Copies of the generated constants (their in-class declarations have no definition to bind references to).
+constexpr int8_t kSlow = arm_command_t::SOURCE_SLOW;
+constexpr int8_t kFast = arm_command_t::SOURCE_FAST;
+constexpr int8_t kFused = arm_command_t::SOURCE_FUSED;
+constexpr int8_t kChunkSlow = action_chunk_t::SOURCE_SLOW;
+constexpr int8_t kChunkFast = action_chunk_t::SOURCE_FAST;
+
+class ProcessSet : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(InPrivateNetwork()) << "multi-process LCM tests must run in a private network namespace "
+                                       "(use ./ems test); refusing to send multicast on this network";
+  }
+};
+
+nlohmann::json Results(const std::string& run_dir) {
+  return nlohmann::json::parse(ReadFile(run_dir + "/results.json"));
+}
+
+// Ticks of ARM_COMMAND per episode, with the source of each.
+std::map<int64_t, std::map<int, std::vector<int8_t>>> CommandsByEpisode(const std::vector<LoggedEvent>& log) {
+  std::map<int64_t, std::map<int, std::vector<int8_t>>> commands;
+  for (const arm_command_t& m : DecodeAll<arm_command_t>(log, ch::kArmCommand)) {
+    commands[m.episode_id][m.tick].push_back(m.source);
+  }
+  return commands;
+}
+
+std::map<int64_t, episode_t> EpisodeEnds(const std::vector<LoggedEvent>& log) {
+  std::map<int64_t, episode_t> ends;
+  for (const episode_t& m : DecodeAll<episode_t>(log, ch::kEpisode)) {
+    if (m.event == episode_t::EVENT_END) ends[m.episode_id] = m;
+  }
+  return ends;
+}
+
+TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
+  const std::string run = FreshRunDir("e2e");
+  const LaunchResult result =
+      Launch("fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+
+  std::set<std::string> channels;
+  for (const LoggedEvent& event : log) channels.insert(event.channel);
+  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask,
+                              ch::kCameras, ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow,
+                              ch::kActionFast, ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus,
+                              ch::kProcessStatus}) {
+    EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
+  }
+
+  // Lockstep with rendering: every state the world published has its images in the log.
+  std::set<std::pair<int64_t, int>> imaged;
+  for (const camera_frame_t& m : DecodeAll<camera_frame_t>(log, ch::kCameras)) {
+    EXPECT_EQ(m.num_views, 2);
+    EXPECT_EQ(m.images[0].width, 128);
+    imaged.insert({m.episode_id, m.tick});
+  }
+  for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) {
+    EXPECT_TRUE(imaged.count({m.episode_id, m.tick})) << "no CAMERAS for episode " << m.episode_id << " tick " << m.tick;
+  }
+
+  const nlohmann::json results = Results(run);
+  ASSERT_EQ(results["episodes"].size(), 2u);
+  const auto commands = CommandsByEpisode(log);
+  const auto ends = EpisodeEnds(log);
+  ASSERT_EQ(ends.size(), 2u);
+  for (int64_t episode = 1; episode <= 2; ++episode) {
+    const nlohmann::json& record = results["episodes"][episode - 1];
+    const episode_t& end = ends.at(episode);
+    EXPECT_TRUE(end.success);
+    EXPECT_EQ(record["steps"].get<int>(), end.steps);
+    EXPECT_EQ(record["success"].get<bool>(), end.success);
+    // Exactly one ARM_COMMAND per tick 0 .. steps-1.
+    const auto& ticks = commands.at(episode);
+    ASSERT_EQ(static_cast<int>(ticks.size()), end.steps);
+    long long slow = 0, fast = 0, fused = 0;
+    int8_t previous = -1;
+    int handoffs = 0;
+    for (int tick = 0; tick < end.steps; ++tick) {
+      ASSERT_EQ(ticks.count(tick), 1u) << "episode " << episode << " tick " << tick << " has no command";
+      ASSERT_EQ(ticks.at(tick).size(), 1u) << "episode " << episode << " tick " << tick << " commanded twice";
+      const int8_t source = ticks.at(tick)[0];
+      slow += source == kSlow;
+      fast += source == kFast;
+      fused += source == kFused;
+      // A handoff never goes straight from one system to the other: a fused action sits between.
+      if (previous == kSlow) {
+        EXPECT_NE(source, kFast) << "tick " << tick;
+      }
+      if (previous == kFast) {
+        EXPECT_NE(source, kSlow) << "tick " << tick;
+      }
+      handoffs += source == kFused;
+      previous = source;
+    }
+    EXPECT_EQ(record["n_slow_actions"].get<long long>(), slow);
+    EXPECT_EQ(record["n_fast_actions"].get<long long>(), fast);
+    EXPECT_EQ(record["n_fused_actions"].get<long long>(), fused);
+    EXPECT_GE(handoffs, 2) << "the every-4 schedule hands off both ways in a 40-step episode";
+  }
+
+  // Each fused action is the mean of the two chunk actions it came from.
+  std::map<std::pair<int64_t, int64_t>, std::map<int8_t, action_chunk_t>> chunks;
+  for (const char* channel : {ch::kActionSlow, ch::kActionFast}) {
+    for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel)) chunks[{m.episode_id, m.decision_id}][m.source] = m;
+  }
+  int checked = 0;
+  int64_t last_slow_decision = 0, last_episode = 0;
+  for (const arm_command_t& m : DecodeAll<arm_command_t>(log, ch::kArmCommand)) {
+    if (m.episode_id != last_episode) {
+      last_slow_decision = 0;
+      last_episode = m.episode_id;
+    }
+    const auto& here = chunks[{m.episode_id, m.decision_id}];
+    if (m.source == kFused) {
+      const bool fast_to_slow = here.count(kChunkSlow) > 0;
+      const std::vector<float>& slow_action =
+          fast_to_slow ? here.at(kChunkSlow).actions[0] : chunks[{m.episode_id, last_slow_decision}].at(kChunkSlow).actions[5];
+      const std::vector<float>& fast_action = here.at(kChunkFast).actions[0];
+      for (int i = 0; i < 7; ++i) EXPECT_FLOAT_EQ(m.action[i], 0.5f * (slow_action[i] + fast_action[i]));
+      ++checked;
+    }
+    if (here.count(kChunkSlow)) last_slow_decision = m.decision_id;
+  }
+  EXPECT_GE(checked, 4);
+}
+
+std::vector<std::pair<int, std::vector<double>>> SimStates(const std::vector<LoggedEvent>& log) {
+  std::vector<std::pair<int, std::vector<double>>> states;
+  std::set<std::pair<int64_t, int>> seen;
+  for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) {
+    if (!seen.insert({m.episode_id, m.tick}).second) continue;  // re-published after a wait
+    std::vector<double> payload = m.qpos;
+    payload.insert(payload.end(), m.qvel.begin(), m.qvel.end());
+    payload.push_back(static_cast<double>(m.utime));
+    states.emplace_back(m.tick, payload);
+  }
+  return states;
+}
+
+TEST_F(ProcessSet, LockstepRunsWithTheSameSeedsAreIdentical) {
+  const std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1"};
+  const std::string first = FreshRunDir("determinism_a"), second = FreshRunDir("determinism_b");
+  ASSERT_EQ(Launch("fixed_switching", args, first).exit_code, 0);
+  ASSERT_EQ(Launch("fixed_switching", args, second).exit_code, 0);
+  const auto a = SimStates(ReadLog(first + "/log.lcm"));
+  const auto b = SimStates(ReadLog(second + "/log.lcm"));
+  ASSERT_GT(a.size(), 20u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].first, b[i].first);
+    ASSERT_EQ(a[i].second, b[i].second) << "SIM_STATE of tick " << a[i].first << " differs";
+  }
+}
+
+// Publishes garbage, wrong-fingerprint messages and NaN actions on every channel while
+// an episode runs; nothing may crash and every refusal is counted.
+TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("garbage");
+  const pid_t launcher = LaunchInBackground(
+      "fixed_switching", {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good());
+  std::atomic<int> latest_tick{-1};
+  std::atomic<bool> done{false};
+  // A raw handler: the garbage we publish ourselves must not trip a typed decoder here.
+  struct Watcher {
+    std::atomic<int>* tick;
+    void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
+      sim_state_t m;
+      if (m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0) *tick = m.tick;
+    }
+  } watcher{&latest_tick};
+  lcm.subscribe(ch::kSimState, &Watcher::OnState, &watcher);
+  std::thread handler([&] {
+    while (!done) lcm.handleTimeout(20);
+  });
+  int nan_sent = 0;
+  std::vector<uint8_t> garbage(300);
+  for (size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<uint8_t>(i * 37 + 11);
+  task_t wrong_type{};
+  wrong_type.task_name = "not the type you expect";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (waitpid(launcher, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline) {
+    if (latest_tick >= 0) {
+      for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask,
+                                  ch::kCameras, ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow,
+                                  ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
+        lcm.publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
+        lcm.publish(channel, &wrong_type);
+      }
+      arm_command_t nan{};
+      nan.episode_id = 1;
+      nan.tick = latest_tick;
+      nan.source = kFast;
+      nan.action_dim = 7;
+      nan.action = {0.1f, std::nanf(""), 0, 0, 0, 0, 1};
+      lcm.publish(ch::kArmCommand, &nan);
+      ++nan_sent;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(15));
+  }
+  done = true;
+  handler.join();
+  int status = 0;
+  waitpid(launcher, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0) << ReadFile(run + "/launch.out");
+  ASSERT_GT(nan_sent, 5);
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  // Nobody crashed: no restarts.
+  const std::string events = ReadFile(run + "/events.txt");
+  EXPECT_EQ(events.find("respawn"), std::string::npos) << events;
+  // Every process counted bad messages; the arm driver refused the NaN actions.
+  std::map<std::string, process_status_t> last_status;
+  for (const process_status_t& m : DecodeAll<process_status_t>(log, ch::kProcessStatus)) last_status[m.name] = m;
+  for (const char* name : {"sim", "renderer", "state_estimator", "arm_driver", "fuser", "switcher", "slow_policy",
+                           "fast_policy", "runner"}) {
+    ASSERT_TRUE(last_status.count(name)) << name;
+    EXPECT_GT(last_status[name].bad_messages, 0) << name;
+  }
+  long long refused = 0;
+  for (const driver_status_t& m : DecodeAll<driver_status_t>(log, ch::kDriverStatus)) {
+    refused = std::max<long long>(refused, m.rejected_non_finite);
+  }
+  EXPECT_GT(refused, 0);
+  RecordProperty("nan_actions_refused", std::to_string(refused));
+  const nlohmann::json results = Results(run);
+  EXPECT_EQ(results["episodes"].size(), 1u);
+  std::printf("garbage test: %d NaN commands sent, %lld refused; bad messages:", nan_sent, refused);
+  for (const auto& [name, status] : last_status) std::printf(" %s=%lld", name.c_str(), static_cast<long long>(status.bad_messages));
+  std::printf("\n");
+}
+
+// kill -9 of slow_policy mid-episode: the launcher respawns it, the fuser re-requests,
+// the episode ends (success or fault) and the world's ticks have no gap.
+TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill");
+  const pid_t launcher = LaunchInBackground(
+      "s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good());
+  struct Watcher {
+    int slow_pid = -1;
+    int slow_chunks = 0;
+    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const process_status_t* m) {
+      if (m->name == "slow_policy") slow_pid = m->pid;
+    }
+    void OnChunk(const lcm::ReceiveBuffer*, const std::string&, const action_chunk_t* m) {
+      if (m->observation_tick >= 10) ++slow_chunks;
+    }
+  } watcher;
+  lcm.subscribe(ch::kProcessStatus, &Watcher::OnStatus, &watcher);
+  lcm.subscribe(ch::kActionSlow, &Watcher::OnChunk, &watcher);
+  int killed_pid = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (killed_pid < 0 && std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
+    lcm.handleTimeout(10);
+    if (watcher.slow_chunks > 0 && watcher.slow_pid > 0) {
+      killed_pid = watcher.slow_pid;
+      kill(killed_pid, SIGKILL);
+    }
+  }
+  ASSERT_GT(killed_pid, 0) << "never saw the slow policy act";
+  const int exit_code = WaitLauncher(launcher, 120);
+  ASSERT_EQ(exit_code, 0) << ReadFile(run + "/launch.out");
+  const std::string events = ReadFile(run + "/events.txt");
+  EXPECT_NE(events.find("slow_policy: exit 137 (signal 9), respawn"), std::string::npos) << events;
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  // The fuser re-requested the boundary the dead policy could not answer.
+  int rerequests = 0;
+  for (const boundary_t& m : DecodeAll<boundary_t>(log, ch::kBoundary)) rerequests += m.request_count > 1;
+  EXPECT_GT(rerequests, 0);
+  // No gap: SIM_STATE ticks 0 .. steps are all there.
+  const auto ends = EpisodeEnds(log);
+  ASSERT_EQ(ends.size(), 1u);
+  std::set<int> ticks;
+  for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) ticks.insert(m.tick);
+  for (int tick = 0; tick <= ends.begin()->second.steps; ++tick) EXPECT_TRUE(ticks.count(tick)) << "gap at " << tick;
+  const nlohmann::json results = Results(run);
+  const std::string reason = results["episodes"][0]["reason"].get<std::string>();
+  EXPECT_TRUE(reason == "success" || reason == "fault") << reason;
+  std::printf("kill test: killed pid %d; %d boundary re-requests; episode %s in %d steps\n", killed_pid, rerequests,
+              reason.c_str(), ends.begin()->second.steps);
+}
+
+TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
+  const std::string run = FreshRunDir("realtime");
+  const LaunchResult result =
+      Launch("fixed_switching",
+             {"--set", "clock=realtime", "--set", "tasks=[red_cube_on_plate]", "--set", "trials=1"}, run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json results = Results(run);
+  EXPECT_EQ(results["clock"], "realtime");
+  const nlohmann::json& episode = results["episodes"][0];
+  // The world ran at 20 Hz of wall time: completion is at least steps x 50 ms.
+  EXPECT_GE(episode["completion_s"].get<double>(), 0.05 * episode["steps"].get<int>() - 0.1);
+  EXPECT_GT(results["summary"]["f_action_hz"].get<double>(), 10.0);
+  EXPECT_LT(results["summary"]["f_action_hz"].get<double>(), 21.0);
+}
+
+TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
+  const std::string run = FreshRunDir("badconfig");
+  const LaunchResult typo = Launch("s1_only", {"--set", "trails=3"}, run);
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.output.find("trails: unknown key"), std::string::npos) << typo.output;
+  const LaunchResult kind = Launch("s1_only", {"--set", "switcher.kind=coin-flip"}, run);
+  EXPECT_EQ(kind.exit_code, 2);
+  EXPECT_NE(kind.output.find("unknown switcher kind 'coin-flip'"), std::string::npos) << kind.output;
+  // A process that cannot start stops the run with that process's own message.
+  const LaunchResult broken = Launch("s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
+  EXPECT_EQ(broken.exit_code, 2);
+  EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
+}
+
+}  // namespace
+}  // namespace ems::rig_test
