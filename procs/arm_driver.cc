@@ -144,8 +144,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "watchdog-s", "name"}, {});
-    const std::string clock = flags.Get("clock", "lockstep");
-    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""));
     ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04));
     node.Run([&] { process.Periodic(); }, 0.005);

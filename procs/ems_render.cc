@@ -19,18 +19,6 @@ views side by side, into a PNG a person can look at.
   --steps N       hold the arm for N control ticks after reset first, default 0
 )";
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> parts;
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t comma = text.find(',', start);
-    const std::string part = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!part.empty()) parts.push_back(part);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return parts;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,7 +31,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < flags.GetInt("steps", 0); ++k) world.Step({world.ArmJoints(), world.FingerOpening()});
     sim::RenderConfig config;
     config.width = config.height = flags.GetInt("size", 128);
-    if (flags.Has("cameras")) config.cameras = Split(flags.Get("cameras", ""));
+    if (flags.Has("cameras")) config.cameras = procs::SplitCommaList(flags.Get("cameras", ""));
     sim::OffscreenRenderer renderer(world.model(), config);
     const auto views = renderer.Render(world.data().qpos);
     sim::WritePng(sim::SideBySide(views), flags.Get("out", ""));

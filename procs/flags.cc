@@ -81,4 +81,41 @@ double Flags::GetDouble(const std::string& name, double fallback) const {
   return value;
 }
 
+bool Flags::GetBool(const std::string& name, bool fallback) const {
+  const auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  if (it->second == "true" || it->second == "1") return true;
+  if (it->second == "false" || it->second == "0") return false;
+  throw std::invalid_argument("flag --" + name + " expects true or false, got '" + it->second + "'");
+}
+
+std::vector<std::string> Flags::GetList(const std::string& name, const std::vector<std::string>& fallback) const {
+  const auto it = values_.find(name);
+  return it == values_.end() ? fallback : SplitCommaList(it->second);
+}
+
+std::string Flags::GetChoice(const std::string& name, const std::string& fallback,
+                             const std::vector<std::string>& choices) const {
+  const std::string value = Get(name, fallback);
+  std::string known;
+  for (const std::string& choice : choices) {
+    if (choice == value) return value;
+    known += (known.empty() ? "" : ", ") + choice;
+  }
+  throw std::invalid_argument("flag --" + name + " must be one of " + known + ", got '" + value + "'");
+}
+
+std::vector<std::string> SplitCommaList(const std::string& text) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = text.find(',', start);
+    const std::string part = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!part.empty()) parts.push_back(part);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return parts;
+}
+
 }  // namespace ems::procs

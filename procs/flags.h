@@ -19,11 +19,21 @@ class Flags {
   int GetInt(const std::string& name, int fallback) const;
   long long GetInt64(const std::string& name, long long fallback) const;
   double GetDouble(const std::string& name, double fallback) const;
+  // "true"/"1" or "false"/"0".
+  bool GetBool(const std::string& name, bool fallback) const;
+  // A comma-separated list; empty items are dropped.
+  std::vector<std::string> GetList(const std::string& name, const std::vector<std::string>& fallback) const;
+  // One of `choices`; anything else throws naming them.
+  std::string GetChoice(const std::string& name, const std::string& fallback,
+                        const std::vector<std::string>& choices) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
   std::map<std::string, std::string> values_;
   std::vector<std::string> positional_;
 };
+
+// Splits "a,b,,c" into {"a", "b", "c"}.
+std::vector<std::string> SplitCommaList(const std::string& text);
 
 }  // namespace ems::procs

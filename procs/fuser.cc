@@ -182,11 +182,6 @@ class FuserProcess {
   int64_t rerequests_ = 0, holds_ = 0, resent_ = 0;
 };
 
-bool ParseBool(const std::string& text, const std::string& flag) {
-  if (text == "true" || text == "1") return true;
-  if (text == "false" || text == "0") return false;
-  throw std::invalid_argument("--" + flag + " expects true or false, got '" + text + "'");
-}
 
 }  // namespace
 }  // namespace ems::procs
@@ -195,10 +190,9 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name"}, {});
-    const std::string clock = flags.Get("clock", "lockstep");
-    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     ems::learning::FuserConfig config;
-    config.fusion = ParseBool(flags.Get("fusion", "true"), "fusion");
+    config.fusion = flags.GetBool("fusion", true);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""));
     FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
                          flags.GetInt("hold-after", 10));

@@ -154,8 +154,7 @@ int main(int argc, char** argv) {
   try {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name"}, {});
-    const std::string slot = flags.Get("slot", "");
-    if (slot != "slow" && slot != "fast") throw std::invalid_argument("--slot must be slow or fast");
+    const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
     const bool slow = slot == "slow";
     learning::PolicyConfig config;
     config.kind = flags.Get("kind", "expert");

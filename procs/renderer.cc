@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <map>
 #include <memory>
-#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -28,15 +27,6 @@ Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
 1..100 sends JPEG (pixel format MJPEG).
 )";
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::stringstream stream(text);
-  std::string part;
-  while (std::getline(stream, part, ',')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
 
 class RendererProcess {
  public:
@@ -124,7 +114,7 @@ int main(int argc, char** argv) {
     Flags flags(argc, argv, kUsage, {"lcm-url", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"}, {});
     ems::sim::RenderConfig config;
     config.width = config.height = flags.GetInt("size", 128);
-    if (flags.Has("cameras")) config.cameras = Split(flags.Get("cameras", ""));
+    if (flags.Has("cameras")) config.cameras = SplitCommaList(flags.Get("cameras", ""));
     config.llvmpipe_threads = flags.GetInt("llvmpipe-threads", 1);
     const int quality = flags.GetInt("jpeg-quality", 0);
     if (quality < 0 || quality > 100) throw std::invalid_argument("--jpeg-quality must be 0..100");

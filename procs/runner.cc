@@ -6,7 +6,6 @@
 #include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include "analysis/run_results.h"
 #include "ems/action_chunk_t.hpp"
@@ -33,15 +32,6 @@ An episode whose world shows no progress for --stall-timeout-s (default 30) seco
 ended as a fault.
 )";
 
-std::vector<std::string> Split(const std::string& text) {
-  std::vector<std::string> parts;
-  std::stringstream stream(text);
-  std::string part;
-  while (std::getline(stream, part, ',')) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
 
 struct PlannedEpisode {
   const sim::TaskSpec* task;
@@ -56,11 +46,11 @@ class RunnerProcess {
         system_(flags.Get("system", "")),
         clock_(flags.Get("clock", "lockstep")),
         out_path_(flags.Get("out", "")),
-        expected_(Split(flags.Get("expect", ""))),
+        expected_(flags.GetList("expect", {})),
         startup_timeout_s_(flags.GetDouble("startup-timeout-s", 60)),
         stall_timeout_s_(flags.GetDouble("stall-timeout-s", 30)) {
     if (out_path_.empty()) throw std::invalid_argument("--out is required");
-    const std::vector<std::string> names = Split(flags.Get("tasks", ""));
+    const std::vector<std::string> names = flags.GetList("tasks", {});
     std::vector<const sim::TaskSpec*> tasks;
     if (names.empty()) {
       tasks = sim::TasksInSuite(flags.Get("suite", "spatial"));
@@ -286,8 +276,7 @@ int main(int argc, char** argv) {
                 {"lcm-url", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "expect",
                  "startup-timeout-s", "stall-timeout-s", "name"},
                 {});
-    const std::string clock = flags.Get("clock", "lockstep");
-    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""));
     RunnerProcess process(node, flags);
     node.Run([&] { process.Periodic(); }, 0.02);

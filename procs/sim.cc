@@ -245,8 +245,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "republish-s", "camera-lag", "name"}, {"wait-cameras"});
-    const std::string clock = flags.Get("clock", "lockstep");
-    if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("--clock must be lockstep or realtime");
+    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""));
     SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0), flags.Has("wait-cameras"),
                        flags.GetInt("camera-lag", 2));
