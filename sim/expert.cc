@@ -72,9 +72,14 @@ Eigen::Vector3d ExpertPolicy::PlacePoint(const World& world) const {
   const ShapeGeometry object = GeometryOf(ObjectShapeOf(world.task(), goal.object));
   const ShapeGeometry support = GeometryOf(ObjectShapeOf(world.task(), goal.destination));
   Eigen::Vector3d point = destination.position_m;
-  point.head<2>() += place_offset_m_;
+  // Place noise scaled to the destination's size (a cube to stack on is small).
+  point.head<2>() += place_offset_m_ * std::min(1.0, support.place_radius_m / 0.06);
+  // Aim the held object, not the TCP, at the destination: subtract where it sits in the hand.
+  const Eigen::Vector3d held = world.Object(goal.object).position_m;
+  const Eigen::Vector2d in_hand = (held - world.TcpPose().translation()).head<2>();
+  if (in_hand.norm() < 0.03) point.head<2>() -= in_hand;
   // Let go with the object's bottom a little above the support surface.
-  point.z() = destination.position_m.z() + support.support_height_m + object.grasp_height_m + 0.012;
+  point.z() = destination.position_m.z() + support.support_height_m + object.grasp_height_m + 0.008;
   return point;
 }
 
@@ -115,7 +120,10 @@ robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d&
   const double max_rotation_rad = robot::OscPoseConfig().max_rotation_rad;
   Eigen::Vector3d translation = config_.position_gain * (target - tcp.translation()) / max_translation_m;
   if (translation.norm() > config_.max_speed) translation *= config_.max_speed / translation.norm();
-  for (int k = 0; k < 3; ++k) translation[k] += config_.action_noise_std * rng_.Normal();
+  // Fine motions (placing, letting go) are steadier than transport.
+  const bool fine = phase_ == Phase::kLower || phase_ == Phase::kRelease;
+  const double noise = fine ? 0.3 * config_.action_noise_std : config_.action_noise_std;
+  for (int k = 0; k < 3; ++k) translation[k] += noise * rng_.Normal();
   const Eigen::Vector3d rotation =
       robot::OrientationError(DownOrientation(yaw), tcp.linear()) / max_rotation_rad;
   robot::ArmAction action;

@@ -22,7 +22,7 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
       << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\" iterations=\"20\" tolerance=\"1e-6\" jacobian=\"sparse\"/>\n"
       << "<visual>\n"
       << "  <global offwidth=\"" << config.image_width << "\" offheight=\"" << config.image_height << "\"/>\n"
-      << "  <quality shadowsize=\"0\" offsamples=\"0\" numslices=\"16\" numstacks=\"8\"/>\n"
+      << "  <quality shadowsize=\"0\" offsamples=\"0\" numslices=\"12\" numstacks=\"6\"/>\n"
       << "  <headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.5 0.5 0.5\" specular=\"0.1 0.1 0.1\"/>\n"
       << "</visual>\n"
       << "<asset>\n"
