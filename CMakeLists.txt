@@ -18,6 +18,8 @@ include(cmake/FindOpenCvNarrow.cmake)
 find_package(Threads REQUIRED)
 include(cmake/FindLcm.cmake)
 include(cmake/FindMujocoOsmesa.cmake)
+# LibTorch (Debian libtorch-dev); its imported targets must be visible to every folder.
+find_package(Torch REQUIRED)
 
 add_subdirectory(lcmtypes)
 add_subdirectory(robot)

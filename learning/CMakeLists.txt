@@ -1,10 +1,20 @@
-# learning: the policy contract and its kinds, switchers, the action fuser. Later
-# issues add the LibTorch models, trainers and RL here, behind a few files.
+# learning: the policy contract and its kinds, switchers, the action fuser; the
+# LibTorch models, trainers and torch policies live in learning/torch (the only files
+# that include torch).
 add_library(learning
   action_chunk.cc
   action_fuser.cc
   expert_policy.cc
-  policy_registry.cc
+  model_manifest.cc
+  observation_features.cc
   switcher.cc)
 target_include_directories(learning PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(learning PUBLIC robot sim)
+target_link_libraries(learning PUBLIC robot sim nlohmann_json::nlohmann_json)
+
+
+add_library(learning_torch torch/models.cc torch/trainer.cc torch/torch_policy.cc)
+target_link_libraries(learning_torch PUBLIC learning ${TORCH_LIBRARIES} PRIVATE logger_hdf5 opencv::imgproc opencv::core)
+
+# The registry of policy kinds (expert, ems-model, torchscript): links torch.
+add_library(policy_registry policy_registry.cc)
+target_link_libraries(policy_registry PUBLIC learning_torch)

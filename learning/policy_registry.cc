@@ -2,6 +2,7 @@
 
 #include "learning/expert_policy.h"
 #include "learning/policy.h"
+#include "learning/torch/torch_policy.h"
 
 namespace ems::learning {
 
@@ -9,6 +10,10 @@ const std::vector<PolicyKind>& PolicyKinds() {
   static const std::vector<PolicyKind> kinds = {
       {"expert", "rule-based planner over privileged sim state (Stage I demonstrations, rig tests)",
        [](const PolicyConfig& config) { return std::make_unique<ExpertChunkPolicy>(config); }},
+      {"ems-model", "the project's own LibTorch model (System 2 transformer or System 1 CNN) from a model folder",
+       [](const PolicyConfig& config) { return MakeTorchPolicy(config); }},
+      {"torchscript", "a TorchScript module exported from PyTorch, with a manifest (docs/policy_contract.md)",
+       [](const PolicyConfig& config) { return MakeTorchPolicy(config); }},
   };
   return kinds;
 }

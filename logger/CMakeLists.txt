@@ -1,4 +1,10 @@
-# logger: reading lcm-logger files (datasets and exports build on it).
-add_library(logger lcm_log_reader.cc)
+# logger: reading lcm-logger files, assembling episodes, writing datasets.
+add_library(logger lcm_log_reader.cc episode_log.cc)
 target_include_directories(logger PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(logger PUBLIC lcm::lcm)
+target_link_libraries(logger PUBLIC lcm::lcm lcmtypes PRIVATE opencv::imgcodecs opencv::imgproc opencv::core)
+
+# HDF5 exports in their own target: only dataset tools link HDF5.
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+add_library(logger_hdf5 hdf5_dataset.cc)
+target_include_directories(logger_hdf5 PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(logger_hdf5 PUBLIC logger ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} PRIVATE opencv::imgproc opencv::core)

@@ -23,12 +23,19 @@ foreach(process sim renderer state_estimator fuser switcher policy arm_driver ru
 endforeach()
 target_link_libraries(ems_renderer PRIVATE sim_render opencv::imgcodecs opencv::imgproc opencv::core)
 target_link_libraries(ems_runner PRIVATE analysis)
+target_link_libraries(ems_policy PRIVATE policy_registry)
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)
 add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(launcher PUBLIC yaml-cpp learning sim)
+target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim)
 
 add_executable(ems_launch ems_launch.cc)
 target_link_libraries(ems_launch PRIVATE launcher analysis nlohmann_json::nlohmann_json)
+
+add_executable(ems_dataset ems_dataset.cc)
+target_link_libraries(ems_dataset PRIVATE logger_hdf5 procs_flags)
+
+add_executable(ems_train ems_train.cc)
+target_link_libraries(ems_train PRIVATE learning_torch procs_flags)

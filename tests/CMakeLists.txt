@@ -28,3 +28,8 @@ ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node 
 # The rig's binaries must exist before these tests run.
 add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
+
+ems_test(dataset_test SOURCES logger/episode_dataset_test.cc LIBS logger_hdf5)
+
+ems_test(torch_test SOURCES learning/torch_policy_test.cc LIBS policy_registry logger_hdf5)
+target_compile_definitions(torch_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

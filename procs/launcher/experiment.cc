@@ -195,6 +195,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     policy.kind = Get<std::string>(config[slot]["kind"], path, std::string(slot) + ".kind");
     policy.executable_actions = Get<int>(config[slot]["executable"], path, std::string(slot) + ".executable");
     policy.redundant_actions = Get<int>(config[slot]["redundant"], path, std::string(slot) + ".redundant");
+    policy.model_path = Get<std::string>(config[slot]["model"], path, std::string(slot) + ".model");
     try {
       learning::MakePolicy(policy);
     } catch (const std::exception& error) {

@@ -1,0 +1,87 @@
+#include "learning/model_manifest.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace ems::learning {
+
+void WriteManifest(const ModelManifest& m, const std::string& path) {
+  const nlohmann::json json = {{"kind", m.kind},           {"system", m.system},
+                               {"weights", m.weights},     {"views", m.views},
+                               {"image_size", m.image_size}, {"proprio", m.proprio},
+                               {"proprio_mean", m.proprio_mean}, {"proprio_std", m.proprio_std},
+                               {"vocabulary", m.vocabulary}, {"max_tokens", m.max_tokens},
+                               {"chunk", m.chunk},         {"executable", m.executable},
+                               {"action_dim", m.action_dim}, {"model_config", m.model_config}};
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << json.dump(2) << '\n';
+}
+
+ModelManifest ReadManifest(const std::string& model_dir) {
+  const std::string path = model_dir + "/manifest.json";
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("model manifest " + path + " is missing");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& error) {
+    throw std::invalid_argument("model manifest " + path + " is not JSON: " + error.what());
+  }
+  ModelManifest m;
+  auto field = [&](const char* name) -> const nlohmann::json& {
+    if (!j.contains(name)) throw std::invalid_argument(path + ": field '" + name + "' is missing");
+    return j.at(name);
+  };
+  try {
+    m.kind = field("kind");
+    m.system = j.value("system", std::string());
+    m.weights = field("weights");
+    m.views = field("views").get<std::vector<std::string>>();
+    m.image_size = field("image_size");
+    m.proprio_mean = j.value("proprio_mean", std::vector<float>());
+    m.proprio_std = j.value("proprio_std", std::vector<float>());
+    m.vocabulary = field("vocabulary").get<std::vector<std::string>>();
+    m.max_tokens = field("max_tokens");
+    m.chunk = field("chunk");
+    m.executable = field("executable");
+    m.action_dim = field("action_dim");
+    m.model_config = j.value("model_config", nlohmann::json::object());
+  } catch (const nlohmann::json::exception& error) {
+    throw std::invalid_argument(path + ": " + error.what());
+  }
+  if (m.action_dim != 7) throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) + ", the arm takes 7");
+  if (m.executable < 1 || m.executable > m.chunk) throw std::invalid_argument(path + ": executable must be in 1..chunk");
+  if (m.kind == "ems-model" && m.system != "s1" && m.system != "s2") {
+    throw std::invalid_argument(path + ": system must be s1 or s2, got '" + m.system + "'");
+  }
+  if (m.kind != "ems-model" && m.kind != "torchscript") throw std::invalid_argument(path + ": unknown kind '" + m.kind + "'");
+  if (!m.proprio_mean.empty() && (m.proprio_mean.size() != m.proprio_std.size())) {
+    throw std::invalid_argument(path + ": proprio_mean and proprio_std differ in length");
+  }
+  if (!std::filesystem::exists(model_dir + "/" + m.weights)) {
+    throw std::invalid_argument("model weights " + model_dir + "/" + m.weights + " are missing");
+  }
+  return m;
+}
+
+std::string FileHash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  uint64_t hash = 1469598103934665603ULL;
+  std::vector<char> buffer(1 << 20);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      hash ^= static_cast<uint8_t>(buffer[i]);
+      hash *= 1099511628211ULL;
+    }
+  }
+  char text[17];
+  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(hash));
+  return text;
+}
+
+}  // namespace ems::learning

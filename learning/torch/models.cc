@@ -1,0 +1,193 @@
+#include "learning/torch/models.h"
+
+#include <algorithm>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/task.h"
+
+namespace ems::learning {
+
+namespace {
+
+nlohmann::json InputsJson(const ModelInputs& i) {
+  return {{"image_size", i.image_size}, {"num_views", i.num_views},   {"proprio_dim", i.proprio_dim},
+          {"vocabulary_size", i.vocabulary_size}, {"max_tokens", i.max_tokens}, {"action_dim", i.action_dim}};
+}
+
+ModelInputs InputsFromJson(const nlohmann::json& j) {
+  ModelInputs i;
+  i.image_size = j.at("image_size");
+  i.num_views = j.at("num_views");
+  i.proprio_dim = j.at("proprio_dim");
+  i.vocabulary_size = j.at("vocabulary_size");
+  i.max_tokens = j.at("max_tokens");
+  i.action_dim = j.at("action_dim");
+  return i;
+}
+
+// Mean of embedded words over the non-padding tokens: (B, L) -> (B, E).
+torch::Tensor PooledWords(torch::nn::Embedding& word, const torch::Tensor& tokens) {
+  const torch::Tensor mask = (tokens > 0).to(torch::kFloat).unsqueeze(-1);
+  return (word->forward(tokens) * mask).sum(1) / mask.sum(1).clamp_min(1.0);
+}
+
+}  // namespace
+
+S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
+  const ModelInputs& in = config.inputs;
+  if (in.image_size % config.patch != 0) throw std::invalid_argument("S2: image_size must be a multiple of patch");
+  const int patches = (in.image_size / config.patch) * (in.image_size / config.patch);
+  patchify_ = register_module("patchify", torch::nn::Conv2d(torch::nn::Conv2dOptions(3, config.width, config.patch)
+                                                                .stride(config.patch)));
+  word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
+  proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
+  head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
+  image_position_ = register_parameter("image_position", torch::randn({in.num_views * patches, config.width}) * 0.02);
+  word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
+  queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
+  type_ = register_parameter("type", torch::randn({4, config.width}) * 0.02);  // image, word, proprio, query
+  auto layer = torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(config.width, config.heads)
+                                                      .dim_feedforward(config.feedforward)
+                                                      .dropout(config.dropout));
+  encoder_ = register_module("encoder", torch::nn::TransformerEncoder(layer, config.layers));
+}
+
+torch::Tensor S2TransformerImpl::forward(const torch::Tensor& images, const torch::Tensor& proprio,
+                                         const torch::Tensor& tokens) {
+  const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
+  // (B*V, 3, S, S) -> (B*V, W, S/p, S/p) -> (B, V*patches, W)
+  torch::Tensor patches = patchify_->forward(images.reshape({batch * views, 3, size, size}) - 0.5);
+  patches = patches.flatten(2).transpose(1, 2).reshape({batch, -1, config_.width});
+  patches = patches + image_position_ + type_[0];
+  const torch::Tensor words = word_->forward(tokens) + word_position_.slice(0, 0, tokens.size(1)) + type_[1];
+  const torch::Tensor body = proprio_->forward(proprio).unsqueeze(1) + type_[2];
+  const torch::Tensor queries = (queries_ + type_[3]).unsqueeze(0).expand({batch, -1, -1});
+  // Padding words are masked out of attention.
+  const torch::Tensor pad = torch::cat({torch::zeros({batch, patches.size(1)}, torch::kBool), tokens == 0,
+                                        torch::zeros({batch, 1 + config_.chunk}, torch::kBool)},
+                                       1);
+  torch::Tensor sequence = torch::cat({patches, words, body, queries}, 1).transpose(0, 1);  // (T, B, W)
+  sequence = encoder_->forward(sequence, {}, pad);
+  const torch::Tensor out = sequence.slice(0, sequence.size(0) - config_.chunk).transpose(0, 1);
+  return torch::tanh(head_->forward(out));
+}
+
+S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
+  const ModelInputs& in = config.inputs;
+  const int c = config.channels;
+  namespace nn = torch::nn;
+  encoder_ = register_module(
+      "encoder", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, c, 5).stride(2).padding(2)), nn::ReLU(),
+                                nn::Conv2d(nn::Conv2dOptions(c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
+                                nn::Conv2d(nn::Conv2dOptions(2 * c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
+                                nn::Conv2d(nn::Conv2dOptions(2 * c, 4 * c, 3).stride(2).padding(1)), nn::ReLU(),
+                                nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions({2, 2})), nn::Flatten()));
+  word_ = register_module("word", nn::Embedding(in.vocabulary_size, 32));
+  const int features = in.num_views * 4 * c * 4 + 32 + in.proprio_dim;
+  head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
+                                                 nn::Linear(config.hidden, config.hidden), nn::ReLU(),
+                                                 nn::Linear(config.hidden, config.chunk * in.action_dim)));
+}
+
+torch::Tensor S1CnnImpl::forward(const torch::Tensor& images, const torch::Tensor& proprio,
+                                 const torch::Tensor& tokens) {
+  const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
+  const torch::Tensor features =
+      encoder_->forward(images.reshape({batch * views, 3, size, size}) - 0.5).reshape({batch, -1});
+  const torch::Tensor x = torch::cat({features, PooledWords(word_, tokens), proprio}, 1);
+  return torch::tanh(head_->forward(x)).reshape({batch, config_.chunk, config_.inputs.action_dim});
+}
+
+nlohmann::json ToJson(const S2Config& c) {
+  return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
+          {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
+          {"dropout", c.dropout},           {"chunk", c.chunk}};
+}
+
+nlohmann::json ToJson(const S1Config& c) {
+  return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"hidden", c.hidden}, {"chunk", c.chunk}};
+}
+
+S2Config S2ConfigFromJson(const nlohmann::json& j) {
+  S2Config c;
+  c.inputs = InputsFromJson(j.at("inputs"));
+  c.patch = j.at("patch");
+  c.width = j.at("width");
+  c.heads = j.at("heads");
+  c.layers = j.at("layers");
+  c.feedforward = j.at("feedforward");
+  c.dropout = j.at("dropout");
+  c.chunk = j.at("chunk");
+  return c;
+}
+
+S1Config S1ConfigFromJson(const nlohmann::json& j) {
+  S1Config c;
+  c.inputs = InputsFromJson(j.at("inputs"));
+  c.channels = j.at("channels");
+  c.hidden = j.at("hidden");
+  c.chunk = j.at("chunk");
+  return c;
+}
+
+namespace {
+
+template <typename Holder>
+class HeldModel : public ChunkModel {
+ public:
+  HeldModel(Holder model, int chunk) : model_(std::move(model)), chunk_(chunk) {}
+  torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
+    return model_->forward(images, proprio, tokens);
+  }
+  torch::nn::Module& module() override { return *model_; }
+  int chunk() const override { return chunk_; }
+
+ private:
+  Holder model_;
+  int chunk_;
+};
+
+}  // namespace
+
+std::unique_ptr<ChunkModel> MakeChunkModel(const std::string& system, const nlohmann::json& config) {
+  if (system == "s2") {
+    const S2Config c = S2ConfigFromJson(config);
+    return std::make_unique<HeldModel<S2Transformer>>(S2Transformer(c), c.chunk);
+  }
+  if (system == "s1") {
+    const S1Config c = S1ConfigFromJson(config);
+    return std::make_unique<HeldModel<S1Cnn>>(S1Cnn(c), c.chunk);
+  }
+  throw std::invalid_argument("unknown model system '" + system + "' (expected s1 or s2)");
+}
+
+std::vector<std::string> SuiteVocabulary() {
+  std::set<std::string> words;
+  for (const sim::TaskSpec& task : sim::AllTasks()) {
+    std::istringstream stream(task.instruction);
+    std::string word;
+    while (stream >> word) {
+      std::transform(word.begin(), word.end(), word.begin(), ::tolower);
+      words.insert(word);
+    }
+  }
+  return std::vector<std::string>(words.begin(), words.end());
+}
+
+std::vector<int64_t> Tokenize(const std::string& instruction, const std::vector<std::string>& vocabulary,
+                              int max_tokens) {
+  std::vector<int64_t> tokens(max_tokens, 0);
+  std::istringstream stream(instruction);
+  std::string word;
+  int n = 0;
+  while (stream >> word && n < max_tokens) {
+    std::transform(word.begin(), word.end(), word.begin(), ::tolower);
+    const auto found = std::find(vocabulary.begin(), vocabulary.end(), word);
+    tokens[n++] = found == vocabulary.end() ? 1 : 2 + (found - vocabulary.begin());
+  }
+  return tokens;
+}
+
+}  // namespace ems::learning

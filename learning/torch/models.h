@@ -1,0 +1,100 @@
+#pragma once
+
+// The project's own LibTorch models. Only this folder includes torch headers.
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace ems::learning {
+
+// Shared shapes of both systems' inputs.
+struct ModelInputs {
+  int image_size = 64;       // views are resized to image_size x image_size
+  int num_views = 2;         // agentview, eye_in_hand
+  int proprio_dim = 11;      // learning/observation_features.h
+  int vocabulary_size = 64;  // instruction words + padding (0) + unknown (1)
+  int max_tokens = 16;
+  int action_dim = 7;
+};
+
+// System 2: a chunked transformer over image-patch tokens of both views, instruction
+// tokens and a proprio token, with one learned query token per predicted action
+// (L1-regression chunk head, as ACT).
+struct S2Config {
+  ModelInputs inputs;
+  int patch = 8;        // patch side in pixels
+  int width = 128;      // token width
+  int heads = 4;
+  int layers = 3;
+  int feedforward = 256;
+  double dropout = 0.1;
+  int chunk = 6;        // predicted actions (executed + redundant)
+};
+
+class S2TransformerImpl : public torch::nn::Module {
+ public:
+  explicit S2TransformerImpl(const S2Config& config);
+  // images: (B, V, 3, S, S) float in [0, 1]; proprio: (B, P); tokens: (B, L) int64.
+  // Returns (B, chunk, action_dim) in [-1, 1].
+  torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
+  const S2Config& config() const { return config_; }
+
+ private:
+  S2Config config_;
+  torch::nn::Conv2d patchify_{nullptr};
+  torch::nn::Embedding word_{nullptr};
+  torch::nn::Linear proprio_{nullptr}, head_{nullptr};
+  torch::Tensor image_position_, word_position_, queries_, type_;
+  torch::nn::TransformerEncoder encoder_{nullptr};
+};
+TORCH_MODULE(S2Transformer);
+
+// System 1: a small CNN per view (shared weights), instruction embedding and proprio
+// into an MLP; one action per inference.
+struct S1Config {
+  ModelInputs inputs;
+  int channels = 32;   // first conv width (then 2x, 2x, 4x)
+  int hidden = 256;
+  int chunk = 1;
+};
+
+class S1CnnImpl : public torch::nn::Module {
+ public:
+  explicit S1CnnImpl(const S1Config& config);
+  torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
+  const S1Config& config() const { return config_; }
+
+ private:
+  S1Config config_;
+  torch::nn::Sequential encoder_{nullptr};
+  torch::nn::Embedding word_{nullptr};
+  torch::nn::Sequential head_{nullptr};
+};
+TORCH_MODULE(S1Cnn);
+
+nlohmann::json ToJson(const S2Config& config);
+nlohmann::json ToJson(const S1Config& config);
+S2Config S2ConfigFromJson(const nlohmann::json& json);
+S1Config S1ConfigFromJson(const nlohmann::json& json);
+
+// Either model behind one call.
+class ChunkModel {
+ public:
+  virtual ~ChunkModel() = default;
+  virtual torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio,
+                                const torch::Tensor& tokens) = 0;
+  virtual torch::nn::Module& module() = 0;
+  virtual int chunk() const = 0;
+};
+std::unique_ptr<ChunkModel> MakeChunkModel(const std::string& system, const nlohmann::json& config);
+
+// The instruction tokenizer: lower-case words of the suite vocabulary; 0 pads, 1 is
+// an unknown word.
+std::vector<int64_t> Tokenize(const std::string& instruction, const std::vector<std::string>& vocabulary,
+                              int max_tokens);
+std::vector<std::string> SuiteVocabulary();
+
+}  // namespace ems::learning

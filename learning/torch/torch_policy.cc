@@ -1,0 +1,107 @@
+#include "learning/torch/torch_policy.h"
+
+#include <torch/script.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "learning/observation_features.h"
+#include "learning/torch/models.h"
+
+namespace ems::learning {
+
+namespace {
+
+class TorchPolicy : public Policy {
+ public:
+  explicit TorchPolicy(const PolicyConfig& config) : config_(config), manifest_(ReadManifest(config.model_path)) {
+    if (config_.kind != manifest_.kind) {
+      throw std::invalid_argument("policy kind '" + config_.kind + "' but " + config.model_path +
+                                  "/manifest.json says '" + manifest_.kind + "'");
+    }
+    torch::set_num_threads(1);
+    const std::string weights = config.model_path + "/" + manifest_.weights;
+    if (manifest_.kind == "torchscript") {
+      script_ = torch::jit::load(weights);
+      script_.eval();
+    } else {
+      model_ = MakeChunkModel(manifest_.system, manifest_.model_config);
+      torch::serialize::InputArchive archive;
+      archive.load_from(weights);
+      model_->module().load(archive);
+      model_->module().eval();
+      if (model_->chunk() != manifest_.chunk) throw std::invalid_argument(weights + ": chunk differs from the manifest");
+    }
+    executable_ = config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk)
+                                                 : manifest_.executable;
+  }
+
+  void StartEpisode(const EpisodeInfo& episode) override {
+    tokens_ = Tokenize(episode.instruction, manifest_.vocabulary, manifest_.max_tokens);
+  }
+
+  ActionChunk Infer(const Observation& observation) override {
+    torch::NoGradGuard no_grad;
+    const int s = manifest_.image_size;
+    const int views = static_cast<int>(manifest_.views.size());
+    torch::Tensor images = torch::empty({1, views, 3, s, s});
+    for (int v = 0; v < views; ++v) {
+      const CameraImage* image = nullptr;
+      for (const CameraImage& candidate : observation.images) {
+        if (candidate.name == manifest_.views[v]) image = &candidate;
+      }
+      if (image == nullptr) throw std::invalid_argument("observation has no view '" + manifest_.views[v] + "'");
+      const cv::Mat source(image->height, image->width, CV_8UC3, const_cast<uint8_t*>(image->rgb.data()));
+      cv::Mat resized;
+      cv::resize(source, resized, cv::Size(s, s), 0, 0, cv::INTER_AREA);
+      images[0][v] = torch::from_blob(resized.data, {s, s, 3}, torch::kUInt8).permute({2, 0, 1}).to(torch::kFloat) / 255.0;
+    }
+    const robot::ArmState& r = observation.robot;
+    const double pos[3] = {r.ee_position_m.x(), r.ee_position_m.y(), r.ee_position_m.z()};
+    const double ori[3] = {r.ee_axis_angle_rad.x(), r.ee_axis_angle_rad.y(), r.ee_axis_angle_rad.z()};
+    const double fingers[2] = {r.finger_left_m, r.finger_right_m};
+    std::array<float, kProprioDim> features = ProprioFeatures(pos, ori, fingers);
+    for (size_t i = 0; i < features.size() && i < manifest_.proprio_mean.size(); ++i) {
+      features[i] = (features[i] - manifest_.proprio_mean[i]) / manifest_.proprio_std[i];
+    }
+    const torch::Tensor proprio = torch::from_blob(features.data(), {1, kProprioDim}, torch::kFloat).clone();
+    const torch::Tensor tokens =
+        torch::from_blob(tokens_.data(), {1, static_cast<int64_t>(tokens_.size())}, torch::kLong).clone();
+    torch::Tensor out;
+    if (model_) {
+      out = model_->Forward(images, proprio, tokens);
+    } else {
+      out = script_.forward({images, proprio, tokens}).toTensor();
+    }
+    if (out.dim() != 3 || out.size(0) != 1 || out.size(1) != manifest_.chunk || out.size(2) != 7) {
+      throw std::runtime_error("model output has shape " + std::to_string(out.dim()) + "-D, expected [1, " +
+                               std::to_string(manifest_.chunk) + ", 7]");
+    }
+    out = out.contiguous().clamp(-1.0, 1.0);
+    ActionChunk chunk;
+    chunk.action_dim = 7;
+    chunk.num_executable = executable_;
+    chunk.values.assign(out.data_ptr<float>(), out.data_ptr<float>() + manifest_.chunk * 7);
+    return chunk;
+  }
+
+  bool needs_images() const override { return true; }
+  bool needs_sim_state() const override { return false; }
+  std::string description() const override {
+    return manifest_.kind + (manifest_.system.empty() ? "" : " " + manifest_.system) + " " + config_.model_path +
+           ", chunk " + std::to_string(executable_) + "+" + std::to_string(manifest_.chunk - executable_);
+  }
+
+ private:
+  PolicyConfig config_;
+  ModelManifest manifest_;
+  std::unique_ptr<ChunkModel> model_;
+  torch::jit::script::Module script_;
+  std::vector<int64_t> tokens_;
+  int executable_ = 1;
+};
+
+}  // namespace
+
+std::unique_ptr<Policy> MakeTorchPolicy(const PolicyConfig& config) { return std::make_unique<TorchPolicy>(config); }
+
+}  // namespace ems::learning

@@ -1,0 +1,262 @@
+#include "learning/torch/trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "learning/observation_features.h"
+#include "learning/torch/models.h"
+#include "learning/model_manifest.h"
+#include "logger/hdf5_dataset.h"
+
+namespace ems::learning {
+
+namespace {
+
+double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+std::string Duration(double seconds) {
+  char text[32];
+  const int s = static_cast<int>(seconds);
+  std::snprintf(text, sizeof(text), "%dm%02ds", s / 60, s % 60);
+  return text;
+}
+
+// Everything of the dataset as tensors.
+struct Tensors {
+  torch::Tensor images;    // (N, V, S, S, 3) uint8
+  torch::Tensor proprio;   // (N, P) float, normalised
+  torch::Tensor tokens;    // (N, L) int64
+  torch::Tensor targets;   // (N, C) int64: sample index of each chunk action (clamped to the demo)
+  torch::Tensor mask;      // (N, C) float: 1 inside the demo
+  torch::Tensor actions;   // (N, 7) float
+};
+
+torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augment, torch::Tensor* proprio,
+                    torch::Tensor* tokens, torch::Tensor* target, torch::Tensor* mask) {
+  torch::Tensor images = data.images.index_select(0, index).permute({0, 1, 4, 2, 3}).to(torch::kFloat) / 255.0;
+  if (augment) {
+    // A random shift of up to 4 px (replicate padding, then a crop), one per batch:
+    // per-sample crops cost more than the model on 2 cores.
+    const int64_t b = images.size(0), v = images.size(1), s = images.size(3);
+    torch::Tensor flat = images.reshape({b * v, 3, s, s});
+    flat = torch::nn::functional::pad(flat, torch::nn::functional::PadFuncOptions({4, 4, 4, 4}).mode(torch::kReplicate));
+    const torch::Tensor shift = torch::randint(0, 9, {2}, torch::kLong);
+    const int64_t dy = shift[0].item<int64_t>(), dx = shift[1].item<int64_t>();
+    images = flat.slice(2, dy, dy + s).slice(3, dx, dx + s).reshape({b, v, 3, s, s});
+  }
+  *proprio = data.proprio.index_select(0, index);
+  *tokens = data.tokens.index_select(0, index);
+  const torch::Tensor chunk_index = data.targets.index_select(0, index);  // (B, C)
+  *target = data.actions.index_select(0, chunk_index.reshape({-1})).reshape({index.size(0), -1, 7});
+  *mask = data.mask.index_select(0, index);
+  return images;
+}
+
+torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& target, const torch::Tensor& mask) {
+  const torch::Tensor per_action = (predicted - target).abs().mean(2);  // (B, C)
+  return (per_action * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
+void SaveModule(torch::nn::Module& module, const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  module.save(archive);
+  archive.save_to(path);
+}
+
+}  // namespace
+
+TrainResult Train(const TrainConfig& config) {
+  if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s1 or s2");
+  if (config.epochs < 1 || config.batch_size < 1) throw std::invalid_argument("epochs and batch_size must be >= 1");
+  torch::set_num_threads(config.threads);
+  torch::manual_seed(config.seed);
+  std::mt19937_64 rng(config.seed);
+  std::filesystem::create_directories(config.out_dir);
+  const double start = Now();
+
+  std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
+  const logger::TrainingDemos demos = logger::ReadRobomimicHdf5(config.data_path, config.image_size, config.max_demos);
+  const int64_t n = static_cast<int64_t>(demos.samples());
+  const int chunk = config.system == "s2" ? config.executable + config.redundant : 1;
+  const std::vector<std::string> vocabulary = SuiteVocabulary();
+
+  ModelManifest manifest;
+  manifest.system = config.system;
+  manifest.image_size = config.image_size;
+  manifest.chunk = chunk;
+  manifest.executable = config.system == "s2" ? config.executable : 1;
+  manifest.vocabulary = vocabulary;
+  nlohmann::json model_config;
+  ModelInputs inputs;
+  inputs.image_size = config.image_size;
+  inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
+  inputs.max_tokens = manifest.max_tokens;
+  if (config.system == "s2") {
+    S2Config s2;
+    s2.inputs = inputs;
+    s2.chunk = chunk;
+    model_config = ToJson(s2);
+  } else {
+    S1Config s1;
+    s1.inputs = inputs;
+    model_config = ToJson(s1);
+  }
+  manifest.model_config = model_config;
+
+  // Proprio features, normalised with the training set's statistics.
+  Tensors data;
+  std::vector<float> features(static_cast<size_t>(n) * kProprioDim);
+  for (int64_t i = 0; i < n; ++i) {
+    double pos[3], ori[3], fingers[2];
+    for (int k = 0; k < 3; ++k) pos[k] = demos.proprio[8 * i + k], ori[k] = demos.proprio[8 * i + 3 + k];
+    fingers[0] = demos.proprio[8 * i + 6];
+    fingers[1] = demos.proprio[8 * i + 7];
+    const auto f = ProprioFeatures(pos, ori, fingers);
+    std::copy(f.begin(), f.end(), features.begin() + i * kProprioDim);
+  }
+  torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
+  const torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
+  manifest.proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + kProprioDim);
+  manifest.proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + kProprioDim);
+  data.proprio = (proprio - mean) / std;
+  data.images = torch::from_blob(const_cast<uint8_t*>(demos.images.data()),
+                                 {n, 2, config.image_size, config.image_size, 3}, torch::kUInt8);
+  data.actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, 7}, torch::kFloat);
+  data.tokens = torch::zeros({n, manifest.max_tokens}, torch::kLong);
+  data.targets = torch::zeros({n, chunk}, torch::kLong);
+  data.mask = torch::zeros({n, chunk}, torch::kFloat);
+  std::vector<int64_t> train_index, validation_index;
+  const int holdout_every = config.validation_fraction > 0 ? std::max(2, static_cast<int>(std::lround(1.0 / config.validation_fraction))) : 0;
+  for (size_t d = 0; d < demos.demo_start.size(); ++d) {
+    const std::vector<int64_t> tokens = Tokenize(demos.instructions[d], vocabulary, manifest.max_tokens);
+    const int begin = demos.demo_start[d], length = demos.demo_length[d];
+    const bool held_out = holdout_every > 0 && static_cast<int>(d % holdout_every) == holdout_every - 1;
+    for (int t = 0; t < length; ++t) {
+      const int64_t i = begin + t;
+      for (int k = 0; k < manifest.max_tokens; ++k) data.tokens[i][k] = tokens[k];
+      for (int c = 0; c < chunk; ++c) {
+        data.targets[i][c] = begin + std::min(t + c, length - 1);
+        data.mask[i][c] = t + c < length ? 1.0f : 0.0f;
+      }
+      (held_out ? validation_index : train_index).push_back(i);
+    }
+  }
+  std::fprintf(stderr, "%zu demos, %lld samples (%zu train, %zu validation), chunk %d\n", demos.demo_start.size(),
+               static_cast<long long>(n), train_index.size(), validation_index.size(), chunk);
+
+  std::unique_ptr<ChunkModel> model = MakeChunkModel(config.system, model_config);
+  torch::optim::AdamW optimizer(model->module().parameters(),
+                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  const std::string checkpoint = config.out_dir + "/checkpoint.pt", optimizer_file = config.out_dir + "/optimizer.pt";
+  const std::string progress_file = config.out_dir + "/progress.json";
+  int first_epoch = 0;
+  double best_validation = 1e30;
+  TrainResult result;
+  if (config.resume && std::filesystem::exists(progress_file)) {
+    const nlohmann::json progress = nlohmann::json::parse(std::ifstream(progress_file));
+    first_epoch = progress.at("epochs_done");
+    best_validation = progress.at("best_validation_loss");
+    torch::serialize::InputArchive model_archive, optimizer_archive;
+    model_archive.load_from(checkpoint);
+    model->module().load(model_archive);
+    optimizer_archive.load_from(optimizer_file);
+    optimizer.load(optimizer_archive);
+    std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
+  }
+
+  long long samples_seen = 0;
+  const double train_start = Now();
+  for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
+    model->module().train();
+    std::shuffle(train_index.begin(), train_index.end(), rng);
+    double loss_sum = 0;
+    int batches = 0;
+    double last_print = 0;
+    for (size_t b = 0; b < train_index.size(); b += config.batch_size) {
+      const size_t end = std::min(train_index.size(), b + config.batch_size);
+      const torch::Tensor index =
+          torch::from_blob(train_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
+      torch::Tensor p, tokens, target, mask;
+      const torch::Tensor images = Batch(data, index, true, &p, &tokens, &target, &mask);
+      const torch::Tensor loss = MaskedL1(model->Forward(images, p, tokens), target, mask);
+      optimizer.zero_grad();
+      loss.backward();
+      torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
+      optimizer.step();
+      loss_sum += loss.item<double>();
+      ++batches;
+      samples_seen += static_cast<long long>(end - b);
+      const double now = Now();
+      if (now - last_print > 0.5 || end == train_index.size()) {
+        last_print = now;
+        const double rate = samples_seen / std::max(1e-9, now - train_start);
+        const double remaining = ((config.epochs - epoch) * static_cast<double>(train_index.size()) - end) / rate;
+        const int filled = static_cast<int>(30.0 * end / train_index.size());
+        std::fprintf(stderr, "\repoch %d/%d [%s%s] %3d%% loss %.4f %5.0f samples/s ETA %s   ", epoch + 1,
+                     config.epochs, std::string(filled, '#').c_str(), std::string(30 - filled, ' ').c_str(),
+                     static_cast<int>(100.0 * end / train_index.size()), loss_sum / batches, rate,
+                     Duration(remaining).c_str());
+      }
+    }
+    // Validation: no augmentation, no dropout.
+    model->module().eval();
+    double validation_sum = 0;
+    int validation_batches = 0;
+    {
+      torch::NoGradGuard no_grad;
+      for (size_t b = 0; b < validation_index.size(); b += 256) {
+        const size_t end = std::min(validation_index.size(), b + 256);
+        const torch::Tensor index =
+            torch::from_blob(validation_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
+        torch::Tensor p, tokens, target, mask;
+        const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask);
+        validation_sum += MaskedL1(model->Forward(images, p, tokens), target, mask).item<double>();
+        ++validation_batches;
+      }
+    }
+    result.train_loss = loss_sum / std::max(1, batches);
+    result.validation_loss = validation_batches ? validation_sum / validation_batches : result.train_loss;
+    result.epochs_done = epoch + 1;
+    std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f%s\n", epoch + 1, config.epochs,
+                 result.train_loss, result.validation_loss, std::string(40, ' ').c_str());
+    if (result.validation_loss < best_validation) {
+      best_validation = result.validation_loss;
+      SaveModule(model->module(), config.out_dir + "/model.pt");
+    }
+    SaveModule(model->module(), checkpoint);
+    torch::serialize::OutputArchive optimizer_archive;
+    optimizer.save(optimizer_archive);
+    optimizer_archive.save_to(optimizer_file);
+    std::ofstream(progress_file) << nlohmann::json{{"epochs_done", epoch + 1},
+                                                   {"best_validation_loss", best_validation},
+                                                   {"train_loss", result.train_loss},
+                                                   {"validation_loss", result.validation_loss}}
+                                        .dump(2);
+  }
+  result.validation_loss = best_validation;
+  result.wall_s = Now() - start;
+  result.samples_per_s = samples_seen / std::max(1e-9, Now() - train_start);
+  WriteManifest(manifest, config.out_dir + "/manifest.json");
+  nlohmann::json provenance = {
+      {"command", config.command_line},
+      {"revision", config.revision},
+      {"data", {{"path", config.data_path}, {"fnv1a64", FileHash(config.data_path)},
+                {"bytes", std::filesystem::file_size(config.data_path)}, {"demos", demos.demo_start.size()},
+                {"samples", n}}},
+      {"seed", config.seed},
+      {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
+                   {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s}}},
+      {"trainer", {{"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
+                   {"image_size", config.image_size}, {"augmentation", "random shift up to 4 px per batch"}}}};
+  std::ofstream(config.out_dir + "/provenance.json") << provenance.dump(2) << '\n';
+  return result;
+}
+
+}  // namespace ems::learning

@@ -1,0 +1,41 @@
+#pragma once
+
+#include <string>
+
+namespace ems::learning {
+
+struct TrainConfig {
+  std::string system = "s2";     // s2 (chunked transformer) or s1 (single-step CNN)
+  std::string data_path;         // robomimic-layout HDF5 (ems dataset build)
+  std::string out_dir;           // checkpoints, model.pt, manifest.json, provenance.json
+  int epochs = 20;
+  int batch_size = 64;
+  double learning_rate = 3e-4;
+  double weight_decay = 1e-4;
+  int image_size = 48;           // views are resized to this for the models
+  int executable = 5;            // S2: actions executed per chunk (chunk = executable + redundant)
+  int redundant = 1;
+  int max_demos = -1;            // -1: all
+  double validation_fraction = 0.1;  // every k-th demo is held out
+  int threads = 2;               // torch intra-op threads
+  unsigned long seed = 1;
+  bool resume = false;
+  std::string command_line;      // recorded in provenance.json
+  std::string revision;          // git revision, recorded in provenance.json
+};
+
+struct TrainResult {
+  double train_loss = 0;
+  double validation_loss = 0;
+  int epochs_done = 0;
+  double samples_per_s = 0;
+  double wall_s = 0;
+};
+
+// Trains one system by behaviour cloning (L1 on the action chunk), with a progress
+// bar on stderr, validation loss per epoch, a checkpoint after every epoch (resumable),
+// and at the end model.pt (best validation), manifest.json and provenance.json.
+// Throws std::invalid_argument / std::runtime_error naming the bad input.
+TrainResult Train(const TrainConfig& config);
+
+}  // namespace ems::learning

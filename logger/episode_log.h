@@ -1,0 +1,50 @@
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "logger/lcm_log_reader.h"
+
+namespace ems::logger {
+
+// One executed tick of an episode as the log has it: the images and robot state the
+// policies saw, and the action the arm executed.
+struct TickRecord {
+  int tick = 0;
+  std::vector<std::string> view_names;
+  std::vector<std::vector<uint8_t>> views_rgb;  // one H x W x 3 buffer per view, rows top-down
+  int image_width = 0;
+  int image_height = 0;
+  double ee_position_m[3] = {0, 0, 0};
+  double ee_axis_angle_rad[3] = {0, 0, 0};
+  double gripper_fingers_m[2] = {0, 0};
+  double joint_position_rad[7] = {0, 0, 0, 0, 0, 0, 0};
+  float action[7] = {0, 0, 0, 0, 0, 0, 0};
+  int8_t action_source = 0;  // arm_command_t::SOURCE_*
+};
+
+struct EpisodeRecordLog {
+  int64_t episode_id = -1;
+  std::string suite, task, instruction, reason;
+  int64_t seed = 0;
+  bool ended = false;     // EPISODE END is in the log
+  bool success = false;
+  int steps = 0;          // from EPISODE END
+  std::string source_slow, source_fast;  // model descriptions from the action chunks
+  std::vector<TickRecord> ticks;         // ticks 0..steps-1 with all parts, in order
+  std::vector<int> incomplete_ticks;     // executed ticks missing an image, state or command
+};
+
+struct EpisodeLog {
+  std::vector<EpisodeRecordLog> episodes;  // in episode order
+  LcmLogReader::Summary summary;           // where reading stopped, events per channel
+  int64_t undecodable = 0;                 // events on known channels that did not decode
+};
+
+// Reads a run's log and assembles its episodes. JPEG views are decoded to RGB. A log
+// that ends early yields what is complete (summary.complete is false).
+EpisodeLog ReadEpisodes(const std::string& log_path);
+
+}  // namespace ems::logger

@@ -1,0 +1,49 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "logger/episode_log.h"
+
+namespace ems::logger {
+
+struct DatasetStats {
+  int demos = 0;
+  long long samples = 0;
+};
+
+// Writes episodes in the robomimic / LIBERO layout:
+//   data/demo_<i>/obs/{agentview_rgb, eye_in_hand_rgb}   (T, H, W, 3) uint8
+//   data/demo_<i>/obs/{ee_pos (T,3), ee_ori (T,3 axis-angle), gripper_states (T,2),
+//                      joint_states (T,7)}                float64
+//   data/demo_<i>/{actions (T,7) float64, rewards (T), dones (T)}
+// with attributes task, instruction, seed, success, source_policy, episode_id,
+// run and num_samples per demo, and total / env_name on `data`. Rewards are 1 at
+// the last step of a successful demo, 0 elsewhere (LIBERO's sparse convention).
+// Throws std::runtime_error naming the file on I/O errors.
+DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const EpisodeRecordLog*>& episodes,
+                                const std::vector<std::string>& run_names);
+
+}  // namespace ems::logger
+
+namespace ems::logger {
+
+// A robomimic-layout file read back for training: every sample of every demo, views
+// resized to image_size (area interpolation), proprio = ee_pos, ee_ori, gripper_states.
+struct TrainingDemos {
+  int image_size = 0;
+  std::vector<std::string> view_names;   // agentview_rgb, eye_in_hand_rgb
+  std::vector<uint8_t> images;           // N x V x S x S x 3
+  std::vector<float> proprio;            // N x 8
+  std::vector<float> actions;            // N x 7
+  std::vector<int> demo_start;           // first sample of each demo
+  std::vector<int> demo_length;
+  std::vector<std::string> instructions; // per demo
+  std::vector<std::string> tasks;        // per demo
+  size_t samples() const { return actions.size() / 7; }
+};
+
+// Throws std::runtime_error naming the file and the missing or mis-shaped dataset.
+TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max_demos = -1);
+
+}  // namespace ems::logger

@@ -1,0 +1,59 @@
+// ems train s2|s1: Stage I (System 2 by imitation) and Stage II (System 1 from scratch).
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+
+#include "learning/torch/trainer.h"
+#include "procs/flags.h"
+
+namespace {
+constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DIR [--epochs N] [--batch B] [--lr X]
+                 [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
+                 [--threads T] [--seed S] [--resume]
+
+Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
+(default 48) with random-shift augmentation; every 10th demo is held out for the
+validation loss. s2: the chunked transformer, chunk = executable + redundant (default
+5 + 1); s1: the single-step CNN. Writes DIR/checkpoint.pt + optimizer.pt +
+progress.json after each epoch (--resume continues from them), DIR/model.pt (best
+validation), manifest.json and provenance.json.
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ems;
+  try {
+    procs::Flags flags(argc, argv, kUsage,
+                       {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
+                        "threads", "seed"},
+                       {"resume"});
+    if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
+    learning::TrainConfig config;
+    config.system = flags.positional()[0];
+    if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s2 or s1");
+    config.data_path = flags.Get("data", "");
+    config.out_dir = flags.Get("out", "");
+    if (config.data_path.empty() || config.out_dir.empty()) throw std::invalid_argument("--data and --out are required");
+    config.epochs = flags.GetInt("epochs", config.system == "s2" ? 20 : 30);
+    config.batch_size = flags.GetInt("batch", 64);
+    config.learning_rate = flags.GetDouble("lr", config.system == "s2" ? 3e-4 : 1e-3);
+    config.executable = flags.GetInt("executable", 5);
+    config.redundant = flags.GetInt("redundant", 1);
+    config.image_size = flags.GetInt("image-size", 48);
+    config.max_demos = flags.GetInt("max-demos", -1);
+    config.threads = flags.GetInt("threads", 2);
+    config.seed = static_cast<unsigned long>(flags.GetInt64("seed", 1));
+    config.resume = flags.Has("resume");
+    for (int i = 0; i < argc; ++i) config.command_line += (i ? " " : "") + std::string(argv[i]);
+    if (const char* revision = std::getenv("EMS_REVISION")) config.revision = revision;
+    const learning::TrainResult result = learning::Train(config);
+    std::printf("trained %s: best validation L1 %.4f, final train L1 %.4f, %d epochs, %.0f samples/s, %.0f s\n",
+                config.system.c_str(), result.validation_loss, result.train_loss, result.epochs_done,
+                result.samples_per_s, result.wall_s);
+    return 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems train: %s\n", error.what());
+    return 2;
+  }
+}

@@ -1,0 +1,174 @@
+// Known-answer and contract tests of the LibTorch models, trainer and policy kinds.
+#include <H5Cpp.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "learning/model_manifest.h"
+#include "learning/policy.h"
+#include "learning/torch/trainer.h"
+#include "logger/episode_log.h"
+#include "logger/hdf5_dataset.h"
+
+namespace ems::learning {
+namespace {
+
+std::string Temp(const std::string& name) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("ems_torch_" + name)).string();
+  std::filesystem::remove_all(path);
+  return path;
+}
+
+// A tiny dataset the network must fit: the action's first entry is +0.5 when the
+// agentview is bright and -0.5 when it is dark; the gripper follows the finger state.
+std::string TinyDataset() {
+  const std::string path = Temp("tiny.h5");
+  std::vector<logger::EpisodeRecordLog> episodes(4);
+  for (int e = 0; e < 4; ++e) {
+    logger::EpisodeRecordLog& episode = episodes[e];
+    episode.episode_id = e + 1;
+    episode.task = "red_cube_on_plate";
+    episode.instruction = "put the red cube on the plate";
+    episode.ended = episode.success = true;
+    for (int t = 0; t < 12; ++t) {
+      logger::TickRecord tick;
+      tick.tick = t;
+      tick.view_names = {"agentview", "eye_in_hand"};
+      tick.image_width = tick.image_height = 16;
+      const bool bright = (t + e) % 2 == 0;
+      tick.views_rgb = {std::vector<uint8_t>(16 * 16 * 3, bright ? 230 : 20), std::vector<uint8_t>(16 * 16 * 3, 128)};
+      tick.ee_position_m[0] = 0.01 * t;
+      tick.gripper_fingers_m[0] = tick.gripper_fingers_m[1] = t < 6 ? 0.04 : 0.01;
+      tick.action[0] = bright ? 0.5f : -0.5f;
+      tick.action[6] = t < 6 ? -1.0f : 1.0f;
+      episode.ticks.push_back(tick);
+    }
+  }
+  std::vector<const logger::EpisodeRecordLog*> pointers;
+  for (const auto& e : episodes) pointers.push_back(&e);
+  logger::WriteRobomimicHdf5(path, pointers, {});
+  return path;
+}
+
+TEST(Trainer, SystemOneFitsATinyDataset) {
+  TrainConfig config;
+  config.system = "s1";
+  config.data_path = TinyDataset();
+  config.out_dir = Temp("s1_fit");
+  config.epochs = 60;
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.image_size = 16;
+  config.validation_fraction = 0;
+  const TrainResult result = Train(config);
+  EXPECT_LT(result.train_loss, 0.05) << "L1 on a 48-sample dataset with a visual cue";
+  for (const char* file : {"model.pt", "manifest.json", "provenance.json", "checkpoint.pt", "progress.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(config.out_dir + "/" + file)) << file;
+  }
+  // The trained model behind the policy contract reproduces the cue.
+  PolicyConfig policy_config;
+  policy_config.kind = "ems-model";
+  policy_config.model_path = config.out_dir;
+  auto policy = MakePolicy(policy_config);
+  EXPECT_TRUE(policy->needs_images());
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  for (const bool bright : {true, false}) {
+    Observation observation;
+    observation.images = {{"agentview", 16, 16, std::vector<uint8_t>(16 * 16 * 3, bright ? 230 : 20)},
+                          {"eye_in_hand", 16, 16, std::vector<uint8_t>(16 * 16 * 3, 128)}};
+    observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
+    const ActionChunk chunk = policy->Infer(observation);
+    ASSERT_EQ(chunk.num_actions(), 1);
+    EXPECT_NEAR(chunk.values[0], bright ? 0.5 : -0.5, 0.15);
+  }
+}
+
+TEST(Trainer, ResumesFromItsCheckpoint) {
+  TrainConfig config;
+  config.system = "s1";
+  config.data_path = TinyDataset();
+  config.out_dir = Temp("s1_resume");
+  config.epochs = 2;
+  config.image_size = 16;
+  Train(config);
+  config.epochs = 3;
+  config.resume = true;
+  const TrainResult resumed = Train(config);
+  EXPECT_EQ(resumed.epochs_done, 3);
+  std::ifstream progress(config.out_dir + "/progress.json");
+  EXPECT_NE(std::string(std::istreambuf_iterator<char>(progress), {}).find("\"epochs_done\": 3"), std::string::npos);
+}
+
+TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
+  TrainConfig config;
+  config.system = "s2";
+  config.data_path = TinyDataset();
+  config.out_dir = Temp("s2_smoke");
+  config.epochs = 1;
+  config.image_size = 16;
+  Train(config);
+  const ModelManifest manifest = ReadManifest(config.out_dir);
+  EXPECT_EQ(manifest.chunk, 6);
+  EXPECT_EQ(manifest.executable, 5);
+  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = {{"agentview", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 90)},
+                        {"eye_in_hand", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 90)}};
+  const ActionChunk chunk = policy->Infer(observation);
+  EXPECT_EQ(chunk.num_actions(), 6);
+  EXPECT_EQ(chunk.num_executable, 5);
+  EXPECT_EQ(ValidateChunk(chunk, 7), "");
+}
+
+TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
+  PolicyConfig config{"ems-model", 1, 0, 0, "/nonexistent/model"};
+  try {
+    MakePolicy(config);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_STREQ(error.what(), "model manifest /nonexistent/model/manifest.json is missing");
+  }
+  const std::string dir = Temp("bad_manifest");
+  std::filesystem::create_directories(dir);
+  ModelManifest manifest;
+  manifest.system = "s1";
+  manifest.action_dim = 14;
+  WriteManifest(manifest, dir + "/manifest.json");
+  std::ofstream(dir + "/model.pt") << "x";
+  try {
+    ReadManifest(dir);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("action_dim is 14, the arm takes 7"), std::string::npos) << error.what();
+  }
+}
+
+// A module exported from PyTorch (Debian's python3-torch) runs in either slot.
+TEST(TorchScriptPolicy, AForeignModuleRunsInEitherSlot) {
+  for (const int chunk : {1, 6}) {
+    const std::string dir = Temp("torchscript_" + std::to_string(chunk));
+    const std::string command = "/usr/bin/python3 " + std::string(EMS_SOURCE_DIR) +
+                                "/tests/fixtures/make_torchscript_policy.py " + dir + " " + std::to_string(chunk);
+    ASSERT_EQ(std::system(command.c_str()), 0) << "needs Debian's python3-torch: " << command;
+    PolicyConfig config{"torchscript", chunk == 1 ? 1 : 5, chunk == 1 ? 0 : 1, 0, dir};
+    auto policy = MakePolicy(config);
+    policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+    Observation observation;
+    observation.images = {{"agentview", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 0)},
+                          {"eye_in_hand", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 0)}};
+    const ActionChunk out = policy->Infer(observation);
+    ASSERT_EQ(out.num_actions(), chunk);
+    // Dark images and zero proprio: the fixture outputs tanh(bias) + tanh of the weighted
+    // normalised proprio; entry 6 is tanh(1 + 0.01 * sum(features)).
+    EXPECT_NEAR(out.values[0], std::tanh(0.1 + 0.01 * 2.0), 0.02);  // rotation columns of identity add 2 x 0.01
+    EXPECT_EQ(ValidateChunk(out, 7), "");
+  }
+}
+
+}  // namespace
+}  // namespace ems::learning

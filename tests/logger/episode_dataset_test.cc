@@ -1,0 +1,173 @@
+#include <H5Cpp.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "ems/arm_command_t.hpp"
+#include "ems/camera_frame_t.hpp"
+#include "ems/episode_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "ems/task_t.hpp"
+#include "logger/episode_log.h"
+#include "logger/hdf5_dataset.h"
+
+namespace ems::logger {
+namespace {
+
+std::string Temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("ems_dataset_" + name)).string();
+}
+
+class LogWriter {
+ public:
+  explicit LogWriter(const std::string& path) : log_(path, "w") {}
+  template <typename Message>
+  void Write(const std::string& channel, const Message& message) {
+    std::vector<uint8_t> buffer(message.getEncodedSize());
+    message.encode(buffer.data(), 0, static_cast<int>(buffer.size()));
+    lcm::LogEvent event;
+    event.eventnum = n_++;
+    event.timestamp = 1000 * n_;
+    event.channel = channel;
+    event.datalen = static_cast<int32_t>(buffer.size());
+    event.data = buffer.data();
+    log_.writeEvent(&event);
+  }
+
+ private:
+  lcm::LogFile log_;
+  int64_t n_ = 0;
+};
+
+uint8_t Pixel(int tick, int view, int i) { return static_cast<uint8_t>(tick * 31 + view * 17 + i); }
+
+// Episode 1: 5 executed ticks and an END; episode 2: 3 ticks, no END (the run was cut).
+void WriteRun(const std::string& path) {
+  LogWriter log(path);
+  for (int64_t episode = 1; episode <= 2; ++episode) {
+    task_t task{};
+    task.episode_id = episode;
+    task.suite = "spatial";
+    task.task_name = "red_cube_on_plate";
+    task.instruction = "put the red cube on the plate";
+    task.seed = 40 + episode;
+    log.Write("TASK", task);
+    const int ticks = episode == 1 ? 5 : 3;
+    for (int t = 0; t <= ticks; ++t) {
+      camera_frame_t frame{};
+      frame.episode_id = episode;
+      frame.tick = t;
+      frame.num_views = 2;
+      frame.view_names = {"agentview", "eye_in_hand"};
+      for (int v = 0; v < 2; ++v) {
+        image_t image{};
+        image.width = 4;
+        image.height = 4;
+        image.row_stride = 12;
+        image.pixelformat = image_t::PIXEL_FORMAT_RGB;
+        for (int i = 0; i < 48; ++i) image.data.push_back(Pixel(t, v, i));
+        image.size = 48;
+        frame.images.push_back(image);
+      }
+      log.Write("CAMERAS", frame);
+      robot_state_t state{};
+      state.episode_id = episode;
+      state.tick = t;
+      state.num_arms = 1;
+      state.ee_position_m = {{0.1 * t, 0.2, 0.9}};
+      state.ee_quaternion_wxyz = {{1, 0, 0, 0}};
+      state.ee_axis_angle_rad = {{0.0, 0.0, 0.01 * t}};
+      state.ee_linear_velocity_m_s = {{0, 0, 0}};
+      state.ee_angular_velocity_rad_s = {{0, 0, 0}};
+      state.gripper_fingers_m = {{0.04, 0.039}};
+      state.gripper_closed = {false};
+      state.num_joints = 7;
+      state.joint_position_rad = std::vector<double>(7, 0.5 + t);
+      state.joint_velocity_rad_s = std::vector<double>(7, 0.0);
+      log.Write("ROBOT_STATE", state);
+      if (t == ticks) break;  // the terminal state gets no command
+      arm_command_t command{};
+      command.episode_id = episode;
+      command.tick = t;
+      command.source = arm_command_t::SOURCE_FAST;
+      command.action_dim = 7;
+      command.action = {0.1f * t, -0.1f, 0, 0, 0, 0, t < 3 ? -1.0f : 1.0f};
+      log.Write("ARM_COMMAND", command);
+    }
+    if (episode == 1) {
+      episode_t end{};
+      end.episode_id = 1;
+      end.event = episode_t::EVENT_END;
+      end.steps = 5;
+      end.success = true;
+      end.reason = "success";
+      log.Write("EPISODE", end);
+    }
+  }
+}
+
+TEST(EpisodeDataset, ALoggedRunConvertsToExactlyTheLoggedTicksAndValues) {
+  const std::string log_path = Temp("run.lcm"), h5_path = Temp("run.h5");
+  WriteRun(log_path);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  ASSERT_EQ(log.episodes.size(), 2u);
+  const EpisodeRecordLog& first = log.episodes[0];
+  EXPECT_TRUE(first.ended && first.success);
+  ASSERT_EQ(first.ticks.size(), 5u);
+  EXPECT_TRUE(first.incomplete_ticks.empty());
+  EXPECT_FALSE(log.episodes[1].ended);
+  EXPECT_EQ(first.instruction, "put the red cube on the plate");
+
+  const DatasetStats stats = WriteRobomimicHdf5(h5_path, {&first}, {"run"});
+  EXPECT_EQ(stats.demos, 1);
+  EXPECT_EQ(stats.samples, 5);
+  H5::H5File file(h5_path, H5F_ACC_RDONLY);
+  H5::DataSet images = file.openDataSet("data/demo_0/obs/eye_in_hand_rgb");
+  hsize_t dims[4];
+  images.getSpace().getSimpleExtentDims(dims);
+  EXPECT_EQ(dims[0], 5u);
+  EXPECT_EQ(dims[1], 4u);
+  std::vector<uint8_t> pixels(5 * 48);
+  images.read(pixels.data(), H5::PredType::NATIVE_UINT8);
+  for (int t = 0; t < 5; ++t) {
+    for (int i = 0; i < 48; ++i) ASSERT_EQ(pixels[t * 48 + i], Pixel(t, 1, i)) << "tick " << t;
+  }
+  std::vector<double> actions(35), rewards(5), dones(5), joints(35);
+  file.openDataSet("data/demo_0/actions").read(actions.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/rewards").read(rewards.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/dones").read(dones.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/obs/joint_states").read(joints.data(), H5::PredType::NATIVE_DOUBLE);
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_FLOAT_EQ(actions[7 * t], 0.1f * t);
+    EXPECT_EQ(actions[7 * t + 6], t < 3 ? -1.0 : 1.0);
+    EXPECT_EQ(joints[7 * t + 3], 0.5 + t);
+    EXPECT_EQ(rewards[t], t == 4 ? 1.0 : 0.0);
+    EXPECT_EQ(dones[t], t == 4 ? 1.0 : 0.0);
+  }
+  const TrainingDemos demos = ReadRobomimicHdf5(h5_path, 4);
+  ASSERT_EQ(demos.samples(), 5u);
+  EXPECT_EQ(demos.instructions[0], "put the red cube on the plate");
+  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 0], 0.2f);   // ee_pos x of tick 2
+  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 5], 0.02f);  // ee_ori z of tick 2
+  EXPECT_EQ(demos.images[(2 * 2 + 0) * 48 + 7], Pixel(2, 0, 7));  // 4 px views are not resized
+}
+
+TEST(EpisodeDataset, ATruncatedLogConvertsWhatIsCompleteAndSaysWhere) {
+  const std::string log_path = Temp("cut.lcm");
+  WriteRun(log_path);
+  const auto full = std::filesystem::file_size(log_path);
+  std::filesystem::resize_file(log_path, full - 20);  // inside the last event
+  const EpisodeLog log = ReadEpisodes(log_path);
+  EXPECT_FALSE(log.summary.complete);
+  EXPECT_LT(log.summary.bytes_read, static_cast<int64_t>(full - 20));
+  ASSERT_EQ(log.episodes.size(), 2u);
+  EXPECT_TRUE(log.episodes[0].ended);
+  EXPECT_EQ(log.episodes[0].ticks.size(), 5u);
+  EXPECT_FALSE(log.episodes[1].ended);
+}
+
+}  // namespace
+}  // namespace ems::logger
