@@ -6,3 +6,6 @@ add_executable(bench_rig bench_rig.cc)
 target_link_libraries(bench_rig PRIVATE sim_render policy_registry logger lcmtypes procs_flags)
 add_dependencies(bench_rig ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
+
+add_executable(bench_policies bench_policies.cc)
+target_link_libraries(bench_policies PRIVATE policy_registry procs_flags)

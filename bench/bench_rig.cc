@@ -30,7 +30,7 @@ using namespace ems;
 
 constexpr const char* kUsage = R"(usage: ems bench rig [--tasks a,b] [--trials N] [--experiment FILE]
 
-Runs the experiment (default experiments/fixed_switching.yaml: expert in both slots,
+Runs the experiment (default experiments/expert/fixed_switching.yaml: expert in both slots,
 slow every 4 chunks, fusion) for the given tasks and trials
   1. in one process: world, renderer, state estimator, switcher, both policies,
      fuser and arm driver called in a loop (no LCM),
@@ -224,7 +224,7 @@ int main(int argc, char** argv) {
     const std::string bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
     const char* root = std::getenv("EMS_ROOT");
     const std::string experiment =
-        flags.Get("experiment", std::string(root ? root : ".") + "/experiments/fixed_switching.yaml");
+        flags.Get("experiment", std::string(root ? root : ".") + "/experiments/expert/fixed_switching.yaml");
     const std::string base = (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
     const std::string task_list = "tasks=[" + tasks_flag + "]";
     const std::string trial_set = "trials=" + std::to_string(trials);

@@ -23,7 +23,7 @@ foreach(process sim renderer state_estimator fuser switcher policy arm_driver ru
 endforeach()
 target_link_libraries(ems_renderer PRIVATE sim_render opencv::imgcodecs opencv::imgproc opencv::core)
 target_link_libraries(ems_runner PRIVATE analysis)
-target_link_libraries(ems_policy PRIVATE policy_registry)
+target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs opencv::imgproc opencv::core)
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)
@@ -39,3 +39,6 @@ target_link_libraries(ems_dataset PRIVATE logger_hdf5 procs_flags)
 
 add_executable(ems_train ems_train.cc)
 target_link_libraries(ems_train PRIVATE learning_torch procs_flags)
+
+add_executable(ems_collect ems_collect.cc)
+target_link_libraries(ems_collect PRIVATE procs_flags nlohmann_json::nlohmann_json)

@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(run_dir);
     run_dir = std::filesystem::canonical(run_dir);
     experiment = LoadExperiment(experiment_path, overrides, bin_dir.string(), run_dir.string(),
-                                LocalLcmUrl(PickFreeUdpPort()));
+                                LocalLcmUrl(PickFreeUdpPort()), root.string());
   } catch (const std::exception& error) {
     std::fprintf(stderr, "ems launch: %s\n", error.what());
     return 2;

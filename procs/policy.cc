@@ -7,6 +7,9 @@
 #include <map>
 #include <optional>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "ems/action_chunk_t.hpp"
 #include "ems/camera_frame_t.hpp"
 #include "ems/robot_state_t.hpp"
@@ -23,18 +26,31 @@
 namespace ems::procs {
 namespace {
 
+// Raw RGB as is; JPEG (the renderer's --jpeg-quality) decoded.
+std::vector<uint8_t> ToRgb(const image_t& image) {
+  if (image.pixelformat == image_t::PIXEL_FORMAT_RGB) return image.data;
+  if (image.pixelformat != image_t::PIXEL_FORMAT_MJPEG) throw std::invalid_argument("unknown pixel format");
+  const cv::Mat bgr = cv::imdecode(image.data, cv::IMREAD_COLOR);
+  if (bgr.empty() || bgr.cols != image.width || bgr.rows != image.height) throw std::invalid_argument("bad JPEG view");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
+}
+
 constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL --slot slow|fast --kind KIND [--executable N]
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
+                  [--clock lockstep|realtime]
 
 Hosts one policy of a registered kind (expert today) in the slow or fast slot.
 --executable N actions of each chunk are executed, R more are predicted for fusion
 (the slow slot's default is N = 5, R = 1; the fast slot's N = 1, R = 0).
+Lockstep infers on the decision tick's observation; realtime on the newest one.
 )";
 
 class PolicyProcess {
  public:
-  PolicyProcess(LcmNode& node, int8_t slot, std::unique_ptr<learning::Policy> policy)
-      : node_(node), slot_(slot), policy_(std::move(policy)), description_(policy_->description()) {
+  PolicyProcess(LcmNode& node, int8_t slot, std::unique_ptr<learning::Policy> policy, bool lockstep)
+      : node_(node), slot_(slot), policy_(std::move(policy)), description_(policy_->description()), lockstep_(lockstep) {
     node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { OnTask(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -92,6 +108,17 @@ class PolicyProcess {
     TryInfer();
   }
 
+  // The tick of the observation to infer on, if complete: lockstep uses exactly the
+  // decision's tick; realtime the newest tick at or after it (the world moved on while
+  // the decision travelled).
+  std::optional<int> ObservationTick(int decision_tick) const {
+    if (!robot_state_ || robot_state_->episode_id != episode_id_) return std::nullopt;
+    const int tick = robot_state_->tick;
+    if (lockstep_ ? tick != decision_tick : tick < decision_tick) return std::nullopt;
+    if (!HaveObservation(tick)) return std::nullopt;
+    return tick;
+  }
+
   bool HaveObservation(int tick) const {
     if (!robot_state_ || robot_state_->episode_id != episode_id_ || robot_state_->tick != tick) return false;
     if (policy_->needs_sim_state() &&
@@ -105,10 +132,12 @@ class PolicyProcess {
   }
 
   void TryInfer() {
-    if (!pending_ || !HaveObservation(pending_->tick)) return;
+    if (!pending_) return;
+    const std::optional<int> tick = ObservationTick(pending_->tick);
+    if (!tick) return;
     learning::Observation observation;
     observation.episode_id = episode_id_;
-    observation.tick = pending_->tick;
+    observation.tick = *tick;
     observation.robot = FromMessage(*robot_state_);
     if (policy_->needs_sim_state()) {
       observation.sim_qpos = sim_state_->qpos;
@@ -117,8 +146,7 @@ class PolicyProcess {
     if (policy_->needs_images()) {
       for (int i = 0; i < cameras_->num_views; ++i) {
         const image_t& image = cameras_->images[i];
-        if (image.pixelformat != image_t::PIXEL_FORMAT_RGB) throw std::invalid_argument("policy needs raw RGB views");
-        observation.images.push_back({cameras_->view_names[i], image.width, image.height, image.data});
+        observation.images.push_back({cameras_->view_names[i], image.width, image.height, ToRgb(image)});
       }
     }
     const auto start = std::chrono::steady_clock::now();
@@ -126,7 +154,7 @@ class PolicyProcess {
     const int64_t inference_us =
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count();
     action_chunk_t message =
-        ToMessage(chunk, episode_id_, pending_->tick, pending_->decision_id, slot_, inference_us, description_);
+        ToMessage(chunk, episode_id_, *tick, pending_->decision_id, slot_, inference_us, description_);
     message.utime = robot_state_->utime;
     node_.Publish(Channel(), message);
     answered_[pending_->decision_id] = message;
@@ -143,6 +171,7 @@ class PolicyProcess {
   std::optional<robot_state_t> robot_state_;
   std::optional<sim_state_t> sim_state_;
   std::optional<camera_frame_t> cameras_;
+  bool lockstep_;
 };
 
 }  // namespace
@@ -153,7 +182,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name"}, {});
+                {"lcm-url", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock"}, {});
     const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
     const bool slow = slot == "slow";
     learning::PolicyConfig config;
@@ -165,7 +194,8 @@ int main(int argc, char** argv) {
     auto policy = learning::MakePolicy(config);
     LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""));
     node.Log("hosting " + policy->description());
-    PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy));
+    const bool lockstep = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"}) == "lockstep";
+    PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy), lockstep);
     node.Run(nullptr, 0.05);
     return 0;
   } catch (const std::exception& error) {

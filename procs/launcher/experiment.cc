@@ -150,10 +150,16 @@ int PickFreeUdpPort() {
   return ntohs(address.sin_port);
 }
 
-std::string LocalLcmUrl(int port) { return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0"; }
+std::string LocalLcmUrl(int port) {
+  // A large receive buffer (capped by net.core.rmem_max, which ./ems raises as root):
+  // with ~10 processes on 2 cores a receiver can be descheduled for several 100 KB
+  // camera frames, and lcm-logger must not drop any of them.
+  return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=8388608";
+}
 
 Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
-                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url) {
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
+                          const std::string& repo_root) {
   YAML::Node file;
   try {
     file = YAML::LoadFile(path);
@@ -196,6 +202,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     policy.executable_actions = Get<int>(config[slot]["executable"], path, std::string(slot) + ".executable");
     policy.redundant_actions = Get<int>(config[slot]["redundant"], path, std::string(slot) + ".redundant");
     policy.model_path = Get<std::string>(config[slot]["model"], path, std::string(slot) + ".model");
+    if (!policy.model_path.empty() && policy.model_path.front() != '/') {
+      policy.model_path = repo_root + "/" + policy.model_path;
+      config[slot]["model"] = policy.model_path;
+    }
     try {
       learning::MakePolicy(policy);
     } catch (const std::exception& error) {
@@ -260,7 +270,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
            "--slow-chunk", std::to_string(switcher.slow_chunk_length)};
     } else if (name == "slow_policy" || name == "fast_policy") {
       const YAML::Node& p = config[name];
-      a = {bin_dir + "/ems_policy", "--slot", name == "slow_policy" ? "slow" : "fast", "--kind",
+      a = {bin_dir + "/ems_policy", "--clock", experiment.clock, "--slot", name == "slow_policy" ? "slow" : "fast", "--kind",
            p["kind"].as<std::string>(), "--executable", p["executable"].as<std::string>(), "--redundant",
            p["redundant"].as<std::string>()};
       if (!p["model"].as<std::string>().empty()) {

@@ -40,13 +40,15 @@ void ApplyOverride(YAML::Node& config, const std::string& assignment);
 // Reads the experiment file, applies overrides, fills every default, validates every
 // field (unknown keys, bad kinds, bad numbers are errors naming the file and key), and
 // builds the process commands. `bin_dir` holds the rig's binaries; `lcm_url` is used
-// unless the file sets one; results go to `run_dir`.
+// unless the file sets one; results go to `run_dir`; relative model paths are taken
+// from `repo_root`.
 Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
-                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url);
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
+                          const std::string& repo_root = ".");
 
 // A UDP port no socket on this host is bound to, for a run's own LCM URL.
 int PickFreeUdpPort();
-// udpm://239.255.76.67:PORT?ttl=0 (TTL 0: packets never leave the host).
+// udpm://239.255.76.67:PORT?ttl=0&recv_buf_size=8 MiB (TTL 0: packets never leave the host).
 std::string LocalLcmUrl(int port);
 
 }  // namespace ems::launcher

@@ -66,7 +66,7 @@ std::map<int64_t, episode_t> EpisodeEnds(const std::vector<LoggedEvent>& log) {
 TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
   const std::string run = FreshRunDir("e2e");
   const LaunchResult result =
-      Launch("fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
+      Launch("expert/fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
 
@@ -172,8 +172,8 @@ std::vector<std::pair<int, std::vector<double>>> SimStates(const std::vector<Log
 TEST_F(ProcessSet, LockstepRunsWithTheSameSeedsAreIdentical) {
   const std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1"};
   const std::string first = FreshRunDir("determinism_a"), second = FreshRunDir("determinism_b");
-  ASSERT_EQ(Launch("fixed_switching", args, first).exit_code, 0);
-  ASSERT_EQ(Launch("fixed_switching", args, second).exit_code, 0);
+  ASSERT_EQ(Launch("expert/fixed_switching", args, first).exit_code, 0);
+  ASSERT_EQ(Launch("expert/fixed_switching", args, second).exit_code, 0);
   const auto a = SimStates(ReadLog(first + "/log.lcm"));
   const auto b = SimStates(ReadLog(second + "/log.lcm"));
   ASSERT_GT(a.size(), 20u);
@@ -191,7 +191,7 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("garbage");
   const pid_t launcher = LaunchInBackground(
-      "fixed_switching", {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
+      "expert/fixed_switching", {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
   lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
   std::atomic<int> latest_tick{-1};
@@ -272,7 +272,7 @@ TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill");
   const pid_t launcher = LaunchInBackground(
-      "s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
   lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
   struct Watcher {
@@ -322,7 +322,7 @@ TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
   const std::string run = FreshRunDir("realtime");
   const LaunchResult result =
-      Launch("fixed_switching",
+      Launch("expert/fixed_switching",
              {"--set", "clock=realtime", "--set", "tasks=[red_cube_on_plate]", "--set", "trials=1"}, run);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const nlohmann::json results = Results(run);
@@ -336,14 +336,14 @@ TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
 
 TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
   const std::string run = FreshRunDir("badconfig");
-  const LaunchResult typo = Launch("s1_only", {"--set", "trails=3"}, run);
+  const LaunchResult typo = Launch("expert/s1_only", {"--set", "trails=3"}, run);
   EXPECT_EQ(typo.exit_code, 2);
   EXPECT_NE(typo.output.find("trails: unknown key"), std::string::npos) << typo.output;
-  const LaunchResult kind = Launch("s1_only", {"--set", "switcher.kind=coin-flip"}, run);
+  const LaunchResult kind = Launch("expert/s1_only", {"--set", "switcher.kind=coin-flip"}, run);
   EXPECT_EQ(kind.exit_code, 2);
   EXPECT_NE(kind.output.find("unknown switcher kind 'coin-flip'"), std::string::npos) << kind.output;
   // A process that cannot start stops the run with that process's own message.
-  const LaunchResult broken = Launch("s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
+  const LaunchResult broken = Launch("expert/s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
   EXPECT_EQ(broken.exit_code, 2);
   EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
 }

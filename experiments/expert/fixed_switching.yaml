@@ -1,0 +1,14 @@
+# The rule-based expert in both slots: checks the rig itself (tests, benchmarks, data
+# collection for Stage I) without any learned model.
+# The published fixed baseline (FiS-VLA's best setting): the slow system once every
+# 4 chunk-slots, i.e. one slow chunk of 5 then 15 fast steps (rho_sw = 5/15 = 0.33),
+# with action fusion at every handoff.
+experiment: expert_fixed_switching
+system: fixed-every-4
+clock: lockstep
+suite: spatial
+trials: 2
+fusion: true
+slow_policy: {kind: expert, executable: 5, redundant: 1}
+fast_policy: {kind: expert, executable: 1, redundant: 0}
+switcher: {kind: every-k, every_k: 4}
