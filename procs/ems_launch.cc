@@ -116,6 +116,8 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, stderr);
     return 2;
   }
+  // Children inherit it: OpenBLAS threads inside LibTorch's own threads oversubscribe the cores.
+  setenv("OPENBLAS_NUM_THREADS", "1", 0);
   const char* root_env = std::getenv("EMS_ROOT");
   const std::filesystem::path root = root_env ? root_env : std::filesystem::current_path();
   const std::filesystem::path bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path();

@@ -44,6 +44,7 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
   proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
   head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
+  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.width})));
   image_position_ = register_parameter("image_position", torch::randn({in.num_views * patches, config.width}) * 0.02);
   word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
   queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
@@ -71,7 +72,7 @@ torch::Tensor S2TransformerImpl::forward(const torch::Tensor& images, const torc
   torch::Tensor sequence = torch::cat({patches, words, body, queries}, 1).transpose(0, 1);  // (T, B, W)
   sequence = encoder_->forward(sequence, {}, pad);
   const torch::Tensor out = sequence.slice(0, sequence.size(0) - config_.chunk).transpose(0, 1);
-  return torch::tanh(head_->forward(out));
+  return torch::tanh(head_->forward(norm_->forward(out)));
 }
 
 S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {

@@ -47,6 +47,7 @@ class S2TransformerImpl : public torch::nn::Module {
   torch::nn::Conv2d patchify_{nullptr};
   torch::nn::Embedding word_{nullptr};
   torch::nn::Linear proprio_{nullptr}, head_{nullptr};
+  torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
   torch::Tensor image_position_, word_position_, queries_, type_;
   torch::nn::TransformerEncoder encoder_{nullptr};
 };
