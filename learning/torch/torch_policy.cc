@@ -20,16 +20,23 @@ class TorchPolicy : public Policy {
     }
     torch::set_num_threads(1);
     const std::string weights = config.model_path + "/" + manifest_.weights;
-    if (manifest_.kind == "torchscript") {
-      script_ = torch::jit::load(weights);
-      script_.eval();
-    } else {
-      model_ = MakeChunkModel(manifest_.system, manifest_.model_config);
-      torch::serialize::InputArchive archive;
-      archive.load_from(weights);
-      model_->module().load(archive);
-      model_->module().eval();
-      if (model_->chunk() != manifest_.chunk) throw std::invalid_argument(weights + ": chunk differs from the manifest");
+    try {
+      if (manifest_.kind == "torchscript") {
+        script_ = torch::jit::load(weights);
+        script_.eval();
+      } else {
+        model_ = MakeChunkModel(manifest_.system, manifest_.model_config);
+        torch::serialize::InputArchive archive;
+        archive.load_from(weights);
+        model_->module().load(archive);
+        model_->module().eval();
+      }
+    } catch (const c10::Error& error) {
+      throw std::invalid_argument(weights + " does not load as the manifest's " + manifest_.kind + " " +
+                                  manifest_.system + ": " + error.what_without_backtrace());
+    }
+    if (model_ && model_->chunk() != manifest_.chunk) {
+      throw std::invalid_argument(weights + ": chunk differs from the manifest");
     }
     executable_ = config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk)
                                                  : manifest_.executable;

@@ -209,6 +209,7 @@ TrainResult Train(const TrainConfig& config) {
     model->module().eval();
     double validation_sum = 0;
     int validation_batches = 0;
+    torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
     {
       torch::NoGradGuard no_grad;
       for (size_t b = 0; b < validation_index.size(); b += 256) {
@@ -217,15 +218,20 @@ TrainResult Train(const TrainConfig& config) {
             torch::from_blob(validation_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
         torch::Tensor p, tokens, target, mask;
         const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask);
-        validation_sum += MaskedL1(model->Forward(images, p, tokens), target, mask).item<double>();
+        const torch::Tensor predicted = model->Forward(images, p, tokens);
+        validation_sum += MaskedL1(predicted, target, mask).item<double>();
+        per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
         ++validation_batches;
       }
     }
     result.train_loss = loss_sum / std::max(1, batches);
     result.validation_loss = validation_batches ? validation_sum / validation_batches : result.train_loss;
     result.epochs_done = epoch + 1;
-    std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f%s\n", epoch + 1, config.epochs,
-                 result.train_loss, result.validation_loss, std::string(40, ' ').c_str());
+    if (validation_batches) per_dimension /= validation_batches;
+    std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f (per entry:", epoch + 1, config.epochs,
+                 result.train_loss, result.validation_loss);
+    for (int k = 0; k < 7; ++k) std::fprintf(stderr, " %.3f", per_dimension[k].item<double>());
+    std::fprintf(stderr, ")%s\n", std::string(20, ' ').c_str());
     if (result.validation_loss < best_validation) {
       best_validation = result.validation_loss;
       SaveModule(model->module(), config.out_dir + "/model.pt");
@@ -237,7 +243,10 @@ TrainResult Train(const TrainConfig& config) {
     std::ofstream(progress_file) << nlohmann::json{{"epochs_done", epoch + 1},
                                                    {"best_validation_loss", best_validation},
                                                    {"train_loss", result.train_loss},
-                                                   {"validation_loss", result.validation_loss}}
+                                                   {"validation_loss", result.validation_loss},
+                                                   {"validation_l1_per_entry",
+                                                    std::vector<double>(per_dimension.data_ptr<float>(),
+                                                                        per_dimension.data_ptr<float>() + 7)}}
                                         .dump(2);
   }
   result.validation_loss = best_validation;
