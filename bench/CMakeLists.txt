@@ -3,7 +3,7 @@ add_executable(bench_render bench_render.cc)
 target_link_libraries(bench_render PRIVATE sim_render procs_flags)
 
 add_executable(bench_rig bench_rig.cc)
-target_link_libraries(bench_rig PRIVATE sim_render policy_registry logger lcmtypes procs_flags)
+target_link_libraries(bench_rig PRIVATE sim_render policy_registry logger lcmtypes procs_flags launcher)
 add_dependencies(bench_rig ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
 

@@ -1,7 +1,6 @@
 // Benchmark: the whole process set in lockstep, with and without rendering, against
 // the same work done in one process (the cost of distribution), plus per-hop LCM
 // latencies read from the run's log. Prints a table; not a test.
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +18,7 @@
 #include "learning/switcher.h"
 #include "logger/lcm_log_reader.h"
 #include "procs/flags.h"
+#include "procs/launcher/supervisor.h"
 #include "robot/arm_driver.h"
 #include "robot/state_estimator.h"
 #include "sim/renderer.h"
@@ -142,18 +142,7 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     args.push_back("--set");
     args.push_back(set);
   }
-  const pid_t pid = fork();
-  if (pid == 0) {
-    freopen((run_dir + ".launch.out").c_str(), "w", stdout);
-    std::vector<char*> argv;
-    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (launcher::WaitForExit(launcher::SpawnCommand(args, run_dir + ".launch.out")) != 0) {
     throw std::runtime_error("the launcher failed; see " + run_dir + ".launch.out and " + run_dir);
   }
   RigRun run;

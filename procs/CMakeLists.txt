@@ -41,4 +41,4 @@ add_executable(ems_train ems_train.cc)
 target_link_libraries(ems_train PRIVATE learning_torch procs_flags)
 
 add_executable(ems_collect ems_collect.cc)
-target_link_libraries(ems_collect PRIVATE procs_flags nlohmann_json::nlohmann_json)
+target_link_libraries(ems_collect PRIVATE launcher procs_flags nlohmann_json::nlohmann_json)

@@ -2,9 +2,6 @@
 // (each on its own port), until every task has N successful episodes (or the round
 // limit), and writes collection.json naming the runs; `ems dataset build` then
 // converts them (--keep success).
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "procs/flags.h"
+#include "procs/launcher/supervisor.h"
 
 namespace {
 
@@ -27,17 +25,6 @@ runs P process sets side by side (default 1), each on its own LCM port, splittin
 the missing episodes between them. Runs go to DIR/round<r>_set<p>/.
 )";
 
-int RunLauncher(const std::vector<std::string>& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
 
 }  // namespace
 
@@ -94,13 +81,12 @@ int main(int argc, char** argv) {
         std::printf("round %d set %d: %d trials per task from seed %lld -> %s\n", round, p, trials_per_set,
                     next_seed - trials_per_set, run_dir.c_str());
         std::fflush(stdout);
-        running.emplace_back(RunLauncher(args), run_dir);
+        running.emplace_back(launcher::SpawnCommand(args), run_dir);
       }
       for (const auto& [pid, run_dir] : running) {
-        int status = 0;
-        waitpid(pid, &status, 0);
+        const int exit_code = launcher::WaitForExit(pid);
         std::ifstream in(run_dir + "/results.json");
-        if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !in) {
+        if (exit_code != 0 || !in) {
           throw std::runtime_error("the launcher failed for " + run_dir + " (see its *.stderr)");
         }
         const nlohmann::json results = nlohmann::json::parse(in);

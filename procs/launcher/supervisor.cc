@@ -18,6 +18,32 @@ double MonotonicNowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+pid_t SpawnCommand(const std::vector<std::string>& args, const std::string& output_path) {
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed for " + args.at(0));
+  if (pid == 0) {
+    if (!output_path.empty()) {
+      const int out = open(output_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (out >= 0) {
+        dup2(out, STDOUT_FILENO);
+        dup2(out, STDERR_FILENO);
+      }
+    }
+    std::vector<char*> argv;
+    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int WaitForExit(pid_t pid) {
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
 Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)) {}
 
 Supervisor::~Supervisor() {

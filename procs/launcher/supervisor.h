@@ -57,4 +57,10 @@ class Supervisor {
 
 double MonotonicNowS();
 
+// Starts `argv` (argv[0] a path) as a child with stdout and stderr to `output_path`
+// (appended; inherited when empty); returns its pid.
+pid_t SpawnCommand(const std::vector<std::string>& argv, const std::string& output_path = "");
+// Waits for a child; its exit code, or 128 + signal.
+int WaitForExit(pid_t pid);
+
 }  // namespace ems::launcher

@@ -13,6 +13,7 @@
 
 #include "logger/lcm_log_reader.h"
 #include "procs/launcher/experiment.h"
+#include "procs/launcher/supervisor.h"
 
 namespace ems::rig_test {
 
@@ -40,28 +41,14 @@ std::vector<std::string> LauncherArgv(const std::string& experiment, const std::
   return argv;
 }
 
-pid_t Spawn(const std::vector<std::string>& args, const std::string& output_path) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = open(output_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, STDOUT_FILENO);
-    dup2(out, STDERR_FILENO);
-    setenv("EMS_ROOT", EMS_SOURCE_DIR, 1);
-    std::vector<char*> argv;
-    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
 }  // namespace
 
 pid_t LaunchInBackground(const std::string& experiment, const std::vector<std::string>& args,
                          const std::string& run_dir) {
   std::filesystem::create_directories(run_dir);
-  return Spawn(LauncherArgv(experiment, args, run_dir), run_dir + "/launch.out");
+  setenv("EMS_ROOT", EMS_SOURCE_DIR, 1);
+  std::filesystem::remove(run_dir + "/launch.out");
+  return launcher::SpawnCommand(LauncherArgv(experiment, args, run_dir), run_dir + "/launch.out");
 }
 
 int WaitLauncher(pid_t pid, double timeout_s) {
