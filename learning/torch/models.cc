@@ -55,8 +55,23 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   encoder_ = register_module("encoder", torch::nn::TransformerEncoder(layer, config.layers));
 }
 
+torch::Tensor SquashActions(const torch::Tensor& raw) {
+  const int64_t dim = raw.size(-1);
+  return torch::cat({torch::tanh(raw.slice(-1, 0, dim - 1)), torch::tanh(0.5 * raw.slice(-1, dim - 1, dim))}, -1);
+}
+
 torch::Tensor S2TransformerImpl::forward(const torch::Tensor& images, const torch::Tensor& proprio,
                                          const torch::Tensor& tokens) {
+  return SquashActions(raw(images, proprio, tokens));
+}
+
+torch::Tensor S1CnnImpl::forward(const torch::Tensor& images, const torch::Tensor& proprio,
+                                 const torch::Tensor& tokens) {
+  return SquashActions(raw(images, proprio, tokens));
+}
+
+torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
+                                     const torch::Tensor& tokens) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
   // (B*V, 3, S, S) -> (B*V, W, S/p, S/p) -> (B, V*patches, W)
   torch::Tensor patches = patchify_->forward(images.reshape({batch * views, 3, size, size}) - 0.5);
@@ -72,7 +87,7 @@ torch::Tensor S2TransformerImpl::forward(const torch::Tensor& images, const torc
   torch::Tensor sequence = torch::cat({patches, words, body, queries}, 1).transpose(0, 1);  // (T, B, W)
   sequence = encoder_->forward(sequence, {}, pad);
   const torch::Tensor out = sequence.slice(0, sequence.size(0) - config_.chunk).transpose(0, 1);
-  return torch::tanh(head_->forward(norm_->forward(out)));
+  return head_->forward(norm_->forward(out));
 }
 
 S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
@@ -92,13 +107,13 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
                                                  nn::Linear(config.hidden, config.chunk * in.action_dim)));
 }
 
-torch::Tensor S1CnnImpl::forward(const torch::Tensor& images, const torch::Tensor& proprio,
-                                 const torch::Tensor& tokens) {
+torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
+                             const torch::Tensor& tokens) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
   const torch::Tensor features =
       encoder_->forward(images.reshape({batch * views, 3, size, size}) - 0.5).reshape({batch, -1});
   const torch::Tensor x = torch::cat({features, PooledWords(word_, tokens), proprio}, 1);
-  return torch::tanh(head_->forward(x)).reshape({batch, config_.chunk, config_.inputs.action_dim});
+  return head_->forward(x).reshape({batch, config_.chunk, config_.inputs.action_dim});
 }
 
 nlohmann::json ToJson(const S2Config& c) {
@@ -141,6 +156,9 @@ class HeldModel : public ChunkModel {
   HeldModel(Holder model, int chunk) : model_(std::move(model)), chunk_(chunk) {}
   torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
     return model_->forward(images, proprio, tokens);
+  }
+  torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
+    return model_->raw(images, proprio, tokens);
   }
   torch::nn::Module& module() override { return *model_; }
   int chunk() const override { return chunk_; }

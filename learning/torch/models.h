@@ -38,7 +38,8 @@ class S2TransformerImpl : public torch::nn::Module {
  public:
   explicit S2TransformerImpl(const S2Config& config);
   // images: (B, V, 3, S, S) float in [0, 1]; proprio: (B, P); tokens: (B, L) int64.
-  // Returns (B, chunk, action_dim) in [-1, 1].
+  // Returns (B, chunk, action_dim) pre-activations (SquashActions maps them to actions).
+  torch::Tensor raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   const S2Config& config() const { return config_; }
 
@@ -65,6 +66,7 @@ struct S1Config {
 class S1CnnImpl : public torch::nn::Module {
  public:
   explicit S1CnnImpl(const S1Config& config);
+  torch::Tensor raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   const S1Config& config() const { return config_; }
 
@@ -81,12 +83,19 @@ nlohmann::json ToJson(const S1Config& config);
 S2Config S2ConfigFromJson(const nlohmann::json& json);
 S1Config S1ConfigFromJson(const nlohmann::json& json);
 
+// Pre-activations -> actions: tanh for the six motion entries; the gripper entry is
+// a logit of "closed" (trained with a binary cross-entropy, since an L1 fit of a
+// +-1 target collapses to its median), mapped to 2 sigmoid - 1 = tanh(logit / 2).
+torch::Tensor SquashActions(const torch::Tensor& raw);
+
 // Either model behind one call.
 class ChunkModel {
  public:
   virtual ~ChunkModel() = default;
   virtual torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio,
                                 const torch::Tensor& tokens) = 0;
+  virtual torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio,
+                            const torch::Tensor& tokens) = 0;
   virtual torch::nn::Module& module() = 0;
   virtual int chunk() const = 0;
 };

@@ -64,6 +64,16 @@ torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& targ
   return (per_action * mask).sum() / mask.sum().clamp_min(1.0);
 }
 
+// The training objective: L1 on the six motion entries, binary cross-entropy on the
+// gripper's "closed" logit (an L1 fit of a +-1 target collapses to its median).
+torch::Tensor TrainingLoss(const torch::Tensor& raw, const torch::Tensor& target, const torch::Tensor& mask) {
+  const torch::Tensor motion = (torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs().mean(2);
+  const torch::Tensor closed = (target.select(2, 6) > 0).to(torch::kFloat);
+  const torch::Tensor gripper = torch::binary_cross_entropy_with_logits(
+      raw.select(2, 6), closed, {}, {}, at::Reduction::None);  // (B, C)
+  return ((motion + gripper / 7.0) * mask).sum() / mask.sum().clamp_min(1.0);
+}
+
 void SaveModule(torch::nn::Module& module, const std::string& path) {
   torch::serialize::OutputArchive archive;
   module.save(archive);
@@ -185,7 +195,7 @@ TrainResult Train(const TrainConfig& config) {
           torch::from_blob(train_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
       torch::Tensor p, tokens, target, mask;
       const torch::Tensor images = Batch(data, index, true, &p, &tokens, &target, &mask);
-      const torch::Tensor loss = MaskedL1(model->Forward(images, p, tokens), target, mask);
+      const torch::Tensor loss = TrainingLoss(model->Raw(images, p, tokens), target, mask);
       optimizer.zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
