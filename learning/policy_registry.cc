@@ -2,6 +2,7 @@
 
 #include "learning/expert_policy.h"
 #include "learning/policy.h"
+#include "learning/registry.h"
 #include "learning/torch/torch_policy.h"
 
 namespace ems::learning {
@@ -19,12 +20,7 @@ const std::vector<PolicyKind>& PolicyKinds() {
 }
 
 std::unique_ptr<Policy> MakePolicy(const PolicyConfig& config) {
-  std::string known;
-  for (const PolicyKind& kind : PolicyKinds()) {
-    if (kind.name == config.kind) return kind.make(config);
-    known += (known.empty() ? "" : ", ") + kind.name;
-  }
-  throw std::invalid_argument("unknown policy kind '" + config.kind + "'; known kinds: " + known);
+  return FindKind(PolicyKinds(), config.kind, "policy").make(config);
 }
 
 }  // namespace ems::learning

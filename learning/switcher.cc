@@ -1,5 +1,7 @@
 #include "learning/switcher.h"
 
+#include "learning/registry.h"
+
 #include <stdexcept>
 
 namespace ems::learning {
@@ -62,12 +64,7 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
 }
 
 std::unique_ptr<Switcher> MakeSwitcher(const SwitcherConfig& config) {
-  std::string known;
-  for (const SwitcherKind& kind : SwitcherKinds()) {
-    if (kind.name == config.kind) return kind.make(config);
-    known += (known.empty() ? "" : ", ") + kind.name;
-  }
-  throw std::invalid_argument("unknown switcher kind '" + config.kind + "'; known kinds: " + known);
+  return FindKind(SwitcherKinds(), config.kind, "switcher").make(config);
 }
 
 }  // namespace ems::learning

@@ -98,6 +98,7 @@ class RunnerProcess {
     if (!in_episode_) return;
     if (!started_episode_ && now - reset_sent_s_ > 2.0) {
       ++resets_resent_;
+      node_.status().detail = "resets_resent=" + std::to_string(resets_resent_);
       SendReset();  // the world may have been restarted and missed it
     }
     if (now - task_sent_s_ > 1.0) PublishTask();  // for processes that restarted mid-episode

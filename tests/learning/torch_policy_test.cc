@@ -22,6 +22,13 @@ std::string Temp(const std::string& name) {
   return path;
 }
 
+// Both camera views, uniformly filled: agentview with `agentview_value`, the wrist with `wrist_value`.
+std::vector<CameraImage> Views(int size, uint8_t agentview_value, uint8_t wrist_value) {
+  const size_t bytes = static_cast<size_t>(size) * size * 3;
+  return {{"agentview", size, size, std::vector<uint8_t>(bytes, agentview_value)},
+          {"eye_in_hand", size, size, std::vector<uint8_t>(bytes, wrist_value)}};
+}
+
 // A tiny dataset the network must fit: the action's first entry is +0.5 when the
 // agentview is bright and -0.5 when it is dark; the gripper follows the finger state.
 std::string TinyDataset() {
@@ -77,8 +84,7 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   for (const bool bright : {true, false}) {
     Observation observation;
-    observation.images = {{"agentview", 16, 16, std::vector<uint8_t>(16 * 16 * 3, bright ? 230 : 20)},
-                          {"eye_in_hand", 16, 16, std::vector<uint8_t>(16 * 16 * 3, 128)}};
+    observation.images = Views(16, bright ? 230 : 20, 128);
     observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
     const ActionChunk chunk = policy->Infer(observation);
     ASSERT_EQ(chunk.num_actions(), 1);
@@ -117,8 +123,7 @@ TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
-  observation.images = {{"agentview", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 90)},
-                        {"eye_in_hand", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 90)}};
+  observation.images = Views(128, 90, 90);
   const ActionChunk chunk = policy->Infer(observation);
   EXPECT_EQ(chunk.num_actions(), 6);
   EXPECT_EQ(chunk.num_executable, 5);
@@ -159,8 +164,7 @@ TEST(TorchScriptPolicy, AForeignModuleRunsInEitherSlot) {
     auto policy = MakePolicy(config);
     policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
     Observation observation;
-    observation.images = {{"agentview", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 0)},
-                          {"eye_in_hand", 128, 128, std::vector<uint8_t>(128 * 128 * 3, 0)}};
+    observation.images = Views(128, 0, 0);
     const ActionChunk out = policy->Infer(observation);
     ASSERT_EQ(out.num_actions(), chunk);
     // Dark images and zero proprio: the fixture outputs tanh(bias) + tanh of the weighted
