@@ -3,6 +3,7 @@
 // watchdog that holds the pose when no command comes within its period.
 #include <cstdio>
 #include <optional>
+#include <stdexcept>
 
 #include "ems/arm_command_t.hpp"
 #include "ems/arm_joints_t.hpp"
@@ -19,17 +20,21 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_arm_driver --lcm-url URL [--clock lockstep|realtime] [--watchdog-s S]
+                      [--perturb-translation-std S] [--perturb-rotation-std S] [--perturb-seed N]
 
 Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
 DRIVER_STATUS and produce no joint command (lockstep) or a hold (realtime).
 Realtime: when a tick's ARM_JOINTS gets no command within S seconds (default 0.04),
 the driver publishes a hold (the measured joints) and counts it.
+--perturb-*: for collecting DART demonstrations, adds Gaussian noise (action units,
+deterministic in seed, episode and tick) to the motion entries it executes; the log
+keeps the commanded action as the label. Off by default.
 )";
 
 class ArmDriverProcess {
  public:
-  ArmDriverProcess(LcmNode& node, bool lockstep, double watchdog_s)
-      : node_(node), lockstep_(lockstep), watchdog_s_(watchdog_s), driver_(sim::RobotBaseInWorld()) {
+  ArmDriverProcess(LcmNode& node, bool lockstep, double watchdog_s, const robot::ArmDriverConfig& config)
+      : node_(node), lockstep_(lockstep), watchdog_s_(watchdog_s), driver_(sim::RobotBaseInWorld(), config) {
     node_.Subscribe<arm_joints_t>(channels::kArmJoints, [this](const arm_joints_t& m) { OnJoints(m); });
     node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) { OnCommand(m); });
   }
@@ -74,7 +79,7 @@ class ArmDriverProcess {
       return;
     }
     for (int i = 0; i < robot::kSingleArmActionDim; ++i) action[i] = m.action[i];
-    const robot::ArmDriver::Result result = driver_.Command(Measured(), action);
+    const robot::ArmDriver::Result result = driver_.Command(Measured(), action, m.episode_id, m.tick);
     if (!result.accepted) {
       ++node_.status().rejected_actions;
       last_error_ = result.error;
@@ -143,10 +148,20 @@ class ArmDriverProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "watchdog-s", "name"}, {});
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "clock", "watchdog-s", "name", "perturb-translation-std", "perturb-rotation-std",
+                 "perturb-seed"},
+                {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""));
-    ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04));
+    ems::robot::ArmDriverConfig config;
+    config.perturbation.translation_std = flags.GetDouble("perturb-translation-std", 0.0);
+    config.perturbation.rotation_std = flags.GetDouble("perturb-rotation-std", 0.0);
+    config.perturbation.seed = static_cast<uint64_t>(flags.GetInt64("perturb-seed", 0));
+    if (config.perturbation.translation_std < 0 || config.perturbation.rotation_std < 0) {
+      throw std::invalid_argument("--perturb-*-std must be >= 0");
+    }
+    ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04), config);
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
   } catch (const std::exception& error) {

@@ -1,26 +1,30 @@
 #include "robot/arm_driver.h"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 namespace ems::robot {
 
 ArmDriver::ArmDriver(const Eigen::Isometry3d& base_in_world, ArmDriverConfig config)
     : controller_(base_in_world, config.osc), config_(config) {}
 
-ArmDriver::Result ArmDriver::Command(const JointVector& q_measured, const ArmAction& action) {
+ArmDriver::Result ArmDriver::Command(const JointVector& q_measured, const ArmAction& commanded, int64_t episode_id,
+                                     int tick) {
   Result result;
   for (int i = 0; i < kSingleArmActionDim; ++i) {
-    if (!std::isfinite(action[i])) {
+    if (!std::isfinite(commanded[i])) {
       ++counters_.rejected_non_finite;
       result.error = "action entry " + std::to_string(i) + " is not finite";
       return result;
     }
-    if (std::abs(action[i]) > 1.0 + config_.action_range_tolerance) {
+    if (std::abs(commanded[i]) > 1.0 + config_.action_range_tolerance) {
       ++counters_.rejected_out_of_range;
-      result.error = "action entry " + std::to_string(i) + " = " + std::to_string(action[i]) + " outside [-1, 1]";
+      result.error = "action entry " + std::to_string(i) + " = " + std::to_string(commanded[i]) + " outside [-1, 1]";
       return result;
     }
   }
+  const ArmAction action = Perturbed(commanded, config_.perturbation, episode_id, tick);
   const PandaKinematics& kinematics = controller_.ik().kinematics();
   const Eigen::Isometry3d current = kinematics.TcpPose(q_measured);
   Eigen::Isometry3d target = ActionToTargetPose(current, action, config_.osc);
@@ -35,6 +39,22 @@ ArmDriver::Result ArmDriver::Command(const JointVector& q_measured, const ArmAct
   result.accepted = true;
   ++counters_.accepted;
   return result;
+}
+
+ArmAction Perturbed(const ArmAction& action, const ActionPerturbation& perturbation, int64_t episode_id, int tick) {
+  if (!perturbation.enabled()) return action;
+  // One generator per (seed, episode, tick): a re-sent command gets the same draw.
+  std::seed_seq seeds{static_cast<uint32_t>(perturbation.seed), static_cast<uint32_t>(perturbation.seed >> 32),
+                      static_cast<uint32_t>(episode_id), static_cast<uint32_t>(episode_id >> 32),
+                      static_cast<uint32_t>(tick)};
+  std::mt19937_64 generator(seeds);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  ArmAction out = action;
+  for (int i = 0; i < 6; ++i) {
+    const double std = i < 3 ? perturbation.translation_std : perturbation.rotation_std;
+    out[i] = std::clamp(action[i] + std * normal(generator), -1.0, 1.0);
+  }
+  return out;
 }
 
 ArmCommand ArmDriver::Hold(const JointVector& q_measured, double finger_opening_m) {

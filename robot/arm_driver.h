@@ -9,13 +9,28 @@
 
 namespace ems::robot {
 
+// A disturbance injected into executed actions while collecting demonstrations (DART,
+// Laskey et al. 2017): the log keeps the commanded action as the label while the arm
+// executes a perturbed one, so the demonstrations show how to recover from drift.
+struct ActionPerturbation {
+  double translation_std = 0.0;  // Gaussian std added to entries 0-2 (action units)
+  double rotation_std = 0.0;     // Gaussian std added to entries 3-5 (action units)
+  uint64_t seed = 0;             // with (episode, tick) fixes every draw
+  bool enabled() const { return translation_std > 0.0 || rotation_std > 0.0; }
+};
+
 struct ArmDriverConfig {
   OscPoseConfig osc;                     // action scaling and IK
   double action_range_tolerance = 1e-3;  // |a| may exceed 1 by this before it is refused
   // TCP workspace box (world frame, m): targets are clamped into it.
   Eigen::Vector3d workspace_min_m = Eigen::Vector3d(-0.45, -0.5, 0.805);
   Eigen::Vector3d workspace_max_m = Eigen::Vector3d(0.35, 0.5, 1.4);
+  ActionPerturbation perturbation;       // off unless collecting DART demonstrations
 };
+
+// `action` with the perturbation of (episode_id, tick) added to its motion entries and
+// clipped to [-1, 1]; the gripper entry is unchanged. Deterministic in its arguments.
+ArmAction Perturbed(const ArmAction& action, const ActionPerturbation& perturbation, int64_t episode_id, int tick);
 
 struct ArmDriverCounters {
   int64_t accepted = 0;
@@ -39,7 +54,9 @@ class ArmDriver {
 
   ArmDriver(const Eigen::Isometry3d& base_in_world, ArmDriverConfig config = {});
 
-  Result Command(const JointVector& q_measured, const ArmAction& action);
+  // Validates `action` (refused: non-finite or outside [-1, 1]), then executes it, with
+  // the configured perturbation of (episode_id, tick) added when one is set.
+  Result Command(const JointVector& q_measured, const ArmAction& action, int64_t episode_id = 0, int tick = 0);
   // Joint targets that hold the measured pose (watchdog, refused actions).
   ArmCommand Hold(const JointVector& q_measured, double finger_opening_m);
   void CountWatchdogHold() { ++counters_.watchdog_holds; }

@@ -39,8 +39,20 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   const ModelInputs& in = config.inputs;
   if (in.image_size % config.patch != 0) throw std::invalid_argument("S2: image_size must be a multiple of patch");
   const int patches = (in.image_size / config.patch) * (in.image_size / config.patch);
-  patchify_ = register_module("patchify", torch::nn::Conv2d(torch::nn::Conv2dOptions(3, config.width, config.patch)
-                                                                .stride(config.patch)));
+  // A convolutional stem instead of one linear patch projection: it trains faster and
+  // localises small objects better from a few thousand demonstrations.
+  if (config.patch < 2 || (config.patch & (config.patch - 1)) != 0) {
+    throw std::invalid_argument("S2: patch must be a power of two >= 2");
+  }
+  torch::nn::Sequential stem;
+  int channels = 3;
+  for (int stride = 2; stride <= config.patch; stride *= 2) {
+    const int out = stride == config.patch ? config.width : std::max(16, config.width * stride / config.patch / 2 * 2);
+    stem->push_back(torch::nn::Conv2d(torch::nn::Conv2dOptions(channels, out, 3).stride(2).padding(1)));
+    if (stride != config.patch) stem->push_back(torch::nn::ReLU());
+    channels = out;
+  }
+  patchify_ = register_module("patchify", stem);
   word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
   proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
   head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
@@ -94,24 +106,39 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
   const ModelInputs& in = config.inputs;
   const int c = config.channels;
   namespace nn = torch::nn;
+  // Stride 4 overall: a 48 px view ends as a 12 x 12 map per keypoint channel.
   encoder_ = register_module(
       "encoder", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, c, 5).stride(2).padding(2)), nn::ReLU(),
-                                nn::Conv2d(nn::Conv2dOptions(c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
+                                nn::Conv2d(nn::Conv2dOptions(c, 2 * c, 3).stride(1).padding(1)), nn::ReLU(),
                                 nn::Conv2d(nn::Conv2dOptions(2 * c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
-                                nn::Conv2d(nn::Conv2dOptions(2 * c, 4 * c, 3).stride(2).padding(1)), nn::ReLU(),
-                                nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions({2, 2})), nn::Flatten()));
+                                nn::Conv2d(nn::Conv2dOptions(2 * c, config.keypoints, 3).stride(1).padding(1))));
   word_ = register_module("word", nn::Embedding(in.vocabulary_size, 32));
-  const int features = in.num_views * 4 * c * 4 + 32 + in.proprio_dim;
+  const int features = in.num_views * 2 * config.keypoints + 32 + in.proprio_dim;
   head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.chunk * in.action_dim)));
 }
 
+namespace {
+
+// (N, K, H, W) feature maps -> (N, 2K): the softmax-weighted mean image position of each
+// channel in [-1, 1] (a spatial softmax keeps where things are, which average pooling
+// throws away; pick-and-place needs little else from the image).
+torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
+  const int64_t n = maps.size(0), k = maps.size(1), h = maps.size(2), w = maps.size(3);
+  const torch::Tensor weights = torch::softmax(maps.reshape({n, k, h * w}), -1).reshape({n, k, h, w});
+  const torch::Tensor ys = torch::linspace(-1.0, 1.0, h).reshape({1, 1, h, 1});
+  const torch::Tensor xs = torch::linspace(-1.0, 1.0, w).reshape({1, 1, 1, w});
+  return torch::cat({(weights * xs).sum({2, 3}), (weights * ys).sum({2, 3})}, 1);
+}
+
+}  // namespace
+
 torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                              const torch::Tensor& tokens) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
-  const torch::Tensor features =
-      encoder_->forward(images.reshape({batch * views, 3, size, size}) - 0.5).reshape({batch, -1});
+  const torch::Tensor maps = encoder_->forward(images.reshape({batch * views, 3, size, size}) - 0.5);
+  const torch::Tensor features = SpatialSoftmax(maps).reshape({batch, -1});
   const torch::Tensor x = torch::cat({features, PooledWords(word_, tokens), proprio}, 1);
   return head_->forward(x).reshape({batch, config_.chunk, config_.inputs.action_dim});
 }
@@ -123,7 +150,8 @@ nlohmann::json ToJson(const S2Config& c) {
 }
 
 nlohmann::json ToJson(const S1Config& c) {
-  return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"hidden", c.hidden}, {"chunk", c.chunk}};
+  return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"keypoints", c.keypoints},
+          {"hidden", c.hidden},             {"chunk", c.chunk}};
 }
 
 S2Config S2ConfigFromJson(const nlohmann::json& j) {
@@ -143,6 +171,7 @@ S1Config S1ConfigFromJson(const nlohmann::json& j) {
   S1Config c;
   c.inputs = InputsFromJson(j.at("inputs"));
   c.channels = j.at("channels");
+  c.keypoints = j.at("keypoints");
   c.hidden = j.at("hidden");
   c.chunk = j.at("chunk");
   return c;

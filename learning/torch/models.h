@@ -25,7 +25,7 @@ struct ModelInputs {
 // (L1-regression chunk head, as ACT).
 struct S2Config {
   ModelInputs inputs;
-  int patch = 8;        // patch side in pixels
+  int patch = 8;        // patch side in pixels (a power of two: the conv stem's total stride)
   int width = 128;      // token width
   int heads = 4;
   int layers = 3;
@@ -45,7 +45,7 @@ class S2TransformerImpl : public torch::nn::Module {
 
  private:
   S2Config config_;
-  torch::nn::Conv2d patchify_{nullptr};
+  torch::nn::Sequential patchify_{nullptr};  // conv stem: one stride-2 conv per halving of the patch
   torch::nn::Embedding word_{nullptr};
   torch::nn::Linear proprio_{nullptr}, head_{nullptr};
   torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
@@ -58,7 +58,8 @@ TORCH_MODULE(S2Transformer);
 // into an MLP; one action per inference.
 struct S1Config {
   ModelInputs inputs;
-  int channels = 32;   // first conv width (then 2x, 2x, 4x)
+  int channels = 32;   // first conv width (then 2x, 2x)
+  int keypoints = 32;  // channels of the last conv, each reduced to an expected (x, y) by a spatial softmax
   int hidden = 256;
   int chunk = 1;
 };
