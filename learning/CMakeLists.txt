@@ -5,11 +5,13 @@ add_library(learning
   action_chunk.cc
   action_fuser.cc
   expert_policy.cc
+  learned_switcher.cc
   model_manifest.cc
   observation_features.cc
   switcher.cc)
 target_include_directories(learning PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(learning PUBLIC robot sim nlohmann_json::nlohmann_json)
+target_link_libraries(learning PUBLIC robot sim nlohmann_json::nlohmann_json PRIVATE learning_rl)
+add_subdirectory(rl)
 
 
 add_library(learning_torch torch/models.cc torch/trainer.cc torch/torch_policy.cc)

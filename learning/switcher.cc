@@ -1,5 +1,6 @@
 #include "learning/switcher.h"
 
+#include "learning/learned_switcher.h"
 #include "learning/registry.h"
 
 #include <stdexcept>
@@ -59,6 +60,9 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
          }
          return std::make_unique<EveryKSwitcher>(config);
        }},
+      {"dqn", "enhanced DQN (learning/rl): a trained model folder, or learning online into train_dir",
+       MakeDqnSwitcher},
+      {"iql", "offline IQL (learning/rl): a trained model folder", MakeIqlSwitcher},
   };
   return kinds;
 }

@@ -29,6 +29,15 @@ struct SwitchOutput {
   std::vector<float> state;     // the state vector the decision used
 };
 
+// How an episode ended (from the world's EPISODE END), for switchers that learn.
+struct SwitchEpisodeEnd {
+  int steps = 0;             // ticks executed
+  bool success = false;
+  std::string reason;        // success, timeout, fault
+  std::string task;
+  SwitchInput last;          // the newest robot state of the episode (tick, max_steps set)
+};
+
 // Picks the system that runs next; transport-free (the switcher process adapts it).
 class Switcher {
  public:
@@ -36,12 +45,18 @@ class Switcher {
   virtual void StartEpisode() = 0;
   virtual SwitchOutput Decide(const SwitchInput& input) = 0;
   virtual std::string algorithm() const = 0;
+  // Learning switchers turn the episode into transitions and train; others ignore it.
+  virtual void EndEpisode(const SwitchEpisodeEnd&) {}
+  // Called once before the process exits: learning switchers save their state.
+  virtual void Stop() {}
 };
 
 struct SwitcherConfig {
   std::string kind = "always-fast";  // a registered kind (SwitcherKinds())
   int every_k = 4;                   // every-k: slow once every k chunk-slots
   int slow_chunk_length = 5;         // executed actions per slow chunk (a chunk-slot)
+  std::string model_dir;             // dqn, iql: the trained model folder (manifest.json + weights)
+  std::string train_dir;             // dqn: learn online into this folder (train_config.json there)
 };
 
 using SwitcherFactory = std::function<std::unique_ptr<Switcher>(const SwitcherConfig&)>;

@@ -17,6 +17,8 @@ ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
+ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
+         learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
 
 # Multi-process tests of the process set (need ./ems test's network namespace).
 add_library(rig_test_util STATIC rig/rig_test_util.cc)

@@ -1,0 +1,82 @@
+#include "learning/learned_switcher.h"
+
+#include <stdexcept>
+
+#include "learning/rl/online_dqn.h"
+#include "learning/rl/switcher_model.h"
+
+namespace ems::learning {
+
+namespace {
+
+SwitchOutput Output(int action, const rl::Vector& q, const rl::Vector& state) {
+  SwitchOutput out;
+  out.system = action == 1 ? kSystemSlow : kSystemFast;
+  out.q_values.assign(q.data(), q.data() + q.size());
+  out.state.assign(state.data(), state.data() + state.size());
+  return out;
+}
+
+rl::Vector State(const SwitchInput& input, const rl::StateNormalization& normalization) {
+  return rl::NormalizedSwitcherState(input.state, input.tick, input.max_steps, input.previous_system, normalization);
+}
+
+class TrainedSwitcher : public Switcher {
+ public:
+  TrainedSwitcher(const std::string& dir, const std::string& algorithm) : model_(dir, algorithm), algorithm_(algorithm) {}
+  void StartEpisode() override {}
+  SwitchOutput Decide(const SwitchInput& input) override {
+    const rl::Vector state = State(input, model_.manifest().normalization);
+    rl::Vector q;
+    const int action = model_.Decide(state, &q);
+    return Output(action, q, state);
+  }
+  std::string algorithm() const override { return algorithm_; }
+
+ private:
+  rl::SwitcherModel model_;
+  std::string algorithm_;
+};
+
+class OnlineDqnSwitcher : public Switcher {
+ public:
+  explicit OnlineDqnSwitcher(const std::string& dir) : trainer_(dir) {}
+  void StartEpisode() override { trainer_.StartEpisode(); }
+  SwitchOutput Decide(const SwitchInput& input) override {
+    const rl::Vector state = State(input, normalization_);
+    rl::Vector q;
+    const int action = trainer_.Decide(state, input.tick, &q);
+    return Output(action, q, state);
+  }
+  void EndEpisode(const SwitchEpisodeEnd& end) override {
+    rl::EpisodeOutcome outcome;
+    outcome.steps = end.steps;
+    outcome.success = end.success;
+    outcome.reason = end.reason;
+    outcome.final_state = State(end.last, normalization_);
+    trainer_.EndEpisode(outcome, end.task);
+  }
+  void Stop() override { trainer_.Checkpoint(); }
+  std::string algorithm() const override { return "dqn-online"; }
+
+ private:
+  rl::OnlineDqnTrainer trainer_;
+  rl::StateNormalization normalization_ = rl::DefaultStateNormalization();
+};
+
+}  // namespace
+
+std::unique_ptr<Switcher> MakeDqnSwitcher(const SwitcherConfig& config) {
+  if (!config.train_dir.empty()) {
+    if (!config.model_dir.empty()) throw std::invalid_argument("dqn switcher: set model or train_dir, not both");
+    return std::make_unique<OnlineDqnSwitcher>(config.train_dir);
+  }
+  return std::make_unique<TrainedSwitcher>(config.model_dir, "dqn");
+}
+
+std::unique_ptr<Switcher> MakeIqlSwitcher(const SwitcherConfig& config) {
+  if (!config.train_dir.empty()) throw std::invalid_argument("iql switcher: learns offline only (no train_dir)");
+  return std::make_unique<TrainedSwitcher>(config.model_dir, "iql");
+}
+
+}  // namespace ems::learning

@@ -1,0 +1,133 @@
+#include "learning/rl/online_dqn.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace ems::learning::rl {
+
+namespace {
+
+constexpr const char* kCurveHeader =
+    "episode,task,success,reason,steps,return,decisions,slow_decisions,replay,updates,loss,mean_abs_td,mean_q,"
+    "wall_s";
+
+// Keeps the header and the rows of episodes 1..episodes.
+void TruncateCurve(const std::string& path, int episodes) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::vector<std::string> kept;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (kept.empty() || std::stoi(line.substr(0, line.find(','))) <= episodes) kept.push_back(line);
+  }
+  in.close();
+  std::ofstream out(path, std::ios::trunc);
+  for (const std::string& row : kept) out << row << '\n';
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const OnlineDqnSettings& s) {
+  return {{"dqn", ToJson(s.dqn)}, {"reward", ToJson(s.reward)}, {"checkpoint_every", s.checkpoint_every}};
+}
+
+OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
+  OnlineDqnSettings s;
+  for (const auto& item : j.items()) {
+    if (item.key() != "dqn" && item.key() != "reward" && item.key() != "checkpoint_every") {
+      throw std::invalid_argument("online dqn settings: unknown key '" + item.key() + "'");
+    }
+  }
+  if (j.contains("dqn")) s.dqn = DqnConfigFromJson(j["dqn"]);
+  if (j.contains("reward")) s.reward = RewardConfigFromJson(j["reward"]);
+  s.checkpoint_every = j.value("checkpoint_every", s.checkpoint_every);
+  if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
+  return s;
+}
+
+OnlineDqnTrainer::OnlineDqnTrainer(const std::string& dir)
+    : dir_(dir),
+      settings_([&] {
+        try {
+          return OnlineDqnSettingsFromJson(ReadJsonFile(dir + "/train_config.json"));
+        } catch (const std::invalid_argument& error) {
+          throw std::invalid_argument(dir + "/train_config.json: " + error.what());
+        }
+      }()),
+      learner_(kSwitcherStateDim, settings_.dqn),
+      started_(std::chrono::steady_clock::now()) {
+  const std::string checkpoint = dir_ + "/checkpoint";
+  if (std::filesystem::exists(checkpoint + "/trainer.json")) {
+    const nlohmann::json trainer = ReadJsonFile(checkpoint + "/trainer.json");
+    learner_.LoadCheckpoint(checkpoint + "/learner.json", checkpoint + "/replay.bin");
+    episodes_ = trainer.at("episodes");
+    wall_s_ = trainer.at("wall_s");
+  }
+  TruncateCurve(dir_ + "/learning_curve.csv", episodes_);
+  if (!std::filesystem::exists(dir_ + "/learning_curve.csv")) {
+    std::ofstream(dir_ + "/learning_curve.csv") << kCurveHeader << '\n';
+  }
+}
+
+void OnlineDqnTrainer::StartEpisode() { decisions_.clear(); }
+
+int OnlineDqnTrainer::Decide(const Vector& state, int tick, Vector* q_values) {
+  const int action = learner_.Act(state, true, q_values);
+  decisions_.push_back({state, action, tick});
+  return action;
+}
+
+void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::string& task) {
+  std::vector<Transition> transitions;
+  if (!decisions_.empty() && outcome.steps > 0) transitions = EpisodeTransitions(decisions_, outcome, settings_.reward);
+  double episode_return = 0;
+  int slow = 0;
+  for (const Transition& t : transitions) {
+    episode_return += t.reward;
+    slow += t.action;
+    learner_.AddTransition(t);
+  }
+  UpdateStats mean;
+  int updates = 0;
+  if (learner_.ReadyToUpdate()) {
+    updates = static_cast<int>(std::lround(settings_.dqn.updates_per_transition * transitions.size()));
+    for (int i = 0; i < updates; ++i) {
+      const UpdateStats s = learner_.Update();
+      mean.loss += s.loss / updates;
+      mean.mean_abs_td += s.mean_abs_td / updates;
+      mean.mean_q += s.mean_q / updates;
+    }
+  }
+  ++episodes_;
+  decisions_.clear();
+  const double wall_s =
+      wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  std::ofstream curve(dir_ + "/learning_curve.csv", std::ios::app);
+  curve << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ','
+        << outcome.steps << ',' << episode_return << ',' << transitions.size() << ',' << slow << ','
+        << learner_.replay().size() << ',' << learner_.updates() << ',' << mean.loss << ',' << mean.mean_abs_td
+        << ',' << mean.mean_q << ',' << wall_s << '\n';
+  curve.close();
+  if (episodes_ % settings_.checkpoint_every == 0) Checkpoint();
+}
+
+void OnlineDqnTrainer::Checkpoint() {
+  const std::string checkpoint = dir_ + "/checkpoint";
+  std::filesystem::create_directories(checkpoint);
+  learner_.SaveCheckpoint(checkpoint + "/learner.json", checkpoint + "/replay.bin");
+  const double wall_s =
+      wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  WriteJsonFile(checkpoint + "/trainer.json",
+                {{"episodes", episodes_}, {"wall_s", wall_s}, {"updates", learner_.updates()},
+                 {"replay", learner_.replay().size()}});
+  SwitcherManifest manifest;
+  manifest.algorithm = "dqn";
+  manifest.config = ToJson(settings_.dqn);
+  manifest.reward = settings_.reward;
+  WriteSwitcherModel(dir_, manifest, learner_.WeightsJson());
+}
+
+}  // namespace ems::learning::rl

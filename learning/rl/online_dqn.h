@@ -1,0 +1,54 @@
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "learning/rl/dqn.h"
+#include "learning/rl/reward.h"
+#include "learning/rl/switcher_model.h"
+
+namespace ems::learning::rl {
+
+// What `ems train switcher --algo dqn` writes to DIR/train_config.json for the switcher
+// process that learns as it acts.
+struct OnlineDqnSettings {
+  DqnConfig dqn;
+  RewardConfig reward;
+  int checkpoint_every = 10;  // episodes between checkpoints (and model exports)
+};
+nlohmann::json ToJson(const OnlineDqnSettings& settings);
+OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknown keys are errors
+
+// Online enhanced-DQN training inside the switcher process. The training folder DIR:
+//   train_config.json          settings (written by the trainer tool)
+//   manifest.json, weights.json the latest exported model (a `dqn` model folder)
+//   checkpoint/learner.json, checkpoint/replay.bin, checkpoint/trainer.json   resume state
+//   learning_curve.csv         one row per finished episode
+// A new trainer resumes from DIR/checkpoint when it exists (a respawned switcher
+// process or `--resume`) and drops curve rows past the checkpoint.
+class OnlineDqnTrainer {
+ public:
+  explicit OnlineDqnTrainer(const std::string& dir);  // throws std::invalid_argument naming the file
+
+  void StartEpisode();
+  // Exploring decision on a normalised state; recorded for the episode's transitions.
+  int Decide(const Vector& state, int tick, Vector* q_values);
+  // Turns the episode into transitions, trains, appends to the curve, checkpoints.
+  void EndEpisode(const EpisodeOutcome& outcome, const std::string& task);
+
+  int episodes() const { return episodes_; }
+  DqnLearner& learner() { return learner_; }
+  void Checkpoint();  // learner + replay + counters, then the model export
+
+ private:
+  std::string dir_;
+  OnlineDqnSettings settings_;
+  DqnLearner learner_;
+  std::vector<DecisionRecord> decisions_;
+  int episodes_ = 0;
+  double wall_s_ = 0;  // training wall time before this process
+  std::chrono::steady_clock::time_point started_;
+};
+
+}  // namespace ems::learning::rl

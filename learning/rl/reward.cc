@@ -1,0 +1,52 @@
+#include "learning/rl/reward.h"
+
+#include <stdexcept>
+
+namespace ems::learning::rl {
+
+nlohmann::json ToJson(const RewardConfig& c) {
+  return {{"outcome_reward", c.outcome_reward}, {"slow_call_cost", c.slow_call_cost}};
+}
+
+RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
+  RewardConfig c;
+  c.outcome_reward = j.value("outcome_reward", c.outcome_reward);
+  c.slow_call_cost = j.value("slow_call_cost", c.slow_call_cost);
+  return c;
+}
+
+std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions,
+                                           const EpisodeOutcome& outcome, const RewardConfig& config) {
+  if (outcome.steps < 1) throw std::invalid_argument("episode transitions: the episode has no executed ticks");
+  std::vector<const DecisionRecord*> executed;
+  for (const DecisionRecord& decision : decisions) {
+    if (!executed.empty() && decision.tick <= executed.back()->tick) {
+      throw std::invalid_argument("episode transitions: decision ticks must increase (tick " +
+                                  std::to_string(decision.tick) + " after " + std::to_string(executed.back()->tick) +
+                                  ")");
+    }
+    if (decision.tick >= 0 && decision.tick < outcome.steps) executed.push_back(&decision);
+  }
+  const double outcome_reward = outcome.success ? config.outcome_reward : -config.outcome_reward;
+  const double per_tick = outcome_reward / outcome.steps;
+  std::vector<Transition> transitions;
+  for (size_t k = 0; k < executed.size(); ++k) {
+    const bool last = k + 1 == executed.size();
+    const int end_tick = last ? outcome.steps : executed[k + 1]->tick;
+    Transition t;
+    t.state = executed[k]->state;
+    t.action = executed[k]->action;
+    t.steps = end_tick - executed[k]->tick;
+    t.reward = per_tick * t.steps - (t.action == 1 ? config.slow_call_cost : 0.0);
+    if (last) {
+      t.next_state = outcome.final_state.size() == t.state.size() ? outcome.final_state : t.state;  // unused: done
+    } else {
+      t.next_state = executed[k + 1]->state;
+    }
+    t.done = last;
+    transitions.push_back(std::move(t));
+  }
+  return transitions;
+}
+
+}  // namespace ems::learning::rl
