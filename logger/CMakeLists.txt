@@ -1,5 +1,5 @@
 # logger: reading lcm-logger files, assembling episodes, writing datasets.
-add_library(logger lcm_log_reader.cc episode_log.cc)
+add_library(logger lcm_log_reader.cc log_dispatch.cc episode_log.cc log_replayer.cc)
 target_include_directories(logger PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(logger PUBLIC lcm::lcm lcmtypes PRIVATE opencv::imgcodecs opencv::imgproc opencv::core)
 

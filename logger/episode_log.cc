@@ -17,11 +17,6 @@ namespace ems::logger {
 
 namespace {
 
-template <typename Message>
-bool Decode(const lcm::LogEvent& event, Message& message) {
-  return message.decode(event.data, 0, event.datalen) >= 0;
-}
-
 std::vector<uint8_t> ToRgb(const image_t& image) {
   if (image.pixelformat == image_t::PIXEL_FORMAT_RGB) {
     if (static_cast<int>(image.data.size()) != image.width * image.height * 3) {
@@ -49,84 +44,84 @@ struct Partial {
 
 }  // namespace
 
-EpisodeLog ReadEpisodes(const std::string& log_path) {
-  LcmLogReader reader(log_path);
+EpisodeLog ReadEpisodes(const std::string& log_path) { return ReadEpisodes(log_path, ReadEpisodesOptions()); }
+
+EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& options) {
   EpisodeLog result;
   std::map<int64_t, Partial> episodes;
+  auto wanted = [&](int64_t id) { return options.only_episode_id < 0 || id == options.only_episode_id; };
   auto episode = [&](int64_t id) -> Partial& {
     Partial& partial = episodes[id];
     partial.record.episode_id = id;
     return partial;
   };
-  while (const lcm::LogEvent* event = reader.Next()) {
-    const std::string& channel = event->channel;
-    try {
-      if (channel == "TASK") {
-        task_t m;
-        if (!Decode(*event, m)) throw std::invalid_argument("bad TASK");
-        EpisodeRecordLog& r = episode(m.episode_id).record;
-        r.suite = m.suite;
-        r.task = m.task_name;
-        r.instruction = m.instruction;
-        r.seed = m.seed;
-      } else if (channel == "EPISODE") {
-        episode_t m;
-        if (!Decode(*event, m)) throw std::invalid_argument("bad EPISODE");
-        if (m.event != episode_t::EVENT_END) continue;
-        EpisodeRecordLog& r = episode(m.episode_id).record;
-        r.ended = true;
-        r.success = m.success;
-        r.reason = m.reason;
-        r.steps = m.steps;
-      } else if (channel == "CAMERAS") {
-        camera_frame_t m;
-        if (!Decode(*event, m)) throw std::invalid_argument("bad CAMERAS");
-        Partial& p = episode(m.episode_id);
-        if (p.parts[m.tick] & 1) continue;  // re-rendered after a wait
-        TickRecord& t = p.ticks[m.tick];
-        t.tick = m.tick;
-        t.view_names = m.view_names;
-        for (const image_t& image : m.images) {
-          t.views_rgb.push_back(ToRgb(image));
-          t.image_width = image.width;
-          t.image_height = image.height;
-        }
-        p.parts[m.tick] |= 1;
-      } else if (channel == "ROBOT_STATE") {
-        robot_state_t m;
-        if (!Decode(*event, m) || m.num_arms != 1 || m.num_joints != 7) throw std::invalid_argument("bad ROBOT_STATE");
-        Partial& p = episode(m.episode_id);
-        TickRecord& t = p.ticks[m.tick];
-        t.tick = m.tick;
-        for (int i = 0; i < 3; ++i) {
-          t.ee_position_m[i] = m.ee_position_m[0][i];
-          t.ee_axis_angle_rad[i] = m.ee_axis_angle_rad[0][i];
-        }
-        t.gripper_fingers_m[0] = m.gripper_fingers_m[0][0];
-        t.gripper_fingers_m[1] = m.gripper_fingers_m[0][1];
-        for (int i = 0; i < 7; ++i) t.joint_position_rad[i] = m.joint_position_rad[i];
-        p.parts[m.tick] |= 2;
-      } else if (channel == "ARM_COMMAND") {
-        arm_command_t m;
-        if (!Decode(*event, m) || m.action_dim != 7) throw std::invalid_argument("bad ARM_COMMAND");
-        Partial& p = episode(m.episode_id);
-        if (p.parts[m.tick] & 4) continue;  // re-sent after a loss: the first one executed
-        TickRecord& t = p.ticks[m.tick];
-        t.tick = m.tick;
-        std::copy(m.action.begin(), m.action.end(), t.action);
-        t.action_source = m.source;
-        p.parts[m.tick] |= 4;
-      } else if (channel == "ACTION_SLOW" || channel == "ACTION_FAST") {
-        action_chunk_t m;
-        if (!Decode(*event, m)) throw std::invalid_argument("bad action chunk");
-        EpisodeRecordLog& r = episode(m.episode_id).record;
-        (channel == "ACTION_SLOW" ? r.source_slow : r.source_fast) = m.model;
-      }
-    } catch (const std::invalid_argument&) {
-      ++result.undecodable;
+  LogDispatcher dispatcher;
+  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+    if (!wanted(m.episode_id)) return;
+    EpisodeRecordLog& r = episode(m.episode_id).record;
+    r.suite = m.suite;
+    r.task = m.task_name;
+    r.instruction = m.instruction;
+    r.seed = m.seed;
+  });
+  dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent&) {
+    if (m.event != episode_t::EVENT_END || !wanted(m.episode_id)) return;
+    EpisodeRecordLog& r = episode(m.episode_id).record;
+    r.ended = true;
+    r.success = m.success;
+    r.reason = m.reason;
+    r.steps = m.steps;
+  });
+  dispatcher.On<camera_frame_t>("CAMERAS", [&](const camera_frame_t& m, const lcm::LogEvent&) {
+    if (!wanted(m.episode_id)) return;
+    Partial& p = episode(m.episode_id);
+    if (p.parts[m.tick] & 1) return;  // re-rendered after a wait
+    TickRecord& t = p.ticks[m.tick];
+    t.tick = m.tick;
+    t.view_names = m.view_names;
+    for (const image_t& image : m.images) {
+      t.views_rgb.push_back(ToRgb(image));
+      t.image_width = image.width;
+      t.image_height = image.height;
     }
-  }
-  result.summary = reader.summary();
+    p.parts[m.tick] |= 1;
+  });
+  dispatcher.On<robot_state_t>("ROBOT_STATE", [&](const robot_state_t& m, const lcm::LogEvent&) {
+    if (m.num_arms != 1 || m.num_joints != 7) throw std::invalid_argument("bad ROBOT_STATE");
+    if (!wanted(m.episode_id)) return;
+    Partial& p = episode(m.episode_id);
+    TickRecord& t = p.ticks[m.tick];
+    t.tick = m.tick;
+    for (int i = 0; i < 3; ++i) {
+      t.ee_position_m[i] = m.ee_position_m[0][i];
+      t.ee_axis_angle_rad[i] = m.ee_axis_angle_rad[0][i];
+    }
+    t.gripper_fingers_m[0] = m.gripper_fingers_m[0][0];
+    t.gripper_fingers_m[1] = m.gripper_fingers_m[0][1];
+    for (int i = 0; i < 7; ++i) t.joint_position_rad[i] = m.joint_position_rad[i];
+    p.parts[m.tick] |= 2;
+  });
+  dispatcher.On<arm_command_t>("ARM_COMMAND", [&](const arm_command_t& m, const lcm::LogEvent&) {
+    if (m.action_dim != 7) throw std::invalid_argument("bad ARM_COMMAND");
+    if (!wanted(m.episode_id)) return;
+    Partial& p = episode(m.episode_id);
+    if (p.parts[m.tick] & 4) return;  // re-sent after a loss: the first one executed
+    TickRecord& t = p.ticks[m.tick];
+    t.tick = m.tick;
+    std::copy(m.action.begin(), m.action.end(), t.action);
+    t.action_source = m.source;
+    p.parts[m.tick] |= 4;
+  });
+  auto on_chunk = [&](const action_chunk_t& m, const lcm::LogEvent& event) {
+    if (!wanted(m.episode_id)) return;
+    EpisodeRecordLog& r = episode(m.episode_id).record;
+    (event.channel == "ACTION_SLOW" ? r.source_slow : r.source_fast) = m.model;
+  };
+  dispatcher.On<action_chunk_t>("ACTION_SLOW", on_chunk);
+  dispatcher.On<action_chunk_t>("ACTION_FAST", on_chunk);
+  const DispatchReport report = dispatcher.Run(log_path, options.progress);
+  result.undecodable = report.TotalUndecodable() + report.TotalRejected();
+  result.summary = report.summary;
   for (auto& [id, partial] : episodes) {
     if (id < 0) continue;
     EpisodeRecordLog record = std::move(partial.record);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "logger/lcm_log_reader.h"
+#include "logger/log_dispatch.h"
 
 namespace ems::logger {
 
@@ -43,8 +44,14 @@ struct EpisodeLog {
   int64_t undecodable = 0;                 // events on known channels that did not decode
 };
 
+struct ReadEpisodesOptions {
+  int64_t only_episode_id = -1;            // >= 0: assemble (and decode images of) this episode only
+  LogDispatcher::Progress progress;        // called after every event (may be empty)
+};
+
 // Reads a run's log and assembles its episodes. JPEG views are decoded to RGB. A log
 // that ends early yields what is complete (summary.complete is false).
 EpisodeLog ReadEpisodes(const std::string& log_path);
+EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& options);
 
 }  // namespace ems::logger

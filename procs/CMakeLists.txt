@@ -42,3 +42,11 @@ target_link_libraries(ems_train PRIVATE learning_torch procs_flags)
 
 add_executable(ems_collect ems_collect.cc)
 target_link_libraries(ems_collect PRIVATE launcher procs_flags nlohmann_json::nlohmann_json)
+
+# Analysis and replay of run folders (issue 6).
+add_executable(ems_analyze ems_analyze.cc)
+target_link_libraries(ems_analyze PRIVATE analysis_log procs_flags)
+add_executable(ems_video ems_video.cc)
+target_link_libraries(ems_video PRIVATE analysis_video procs_flags)
+add_executable(ems_replay ems_replay.cc)
+target_link_libraries(ems_replay PRIVATE analysis_log procs_node)

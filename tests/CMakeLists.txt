@@ -16,6 +16,18 @@ ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
 ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
+
+# Analysis and replay (issue 6): a synthetic run with hand-computed metrics, written by
+# make_analysis_fixture and committed as tests/fixtures/analysis_run.
+add_library(analysis_fixture STATIC analysis/synthetic_run.cc)
+target_include_directories(analysis_fixture PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(analysis_fixture PUBLIC analysis lcmtypes lcm::lcm)
+add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
+target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
+ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc
+         analysis/episode_video_test.cc logger/log_replayer_test.cc
+         LIBS analysis_fixture analysis_log analysis_video procs_node opencv::videoio opencv::core)
+target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
          learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)

@@ -1,0 +1,165 @@
+#include "analysis/run_analysis.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <yaml-cpp/yaml.h>
+
+namespace ems::analysis {
+
+namespace {
+
+std::string Bytes(int64_t bytes) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%lld bytes (%.2f MB)", static_cast<long long>(bytes), bytes / 1e6);
+  return text;
+}
+
+}  // namespace
+
+RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress) {
+  namespace fs = std::filesystem;
+  RunAnalysis run;
+  run.dir = run_dir;
+  run.label = fs::path(run_dir).lexically_normal().filename().string();
+  if (run.label.empty()) run.label = fs::path(run_dir).lexically_normal().parent_path().filename().string();
+  run.clock = "lockstep";
+  const fs::path config_path = fs::path(run_dir) / "config.yaml";
+  if (fs::exists(config_path)) {
+    try {
+      const YAML::Node config = YAML::LoadFile(config_path.string());
+      if (config["system"]) run.label = config["system"].as<std::string>();
+      if (config["experiment"]) run.experiment = config["experiment"].as<std::string>();
+      if (config["clock"]) run.clock = config["clock"].as<std::string>();
+    } catch (const YAML::Exception& error) {
+      run.notes.push_back("config.yaml not read: " + std::string(error.what()));
+    }
+  }
+  const fs::path results_path = fs::path(run_dir) / "results.json";
+  std::vector<EpisodeRecord> recorded;
+  if (fs::exists(results_path)) {
+    try {
+      std::ifstream in(results_path);
+      const nlohmann::json results = nlohmann::json::parse(in);
+      run.clock = results.value("clock", run.clock);
+      if (!results.value("system", std::string()).empty()) run.label = results["system"];
+      run.experiment = results.value("experiment", run.experiment);
+      for (const nlohmann::json& e : results.at("episodes")) recorded.push_back(EpisodeFromJson(e));
+      run.has_results = true;
+    } catch (const nlohmann::json::exception& error) {
+      throw std::runtime_error("cannot read " + results_path.string() + ": " + error.what());
+    }
+  } else {
+    run.notes.push_back("no results.json: metrics come from the log alone");
+  }
+  run.log = ReadRunLog((fs::path(run_dir) / "log.lcm").string(), progress);
+  const auto& traces = run.log.episodes;
+  for (size_t i = 0; i < traces.size(); ++i) {
+    const bool stalled = !traces[i].ended && i + 1 < traces.size();
+    EpisodeMetrics m = MeasureEpisode(traces[i], run.clock, stalled);
+    if (m.complete) run.episodes.push_back(std::move(m));
+    else run.lost_episodes.push_back(m.episode_id);
+  }
+  if (run.has_results) {
+    // A cut-off log cannot hold the last episodes: compare what it has.
+    if (!run.log.read.summary.complete && recorded.size() > run.episodes.size()) {
+      run.notes.push_back("results.json episodes " + std::to_string(run.episodes.size() + 1) + ".." +
+                          std::to_string(recorded.size()) + " are not in the readable part of the log");
+      recorded.resize(run.episodes.size());
+    }
+    run.mismatches = CompareWithResults(run.episodes, recorded, run.clock);
+  }
+  const logger::DispatchReport& read = run.log.read;
+  if (!read.summary.complete) {
+    run.notes.push_back("log truncated or corrupted: reading stopped at byte offset " +
+                        std::to_string(read.summary.bytes_read) + " of " + Bytes(read.summary.file_bytes) + "; " +
+                        Bytes(read.summary.file_bytes - read.summary.bytes_read) + " not read; " +
+                        std::to_string(run.lost_episodes.size()) + " episode(s) cut off");
+  }
+  for (const auto& [channel, count] : read.unknown_channels) {
+    run.notes.push_back("skipped " + std::to_string(count) + " event(s) on unknown channel " + channel);
+  }
+  for (const auto& [channel, count] : read.undecodable) {
+    run.notes.push_back("skipped " + std::to_string(count) + " undecodable event(s) on " + channel +
+                        " (another message version, or corrupt)");
+  }
+  for (const auto& [channel, count] : read.rejected) {
+    run.notes.push_back("skipped " + std::to_string(count) + " malformed message(s) on " + channel);
+  }
+  std::vector<const EpisodeMetrics*> all;
+  std::map<std::string, std::vector<const EpisodeMetrics*>> tasks, suites;
+  for (const EpisodeMetrics& m : run.episodes) {
+    all.push_back(&m);
+    tasks[m.record.task].push_back(&m);
+    suites[m.suite].push_back(&m);
+    run.suite_of_task[m.record.task] = m.suite;
+  }
+  run.overall = Aggregate(all, run.clock);
+  for (const auto& [task, group] : tasks) run.by_task[task] = Aggregate(group, run.clock);
+  for (const auto& [suite, group] : suites) run.by_suite[suite] = Aggregate(group, run.clock);
+  std::vector<const EpisodeTrace*> complete_traces;
+  std::set<int64_t> complete_ids;
+  for (const EpisodeMetrics& m : run.episodes) complete_ids.insert(m.episode_id);
+  for (const EpisodeTrace& trace : run.log.episodes) {
+    if (complete_ids.count(trace.episode_id)) complete_traces.push_back(&trace);
+  }
+  run.slow_timing = TimeSlowCalls(complete_traces);
+  return run;
+}
+
+std::vector<std::string> SuiteColumns(const std::vector<RunAnalysis>& runs) {
+  static const std::vector<std::string> kPublished = {"object", "spatial", "goal", "long"};
+  std::set<std::string> present;
+  for (const RunAnalysis& run : runs) {
+    for (const auto& [suite, metrics] : run.by_suite) present.insert(suite);
+  }
+  std::vector<std::string> columns;
+  for (const std::string& suite : kPublished) {
+    if (present.erase(suite)) columns.push_back(suite);
+  }
+  columns.insert(columns.end(), present.begin(), present.end());
+  return columns;
+}
+
+nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
+  nlohmann::json out = {{"runs", nlohmann::json::array()}};
+  for (const RunAnalysis& run : runs) {
+    nlohmann::json r = {{"dir", run.dir},
+                        {"label", run.label},
+                        {"experiment", run.experiment},
+                        {"clock", run.clock},
+                        {"has_results", run.has_results},
+                        {"episodes", run.episodes.size()},
+                        {"lost_episodes", run.lost_episodes},
+                        {"overall", ToJson(run.overall)},
+                        {"slow_call_timing", ToJson(run.slow_timing)},
+                        {"notes", run.notes}};
+    const auto& read = run.log.read;
+    r["log"] = {{"file_bytes", read.summary.file_bytes},
+                {"bytes_read", read.summary.bytes_read},
+                {"complete", read.summary.complete},
+                {"events", read.summary.events},
+                {"events_per_channel", read.summary.events_per_channel},
+                {"unknown_channels", read.unknown_channels},
+                {"undecodable", read.undecodable},
+                {"rejected", read.rejected}};
+    r["by_suite"] = nlohmann::json::object();
+    for (const auto& [suite, metrics] : run.by_suite) r["by_suite"][suite] = ToJson(metrics);
+    r["by_task"] = nlohmann::json::object();
+    for (const auto& [task, metrics] : run.by_task) {
+      r["by_task"][task] = ToJson(metrics);
+      r["by_task"][task]["suite"] = run.suite_of_task.at(task);
+    }
+    r["mismatches"] = nlohmann::json::array();
+    for (const Mismatch& m : run.mismatches) {
+      r["mismatches"].push_back({{"episode_id", m.episode_id}, {"field", m.field}, {"log", m.logged},
+                                 {"results_json", m.recorded}});
+    }
+    out["runs"].push_back(r);
+  }
+  return out;
+}
+
+}  // namespace ems::analysis

@@ -1,0 +1,43 @@
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/log_metrics.h"
+#include "analysis/run_log.h"
+
+namespace ems::analysis {
+
+// A run folder (ems launch: log.lcm, results.json, config.yaml) analysed from its log.
+struct RunAnalysis {
+  std::string dir;
+  std::string label;        // results.json "system", else config.yaml "system", else the folder name
+  std::string experiment;
+  std::string clock;        // lockstep / realtime
+  bool has_results = false; // results.json was found and read
+  RunLog log;
+  std::vector<EpisodeMetrics> episodes;  // complete episodes, in id order
+  std::vector<int64_t> lost_episodes;    // in the log but cut off before their end
+  std::vector<Mismatch> mismatches;      // log vs results.json
+  GroupMetrics overall;
+  std::map<std::string, GroupMetrics> by_task, by_suite;
+  std::map<std::string, std::string> suite_of_task;
+  SlowCallTiming slow_timing;
+  std::vector<std::string> notes;        // what the reader should know (truncation, skipped events)
+};
+
+// Reads run_dir/log.lcm (and results.json, config.yaml when present). Throws
+// std::runtime_error naming the file when there is no readable log.
+RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress = {});
+
+// The machine-readable summary of several runs (summary.json).
+nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs);
+
+// Suites in the published table's order (object, spatial, goal, long), then the others
+// in name order.
+std::vector<std::string> SuiteColumns(const std::vector<RunAnalysis>& runs);
+
+}  // namespace ems::analysis

@@ -1,0 +1,113 @@
+#include "analysis/run_log.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "ems/action_chunk_t.hpp"
+#include "ems/arm_command_t.hpp"
+#include "ems/boundary_t.hpp"
+#include "ems/episode_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "ems/task_t.hpp"
+
+namespace ems::analysis {
+
+const std::vector<std::string>& RigChannels() {
+  static const std::vector<std::string> channels = {
+      "SIM_STATE", "ARM_JOINTS",   "EPISODE",         "EPISODE_CONTROL", "TASK",           "CAMERAS",
+      "ROBOT_STATE", "BOUNDARY",   "SWITCH_DECISION", "ACTION_SLOW",     "ACTION_FAST",    "ARM_COMMAND",
+      "JOINT_COMMAND", "DRIVER_STATUS", "PROCESS_STATUS"};
+  return channels;
+}
+
+RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Progress& progress) {
+  std::map<int64_t, EpisodeTrace> episodes;
+  // Episode ids start at 1 (the runner's); 0 and -1 mark messages outside an episode.
+  auto episode = [&](int64_t id) -> EpisodeTrace* {
+    if (id < 1) return nullptr;
+    EpisodeTrace& trace = episodes[id];
+    trace.episode_id = id;
+    return &trace;
+  };
+  logger::LogDispatcher dispatcher;
+  for (const std::string& channel : RigChannels()) dispatcher.Ignore(channel);
+  dispatcher.Ignore("LCM_SELF_TEST");  // lcm-logger's own start-up probe
+  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e) return;
+    e->suite = m.suite;
+    e->task = m.task_name;
+    e->instruction = m.instruction;
+    e->seed = m.seed;
+    e->max_steps = m.max_steps;
+  });
+  dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent& event) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e) return;
+    if (e->suite.empty()) e->suite = m.suite;
+    if (e->task.empty()) e->task = m.task_name;
+    if (m.event == episode_t::EVENT_START) {
+      if (e->started) return;
+      e->started = true;
+      e->seed = m.seed;
+      e->start_log_us = event.timestamp;
+    } else if (m.event == episode_t::EVENT_END) {
+      if (e->ended) return;
+      e->ended = true;
+      e->success = m.success;
+      e->reason = m.reason;
+      e->steps = m.steps;
+      e->end_log_us = event.timestamp;
+    } else {
+      throw std::invalid_argument("unknown episode event");
+    }
+  });
+  dispatcher.On<arm_command_t>("ARM_COMMAND", [&](const arm_command_t& m, const lcm::LogEvent& event) {
+    if (m.action_dim < 7 || static_cast<int>(m.action.size()) != m.action_dim) {
+      throw std::invalid_argument("ARM_COMMAND without a 7-D action");
+    }
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e || e->commands.count(m.tick)) return;
+    e->commands[m.tick] = {m.tick, m.source, m.decision_id, m.action[6], event.timestamp};
+  });
+  auto on_chunk = [&](const action_chunk_t& m, const lcm::LogEvent& event) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e) return;
+    for (const ChunkRecord& known : e->chunks) {
+      if (known.decision_id == m.decision_id && known.source == m.source) return;  // re-sent
+    }
+    e->chunks.push_back({m.decision_id, m.source, m.observation_tick, m.num_executable, m.inference_us,
+                         event.timestamp});
+    (m.source == action_chunk_t::SOURCE_SLOW ? e->model_slow : e->model_fast) = m.model;
+  };
+  dispatcher.On<action_chunk_t>("ACTION_SLOW", on_chunk);
+  dispatcher.On<action_chunk_t>("ACTION_FAST", on_chunk);
+  dispatcher.On<boundary_t>("BOUNDARY", [&](const boundary_t& m, const lcm::LogEvent& event) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e) return;
+    for (BoundaryRecord& known : e->boundaries) {
+      if (known.decision_id == m.decision_id) {
+        known.requests = std::max(known.requests, m.request_count);
+        return;
+      }
+    }
+    e->boundaries.push_back({m.tick, m.decision_id, m.previous_system, m.request_count, event.timestamp});
+  });
+  dispatcher.On<switch_decision_t>("SWITCH_DECISION", [&](const switch_decision_t& m, const lcm::LogEvent&) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e || e->decisions.count(m.decision_id)) return;
+    e->decisions[m.decision_id] = {m.decision_id, m.tick, m.system, m.fast_fusion_step != 0, m.q_values, m.algorithm};
+  });
+  dispatcher.On<robot_state_t>("ROBOT_STATE", [&](const robot_state_t& m, const lcm::LogEvent&) {
+    if (m.num_arms < 1) throw std::invalid_argument("ROBOT_STATE without an arm");
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e) return;
+    e->states.emplace(m.tick, m);
+  });
+  RunLog run;
+  run.read = dispatcher.Run(log_path, progress);
+  for (auto& [id, trace] : episodes) run.episodes.push_back(std::move(trace));
+  return run;
+}
+
+}  // namespace ems::analysis

@@ -1,0 +1,74 @@
+// ems analyze: recomputes a run's metrics from its log, checks them against
+// results.json and writes report.html, summary.json and episodes.csv.
+#include <cstdio>
+#include <filesystem>
+
+#include "analysis/progress_bar.h"
+#include "analysis/report.h"
+#include "analysis/run_analysis.h"
+#include "procs/flags.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: ems analyze RUN_DIR... [--out DIR] [--strict]
+
+Reads each run folder's log.lcm (and results.json, config.yaml), recomputes every
+metric from the log and checks it against results.json: per task and suite S.R. with a
+95 % Wilson interval, rho_sw, f_action (measured, and N_chunk x f_infer), completion
+time, inference latency p50/p90/p99 per system, empty-queue wait, slow calls per
+episode; switching timelines and when the slow system is called.
+  --out DIR   output folder (default: RUN_DIR/analysis for one run, analysis/ for several)
+  --strict    exit 1 when a recomputed metric does not match results.json
+Writes DIR/report.html (self-contained), DIR/summary.json, DIR/episodes.csv. A
+truncated log is analysed as far as it is complete (the report says where it stopped).
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ems;
+  try {
+    procs::Flags flags(argc, argv, kUsage, {"out"}, {"strict"});
+    const std::vector<std::string>& dirs = flags.positional();
+    if (dirs.empty()) {
+      std::fputs(kUsage, stderr);
+      return 2;
+    }
+    const std::string out = flags.Get("out", dirs.size() == 1 ? (std::filesystem::path(dirs[0]) / "analysis").string()
+                                                              : std::string("analysis"));
+    std::vector<analysis::RunAnalysis> runs;
+    size_t mismatches = 0;
+    for (const std::string& dir : dirs) {
+      analysis::ProgressBar bar("reading " + dir);
+      runs.push_back(analysis::AnalyzeRun(dir, [&](int64_t done, int64_t total) { bar.Update(done, total); }));
+      bar.Finish();
+      const analysis::RunAnalysis& run = runs.back();
+      const analysis::GroupMetrics& g = run.overall;
+      std::printf("%s (%s, %s): %d episodes, S.R. %.1f %% [%.1f, %.1f], rho_sw %s, f_action %.1f Hz measured / %.1f Hz "
+                  "N_chunk x f_infer, completion %.2f s, slow calls/episode %.2f\n",
+                  run.label.c_str(), dir.c_str(), run.clock.c_str(), g.trials, 100 * g.success_rate,
+                  100 * g.wilson95.low, 100 * g.wilson95.high,
+                  g.rho_sw ? std::to_string(*g.rho_sw).substr(0, 5).c_str() : "none", g.f_action_measured_hz,
+                  g.f_action_chunk_hz, g.mean_completion_s, g.slow_calls_per_episode);
+      for (const std::string& note : run.notes) std::printf("  note: %s\n", note.c_str());
+      if (run.has_results) {
+        if (run.mismatches.empty()) {
+          std::printf("  check: every recomputed field matches results.json\n");
+        } else {
+          std::printf("  check: %zu mismatch(es) with results.json\n", run.mismatches.size());
+          for (const analysis::Mismatch& m : run.mismatches) {
+            std::printf("    episode %lld %s: log %s, results.json %s\n", static_cast<long long>(m.episode_id),
+                        m.field.c_str(), m.logged.c_str(), m.recorded.c_str());
+          }
+        }
+      }
+      mismatches += run.mismatches.size();
+    }
+    analysis::WriteReport(runs, out);
+    std::printf("wrote %s/report.html, summary.json, episodes.csv\n", out.c_str());
+    return flags.Has("strict") && mismatches > 0 ? 1 : 0;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems analyze: %s\n", error.what());
+    return 2;
+  }
+}

@@ -1,0 +1,77 @@
+#include "analysis/counterfactual.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "procs/node/convert.h"
+
+namespace ems::analysis {
+namespace {
+
+const std::string kFixtureLog = std::string(EMS_SOURCE_DIR) + "/tests/fixtures/analysis_run/log.lcm";
+
+CounterfactualReport Replay(const std::string& kind, int every_k = 4, int slow_chunk = 5) {
+  learning::SwitcherConfig base;
+  base.every_k = every_k;
+  base.slow_chunk_length = slow_chunk;
+  auto switcher = learning::MakeSwitcher(ResolveSwitcherSpec(kind, base));
+  return ReplaySwitcher(ReadRunLog(kFixtureLog), *switcher, [](const robot_state_t& m) { return procs::FromMessage(m); });
+}
+
+TEST(ReplaySwitcher, AlwaysSlowDiffersWhereTheLogWentFast) {
+  const CounterfactualReport report = Replay("always-slow");
+  EXPECT_EQ(report.algorithm, "always-slow");
+  EXPECT_EQ(report.boundaries, 13);  // 6 + 5 + 2 logged boundaries
+  EXPECT_EQ(report.compared, 13);
+  EXPECT_EQ(report.logged_slow, 4);
+  EXPECT_EQ(report.replayed_slow, 13);
+  EXPECT_EQ(report.differ, 9);
+  ASSERT_EQ(report.decisions.size(), 13u);
+  EXPECT_EQ(report.decisions[1].tick, 5);  // episode 1's first fast decision
+  EXPECT_EQ(report.decisions[1].logged_system, learning::kSystemFast);
+  EXPECT_EQ(report.decisions[1].replayed_system, learning::kSystemSlow);
+  EXPECT_TRUE(report.decisions[1].state_at_tick);
+}
+
+TEST(ReplaySwitcher, EveryKRestartsEachEpisode) {
+  // k = 2 with chunk-slots of 1: slow, fast, slow, ... from each episode's start.
+  const CounterfactualReport report = Replay("every-k", 2, 1);
+  EXPECT_EQ(report.algorithm, "every-2");
+  EXPECT_EQ(report.differ, 3 + 3 + 1);
+  const nlohmann::json json = ToJson(report);
+  EXPECT_EQ(json["differ"].get<int>(), 7);
+  EXPECT_EQ(json["decisions"].size(), 13u);
+}
+
+TEST(ResolveSwitcherSpec, KindNamesAndModelFolders) {
+  learning::SwitcherConfig base;
+  base.every_k = 3;
+  const learning::SwitcherConfig config = ResolveSwitcherSpec("every-k", base);
+  EXPECT_EQ(config.kind, "every-k");
+  EXPECT_EQ(config.every_k, 3);
+  EXPECT_THROW(learning::MakeSwitcher(ResolveSwitcherSpec("no-such-kind", base)), std::invalid_argument);
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ems_switcher_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  try {
+    ResolveSwitcherSpec(dir.string(), base);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("manifest.json"), std::string::npos);
+  }
+  std::ofstream(dir / "manifest.json") << R"({"format": "ems-switcher-1"})";
+  try {
+    ResolveSwitcherSpec(dir.string(), base);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("\"algorithm\""), std::string::npos);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace ems::analysis

@@ -1,0 +1,236 @@
+#include "analysis/run_analysis.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "analysis/report.h"
+#include "procs/node/channels.h"
+#include "tests/analysis/synthetic_run.h"
+
+namespace ems::analysis {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kFixture = std::string(EMS_SOURCE_DIR) + "/tests/fixtures/analysis_run";
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string TempCopy(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("ems_analysis_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* file : {"log.lcm", "results.json", "config.yaml"}) fs::copy_file(fs::path(kFixture) / file, dir / file);
+  return dir.string();
+}
+
+TEST(SyntheticRun, CommittedFixtureIsWhatTheGeneratorWrites) {
+  const fs::path dir = fs::temp_directory_path() / ("ems_fixture_" + std::to_string(::getpid()));
+  analysis_test::WriteSyntheticRun(dir.string());
+  for (const char* file : {"log.lcm", "results.json", "config.yaml"}) {
+    EXPECT_EQ(Slurp((dir / file).string()), Slurp(kFixture + "/" + file)) << file;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(RigChannels, AreTheChannelsOfTheProcessSet) {
+  namespace c = procs::channels;
+  const std::vector<std::string> expected = {c::kSimState,     c::kArmJoints,     c::kEpisode,    c::kEpisodeControl,
+                                             c::kTask,         c::kCameras,       c::kRobotState, c::kBoundary,
+                                             c::kSwitchDecision, c::kActionSlow,  c::kActionFast, c::kArmCommand,
+                                             c::kJointCommand, c::kDriverStatus,  c::kProcessStatus};
+  EXPECT_EQ(RigChannels(), expected);
+}
+
+TEST(Percentile, InterpolatesBetweenClosestRanks) {
+  EXPECT_DOUBLE_EQ(Percentile({20, 30, 25, 25}, 50), 25);
+  EXPECT_DOUBLE_EQ(Percentile({20, 30, 25, 25}, 90), 28.5);
+  EXPECT_DOUBLE_EQ(Percentile({20, 30, 25, 25}, 99), 29.85);
+  EXPECT_DOUBLE_EQ(Percentile({7}, 99), 7);
+  EXPECT_DOUBLE_EQ(Percentile({1, 2}, 0), 1);
+  EXPECT_DOUBLE_EQ(Percentile({1, 2}, 100), 2);
+  EXPECT_THROW(Percentile({}, 50), std::invalid_argument);
+  EXPECT_THROW(Percentile({1}, 101), std::invalid_argument);
+}
+
+TEST(RunAnalysis, RecomputesTheKnownMetricsOfTheFixture) {
+  const RunAnalysis run = AnalyzeRun(kFixture);
+  EXPECT_EQ(run.label, "scripted");
+  EXPECT_EQ(run.clock, "lockstep");
+  ASSERT_TRUE(run.has_results);
+  for (const Mismatch& m : run.mismatches) ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
+  ASSERT_EQ(run.episodes.size(), 3u);
+  EXPECT_TRUE(run.lost_episodes.empty());
+
+  const EpisodeRecord& e1 = run.episodes[0].record;
+  EXPECT_EQ(e1.steps, 14);
+  EXPECT_EQ(e1.n_slow_actions, 9);
+  EXPECT_EQ(e1.n_fast_actions, 3);
+  EXPECT_EQ(e1.n_fused_actions, 2);
+  EXPECT_EQ(e1.slow_calls, 2);
+  EXPECT_EQ(e1.fast_calls, 5);  // four fast decisions and the fast extra step of the fast -> slow handoff
+  EXPECT_NEAR(e1.wait_s, 0.062, 1e-9);
+  const EpisodeMetrics& m2 = run.episodes[1];
+  EXPECT_EQ(m2.record.reason, "fault");  // failed with a HOLD: the runner's rule
+  EXPECT_EQ(m2.holds, 1);
+  EXPECT_EQ(m2.rerequests, 1);
+  EXPECT_NEAR(m2.record.wait_s, 1.006, 1e-9);
+
+  const GroupMetrics& all = run.overall;
+  EXPECT_EQ(all.trials, 3);
+  EXPECT_EQ(all.successes, 2);
+  EXPECT_DOUBLE_EQ(all.success_rate, 2.0 / 3.0);
+  const Interval wilson = WilsonInterval(2, 3);
+  EXPECT_DOUBLE_EQ(all.wilson95.low, wilson.low);
+  EXPECT_NEAR(all.wilson95.low, 0.2077, 1e-4);
+  EXPECT_NEAR(all.wilson95.high, 0.9385, 1e-4);
+  EXPECT_EQ(all.n_slow, 19);
+  EXPECT_EQ(all.n_fast, 8);
+  EXPECT_EQ(all.n_fused, 2);
+  ASSERT_TRUE(all.rho_sw.has_value());
+  EXPECT_DOUBLE_EQ(*all.rho_sw, 19.0 / 8.0);
+  EXPECT_NEAR(all.f_action_measured_hz, 29 / 0.116, 1e-9);  // executed / inference s
+  EXPECT_NEAR(all.f_action_chunk_hz, 30 / 0.116, 1e-9);     // executable predicted / inference s
+  EXPECT_NEAR(all.f_action_chunk_slow_hz, 200, 1e-9);       // N_chunk 5 x f_infer 40 Hz
+  EXPECT_NEAR(all.f_action_chunk_fast_hz, 625, 1e-9);
+  EXPECT_DOUBLE_EQ(all.mean_completion_s, 0.5);
+  EXPECT_DOUBLE_EQ(all.mean_steps, 10);
+  EXPECT_NEAR(all.mean_wait_s, (0.062 + 1.006 + 0.051) / 3, 1e-9);
+  EXPECT_DOUBLE_EQ(all.slow_calls_per_episode, 4.0 / 3.0);
+  EXPECT_EQ(all.latency_slow.calls, 4);
+  EXPECT_NEAR(all.latency_slow.p50_ms, 25, 1e-9);
+  EXPECT_NEAR(all.latency_slow.p90_ms, 28.5, 1e-9);
+  EXPECT_NEAR(all.latency_slow.p99_ms, 29.85, 1e-9);
+  EXPECT_EQ(all.latency_fast.calls, 10);
+  EXPECT_NEAR(all.latency_fast.p50_ms, 1.5, 1e-9);
+  EXPECT_NEAR(all.latency_fast.p90_ms, 2.1, 1e-9);
+  EXPECT_NEAR(all.latency_fast.p99_ms, 2.91, 1e-9);
+
+  const GroupMetrics& spatial = run.by_suite.at("spatial");
+  EXPECT_EQ(spatial.trials, 2);
+  EXPECT_DOUBLE_EQ(spatial.success_rate, 0.5);
+  EXPECT_DOUBLE_EQ(*spatial.rho_sw, 9.0 / 8.0);
+  const GroupMetrics& goal = run.by_suite.at("goal");
+  EXPECT_DOUBLE_EQ(goal.success_rate, 1.0);
+  EXPECT_FALSE(goal.rho_sw.has_value());  // no fast action
+  EXPECT_EQ(run.by_task.at("bottle_in_basket").successes, 0);
+
+  const std::vector<long long> bins = {2, 0, 0, 0, 0, 1, 1, 0, 0, 0};
+  EXPECT_EQ(run.slow_timing.calls_by_time, bins);
+  EXPECT_EQ(run.slow_timing.calls_gripper_open, 2);
+  EXPECT_EQ(run.slow_timing.calls_gripper_closed, 2);
+  EXPECT_EQ(run.slow_timing.ticks_gripper_open, 17);
+  EXPECT_EQ(run.slow_timing.ticks_gripper_closed, 13);
+
+  EXPECT_EQ(run.log.read.unknown_channels.at("MYSTERY_CHANNEL"), 3);
+  EXPECT_EQ(run.log.read.undecodable.at("ROBOT_STATE"), 2);
+  EXPECT_EQ(run.log.read.TotalRejected(), 0);
+  EXPECT_TRUE(run.log.read.summary.complete);
+}
+
+TEST(RunAnalysis, ReportsWhereTheLogDisagreesWithResultsJson) {
+  const std::string dir = TempCopy("mismatch");
+  nlohmann::json results = nlohmann::json::parse(Slurp(dir + "/results.json"));
+  results["episodes"][0]["n_fast_actions"] = 4;
+  std::ofstream(dir + "/results.json") << results.dump(2);
+  const RunAnalysis run = AnalyzeRun(dir);
+  ASSERT_EQ(run.mismatches.size(), 1u);
+  EXPECT_EQ(run.mismatches[0].episode_id, 1);
+  EXPECT_EQ(run.mismatches[0].field, "n_fast_actions");
+  EXPECT_EQ(run.mismatches[0].logged, "3");
+  EXPECT_EQ(run.mismatches[0].recorded, "4");
+  fs::remove_all(dir);
+}
+
+TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
+  const std::string dir = TempCopy("truncated");
+  // Cut inside episode 3: find the offset after the last event of episode 2.
+  int64_t cut = 0;
+  {
+    logger::LcmLogReader reader(dir + "/log.lcm");
+    int episode_ends = 0;
+    while (const lcm::LogEvent* event = reader.Next()) {
+      if (std::string(event->channel) == "EPISODE") episode_ends += 1;
+      if (episode_ends == 5) {  // START 1, END 1, START 2, END 2, START 3
+        cut = reader.summary().bytes_read + 30;  // 30 bytes into the next event
+        break;
+      }
+    }
+  }
+  ASSERT_GT(cut, 0);
+  fs::resize_file(dir + "/log.lcm", cut);
+  const RunAnalysis run = AnalyzeRun(dir);
+  EXPECT_FALSE(run.log.read.summary.complete);
+  EXPECT_EQ(run.log.read.summary.bytes_read, cut - 30);
+  ASSERT_EQ(run.episodes.size(), 2u);
+  EXPECT_EQ(run.lost_episodes, std::vector<int64_t>{3});
+  EXPECT_TRUE(run.mismatches.empty());  // the two complete episodes still match results.json
+  bool named = false;
+  for (const std::string& note : run.notes) {
+    named = named || note.find("byte offset " + std::to_string(cut - 30)) != std::string::npos;
+  }
+  EXPECT_TRUE(named);
+  EXPECT_DOUBLE_EQ(run.overall.success_rate, 0.5);
+  fs::remove_all(dir);
+}
+
+TEST(RunAnalysis, MissingLogIsAClearError) {
+  const fs::path dir = fs::temp_directory_path() / ("ems_analysis_nolog_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  try {
+    AnalyzeRun(dir.string());
+    FAIL();
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("log.lcm"), std::string::npos);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Report, WritesOneSelfContainedPageACsvAndASummary) {
+  const RunAnalysis run = AnalyzeRun(kFixture);
+  const fs::path out = fs::temp_directory_path() / ("ems_report_" + std::to_string(::getpid()));
+  WriteReport({run, run}, out.string());
+  const std::string html = Slurp((out / "report.html").string());
+  EXPECT_NE(html.find("d3={version:\"3."), std::string::npos);  // d3 inlined
+  EXPECT_EQ(html.find("<script src"), std::string::npos);       // nothing fetched
+  EXPECT_NE(html.find("SSSSSUFFFUSSSS"), std::string::npos);    // episode 1's timeline
+  EXPECT_NE(html.find("every recomputed field matches"), std::string::npos);
+  EXPECT_NE(html.find("<td>scripted</td><td>50.0</td><td>100.0</td><td>75.0</td><td>1.125</td>"), std::string::npos)
+      << "side-by-side row: spatial, goal, mean S.R., mean rho_sw";
+  const std::string csv = Slurp((out / "episodes.csv").string());
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);  // header + 2 runs x 3 episodes
+  EXPECT_EQ(csv.rfind("\"run\",\"episode_id\",\"suite\"", 0), 0u);
+  EXPECT_NE(csv.find("\"scripted\",\"2\",\"spatial\",\"bottle_in_basket\",\"100001\",\"0\",\"fault\",\"6\""),
+            std::string::npos);
+  const nlohmann::json summary = nlohmann::json::parse(Slurp((out / "summary.json").string()));
+  ASSERT_EQ(summary["runs"].size(), 2u);
+  EXPECT_DOUBLE_EQ(summary["runs"][0]["overall"]["success_rate"].get<double>(), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(summary["runs"][0]["overall"]["rho_sw"].get<double>(), 2.375);
+  EXPECT_TRUE(summary["runs"][0]["by_suite"]["goal"]["rho_sw"].is_null());
+  EXPECT_EQ(summary["runs"][0]["log"]["unknown_channels"]["MYSTERY_CHANNEL"].get<int>(), 3);
+  fs::remove_all(out);
+}
+
+TEST(Report, TimelineStringsMarkEveryTick) {
+  EpisodeTrace trace;
+  trace.commands[0] = {0, kSourceSlow, 1, -1, 0};
+  trace.commands[1] = {1, kSourceFused, 2, -1, 0};
+  trace.commands[3] = {3, kSourceHold, 3, -1, 0};
+  trace.states[1] = robot_state_t();
+  trace.states[1].gripper_closed = {1};
+  trace.states[2] = robot_state_t();
+  trace.states[2].gripper_closed = {0};
+  EXPECT_EQ(SourceString(trace, 5), "SU.H.");
+  EXPECT_EQ(GripperString(trace, 4), ".10.");
+}
+
+}  // namespace
+}  // namespace ems::analysis
