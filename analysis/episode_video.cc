@@ -93,12 +93,18 @@ VideoResult WriteEpisodeVideo(const logger::EpisodeRecordLog& episode, const std
     if (frame.width != first.width || frame.height != first.height) {
       throw std::runtime_error("tick " + std::to_string(ticks[i]->tick) + ": views changed size within the episode");
     }
-    const cv::Mat bgr = ToBgr(frame);
-    writer.write(bgr);
-    if (!png_path.empty() && static_cast<int>(i) == png_index && !cv::imwrite(png_path, bgr)) {
-      throw std::runtime_error("cannot write " + png_path);
-    }
+    writer.write(ToBgr(frame));
     ++result.frames;
+  }
+  writer.release();
+  if (!png_path.empty()) {
+    // From the written file, so the PNG shows what the video holds after encoding.
+    cv::VideoCapture capture(path, cv::CAP_FFMPEG);
+    cv::Mat decoded;
+    for (int i = 0; i <= png_index; ++i) {
+      if (!capture.read(decoded)) throw std::runtime_error("cannot read frame " + std::to_string(i) + " back from " + path);
+    }
+    if (!cv::imwrite(png_path, decoded)) throw std::runtime_error("cannot write " + png_path);
   }
   return result;
 }

@@ -31,8 +31,9 @@ struct VideoResult {
   int width = 0, height = 0;
 };
 // Writes the episode's executed ticks as a video; optionally one frame (index
-// `png_frame`, clamped) as a PNG. Throws std::runtime_error when the episode has no
-// ticks with images or the writer cannot open `path` with the fourcc.
+// `png_frame`, clamped; -1 the middle one), decoded back from the written file, as a
+// PNG. Throws std::runtime_error when the episode has no ticks with images or the
+// writer cannot open `path` with the fourcc.
 VideoResult WriteEpisodeVideo(const logger::EpisodeRecordLog& episode, const std::string& path,
                               const VideoOptions& options, const std::string& png_path = "", int png_frame = -1);
 

@@ -223,8 +223,8 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
         mismatches.push_back({id, field, lx.str(), ly.str()});
       }
     };
-    auto close = [&](const std::string& field, double x, double y, double tolerance) {
-      if (std::abs(x - y) > tolerance) mismatches.push_back({id, field, Text(x), Text(y)});
+    auto close = [&](const std::string& field, double x, double y, double tolerance, bool timing = false) {
+      if (std::abs(x - y) > tolerance) mismatches.push_back({id, field, Text(x), Text(y), timing});
     };
     exact("task", a.task, b.task);
     exact("seed", a.seed, b.seed);
@@ -238,10 +238,10 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
     exact("fast_calls", a.fast_calls, b.fast_calls);
     close("inference_s_slow", a.inference_s_slow, b.inference_s_slow, 1e-6);
     close("inference_s_fast", a.inference_s_fast, b.inference_s_fast, 1e-6);
-    close("completion_s", a.completion_s, b.completion_s, clock == "lockstep" ? 1e-9 : 0.1);
+    const bool lockstep = clock == "lockstep";
+    close("completion_s", a.completion_s, b.completion_s, lockstep ? 1e-9 : 0.1, !lockstep);
     const double boundaries = static_cast<double>(a.slow_calls + a.fast_calls);
-    close("wait_s", a.wait_s, b.wait_s,
-          clock == "lockstep" ? 0.002 * boundaries + 0.05 * std::abs(b.wait_s) : 1e-9);
+    close("wait_s", a.wait_s, b.wait_s, lockstep ? 0.002 * boundaries + 0.05 * std::abs(b.wait_s) : 1e-9, lockstep);
   }
   return mismatches;
 }

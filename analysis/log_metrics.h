@@ -65,6 +65,10 @@ struct Mismatch {
   int64_t episode_id = -1;
   std::string field;
   std::string logged, recorded;  // from the log / from results.json
+  // A wall-clock field (lockstep wait_s, realtime completion_s) outside its tolerance:
+  // the log has the logger's receive times, results.json the runner's, and a logger
+  // scheduled late under load shifts them. Reported, but not a wrong count.
+  bool timing = false;
 };
 // Compares field by field: counts, success, reason and steps exactly; inference sums to
 // 1 us; completion exactly in lockstep and to 0.1 s in realtime; waiting time to 2 ms a

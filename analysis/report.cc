@@ -37,6 +37,11 @@ std::string Format(const char* format, double value) {
 std::string Percent(double fraction) { return Format("%.1f", 100 * fraction); }
 std::string Rho(const std::optional<double>& rho) { return rho ? Format("%.3f", *rho) : "&mdash;"; }
 
+std::string Percentiles(const LatencyStats& s) {
+  if (s.calls == 0) return "&mdash;";
+  return Format("%.2f", s.p50_ms) + " / " + Format("%.2f", s.p90_ms) + " / " + Format("%.2f", s.p99_ms);
+}
+
 std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot read " + path + " (Debian package libjs-d3)");
@@ -60,10 +65,8 @@ void GroupRow(std::ostringstream& html, const std::string& name, const GroupMetr
        << "]</td><td>" << Rho(g.rho_sw) << "</td><td>" << g.n_slow << " / " << g.n_fast << " / " << g.n_fused
        << "</td><td>" << Format("%.1f", g.f_action_measured_hz) << "</td><td>" << Format("%.1f", g.f_action_chunk_hz)
        << "</td><td>" << Format("%.1f", g.mean_steps) << "</td><td>" << Format("%.2f", g.mean_completion_s)
-       << "</td><td>" << Format("%.2f", g.mean_wall_s) << "</td><td>" << Format("%.2f", g.latency_slow.p50_ms) << " / "
-       << Format("%.2f", g.latency_slow.p90_ms) << " / " << Format("%.2f", g.latency_slow.p99_ms) << "</td><td>"
-       << Format("%.2f", g.latency_fast.p50_ms) << " / " << Format("%.2f", g.latency_fast.p90_ms) << " / "
-       << Format("%.2f", g.latency_fast.p99_ms) << "</td><td>" << Format("%.3f", g.mean_wait_s) << "</td><td>"
+       << "</td><td>" << Format("%.2f", g.mean_wall_s) << "</td><td>" << Percentiles(g.latency_slow) << "</td><td>"
+       << Percentiles(g.latency_fast) << "</td><td>" << Format("%.3f", g.mean_wait_s) << "</td><td>"
        << Format("%.2f", g.slow_calls_per_episode) << "</td></tr>\n";
 }
 
@@ -128,10 +131,10 @@ EMS.runs.forEach(function(run,ri){
   bars('slowcalls',t.slow_calls_by_normalised_time,binLabel,'#f08c00',function(d){return d+' slow calls';});
   bars('slowshare',t.executed_by_normalised_time.map(function(n,i){return n?t.slow_executed_by_normalised_time[i]/n:0;}),
        binLabel,'#f08c00',function(d){return (100*d).toFixed(1)+' % slow';});
-  var open=t.ticks_gripper_open?t.slow_calls_gripper_open/t.ticks_gripper_open:0;
-  var closed=t.ticks_gripper_closed?t.slow_calls_gripper_closed/t.ticks_gripper_closed:0;
+  var open=t.ticks_gripper_open?100*t.slow_calls_gripper_open/t.ticks_gripper_open:0;
+  var closed=t.ticks_gripper_closed?100*t.slow_calls_gripper_closed/t.ticks_gripper_closed:0;
   bars('phase',[open,closed],function(i){return i==0?'gripper open':'gripper closed';},'#f08c00',
-       function(d){return (100*d).toFixed(2)+' slow calls per 100 ticks';});
+       function(d){return d.toFixed(2)+' slow calls per 100 ticks';});
 });
 })();
 )JS";
@@ -210,12 +213,17 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
     } else if (run.mismatches.empty()) {
       html << "<p class=\"ok\">Check against results.json: every recomputed field matches.</p>\n";
     } else {
-      html << "<p class=\"bad\">Check against results.json: " << run.mismatches.size()
-           << " mismatch(es).</p>\n<table><tr><th>episode</th><th>field</th><th>from the log</th>"
-              "<th>results.json</th></tr>\n";
+      size_t wrong = 0;
+      for (const Mismatch& m : run.mismatches) wrong += !m.timing;
+      html << "<p class=\"" << (wrong ? "bad" : "note") << "\">Check against results.json: " << wrong
+           << " mismatch(es) in counts, outcomes or sim time; " << run.mismatches.size() - wrong
+           << " wall-clock difference(s) beyond tolerance (the log has the logger's receive times, results.json the "
+              "runner's).</p>\n<table><tr><th>episode</th><th>field</th><th>from the log</th><th>results.json</th>"
+              "<th>kind</th></tr>\n";
       for (const Mismatch& m : run.mismatches) {
         html << "<tr><td>" << m.episode_id << "</td><td>" << Escape(m.field) << "</td><td>" << Escape(m.logged)
-             << "</td><td>" << Escape(m.recorded) << "</td></tr>\n";
+             << "</td><td>" << Escape(m.recorded) << "</td><td>" << (m.timing ? "wall clock" : "mismatch")
+             << "</td></tr>\n";
       }
       html << "</table>\n";
     }

@@ -155,7 +155,7 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
     r["mismatches"] = nlohmann::json::array();
     for (const Mismatch& m : run.mismatches) {
       r["mismatches"].push_back({{"episode_id", m.episode_id}, {"field", m.field}, {"log", m.logged},
-                                 {"results_json", m.recorded}});
+                                 {"results_json", m.recorded}, {"wall_clock", m.timing}});
     }
     out["runs"].push_back(r);
   }

@@ -18,7 +18,9 @@ metric from the log and checks it against results.json: per task and suite S.R. 
 time, inference latency p50/p90/p99 per system, empty-queue wait, slow calls per
 episode; switching timelines and when the slow system is called.
   --out DIR   output folder (default: RUN_DIR/analysis for one run, analysis/ for several)
-  --strict    exit 1 when a recomputed metric does not match results.json
+  --strict    exit 1 when a recomputed count, outcome or sim-time metric does not match
+              results.json (wall-clock differences between the logger's and the
+              runner's receive times are reported but do not fail)
 Writes DIR/report.html (self-contained), DIR/summary.json, DIR/episodes.csv. A
 truncated log is analysed as far as it is complete (the report says where it stopped).
 )";
@@ -57,12 +59,13 @@ int main(int argc, char** argv) {
         } else {
           std::printf("  check: %zu mismatch(es) with results.json\n", run.mismatches.size());
           for (const analysis::Mismatch& m : run.mismatches) {
-            std::printf("    episode %lld %s: log %s, results.json %s\n", static_cast<long long>(m.episode_id),
-                        m.field.c_str(), m.logged.c_str(), m.recorded.c_str());
+            std::printf("    episode %lld %s: log %s, results.json %s%s\n", static_cast<long long>(m.episode_id),
+                        m.field.c_str(), m.logged.c_str(), m.recorded.c_str(),
+                        m.timing ? " (wall-clock: logger vs runner receive times)" : "");
+            mismatches += !m.timing;
           }
         }
       }
-      mismatches += run.mismatches.size();
     }
     analysis::WriteReport(runs, out);
     std::printf("wrote %s/report.html, summary.json, episodes.csv\n", out.c_str());

@@ -140,13 +140,18 @@ TEST(RunAnalysis, ReportsWhereTheLogDisagreesWithResultsJson) {
   const std::string dir = TempCopy("mismatch");
   nlohmann::json results = nlohmann::json::parse(Slurp(dir + "/results.json"));
   results["episodes"][0]["n_fast_actions"] = 4;
+  results["episodes"][2]["wait_s"] = 0.5;  // beyond 2 ms a boundary + 5 %
   std::ofstream(dir + "/results.json") << results.dump(2);
   const RunAnalysis run = AnalyzeRun(dir);
-  ASSERT_EQ(run.mismatches.size(), 1u);
+  ASSERT_EQ(run.mismatches.size(), 2u);
   EXPECT_EQ(run.mismatches[0].episode_id, 1);
   EXPECT_EQ(run.mismatches[0].field, "n_fast_actions");
   EXPECT_EQ(run.mismatches[0].logged, "3");
   EXPECT_EQ(run.mismatches[0].recorded, "4");
+  EXPECT_FALSE(run.mismatches[0].timing);
+  EXPECT_EQ(run.mismatches[1].episode_id, 3);
+  EXPECT_EQ(run.mismatches[1].field, "wait_s");
+  EXPECT_TRUE(run.mismatches[1].timing);  // wall clock: logger vs runner receive times
   fs::remove_all(dir);
 }
 
