@@ -50,3 +50,10 @@ add_executable(ems_video ems_video.cc)
 target_link_libraries(ems_video PRIVATE analysis_video procs_flags)
 add_executable(ems_replay ems_replay.cc)
 target_link_libraries(ems_replay PRIVATE analysis_log procs_node)
+
+# Stage III: switcher transitions from logs, switcher training (learning/rl, Eigen).
+add_executable(ems_transitions ems_transitions.cc)
+target_link_libraries(ems_transitions PRIVATE learning_rl_log procs_node procs_flags)
+
+add_executable(ems_train_switcher ems_train_switcher.cc)
+target_link_libraries(ems_train_switcher PRIVATE learning_rl_log learning launcher procs_flags)

@@ -4,8 +4,10 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 
 #include "ems/boundary_t.hpp"
+#include "ems/episode_t.hpp"
 #include "ems/robot_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -19,9 +21,12 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL --kind KIND [--every-k K] [--slow-chunk N]
+                    [--model DIR | --train-dir DIR]
 
 Kinds: always-fast, always-slow, every-k (slow once every K chunk-slots of N actions;
-K = 4, N = 5 is the published fixed baseline).
+K = 4, N = 5 is the published fixed baseline), dqn (--model: a trained model folder;
+--train-dir: learn online into that folder, as `ems train switcher --algo dqn` sets up),
+iql (--model: a trained model folder).
 )";
 
 class SwitcherProcess {
@@ -31,6 +36,7 @@ class SwitcherProcess {
     node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { max_steps_[m.episode_id] = m.max_steps; });
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<boundary_t>(channels::kBoundary, [this](const boundary_t& m) { OnBoundary(m); });
+    node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
   }
 
   void Periodic() {
@@ -58,6 +64,21 @@ class SwitcherProcess {
     FromMessage(m);  // validates the layout before we keep it
     latest_state_ = m;
     if (pending_ && pending_->tick == m.tick) Decide(*pending_);
+  }
+
+  // A learning switcher trains on the episode's outcome (once per episode).
+  void OnEpisode(const episode_t& m) {
+    if (m.event != episode_t::EVENT_END || m.episode_id < episode_id_ || !ended_.insert(m.episode_id).second) return;
+    StartEpisodeIfNew(m.episode_id);
+    learning::SwitchEpisodeEnd end;
+    end.steps = m.steps;
+    end.success = m.success;
+    end.reason = m.reason;
+    end.task = m.task_name;
+    end.last.tick = m.steps;
+    end.last.max_steps = max_steps_.count(m.episode_id) ? max_steps_[m.episode_id] : 0;
+    if (latest_state_) end.last.state = FromMessage(*latest_state_);
+    switcher_->EndEpisode(end);
   }
 
   void OnBoundary(const boundary_t& m) {
@@ -108,6 +129,7 @@ class SwitcherProcess {
   int64_t episode_id_ = -1;
   std::map<int64_t, int> max_steps_;
   std::map<int64_t, switch_decision_t> decisions_;
+  std::set<int64_t> ended_;
   std::optional<boundary_t> pending_;
   double pending_since_s_ = 0.0;
   std::optional<robot_state_t> latest_state_;
@@ -119,15 +141,19 @@ class SwitcherProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "name"}, {});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "model", "train-dir", "name"}, {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
     config.every_k = flags.GetInt("every-k", 4);
     config.slow_chunk_length = flags.GetInt("slow-chunk", 5);
+    config.model_dir = flags.Get("model", "");
+    config.train_dir = flags.Get("train-dir", "");
     auto switcher = ems::learning::MakeSwitcher(config);
     LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""));
+    ems::learning::Switcher& algorithm = *switcher;
     SwitcherProcess process(node, std::move(switcher));
     node.Run([&] { process.Periodic(); }, 0.02);
+    algorithm.Stop();  // a learning switcher checkpoints before the process exits
     return 0;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "ems_switcher: %s\n", error.what());

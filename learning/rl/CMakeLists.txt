@@ -12,3 +12,7 @@ add_library(learning_rl
   online_dqn.cc)
 target_include_directories(learning_rl PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(learning_rl PUBLIC robot Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# Transitions from run logs and the D4RL-style HDF5 file (links LCM and HDF5).
+add_library(learning_rl_log transition_log.cc)
+target_link_libraries(learning_rl_log PUBLIC learning_rl logger_hdf5 lcmtypes)

@@ -44,7 +44,7 @@ render:
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
 slow_policy: {kind: expert, executable: 5, redundant: 1, model: ""}
 fast_policy: {kind: expert, executable: 1, redundant: 0, model: ""}
-switcher: {kind: always-fast, every_k: 4}
+switcher: {kind: always-fast, every_k: 4, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
@@ -216,6 +216,14 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
   switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
   switcher.slow_chunk_length = Get<int>(config["slow_policy"]["executable"], path, "slow_policy.executable");
+  for (const char* key : {"model", "train_dir"}) {
+    std::string dir = Get<std::string>(config["switcher"][key], path, std::string("switcher.") + key);
+    if (!dir.empty() && dir.front() != '/') {
+      dir = repo_root + "/" + dir;
+      config["switcher"][key] = dir;
+    }
+    (std::string(key) == "model" ? switcher.model_dir : switcher.train_dir) = dir;
+  }
   try {
     learning::MakeSwitcher(switcher);
   } catch (const std::exception& error) {
@@ -268,6 +276,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } else if (name == "switcher") {
       a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
            "--slow-chunk", std::to_string(switcher.slow_chunk_length)};
+      if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
+      if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
     } else if (name == "slow_policy" || name == "fast_policy") {
       const YAML::Node& p = config[name];
       a = {bin_dir + "/ems_policy", "--clock", experiment.clock, "--slot", name == "slow_policy" ? "slow" : "fast", "--kind",

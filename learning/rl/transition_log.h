@@ -1,0 +1,71 @@
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ems/robot_state_t.hpp"
+#include "learning/rl/reward.h"
+#include "robot/state_estimator.h"
+
+namespace ems::learning::rl {
+
+// Switcher transitions recovered from a run's log: one per executed decision
+// boundary, s_t from ROBOT_STATE at the boundary's tick, a_t from SWITCH_DECISION,
+// rewards from EPISODE END (reward.h), s_{t+1} at the next boundary. Logs of any
+// switcher (S1 only, S2 only, fixed schedules, learned) give the same layout.
+struct TransitionEpisode {
+  std::string run;          // source label (the run folder)
+  int64_t episode_id = 0;
+  std::string task;
+  int64_t seed = 0;
+  bool success = false;
+  std::string reason;       // success, timeout, ...
+  int steps = 0;            // T
+  std::vector<int> ticks;   // boundary tick per transition
+  std::vector<Transition> transitions;
+};
+
+struct LogTransitions {
+  std::vector<TransitionEpisode> episodes;  // ended, non-fault episodes with every boundary state
+  std::vector<std::string> skipped;         // "episode 3: reason" for episodes left out
+};
+
+// Converts a logged robot_state_t (the process set's conversion, procs/node/convert.h).
+using RobotStateDecoder = std::function<robot::ArmState(const robot_state_t&)>;
+
+// Throws std::runtime_error naming the file if the log cannot be read.
+LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
+                                  const RobotStateDecoder& decode, const RewardConfig& reward);
+
+// D4RL-style offline-RL file, one row per transition, in episode order:
+//   observations (N, 28) float32      normalised s_t (switcher_state.h)
+//   actions (N,) int32                0 fast, 1 slow
+//   rewards (N,) float32              R (ticks covered) / T - cost [slow]
+//   next_observations (N, 28) float32
+//   terminals (N,) uint8              1 at the last decision of an episode that ended
+//                                     in success or failure other than the step limit
+//   timeouts (N,) uint8               1 at the last decision of an episode that hit
+//                                     max_steps (also not bootstrapped by the learners:
+//                                     the progress feature makes the limit part of s)
+//   infos/steps (N,) int32            ticks the decision covered (bootstrap gamma^steps)
+//   infos/ticks (N,) int32            boundary tick
+//   infos/episode (N,) int32          index into the episode attributes below
+// Root attributes: format "ems-switcher-transitions-1", feature_names, state_offset,
+// state_scale, reward (JSON), episodes (JSON: run, episode_id, task, seed, success,
+// reason, steps). Throws std::runtime_error naming the file on I/O errors.
+void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes,
+                   const RewardConfig& reward);
+
+struct D4rlData {
+  std::vector<Transition> transitions;
+  nlohmann::json episodes;   // the episodes attribute
+  nlohmann::json reward;     // the reward attribute
+};
+// Reads a file written by WriteD4rlHdf5; a missing dataset, a wrong shape or another
+// feature list is a std::runtime_error naming the file and dataset.
+D4rlData ReadD4rlHdf5(const std::string& path);
+
+}  // namespace ems::learning::rl

@@ -1,0 +1,329 @@
+// ems train switcher: Stage III. Offline IQL from a transitions file, or online DQN
+// by running process sets whose switcher learns as it acts.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "learning/model_manifest.h"
+#include "learning/rl/iql.h"
+#include "learning/rl/online_dqn.h"
+#include "learning/rl/switcher_model.h"
+#include "learning/rl/transition_log.h"
+#include "procs/flags.h"
+#include "procs/launcher/experiment.h"
+#include "procs/launcher/supervisor.h"
+#include "sim/task.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(usage:
+  ems train switcher --algo iql --data FILE.h5 --out DIR [--steps N] [--config IQL.json]
+                     [--checkpoint-every N] [--seed S] [--resume]
+  ems train switcher --algo dqn EXPERIMENT.yaml --episodes N --out DIR [--config DQN.json]
+                     [--seed-base S] [--resume]
+
+iql: trains IQL (learning/rl/iql.h; tau 0.7, beta 3, clip 100, gamma 0.99, 64x64) on the
+  transitions of `ems dataset transitions` for --steps gradient steps (default 20000),
+  checkpointing DIR/checkpoint.json every --checkpoint-every steps (default 2000).
+  --config: JSON of IqlConfig fields (hidden, expectile, beta, advantage_clip, gamma,
+  polyak, learning_rate, batch_size, seed).
+dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: DIR}`:
+  the switcher acts with NoisyNet exploration, turns each episode into transitions at
+  its decision boundaries with rewards from the EPISODE outcome, trains (PER, double Q,
+  dueling, target sync) and checkpoints DIR/checkpoint/ every 10 episodes and at the
+  end. Training seeds start at --seed-base (default 0; evaluation uses 100000+).
+  --config: JSON {"dqn": {...DqnConfig}, "reward": {"outcome_reward", "slow_call_cost"},
+  "checkpoint_every": N}. Episodes are rounded up to whole trials of every task.
+Both write DIR/manifest.json + weights.json (a model folder for `switcher: {kind:
+dqn|iql, model: DIR}`), provenance.json, and a learning curve (iql: DIR/training.csv;
+dqn: DIR/learning_curve.csv). --resume continues from the checkpoint in DIR; without
+it an existing checkpoint is an error.
+)";
+
+using Clock = std::chrono::steady_clock;
+
+std::string CommandLine(int argc, char** argv) {
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  return command;
+}
+
+std::string Revision() {
+  const char* revision = std::getenv("EMS_REVISION");
+  return revision ? revision : "unknown";
+}
+
+nlohmann::json ReadConfigFile(const ems::procs::Flags& flags) {
+  if (!flags.Has("config")) return nlohmann::json::object();
+  try {
+    return ems::learning::rl::ReadJsonFile(flags.Get("config", ""));
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(std::string("--config: ") + error.what());
+  }
+}
+
+int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::string& command) {
+  using namespace ems::learning::rl;
+  if (!flags.Has("data")) throw std::invalid_argument("--algo iql needs --data FILE.h5");
+  const std::string data_path = flags.Get("data", "");
+  nlohmann::json config_json = ReadConfigFile(flags);
+  if (flags.Has("seed")) config_json["seed"] = flags.GetInt64("seed", 1);
+  const IqlConfig config = IqlConfigFromJson(config_json);
+  const long long total_steps = flags.GetInt64("steps", 20000);
+  const long long checkpoint_every = flags.GetInt64("checkpoint-every", 2000);
+  if (total_steps < 1 || checkpoint_every < 1) throw std::invalid_argument("--steps and --checkpoint-every must be >= 1");
+  const D4rlData data = ReadD4rlHdf5(data_path);
+  if (data.transitions.empty()) throw std::invalid_argument(data_path + ": no transitions");
+  size_t slow = 0;
+  for (const Transition& t : data.transitions) slow += t.action;
+  std::printf("%s: %zu transitions from %zu episodes (%.1f %% slow decisions)\n", data_path.c_str(),
+              data.transitions.size(), data.episodes.size(), 100.0 * slow / data.transitions.size());
+
+  std::filesystem::create_directories(out);
+  const std::string checkpoint = out + "/checkpoint.json";
+  IqlLearner learner(kSwitcherStateDim, config);
+  double wall_before_s = 0;
+  if (std::filesystem::exists(checkpoint)) {
+    if (!flags.GetBool("resume", false)) {
+      throw std::invalid_argument(out + " already holds a checkpoint: pass --resume or choose another --out");
+    }
+    learner.LoadCheckpoint(checkpoint);
+    const nlohmann::json state = ReadJsonFile(out + "/checkpoint_state.json");
+    wall_before_s = state.value("wall_s", 0.0);
+    std::printf("resumed at step %lld\n", learner.steps());
+  }
+  std::ofstream curve(out + "/training.csv", learner.steps() > 0 ? std::ios::app : std::ios::trunc);
+  if (learner.steps() == 0) curve << "step,value_loss,q_loss,policy_loss,mean_advantage,wall_s\n";
+  const auto started = Clock::now();
+  IqlStats window;
+  int window_steps = 0;
+  auto wall_s = [&] { return wall_before_s + std::chrono::duration<double>(Clock::now() - started).count(); };
+  while (learner.steps() < total_steps) {
+    const IqlStats s = learner.Update(data.transitions);
+    window.value_loss += s.value_loss;
+    window.q_loss += s.q_loss;
+    window.policy_loss += s.policy_loss;
+    window.mean_advantage += s.mean_advantage;
+    ++window_steps;
+    const long long step = learner.steps();
+    if (step % 200 == 0 || step == total_steps) {
+      curve << step << ',' << window.value_loss / window_steps << ',' << window.q_loss / window_steps << ','
+            << window.policy_loss / window_steps << ',' << window.mean_advantage / window_steps << ',' << wall_s()
+            << '\n';
+      std::printf("\rstep %lld/%lld  V %.4f  Q %.4f  pi %.4f  %.0f s", step, total_steps,
+                  window.value_loss / window_steps, window.q_loss / window_steps, window.policy_loss / window_steps,
+                  wall_s());
+      std::fflush(stdout);
+      window = IqlStats();
+      window_steps = 0;
+    }
+    if (step % checkpoint_every == 0 || step == total_steps) {
+      curve.flush();
+      learner.SaveCheckpoint(checkpoint);
+      WriteJsonFile(out + "/checkpoint_state.json", {{"steps", step}, {"wall_s", wall_s()}});
+    }
+  }
+  std::printf("\n");
+  // What the trained policy does on the data's states.
+  size_t chose_slow = 0, agrees = 0;
+  for (const Transition& t : data.transitions) {
+    const int action = learner.Act(t.state);
+    chose_slow += action;
+    agrees += action == t.action;
+  }
+  SwitcherManifest manifest;
+  manifest.algorithm = "iql";
+  manifest.config = ToJson(config);
+  manifest.reward = RewardConfigFromJson(data.reward);
+  WriteSwitcherModel(out, manifest, learner.WeightsJson());
+  const nlohmann::json metrics = {
+      {"transitions", data.transitions.size()},
+      {"episodes", data.episodes.size()},
+      {"data_slow_fraction", static_cast<double>(slow) / data.transitions.size()},
+      {"policy_slow_fraction_on_data", static_cast<double>(chose_slow) / data.transitions.size()},
+      {"policy_agreement_with_data", static_cast<double>(agrees) / data.transitions.size()},
+      {"steps", learner.steps()}};
+  WriteJsonFile(out + "/provenance.json", {{"command", command},
+                                           {"revision", Revision()},
+                                           {"algorithm", "iql"},
+                                           {"data", std::filesystem::absolute(data_path).string()},
+                                           {"data_hash_fnv1a64", ems::learning::FileHash(data_path)},
+                                           {"seed", config.seed},
+                                           {"wall_s", wall_s()},
+                                           {"metrics", metrics}});
+  std::printf("wrote %s (manifest.json, weights.json, provenance.json): policy picks slow on %.1f %% of the data's "
+              "states, agrees with the logged action on %.1f %%; %.0f s\n",
+              out.c_str(), 100.0 * chose_slow / data.transitions.size(), 100.0 * agrees / data.transitions.size(),
+              wall_s());
+  return 0;
+}
+
+// Rows of DIR/learning_curve.csv after the header.
+std::vector<std::vector<std::string>> CurveRows(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream stream(line);
+    std::string field;
+    while (std::getline(stream, field, ',')) fields.push_back(field);
+    if (fields.size() >= 8) rows.push_back(fields);
+  }
+  return rows;
+}
+
+// Success rate and slow-decision fraction over the last `window` curve rows.
+std::pair<double, double> RecentPerformance(const std::vector<std::vector<std::string>>& rows, size_t window) {
+  const size_t first = rows.size() > window ? rows.size() - window : 0;
+  double success = 0, decisions = 0, slow = 0;
+  for (size_t i = first; i < rows.size(); ++i) {
+    success += std::stod(rows[i][2]);
+    decisions += std::stod(rows[i][6]);
+    slow += std::stod(rows[i][7]);
+  }
+  const double n = static_cast<double>(rows.size() - first);
+  return {n > 0 ? success / n : 0.0, decisions > 0 ? slow / decisions : 0.0};
+}
+
+int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::string& command) {
+  using namespace ems::learning::rl;
+  std::vector<std::string> positional = flags.positional();
+  if (positional.size() != 1) throw std::invalid_argument("--algo dqn needs one EXPERIMENT.yaml");
+  const std::string experiment_path = positional[0];
+  const int episodes = flags.GetInt("episodes", 0);
+  if (episodes < 1) throw std::invalid_argument("--algo dqn needs --episodes N (N >= 1)");
+  const std::string out_dir = std::filesystem::absolute(out).string();
+  std::filesystem::create_directories(out_dir);
+  const bool resume = flags.GetBool("resume", false);
+  const bool has_checkpoint = std::filesystem::exists(out_dir + "/checkpoint/trainer.json");
+  if (has_checkpoint && !resume) {
+    throw std::invalid_argument(out_dir + " already holds a checkpoint: pass --resume or choose another --out");
+  }
+  if (!has_checkpoint || !std::filesystem::exists(out_dir + "/train_config.json")) {
+    const OnlineDqnSettings settings = OnlineDqnSettingsFromJson(ReadConfigFile(flags));
+    WriteJsonFile(out_dir + "/train_config.json", ToJson(settings));
+  } else if (flags.Has("config")) {
+    std::printf("--resume: keeping %s/train_config.json (--config ignored)\n", out_dir.c_str());
+  }
+  const int done = has_checkpoint ? ReadJsonFile(out_dir + "/checkpoint/trainer.json").at("episodes").get<int>() : 0;
+  const std::string self = std::filesystem::canonical("/proc/self/exe").string();
+  const std::string bin_dir = std::filesystem::path(self).parent_path().string();
+  const char* root_env = std::getenv("EMS_ROOT");
+  const std::string root = root_env ? root_env : std::filesystem::current_path().string();
+
+  // How many tasks one trial covers: from the experiment as the launcher resolves it.
+  const ems::launcher::Experiment experiment =
+      ems::launcher::LoadExperiment(experiment_path, {"switcher.kind=dqn", "switcher.train_dir=" + out_dir}, bin_dir,
+                                    out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
+  auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
+  const size_t num_tasks = tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size()
+                                         : tasks.size();
+  const int remaining = episodes - done;
+  const auto started = Clock::now();
+  int exit_code = 0;
+  if (remaining <= 0) {
+    std::printf("%s: %d of %d episodes already trained\n", out_dir.c_str(), done, episodes);
+  } else {
+    const int trials = static_cast<int>((remaining + num_tasks - 1) / num_tasks);
+    const long long seed_base = flags.GetInt64("seed-base", 0) + (done + num_tasks - 1) / num_tasks;
+    const std::string run_dir = out_dir + "/runs/from_episode_" + std::to_string(done);
+    std::filesystem::create_directories(run_dir);
+    const std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path,
+                                           "--set", "switcher.kind=dqn",
+                                           "--set", "switcher.train_dir=" + out_dir,
+                                           "--set", "switcher.model=\"\"",
+                                           "--set", "trials=" + std::to_string(trials),
+                                           "--set", "seed_base=" + std::to_string(seed_base),
+                                           "--out", run_dir, "--quiet"};
+    std::printf("training %d episodes (%d trials x %zu tasks, seeds from %lld) in %s\n",
+                trials * static_cast<int>(num_tasks), trials, num_tasks, seed_base, run_dir.c_str());
+    const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");
+    int status = 0;
+    size_t printed = 0;
+    while (true) {
+      const pid_t result = waitpid(pid, &status, WNOHANG);
+      const auto rows = CurveRows(out_dir + "/learning_curve.csv");
+      if (rows.size() != printed) {
+        printed = rows.size();
+        const auto [success, slow] = RecentPerformance(rows, 20);
+        std::printf("\repisode %s/%d  last-20 success %.0f %%  slow decisions %.0f %%  updates %s  %.0f s",
+                    rows.back()[0].c_str(), done + trials * static_cast<int>(num_tasks), 100 * success, 100 * slow,
+                    rows.back()[9].c_str(), std::chrono::duration<double>(Clock::now() - started).count());
+        std::fflush(stdout);
+      }
+      if (result == pid) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    std::printf("\n");
+    exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (exit_code != 0) {
+      std::fprintf(stderr, "ems train switcher: the process set exited with %d; see %s/launch.out (resume with "
+                   "--resume)\n", exit_code, run_dir.c_str());
+    }
+  }
+  if (!std::filesystem::exists(out_dir + "/manifest.json")) {
+    throw std::runtime_error("no model was exported to " + out_dir + " (see the switcher's stderr in the run folder)");
+  }
+  const auto rows = CurveRows(out_dir + "/learning_curve.csv");
+  const auto [success, slow] = RecentPerformance(rows, 50);
+  const nlohmann::json trainer = ReadJsonFile(out_dir + "/checkpoint/trainer.json");
+  WriteJsonFile(out_dir + "/provenance.json",
+                {{"command", command},
+                 {"revision", Revision()},
+                 {"algorithm", "dqn"},
+                 {"experiment", std::filesystem::absolute(experiment_path).string()},
+                 {"experiment_hash_fnv1a64", ems::learning::FileHash(experiment_path)},
+                 {"seed", ReadJsonFile(out_dir + "/train_config.json")["dqn"]["seed"]},
+                 {"training_seed_base", flags.GetInt64("seed-base", 0)},
+                 {"wall_s", trainer.value("wall_s", 0.0)},
+                 {"metrics",
+                  {{"episodes", trainer["episodes"]},
+                   {"updates", trainer["updates"]},
+                   {"replay", trainer["replay"]},
+                   {"last_50_success_rate", success},
+                   {"last_50_slow_decision_fraction", slow}}}});
+  std::printf("wrote %s (manifest.json, weights.json, provenance.json, learning_curve.csv): %d episodes, last-50 "
+              "success %.0f %%, slow decisions %.0f %%\n",
+              out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ems::procs::Flags flags(argc, argv, kUsage,
+                            {"algo", "data", "out", "steps", "config", "checkpoint-every", "seed", "episodes",
+                             "seed-base"},
+                            {"resume"});
+    std::vector<std::string> positional = flags.positional();
+    const std::string algo = flags.GetChoice("algo", "", {"iql", "dqn"});
+    if (!flags.Has("out")) throw std::invalid_argument("--out DIR is required (see --help)");
+    const std::string command = CommandLine(argc, argv);
+    if (algo == "iql") {
+      if (!positional.empty() && !(positional.size() == 1 && positional[0] == "switcher")) {
+        throw std::invalid_argument("--algo iql takes no positional arguments");
+      }
+      return TrainIql(flags, flags.Get("out", ""), command);
+    }
+    return TrainDqn(flags, flags.Get("out", ""), command);
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "ems train switcher: %s\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems train switcher: %s\n", error.what());
+    return 1;
+  }
+}

@@ -1,0 +1,67 @@
+// ems dataset transitions: run logs -> D4RL-style HDF5 of switcher transitions.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "learning/rl/transition_log.h"
+#include "procs/flags.h"
+#include "procs/node/convert.h"
+
+namespace {
+constexpr const char* kUsage = R"(usage: ems dataset transitions RUN_DIR|LOG... --out FILE.h5
+                             [--outcome-reward R] [--slow-call-cost C]
+
+Reads each run's log.lcm (or a .lcm file given directly) and writes one transition
+per executed decision boundary, D4RL-style: observations, actions (0 fast, 1 slow),
+rewards, next_observations, terminals, timeouts, plus infos/steps, infos/ticks,
+infos/episode (learning/rl/transition_log.h). s_t is the switcher state of
+learning/rl/switcher_state.h from ROBOT_STATE at the boundary tick; the reward is
+R = +-outcome-reward (default 1) spread as R/T per tick, minus slow-call-cost
+(default 0) per slow decision. Fault episodes and episodes without END are skipped
+and reported. Logs of S1-only, S2-only, fixed-schedule and learned-switcher runs mix.
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ems;
+  try {
+    procs::Flags flags(argc, argv, kUsage, {"out", "outcome-reward", "slow-call-cost"}, {});
+    std::vector<std::string> inputs = flags.positional();
+    if (!inputs.empty() && inputs.front() == "transitions") inputs.erase(inputs.begin());
+    if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
+    learning::rl::RewardConfig reward;
+    reward.outcome_reward = flags.GetDouble("outcome-reward", reward.outcome_reward);
+    reward.slow_call_cost = flags.GetDouble("slow-call-cost", reward.slow_call_cost);
+    std::vector<learning::rl::TransitionEpisode> episodes;
+    size_t transitions = 0, slow = 0;
+    for (const std::string& input : inputs) {
+      const std::filesystem::path path =
+          std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm" : std::filesystem::path(input);
+      const learning::rl::LogTransitions log = learning::rl::ReadLogTransitions(
+          path.string(), std::filesystem::path(input).filename().string(),
+          [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+      size_t log_transitions = 0;
+      for (const auto& episode : log.episodes) {
+        log_transitions += episode.transitions.size();
+        for (const auto& t : episode.transitions) slow += t.action;
+        episodes.push_back(episode);
+      }
+      transitions += log_transitions;
+      std::printf("%s: %zu episodes, %zu transitions, %zu skipped\n", path.c_str(), log.episodes.size(),
+                  log_transitions, log.skipped.size());
+      for (const std::string& note : log.skipped) std::printf("  skipped %s\n", note.c_str());
+    }
+    if (episodes.empty()) throw std::runtime_error("no usable episodes in the given logs");
+    learning::rl::WriteD4rlHdf5(flags.Get("out", ""), episodes, reward);
+    std::printf("wrote %s: %zu episodes, %zu transitions (%zu slow decisions)\n", flags.Get("out", "").c_str(),
+                episodes.size(), transitions, slow);
+    return 0;
+  } catch (const std::invalid_argument& error) {
+    std::fprintf(stderr, "ems dataset transitions: %s\n", error.what());
+    return 2;
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "ems dataset transitions: %s\n", error.what());
+    return 1;
+  }
+}

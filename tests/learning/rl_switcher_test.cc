@@ -1,0 +1,172 @@
+// The learned switcher kinds of the registry: model folders load and decide (with
+// Q-values and the state they used), broken folders are clear errors, and the online
+// DQN switcher learns from episode ends, checkpoints and resumes.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "learning/rl/online_dqn.h"
+#include "learning/rl/switcher_model.h"
+#include "learning/switcher.h"
+
+namespace ems::learning {
+namespace {
+
+std::string FreshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/rl_switcher_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+SwitchInput Input(int tick, int8_t previous) {
+  SwitchInput input;
+  input.tick = tick;
+  input.max_steps = 220;
+  input.previous_system = previous;
+  input.state.ee_position_m = Eigen::Vector3d(0.1, 0.0, 1.0);
+  return input;
+}
+
+std::string WriteModel(const std::string& name, const std::string& algorithm) {
+  const std::string dir = FreshDir(name);
+  rl::SwitcherManifest manifest;
+  manifest.algorithm = algorithm;
+  if (algorithm == "dqn") {
+    rl::DqnLearner learner(rl::kSwitcherStateDim, rl::DqnConfig());
+    manifest.config = rl::ToJson(learner.config());
+    rl::WriteSwitcherModel(dir, manifest, learner.WeightsJson());
+  } else {
+    rl::IqlLearner learner(rl::kSwitcherStateDim, rl::IqlConfig());
+    manifest.config = rl::ToJson(learner.config());
+    rl::WriteSwitcherModel(dir, manifest, learner.WeightsJson());
+  }
+  return dir;
+}
+
+std::string ErrorOf(const SwitcherConfig& config) {
+  try {
+    MakeSwitcher(config);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(LearnedSwitchers, EveryRegisteredKindMakesADecision) {
+  const std::string dqn = WriteModel("every_dqn", "dqn"), iql = WriteModel("every_iql", "iql");
+  for (const SwitcherKind& kind : SwitcherKinds()) {
+    SwitcherConfig config;
+    config.kind = kind.name;
+    if (kind.name == "dqn") config.model_dir = dqn;
+    if (kind.name == "iql") config.model_dir = iql;
+    auto switcher = MakeSwitcher(config);
+    switcher->StartEpisode();
+    const SwitchOutput out = switcher->Decide(Input(0, kSystemNone));
+    EXPECT_TRUE(out.system == kSystemFast || out.system == kSystemSlow) << kind.name;
+    if (kind.name == "dqn" || kind.name == "iql") {
+      EXPECT_EQ(out.q_values.size(), 2u) << kind.name;
+      EXPECT_EQ(out.state.size(), static_cast<size_t>(rl::kSwitcherStateDim)) << kind.name;
+      const SwitchOutput again = switcher->Decide(Input(0, kSystemNone));
+      EXPECT_EQ(out.q_values, again.q_values) << kind.name << ": evaluation must be deterministic";
+    }
+  }
+}
+
+TEST(LearnedSwitchers, MissingOrMismatchedModelIsAClearError) {
+  SwitcherConfig config;
+  config.kind = "dqn";
+  EXPECT_NE(ErrorOf(config).find("needs a model folder"), std::string::npos) << ErrorOf(config);
+  config.model_dir = FreshDir("empty");
+  EXPECT_NE(ErrorOf(config).find("no " + config.model_dir + "/manifest.json"), std::string::npos) << ErrorOf(config);
+  config.model_dir = WriteModel("iql_as_dqn", "iql");
+  EXPECT_NE(ErrorOf(config).find("algorithm 'iql', but the switcher kind is 'dqn'"), std::string::npos)
+      << ErrorOf(config);
+  // A feature list of another build.
+  config.model_dir = WriteModel("features", "dqn");
+  nlohmann::json manifest = rl::ReadJsonFile(config.model_dir + "/manifest.json");
+  manifest["state"]["features"][0] = "ee_position_x";
+  rl::WriteJsonFile(config.model_dir + "/manifest.json", manifest);
+  EXPECT_NE(ErrorOf(config).find("are not this build's switcher state"), std::string::npos) << ErrorOf(config);
+  // Weights of another architecture than the manifest's config.
+  config.model_dir = WriteModel("weights", "dqn");
+  manifest = rl::ReadJsonFile(config.model_dir + "/manifest.json");
+  manifest["config"]["hidden"] = {32};
+  rl::WriteJsonFile(config.model_dir + "/manifest.json", manifest);
+  EXPECT_NE(ErrorOf(config).find("weights.json does not match"), std::string::npos) << ErrorOf(config);
+  std::filesystem::remove(config.model_dir + "/weights.json");
+  EXPECT_NE(ErrorOf(config).find("is missing"), std::string::npos) << ErrorOf(config);
+}
+
+// An episode of decisions every 5 ticks; success when the switcher chose slow at the
+// first boundary (a bandit the online learner can solve from episode outcomes).
+SwitchEpisodeEnd PlayEpisode(Switcher& switcher, int* first_choice) {
+  switcher.StartEpisode();
+  const int steps = 30;
+  int8_t previous = kSystemNone;
+  for (int tick = 0; tick < steps; tick += 5) {
+    const SwitchOutput out = switcher.Decide(Input(tick, previous));
+    if (tick == 0) *first_choice = out.system;
+    previous = out.system;
+  }
+  SwitchEpisodeEnd end;
+  end.steps = steps;
+  end.success = *first_choice == kSystemSlow;
+  end.reason = end.success ? "success" : "timeout";
+  end.task = "probe";
+  end.last = Input(steps, previous);
+  return end;
+}
+
+TEST(OnlineDqnSwitcher, LearnsFromEpisodeOutcomesCheckpointsAndResumes) {
+  const std::string dir = FreshDir("online");
+  rl::OnlineDqnSettings settings;
+  settings.dqn.learning_starts = 12;
+  settings.dqn.batch_size = 32;
+  settings.dqn.learning_rate = 1e-3;
+  settings.dqn.target_sync_every = 50;
+  settings.dqn.updates_per_transition = 4;
+  settings.checkpoint_every = 20;
+  settings.dqn.replay.capacity = 2000;
+  rl::WriteJsonFile(dir + "/train_config.json", rl::ToJson(settings));
+  SwitcherConfig config;
+  config.kind = "dqn";
+  config.train_dir = dir;
+  {
+    auto switcher = MakeSwitcher(config);
+    EXPECT_EQ(switcher->algorithm(), "dqn-online");
+    int first = 0;
+    for (int episode = 0; episode < 60; ++episode) switcher->EndEpisode(PlayEpisode(*switcher, &first));
+    switcher->Stop();
+  }
+  // The exported model prefers slow at the first boundary, and its Q there is near the
+  // return of +1 (gamma^k discounting aside).
+  SwitcherConfig trained;
+  trained.kind = "dqn";
+  trained.model_dir = dir;
+  auto greedy = MakeSwitcher(trained);
+  const SwitchOutput first = greedy->Decide(Input(0, kSystemNone));
+  EXPECT_EQ(first.system, kSystemSlow);
+  EXPECT_GT(first.q_values[1], first.q_values[0]);
+  // Resume: the curve keeps 60 rows and training continues from episode 61.
+  {
+    auto resumed = MakeSwitcher(config);
+    int choice = 0;
+    resumed->EndEpisode(PlayEpisode(*resumed, &choice));
+    resumed->Stop();
+  }
+  std::ifstream curve(dir + "/learning_curve.csv");
+  std::string line, last;
+  int rows = -1;
+  while (std::getline(curve, line)) {
+    ++rows;
+    last = line;
+  }
+  EXPECT_EQ(rows, 61);
+  EXPECT_EQ(last.substr(0, 3), "61,");
+  EXPECT_EQ(rl::ReadJsonFile(dir + "/checkpoint/trainer.json")["episodes"], 61);
+}
+
+}  // namespace
+}  // namespace ems::learning
