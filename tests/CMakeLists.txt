@@ -31,6 +31,8 @@ target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_S
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
          learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
+ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc
+         LIBS learning_rl_log learning procs_node)
 
 # Multi-process tests of the process set (need ./ems test's network namespace).
 add_library(rig_test_util STATIC rig/rig_test_util.cc)
@@ -42,6 +44,12 @@ ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node 
 # The rig's binaries must exist before these tests run.
 add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
+
+ems_test(rl_online_test SOURCES rig/rl_online_test.cc LIBS rig_test_util learning learning_rl procs_node)
+target_compile_definitions(rl_online_test PRIVATE EMS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                  EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(rl_online_test ems_train_switcher ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser
+                 ems_switcher ems_policy ems_arm_driver ems_runner)
 
 ems_test(dataset_test SOURCES logger/episode_dataset_test.cc LIBS logger_hdf5)
 
