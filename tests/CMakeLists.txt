@@ -21,7 +21,7 @@ ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 # make_analysis_fixture and committed as tests/fixtures/analysis_run.
 add_library(analysis_fixture STATIC analysis/synthetic_run.cc)
 target_include_directories(analysis_fixture PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(analysis_fixture PUBLIC analysis lcmtypes lcm::lcm)
+target_link_libraries(analysis_fixture PUBLIC analysis logger lcmtypes lcm::lcm)
 add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
 target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
 ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc

@@ -187,6 +187,72 @@ TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
   fs::remove_all(dir);
 }
 
+// Real runs of the process set (experiments/expert/fixed_switching.yaml, trials=1, the
+// expert in both slots), trimmed by `make_analysis_fixture --trim` to the channels the
+// analysis reads: the log must say exactly what the runner wrote.
+TEST(RunAnalysis, RealLockstepRunMatchesItsResultsJson) {
+  const RunAnalysis run = AnalyzeRun(std::string(EMS_SOURCE_DIR) + "/tests/fixtures/expert_fixed_lockstep");
+  EXPECT_EQ(run.clock, "lockstep");
+  ASSERT_EQ(run.episodes.size(), 10u);
+  for (const Mismatch& m : run.mismatches) {
+    // Waiting time is wall clock: the logger's receive times, not the runner's.
+    EXPECT_TRUE(m.timing) << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
+    EXPECT_EQ(m.field, "wait_s");
+  }
+  EXPECT_EQ(run.overall.successes, 10);
+  EXPECT_EQ(run.overall.n_slow, 138);
+  EXPECT_EQ(run.overall.n_fast, 341);
+  EXPECT_EQ(run.overall.n_fused, 51);
+  EXPECT_DOUBLE_EQ(*run.overall.rho_sw, 138.0 / 341.0);
+  EXPECT_DOUBLE_EQ(run.overall.slow_calls_per_episode, 3.2);
+  EXPECT_DOUBLE_EQ(run.overall.mean_steps, 53.0);
+  EXPECT_EQ(run.overall.latency_fast.calls, 392);
+  EXPECT_EQ(run.by_task.size(), 10u);
+}
+
+TEST(RunAnalysis, RealRealtimeRunMatchesItsResultsJson) {
+  const RunAnalysis run = AnalyzeRun(std::string(EMS_SOURCE_DIR) + "/tests/fixtures/expert_fixed_realtime");
+  EXPECT_EQ(run.clock, "realtime");
+  ASSERT_EQ(run.episodes.size(), 10u);
+  for (const Mismatch& m : run.mismatches) ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
+  EXPECT_EQ(run.overall.n_slow + run.overall.n_fast + run.overall.n_fused, 530);
+  EXPECT_DOUBLE_EQ(run.overall.mean_steps, 54.1);
+  // Realtime f_action: executed actions over the episodes' wall time, near the 20 Hz control rate.
+  EXPECT_NEAR(run.overall.f_action_measured_hz, 20, 1.0);
+}
+
+TEST(RunAnalysis, CorruptedBytesInsideTheLogAreSkippedAndCounted) {
+  const std::string dir = TempCopy("corrupt");
+  // Overwrite the fingerprint of the first ARM_COMMAND's payload: the framing stays intact.
+  int64_t fingerprint_offset = 0;
+  const std::string channel = "ARM_COMMAND";
+  {
+    logger::LcmLogReader reader(dir + "/log.lcm");
+    int64_t start = 0;
+    while (const lcm::LogEvent* event = reader.Next()) {
+      if (event->channel == channel) break;
+      start = reader.summary().bytes_read;
+    }
+    fingerprint_offset = start + 28 + static_cast<int64_t>(channel.size());  // after the 28-byte event header
+  }
+  {
+    std::fstream file(dir + "/log.lcm", std::ios::in | std::ios::out | std::ios::binary);
+    file.seekp(fingerprint_offset);
+    const std::string garbage(8, '\xff');
+    file.write(garbage.data(), garbage.size());
+  }
+  const RunAnalysis run = AnalyzeRun(dir);
+  EXPECT_TRUE(run.log.read.summary.complete);  // the framing is intact, one payload is not
+  EXPECT_EQ(run.log.read.TotalUndecodable(), 2 + 1);
+  EXPECT_EQ(run.log.read.undecodable.at(channel), 1);
+  ASSERT_EQ(run.episodes.size(), 3u);
+  // Episode 1 lost its first command (tick 0, slow): the log is used as far as it goes.
+  EXPECT_EQ(run.episodes[0].record.n_slow_actions, 8);
+  ASSERT_EQ(run.mismatches.size(), 1u);
+  EXPECT_EQ(run.mismatches[0].field, "n_slow_actions");
+  fs::remove_all(dir);
+}
+
 TEST(RunAnalysis, MissingLogIsAClearError) {
   const fs::path dir = fs::temp_directory_path() / ("ems_analysis_nolog_" + std::to_string(::getpid()));
   fs::create_directories(dir);
