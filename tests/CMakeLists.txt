@@ -16,7 +16,23 @@ ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
 ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
+
+# Analysis and replay (issue 6): a synthetic run with hand-computed metrics, written by
+# make_analysis_fixture and committed as tests/fixtures/analysis_run.
+add_library(analysis_fixture STATIC analysis/synthetic_run.cc)
+target_include_directories(analysis_fixture PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(analysis_fixture PUBLIC analysis logger lcmtypes lcm::lcm)
+add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
+target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
+ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc
+         analysis/episode_video_test.cc logger/log_replayer_test.cc
+         LIBS analysis_fixture analysis_log analysis_video procs_node opencv::videoio opencv::core)
+target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
+ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
+         learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
+ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc
+         LIBS learning_rl_log learning procs_node)
 
 # Multi-process tests of the process set (need ./ems test's network namespace).
 add_library(rig_test_util STATIC rig/rig_test_util.cc)
@@ -28,6 +44,12 @@ ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node 
 # The rig's binaries must exist before these tests run.
 add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
+
+ems_test(rl_online_test SOURCES rig/rl_online_test.cc LIBS rig_test_util learning learning_rl procs_node)
+target_compile_definitions(rl_online_test PRIVATE EMS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+                                                  EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(rl_online_test ems_train_switcher ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser
+                 ems_switcher ems_policy ems_arm_driver ems_runner)
 
 ems_test(dataset_test SOURCES logger/episode_dataset_test.cc LIBS logger_hdf5)
 
