@@ -17,3 +17,7 @@ target_link_libraries(analysis_log PUBLIC analysis logger learning PRIVATE yaml-
 # Episode videos (OpenCV VideoWriter): its own target, so only ems_video links videoio.
 add_library(analysis_video episode_video.cc)
 target_link_libraries(analysis_video PUBLIC analysis logger PRIVATE opencv::videoio opencv::imgcodecs opencv::imgproc opencv::core)
+
+# Views rendered again from logged SIM_STATE (logs recorded without CAMERAS).
+add_library(analysis_rerender rerender.cc)
+target_link_libraries(analysis_rerender PUBLIC logger sim_render)

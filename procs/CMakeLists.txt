@@ -47,7 +47,7 @@ target_link_libraries(ems_collect PRIVATE launcher procs_flags nlohmann_json::nl
 add_executable(ems_analyze ems_analyze.cc)
 target_link_libraries(ems_analyze PRIVATE analysis_log procs_flags)
 add_executable(ems_video ems_video.cc)
-target_link_libraries(ems_video PRIVATE analysis_video procs_flags)
+target_link_libraries(ems_video PRIVATE analysis_video analysis_rerender procs_flags)
 add_executable(ems_replay ems_replay.cc)
 target_link_libraries(ems_replay PRIVATE analysis_log procs_node)
 
