@@ -3,31 +3,9 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
-#include <type_traits>
 #include <utility>
 
 namespace ems::analysis {
-
-namespace {
-
-// SwitcherConfig gains a model folder with the trained switchers; until then a model
-// folder is a clear error instead of a build break.
-template <typename Config, typename = void>
-struct HasModelDir : std::false_type {};
-template <typename Config>
-struct HasModelDir<Config, std::void_t<decltype(std::declval<Config&>().model_dir)>> : std::true_type {};
-
-template <typename Config>
-void SetModelDir(Config& config, const std::string& dir) {
-  if constexpr (HasModelDir<Config>::value) {
-    config.model_dir = dir;
-  } else {
-    throw std::invalid_argument("switcher model folder '" + dir +
-                                "': this build's SwitcherConfig has no model_dir (no trained switcher kinds yet)");
-  }
-}
-
-}  // namespace
 
 learning::SwitcherConfig ResolveSwitcherSpec(const std::string& spec, const learning::SwitcherConfig& base) {
   namespace fs = std::filesystem;
@@ -48,7 +26,7 @@ learning::SwitcherConfig ResolveSwitcherSpec(const std::string& spec, const lear
   const std::string kind = manifest.value("kind", manifest.value("algorithm", std::string()));
   if (kind.empty()) throw std::invalid_argument(manifest_path.string() + ": no \"algorithm\" or \"kind\" field");
   config.kind = kind;
-  SetModelDir(config, spec);
+  config.model_dir = spec;
   return config;
 }
 

@@ -26,7 +26,8 @@ add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
 target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
 ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc
          analysis/episode_video_test.cc analysis/rerender_test.cc logger/log_replayer_test.cc
-         LIBS analysis_fixture analysis_log analysis_video analysis_rerender procs_node opencv::videoio opencv::core)
+         LIBS analysis_fixture analysis_log analysis_video analysis_rerender learning_rl procs_node opencv::videoio
+              opencv::core)
 target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc

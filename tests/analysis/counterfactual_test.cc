@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "learning/rl/dqn.h"
+#include "learning/rl/switcher_model.h"
 #include "procs/node/convert.h"
 
 namespace ems::analysis {
@@ -70,6 +72,33 @@ TEST(ResolveSwitcherSpec, KindNamesAndModelFolders) {
   } catch (const std::invalid_argument& error) {
     EXPECT_NE(std::string(error.what()).find("\"algorithm\""), std::string::npos);
   }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ReplaySwitcher, ATrainedSwitcherFolderPlugsInThroughTheRegistry) {
+  // An (untrained, seeded) DQN switcher folder as ems train switcher writes it.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ems_cf_dqn_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  learning::rl::SwitcherManifest manifest;
+  manifest.algorithm = "dqn";
+  learning::rl::DqnLearner learner(learning::rl::kSwitcherStateDim, learning::rl::DqnConfig());
+  manifest.config = learning::rl::ToJson(learner.config());
+  learning::rl::WriteSwitcherModel(dir.string(), manifest, learner.WeightsJson());
+
+  const learning::SwitcherConfig config = ResolveSwitcherSpec(dir.string(), {});
+  EXPECT_EQ(config.kind, "dqn");
+  EXPECT_EQ(config.model_dir, dir.string());
+  const RunLog log = ReadRunLog(kFixtureLog);
+  auto to_state = [](const robot_state_t& m) { return procs::FromMessage(m); };
+  auto first = learning::MakeSwitcher(config);
+  const CounterfactualReport report = ReplaySwitcher(log, *first, to_state);
+  EXPECT_EQ(report.boundaries, 13);
+  for (const CounterfactualDecision& d : report.decisions) {
+    ASSERT_EQ(d.q_values.size(), 2u);  // the predicted values, per system
+    EXPECT_EQ(d.replayed_system, d.q_values[1] > d.q_values[0] ? learning::kSystemSlow : learning::kSystemFast);
+  }
+  auto second = learning::MakeSwitcher(config);
+  EXPECT_EQ(ToJson(ReplaySwitcher(log, *second, to_state)), ToJson(report));  // deterministic
   std::filesystem::remove_all(dir);
 }
 
