@@ -245,8 +245,9 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
     html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
             "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
             "<span style=\"background:#9e9e9e\"></span>hold; under it: <span style=\"background:#455a64\"></span>gripper "
-            "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<div id=\"timelines-"
-         << ri << "\"></div>\n";
+            "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
+         << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
+         << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
     const auto& read = run.log.read;
     html << "<h3>Log</h3>\n<p>" << read.summary.events << " events, " << read.summary.bytes_read << " of "
          << read.summary.file_bytes << " bytes read" << (read.summary.complete ? " (complete)" : " (stopped early)")

@@ -70,6 +70,17 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       recorded.resize(run.episodes.size());
     }
     run.mismatches = CompareWithResults(run.episodes, recorded, run.clock);
+    static const std::set<std::string> kCounts = {"n_slow_actions", "n_fast_actions", "n_fused_actions",
+                                                  "slow_calls", "fast_calls"};
+    std::set<int64_t> short_episodes;
+    for (const Mismatch& m : run.mismatches) {
+      if (kCounts.count(m.field) && std::stoll(m.logged) < std::stoll(m.recorded)) short_episodes.insert(m.episode_id);
+    }
+    if (!short_episodes.empty()) {
+      run.notes.push_back("the log holds fewer commands or chunks than the runner counted in " +
+                          std::to_string(short_episodes.size()) +
+                          " episode(s): lcm-logger did not receive every datagram");
+    }
   }
   const logger::DispatchReport& read = run.log.read;
   if (!read.summary.complete) {
