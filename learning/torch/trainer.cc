@@ -168,11 +168,21 @@ TrainResult Train(const TrainConfig& config) {
   const std::string progress_file = config.out_dir + "/progress.json";
   int first_epoch = 0;
   double best_validation = 1e30;
+  double earlier_wall_s = 0.0;
+  long long earlier_samples = 0;
+  std::vector<std::string> commands;  // every run of this training, resumes included
   TrainResult result;
   if (config.resume && std::filesystem::exists(progress_file)) {
     const nlohmann::json progress = nlohmann::json::parse(std::ifstream(progress_file));
     first_epoch = progress.at("epochs_done");
     best_validation = progress.at("best_validation_loss");
+    // A resumed run reports the whole training, not only its own part.
+    result.epochs_done = first_epoch;
+    result.train_loss = progress.at("train_loss");
+    result.validation_loss = progress.at("validation_loss");
+    earlier_wall_s = progress.value("wall_s", 0.0);
+    earlier_samples = progress.value("samples_seen", 0LL);
+    if (progress.contains("commands")) commands = progress.at("commands").get<std::vector<std::string>>();
     torch::serialize::InputArchive model_archive, optimizer_archive;
     model_archive.load_from(checkpoint);
     model->module().load(model_archive);
@@ -181,6 +191,7 @@ TrainResult Train(const TrainConfig& config) {
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
   }
 
+  commands.push_back(config.command_line);
   long long samples_seen = 0;
   const double train_start = Now();
   for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
@@ -251,6 +262,9 @@ TrainResult Train(const TrainConfig& config) {
     optimizer.save(optimizer_archive);
     optimizer_archive.save_to(optimizer_file);
     std::ofstream(progress_file) << nlohmann::json{{"epochs_done", epoch + 1},
+                                                   {"wall_s", earlier_wall_s + Now() - start},
+                                                   {"samples_seen", earlier_samples + samples_seen},
+                                                   {"commands", commands},
                                                    {"best_validation_loss", best_validation},
                                                    {"train_loss", result.train_loss},
                                                    {"validation_loss", result.validation_loss},
@@ -260,11 +274,16 @@ TrainResult Train(const TrainConfig& config) {
                                         .dump(2);
   }
   result.validation_loss = best_validation;
-  result.wall_s = Now() - start;
-  result.samples_per_s = samples_seen / std::max(1e-9, Now() - train_start);
+  result.wall_s = earlier_wall_s + Now() - start;
+  if (samples_seen > 0) {
+    result.samples_per_s = samples_seen / std::max(1e-9, Now() - train_start);
+  } else if (earlier_wall_s > 0) {
+    result.samples_per_s = earlier_samples / earlier_wall_s;  // nothing left to train: the earlier runs' rate
+  }
   WriteManifest(manifest, config.out_dir + "/manifest.json");
   nlohmann::json provenance = {
       {"command", config.command_line},
+      {"commands", commands},
       {"revision", config.revision},
       {"data", {{"path", config.data_path}, {"fnv1a64", FileHash(config.data_path)},
                 {"bytes", std::filesystem::file_size(config.data_path)}, {"demos", demos.demo_start.size()},
