@@ -12,4 +12,4 @@ fast_policy: {kind: expert, executable: 1, redundant: 0}
 switcher: {kind: always-fast}
 processes:
   arm_driver:
-    flags: [--perturb-translation-std, "0.25", --perturb-rotation-std, "0.05", --perturb-seed, "1"]
+    flags: [--perturb-translation-std, "0.08", --perturb-rotation-std, "0.03", --perturb-seed, "1"]
