@@ -350,3 +350,23 @@ TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
 
 }  // namespace
 }  // namespace ems::rig_test
+
+// The default experiment (./ems demo) runs the bundled learned models: System 2 from
+// models/s2 in the slow slot, System 1 from models/s1 in the fast slot, both acting.
+TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
+  const std::string run = FreshRunDir("bundled");
+  const LaunchResult result = Launch("ems", {"--set", "tasks=[blue_cube_on_plate]", "--set", "trials=1"}, run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  const std::vector<action_chunk_t> slow = DecodeAll<action_chunk_t>(log, ch::kActionSlow);
+  const std::vector<action_chunk_t> fast = DecodeAll<action_chunk_t>(log, ch::kActionFast);
+  ASSERT_FALSE(slow.empty());
+  ASSERT_FALSE(fast.empty());
+  EXPECT_EQ(slow.front().model.rfind("ems-model s2 /", 0), 0u) << slow.front().model;
+  EXPECT_NE(slow.front().model.find("/models/s2, chunk 5+1"), std::string::npos) << slow.front().model;
+  EXPECT_EQ(fast.front().model.rfind("ems-model s1 /", 0), 0u) << fast.front().model;
+  EXPECT_NE(fast.front().model.find("/models/s1, chunk 1+0"), std::string::npos) << fast.front().model;
+  for (const action_chunk_t& chunk : slow) EXPECT_EQ(chunk.num_actions, 6);
+  for (const action_chunk_t& chunk : fast) EXPECT_EQ(chunk.num_actions, 1);
+  EXPECT_EQ(Results(run)["episodes"].size(), 1u);
+}
