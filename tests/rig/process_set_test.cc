@@ -348,9 +348,6 @@ TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
   EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
 }
 
-}  // namespace
-}  // namespace ems::rig_test
-
 // The default experiment (./ems demo) runs the bundled learned models: System 2 from
 // models/s2 in the slow slot, System 1 from models/s1 in the fast slot, both acting.
 TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
@@ -370,3 +367,6 @@ TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
   for (const action_chunk_t& chunk : fast) EXPECT_EQ(chunk.num_actions, 1);
   EXPECT_EQ(Results(run)["episodes"].size(), 1u);
 }
+
+}  // namespace
+}  // namespace ems::rig_test
