@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -168,18 +169,25 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
   return 0;
 }
 
-// Rows of DIR/learning_curve.csv after the header.
+// Rows of DIR/learning_curve.csv after the header. The switcher appends to the file
+// while this polls it, so only rows that end in a newline and have every column of the
+// header count; a row still being written is read on the next poll.
 std::vector<std::vector<std::string>> CurveRows(const std::string& path) {
   std::vector<std::vector<std::string>> rows;
   std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
+  std::stringstream whole;
+  whole << in.rdbuf();
+  const std::string text = whole.str();
+  size_t begin = text.find('\n');
+  if (begin == std::string::npos) return rows;
+  const size_t columns = std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(begin), ',') + 1;
+  ++begin;
+  for (size_t end = text.find('\n', begin); end != std::string::npos; begin = end + 1, end = text.find('\n', begin)) {
     std::vector<std::string> fields;
-    std::stringstream stream(line);
+    std::stringstream stream(text.substr(begin, end - begin));
     std::string field;
     while (std::getline(stream, field, ',')) fields.push_back(field);
-    if (fields.size() >= 8) rows.push_back(fields);
+    if (fields.size() == columns && columns >= 10) rows.push_back(fields);
   }
   return rows;
 }

@@ -24,8 +24,14 @@ void TruncateCurve(const std::string& path, int episodes) {
     if (kept.empty() || std::stoi(line.substr(0, line.find(','))) <= episodes) kept.push_back(line);
   }
   in.close();
-  std::ofstream out(path, std::ios::trunc);
-  for (const std::string& row : kept) out << row << '\n';
+  // Written beside and renamed over, so a reader (ems train switcher polls the curve)
+  // sees the old file or the new one, never a half-written one.
+  const std::string temporary = path + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::trunc);
+    for (const std::string& row : kept) out << row << '\n';
+  }
+  std::filesystem::rename(temporary, path);
 }
 
 }  // namespace
@@ -105,11 +111,14 @@ void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::stri
   decisions_.clear();
   const double wall_s =
       wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  std::ofstream curve(dir_ + "/learning_curve.csv", std::ios::app);
-  curve << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ','
+  // One row per write, so a concurrent reader never sees a partial row with a newline.
+  std::ostringstream row;
+  row << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ','
         << outcome.steps << ',' << episode_return << ',' << transitions.size() << ',' << slow << ','
         << learner_.replay().size() << ',' << learner_.updates() << ',' << mean.loss << ',' << mean.mean_abs_td
         << ',' << mean.mean_q << ',' << wall_s << '\n';
+  std::ofstream curve(dir_ + "/learning_curve.csv", std::ios::app);
+  curve << row.str() << std::flush;
   curve.close();
   if (episodes_ % settings_.checkpoint_every == 0) Checkpoint();
 }
