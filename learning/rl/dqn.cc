@@ -45,12 +45,7 @@ nlohmann::json ToJson(const DqnConfig& c) {
 }
 
 DqnConfig DqnConfigFromJson(const nlohmann::json& j) {
-  const nlohmann::json defaults = ToJson(DqnConfig());
-  for (const auto& item : j.items()) {
-    if (!defaults.contains(item.key())) throw std::invalid_argument("dqn config: unknown key '" + item.key() + "'");
-  }
-  nlohmann::json merged = defaults;
-  merged.update(j);
+  const nlohmann::json merged = OverDefaults(ToJson(DqnConfig()), j, "dqn config");
   DqnConfig c;
   c.hidden = merged["hidden"].get<std::vector<int>>();
   c.dueling = merged["dueling"];

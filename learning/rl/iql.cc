@@ -36,11 +36,7 @@ nlohmann::json ToJson(const IqlConfig& c) {
 }
 
 IqlConfig IqlConfigFromJson(const nlohmann::json& j) {
-  nlohmann::json merged = ToJson(IqlConfig());
-  for (const auto& item : j.items()) {
-    if (!merged.contains(item.key())) throw std::invalid_argument("iql config: unknown key '" + item.key() + "'");
-  }
-  merged.update(j);
+  const nlohmann::json merged = OverDefaults(ToJson(IqlConfig()), j, "iql config");
   IqlConfig c;
   c.hidden = merged["hidden"].get<std::vector<int>>();
   c.expectile = merged["expectile"];

@@ -37,6 +37,16 @@ nlohmann::json MatrixToJson(const Matrix& m) {
   return {{"rows", m.rows()}, {"cols", m.cols()}, {"values", values}};
 }
 
+nlohmann::json OverDefaults(const nlohmann::json& defaults, const nlohmann::json& given, const std::string& what) {
+  if (!given.is_object()) throw std::invalid_argument(what + ": expected an object, got " + given.dump());
+  nlohmann::json merged = defaults;
+  for (const auto& item : given.items()) {
+    if (!defaults.contains(item.key())) throw std::invalid_argument(what + ": unknown key '" + item.key() + "'");
+    merged[item.key()] = item.value();
+  }
+  return merged;
+}
+
 void MatrixFromJson(const nlohmann::json& j, Matrix& m, const std::string& what) {
   if (!j.is_object() || !j.contains("rows") || !j.contains("cols") || !j.contains("values") ||
       j["rows"].get<long>() != m.rows() || j["cols"].get<long>() != m.cols() ||

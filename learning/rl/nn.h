@@ -141,6 +141,10 @@ class Adam {
 Matrix Softmax(const Matrix& logits);
 Matrix LogSoftmax(const Matrix& logits);
 
+// A config object read over its defaults: `given`'s keys replace those of `defaults`;
+// a key `defaults` lacks is an error naming `what` ("dqn config: unknown key 'x'").
+nlohmann::json OverDefaults(const nlohmann::json& defaults, const nlohmann::json& given, const std::string& what);
+
 // Matrix <-> JSON (row-major list of numbers); FromJson throws std::invalid_argument on a size mismatch.
 nlohmann::json MatrixToJson(const Matrix& m);
 void MatrixFromJson(const nlohmann::json& j, Matrix& m, const std::string& what);

@@ -42,11 +42,7 @@ nlohmann::json ToJson(const OnlineDqnSettings& s) {
 
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
   OnlineDqnSettings s;
-  for (const auto& item : j.items()) {
-    if (item.key() != "dqn" && item.key() != "reward" && item.key() != "checkpoint_every") {
-      throw std::invalid_argument("online dqn settings: unknown key '" + item.key() + "'");
-    }
-  }
+  OverDefaults(ToJson(s), j, "online dqn settings");  // the sections' own keys are checked below
   if (j.contains("dqn")) s.dqn = DqnConfigFromJson(j["dqn"]);
   if (j.contains("reward")) s.reward = RewardConfigFromJson(j["reward"]);
   s.checkpoint_every = j.value("checkpoint_every", s.checkpoint_every);

@@ -54,14 +54,15 @@ nlohmann::json ToJson(const ReplayConfig& c) {
 }
 
 ReplayConfig ReplayConfigFromJson(const nlohmann::json& j) {
+  const nlohmann::json merged = OverDefaults(ToJson(ReplayConfig()), j, "replay config");
   ReplayConfig c;
-  c.capacity = j.value("capacity", c.capacity);
-  c.prioritized = j.value("prioritized", c.prioritized);
-  c.alpha = j.value("alpha", c.alpha);
-  c.beta_start = j.value("beta_start", c.beta_start);
-  c.beta_end = j.value("beta_end", c.beta_end);
-  c.beta_anneal_updates = j.value("beta_anneal_updates", c.beta_anneal_updates);
-  c.epsilon = j.value("epsilon", c.epsilon);
+  c.capacity = merged["capacity"];
+  c.prioritized = merged["prioritized"];
+  c.alpha = merged["alpha"];
+  c.beta_start = merged["beta_start"];
+  c.beta_end = merged["beta_end"];
+  c.beta_anneal_updates = merged["beta_anneal_updates"];
+  c.epsilon = merged["epsilon"];
   return c;
 }
 

@@ -9,9 +9,10 @@ nlohmann::json ToJson(const RewardConfig& c) {
 }
 
 RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
+  const nlohmann::json merged = OverDefaults(ToJson(RewardConfig()), j, "reward config");
   RewardConfig c;
-  c.outcome_reward = j.value("outcome_reward", c.outcome_reward);
-  c.slow_call_cost = j.value("slow_call_cost", c.slow_call_cost);
+  c.outcome_reward = merged["outcome_reward"];
+  c.slow_call_cost = merged["slow_call_cost"];
   return c;
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "learning/rl/dqn.h"
+#include "learning/rl/reward.h"
 
 namespace ems::learning::rl {
 namespace {
@@ -115,6 +116,21 @@ TEST(DqnConfig, UnknownKeyIsAnErrorNamingIt) {
   } catch (const std::invalid_argument& error) {
     EXPECT_NE(std::string(error.what()).find("'gama'"), std::string::npos);
   }
+}
+
+TEST(DqnConfig, NestedSectionsMergeOverTheirDefaultsAndRejectTypos) {
+  const DqnConfig c = DqnConfigFromJson({{"replay", {{"alpha", 0.7}}}});
+  EXPECT_EQ(c.replay.alpha, 0.7);
+  EXPECT_EQ(c.replay.capacity, ReplayConfig().capacity);
+  EXPECT_EQ(c.gamma, DqnConfig().gamma);
+  try {
+    DqnConfigFromJson({{"replay", {{"alpah", 0.7}}}});
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_EQ(std::string(error.what()), "replay config: unknown key 'alpah'");
+  }
+  EXPECT_THROW(RewardConfigFromJson({{"slow_cost", 0.1}}), std::invalid_argument);
+  EXPECT_EQ(RewardConfigFromJson({{"slow_call_cost", 0.1}}).slow_call_cost, 0.1);
 }
 
 }  // namespace
