@@ -3,6 +3,7 @@
 #include "learning/learned_switcher.h"
 #include "learning/registry.h"
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace ems::learning {
@@ -44,6 +45,39 @@ class EveryKSwitcher : public Switcher {
   int fast_since_slow_ = -1;
 };
 
+// Slow with probability p at each boundary, independently: a behaviour policy for
+// offline RL data that tries both systems in every phase. The draw is a hash of the
+// seed, the episode (world seed, task) and the decision id, so an episode repeats its
+// decisions exactly whichever run or collection set it is in.
+class RandomSwitcher : public Switcher {
+ public:
+  explicit RandomSwitcher(const SwitcherConfig& config) : p_(config.slow_probability), seed_(config.seed) {}
+  void StartEpisode() override {}
+  SwitchOutput Decide(const SwitchInput& input) override {
+    uint64_t z = Mix(seed_);
+    z = Mix(z ^ static_cast<uint64_t>(input.episode_seed));
+    z = Mix(z ^ static_cast<uint64_t>(input.task_index));
+    z = Mix(z ^ static_cast<uint64_t>(input.decision_id));
+    const double u = static_cast<double>(z >> 11) * 0x1.0p-53;  // uniform in [0, 1)
+    return {u < p_ ? kSystemSlow : kSystemFast, {}, {}};
+  }
+  std::string algorithm() const override {
+    char name[48];
+    std::snprintf(name, sizeof(name), "random-%.2f", p_);
+    return name;
+  }
+
+ private:
+  static uint64_t Mix(uint64_t z) {  // splitmix64's step and finaliser
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double p_;
+  uint64_t seed_;
+};
+
 }  // namespace
 
 const std::vector<SwitcherKind>& SwitcherKinds() {
@@ -59,6 +93,13 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
            throw std::invalid_argument("every-k switcher: slow_chunk_length must be >= 1");
          }
          return std::make_unique<EveryKSwitcher>(config);
+       }},
+      {"random", "slow with probability slow_probability at each boundary, seeded (behaviour data for offline RL)",
+       [](const SwitcherConfig& config) {
+         if (!(config.slow_probability >= 0 && config.slow_probability <= 1)) {
+           throw std::invalid_argument("random switcher: slow_probability must be in [0, 1]");
+         }
+         return std::make_unique<RandomSwitcher>(config);
        }},
       {"dqn", "enhanced DQN (learning/rl): a trained model folder, or learning online into train_dir",
        MakeDqnSwitcher},

@@ -16,7 +16,9 @@ constexpr int8_t kSystemNone = -1;  // before the first action of an episode
 
 // What the switcher sees at a decision boundary: the robot state only (not images).
 struct SwitchInput {
-  int64_t decision_id = 0;
+  int64_t decision_id = 0;  // restarts at 1 each episode
+  int64_t episode_seed = 0;  // the episode's world seed and task (task_t), which name the
+  int task_index = 0;        // episode independently of the run it is in
   int tick = 0;
   int max_steps = 0;
   int8_t previous_system = kSystemNone;
@@ -55,6 +57,8 @@ struct SwitcherConfig {
   std::string kind = "always-fast";  // a registered kind (SwitcherKinds())
   int every_k = 4;                   // every-k: slow once every k chunk-slots
   int slow_chunk_length = 5;         // executed actions per slow chunk (a chunk-slot)
+  double slow_probability = 0.2;     // random: chance of slow at each boundary
+  uint64_t seed = 0;                 // random: the draw hashes (seed, episode seed, task, decision)
   std::string model_dir;             // dqn, iql: the trained model folder (manifest.json + weights)
   std::string train_dir;             // dqn: learn online into this folder (train_config.json there)
 };

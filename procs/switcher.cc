@@ -33,7 +33,7 @@ class SwitcherProcess {
  public:
   SwitcherProcess(LcmNode& node, std::unique_ptr<learning::Switcher> switcher)
       : node_(node), switcher_(std::move(switcher)) {
-    node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { max_steps_[m.episode_id] = m.max_steps; });
+    node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { tasks_[m.episode_id] = m; });
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<boundary_t>(channels::kBoundary, [this](const boundary_t& m) { OnBoundary(m); });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
@@ -76,7 +76,8 @@ class SwitcherProcess {
     end.reason = m.reason;
     end.task = m.task_name;
     end.last.tick = m.steps;
-    end.last.max_steps = max_steps_.count(m.episode_id) ? max_steps_[m.episode_id] : 0;
+    const auto task = tasks_.find(m.episode_id);
+    end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
     if (latest_state_) end.last.state = FromMessage(*latest_state_);
     switcher_->EndEpisode(end);
   }
@@ -101,7 +102,12 @@ class SwitcherProcess {
     learning::SwitchInput input;
     input.decision_id = boundary.decision_id;
     input.tick = boundary.tick;
-    input.max_steps = max_steps_.count(boundary.episode_id) ? max_steps_[boundary.episode_id] : 0;
+    const auto task = tasks_.find(boundary.episode_id);
+    if (task != tasks_.end()) {
+      input.max_steps = task->second.max_steps;
+      input.episode_seed = task->second.seed;
+      input.task_index = task->second.task_index;
+    }
     input.previous_system = boundary.previous_system;
     input.state = FromMessage(*latest_state_);
     const learning::SwitchOutput output = switcher_->Decide(input);
@@ -127,7 +133,7 @@ class SwitcherProcess {
   LcmNode& node_;
   std::unique_ptr<learning::Switcher> switcher_;
   int64_t episode_id_ = -1;
-  std::map<int64_t, int> max_steps_;
+  std::map<int64_t, task_t> tasks_;  // per episode id, from the task channel
   std::map<int64_t, switch_decision_t> decisions_;
   std::set<int64_t> ended_;
   std::optional<boundary_t> pending_;
@@ -141,11 +147,13 @@ class SwitcherProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "model", "train-dir", "name"}, {});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"}, {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
     config.every_k = flags.GetInt("every-k", 4);
     config.slow_chunk_length = flags.GetInt("slow-chunk", 5);
+    config.slow_probability = flags.GetDouble("slow-probability", config.slow_probability);
+    config.seed = static_cast<uint64_t>(flags.GetInt64("seed", 0));
     config.model_dir = flags.Get("model", "");
     config.train_dir = flags.Get("train-dir", "");
     auto switcher = ems::learning::MakeSwitcher(config);

@@ -14,6 +14,7 @@ ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
 ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
+ems_test(experiment_test SOURCES procs/experiment_test.cc LIBS launcher)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 
@@ -29,7 +30,7 @@ ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counte
          LIBS analysis_fixture analysis_log analysis_video analysis_rerender learning_rl procs_node opencv::videoio
               opencv::core)
 target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-ems_test(learning_test SOURCES learning/action_chunk_test.cc LIBS learning)
+ems_test(learning_test SOURCES learning/action_chunk_test.cc learning/switcher_test.cc LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
          learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
 ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc

@@ -4,6 +4,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -44,7 +45,7 @@ render:
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
 slow_policy: {kind: expert, executable: 5, redundant: 1, model: ""}
 fast_policy: {kind: expert, executable: 1, redundant: 0, model: ""}
-switcher: {kind: always-fast, every_k: 4, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
+switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
@@ -215,6 +216,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   learning::SwitcherConfig switcher;
   switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
   switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
+  switcher.slow_probability = Get<double>(config["switcher"]["slow_probability"], path, "switcher.slow_probability");
+  const long long switcher_seed = Get<long long>(config["switcher"]["seed"], path, "switcher.seed");
+  if (switcher_seed < 0) Fail(path, "switcher.seed", "must be >= 0");
+  switcher.seed = static_cast<uint64_t>(switcher_seed);
   switcher.slow_chunk_length = Get<int>(config["slow_policy"]["executable"], path, "slow_policy.executable");
   for (const char* key : {"model", "train_dir"}) {
     std::string dir = Get<std::string>(config["switcher"][key], path, std::string("switcher.") + key);
@@ -276,6 +281,11 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } else if (name == "switcher") {
       a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
            "--slow-chunk", std::to_string(switcher.slow_chunk_length)};
+      if (switcher.kind == "random") {
+        char probability[32];
+        std::snprintf(probability, sizeof(probability), "%.17g", switcher.slow_probability);
+        a.insert(a.end(), {"--slow-probability", probability, "--seed", std::to_string(switcher.seed)});
+      }
       if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
       if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
     } else if (name == "slow_policy" || name == "fast_policy") {

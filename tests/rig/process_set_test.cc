@@ -47,10 +47,11 @@ nlohmann::json Results(const std::string& run_dir) {
 }
 
 // Ticks of ARM_COMMAND per episode, with the source of each.
-std::map<int64_t, std::map<int, std::vector<int8_t>>> CommandsByEpisode(const std::vector<LoggedEvent>& log) {
-  std::map<int64_t, std::map<int, std::vector<int8_t>>> commands;
+// Every ARM_COMMAND of each episode's ticks, in log order.
+std::map<int64_t, std::map<int, std::vector<arm_command_t>>> CommandsByEpisode(const std::vector<LoggedEvent>& log) {
+  std::map<int64_t, std::map<int, std::vector<arm_command_t>>> commands;
   for (const arm_command_t& m : DecodeAll<arm_command_t>(log, ch::kArmCommand)) {
-    commands[m.episode_id][m.tick].push_back(m.source);
+    commands[m.episode_id][m.tick].push_back(m);
   }
   return commands;
 }
@@ -101,7 +102,9 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     EXPECT_TRUE(end.success);
     EXPECT_EQ(record["steps"].get<int>(), end.steps);
     EXPECT_EQ(record["success"].get<bool>(), end.success);
-    // Exactly one ARM_COMMAND per tick 0 .. steps-1.
+    // One command per tick 0 .. steps-1. On a loaded machine the sim may re-publish a
+    // tick's state before the command reaches it, and the fuser then resends that same
+    // command: a tick may carry copies, never two different commands.
     const auto& ticks = commands.at(episode);
     ASSERT_EQ(static_cast<int>(ticks.size()), end.steps);
     long long slow = 0, fast = 0, fused = 0;
@@ -109,8 +112,13 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     int handoffs = 0;
     for (int tick = 0; tick < end.steps; ++tick) {
       ASSERT_EQ(ticks.count(tick), 1u) << "episode " << episode << " tick " << tick << " has no command";
-      ASSERT_EQ(ticks.at(tick).size(), 1u) << "episode " << episode << " tick " << tick << " commanded twice";
-      const int8_t source = ticks.at(tick)[0];
+      const std::vector<arm_command_t>& copies = ticks.at(tick);
+      for (const arm_command_t& copy : copies) {
+        ASSERT_TRUE(copy.source == copies[0].source && copy.action == copies[0].action &&
+                    copy.decision_id == copies[0].decision_id)
+            << "episode " << episode << " tick " << tick << " was given two different commands";
+      }
+      const int8_t source = copies[0].source;
       slow += source == kSlow;
       fast += source == kFast;
       fused += source == kFused;

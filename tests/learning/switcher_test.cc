@@ -1,0 +1,66 @@
+// The fixed-schedule switcher kinds of the registry: every-k's known cycle, and the
+// seeded random behaviour switcher's frequency, repeatability and bounds.
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "learning/switcher.h"
+
+namespace ems::learning {
+namespace {
+
+std::vector<int8_t> Decisions(Switcher& switcher, int count, int64_t episode_seed = 0) {
+  std::vector<int8_t> systems;
+  switcher.StartEpisode();
+  for (int i = 0; i < count; ++i) {
+    SwitchInput input;
+    input.decision_id = i + 1;
+    input.episode_seed = episode_seed;
+    systems.push_back(switcher.Decide(input).system);
+  }
+  return systems;
+}
+
+TEST(EveryKSwitcher, OneSlowChunkThenThreeChunkSlotsOfFastSteps) {
+  SwitcherConfig config;
+  config.kind = "every-k";
+  config.every_k = 4;
+  config.slow_chunk_length = 5;
+  auto switcher = MakeSwitcher(config);
+  const std::vector<int8_t> systems = Decisions(*switcher, 33);
+  for (int i = 0; i < 33; ++i) EXPECT_EQ(systems[i], i % 16 == 0 ? kSystemSlow : kSystemFast) << i;
+  EXPECT_EQ(switcher->algorithm(), "every-4");
+}
+
+TEST(RandomSwitcher, SlowAtTheConfiguredRateRepeatablyPerSeed) {
+  SwitcherConfig config;
+  config.kind = "random";
+  config.slow_probability = 0.2;
+  config.seed = 7;
+  auto a = MakeSwitcher(config);
+  auto b = MakeSwitcher(config);
+  const std::vector<int8_t> first = Decisions(*a, 20000);
+  EXPECT_EQ(first, Decisions(*b, 20000));  // same seed and ids: the same decisions
+  int slow = 0;
+  for (int8_t s : first) slow += s == kSystemSlow;
+  EXPECT_NEAR(slow / 20000.0, 0.2, 0.01);  // binomial sd 0.0028
+  EXPECT_NE(first, Decisions(*a, 20000, 1));  // another episode: other decisions
+  config.seed = 8;
+  EXPECT_NE(first, Decisions(*MakeSwitcher(config), 20000));
+  EXPECT_EQ(a->algorithm(), "random-0.20");
+}
+
+TEST(RandomSwitcher, ProbabilityZeroAndOneAreConstantAndOutsideIsAnError) {
+  SwitcherConfig config;
+  config.kind = "random";
+  config.slow_probability = 0;
+  for (int8_t s : Decisions(*MakeSwitcher(config), 1000)) EXPECT_EQ(s, kSystemFast);
+  config.slow_probability = 1;
+  for (int8_t s : Decisions(*MakeSwitcher(config), 1000)) EXPECT_EQ(s, kSystemSlow);
+  config.slow_probability = 1.5;
+  EXPECT_THROW(MakeSwitcher(config), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ems::learning
