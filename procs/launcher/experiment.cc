@@ -11,6 +11,7 @@
 
 #include "learning/policy.h"
 #include "learning/switcher.h"
+#include "procs/node/channels.h"
 #include "sim/task.h"
 
 namespace ems::launcher {
@@ -49,7 +50,7 @@ switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, seed: 0, model:
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true}
+log: {enabled: true, cameras: true}  # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it)
 stop_grace_s: 3.0
 )");
 }
@@ -321,6 +322,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     logger.is_logger = true;
     logger.restart.when = "never";
     logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", run_dir + "/log.lcm"};
+    if (!Get<bool>(config["log"]["cameras"], path, "log.cameras")) {
+      // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
+      logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
+    }
     experiment.processes.insert(experiment.processes.begin(), logger);
   }
   experiment.resolved = config;

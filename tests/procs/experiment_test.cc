@@ -64,5 +64,16 @@ TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {
   }
 }
 
+TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
+  const std::string path = WriteExperiment("log_cameras", kRandom);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const std::vector<std::string> all = Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "lcm-logger").argv;
+  EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "/tmp/run/log.lcm"}));
+  const std::vector<std::string> no_cameras =
+      Process(LoadExperiment(path, {"log.cameras=false"}, "/bin", "/tmp/run", url), "lcm-logger").argv;
+  EXPECT_EQ(no_cameras, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet",
+                                                  "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+}
+
 }  // namespace
 }  // namespace ems::launcher
