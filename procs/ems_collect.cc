@@ -33,11 +33,7 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage, {"per-task", "out", "keep", "parallel", "seed-base", "max-rounds", "set"},
                        {});
-    // --set may repeat: collect them from argv directly.
-    std::vector<std::string> sets;
-    for (int i = 1; i + 1 < argc; ++i) {
-      if (std::string(argv[i]) == "--set") sets.push_back(argv[i + 1]);
-    }
+    const std::vector<std::string> sets = flags.GetAll("set");
     if (flags.positional().size() != 1) throw std::invalid_argument("give one experiment file (see --help)");
     const std::string experiment = flags.positional()[0];
     const int per_task = flags.GetInt("per-task", 0);

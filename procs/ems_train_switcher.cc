@@ -31,7 +31,7 @@ constexpr const char* kUsage = R"(usage:
   ems train switcher --algo iql --data FILE.h5 --out DIR [--steps N] [--config IQL.json]
                      [--checkpoint-every N] [--seed S] [--resume]
   ems train switcher --algo dqn EXPERIMENT.yaml --episodes N --out DIR [--config DQN.json]
-                     [--seed-base S] [--resume]
+                     [--seed-base S] [--set key=value ...] [--resume]
 
 iql: trains IQL (learning/rl/iql.h; tau 0.7, beta 3, clip 100, gamma 0.99, 64x64) on the
   transitions of `ems dataset transitions` for --steps gradient steps (default 20000),
@@ -45,6 +45,7 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   end. Training seeds start at --seed-base (default 0; evaluation uses 100000+).
   --config: JSON {"dqn": {...DqnConfig}, "reward": {"outcome_reward", "slow_call_cost"},
   "checkpoint_every": N}. Episodes are rounded up to whole trials of every task.
+  --set (repeatable) passes an override to every launch, e.g. log.cameras=false.
 Both write DIR/manifest.json + weights.json (a model folder for `switcher: {kind:
 dqn|iql, model: DIR}`), provenance.json, and a learning curve (iql: DIR/training.csv;
 dqn: DIR/learning_curve.csv). --resume continues from the checkpoint in DIR; without
@@ -232,9 +233,10 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
   const std::string root = root_env ? root_env : std::filesystem::current_path().string();
 
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
+  std::vector<std::string> overrides = flags.GetAll("set");
+  overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir});
   const ems::launcher::Experiment experiment =
-      ems::launcher::LoadExperiment(experiment_path, {"switcher.kind=dqn", "switcher.train_dir=" + out_dir}, bin_dir,
-                                    out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
+      ems::launcher::LoadExperiment(experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
   auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
   const size_t num_tasks = tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size()
                                          : tasks.size();
@@ -248,13 +250,14 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
     const long long seed_base = flags.GetInt64("seed-base", 0) + (done + num_tasks - 1) / num_tasks;
     const std::string run_dir = out_dir + "/runs/from_episode_" + std::to_string(done);
     std::filesystem::create_directories(run_dir);
-    const std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path,
+    std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path,
                                            "--set", "switcher.kind=dqn",
                                            "--set", "switcher.train_dir=" + out_dir,
                                            "--set", "switcher.model=\"\"",
                                            "--set", "trials=" + std::to_string(trials),
                                            "--set", "seed_base=" + std::to_string(seed_base),
                                            "--out", run_dir, "--quiet"};
+    for (const std::string& set : flags.GetAll("set")) argv.insert(argv.end(), {"--set", set});
     std::printf("training %d episodes (%d trials x %zu tasks, seeds from %lld) in %s\n",
                 trials * static_cast<int>(num_tasks), trials, num_tasks, seed_base, run_dir.c_str());
     const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");
@@ -314,7 +317,7 @@ int main(int argc, char** argv) {
   try {
     ems::procs::Flags flags(argc, argv, kUsage,
                             {"algo", "data", "out", "steps", "config", "checkpoint-every", "seed", "episodes",
-                             "seed-base"},
+                             "seed-base", "set"},
                             {"resume"});
     std::vector<std::string> positional = flags.positional();
     const std::string algo = flags.GetChoice("algo", "", {"iql", "dqn"});

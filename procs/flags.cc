@@ -34,10 +34,16 @@ Flags::Flags(int argc, char** argv, const char* usage, std::set<std::string> val
         value = argv[++i];
       }
       values_[name] = value;
+      all_values_[name].push_back(value);
     } else {
       throw std::invalid_argument("unknown flag --" + name + " (see --help)");
     }
   }
+}
+
+std::vector<std::string> Flags::GetAll(const std::string& name) const {
+  const auto it = all_values_.find(name);
+  return it == all_values_.end() ? std::vector<std::string>{} : it->second;
 }
 
 std::string Flags::Get(const std::string& name, const std::string& fallback) const {

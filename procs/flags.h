@@ -26,10 +26,13 @@ class Flags {
   // One of `choices`; anything else throws naming them.
   std::string GetChoice(const std::string& name, const std::string& fallback,
                         const std::vector<std::string>& choices) const;
+  // Every value a repeatable flag was given, in order (Get returns the last).
+  std::vector<std::string> GetAll(const std::string& name) const;
   const std::vector<std::string>& positional() const { return positional_; }
 
  private:
   std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> all_values_;
   std::vector<std::string> positional_;
 };
 

@@ -2,7 +2,7 @@
 # Stage III end to end: behaviour data on training seeds, offline IQL, online DQN, and
 # the evaluation runs of the results table (docs/results.md). Resumable: each step
 # leaves DATA/.done_<step> and is skipped when that exists; the online DQN run resumes
-# from its checkpoint. Long: about 3 hours on 2 cores.
+# from its checkpoint. Long: about 2 to 3 hours on 2 cores.
 #   experiments/pipeline/stage3.sh [DATA_DIR]      (default: data)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
@@ -11,6 +11,7 @@ mkdir -p "$D"
 COST=${SLOW_CALL_COST:-0.01}      # reward cost per slow call (learning/rl/reward.h)
 DQN_EPISODES=${DQN_EPISODES:-500}
 TRIALS=${TRIALS:-50}
+TRIALS_REALTIME=${TRIALS_REALTIME:-10}
 
 step() {
   local name=$1
@@ -23,34 +24,60 @@ step() {
   touch "$D/.done_$name"
 }
 
-# 1. Behaviour data, training seeds: random switching (both systems tried in every
-#    phase) and the fixed every-4 schedule, every episode kept.
-step behaviour_random ./ems collect experiments/collect/stage3_random_switching.yaml --per-task 20 --keep all \
-  --max-rounds 1 --parallel 2 --seed-base 20000 --out "$D/stage3_random"
-step behaviour_fixed ./ems collect experiments/fixed_switching.yaml --per-task 10 --keep all --max-rounds 1 \
-  --parallel 2 --seed-base 21000 --out "$D/stage3_fixed"
-step transitions ./ems dataset transitions "$D"/stage3_random/round0_set* "$D"/stage3_fixed/round0_set* \
-  --slow-call-cost "$COST" --out "$D/stage3.h5"
-
-# 2. Offline IQL from the logs.
-step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql"
-
-# 3. Online enhanced DQN: process sets whose switcher learns as it acts (seeds from 30000).
-echo "{\"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
-dqn_args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/switcher_dqn" --seed-base 30000)
-if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then dqn_args+=(--resume); else dqn_args+=(--config "$D/dqn_config.json"); fi
-step dqn ./ems train switcher "${dqn_args[@]}"
-
-# 4. The results table, held-out seeds (100000+), lockstep; logs without camera frames
-#    (10 GB per 500 episodes with them; ems analyze needs none).
+# Three lanes run side by side (a lockstep process set leaves a core idle while it waits
+# on messages, so two or three sets use 2 cores better than one); realtime runs go last,
+# alone, so nothing else disturbs their wall clock.
 evaluate() {
   local name=$1
   shift
   step "eval_$name" ./ems launch "$@" --set trials="$TRIALS" --set log.cameras=false --out "$D/eval_$name"
 }
-evaluate fixed experiments/fixed_switching.yaml
-evaluate ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
-evaluate ems_iql experiments/ems.yaml --set switcher.kind=iql --set switcher.model="$(realpath "$D/switcher_iql")"
-evaluate ems_dqn_nofusion experiments/ems.yaml --set fusion=false --set switcher.kind=dqn \
-  --set switcher.model="$(realpath "$D/switcher_dqn")"
-./ems analyze "$D"/eval_* --out "$D/stage3_report"
+
+# Lane A: behaviour data on training seeds (random switching, which tries both systems
+# in every phase, and the fixed every-4 schedule; every episode kept), transitions,
+# offline IQL, and its evaluation.
+lane_offline() {
+  step behaviour_random ./ems collect experiments/collect/stage3_random_switching.yaml --per-task 20 --keep all \
+    --max-rounds 1 --seed-base 20000 --set log.cameras=false --out "$D/stage3_random"
+  step behaviour_fixed ./ems collect experiments/fixed_switching.yaml --per-task 10 --keep all --max-rounds 1 \
+    --seed-base 21000 --set log.cameras=false --out "$D/stage3_fixed"
+  step transitions ./ems dataset transitions "$D"/stage3_random/round0_set* "$D"/stage3_fixed/round0_set* \
+    --slow-call-cost "$COST" --out "$D/stage3.h5"
+  step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql"
+  evaluate ems_iql experiments/ems.yaml --set switcher.kind=iql --set switcher.model="$(realpath "$D/switcher_iql")"
+}
+
+# Lane B: online enhanced DQN (process sets whose switcher learns as it acts; training
+# seeds from 30000), then its evaluations with and without fusion.
+lane_online() {
+  echo "{\"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
+  local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/switcher_dqn" --seed-base 30000
+              --set log.cameras=false)
+  if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/dqn_config.json"); fi
+  step dqn ./ems train switcher "${args[@]}"
+  evaluate ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
+  evaluate ems_dqn_nofusion experiments/ems.yaml --set fusion=false --set switcher.kind=dqn \
+    --set switcher.model="$(realpath "$D/switcher_dqn")"
+}
+
+# Lane C: the fixed every-4 baseline (held-out seeds).
+lane_fixed() { evaluate fixed experiments/fixed_switching.yaml; }
+
+lane_offline > "$D/stage3_lane_offline.log" 2>&1 &
+lane_online > "$D/stage3_lane_online.log" 2>&1 &
+lane_fixed > "$D/stage3_lane_fixed.log" 2>&1 &
+failed=0
+for job in $(jobs -p); do wait "$job" || failed=1; done
+if (( failed )); then echo "stage3: a lane failed; see $D/stage3_lane_*.log" >&2; exit 1; fi
+
+# Realtime completion time (wall clock), one set at a time.
+realtime() {
+  local name=$1
+  shift
+  step "realtime_$name" ./ems launch "$@" --set clock=realtime --set trials="$TRIALS_REALTIME" \
+    --set log.cameras=false --out "$D/realtime_$name"
+}
+realtime s2 experiments/s2_only.yaml
+realtime s1 experiments/s1_only.yaml
+realtime ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
+./ems analyze "$D"/eval_* "$D"/realtime_* --out "$D/stage3_report"

@@ -24,6 +24,13 @@ TEST(Flags, ParsesBothValueForms) {
   EXPECT_EQ(flags.positional(), std::vector<std::string>{"extra"});
 }
 
+TEST(Flags, RepeatedFlagKeepsEveryValueInOrder) {
+  const Flags flags = Parse({"--suite", "a=1", "--trials", "2", "--suite=b=2", "--suite", "c"});
+  EXPECT_EQ(flags.GetAll("suite"), (std::vector<std::string>{"a=1", "b=2", "c"}));
+  EXPECT_EQ(flags.Get("suite", ""), "c");
+  EXPECT_TRUE(flags.GetAll("verbose").empty());
+}
+
 TEST(Flags, ErrorsNameTheFlag) {
   try {
     Parse({"--trails", "3"});
