@@ -45,7 +45,9 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   end. Training seeds start at --seed-base (default 0; evaluation uses 100000+).
   --config: JSON {"dqn": {...DqnConfig}, "reward": {"outcome_reward", "slow_call_cost"},
   "checkpoint_every": N}. Episodes are rounded up to whole trials of every task.
-  --set (repeatable) passes an override to every launch, e.g. log.cameras=false.
+  Episodes go trial by trial through the tasks (order=trials), so no task drifts out of
+  the replay. --set (repeatable) passes an override to every launch, e.g.
+  log.cameras=false.
 Both write DIR/manifest.json + weights.json (a model folder for `switcher: {kind:
 dqn|iql, model: DIR}`), provenance.json, and a learning curve (iql: DIR/training.csv;
 dqn: DIR/learning_curve.csv). --resume continues from the checkpoint in DIR; without
@@ -234,6 +236,7 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
 
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
   std::vector<std::string> overrides = flags.GetAll("set");
+  overrides.insert(overrides.begin(), "order=trials");  // every task in turn while learning (a --set may change it)
   overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir});
   const ems::launcher::Experiment experiment =
       ems::launcher::LoadExperiment(experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
@@ -251,6 +254,7 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
     const std::string run_dir = out_dir + "/runs/from_episode_" + std::to_string(done);
     std::filesystem::create_directories(run_dir);
     std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path,
+                                           "--set", "order=trials",
                                            "--set", "switcher.kind=dqn",
                                            "--set", "switcher.train_dir=" + out_dir,
                                            "--set", "switcher.model=\"\"",

@@ -25,9 +25,12 @@ namespace {
 
 constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL --out results.json [--experiment NAME] [--system LABEL]
                   [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
+                  [--order tasks|trials]
                   [--expect name,name] [--startup-timeout-s T] [--stall-timeout-s T]
 
-Episode k of task i uses seed seed-base + k (the same seeds for every task).
+Episode k of task i uses seed seed-base + k (the same seeds for every task). --order
+tasks (default) runs every trial of a task before the next task; trials runs trial k
+of every task, then trial k + 1.
 An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
 ended as a fault.
 )";
@@ -61,8 +64,16 @@ class RunnerProcess {
     const int trials = flags.GetInt("trials", 1);
     if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
     const long long seed_base = flags.GetInt64("seed-base", 0);
-    for (const sim::TaskSpec* task : tasks) {
-      for (int k = 0; k < trials; ++k) plan_.push_back({task, seed_base + k});
+    // tasks: every trial of a task, then the next task; trials: trial k of every task,
+    // then trial k + 1 (what a switcher learning online needs: no task drifts away).
+    if (flags.GetChoice("order", "tasks", {"tasks", "trials"}) == "tasks") {
+      for (const sim::TaskSpec* task : tasks) {
+        for (int k = 0; k < trials; ++k) plan_.push_back({task, seed_base + k});
+      }
+    } else {
+      for (int k = 0; k < trials; ++k) {
+        for (const sim::TaskSpec* task : tasks) plan_.push_back({task, seed_base + k});
+      }
     }
     node_.Subscribe<process_status_t>(channels::kProcessStatus,
                                       [this](const process_status_t& m) { alive_.insert(m.name); });
@@ -274,7 +285,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "expect",
+                {"lcm-url", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "order", "expect",
                  "startup-timeout-s", "stall-timeout-s", "name"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});

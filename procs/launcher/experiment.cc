@@ -38,6 +38,7 @@ suite: spatial
 tasks: []                  # empty: every task of the suite
 trials: 1                  # episodes per task
 seed_base: 100000          # evaluation seeds; data collection uses seeds below 100000
+order: tasks               # tasks: all trials of a task, then the next; trials: trial k of every task, then k+1
 fusion: true               # average actions at handoffs
 render:
   enabled: true
@@ -198,6 +199,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   const int trials = Get<int>(config["trials"], path, "trials");
   if (trials < 1) Fail(path, "trials", "must be at least 1");
   const long long seed_base = Get<long long>(config["seed_base"], path, "seed_base");
+  const std::string order = Get<std::string>(config["order"], path, "order");
+  if (order != "tasks" && order != "trials") Fail(path, "order", "must be tasks or trials, got '" + order + "'");
   for (const char* slot : {"slow_policy", "fast_policy"}) {
     learning::PolicyConfig policy;
     policy.kind = Get<std::string>(config[slot]["kind"], path, std::string(slot) + ".kind");
@@ -302,7 +305,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       spec.is_runner = true;
       a = {bin_dir + "/ems_runner", "--experiment", experiment.name, "--system",
            config["system"].as<std::string>(), "--clock", experiment.clock, "--suite", suite, "--tasks",
-           Join(tasks), "--trials", std::to_string(trials), "--seed-base", std::to_string(seed_base), "--out",
+           Join(tasks), "--trials", std::to_string(trials), "--seed-base", std::to_string(seed_base), "--order",
+           order, "--out",
            run_dir + "/results.json", "--expect", Join(expected), "--startup-timeout-s",
            t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
     }

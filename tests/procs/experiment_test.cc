@@ -64,6 +64,16 @@ TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {
   }
 }
 
+TEST(Experiment, EpisodeOrderReachesTheRunnerAndIsChecked) {
+  const std::string path = WriteExperiment("order", kRandom);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  EXPECT_EQ(FlagValue(Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "runner").argv, "--order"), "tasks");
+  EXPECT_EQ(FlagValue(Process(LoadExperiment(path, {"order=trials"}, "/bin", "/tmp/run", url), "runner").argv,
+                      "--order"),
+            "trials");
+  EXPECT_THROW(LoadExperiment(path, {"order=random"}, "/bin", "/tmp/run", url), std::exception);
+}
+
 TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   const std::string path = WriteExperiment("log_cameras", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
