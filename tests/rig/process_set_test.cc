@@ -19,6 +19,7 @@
 #include "ems/episode_t.hpp"
 #include "ems/process_status_t.hpp"
 #include "ems/sim_state_t.hpp"
+#include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 #include "procs/node/channels.h"
 #include "tests/rig/rig_test_util.h"
@@ -373,6 +374,13 @@ TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
   EXPECT_NE(fast.front().model.find("/models/s1, chunk 1+0"), std::string::npos) << fast.front().model;
   for (const action_chunk_t& chunk : slow) EXPECT_EQ(chunk.num_actions, 6);
   for (const action_chunk_t& chunk : fast) EXPECT_EQ(chunk.num_actions, 1);
+  // The bundled DQN switcher (models/switcher_dqn) made every decision, with both Q-values.
+  const std::vector<switch_decision_t> decisions = DecodeAll<switch_decision_t>(log, ch::kSwitchDecision);
+  ASSERT_FALSE(decisions.empty());
+  for (const switch_decision_t& d : decisions) {
+    EXPECT_EQ(d.algorithm, "dqn");
+    EXPECT_EQ(d.num_q, 2);
+  }
   EXPECT_EQ(Results(run)["episodes"].size(), 1u);
 }
 
