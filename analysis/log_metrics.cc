@@ -246,9 +246,51 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
   return mismatches;
 }
 
+const std::vector<std::string>& TaskPhases() {
+  static const std::vector<std::string> phases = {"start", "approach", "grasp", "transport",
+                                                  "release", "regrasp", "retreat"};
+  return phases;
+}
+
+std::vector<std::string> PhaseOfTicks(const EpisodeTrace& trace, int steps) {
+  constexpr int kStartTicks = 10, kWindow = 5;
+  // Gripper closed per tick (a tick without a logged state keeps the previous one).
+  std::vector<bool> closed(std::max(0, steps), false);
+  bool last = false;
+  for (int tick = 0; tick < steps; ++tick) {
+    const auto state = trace.states.find(tick);
+    if (state != trace.states.end() && !state->second.gripper_closed.empty()) last = state->second.gripper_closed[0];
+    closed[tick] = last;
+  }
+  std::vector<int> grasps, releases;
+  for (int tick = 1; tick < steps; ++tick) {
+    if (closed[tick] && !closed[tick - 1]) grasps.push_back(tick);
+    if (!closed[tick] && closed[tick - 1]) releases.push_back(tick);
+  }
+  auto near = [](const std::vector<int>& events, int tick) {
+    for (int event : events) {
+      if (std::abs(tick - event) <= kWindow) return true;
+    }
+    return false;
+  };
+  std::vector<std::string> phases(std::max(0, steps));
+  for (int tick = 0; tick < steps; ++tick) {
+    const auto grasps_before = std::count_if(grasps.begin(), grasps.end(), [&](int g) { return g <= tick; });
+    const bool grasp_later = std::any_of(grasps.begin(), grasps.end(), [&](int g) { return g > tick; });
+    if (tick < kStartTicks) phases[tick] = "start";
+    else if (near(grasps, tick)) phases[tick] = "grasp";
+    else if (near(releases, tick)) phases[tick] = "release";
+    else if (closed[tick]) phases[tick] = "transport";
+    else if (grasps_before == 0) phases[tick] = "approach";
+    else phases[tick] = grasp_later ? "regrasp" : "retreat";
+  }
+  return phases;
+}
+
 SlowCallTiming TimeSlowCalls(const std::vector<const EpisodeTrace*>& traces, int bins) {
   if (bins < 1) throw std::invalid_argument("TimeSlowCalls: bins must be >= 1");
   SlowCallTiming t;
+  for (const std::string& phase : TaskPhases()) t.calls_by_phase[phase] = t.ticks_by_phase[phase] = 0;
   t.calls_by_time.assign(bins, 0);
   t.executed_by_time.assign(bins, 0);
   t.slow_executed_by_time.assign(bins, 0);
@@ -258,9 +300,12 @@ SlowCallTiming TimeSlowCalls(const std::vector<const EpisodeTrace*>& traces, int
   };
   for (const EpisodeTrace* trace : traces) {
     const int steps = StepsOf(*trace);
+    const std::vector<std::string> phases = PhaseOfTicks(*trace, steps);
+    for (const std::string& phase : phases) ++t.ticks_by_phase[phase];
     for (const ChunkRecord& chunk : trace->chunks) {
       if (chunk.source != kSourceSlow) continue;
       ++t.calls_by_time[bin_of(chunk.observation_tick, steps)];
+      if (chunk.observation_tick >= 0 && chunk.observation_tick < steps) ++t.calls_by_phase[phases[chunk.observation_tick]];
       const auto state = trace->states.find(chunk.observation_tick);
       if (state == trace->states.end()) continue;
       if (state->second.gripper_closed.at(0)) ++t.calls_gripper_closed;
@@ -287,7 +332,9 @@ nlohmann::json ToJson(const SlowCallTiming& t) {
           {"slow_calls_gripper_open", t.calls_gripper_open},
           {"slow_calls_gripper_closed", t.calls_gripper_closed},
           {"ticks_gripper_open", t.ticks_gripper_open},
-          {"ticks_gripper_closed", t.ticks_gripper_closed}};
+          {"ticks_gripper_closed", t.ticks_gripper_closed},
+          {"slow_calls_by_phase", t.calls_by_phase},
+          {"ticks_by_phase", t.ticks_by_phase}};
 }
 
 }  // namespace ems::analysis

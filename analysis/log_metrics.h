@@ -80,12 +80,26 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
 // When the slow system is called: calls by normalised episode time (observation tick /
 // steps, `bins` equal bins) and by gripper state at the call, plus the slow share of the
 // executed actions per time bin.
+//
+// And by task phase, from the gripper state of each tick (ROBOT_STATE gripper_closed,
+// the last commanded state):
+//   start      the first 10 ticks;
+//   grasp      within 5 ticks of the gripper closing, release within 5 of it opening;
+//   approach   open before the first grasp; transport: closed;
+//   regrasp    open after a release when another grasp follows (recovery from a miss);
+//   retreat    open after the last release.
+// Earlier entries win where windows overlap (start over grasp over release).
 struct SlowCallTiming {
   std::vector<long long> calls_by_time;
   std::vector<long long> executed_by_time, slow_executed_by_time;
   long long calls_gripper_open = 0, calls_gripper_closed = 0;
   long long ticks_gripper_open = 0, ticks_gripper_closed = 0;
+  std::map<std::string, long long> calls_by_phase, ticks_by_phase;  // every phase present, 0 if none
 };
+// The phase names above, in task order.
+const std::vector<std::string>& TaskPhases();
+// The phase of each tick 0 .. steps-1 of an episode (see SlowCallTiming).
+std::vector<std::string> PhaseOfTicks(const EpisodeTrace& trace, int steps);
 SlowCallTiming TimeSlowCalls(const std::vector<const EpisodeTrace*>& traces, int bins = 10);
 nlohmann::json ToJson(const SlowCallTiming& timing);
 

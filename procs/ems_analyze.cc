@@ -52,6 +52,16 @@ int main(int argc, char** argv) {
                   100 * g.wilson95.low, 100 * g.wilson95.high,
                   g.rho_sw ? std::to_string(*g.rho_sw).substr(0, 5).c_str() : "none", g.f_action_measured_hz,
                   g.f_action_chunk_hz, g.mean_completion_s, g.slow_calls_per_episode);
+      std::string phases;
+      for (const std::string& phase : analysis::TaskPhases()) {
+        const long long ticks = run.slow_timing.ticks_by_phase.at(phase);
+        if (ticks == 0) continue;
+        char item[96];
+        std::snprintf(item, sizeof(item), "%s%s %lld (%.1f per 100 ticks)", phases.empty() ? "" : ", ", phase.c_str(),
+                      run.slow_timing.calls_by_phase.at(phase), 100.0 * run.slow_timing.calls_by_phase.at(phase) / ticks);
+        phases += item;
+      }
+      if (!phases.empty()) std::printf("  slow calls by phase: %s\n", phases.c_str());
       for (const std::string& note : run.notes) std::printf("  note: %s\n", note.c_str());
       if (run.has_results) {
         if (run.mismatches.empty()) {

@@ -305,3 +305,46 @@ TEST(Report, TimelineStringsMarkEveryTick) {
 
 }  // namespace
 }  // namespace ems::analysis
+
+namespace ems::analysis {
+namespace {
+
+// A 90-tick episode: grasp at 20, release at 35, grasp again at 60, release at 70.
+EpisodeTrace TwoGraspEpisode() {
+  EpisodeTrace trace;
+  trace.episode_id = 1;
+  trace.ended = true;
+  trace.steps = 90;
+  for (int tick = 0; tick < 90; ++tick) {
+    robot_state_t state{};
+    state.num_arms = 1;
+    state.gripper_closed = {(tick >= 20 && tick < 35) || (tick >= 60 && tick < 70)};
+    trace.states[tick] = state;
+  }
+  for (int tick : {0, 12, 20, 28, 45, 80}) trace.chunks.push_back({tick, kSourceSlow, tick, 5, 1000, 0});
+  trace.chunks.push_back({50, kSourceFast, 50, 1, 100, 0});
+  return trace;
+}
+
+TEST(SlowCallPhases, TicksAndSlowCallsFallInTheKnownPhases) {
+  const EpisodeTrace trace = TwoGraspEpisode();
+  const std::vector<std::string> phases = PhaseOfTicks(trace, 90);
+  EXPECT_EQ(phases[9], "start");
+  EXPECT_EQ(phases[14], "approach");
+  EXPECT_EQ(phases[15], "grasp");
+  EXPECT_EQ(phases[26], "transport");
+  EXPECT_EQ(phases[30], "release");
+  EXPECT_EQ(phases[41], "regrasp");
+  EXPECT_EQ(phases[66], "release");
+  EXPECT_EQ(phases[76], "retreat");
+  const SlowCallTiming timing = TimeSlowCalls({&trace});
+  const std::map<std::string, long long> ticks = {{"start", 10},   {"approach", 5}, {"grasp", 22},  {"transport", 4},
+                                                  {"release", 21}, {"regrasp", 14}, {"retreat", 14}};
+  EXPECT_EQ(timing.ticks_by_phase, ticks);
+  const std::map<std::string, long long> calls = {{"start", 1},   {"approach", 1}, {"grasp", 1},  {"transport", 1},
+                                                  {"release", 0}, {"regrasp", 1},  {"retreat", 1}};
+  EXPECT_EQ(timing.calls_by_phase, calls);  // the fast call at 50 is not counted
+}
+
+}  // namespace
+}  // namespace ems::analysis
