@@ -178,16 +178,13 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
 std::vector<std::vector<std::string>> CurveRows(const std::string& path) {
   std::vector<std::vector<std::string>> rows;
   std::ifstream in(path);
-  std::stringstream whole;
-  whole << in.rdbuf();
-  const std::string text = whole.str();
-  size_t begin = text.find('\n');
-  if (begin == std::string::npos) return rows;
-  const size_t columns = std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(begin), ',') + 1;
-  ++begin;
-  for (size_t end = text.find('\n', begin); end != std::string::npos; begin = end + 1, end = text.find('\n', begin)) {
+  std::string line;
+  if (!std::getline(in, line) || in.eof()) return rows;  // no complete header yet
+  const size_t columns = std::count(line.begin(), line.end(), ',') + 1;
+  // getline sets eof when the line had no newline: a row still being written.
+  while (std::getline(in, line) && !in.eof()) {
     std::vector<std::string> fields;
-    std::stringstream stream(text.substr(begin, end - begin));
+    std::stringstream stream(line);
     std::string field;
     while (std::getline(stream, field, ',')) fields.push_back(field);
     if (fields.size() == columns && columns >= 10) rows.push_back(fields);
@@ -234,10 +231,13 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
   const char* root_env = std::getenv("EMS_ROOT");
   const std::string root = root_env ? root_env : std::filesystem::current_path().string();
 
+  // The overrides of every launch, in the order they apply: every task in turn while
+  // learning (a --set may change that), the user's --set, then the learning switcher
+  // (which replaces any switcher model the experiment names).
+  std::vector<std::string> overrides = {"order=trials"};
+  for (const std::string& set : flags.GetAll("set")) overrides.push_back(set);
+  overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir, "switcher.model=\"\""});
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
-  std::vector<std::string> overrides = flags.GetAll("set");
-  overrides.insert(overrides.begin(), "order=trials");  // every task in turn while learning (a --set may change it)
-  overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir});
   const ems::launcher::Experiment experiment =
       ems::launcher::LoadExperiment(experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
   auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
@@ -253,15 +253,10 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
     const long long seed_base = flags.GetInt64("seed-base", 0) + (done + num_tasks - 1) / num_tasks;
     const std::string run_dir = out_dir + "/runs/from_episode_" + std::to_string(done);
     std::filesystem::create_directories(run_dir);
-    std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path,
-                                           "--set", "order=trials",
-                                           "--set", "switcher.kind=dqn",
-                                           "--set", "switcher.train_dir=" + out_dir,
-                                           "--set", "switcher.model=\"\"",
-                                           "--set", "trials=" + std::to_string(trials),
-                                           "--set", "seed_base=" + std::to_string(seed_base),
-                                           "--out", run_dir, "--quiet"};
-    for (const std::string& set : flags.GetAll("set")) argv.insert(argv.end(), {"--set", set});
+    std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path};
+    for (const std::string& set : overrides) argv.insert(argv.end(), {"--set", set});
+    argv.insert(argv.end(), {"--set", "trials=" + std::to_string(trials), "--set", "seed_base=" + std::to_string(seed_base),
+                             "--out", run_dir, "--quiet"});
     std::printf("training %d episodes (%d trials x %zu tasks, seeds from %lld) in %s\n",
                 trials * static_cast<int>(num_tasks), trials, num_tasks, seed_base, run_dir.c_str());
     const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");

@@ -147,7 +147,9 @@ class SwitcherProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"}, {});
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"},
+                {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
     config.every_k = flags.GetInt("every-k", 4);

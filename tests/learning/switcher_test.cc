@@ -22,6 +22,14 @@ std::vector<int8_t> Decisions(Switcher& switcher, int count, int64_t episode_see
   return systems;
 }
 
+SwitcherConfig RandomConfig(double slow_probability, uint64_t seed) {
+  SwitcherConfig config;
+  config.kind = "random";
+  config.slow_probability = slow_probability;
+  config.seed = seed;
+  return config;
+}
+
 TEST(EveryKSwitcher, OneSlowChunkThenThreeChunkSlotsOfFastSteps) {
   SwitcherConfig config;
   config.kind = "every-k";
@@ -34,10 +42,7 @@ TEST(EveryKSwitcher, OneSlowChunkThenThreeChunkSlotsOfFastSteps) {
 }
 
 TEST(RandomSwitcher, SlowAtTheConfiguredRateRepeatablyPerSeed) {
-  SwitcherConfig config;
-  config.kind = "random";
-  config.slow_probability = 0.2;
-  config.seed = 7;
+  SwitcherConfig config = RandomConfig(0.2, 7);
   auto a = MakeSwitcher(config);
   auto b = MakeSwitcher(config);
   const std::vector<int8_t> first = Decisions(*a, 20000);
@@ -52,9 +57,7 @@ TEST(RandomSwitcher, SlowAtTheConfiguredRateRepeatablyPerSeed) {
 }
 
 TEST(RandomSwitcher, ProbabilityZeroAndOneAreConstantAndOutsideIsAnError) {
-  SwitcherConfig config;
-  config.kind = "random";
-  config.slow_probability = 0;
+  SwitcherConfig config = RandomConfig(0, 0);
   for (int8_t s : Decisions(*MakeSwitcher(config), 1000)) EXPECT_EQ(s, kSystemFast);
   config.slow_probability = 1;
   for (int8_t s : Decisions(*MakeSwitcher(config), 1000)) EXPECT_EQ(s, kSystemSlow);
