@@ -2,6 +2,8 @@
 
 #include <H5Cpp.h>
 
+#include <algorithm>
+#include <deque>
 #include <stdexcept>
 
 namespace ems::logger {
@@ -191,6 +193,51 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
   }
   if (demos.demo_start.empty()) throw std::runtime_error("HDF5 dataset " + path + " has no demos");
   return demos;
+}
+
+std::map<std::string, int> DemoCountsPerTask(const std::string& path) {
+  std::map<std::string, int> counts;
+  try {
+    H5::Exception::dontPrint();
+    H5::H5File file(path, H5F_ACC_RDONLY);
+    H5::Group data = file.openGroup("data");
+    const hsize_t count = data.getNumObjs();
+    for (hsize_t d = 0; d < count; ++d) {
+      ++counts[ReadStringAttribute(data.openGroup("demo_" + std::to_string(d)), "task")];
+    }
+  } catch (const H5::Exception& error) {
+    throw std::runtime_error("cannot read HDF5 dataset " + path + ": " + error.getDetailMsg());
+  }
+  return counts;
+}
+
+std::vector<size_t> MatchCounts(const std::vector<std::string>& tasks, const std::map<std::string, int>& caps) {
+  std::map<std::string, int> kept;
+  std::map<std::string, std::deque<size_t>> spare;  // episodes over their task's cap
+  std::vector<size_t> selected;
+  int total = 0;
+  for (const auto& [task, cap] : caps) total += cap;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const auto cap = caps.find(tasks[i]);
+    if (cap == caps.end()) continue;
+    if (kept[tasks[i]] < cap->second) {
+      ++kept[tasks[i]];
+      selected.push_back(i);
+    } else {
+      spare[tasks[i]].push_back(i);
+    }
+  }
+  for (bool added = true; added && static_cast<int>(selected.size()) < total;) {
+    added = false;
+    for (auto& [task, queue] : spare) {
+      if (queue.empty() || static_cast<int>(selected.size()) >= total) continue;
+      selected.push_back(queue.front());
+      queue.pop_front();
+      added = true;
+    }
+  }
+  std::sort(selected.begin(), selected.end());
+  return selected;
 }
 
 }  // namespace ems::logger

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -45,5 +46,17 @@ struct TrainingDemos {
 
 // Throws std::runtime_error naming the file and the missing or mis-shaped dataset.
 TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max_demos = -1);
+
+// Number of demos per `task` attribute in a robomimic-layout file (images are not read).
+// Throws std::runtime_error naming the file when it cannot be read.
+std::map<std::string, int> DemoCountsPerTask(const std::string& path);
+
+// Indices (in input order) of the episodes that give a dataset the counts of another:
+// each task keeps at most caps[task] of its episodes, the first ones; when some task has
+// fewer than its cap, the shortfall is filled one episode per task in turn (tasks in
+// name order) from the other tasks' remaining episodes, so the total is the caps' sum
+// whenever there are enough episodes. Tasks missing from caps are never kept. Used to
+// give Stage II the demo count of Stage I.
+std::vector<size_t> MatchCounts(const std::vector<std::string>& tasks, const std::map<std::string, int>& caps);
 
 }  // namespace ems::logger

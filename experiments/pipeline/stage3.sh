@@ -44,7 +44,7 @@ lane_offline() {
   step transitions ./ems dataset transitions "$D"/stage3_random/round0_set* "$D"/stage3_fixed/round0_set* \
     --slow-call-cost "$COST" --out "$D/stage3.h5"
   step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql"
-  evaluate ems_iql experiments/ems.yaml --set switcher.kind=iql --set switcher.model="$(realpath "$D/switcher_iql")"
+  evaluate ems_iql experiments/ems_iql.yaml --set switcher.model="$(realpath "$D/switcher_iql")"
 }
 
 # Lane B: online enhanced DQN (process sets whose switcher learns as it acts; training
@@ -56,7 +56,7 @@ lane_online() {
   if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/dqn_config.json"); fi
   step dqn ./ems train switcher "${args[@]}"
   evaluate ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
-  evaluate ems_dqn_nofusion experiments/ems.yaml --set fusion=false --set switcher.kind=dqn \
+  evaluate ems_dqn_nofusion experiments/ems.yaml --set fusion=false --set system=EMS-DQN-no-fusion --set switcher.kind=dqn \
     --set switcher.model="$(realpath "$D/switcher_dqn")"
 }
 

@@ -1,6 +1,7 @@
 #include <H5Cpp.h>
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -167,6 +168,27 @@ TEST(EpisodeDataset, ATruncatedLogConvertsWhatIsCompleteAndSaysWhere) {
   EXPECT_TRUE(log.episodes[0].ended);
   EXPECT_EQ(log.episodes[0].ticks.size(), 5u);
   EXPECT_FALSE(log.episodes[1].ended);
+}
+
+TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
+  const std::string log_path = Temp("counts.lcm"), h5_path = Temp("counts.h5");
+  WriteRun(log_path);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  EpisodeRecordLog bowl = log.episodes[0];
+  bowl.task = "red_cube_in_bowl";
+  WriteRobomimicHdf5(h5_path, {&log.episodes[0], &bowl, &log.episodes[0]}, {"a", "b", "c"});
+  const std::map<std::string, int> counts = DemoCountsPerTask(h5_path);
+  EXPECT_EQ(counts, (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 2}}));
+
+  const std::vector<std::string> tasks = {"red_cube_on_plate", "red_cube_in_bowl", "red_cube_on_plate",
+                                          "stack",             "red_cube_in_bowl", "red_cube_on_plate"};
+  EXPECT_EQ(MatchCounts(tasks, counts), (std::vector<size_t>{0, 1, 2}));
+  // stack is 2 short of 3: the fill takes one spare of each other task in turn.
+  EXPECT_EQ(MatchCounts(tasks, {{"stack", 3}, {"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}),
+            (std::vector<size_t>{0, 1, 2, 3, 4}));
+  // Not enough episodes: everything of the capped tasks is kept, nothing else.
+  EXPECT_EQ(MatchCounts(tasks, {{"stack", 5}, {"red_cube_in_bowl", 1}}), (std::vector<size_t>{1, 3, 4}));
+  EXPECT_THROW(DemoCountsPerTask(Temp("missing.h5")), std::runtime_error);
 }
 
 }  // namespace
