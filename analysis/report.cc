@@ -135,6 +135,8 @@ EMS.runs.forEach(function(run,ri){
   var closed=t.ticks_gripper_closed?100*t.slow_calls_gripper_closed/t.ticks_gripper_closed:0;
   bars('phase',[open,closed],function(i){return i==0?'gripper open':'gripper closed';},'#f08c00',
        function(d){return d.toFixed(2)+' slow calls per 100 ticks';});
+  bars('taskphase',EMS.phases.map(function(p){var n=t.ticks_by_phase[p];return n?100*t.slow_calls_by_phase[p]/n:0;}),
+       function(i){return EMS.phases[i];},'#f08c00',function(d){return d.toFixed(2)+' slow calls per 100 ticks';});
 });
 })();
 )JS";
@@ -202,7 +204,7 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
   }
   html << "</table>\n<p>Mean S.R. and mean &rho;<sub>sw</sub> are means over the suites, as the published table.</p>\n";
 
-  nlohmann::json data = {{"runs", nlohmann::json::array()}};
+  nlohmann::json data = {{"runs", nlohmann::json::array()}, {"phases", TaskPhases()}};
   for (size_t ri = 0; ri < runs.size(); ++ri) {
     const RunAnalysis& run = runs[ri];
     html << "<h2>" << Escape(run.label) << " <small>(" << Escape(run.dir) << ")</small></h2>\n";
@@ -241,7 +243,9 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
     html << "<h3>When is the slow system called</h3>\n<div style=\"display:flex;gap:24px;flex-wrap:wrap\">"
             "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-" << ri << "\"></div></div>"
             "<div><b>slow share of executed actions</b><div id=\"slowshare-" << ri << "\"></div></div>"
-            "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div></div>\n";
+            "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div>"
+            "<div><b>slow calls per 100 ticks, by task phase</b> (from the gripper state: start = first 10 ticks, "
+            "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
     html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
             "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
             "<span style=\"background:#9e9e9e\"></span>hold; under it: <span style=\"background:#455a64\"></span>gripper "

@@ -273,6 +273,9 @@ TEST(Report, WritesOneSelfContainedPageACsvAndASummary) {
   EXPECT_NE(html.find("d3={version:\"3."), std::string::npos);  // d3 inlined
   EXPECT_EQ(html.find("<script src"), std::string::npos);       // nothing fetched
   EXPECT_NE(html.find("SSSSSUFFFUSSSS"), std::string::npos);    // episode 1's timeline
+  EXPECT_NE(html.find("\"phases\":[\"start\",\"approach\",\"grasp\",\"transport\",\"release\",\"regrasp\",\"retreat\"]"),
+            std::string::npos);                                   // the task-phase plot's order
+  EXPECT_NE(html.find("id=\"taskphase-0\""), std::string::npos);
   EXPECT_NE(html.find("every recomputed field matches"), std::string::npos);
   EXPECT_NE(html.find("<td>scripted</td><td>50.0</td><td>100.0</td><td>75.0</td><td>1.125</td>"), std::string::npos)
       << "side-by-side row: spatial, goal, mean S.R., mean rho_sw";
