@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <memory>
 #include <stdexcept>
 
 namespace ems::logger {
@@ -50,63 +51,91 @@ std::string ObsName(const std::string& view) {
 
 }  // namespace
 
-DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const EpisodeRecordLog*>& episodes,
-                                const std::vector<std::string>& run_names) {
-  DatasetStats stats;
+struct RobomimicWriter::Impl {
+  explicit Impl(const std::string& path) : file(path, H5F_ACC_TRUNC), data(file.createGroup("data")) {}
+  H5::H5File file;
+  H5::Group data;
+};
+
+RobomimicWriter::RobomimicWriter(const std::string& path) : path_(path) {
   try {
     H5::Exception::dontPrint();
-    H5::H5File file(path, H5F_ACC_TRUNC);
-    H5::Group data = file.createGroup("data");
-    for (size_t i = 0; i < episodes.size(); ++i) {
-      const EpisodeRecordLog& e = *episodes[i];
-      if (e.ticks.empty()) continue;
-      const hsize_t T = e.ticks.size();
-      H5::Group demo = data.createGroup("demo_" + std::to_string(stats.demos));
-      H5::Group obs = demo.createGroup("obs");
-      const TickRecord& first = e.ticks.front();
-      for (size_t v = 0; v < first.view_names.size(); ++v) {
-        std::vector<uint8_t> pixels;
-        pixels.reserve(T * first.image_width * first.image_height * 3);
-        for (const TickRecord& t : e.ticks) pixels.insert(pixels.end(), t.views_rgb[v].begin(), t.views_rgb[v].end());
-        WriteImages(obs, ObsName(first.view_names[v]), pixels, T, first.image_height, first.image_width);
-      }
-      std::vector<double> ee_pos, ee_ori, gripper, joints, actions, rewards, dones;
-      for (size_t k = 0; k < T; ++k) {
-        const TickRecord& t = e.ticks[k];
-        ee_pos.insert(ee_pos.end(), t.ee_position_m, t.ee_position_m + 3);
-        ee_ori.insert(ee_ori.end(), t.ee_axis_angle_rad, t.ee_axis_angle_rad + 3);
-        gripper.insert(gripper.end(), t.gripper_fingers_m, t.gripper_fingers_m + 2);
-        joints.insert(joints.end(), t.joint_position_rad, t.joint_position_rad + 7);
-        actions.insert(actions.end(), t.action, t.action + 7);
-        const bool last = k + 1 == T;
-        rewards.push_back(last && e.success ? 1.0 : 0.0);
-        dones.push_back(last ? 1.0 : 0.0);
-      }
-      WriteDoubles(obs, "ee_pos", ee_pos, T, 3);
-      WriteDoubles(obs, "ee_ori", ee_ori, T, 3);
-      WriteDoubles(obs, "gripper_states", gripper, T, 2);
-      WriteDoubles(obs, "joint_states", joints, T, 7);
-      WriteDoubles(demo, "actions", actions, T, 7);
-      WriteDoubles(demo, "rewards", rewards, T, 1);
-      WriteDoubles(demo, "dones", dones, T, 1);
-      StringAttribute(demo, "task", e.task);
-      StringAttribute(demo, "suite", e.suite);
-      StringAttribute(demo, "instruction", e.instruction);
-      StringAttribute(demo, "source_policy", !e.source_slow.empty() ? e.source_slow : e.source_fast);
-      StringAttribute(demo, "run", i < run_names.size() ? run_names[i] : "");
-      ScalarAttribute(demo, "seed", H5::PredType::NATIVE_INT64, static_cast<int64_t>(e.seed));
-      ScalarAttribute(demo, "episode_id", H5::PredType::NATIVE_INT64, e.episode_id);
-      ScalarAttribute(demo, "success", H5::PredType::NATIVE_INT8, static_cast<int8_t>(e.success));
-      ScalarAttribute(demo, "num_samples", H5::PredType::NATIVE_INT64, static_cast<int64_t>(T));
-      ++stats.demos;
-      stats.samples += static_cast<long long>(T);
-    }
-    ScalarAttribute(data, "total", H5::PredType::NATIVE_INT64, static_cast<int64_t>(stats.samples));
-    StringAttribute(data, "env_name", "ems_rig_mujoco");
+    impl_ = std::make_unique<Impl>(path);
   } catch (const H5::Exception& error) {
     throw std::runtime_error("cannot write HDF5 dataset " + path + ": " + error.getDetailMsg());
   }
-  return stats;
+}
+
+RobomimicWriter::~RobomimicWriter() = default;
+
+void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name) {
+  if (!impl_) throw std::logic_error("RobomimicWriter::Add after Finish");
+  if (e.ticks.empty()) return;
+  try {
+    const hsize_t T = e.ticks.size();
+    H5::Group demo = impl_->data.createGroup("demo_" + std::to_string(stats_.demos));
+    H5::Group obs = demo.createGroup("obs");
+    const TickRecord& first = e.ticks.front();
+    for (size_t v = 0; v < first.view_names.size(); ++v) {
+      std::vector<uint8_t> pixels;
+      pixels.reserve(T * first.image_width * first.image_height * 3);
+      for (const TickRecord& t : e.ticks) pixels.insert(pixels.end(), t.views_rgb[v].begin(), t.views_rgb[v].end());
+      WriteImages(obs, ObsName(first.view_names[v]), pixels, T, first.image_height, first.image_width);
+    }
+    std::vector<double> ee_pos, ee_ori, gripper, joints, actions, rewards, dones;
+    for (size_t k = 0; k < T; ++k) {
+      const TickRecord& t = e.ticks[k];
+      ee_pos.insert(ee_pos.end(), t.ee_position_m, t.ee_position_m + 3);
+      ee_ori.insert(ee_ori.end(), t.ee_axis_angle_rad, t.ee_axis_angle_rad + 3);
+      gripper.insert(gripper.end(), t.gripper_fingers_m, t.gripper_fingers_m + 2);
+      joints.insert(joints.end(), t.joint_position_rad, t.joint_position_rad + 7);
+      actions.insert(actions.end(), t.action, t.action + 7);
+      const bool last = k + 1 == T;
+      rewards.push_back(last && e.success ? 1.0 : 0.0);
+      dones.push_back(last ? 1.0 : 0.0);
+    }
+    WriteDoubles(obs, "ee_pos", ee_pos, T, 3);
+    WriteDoubles(obs, "ee_ori", ee_ori, T, 3);
+    WriteDoubles(obs, "gripper_states", gripper, T, 2);
+    WriteDoubles(obs, "joint_states", joints, T, 7);
+    WriteDoubles(demo, "actions", actions, T, 7);
+    WriteDoubles(demo, "rewards", rewards, T, 1);
+    WriteDoubles(demo, "dones", dones, T, 1);
+    StringAttribute(demo, "task", e.task);
+    StringAttribute(demo, "suite", e.suite);
+    StringAttribute(demo, "instruction", e.instruction);
+    StringAttribute(demo, "source_policy", !e.source_slow.empty() ? e.source_slow : e.source_fast);
+    StringAttribute(demo, "run", run_name);
+    ScalarAttribute(demo, "seed", H5::PredType::NATIVE_INT64, static_cast<int64_t>(e.seed));
+    ScalarAttribute(demo, "episode_id", H5::PredType::NATIVE_INT64, e.episode_id);
+    ScalarAttribute(demo, "success", H5::PredType::NATIVE_INT8, static_cast<int8_t>(e.success));
+    ScalarAttribute(demo, "num_samples", H5::PredType::NATIVE_INT64, static_cast<int64_t>(T));
+    ++stats_.demos;
+    stats_.samples += static_cast<long long>(T);
+  } catch (const H5::Exception& error) {
+    throw std::runtime_error("cannot write HDF5 dataset " + path_ + ": " + error.getDetailMsg());
+  }
+}
+
+DatasetStats RobomimicWriter::Finish() {
+  if (!impl_) return stats_;
+  try {
+    ScalarAttribute(impl_->data, "total", H5::PredType::NATIVE_INT64, static_cast<int64_t>(stats_.samples));
+    StringAttribute(impl_->data, "env_name", "ems_rig_mujoco");
+    impl_->data.close();
+    impl_->file.close();
+  } catch (const H5::Exception& error) {
+    throw std::runtime_error("cannot write HDF5 dataset " + path_ + ": " + error.getDetailMsg());
+  }
+  impl_.reset();
+  return stats_;
+}
+
+DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const EpisodeRecordLog*>& episodes,
+                                const std::vector<std::string>& run_names) {
+  RobomimicWriter writer(path);
+  for (size_t i = 0; i < episodes.size(); ++i) writer.Add(*episodes[i], i < run_names.size() ? run_names[i] : "");
+  return writer.Finish();
 }
 
 }  // namespace ems::logger

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,25 @@ struct DatasetStats {
 // Throws std::runtime_error naming the file on I/O errors.
 DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const EpisodeRecordLog*>& episodes,
                                 const std::vector<std::string>& run_names);
+
+// The same file written one episode at a time, so a dataset can be built from many logs
+// while only one of them is in memory. Finish() writes the totals and closes the file
+// (an unfinished file lacks them); Add after Finish is a std::logic_error.
+class RobomimicWriter {
+ public:
+  explicit RobomimicWriter(const std::string& path);  // truncates path
+  ~RobomimicWriter();
+  RobomimicWriter(const RobomimicWriter&) = delete;
+  RobomimicWriter& operator=(const RobomimicWriter&) = delete;
+  void Add(const EpisodeRecordLog& episode, const std::string& run_name);
+  DatasetStats Finish();
+
+ private:
+  struct Impl;
+  std::string path_;
+  std::unique_ptr<Impl> impl_;
+  DatasetStats stats_;
+};
 
 }  // namespace ems::logger
 

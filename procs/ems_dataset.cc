@@ -1,4 +1,5 @@
 // ems dataset build: LCM logs of runs -> a robomimic/LIBERO-layout HDF5 of demos.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -26,6 +27,44 @@ a task that falls short is filled from the other tasks' remaining episodes, one 
 task in turn, and the report lists each task's count against the reference. Stage II
 gets the demo count of Stage I this way.
 )";
+// One input's log read, its per-log line printed; calls take(episode) for each complete
+// episode that --keep admits. Only this log's episodes are in memory.
+template <typename Take>
+void ScanInput(const std::string& input, bool keep_all, bool report, Take take) {
+  const std::filesystem::path path =
+      std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm" : std::filesystem::path(input);
+  const ems::logger::EpisodeLog log = ems::logger::ReadEpisodes(path.string());
+  int kept = 0, incomplete = 0;
+  for (const ems::logger::EpisodeRecordLog& e : log.episodes) {
+    if (!e.ended) {
+      ++incomplete;
+      if (report) {
+        std::printf("  %s: episode %lld (%s) has no END: %zu complete ticks not converted\n", path.c_str(),
+                    static_cast<long long>(e.episode_id), e.task.c_str(), e.ticks.size());
+      }
+      continue;
+    }
+    if (!e.incomplete_ticks.empty()) {
+      if (report) {
+        std::printf("  %s: episode %lld misses parts of %zu ticks (first %d): skipped\n", path.c_str(),
+                    static_cast<long long>(e.episode_id), e.incomplete_ticks.size(), e.incomplete_ticks.front());
+      }
+      ++incomplete;
+      continue;
+    }
+    if (!keep_all && !e.success) continue;
+    take(e);
+    ++kept;
+  }
+  if (!report) return;
+  std::printf("%s: %zu episodes, %d kept, %d incomplete%s\n", path.c_str(), log.episodes.size(), kept, incomplete,
+              log.summary.complete ? ""
+                                   : (", log truncated: read " + std::to_string(log.summary.bytes_read) + " of " +
+                                      std::to_string(log.summary.file_bytes) + " bytes")
+                                         .c_str());
+  std::fflush(stdout);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -35,66 +74,57 @@ int main(int argc, char** argv) {
     std::vector<std::string> inputs = flags.positional();
     if (!inputs.empty() && inputs.front() == "build") inputs.erase(inputs.begin());
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
-    const std::string keep = flags.GetChoice("keep", "success", {"success", "all"});
-    std::vector<logger::EpisodeLog> logs;
-    std::vector<const logger::EpisodeRecordLog*> selected;
-    std::vector<std::string> run_names;
-    logs.reserve(inputs.size());
-    for (const std::string& input : inputs) {
-      const std::filesystem::path path =
-          std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm" : std::filesystem::path(input);
-      logs.push_back(logger::ReadEpisodes(path.string()));
-      const logger::EpisodeLog& log = logs.back();
-      int kept = 0, incomplete = 0;
-      for (const logger::EpisodeRecordLog& e : log.episodes) {
-        if (!e.ended) {
-          ++incomplete;
-          std::printf("  %s: episode %lld (%s) has no END: %zu complete ticks not converted\n", path.c_str(),
-                      static_cast<long long>(e.episode_id), e.task.c_str(), e.ticks.size());
-          continue;
-        }
-        if (!e.incomplete_ticks.empty()) {
-          std::printf("  %s: episode %lld misses parts of %zu ticks (first %d): skipped\n", path.c_str(),
-                      static_cast<long long>(e.episode_id), e.incomplete_ticks.size(), e.incomplete_ticks.front());
-          ++incomplete;
-          continue;
-        }
-        if (keep == "success" && !e.success) continue;
-        selected.push_back(&e);
-        run_names.push_back(std::filesystem::path(input).filename().string());
-        ++kept;
+    const bool keep_all = flags.GetChoice("keep", "success", {"success", "all"}) == "all";
+    const std::string out = flags.Get("out", "");
+    auto run_name = [](const std::string& input) { return std::filesystem::path(input).filename().string(); };
+    if (!flags.Has("match-counts")) {
+      logger::RobomimicWriter writer(out);
+      for (const std::string& input : inputs) {
+        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) { writer.Add(e, run_name(input)); });
       }
-      std::printf("%s: %zu episodes, %d kept, %d incomplete%s\n", path.c_str(), log.episodes.size(), kept, incomplete,
-                  log.summary.complete ? ""
-                                       : (", log truncated: read " + std::to_string(log.summary.bytes_read) + " of " +
-                                          std::to_string(log.summary.file_bytes) + " bytes")
-                                             .c_str());
+      const logger::DatasetStats stats = writer.Finish();
+      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      return 0;
     }
-    if (flags.Has("match-counts")) {
-      const std::string reference = flags.Get("match-counts", "");
-      const std::map<std::string, int> caps = logger::DemoCountsPerTask(reference);
-      std::vector<std::string> tasks;
-      for (const logger::EpisodeRecordLog* e : selected) tasks.push_back(e->task);
-      std::vector<const logger::EpisodeRecordLog*> capped;
-      std::vector<std::string> capped_runs;
-      std::map<std::string, int> kept;
-      for (size_t i : logger::MatchCounts(tasks, caps)) {
-        capped.push_back(selected[i]);
-        capped_runs.push_back(run_names[i]);
-        ++kept[tasks[i]];
-      }
-      int reference_total = 0;
-      for (const auto& [task, want] : caps) {
-        reference_total += want;
-        std::printf("  %-34s %4d (reference %d, %+d)\n", task.c_str(), kept[task], want, kept[task] - want);
-      }
-      std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), capped.size(),
-                  reference_total, selected.size());
-      selected.swap(capped);
-      run_names.swap(capped_runs);
+    // --match-counts: a first pass lists the admitted episodes, MatchCounts picks among
+    // them, a second pass writes the picked ones (logs are read twice, one at a time).
+    const std::string reference = flags.Get("match-counts", "");
+    const std::map<std::string, int> caps = logger::DemoCountsPerTask(reference);
+    std::vector<std::string> tasks;
+    std::vector<size_t> input_of;
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      ScanInput(inputs[i], keep_all, true, [&](const logger::EpisodeRecordLog& e) {
+        tasks.push_back(e.task);
+        input_of.push_back(i);
+      });
     }
-    const logger::DatasetStats stats = logger::WriteRobomimicHdf5(flags.Get("out", ""), selected, run_names);
-    std::printf("wrote %s: %d demos, %lld samples\n", flags.Get("out", "").c_str(), stats.demos, stats.samples);
+    const std::vector<size_t> picked = logger::MatchCounts(tasks, caps);
+    std::map<std::string, int> kept;
+    for (size_t k : picked) ++kept[tasks[k]];
+    int reference_total = 0;
+    for (const auto& [task, want] : caps) {
+      reference_total += want;
+      std::printf("  %-34s %4d (reference %d, %+d)\n", task.c_str(), kept[task], want, kept[task] - want);
+    }
+    std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), picked.size(),
+                reference_total, tasks.size());
+    logger::RobomimicWriter writer(out);
+    size_t next = 0, admitted = 0;  // next picked index; admitted episodes seen so far
+    for (size_t i = 0; i < inputs.size() && next < picked.size(); ++i) {
+      if (input_of[picked[next]] != i) {
+        admitted += std::count(input_of.begin(), input_of.end(), i);
+        continue;
+      }
+      ScanInput(inputs[i], keep_all, false, [&](const logger::EpisodeRecordLog& e) {
+        if (next < picked.size() && picked[next] == admitted) {
+          writer.Add(e, run_name(inputs[i]));
+          ++next;
+        }
+        ++admitted;
+      });
+    }
+    const logger::DatasetStats stats = writer.Finish();
+    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
     return 0;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "ems dataset: %s\n", error.what());

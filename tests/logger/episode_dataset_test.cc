@@ -189,6 +189,17 @@ TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
   // Not enough episodes: everything of the capped tasks is kept, nothing else.
   EXPECT_EQ(MatchCounts(tasks, {{"stack", 5}, {"red_cube_in_bowl", 1}}), (std::vector<size_t>{1, 3, 4}));
   EXPECT_THROW(DemoCountsPerTask(Temp("missing.h5")), std::runtime_error);
+
+  // The streaming writer gives the same file one episode at a time.
+  RobomimicWriter writer(h5_path);
+  writer.Add(bowl, "b");
+  writer.Add(log.episodes[0], "a");
+  const DatasetStats stats = writer.Finish();
+  EXPECT_EQ(stats.demos, 2);
+  EXPECT_EQ(stats.samples, 10);
+  EXPECT_THROW(writer.Add(bowl, "b"), std::logic_error);
+  EXPECT_EQ(DemoCountsPerTask(h5_path), (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}));
+  EXPECT_EQ(ReadRobomimicHdf5(h5_path, 4).tasks, (std::vector<std::string>{"red_cube_in_bowl", "red_cube_on_plate"}));
 }
 
 }  // namespace
