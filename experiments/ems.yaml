@@ -1,7 +1,7 @@
 # EMS with the bundled learned models: System 2 (models/s2), System 1 (models/s1) and
 # the online enhanced-DQN switcher (models/switcher_dqn, Stage III: 500 episodes on
 # training seeds, slow-call cost 0.01), with action fusion at every handoff.
-# EMS-IQL: --set switcher.kind=iql --set switcher.model=models/switcher_iql
+# EMS-IQL: experiments/ems_iql.yaml (the same with models/switcher_iql).
 experiment: ems
 system: EMS-DQN
 clock: lockstep

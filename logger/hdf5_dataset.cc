@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 
@@ -57,16 +58,21 @@ struct RobomimicWriter::Impl {
   H5::Group data;
 };
 
-RobomimicWriter::RobomimicWriter(const std::string& path) : path_(path) {
+RobomimicWriter::RobomimicWriter(const std::string& path) : path_(path), partial_(path + ".partial") {
   try {
     H5::Exception::dontPrint();
-    impl_ = std::make_unique<Impl>(path);
+    impl_ = std::make_unique<Impl>(partial_);
   } catch (const H5::Exception& error) {
-    throw std::runtime_error("cannot write HDF5 dataset " + path + ": " + error.getDetailMsg());
+    throw std::runtime_error("cannot write HDF5 dataset " + partial_ + ": " + error.getDetailMsg());
   }
 }
 
-RobomimicWriter::~RobomimicWriter() = default;
+RobomimicWriter::~RobomimicWriter() {
+  if (!impl_) return;
+  impl_.reset();  // closes the file
+  std::error_code ignored;
+  std::filesystem::remove(partial_, ignored);
+}
 
 void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name) {
   if (!impl_) throw std::logic_error("RobomimicWriter::Add after Finish");
@@ -119,15 +125,18 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
 
 DatasetStats RobomimicWriter::Finish() {
   if (!impl_) return stats_;
+  const std::unique_ptr<Impl> impl = std::move(impl_);  // released whatever happens below
   try {
-    ScalarAttribute(impl_->data, "total", H5::PredType::NATIVE_INT64, static_cast<int64_t>(stats_.samples));
-    StringAttribute(impl_->data, "env_name", "ems_rig_mujoco");
-    impl_->data.close();
-    impl_->file.close();
+    ScalarAttribute(impl->data, "total", H5::PredType::NATIVE_INT64, static_cast<int64_t>(stats_.samples));
+    StringAttribute(impl->data, "env_name", "ems_rig_mujoco");
+    impl->data.close();
+    impl->file.close();
   } catch (const H5::Exception& error) {
+    std::error_code ignored;
+    std::filesystem::remove(partial_, ignored);
     throw std::runtime_error("cannot write HDF5 dataset " + path_ + ": " + error.getDetailMsg());
   }
-  impl_.reset();
+  std::filesystem::rename(partial_, path_);
   return stats_;
 }
 
@@ -175,6 +184,9 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
     H5::Exception::dontPrint();
     H5::H5File file(path, H5F_ACC_RDONLY);
     H5::Group data = file.openGroup("data");
+    if (!data.attrExists("total")) {
+      throw std::runtime_error("HDF5 dataset " + path + " has no data/total attribute (an unfinished build?)");
+    }
     const hsize_t count = data.getNumObjs();
     for (hsize_t d = 0; d < count && (max_demos < 0 || static_cast<int>(d) < max_demos); ++d) {
       H5::Group demo = data.openGroup("demo_" + std::to_string(d));
@@ -267,6 +279,24 @@ std::vector<size_t> MatchCounts(const std::vector<std::string>& tasks, const std
   }
   std::sort(selected.begin(), selected.end());
   return selected;
+}
+
+std::vector<std::vector<size_t>> SplitByInput(const std::vector<size_t>& picked, const std::vector<size_t>& input_of,
+                                              size_t inputs) {
+  std::vector<size_t> first(inputs + 1, input_of.size());  // first episode of each input
+  for (size_t k = input_of.size(); k-- > 0;) {
+    if (input_of[k] >= inputs || (k > 0 && input_of[k - 1] > input_of[k])) {
+      throw std::invalid_argument("SplitByInput: input_of must be non-decreasing and below the input count");
+    }
+    first[input_of[k]] = k;
+  }
+  for (size_t i = inputs; i-- > 0;) first[i] = std::min(first[i], first[i + 1]);
+  std::vector<std::vector<size_t>> local(inputs);
+  for (size_t k : picked) {
+    if (k >= input_of.size()) throw std::invalid_argument("SplitByInput: picked index out of range");
+    local[input_of[k]].push_back(k - first[input_of[k]]);
+  }
+  return local;
 }
 
 }  // namespace ems::logger

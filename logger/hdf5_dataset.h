@@ -27,8 +27,10 @@ DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const
                                 const std::vector<std::string>& run_names);
 
 // The same file written one episode at a time, so a dataset can be built from many logs
-// while only one of them is in memory. Finish() writes the totals and closes the file
-// (an unfinished file lacks them); Add after Finish is a std::logic_error.
+// while only one of them is in memory. It is written as path + ".partial"; Finish()
+// writes the totals, closes it and renames it to path, so an existing file at path
+// survives a build that fails. A writer destroyed without Finish() deletes the partial
+// file. Add after Finish is a std::logic_error.
 class RobomimicWriter {
  public:
   explicit RobomimicWriter(const std::string& path);  // truncates path
@@ -40,7 +42,7 @@ class RobomimicWriter {
 
  private:
   struct Impl;
-  std::string path_;
+  std::string path_, partial_;
   std::unique_ptr<Impl> impl_;
   DatasetStats stats_;
 };
@@ -78,5 +80,11 @@ std::map<std::string, int> DemoCountsPerTask(const std::string& path);
 // whenever there are enough episodes. Tasks missing from caps are never kept. Used to
 // give Stage II the demo count of Stage I.
 std::vector<size_t> MatchCounts(const std::vector<std::string>& tasks, const std::map<std::string, int>& caps);
+
+// Picked indices into a list of episodes that came from several inputs (input_of[k] is
+// episode k's input, non-decreasing) -> for each input, the picked episodes' positions
+// among that input's own episodes.
+std::vector<std::vector<size_t>> SplitByInput(const std::vector<size_t>& picked, const std::vector<size_t>& input_of,
+                                              size_t inputs);
 
 }  // namespace ems::logger

@@ -22,9 +22,15 @@ constexpr const char* kUsage = R"(usage: ems collect EXPERIMENT.yaml --per-task 
 Runs the experiment with seeds from S (default 0; training seeds are below 100000,
 evaluation seeds start at 100000) until each task has N kept episodes. Each round
 runs P process sets side by side (default 1), each on its own LCM port, splitting
-the missing episodes between them. Runs go to DIR/round<r>_set<p>/.
+the missing episodes between them. Runs go to DIR/round<r>_set<p>/. --set overrides
+the experiment; each round's own trials, seed_base and (after round 0) the tasks still
+short are applied after them.
+
+Exit status: 0 when every task has N kept episodes, 3 when the round limit came first
+(the runs are still listed in DIR/collection.json), 2 on an error.
 )";
 
+constexpr int kExitIncomplete = 3;  // distinct from the ./ems wrapper's own failures (1)
 
 }  // namespace
 
@@ -68,11 +74,13 @@ int main(int argc, char** argv) {
       std::vector<std::pair<int, std::string>> running;
       for (int p = 0; p < parallel; ++p) {
         const std::string run_dir = out + "/round" + std::to_string(round) + "_set" + std::to_string(p);
-        std::vector<std::string> args = {bin + "/ems_launch", experiment, "--out", run_dir, "--quiet",
-                                         "--set", "trials=" + std::to_string(trials_per_set),
-                                         "--set", "seed_base=" + std::to_string(next_seed)};
-        if (!task_list.empty()) args.insert(args.end(), {"--set", "tasks=[" + task_list + "]"});
+        // The user's overrides first: the round's own trials, seeds and (after round 0)
+        // tasks still short are applied last, so they win over a --set tasks=[...].
+        std::vector<std::string> args = {bin + "/ems_launch", experiment, "--out", run_dir, "--quiet"};
         for (const std::string& set : sets) args.insert(args.end(), {"--set", set});
+        args.insert(args.end(), {"--set", "trials=" + std::to_string(trials_per_set), "--set",
+                                 "seed_base=" + std::to_string(next_seed)});
+        if (!task_list.empty()) args.insert(args.end(), {"--set", "tasks=[" + task_list + "]"});
         next_seed += trials_per_set;
         std::printf("round %d set %d: %d trials per task from seed %lld -> %s\n", round, p, trials_per_set,
                     next_seed - trials_per_set, run_dir.c_str());
@@ -102,7 +110,7 @@ int main(int argc, char** argv) {
       complete = complete && kept[task] >= per_task;
     }
     std::printf("%s; runs listed in %s/collection.json\n", complete ? "complete" : "INCOMPLETE", out.c_str());
-    return complete ? 0 : 1;
+    return complete ? 0 : kExitIncomplete;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "ems collect: %s\n", error.what());
     return 2;

@@ -44,6 +44,14 @@ void ScanInput(const std::string& input, bool keep_all, bool report, Take take) 
       }
       continue;
     }
+    if (e.ticks.empty()) {
+      if (report) {
+        std::printf("  %s: episode %lld (%s) has no executed tick: skipped\n", path.c_str(),
+                    static_cast<long long>(e.episode_id), e.task.c_str());
+      }
+      ++incomplete;
+      continue;
+    }
     if (!e.incomplete_ticks.empty()) {
       if (report) {
         std::printf("  %s: episode %lld misses parts of %zu ticks (first %d): skipped\n", path.c_str(),
@@ -90,38 +98,49 @@ int main(int argc, char** argv) {
     // them, a second pass writes the picked ones (logs are read twice, one at a time).
     const std::string reference = flags.Get("match-counts", "");
     const std::map<std::string, int> caps = logger::DemoCountsPerTask(reference);
+    if (caps.empty()) throw std::runtime_error("reference dataset " + reference + " has no demos");
     std::vector<std::string> tasks;
     std::vector<size_t> input_of;
+    std::map<std::pair<std::string, int64_t>, int> seen;  // (task, seed) of admitted episodes
     for (size_t i = 0; i < inputs.size(); ++i) {
       ScanInput(inputs[i], keep_all, true, [&](const logger::EpisodeRecordLog& e) {
         tasks.push_back(e.task);
         input_of.push_back(i);
+        ++seen[{e.task, e.seed}];
       });
     }
     const std::vector<size_t> picked = logger::MatchCounts(tasks, caps);
-    std::map<std::string, int> kept;
+    std::map<std::string, int> kept, dropped;
     for (size_t k : picked) ++kept[tasks[k]];
+    for (const std::string& task : tasks) dropped[task] += !caps.count(task);
     int reference_total = 0;
     for (const auto& [task, want] : caps) {
       reference_total += want;
       std::printf("  %-34s %4d (reference %d, %+d)\n", task.c_str(), kept[task], want, kept[task] - want);
     }
+    for (const auto& [task, n] : dropped) {
+      if (n > 0) std::printf("  %-34s %4d episodes dropped: not in the reference\n", task.c_str(), n);
+    }
+    for (const auto& [key, n] : seen) {
+      if (n > 1) std::printf("  warning: %s seed %lld admitted %d times\n", key.first.c_str(), static_cast<long long>(key.second), n);
+    }
     std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), picked.size(),
                 reference_total, tasks.size());
+    const std::vector<std::vector<size_t>> local = logger::SplitByInput(picked, input_of, inputs.size());
     logger::RobomimicWriter writer(out);
-    size_t next = 0, admitted = 0;  // next picked index; admitted episodes seen so far
-    for (size_t i = 0; i < inputs.size() && next < picked.size(); ++i) {
-      if (input_of[picked[next]] != i) {
-        admitted += std::count(input_of.begin(), input_of.end(), i);
-        continue;
-      }
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      if (local[i].empty()) continue;
+      size_t admitted = 0, next = 0;  // this input's admitted episodes so far; next local pick
       ScanInput(inputs[i], keep_all, false, [&](const logger::EpisodeRecordLog& e) {
-        if (next < picked.size() && picked[next] == admitted) {
+        if (next < local[i].size() && local[i][next] == admitted) {
           writer.Add(e, run_name(inputs[i]));
           ++next;
         }
         ++admitted;
       });
+      if (next != local[i].size()) {
+        throw std::runtime_error(inputs[i] + " read differently the second time (changed while building?)");
+      }
     }
     const logger::DatasetStats stats = writer.Finish();
     std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Stage II end to end: rollouts of the bundled System 2 under the DART disturbance on
 # training seeds, topped up for the tasks where System 2 rarely succeeds, a dataset with
-# exactly Stage I's demo count per task, and the System 1 distillation. These are the
+# Stage I's demo count (per task too, when every task has enough rollouts; the dataset
+# step prints each task's count against Stage I), and the System 1 distillation. These are the
 # commands that made models/s1 (docs/results.md). Resumable like stage3.sh: each step
 # leaves DATA/.done_<step> and is skipped when that exists. About 1 hour on 2 cores.
 #   experiments/pipeline/stage2.sh [DATA_DIR]    (default: data; needs DATA_DIR/stage1.h5)
@@ -19,8 +20,8 @@ step() {
   local start=$SECONDS
   local rc=0
   "$@" || rc=$?
-  # ems collect exits 1 when a task kept fewer episodes than asked: still data.
-  if (( rc != 0 )) && ! [[ $rc == 1 && $1 == ./ems && $2 == collect ]]; then return "$rc"; fi
+  # ems collect exits 3 when a task kept fewer episodes than asked: still data.
+  if (( rc != 0 )) && ! [[ $rc == 3 && $1 == ./ems && $2 == collect ]]; then return "$rc"; fi
   echo "$name $((SECONDS - start)) s" >> "$D/stage2_wall_times.txt"
   touch "$D/.done_$name"
 }
@@ -29,11 +30,14 @@ S2_ROLLOUTS=(./ems collect experiments/collect/stage2_s2_rollouts.yaml --paralle
 # Seeds 0-97 per task: two rounds over every task (52 trials, then 46 for the tasks
 # still short).
 step rollouts "${S2_ROLLOUTS[@]}" --per-task 52 --max-rounds 2 --out "$D/stage2_long"
-# Seeds 98-177: two rounds over the five tasks below Stage I's counts.
+# Seeds 98-179: two rounds over the five tasks below Stage I's counts.
 step topup_short "${S2_ROLLOUTS[@]}" --per-task 42 --max-rounds 2 --seed-base 98 \
   --set 'tasks=[red_cube_on_plate,red_cube_in_basket,bottle_on_plate,red_cube_in_bowl,stack_blue_cube_on_red_cube]' \
   --out "$D/stage2_topup"
 # Seeds from 178: the two tasks System 2 solves least often under the disturbance.
+# (topup_short's second round used seeds up to 179, so 178-179 ran twice for these two
+# tasks; all four of those episodes failed, so no demo repeats. The dataset step warns
+# about any task and seed kept twice.)
 step topup_stack "${S2_ROLLOUTS[@]}" --per-task 500 --max-rounds 1 --seed-base 178 --set 'tasks=[stack_blue_cube_on_red_cube]' \
   --out "$D/stage2_topup_stack"
 step topup_bowl "${S2_ROLLOUTS[@]}" --per-task 120 --max-rounds 1 --seed-base 178 --set 'tasks=[red_cube_in_bowl]' \

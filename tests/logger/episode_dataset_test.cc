@@ -200,6 +200,34 @@ TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
   EXPECT_THROW(writer.Add(bowl, "b"), std::logic_error);
   EXPECT_EQ(DemoCountsPerTask(h5_path), (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}));
   EXPECT_EQ(ReadRobomimicHdf5(h5_path, 4).tasks, (std::vector<std::string>{"red_cube_in_bowl", "red_cube_on_plate"}));
+  EXPECT_FALSE(std::filesystem::exists(h5_path + ".partial"));
+
+  // A build that fails leaves the existing file alone and no partial file behind.
+  {
+    RobomimicWriter unfinished(h5_path);
+    unfinished.Add(bowl, "b");
+    EXPECT_TRUE(std::filesystem::exists(h5_path + ".partial"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(h5_path + ".partial"));
+  EXPECT_EQ(DemoCountsPerTask(h5_path).size(), 2u);
+  // A file without data/total (written by hand, as an unfinished build would be) is refused.
+  const std::string no_total = Temp("no_total.h5");
+  {
+    H5::H5File file(no_total, H5F_ACC_TRUNC);
+    file.createGroup("data");
+  }
+  EXPECT_THROW(ReadRobomimicHdf5(no_total, 4), std::runtime_error);
+}
+
+TEST(EpisodeDataset, PicksAreSplitIntoEachInputsOwnPositions) {
+  // Inputs 0 and 2 have episodes, input 1 none, input 3 two; picks in inputs 0 and 3 only.
+  const std::vector<size_t> input_of = {0, 0, 0, 2, 3, 3};
+  EXPECT_EQ(SplitByInput({0, 2, 5}, input_of, 4),
+            (std::vector<std::vector<size_t>>{{0, 2}, {}, {}, {1}}));
+  EXPECT_EQ(SplitByInput({3}, input_of, 4), (std::vector<std::vector<size_t>>{{}, {}, {0}, {}}));
+  EXPECT_EQ(SplitByInput({}, input_of, 4), (std::vector<std::vector<size_t>>(4)));
+  EXPECT_THROW(SplitByInput({6}, input_of, 4), std::invalid_argument);
+  EXPECT_THROW(SplitByInput({0}, {1, 0}, 2), std::invalid_argument);
 }
 
 }  // namespace
