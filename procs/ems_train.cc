@@ -10,7 +10,7 @@
 namespace {
 constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DIR [--epochs N] [--batch B] [--lr X]
                  [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
-                 [--threads T] [--seed S] [--resume]
+                 [--threads T] [--seed S] [--resume] [--init MODEL_DIR] [--lr-schedule constant|cosine]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
@@ -18,6 +18,9 @@ validation loss. s2: the chunked transformer, chunk = executable + redundant (de
 5 + 1); s1: the single-step CNN. Writes DIR/checkpoint.pt + optimizer.pt +
 progress.json after each epoch (--resume continues from them), DIR/model.pt (best
 validation), manifest.json and provenance.json.
+--init starts from a trained model folder of the same system and architecture (its
+weights and its proprio normalisation; a mismatch is an error) to fine-tune it.
+--lr-schedule cosine decays the rate from --lr over this run's --epochs.
 )";
 }  // namespace
 
@@ -26,7 +29,7 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage,
                        {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
-                        "threads", "seed"},
+                        "threads", "seed", "init", "lr-schedule"},
                        {"resume"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     learning::TrainConfig config;
@@ -45,6 +48,8 @@ int main(int argc, char** argv) {
     config.threads = flags.GetInt("threads", 2);
     config.seed = static_cast<unsigned long>(flags.GetInt64("seed", 1));
     config.resume = flags.Has("resume");
+    config.init_dir = flags.Get("init", "");
+    config.lr_schedule = flags.Get("lr-schedule", "constant");
     for (int i = 0; i < argc; ++i) config.command_line += (i ? " " : "") + std::string(argv[i]);
     if (const char* revision = std::getenv("EMS_REVISION")) config.revision = revision;
     const learning::TrainResult result = learning::Train(config);

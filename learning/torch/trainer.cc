@@ -80,11 +80,48 @@ void SaveModule(torch::nn::Module& module, const std::string& path) {
   archive.save_to(path);
 }
 
+// The manifest of the model a fine-tuning starts from; it must be the model this
+// training builds (system, sizes, architecture, vocabulary), or the weights do not fit.
+ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wanted) {
+  const ModelManifest init = ReadManifest(init_dir);
+  const auto mismatch = [&](const std::string& field, const std::string& have, const std::string& want) {
+    throw std::invalid_argument("--init " + init_dir + ": its " + field + " is " + have + ", this training builds " +
+                                want);
+  };
+  if (init.kind != "ems-model") mismatch("kind", init.kind, "ems-model");
+  if (init.system != wanted.system) mismatch("system", init.system, wanted.system);
+  if (init.image_size != wanted.image_size) {
+    mismatch("image_size", std::to_string(init.image_size), std::to_string(wanted.image_size));
+  }
+  if (init.chunk != wanted.chunk) mismatch("chunk", std::to_string(init.chunk), std::to_string(wanted.chunk));
+  if (init.executable != wanted.executable) {
+    mismatch("executable", std::to_string(init.executable), std::to_string(wanted.executable));
+  }
+  if (init.model_config != wanted.model_config) {
+    mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
+  }
+  if (init.vocabulary != wanted.vocabulary) mismatch("vocabulary", "different", "the suite vocabulary");
+  if (init.proprio_mean.size() != kProprioDim || init.proprio_std.size() != kProprioDim) {
+    mismatch("proprio normalisation", std::to_string(init.proprio_mean.size()) + " entries",
+             std::to_string(kProprioDim));
+  }
+  return init;
+}
+
 }  // namespace
+
+double ScheduledLearningRate(const TrainConfig& config, int epoch) {
+  if (config.lr_schedule == "constant") return config.learning_rate;
+  if (config.lr_schedule == "cosine") {
+    return config.learning_rate * 0.5 * (1.0 + std::cos(M_PI * epoch / std::max(1, config.epochs)));
+  }
+  throw std::invalid_argument("lr_schedule must be constant or cosine, not " + config.lr_schedule);
+}
 
 TrainResult Train(const TrainConfig& config) {
   if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s1 or s2");
   if (config.epochs < 1 || config.batch_size < 1) throw std::invalid_argument("epochs and batch_size must be >= 1");
+  ScheduledLearningRate(config, 0);  // an unknown schedule fails before the data is read
   torch::set_num_threads(config.threads);
   torch::manual_seed(config.seed);
   std::mt19937_64 rng(config.seed);
@@ -119,6 +156,16 @@ TrainResult Train(const TrainConfig& config) {
     model_config = ToJson(s1);
   }
   manifest.model_config = model_config;
+  // A fine-tuning keeps its starting model's normalisation: the weights were learnt on it.
+  const std::string progress_file = config.out_dir + "/progress.json";
+  const bool resuming = config.resume && std::filesystem::exists(progress_file);
+  const nlohmann::json progress = resuming ? nlohmann::json::parse(std::ifstream(progress_file)) : nlohmann::json::object();
+  nlohmann::json initialised_from = progress.value("initialised_from", nlohmann::json{});
+  ModelManifest init;
+  if (!config.init_dir.empty() && !resuming) {
+    init = InitialModel(config.init_dir, manifest);
+    initialised_from = {{"model", config.init_dir}, {"weights_fnv1a64", FileHash(config.init_dir + "/" + init.weights)}};
+  }
 
   // Proprio features, normalised with the training set's statistics.
   Tensors data;
@@ -132,7 +179,16 @@ TrainResult Train(const TrainConfig& config) {
     std::copy(f.begin(), f.end(), features.begin() + i * kProprioDim);
   }
   torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
-  const torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
+  // The normalisation is fixed when a training starts: from the data, or from the model a
+  // fine-tuning starts from; a resumed run keeps it.
+  torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
+  if (progress.contains("proprio_mean")) {
+    mean = torch::tensor(progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
+    std = torch::tensor(progress.at("proprio_std").get<std::vector<float>>(), torch::kFloat);
+  } else if (!init.proprio_mean.empty()) {
+    mean = torch::tensor(init.proprio_mean, torch::kFloat);
+    std = torch::tensor(init.proprio_std, torch::kFloat);
+  }
   manifest.proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + kProprioDim);
   manifest.proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + kProprioDim);
   data.proprio = (proprio - mean) / std;
@@ -165,15 +221,13 @@ TrainResult Train(const TrainConfig& config) {
   torch::optim::AdamW optimizer(model->module().parameters(),
                                 torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
   const std::string checkpoint = config.out_dir + "/checkpoint.pt", optimizer_file = config.out_dir + "/optimizer.pt";
-  const std::string progress_file = config.out_dir + "/progress.json";
   int first_epoch = 0;
   double best_validation = 1e30;
   double earlier_wall_s = 0.0;
   long long earlier_samples = 0;
   std::vector<std::string> commands;  // every run of this training, resumes included
   TrainResult result;
-  if (config.resume && std::filesystem::exists(progress_file)) {
-    const nlohmann::json progress = nlohmann::json::parse(std::ifstream(progress_file));
+  if (resuming) {
     first_epoch = progress.at("epochs_done");
     best_validation = progress.at("best_validation_loss");
     // A resumed run reports the whole training, not only its own part.
@@ -189,12 +243,22 @@ TrainResult Train(const TrainConfig& config) {
     optimizer_archive.load_from(optimizer_file);
     optimizer.load(optimizer_archive);
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
+  } else if (!init.proprio_mean.empty()) {
+    torch::serialize::InputArchive init_archive;
+    init_archive.load_from(config.init_dir + "/" + init.weights);
+    model->module().load(init_archive);
+    std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
+                 initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
   }
 
   commands.push_back(config.command_line);
   long long samples_seen = 0;
   const double train_start = Now();
   for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
+    const double learning_rate = ScheduledLearningRate(config, epoch);
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
+    }
     model->module().train();
     std::shuffle(train_index.begin(), train_index.end(), rng);
     double loss_sum = 0;
@@ -266,6 +330,9 @@ TrainResult Train(const TrainConfig& config) {
                                                    {"samples_seen", earlier_samples + samples_seen},
                                                    {"commands", commands},
                                                    {"best_validation_loss", best_validation},
+                                                   {"initialised_from", initialised_from},
+                                                   {"proprio_mean", manifest.proprio_mean},
+                                                   {"proprio_std", manifest.proprio_std},
                                                    {"train_loss", result.train_loss},
                                                    {"validation_loss", result.validation_loss},
                                                    {"validation_l1_per_entry",
@@ -292,7 +359,9 @@ TrainResult Train(const TrainConfig& config) {
       {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
                    {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s}}},
       {"trainer", {{"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
-                   {"image_size", config.image_size}, {"augmentation", "random shift up to 4 px per batch"}}}};
+                   {"lr_schedule", config.lr_schedule}, {"image_size", config.image_size},
+                   {"augmentation", "random shift up to 4 px per batch"}}}};
+  if (!initialised_from.is_null()) provenance["initialised_from"] = initialised_from;
   std::ofstream(config.out_dir + "/provenance.json") << provenance.dump(2) << '\n';
   return result;
 }

@@ -20,6 +20,8 @@ struct TrainConfig {
   int threads = 2;               // torch intra-op threads
   unsigned long seed = 1;
   bool resume = false;
+  std::string init_dir;          // fine-tuning: start from this model folder's weights and normalisation
+  std::string lr_schedule = "constant";  // constant, or cosine (decays over this run's `epochs`)
   std::string command_line;      // recorded in provenance.json
   std::string revision;          // git revision, recorded in provenance.json
 };
@@ -31,6 +33,11 @@ struct TrainResult {
   double samples_per_s = 0;
   double wall_s = 0;
 };
+
+// The learning rate of `epoch` (0-based): the base rate, or with "cosine"
+// base * (1 + cos(pi * epoch / epochs)) / 2, so the first epoch runs at the base rate.
+// Throws std::invalid_argument for an unknown schedule.
+double ScheduledLearningRate(const TrainConfig& config, int epoch);
 
 // Trains one system by behaviour cloning (L1 on the action chunk), with a progress
 // bar on stderr, validation loss per epoch, a checkpoint after every epoch (resumable),

@@ -1,6 +1,7 @@
 // Known-answer and contract tests of the LibTorch models, trainer and policy kinds.
 #include <H5Cpp.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -31,8 +32,9 @@ std::vector<CameraImage> Views(int size, uint8_t agentview_value, uint8_t wrist_
 
 // A tiny dataset the network must fit: the action's first entry is +0.5 when the
 // agentview is bright and -0.5 when it is dark; the gripper follows the finger state.
-std::string TinyDataset() {
-  const std::string path = Temp("tiny.h5");
+// `ee_offset_m` shifts the end-effector positions (another dataset, other proprio statistics).
+std::string TinyDataset(double ee_offset_m = 0.0) {
+  const std::string path = Temp(ee_offset_m == 0.0 ? "tiny.h5" : "tiny_shifted.h5");
   std::vector<logger::EpisodeRecordLog> episodes(4);
   for (int e = 0; e < 4; ++e) {
     logger::EpisodeRecordLog& episode = episodes[e];
@@ -47,7 +49,7 @@ std::string TinyDataset() {
       tick.image_width = tick.image_height = 16;
       const bool bright = (t + e) % 2 == 0;
       tick.views_rgb = {std::vector<uint8_t>(16 * 16 * 3, bright ? 230 : 20), std::vector<uint8_t>(16 * 16 * 3, 128)};
-      tick.ee_position_m[0] = 0.01 * t;
+      tick.ee_position_m[0] = 0.01 * t + ee_offset_m;
       tick.gripper_fingers_m[0] = tick.gripper_fingers_m[1] = t < 6 ? 0.04 : 0.01;
       tick.action[0] = bright ? 0.5f : -0.5f;
       tick.action[6] = t < 6 ? -1.0f : 1.0f;
@@ -92,13 +94,19 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
   }
 }
 
-TEST(Trainer, ResumesFromItsCheckpoint) {
+// A short System 1 training on the tiny dataset, into a fresh folder.
+TrainConfig TinySystemOne(const std::string& name) {
   TrainConfig config;
   config.system = "s1";
   config.data_path = TinyDataset();
-  config.out_dir = Temp("s1_resume");
+  config.out_dir = Temp(name);
   config.epochs = 2;
   config.image_size = 16;
+  return config;
+}
+
+TEST(Trainer, ResumesFromItsCheckpoint) {
+  TrainConfig config = TinySystemOne("s1_resume");
   Train(config);
   config.epochs = 3;
   config.resume = true;
@@ -128,6 +136,77 @@ TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
   EXPECT_EQ(chunk.num_actions(), 6);
   EXPECT_EQ(chunk.num_executable, 5);
   EXPECT_EQ(ValidateChunk(chunk, 7), "");
+}
+
+TEST(Trainer, CosineScheduleHasKnownRates) {
+  TrainConfig config;
+  config.learning_rate = 1e-3;
+  config.epochs = 4;
+  EXPECT_DOUBLE_EQ(ScheduledLearningRate(config, 2), 1e-3);
+  config.lr_schedule = "cosine";
+  EXPECT_DOUBLE_EQ(ScheduledLearningRate(config, 0), 1e-3);
+  EXPECT_DOUBLE_EQ(ScheduledLearningRate(config, 1), 1e-3 * (1 + std::sqrt(0.5)) / 2);
+  EXPECT_DOUBLE_EQ(ScheduledLearningRate(config, 2), 5e-4);
+  config.lr_schedule = "step";
+  EXPECT_THROW(ScheduledLearningRate(config, 0), std::invalid_argument);
+}
+
+// Fine-tuning at learning rate 0 on another dataset must hand back the starting model
+// unchanged: its weights and its normalisation, not the new data's.
+TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
+  const TrainConfig base = TinySystemOne("s1_init_base");
+  Train(base);
+
+  TrainConfig tuned = base;
+  tuned.data_path = TinyDataset(0.3);
+  tuned.out_dir = Temp("s1_init_tuned");
+  tuned.epochs = 1;
+  tuned.learning_rate = 0.0;
+  tuned.init_dir = base.out_dir;
+  Train(tuned);
+  const ModelManifest before = ReadManifest(base.out_dir), after = ReadManifest(tuned.out_dir);
+  EXPECT_EQ(after.proprio_mean, before.proprio_mean);
+  EXPECT_EQ(after.proprio_std, before.proprio_std);
+  std::ifstream provenance_file(tuned.out_dir + "/provenance.json");
+  const nlohmann::json provenance = nlohmann::json::parse(provenance_file);
+  EXPECT_EQ(provenance.at("initialised_from").at("model"), base.out_dir);
+  EXPECT_EQ(provenance.at("initialised_from").at("weights_fnv1a64"), FileHash(base.out_dir + "/model.pt"));
+
+  std::vector<std::unique_ptr<Policy>> policies;
+  for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
+    PolicyConfig policy_config;
+    policy_config.kind = "ems-model";
+    policy_config.model_path = dir;
+    policies.push_back(MakePolicy(policy_config));
+    policies.back()->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  }
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  observation.robot.ee_position_m[0] = 0.05;
+  observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
+  EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
+
+  // Resumed, the fine-tuning keeps that normalisation and its provenance.
+  tuned.epochs = 2;
+  tuned.resume = true;
+  tuned.init_dir.clear();
+  Train(tuned);
+  EXPECT_EQ(ReadManifest(tuned.out_dir).proprio_mean, before.proprio_mean);
+  std::ifstream resumed_provenance(tuned.out_dir + "/provenance.json");
+  EXPECT_EQ(nlohmann::json::parse(resumed_provenance).at("initialised_from").at("model"), base.out_dir);
+
+  // A model of another system is refused before any training.
+  TrainConfig wrong = base;
+  wrong.system = "s2";
+  wrong.out_dir = Temp("s2_init_from_s1");
+  wrong.init_dir = base.out_dir;
+  try {
+    Train(wrong);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("its system is s1, this training builds s2"), std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
