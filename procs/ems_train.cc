@@ -50,7 +50,9 @@ int main(int argc, char** argv) {
     config.resume = flags.Has("resume");
     config.init_dir = flags.Get("init", "");
     config.lr_schedule = flags.Get("lr-schedule", "constant");
-    for (int i = 0; i < argc; ++i) config.command_line += (i ? " " : "") + std::string(argv[i]);
+    // Recorded in provenance.json: the program's name, not where this machine built it.
+    config.command_line = "ems train";
+    for (int i = 1; i < argc; ++i) config.command_line += " " + std::string(argv[i]);
     if (const char* revision = std::getenv("EMS_REVISION")) config.revision = revision;
     const learning::TrainResult result = learning::Train(config);
     std::printf("trained %s: best validation L1 %.4f, final train L1 %.4f, %d epochs, %.0f samples/s, %.0f s\n",
