@@ -12,19 +12,8 @@ D=${1:-data}
 S2=${S2_MODEL:-models/s2}
 [[ -e "$D/stage1.h5" ]] || { echo "stage2: $D/stage1.h5 (the Stage I dataset) is missing" >&2; exit 2; }
 
-step() {
-  local name=$1
-  shift
-  if [[ -e "$D/.done_$name" ]]; then echo "stage2: $name done before"; return; fi
-  echo "stage2: $name: $*"
-  local start=$SECONDS
-  local rc=0
-  "$@" || rc=$?
-  # ems collect exits 3 when a task kept fewer episodes than asked: still data.
-  if (( rc != 0 )) && ! [[ $rc == 3 && $1 == ./ems && $2 == collect ]]; then return "$rc"; fi
-  echo "$name $((SECONDS - start)) s" >> "$D/stage2_wall_times.txt"
-  touch "$D/.done_$name"
-}
+PIPELINE=stage2
+source experiments/pipeline/step.sh
 S2_ROLLOUTS=(./ems collect experiments/collect/stage2_s2_rollouts.yaml --parallel 2 --set slow_policy.model="$S2")
 
 # Seeds 0-97 per task: two rounds over every task (52 trials, then 46 for the tasks

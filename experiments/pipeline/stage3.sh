@@ -13,16 +13,8 @@ DQN_EPISODES=${DQN_EPISODES:-500}
 TRIALS=${TRIALS:-50}
 TRIALS_REALTIME=${TRIALS_REALTIME:-10}
 
-step() {
-  local name=$1
-  shift
-  if [[ -e "$D/.done_$name" ]]; then echo "stage3: $name done before"; return; fi
-  echo "stage3: $name: $*"
-  local start=$SECONDS
-  "$@"
-  echo "$name $((SECONDS - start)) s" >> "$D/stage3_wall_times.txt"
-  touch "$D/.done_$name"
-}
+PIPELINE=stage3
+source experiments/pipeline/step.sh
 
 # Three lanes run side by side (a lockstep process set leaves a core idle while it waits
 # on messages, so two or three sets use 2 cores better than one); realtime runs go last,

@@ -156,13 +156,14 @@ TrainResult Train(const TrainConfig& config) {
     model_config = ToJson(s1);
   }
   manifest.model_config = model_config;
-  // A fine-tuning keeps its starting model's normalisation: the weights were learnt on it.
   const std::string progress_file = config.out_dir + "/progress.json";
   const bool resuming = config.resume && std::filesystem::exists(progress_file);
   const nlohmann::json progress = resuming ? nlohmann::json::parse(std::ifstream(progress_file)) : nlohmann::json::object();
+  // A resumed run continues from its checkpoint, so --init only matters at the start.
+  const bool fine_tuning = !config.init_dir.empty() && !resuming;
   nlohmann::json initialised_from = progress.value("initialised_from", nlohmann::json{});
   ModelManifest init;
-  if (!config.init_dir.empty() && !resuming) {
+  if (fine_tuning) {
     init = InitialModel(config.init_dir, manifest);
     initialised_from = {{"model", config.init_dir}, {"weights_fnv1a64", FileHash(config.init_dir + "/" + init.weights)}};
   }
@@ -180,12 +181,12 @@ TrainResult Train(const TrainConfig& config) {
   }
   torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
   // The normalisation is fixed when a training starts: from the data, or from the model a
-  // fine-tuning starts from; a resumed run keeps it.
+  // fine-tuning starts from (its weights were learnt on it); a resumed run keeps it.
   torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
   if (progress.contains("proprio_mean")) {
     mean = torch::tensor(progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
     std = torch::tensor(progress.at("proprio_std").get<std::vector<float>>(), torch::kFloat);
-  } else if (!init.proprio_mean.empty()) {
+  } else if (fine_tuning) {
     mean = torch::tensor(init.proprio_mean, torch::kFloat);
     std = torch::tensor(init.proprio_std, torch::kFloat);
   }
@@ -243,7 +244,7 @@ TrainResult Train(const TrainConfig& config) {
     optimizer_archive.load_from(optimizer_file);
     optimizer.load(optimizer_archive);
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
-  } else if (!init.proprio_mean.empty()) {
+  } else if (fine_tuning) {
     torch::serialize::InputArchive init_archive;
     init_archive.load_from(config.init_dir + "/" + init.weights);
     model->module().load(init_archive);
