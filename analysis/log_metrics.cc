@@ -1,5 +1,7 @@
 #include "analysis/log_metrics.h"
 
+#include "analysis/failure_class.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -146,7 +148,9 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
     fast_calls += e->record.fast_calls;
     slow_ms.insert(slow_ms.end(), e->latency_ms_slow.begin(), e->latency_ms_slow.end());
     fast_ms.insert(fast_ms.end(), e->latency_ms_fast.begin(), e->latency_ms_fast.end());
+    if (!e->failure_class.empty() && e->failure_class != "success") ++g.failure_classes[e->failure_class];
   }
+  for (const std::string& name : FailureClasses()) g.failure_classes.emplace(name, 0);
   g.trials = static_cast<int>(episodes.size());
   g.wilson95 = WilsonInterval(g.successes, g.trials);
   const RunSummary summary = Summarize(records, clock);  // the runner's definitions
@@ -196,7 +200,8 @@ nlohmann::json ToJson(const GroupMetrics& g) {
           {"slow_calls_per_episode", g.slow_calls_per_episode},
           {"fast_calls_per_episode", g.fast_calls_per_episode},
           {"latency_slow", ToJson(g.latency_slow)},
-          {"latency_fast", ToJson(g.latency_fast)}};
+          {"latency_fast", ToJson(g.latency_fast)},
+          {"failure_classes", g.failure_classes}};
 }
 
 std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& measured,

@@ -26,6 +26,7 @@ struct EpisodeMetrics {
   int rerequests = 0;         // boundaries the fuser had to re-publish
   long long executable_slow = 0, executable_fast = 0;  // executable actions the calls predicted
   std::vector<double> latency_ms_slow, latency_ms_fast;
+  std::string failure_class;  // analysis/failure_class.h ("success" for a success); set by AnalyzeRun
 };
 
 // `clock`: "lockstep" or "realtime" (as results.json). `stalled`: the runner moved on
@@ -56,6 +57,7 @@ struct GroupMetrics {
   double mean_wait_s = 0, total_wait_s = 0;
   double slow_calls_per_episode = 0, fast_calls_per_episode = 0;
   LatencyStats latency_slow, latency_fast;
+  std::map<std::string, int> failure_classes;  // episodes per failure class (every class, 0 if none)
 };
 GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const std::string& clock);
 nlohmann::json ToJson(const GroupMetrics& metrics);

@@ -9,6 +9,9 @@
 #include <memory>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+
+#include "analysis/failure_class.h"
 
 namespace ems::analysis {
 
@@ -102,7 +105,7 @@ EMS.runs.forEach(function(run,ri){
   svg.append('text').attr('x',width-right).attr('y',run.timelines.length*rowH+28).attr('text-anchor','end').text('control tick (50 ms)');
   run.timelines.forEach(function(e,i){
     var g=svg.append('g').attr('transform','translate(0,'+(i*rowH)+')');
-    g.append('text').attr('x',0).attr('y',11).text('#'+e.id+' '+e.task+' s'+e.seed+(e.success?' \u2713':' \u2717 '+e.reason))
+    g.append('text').attr('x',0).attr('y',11).text('#'+e.id+' '+e.task+' s'+e.seed+(e.success?' \u2713':' \u2717 '+e.reason+(e.failure&&e.failure!='fault'?' ('+e.failure.replace(/_/g,' ')+')':'')))
       .style('fill',e.success?'#222':'#c62828');
     segments(e.src).forEach(function(s){g.append('rect').attr('x',scale(s.from)).attr('y',2).attr('height',11)
       .attr('width',Math.max(0.5,scale(s.to)-scale(s.from))).style('fill',colours[s.c]||'#000')
@@ -240,6 +243,20 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
     html << "</table>\n<h3>Per task</h3>\n<table>" << kGroupHeader;
     for (const auto& [task, metrics] : run.by_task) GroupRow(html, task, metrics);
     html << "</table>\n";
+    html << "<h3>Failure classes</h3>\n<p>Failed episodes by why they failed, from the logged world state and "
+            "contacts (first goal not met: never grasped, grasped the wrong object, dropped with the gripper "
+            "closed, released away from the target, still holding it at the timeout; faults are stalls).</p>\n"
+            "<table><tr><th>task</th><th>failed</th>";
+    for (const std::string& name : FailureClasses()) html << "<th>" << Escape(name) << "</th>";
+    html << "</tr>\n";
+    auto failure_row = [&](const std::string& name, const GroupMetrics& metrics) {
+      html << "<tr><td>" << Escape(name) << "</td><td>" << metrics.trials - metrics.successes << "</td>";
+      for (const std::string& kind : FailureClasses()) html << "<td>" << metrics.failure_classes.at(kind) << "</td>";
+      html << "</tr>\n";
+    };
+    for (const auto& [task, metrics] : run.by_task) failure_row(task, metrics);
+    failure_row("all", run.overall);
+    html << "</table>\n";
     html << "<h3>When is the slow system called</h3>\n<div style=\"display:flex;gap:24px;flex-wrap:wrap\">"
             "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-" << ri << "\"></div></div>"
             "<div><b>slow share of executed actions</b><div id=\"slowshare-" << ri << "\"></div></div>"
@@ -275,6 +292,7 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
                                 {"seed", trace.seed},
                                 {"success", m->second->record.success},
                                 {"reason", m->second->record.reason},
+                                {"failure", m->second->failure_class},
                                 {"steps", steps},
                                 {"src", SourceString(trace, steps)},
                                 {"grip", GripperString(trace, steps)},
@@ -299,7 +317,8 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
   };
   row({"run", "episode_id", "suite", "task", "seed", "success", "reason", "steps", "completion_s", "wall_s", "wait_s",
        "n_slow_actions", "n_fast_actions", "n_fused_actions", "holds", "rho_sw", "slow_calls", "fast_calls",
-       "inference_s_slow", "inference_s_fast", "slow_latency_p50_ms", "fast_latency_p50_ms", "rerequests"});
+       "inference_s_slow", "inference_s_fast", "slow_latency_p50_ms", "fast_latency_p50_ms", "rerequests",
+       "failure_class"});
   auto number = [](double value) { return Format("%.6g", value); };
   for (const RunAnalysis& run : runs) {
     for (const EpisodeMetrics& m : run.episodes) {
@@ -312,7 +331,7 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
            r.n_fast_actions > 0 ? number(static_cast<double>(r.n_slow_actions) / r.n_fast_actions) : "",
            std::to_string(r.slow_calls), std::to_string(r.fast_calls), number(r.inference_s_slow),
            number(r.inference_s_fast), slow.calls ? number(slow.p50_ms) : "", fast.calls ? number(fast.p50_ms) : "",
-           std::to_string(m.rerequests)});
+           std::to_string(m.rerequests), m.failure_class});
     }
   }
   if (std::ferror(file.get())) throw std::runtime_error("error writing " + path);

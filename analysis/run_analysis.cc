@@ -1,5 +1,7 @@
 #include "analysis/run_analysis.h"
 
+#include "analysis/failure_class.h"
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -56,11 +58,22 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
   }
   run.log = ReadRunLog((fs::path(run_dir) / "log.lcm").string(), progress);
   const auto& traces = run.log.episodes;
+  std::vector<std::string> failure_errors;
   for (size_t i = 0; i < traces.size(); ++i) {
     const bool stalled = !traces[i].ended && i + 1 < traces.size();
     EpisodeMetrics m = MeasureEpisode(traces[i], run.clock, stalled);
+    try {
+      m.failure_class = ClassifyEpisode(traces[i], m.record.success, m.record.reason);
+    } catch (const std::exception& error) {
+      m.failure_class = "unknown";
+      failure_errors.push_back("episode " + std::to_string(m.episode_id) + ": " + error.what());
+    }
     if (m.complete) run.episodes.push_back(std::move(m));
     else run.lost_episodes.push_back(m.episode_id);
+  }
+  if (!failure_errors.empty()) {
+    run.notes.push_back("failure class unknown for " + std::to_string(failure_errors.size()) +
+                        " episode(s), first: " + failure_errors.front());
   }
   if (run.has_results) {
     // A cut-off log cannot hold the last episodes: compare what it has.

@@ -7,6 +7,7 @@
 #include "ems/arm_command_t.hpp"
 #include "ems/boundary_t.hpp"
 #include "ems/episode_t.hpp"
+#include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 
@@ -103,6 +104,11 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
     EpisodeTrace* e = episode(m.episode_id);
     if (!e) return;
     e->states.emplace(m.tick, m);
+  });
+  dispatcher.On<sim_state_t>("SIM_STATE", [&](const sim_state_t& m, const lcm::LogEvent&) {
+    EpisodeTrace* e = episode(m.episode_id);
+    if (!e || e->sim_states.count(m.tick)) return;
+    e->sim_states[m.tick] = {m.qpos, m.qvel};
   });
   RunLog run;
   run.read = dispatcher.Run(log_path, progress);

@@ -57,6 +57,11 @@ struct DecisionRecord {
   std::string algorithm;
 };
 
+// The world at the end of one tick (SIM_STATE), for failure classes.
+struct SimSnapshot {
+  std::vector<double> qpos, qvel;
+};
+
 // Everything the log says about one episode, without images.
 struct EpisodeTrace {
   int64_t episode_id = -1;
@@ -75,6 +80,7 @@ struct EpisodeTrace {
   std::vector<BoundaryRecord> boundaries;         // in log order
   std::map<int64_t, DecisionRecord> decisions;    // by decision id (first answer)
   std::map<int, robot_state_t> states;            // ROBOT_STATE by tick (first one)
+  std::map<int, SimSnapshot> sim_states;          // SIM_STATE by tick (first one)
 };
 
 struct RunLog {

@@ -10,9 +10,15 @@ std::vector<float> Row(const ActionChunk& chunk, int index) {
   return std::vector<float>(chunk.Row(index), chunk.Row(index) + chunk.action_dim);
 }
 
-std::vector<float> Average(const std::vector<float>& a, const std::vector<float>& b) {
-  std::vector<float> out(a.size());
-  for (size_t i = 0; i < a.size(); ++i) out[i] = 0.5f * (a[i] + b[i]);
+// The handoff action: the motion entries averaged, the gripper taken from the incoming
+// system. A gripper is a decision (open or closed), and the mean of "close" and "open"
+// is a half-closed grip that drops objects.
+std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<float>& outgoing) {
+  std::vector<float> out(incoming.size());
+  for (size_t i = 0; i < incoming.size(); ++i) {
+    const bool gripper = i % kArmActionDim == kArmActionDim - 1;
+    out[i] = gripper ? incoming[i] : 0.5f * (incoming[i] + outgoing[i]);
+  }
   return out;
 }
 
@@ -90,7 +96,7 @@ void ActionFuser::Complete() {
     const ActionChunk& fast = *fast_chunk_;
     int first = 0;
     if (config_.fusion && previous_system_ == kSystemSlow && redundant_slow_) {
-      queue_.push_back({Average(Row(fast, 0), *redundant_slow_), kSourceFused, id});
+      queue_.push_back({Fuse(Row(fast, 0), *redundant_slow_), kSourceFused, id});
       ++fused_count_;
       first = 1;
     }
@@ -100,7 +106,7 @@ void ActionFuser::Complete() {
     const ActionChunk& slow = *slow_chunk_;
     int first = 0;
     if (needs_fast_step_) {
-      queue_.push_back({Average(Row(slow, 0), Row(*fast_chunk_, 0)), kSourceFused, id});
+      queue_.push_back({Fuse(Row(slow, 0), Row(*fast_chunk_, 0)), kSourceFused, id});
       ++fused_count_;
       first = 1;
     }

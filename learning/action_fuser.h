@@ -12,6 +12,7 @@
 namespace ems::learning {
 
 constexpr int8_t kSourceFused = 2;  // arm_command_t::SOURCE_FUSED
+constexpr size_t kArmActionDim = 7;  // per arm: dx dy dz droll dpitch dyaw gripper
 
 struct FuserConfig {
   bool fusion = true;   // average actions at handoffs (off for the ablation)
@@ -31,6 +32,8 @@ struct ExecutableAction {
 //    policy's first action from the newest observation;
 //  - fast -> slow: the fast policy runs one extra step, averaged with the slow chunk's
 //    first action.
+// Only the motion entries are averaged: the gripper entry (the last of each arm's 7)
+// comes from the incoming system.
 // Transport-free: the fuser process feeds it decisions and chunks from LCM.
 class ActionFuser {
  public:

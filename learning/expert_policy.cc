@@ -4,8 +4,21 @@
 
 namespace ems::learning {
 
+namespace {
+
+// In a policy slot the expert's actions are what the log records as labels, so they are
+// clean: the noise that makes demonstrations show recoveries is the arm driver's DART
+// perturbation, applied at execution and absent from the logged command.
+sim::ExpertConfig CleanExpert() {
+  sim::ExpertConfig config;
+  config.action_noise_std = 0.0;
+  return config;
+}
+
+}  // namespace
+
 ExpertChunkPolicy::ExpertChunkPolicy(const PolicyConfig& config)
-    : config_(config), controller_(sim::RobotBaseInWorld()) {
+    : config_(config), expert_(CleanExpert()), controller_(sim::RobotBaseInWorld()) {
   if (config.executable_actions < 1) throw std::invalid_argument("expert policy: executable_actions must be >= 1");
   if (config.redundant_actions < 0) throw std::invalid_argument("expert policy: redundant_actions must be >= 0");
 }

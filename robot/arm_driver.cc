@@ -6,8 +6,17 @@
 
 namespace ems::robot {
 
+double GripperLatch::Update(double command) {
+  if (command > threshold_) {
+    closed_ = true;
+  } else if (command < -threshold_) {
+    closed_ = false;
+  }
+  return closed_ ? 1.0 : -1.0;
+}
+
 ArmDriver::ArmDriver(const Eigen::Isometry3d& base_in_world, ArmDriverConfig config)
-    : controller_(base_in_world, config.osc), config_(config) {}
+    : controller_(base_in_world, config.osc), config_(config), gripper_(config.gripper_threshold) {}
 
 ArmDriver::Result ArmDriver::Command(const JointVector& q_measured, const ArmAction& commanded, int64_t episode_id,
                                      int tick) {
@@ -35,7 +44,15 @@ ArmDriver::Result ArmDriver::Command(const JointVector& q_measured, const ArmAct
   result.command.ik = controller_.ik().Solve(q_measured, target);
   if (result.command.ik.hit_joint_limit) ++counters_.clamped_joint_limits;
   result.command.joints_rad = result.command.ik.q;
-  result.command.finger_opening_m = GripperCommandToFingerTarget(action[6]);
+  double gripper = action[6];
+  if (config_.binarise_gripper) {
+    if (episode_id != gripper_episode_) {
+      gripper_.Reset();
+      gripper_episode_ = episode_id;
+    }
+    gripper = gripper_.Update(gripper);
+  }
+  result.command.finger_opening_m = GripperCommandToFingerTarget(gripper);
   result.accepted = true;
   ++counters_.accepted;
   return result;

@@ -19,6 +19,23 @@ struct ActionPerturbation {
   bool enabled() const { return translation_std > 0.0 || rotation_std > 0.0; }
 };
 
+// The gripper entry as a decision: -1 open or +1 closed, with hysteresis. A learned
+// policy's gripper output is continuous (its confidence), and a finger target that
+// follows it grips weakly exactly when the policy hesitates; the latch closes once the
+// command passes +threshold and opens only when it passes -threshold.
+class GripperLatch {
+ public:
+  explicit GripperLatch(double threshold = 0.2) : threshold_(threshold) {}
+  // The latched command (-1 or +1) after `command`; a non-finite one changes nothing.
+  double Update(double command);
+  void Reset() { closed_ = false; }
+  bool closed() const { return closed_; }
+
+ private:
+  double threshold_;
+  bool closed_ = false;  // every episode starts with the gripper open
+};
+
 struct ArmDriverConfig {
   OscPoseConfig osc;                     // action scaling and IK
   double action_range_tolerance = 1e-3;  // |a| may exceed 1 by this before it is refused
@@ -26,6 +43,8 @@ struct ArmDriverConfig {
   Eigen::Vector3d workspace_min_m = Eigen::Vector3d(-0.45, -0.5, 0.805);
   Eigen::Vector3d workspace_max_m = Eigen::Vector3d(0.35, 0.5, 1.4);
   ActionPerturbation perturbation;       // off unless collecting DART demonstrations
+  bool binarise_gripper = true;          // execute the gripper entry through a GripperLatch
+  double gripper_threshold = 0.2;        // the latch's hysteresis half-width (action units)
 };
 
 // `action` with the perturbation of (episode_id, tick) added to its motion entries and
@@ -67,6 +86,8 @@ class ArmDriver {
   OscPoseController controller_;
   ArmDriverConfig config_;
   ArmDriverCounters counters_;
+  GripperLatch gripper_;
+  int64_t gripper_episode_ = -1;  // the latch restarts open with every episode
 };
 
 }  // namespace ems::robot

@@ -125,7 +125,7 @@ robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d&
   const double noise = fine ? 0.3 * config_.action_noise_std : config_.action_noise_std;
   for (int k = 0; k < 3; ++k) translation[k] += noise * rng_.Normal();
   const Eigen::Vector3d rotation =
-      robot::OrientationError(DownOrientation(yaw), tcp.linear()) / max_rotation_rad;
+      config_.rotation_gain * robot::OrientationError(DownOrientation(yaw), tcp.linear()) / max_rotation_rad;
   robot::ArmAction action;
   action.head<3>() = translation;
   action.segment<3>(3) = rotation;

@@ -17,6 +17,10 @@ struct ExpertConfig {
   double carry_height_m = 0.17;         // TCP above the table while carrying (+/- 0.02 per episode)
   double max_speed = 0.5;               // largest translation action norm
   double position_gain = 0.6;           // action per metre of error, in units of a full step
+  // Fraction of the orientation error corrected per tick: 1 turns in one step, which a
+  // learned policy imitates as a one-tick impulse it mostly misses; 0.35 spreads a yaw
+  // correction over about six ticks of the approach.
+  double rotation_gain = 0.35;
   double position_tolerance_m = 0.006;  // waypoint reached
   int grasp_ticks = 5;                  // ticks to close the gripper
   int release_ticks = 4;                // ticks to open it

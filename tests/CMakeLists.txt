@@ -25,12 +25,13 @@ target_include_directories(analysis_fixture PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(analysis_fixture PUBLIC analysis logger lcmtypes lcm::lcm)
 add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
 target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
-ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc
+ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc analysis/failure_class_test.cc
          analysis/episode_video_test.cc analysis/rerender_test.cc logger/log_replayer_test.cc
          LIBS analysis_fixture analysis_log analysis_video analysis_rerender learning_rl procs_node opencv::videoio
               opencv::core)
 target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-ems_test(learning_test SOURCES learning/action_chunk_test.cc learning/switcher_test.cc LIBS learning)
+ems_test(learning_test SOURCES learning/action_chunk_test.cc learning/action_fuser_test.cc learning/switcher_test.cc
+         LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
          learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
 ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc

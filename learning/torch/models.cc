@@ -45,14 +45,23 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
     throw std::invalid_argument("S2: patch must be a power of two >= 2");
   }
   torch::nn::Sequential stem;
+  torch::nn::ModuleList film;
   int channels = 3;
   for (int stride = 2; stride <= config.patch; stride *= 2) {
     const int out = stride == config.patch ? config.width : std::max(16, config.width * stride / config.patch / 2 * 2);
     stem->push_back(torch::nn::Conv2d(torch::nn::Conv2dOptions(channels, out, 3).stride(2).padding(1)));
     if (stride != config.patch) stem->push_back(torch::nn::ReLU());
+    if (config.film) {
+      // FiLM starts as the identity (zero weights): the language only adds what it learns.
+      torch::nn::Linear modulation(config.width, 2 * out);
+      torch::nn::init::zeros_(modulation->weight);
+      torch::nn::init::zeros_(modulation->bias);
+      film->push_back(modulation);
+    }
     channels = out;
   }
   patchify_ = register_module("patchify", stem);
+  if (config.film) film_ = register_module("film", film);
   word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
   proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
   head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
@@ -82,12 +91,39 @@ torch::Tensor S1CnnImpl::forward(const torch::Tensor& images, const torch::Tenso
   return SquashActions(raw(images, proprio, tokens));
 }
 
+// (B, V, 3, S, S) -> (B, V * patches, W). With FiLM every conv's output is scaled and
+// shifted per channel from the instruction, so the stem looks for what the task names.
+torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const torch::Tensor& tokens) {
+  const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
+  torch::Tensor x = images.reshape({batch * views, 3, size, size}) - 0.5;
+  if (!config_.film) {
+    x = patchify_->forward(x);
+  } else {
+    // One (gamma, beta) per sample, shared by its views: (B, 2C) -> (B*V, C, 1, 1) each.
+    const torch::Tensor language = PooledWords(word_, tokens);
+    size_t conv = 0;
+    for (size_t i = 0; i < patchify_->size(); ++i) {
+      const std::shared_ptr<torch::nn::Module> layer = patchify_->ptr(i);
+      if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
+        x = convolution->forward(x);
+        const torch::Tensor modulation = film_[conv++]->as<torch::nn::Linear>()->forward(language);
+        const int64_t c = x.size(1);
+        const auto per_view = [&](const torch::Tensor& t) {
+          return t.unsqueeze(1).expand({batch, views, c}).reshape({batch * views, c, 1, 1});
+        };
+        x = x * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
+      } else {
+        x = torch::relu(x);
+      }
+    }
+  }
+  return x.flatten(2).transpose(1, 2).reshape({batch, -1, config_.width});
+}
+
 torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                                      const torch::Tensor& tokens) {
-  const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
-  // (B*V, 3, S, S) -> (B*V, W, S/p, S/p) -> (B, V*patches, W)
-  torch::Tensor patches = patchify_->forward(images.reshape({batch * views, 3, size, size}) - 0.5);
-  patches = patches.flatten(2).transpose(1, 2).reshape({batch, -1, config_.width});
+  const int64_t batch = images.size(0);
+  torch::Tensor patches = Patchify(images, tokens);
   patches = patches + image_position_ + type_[0];
   const torch::Tensor words = word_->forward(tokens) + word_position_.slice(0, 0, tokens.size(1)) + type_[1];
   const torch::Tensor body = proprio_->forward(proprio).unsqueeze(1) + type_[2];
@@ -146,7 +182,7 @@ torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& p
 nlohmann::json ToJson(const S2Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
           {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
-          {"dropout", c.dropout},           {"chunk", c.chunk}};
+          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}};
 }
 
 nlohmann::json ToJson(const S1Config& c) {
@@ -164,6 +200,7 @@ S2Config S2ConfigFromJson(const nlohmann::json& j) {
   c.feedforward = j.at("feedforward");
   c.dropout = j.at("dropout");
   c.chunk = j.at("chunk");
+  c.film = j.value("film", false);  // models from before FiLM have no such key
   return c;
 }
 

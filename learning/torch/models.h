@@ -31,7 +31,8 @@ struct S2Config {
   int layers = 3;
   int feedforward = 256;
   double dropout = 0.1;
-  int chunk = 6;        // predicted actions (executed + redundant)
+  int chunk = 6;        // predicted actions (executed + redundant, and any further ones trained as targets only)
+  bool film = false;    // the instruction scales and shifts every conv-stem feature map (FiLM)
 };
 
 class S2TransformerImpl : public torch::nn::Module {
@@ -44,8 +45,11 @@ class S2TransformerImpl : public torch::nn::Module {
   const S2Config& config() const { return config_; }
 
  private:
+  torch::Tensor Patchify(const torch::Tensor& images, const torch::Tensor& tokens);
+
   S2Config config_;
   torch::nn::Sequential patchify_{nullptr};  // conv stem: one stride-2 conv per halving of the patch
+  torch::nn::ModuleList film_{nullptr};      // per stem conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
   torch::nn::Linear proprio_{nullptr}, head_{nullptr};
   torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation

@@ -38,10 +38,28 @@ struct Tensors {
   torch::Tensor actions;   // (N, 7) float
 };
 
+// Every view of every sample shifted on its own by up to `pad` px (replicate padding, then
+// a crop): each sample of a batch sees a different framing, as robomimic's crops do.
+torch::Tensor ShiftEachView(const torch::Tensor& images, int64_t pad) {
+  const int64_t b = images.size(0), v = images.size(1), s = images.size(3);
+  const torch::Tensor flat = torch::nn::functional::pad(
+      images.reshape({b * v, 3, s, s}), torch::nn::functional::PadFuncOptions({pad, pad, pad, pad}).mode(torch::kReplicate));
+  const torch::Tensor shifts = torch::randint(0, 2 * pad + 1, {b * v, 2}, torch::kLong);
+  const auto shift = shifts.accessor<int64_t, 2>();
+  std::vector<torch::Tensor> crops;
+  crops.reserve(static_cast<size_t>(b * v));
+  for (int64_t i = 0; i < b * v; ++i) {
+    crops.push_back(flat[i].slice(1, shift[i][0], shift[i][0] + s).slice(2, shift[i][1], shift[i][1] + s));
+  }
+  return torch::stack(crops).reshape({b, v, 3, s, s});
+}
+
 torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augment, torch::Tensor* proprio,
-                    torch::Tensor* tokens, torch::Tensor* target, torch::Tensor* mask) {
+                    torch::Tensor* tokens, torch::Tensor* target, torch::Tensor* mask, bool per_sample = false) {
   torch::Tensor images = data.images.index_select(0, index).permute({0, 1, 4, 2, 3}).to(torch::kFloat) / 255.0;
-  if (augment) {
+  if (augment && per_sample) {
+    images = ShiftEachView(images, std::max<int64_t>(2, images.size(3) / 12));
+  } else if (augment) {
     // A random shift of up to 4 px (replicate padding, then a crop), one per batch:
     // per-sample crops cost more than the model on 2 cores.
     const int64_t b = images.size(0), v = images.size(1), s = images.size(3);
@@ -66,8 +84,10 @@ torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& targ
 
 // The training objective: L1 on the six motion entries, binary cross-entropy on the
 // gripper's "closed" logit (an L1 fit of a +-1 target collapses to its median).
-torch::Tensor TrainingLoss(const torch::Tensor& raw, const torch::Tensor& target, const torch::Tensor& mask) {
-  const torch::Tensor motion = (torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs().mean(2);
+// `motion_weight` (6) weights each motion entry's L1 (ones: the plain mean).
+torch::Tensor TrainingLoss(const torch::Tensor& raw, const torch::Tensor& target, const torch::Tensor& mask,
+                           const torch::Tensor& motion_weight) {
+  const torch::Tensor motion = ((torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs() * motion_weight).mean(2);
   const torch::Tensor closed = (target.select(2, 6) > 0).to(torch::kFloat);
   const torch::Tensor gripper = torch::binary_cross_entropy_with_logits(
       raw.select(2, 6), closed, {}, {}, at::Reduction::None);  // (B, C)
@@ -111,11 +131,18 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
 }  // namespace
 
 double ScheduledLearningRate(const TrainConfig& config, int epoch) {
-  if (config.lr_schedule == "constant") return config.learning_rate;
+  if (config.lr_schedule == "constant" || config.lr_schedule == "warmup-cosine") return config.learning_rate;
   if (config.lr_schedule == "cosine") {
     return config.learning_rate * 0.5 * (1.0 + std::cos(M_PI * epoch / std::max(1, config.epochs)));
   }
-  throw std::invalid_argument("lr_schedule must be constant or cosine, not " + config.lr_schedule);
+  throw std::invalid_argument("lr_schedule must be constant, cosine or warmup-cosine, not " + config.lr_schedule);
+}
+
+double StepLearningRate(const TrainConfig& config, long long step, long long total_steps, int epoch) {
+  if (config.lr_schedule != "warmup-cosine") return ScheduledLearningRate(config, epoch);
+  const double warmup = std::min(1.0, static_cast<double>(step + 1) / std::max(1, config.warmup_steps));
+  const double progress = std::min(1.0, static_cast<double>(step) / std::max(1LL, total_steps));
+  return config.learning_rate * warmup * 0.5 * (1.0 + std::cos(M_PI * progress));
 }
 
 TrainResult Train(const TrainConfig& config) {
@@ -131,7 +158,16 @@ TrainResult Train(const TrainConfig& config) {
   std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
   const logger::TrainingDemos demos = logger::ReadRobomimicHdf5(config.data_path, config.image_size, config.max_demos);
   const int64_t n = static_cast<int64_t>(demos.samples());
-  const int chunk = config.system == "s2" ? config.executable + config.redundant : 1;
+  if (config.augmentation != "batch" && config.augmentation != "sample") {
+    throw std::invalid_argument("augmentation must be batch or sample, not " + config.augmentation);
+  }
+  if (config.system == "s2" && config.predicted != 0 && config.predicted < config.executable + config.redundant) {
+    throw std::invalid_argument("predicted (" + std::to_string(config.predicted) +
+                                ") must be at least executable + redundant (" +
+                                std::to_string(config.executable + config.redundant) + ")");
+  }
+  const int chunk = config.system != "s2" ? 1 : config.predicted > 0 ? config.predicted
+                                                                      : config.executable + config.redundant;
   const std::vector<std::string> vocabulary = SuiteVocabulary();
 
   ModelManifest manifest;
@@ -149,6 +185,7 @@ TrainResult Train(const TrainConfig& config) {
     S2Config s2;
     s2.inputs = inputs;
     s2.chunk = chunk;
+    s2.film = config.film;
     model_config = ToJson(s2);
   } else {
     S1Config s1;
@@ -215,6 +252,16 @@ TrainResult Train(const TrainConfig& config) {
       (held_out ? validation_index : train_index).push_back(i);
     }
   }
+  // Per-entry loss weights: rotations are small next to translations, so a plain mean
+  // lets the model learn them last (the expert's yaw corrections were a third learnt).
+  torch::Tensor motion_weight = torch::ones({6});
+  if (config.normalise_loss) {
+    const torch::Tensor train_rows = torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())},
+                                                      torch::kLong).clone();
+    const torch::Tensor spread = data.actions.index_select(0, train_rows).slice(1, 0, 6).std(0).clamp_min(0.05);
+    motion_weight = 1.0 / spread;
+    motion_weight = motion_weight / motion_weight.mean();
+  }
   std::fprintf(stderr, "%zu demos, %lld samples (%zu train, %zu validation), chunk %d\n", demos.demo_start.size(),
                static_cast<long long>(n), train_index.size(), validation_index.size(), chunk);
 
@@ -253,13 +300,12 @@ TrainResult Train(const TrainConfig& config) {
   }
 
   commands.push_back(config.command_line);
+  const long long steps_per_epoch =
+      (static_cast<long long>(train_index.size()) + config.batch_size - 1) / config.batch_size;
+  const long long total_steps = steps_per_epoch * config.epochs;
   long long samples_seen = 0;
   const double train_start = Now();
   for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
-    const double learning_rate = ScheduledLearningRate(config, epoch);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
-    }
     model->module().train();
     std::shuffle(train_index.begin(), train_index.end(), rng);
     double loss_sum = 0;
@@ -270,8 +316,14 @@ TrainResult Train(const TrainConfig& config) {
       const torch::Tensor index =
           torch::from_blob(train_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
       torch::Tensor p, tokens, target, mask;
-      const torch::Tensor images = Batch(data, index, true, &p, &tokens, &target, &mask);
-      const torch::Tensor loss = TrainingLoss(model->Raw(images, p, tokens), target, mask);
+      const long long step = epoch * steps_per_epoch + static_cast<long long>(b / config.batch_size);
+      const double learning_rate = StepLearningRate(config, step, total_steps, epoch);
+      for (auto& group : optimizer.param_groups()) {
+        static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
+      }
+      const torch::Tensor images =
+          Batch(data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample");
+      const torch::Tensor loss = TrainingLoss(model->Raw(images, p, tokens), target, mask, motion_weight);
       optimizer.zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
@@ -360,8 +412,14 @@ TrainResult Train(const TrainConfig& config) {
       {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
                    {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s}}},
       {"trainer", {{"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
-                   {"lr_schedule", config.lr_schedule}, {"image_size", config.image_size},
-                   {"augmentation", "random shift up to 4 px per batch"}}}};
+                   {"lr_schedule", config.lr_schedule}, {"warmup_steps", config.warmup_steps},
+                   {"image_size", config.image_size}, {"film", config.film}, {"predicted", chunk},
+                   {"normalise_loss", config.normalise_loss},
+                   {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(),
+                                                             motion_weight.data_ptr<float>() + 6)},
+                   {"augmentation", config.augmentation == "sample"
+                                        ? "random shift up to image_size/12 px per sample and view"
+                                        : "random shift up to 4 px per batch"}}}};
   if (!initialised_from.is_null()) provenance["initialised_from"] = initialised_from;
   std::ofstream(config.out_dir + "/provenance.json") << provenance.dump(2) << '\n';
   return result;

@@ -21,7 +21,14 @@ struct TrainConfig {
   unsigned long seed = 1;
   bool resume = false;
   std::string init_dir;          // fine-tuning: start from this model folder's weights and normalisation
-  std::string lr_schedule = "constant";  // constant, or cosine (decays over this run's `epochs`)
+  std::string lr_schedule = "constant";  // constant, cosine (per epoch, over this run's `epochs`), or
+                                         // warmup-cosine (per step: linear warm-up, then cosine to 0)
+  int warmup_steps = 500;        // warmup-cosine: optimiser steps of the linear warm-up
+  int predicted = 0;             // S2: actions predicted per chunk (0: executable + redundant); the
+                                 // ones past executable + redundant are training targets only
+  bool film = false;             // S2: the instruction modulates the conv stem (FiLM)
+  std::string augmentation = "batch";  // batch: one random shift per batch; sample: one per sample and view
+  bool normalise_loss = false;   // weight each motion entry's L1 by 1 / its std in the training actions
   std::string command_line;      // recorded in provenance.json
   std::string revision;          // git revision, recorded in provenance.json
 };
@@ -38,6 +45,11 @@ struct TrainResult {
 // base * (1 + cos(pi * epoch / epochs)) / 2, so the first epoch runs at the base rate.
 // Throws std::invalid_argument for an unknown schedule.
 double ScheduledLearningRate(const TrainConfig& config, int epoch);
+
+// The learning rate of optimiser step `step` (0-based) of `total_steps`: for
+// warmup-cosine base * min(1, (step + 1) / warmup_steps) * (1 + cos(pi * step / total_steps)) / 2;
+// for the per-epoch schedules, ScheduledLearningRate of the step's epoch.
+double StepLearningRate(const TrainConfig& config, long long step, long long total_steps, int epoch);
 
 // Trains one system by behaviour cloning (L1 on the action chunk), with a progress
 // bar on stderr, validation loss per epoch, a checkpoint after every epoch (resumable),

@@ -10,6 +10,7 @@
 #include "learning/rl/dqn.h"
 #include "learning/rl/switcher_model.h"
 #include "procs/node/convert.h"
+#include "tests/test_temp.h"
 
 namespace ems::analysis {
 namespace {
@@ -57,7 +58,7 @@ TEST(ResolveSwitcherSpec, KindNamesAndModelFolders) {
   EXPECT_EQ(config.every_k, 3);
   EXPECT_THROW(learning::MakeSwitcher(ResolveSwitcherSpec("no-such-kind", base)), std::invalid_argument);
 
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ems_switcher_" + std::to_string(::getpid()));
+  const std::filesystem::path dir = std::filesystem::path(ems::testing::TempPath("switcher"));
   std::filesystem::create_directories(dir);
   try {
     ResolveSwitcherSpec(dir.string(), base);
@@ -77,7 +78,7 @@ TEST(ResolveSwitcherSpec, KindNamesAndModelFolders) {
 
 TEST(ReplaySwitcher, ATrainedSwitcherFolderPlugsInThroughTheRegistry) {
   // An (untrained, seeded) DQN switcher folder as ems train switcher writes it.
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ems_cf_dqn_" + std::to_string(::getpid()));
+  const std::filesystem::path dir = std::filesystem::path(ems::testing::TempPath("cf_dqn"));
   std::filesystem::remove_all(dir);
   learning::rl::SwitcherManifest manifest;
   manifest.algorithm = "dqn";

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
+#include "tests/test_temp.h"
 
 namespace ems::analysis {
 namespace {
@@ -42,7 +43,7 @@ TEST(ComposeFrame, FramesTheViewsInTheProducingSystemsColour) {
 
 TEST(WriteEpisodeVideo, WritesAnMp4OpenCvReadsBack) {
   const logger::EpisodeRecordLog episode = FirstEpisode();
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("ems_video_" + std::to_string(::getpid()));
+  const std::filesystem::path dir = std::filesystem::path(ems::testing::TempPath("video"));
   std::filesystem::create_directories(dir);
   VideoOptions options;
   options.scale = 4;

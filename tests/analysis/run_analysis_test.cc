@@ -11,6 +11,7 @@
 #include "analysis/report.h"
 #include "procs/node/channels.h"
 #include "tests/analysis/synthetic_run.h"
+#include "tests/test_temp.h"
 
 namespace ems::analysis {
 namespace {
@@ -25,7 +26,7 @@ std::string Slurp(const std::string& path) {
 }
 
 std::string TempCopy(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("ems_analysis_" + name + "_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(ems::testing::TempPath("analysis_" + name));
   fs::remove_all(dir);
   fs::create_directories(dir);
   for (const char* file : {"log.lcm", "results.json", "config.yaml"}) fs::copy_file(fs::path(kFixture) / file, dir / file);
@@ -33,7 +34,7 @@ std::string TempCopy(const std::string& name) {
 }
 
 TEST(SyntheticRun, CommittedFixtureIsWhatTheGeneratorWrites) {
-  const fs::path dir = fs::temp_directory_path() / ("ems_fixture_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(ems::testing::TempPath("fixture"));
   analysis_test::WriteSyntheticRun(dir.string());
   for (const char* file : {"log.lcm", "results.json", "config.yaml"}) {
     EXPECT_EQ(Slurp((dir / file).string()), Slurp(kFixture + "/" + file)) << file;
@@ -254,7 +255,7 @@ TEST(RunAnalysis, CorruptedBytesInsideTheLogAreSkippedAndCounted) {
 }
 
 TEST(RunAnalysis, MissingLogIsAClearError) {
-  const fs::path dir = fs::temp_directory_path() / ("ems_analysis_nolog_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(ems::testing::TempPath("analysis_nolog"));
   fs::create_directories(dir);
   try {
     AnalyzeRun(dir.string());
@@ -267,7 +268,7 @@ TEST(RunAnalysis, MissingLogIsAClearError) {
 
 TEST(Report, WritesOneSelfContainedPageACsvAndASummary) {
   const RunAnalysis run = AnalyzeRun(kFixture);
-  const fs::path out = fs::temp_directory_path() / ("ems_report_" + std::to_string(::getpid()));
+  const fs::path out = fs::path(ems::testing::TempPath("report"));
   WriteReport({run, run}, out.string());
   const std::string html = Slurp((out / "report.html").string());
   EXPECT_NE(html.find("d3={version:\"3."), std::string::npos);  // d3 inlined

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "learning/rl/iql.h"
+#include "tests/test_temp.h"
 
 namespace ems::learning::rl {
 namespace {
@@ -84,7 +85,7 @@ TEST(IqlLearner, CheckpointResumesBitIdentically) {
   for (int i = 0; i < 20; ++i) data.push_back(OneStep(i % 2, i % 3));
   IqlLearner a(1, TestConfig(0.7, 3.0));
   for (int i = 0; i < 50; ++i) a.Update(data);
-  const std::string path = ::testing::TempDir() + "/iql_checkpoint.json";
+  const std::string path = ems::testing::TempPath("iql_checkpoint.json");
   a.SaveCheckpoint(path);
   IqlLearner b(1, TestConfig(0.7, 3.0));
   b.LoadCheckpoint(path);

@@ -9,12 +9,13 @@
 #include "learning/rl/online_dqn.h"
 #include "learning/rl/switcher_model.h"
 #include "learning/switcher.h"
+#include "tests/test_temp.h"
 
 namespace ems::learning {
 namespace {
 
 std::string FreshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/rl_switcher_" + name;
+  const std::string dir = ems::testing::TempPath("rl_switcher_" + name);
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

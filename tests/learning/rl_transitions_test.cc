@@ -14,6 +14,7 @@
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
 #include "procs/node/convert.h"
+#include "tests/test_temp.h"
 
 namespace ems::learning::rl {
 namespace {
@@ -90,7 +91,7 @@ std::vector<T> Read(const H5::H5File& file, const std::string& name, const H5::P
 }
 
 TEST(LogTransitions, D4rlFileHoldsExactlyTheLoggedBoundaries) {
-  const std::string dir = ::testing::TempDir() + "/rl_transitions";
+  const std::string dir = ems::testing::TempPath("rl_transitions");
   std::filesystem::create_directories(dir);
   const std::string log_path = dir + "/log.lcm", h5_path = dir + "/transitions.h5";
   {
@@ -156,7 +157,7 @@ TEST(LogTransitions, D4rlFileHoldsExactlyTheLoggedBoundaries) {
 }
 
 TEST(LogTransitions, ReadingAnotherFileIsAnErrorNamingIt) {
-  const std::string path = ::testing::TempDir() + "/not_transitions.h5";
+  const std::string path = ems::testing::TempPath("not_transitions.h5");
   { H5::H5File file(path, H5F_ACC_TRUNC); }
   try {
     ReadD4rlHdf5(path);

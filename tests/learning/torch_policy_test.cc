@@ -13,12 +13,13 @@
 #include "learning/torch/trainer.h"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
+#include "tests/test_temp.h"
 
 namespace ems::learning {
 namespace {
 
 std::string Temp(const std::string& name) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("ems_torch_" + name)).string();
+  const std::string path = ems::testing::TempPath("torch_" + name);
   std::filesystem::remove_all(path);
   return path;
 }

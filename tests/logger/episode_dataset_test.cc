@@ -14,12 +14,13 @@
 #include "ems/task_t.hpp"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
+#include "tests/test_temp.h"
 
 namespace ems::logger {
 namespace {
 
 std::string Temp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("ems_dataset_" + name)).string();
+  return ems::testing::TempPath("dataset_" + name);
 }
 
 class LogWriter {

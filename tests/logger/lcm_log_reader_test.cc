@@ -6,12 +6,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "tests/test_temp.h"
 
 namespace ems::logger {
 namespace {
 
 std::string TempPath(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("ems_" + name + "_" + std::to_string(::getpid()))).string();
+  return ems::testing::TempPath(name);
 }
 
 // Writes `count` events of 100 bytes on channels A and B alternately.

@@ -10,6 +10,7 @@
 #include "ems/task_t.hpp"
 #include "logger/episode_log.h"
 #include "logger/log_dispatch.h"
+#include "tests/test_temp.h"
 
 namespace ems::logger {
 namespace {
@@ -56,7 +57,7 @@ TEST(ReplayLog, RepublishesEveryEventInOrderByteForByte) {
 }
 
 TEST(ReplayLog, ChannelFilterAndSpeed) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("ems_speed_" + std::to_string(::getpid()))).string();
+  const std::string path = ems::testing::TempPath("speed");
   {
     lcm::LogFile log(path, "w");
     uint8_t byte = 7;

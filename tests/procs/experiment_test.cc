@@ -9,12 +9,13 @@
 #include <gtest/gtest.h>
 
 #include "procs/launcher/experiment.h"
+#include "tests/test_temp.h"
 
 namespace ems::launcher {
 namespace {
 
 std::string WriteExperiment(const std::string& name, const std::string& text) {
-  const std::string path = ::testing::TempDir() + "/experiment_test_" + name + ".yaml";
+  const std::string path = ems::testing::TempPath("experiment_test_" + name + ".yaml");
   std::ofstream(path) << text;
   return path;
 }
@@ -40,13 +41,13 @@ constexpr const char* kRandom =
 
 TEST(Experiment, RandomSwitcherSettingsReachTheSwitcherCommand) {
   const std::string path = WriteExperiment("random", kRandom);
-  const Experiment experiment = LoadExperiment(path, {}, "/bin", ::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const Experiment experiment = LoadExperiment(path, {}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   const std::vector<std::string>& argv = Process(experiment, "switcher").argv;
   EXPECT_EQ(FlagValue(argv, "--kind"), "random");
   EXPECT_EQ(std::stod(FlagValue(argv, "--slow-probability")), 0.25);
   EXPECT_EQ(FlagValue(argv, "--seed"), "11");
   // Other kinds do not get the random switcher's flags.
-  const Experiment fixed = LoadExperiment(path, {"switcher.kind=every-k"}, "/bin", ::testing::TempDir(),
+  const Experiment fixed = LoadExperiment(path, {"switcher.kind=every-k"}, "/bin", ems::testing::TempDir(),
                                           "udpm://239.255.76.67:7667?ttl=0");
   EXPECT_EQ(FlagValue(Process(fixed, "switcher").argv, "--seed"), "");
 }
@@ -55,7 +56,7 @@ TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {
   const std::string path = WriteExperiment("random_bad", kRandom);
   for (const char* bad : {"switcher.slow_probability=1.5", "switcher.seed=-1", "switcher.seed=x"}) {
     try {
-      LoadExperiment(path, {bad}, "/bin", ::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+      LoadExperiment(path, {bad}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
       ADD_FAILURE() << bad << " was accepted";
     } catch (const std::exception& error) {
       const std::string what = error.what();

@@ -14,6 +14,7 @@
 #include "logger/lcm_log_reader.h"
 #include "procs/launcher/experiment.h"
 #include "procs/launcher/supervisor.h"
+#include "tests/test_temp.h"
 
 namespace ems::rig_test {
 
@@ -91,11 +92,7 @@ std::string ReadFile(const std::string& path) {
 }
 
 std::string FreshRunDir(const std::string& name) {
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("ems_rig_" + name))
-                              .string();
-  std::filesystem::remove_all(dir);
-  return dir;
+  return ems::testing::TempPath("rig_" + name);
 }
 
 std::string LocalUrl(int port) { return launcher::LocalLcmUrl(port); }

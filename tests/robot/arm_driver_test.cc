@@ -79,5 +79,36 @@ TEST(ArmDriver, ExecutesThePerturbedActionButValidatesTheCommandedOne) {
   EXPECT_FALSE(perturbed.Command(PandaHomePose(), Action(1.2), 3, 6).accepted);
 }
 
+TEST(GripperLatch, ClosesAndOpensOnlyPastItsThresholds) {
+  GripperLatch latch(0.2);
+  EXPECT_EQ(latch.Update(0.0), -1.0);   // starts open
+  EXPECT_EQ(latch.Update(0.19), -1.0);  // inside the band: still open
+  EXPECT_EQ(latch.Update(0.21), 1.0);   // past +0.2: closed
+  EXPECT_EQ(latch.Update(-0.19), 1.0);  // inside the band: stays closed
+  EXPECT_EQ(latch.Update(0.0), 1.0);
+  EXPECT_EQ(latch.Update(std::nan("")), 1.0);  // no decision
+  EXPECT_EQ(latch.Update(-0.21), -1.0); // past -0.2: open
+  EXPECT_EQ(latch.Update(0.15), -1.0);
+  latch.Update(1.0);
+  latch.Reset();
+  EXPECT_FALSE(latch.closed());
+}
+
+TEST(ArmDriver, ExecutesTheGripperAsALatchedDecisionPerEpisode) {
+  ArmDriver driver(Eigen::Isometry3d::Identity());
+  const double open = GripperCommandToFingerTarget(-1.0), closed = GripperCommandToFingerTarget(1.0);
+  EXPECT_EQ(driver.Command(PandaHomePose(), Action(0.0, 0.1), 1, 0).command.finger_opening_m, open);
+  EXPECT_EQ(driver.Command(PandaHomePose(), Action(0.0, 0.5), 1, 1).command.finger_opening_m, closed);
+  // A hesitant 0.1 would half-open a continuous gripper; the latch keeps it shut.
+  EXPECT_EQ(driver.Command(PandaHomePose(), Action(0.0, -0.1), 1, 2).command.finger_opening_m, closed);
+  // A new episode starts open.
+  EXPECT_EQ(driver.Command(PandaHomePose(), Action(0.0, 0.1), 2, 0).command.finger_opening_m, open);
+  ArmDriverConfig continuous;
+  continuous.binarise_gripper = false;
+  ArmDriver passthrough(Eigen::Isometry3d::Identity(), continuous);
+  EXPECT_EQ(passthrough.Command(PandaHomePose(), Action(0.0, 0.5), 1, 0).command.finger_opening_m,
+            GripperCommandToFingerTarget(0.5));
+}
+
 }  // namespace
 }  // namespace ems::robot
