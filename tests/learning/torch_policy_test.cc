@@ -152,6 +152,54 @@ TEST(Trainer, CosineScheduleHasKnownRates) {
   EXPECT_THROW(ScheduledLearningRate(config, 0), std::invalid_argument);
 }
 
+TEST(Trainer, WarmupCosineScheduleHasKnownRatesPerStep) {
+  TrainConfig config;
+  config.learning_rate = 1e-3;
+  config.lr_schedule = "warmup-cosine";
+  config.warmup_steps = 4;
+  EXPECT_DOUBLE_EQ(StepLearningRate(config, 0, 100, 0), 1e-3 * 0.25 * 0.5 * (1 + std::cos(0.0)));
+  EXPECT_DOUBLE_EQ(StepLearningRate(config, 1, 100, 0), 1e-3 * 0.5 * 0.5 * (1 + std::cos(M_PI * 0.01)));
+  EXPECT_DOUBLE_EQ(StepLearningRate(config, 50, 100, 3), 5e-4);
+  EXPECT_NEAR(StepLearningRate(config, 100, 100, 9), 0.0, 1e-18);
+  // The per-epoch schedules ignore the step.
+  config.lr_schedule = "cosine";
+  config.epochs = 4;
+  EXPECT_DOUBLE_EQ(StepLearningRate(config, 77, 100, 2), 5e-4);
+}
+
+// The S2 options of issue 11 train and load: FiLM, 10 predicted of which 5 + 1 are used,
+// per-sample shifts and the normalised loss; the chunk sent has all 10 rows, 5 executable.
+TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
+  TrainConfig config;
+  config.system = "s2";
+  config.data_path = TinyDataset();
+  config.out_dir = Temp("s2_film");
+  config.epochs = 1;
+  config.image_size = 16;
+  config.predicted = 10;
+  config.film = true;
+  config.augmentation = "sample";
+  config.normalise_loss = true;
+  config.lr_schedule = "warmup-cosine";
+  Train(config);
+  const ModelManifest manifest = ReadManifest(config.out_dir);
+  EXPECT_EQ(manifest.chunk, 10);
+  EXPECT_EQ(manifest.executable, 5);
+  EXPECT_EQ(manifest.model_config.at("film"), true);
+  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = Views(128, 90, 90);
+  const ActionChunk chunk = policy->Infer(observation);
+  EXPECT_EQ(chunk.num_actions(), 10);
+  EXPECT_EQ(chunk.num_executable, 5);
+  EXPECT_EQ(ValidateChunk(chunk, 7), "");
+  config.predicted = 4;  // fewer than executable + redundant
+  config.out_dir = Temp("s2_short");
+  EXPECT_THROW(Train(config), std::invalid_argument);
+}
+
 // Fine-tuning at learning rate 0 on another dataset must hand back the starting model
 // unchanged: its weights and its normalisation, not the new data's.
 TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
