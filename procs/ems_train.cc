@@ -12,7 +12,7 @@ constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DI
                  [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
-                 [--predicted N] [--film] [--augment batch|sample] [--normalise-loss]
+                 [--predicted N] [--film] [--patch PX] [--augment batch|sample] [--normalise-loss]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
@@ -25,7 +25,8 @@ weights and its proprio normalisation; a mismatch is an error) to fine-tune it.
 --lr-schedule cosine decays the rate from --lr over this run's --epochs; warmup-cosine
 warms up linearly over --warmup-steps optimiser steps (default 500), then decays per step.
 s2 only: --predicted N predicts N actions per chunk (>= executable + redundant; the rest
-are extra training targets), --film lets the instruction modulate the conv stem.
+are extra training targets), --film lets the instruction modulate the conv stem,
+--patch PX sets the patch side (default 8; 16 keeps 96 px views at 6 x 6 tokens each).
 --augment sample shifts every view of every sample on its own (default: one shift per
 batch); --normalise-loss weights each motion entry's L1 by 1 / its std in the data.
 )";
@@ -36,7 +37,7 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage,
                        {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
-                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment"},
+                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     learning::TrainConfig config;
@@ -60,10 +61,11 @@ int main(int argc, char** argv) {
     config.warmup_steps = flags.GetInt("warmup-steps", 500);
     config.predicted = flags.GetInt("predicted", 0);
     config.film = flags.Has("film");
+    config.patch = flags.GetInt("patch", 8);
     config.augmentation = flags.Get("augment", "batch");
     config.normalise_loss = flags.Has("normalise-loss");
-    if (config.system != "s2" && (config.film || config.predicted != 0)) {
-      throw std::invalid_argument("--film and --predicted are for s2 only");
+    if (config.system != "s2" && (config.film || config.predicted != 0 || flags.Has("patch"))) {
+      throw std::invalid_argument("--film, --predicted and --patch are for s2 only");
     }
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";

@@ -186,6 +186,7 @@ TrainResult Train(const TrainConfig& config) {
     s2.inputs = inputs;
     s2.chunk = chunk;
     s2.film = config.film;
+    s2.patch = config.patch;
     model_config = ToJson(s2);
   } else {
     S1Config s1;

@@ -27,6 +27,7 @@ struct TrainConfig {
   int predicted = 0;             // S2: actions predicted per chunk (0: executable + redundant); the
                                  // ones past executable + redundant are training targets only
   bool film = false;             // S2: the instruction modulates the conv stem (FiLM)
+  int patch = 8;                 // S2: image patch side in px (tokens per view: (image_size / patch)^2)
   std::string augmentation = "batch";  // batch: one random shift per batch; sample: one per sample and view
   bool normalise_loss = false;   // weight each motion entry's L1 by 1 / its std in the training actions
   std::string command_line;      // recorded in provenance.json
