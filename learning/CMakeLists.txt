@@ -20,3 +20,7 @@ target_link_libraries(learning_torch PUBLIC learning ${TORCH_LIBRARIES} PRIVATE 
 # The registry of policy kinds (expert, ems-model, torchscript): links torch.
 add_library(policy_registry policy_registry.cc)
 target_link_libraries(policy_registry PUBLIC learning_torch)
+
+# DAgger relabelling of logged episodes by a teacher policy (ems dataset relabel).
+add_library(learning_relabel relabel.cc)
+target_link_libraries(learning_relabel PUBLIC policy_registry logger)

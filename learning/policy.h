@@ -54,6 +54,10 @@ class Policy {
   virtual std::string description() const = 0;
 };
 
+// The fast slot's default noise_seed_offset (the slow slot's is 0): two experts in one
+// rig draw different waypoints.
+constexpr uint64_t kFastSlotExpertSeedOffset = 7919;
+
 struct PolicyConfig {
   std::string kind = "expert";   // a registered kind (PolicyKinds())
   int executable_actions = 1;    // N executed per inference

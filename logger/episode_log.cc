@@ -11,6 +11,7 @@
 #include "ems/camera_frame_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/robot_state_t.hpp"
+#include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
 
 namespace ems::logger {
@@ -63,6 +64,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     r.task = m.task_name;
     r.instruction = m.instruction;
     r.seed = m.seed;
+    r.max_steps = m.max_steps;
   });
   dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent&) {
     if (m.event != episode_t::EVENT_END || !wanted(m.episode_id)) return;
@@ -111,6 +113,15 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     std::copy(m.action.begin(), m.action.end(), t.action);
     t.action_source = m.source;
     p.parts[m.tick] |= 4;
+  });
+  dispatcher.On<sim_state_t>("SIM_STATE", [&](const sim_state_t& m, const lcm::LogEvent&) {
+    if (!wanted(m.episode_id)) return;
+    Partial& p = episode(m.episode_id);
+    TickRecord& t = p.ticks[m.tick];
+    if (!t.sim_qpos.empty()) return;  // a re-publish of the same state
+    t.tick = m.tick;
+    t.sim_qpos = m.qpos;
+    t.sim_qvel = m.qvel;
   });
   auto on_chunk = [&](const action_chunk_t& m, const lcm::LogEvent& event) {
     if (!wanted(m.episode_id)) return;

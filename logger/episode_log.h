@@ -24,6 +24,9 @@ struct TickRecord {
   double joint_position_rad[7] = {0, 0, 0, 0, 0, 0, 0};
   float action[7] = {0, 0, 0, 0, 0, 0, 0};
   int8_t action_source = 0;  // arm_command_t::SOURCE_*
+  // The whole world at this tick (SIM_STATE), for teachers that plan on privileged state;
+  // empty when the log has none (not needed for a tick to be complete).
+  std::vector<double> sim_qpos, sim_qvel;
 };
 
 struct EpisodeRecordLog {
@@ -33,6 +36,7 @@ struct EpisodeRecordLog {
   bool ended = false;     // EPISODE END is in the log
   bool success = false;
   int steps = 0;          // from EPISODE END
+  int max_steps = 0;      // from TASK
   std::string source_slow, source_fast;  // model descriptions from the action chunks
   std::vector<TickRecord> ticks;         // ticks 0..steps-1 with all parts, in order
   std::vector<int> incomplete_ticks;     // executed ticks missing an image, state or command

@@ -35,7 +35,7 @@ add_executable(ems_launch ems_launch.cc)
 target_link_libraries(ems_launch PRIVATE launcher analysis nlohmann_json::nlohmann_json)
 
 add_executable(ems_dataset ems_dataset.cc)
-target_link_libraries(ems_dataset PRIVATE logger_hdf5 procs_flags)
+target_link_libraries(ems_dataset PRIVATE logger_hdf5 learning_relabel procs_flags)
 
 add_executable(ems_train ems_train.cc)
 target_link_libraries(ems_train PRIVATE learning_torch procs_flags)

@@ -1,4 +1,5 @@
 // ems dataset build: LCM logs of runs -> a robomimic/LIBERO-layout HDF5 of demos.
+// ems dataset relabel: the same, with every tick's action replaced by a teacher's (DAgger).
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -6,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/relabel.h"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
 #include "procs/flags.h"
@@ -26,6 +28,14 @@ many episodes as REFERENCE.h5 has demos of that task (the first ones in input or
 a task that falls short is filled from the other tasks' remaining episodes, one per
 task in turn, and the report lists each task's count against the reference. Stage II
 gets the demo count of Stage I this way.
+
+usage: ems dataset relabel RUN_DIR|LOG... --teacher expert|MODEL_DIR --out FILE.h5
+                           [--keep all|success]
+DAgger: the same layout, but every tick's action is the teacher's action for that
+tick's logged observation (row 0 of its chunk): the expert re-synced to the logged
+SIM_STATE, or a model on the logged views, robot state and instruction. The states stay
+the ones the logged policy visited; --keep defaults to all (failures are the states a
+learner most needs labelled). Needs logs with camera views and SIM_STATE.
 )";
 // One input's log read, its per-log line printed; calls take(episode) for each complete
 // episode that --keep admits. Only this log's episodes are in memory.
@@ -78,13 +88,41 @@ void ScanInput(const std::string& input, bool keep_all, bool report, Take take) 
 int main(int argc, char** argv) {
   using namespace ems;
   try {
-    procs::Flags flags(argc, argv, kUsage, {"out", "keep", "match-counts"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"out", "keep", "match-counts", "teacher"}, {});
     std::vector<std::string> inputs = flags.positional();
-    if (!inputs.empty() && inputs.front() == "build") inputs.erase(inputs.begin());
+    const bool relabel = !inputs.empty() && inputs.front() == "relabel";
+    if (!inputs.empty() && (inputs.front() == "build" || relabel)) inputs.erase(inputs.begin());
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
-    const bool keep_all = flags.GetChoice("keep", "success", {"success", "all"}) == "all";
+    const bool keep_all = flags.GetChoice("keep", relabel ? "all" : "success", {"success", "all"}) == "all";
     const std::string out = flags.Get("out", "");
     auto run_name = [](const std::string& input) { return std::filesystem::path(input).filename().string(); };
+    if (relabel) {
+      if (!flags.Has("teacher")) throw std::invalid_argument("relabel needs --teacher expert|MODEL_DIR");
+      if (flags.Has("match-counts")) throw std::invalid_argument("relabel does not take --match-counts");
+      const std::string teacher_name = flags.Get("teacher", "");
+      const std::unique_ptr<learning::Policy> teacher = learning::MakeTeacher(teacher_name);
+      logger::RobomimicWriter writer(out);
+      learning::RelabelStats total;
+      double change_sum = 0;
+      for (const std::string& input : inputs) {
+        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& logged) {
+          logger::EpisodeRecordLog e = logged;
+          const learning::RelabelStats stats = learning::RelabelEpisode(e, *teacher);
+          total.ticks += stats.ticks;
+          total.changed += stats.changed;
+          change_sum += stats.mean_abs_change * stats.ticks;
+          const std::string visited = e.source_fast.empty() ? e.source_slow : e.source_fast;
+          e.source_slow.clear();
+          e.source_fast = "labels: " + teacher->description() + "; states: " + visited;
+          writer.Add(e, run_name(input));
+        });
+      }
+      const logger::DatasetStats stats = writer.Finish();
+      std::printf("relabelled %lld ticks with %s: %lld changed, mean |change| %.4f per entry\n", total.ticks,
+                  teacher->description().c_str(), total.changed, total.ticks ? change_sum / total.ticks : 0.0);
+      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      return 0;
+    }
     if (!flags.Has("match-counts")) {
       logger::RobomimicWriter writer(out);
       for (const std::string& input : inputs) {

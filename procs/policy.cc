@@ -189,7 +189,8 @@ int main(int argc, char** argv) {
     config.kind = flags.Get("kind", "expert");
     config.executable_actions = flags.GetInt("executable", slow ? 5 : 1);
     config.redundant_actions = flags.GetInt("redundant", slow ? 1 : 0);
-    config.noise_seed_offset = static_cast<uint64_t>(flags.GetInt64("noise-seed-offset", slow ? 0 : 7919));
+    config.noise_seed_offset = static_cast<uint64_t>(
+        flags.GetInt64("noise-seed-offset", slow ? 0 : static_cast<int64_t>(learning::kFastSlotExpertSeedOffset)));
     config.model_path = flags.Get("model", "");
     auto policy = learning::MakePolicy(config);
     LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""));

@@ -58,3 +58,5 @@ ems_test(dataset_test SOURCES logger/episode_dataset_test.cc LIBS logger_hdf5)
 
 ems_test(torch_test SOURCES learning/torch_policy_test.cc LIBS policy_registry logger_hdf5)
 target_compile_definitions(torch_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+ems_test(relabel_test SOURCES learning/relabel_test.cc LIBS learning_relabel)

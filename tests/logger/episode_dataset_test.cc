@@ -14,6 +14,7 @@
 #include "ems/task_t.hpp"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
+#include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 
 namespace ems::logger {
@@ -23,26 +24,7 @@ std::string Temp(const std::string& name) {
   return ems::testing::TempPath("dataset_" + name);
 }
 
-class LogWriter {
- public:
-  explicit LogWriter(const std::string& path) : log_(path, "w") {}
-  template <typename Message>
-  void Write(const std::string& channel, const Message& message) {
-    std::vector<uint8_t> buffer(message.getEncodedSize());
-    message.encode(buffer.data(), 0, static_cast<int>(buffer.size()));
-    lcm::LogEvent event;
-    event.eventnum = n_++;
-    event.timestamp = 1000 * n_;
-    event.channel = channel;
-    event.datalen = static_cast<int32_t>(buffer.size());
-    event.data = buffer.data();
-    log_.writeEvent(&event);
-  }
-
- private:
-  lcm::LogFile log_;
-  int64_t n_ = 0;
-};
+using LogWriter = ems::testing::TestLogWriter;
 
 uint8_t Pixel(int tick, int view, int i) { return static_cast<uint8_t>(tick * 31 + view * 17 + i); }
 
