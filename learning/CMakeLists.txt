@@ -8,7 +8,8 @@ add_library(learning
   learned_switcher.cc
   model_manifest.cc
   observation_features.cc
-  switcher.cc)
+  switcher.cc
+  temporal_ensemble.cc)
 target_include_directories(learning PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(learning PUBLIC robot sim nlohmann_json::nlohmann_json PRIVATE learning_rl)
 add_subdirectory(rl)

@@ -8,13 +8,14 @@
 namespace ems::learning {
 
 void WriteManifest(const ModelManifest& m, const std::string& path) {
-  const nlohmann::json json = {{"kind", m.kind},           {"system", m.system},
+  nlohmann::json json = {{"kind", m.kind},           {"system", m.system},
                                {"weights", m.weights},     {"views", m.views},
                                {"image_size", m.image_size}, {"proprio", m.proprio},
                                {"proprio_mean", m.proprio_mean}, {"proprio_std", m.proprio_std},
                                {"vocabulary", m.vocabulary}, {"max_tokens", m.max_tokens},
                                {"chunk", m.chunk},         {"executable", m.executable},
                                {"action_dim", m.action_dim}, {"model_config", m.model_config}};
+  if (m.temporal_ensemble_decay >= 0) json["temporal_ensemble_decay"] = m.temporal_ensemble_decay;
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path);
   out << json.dump(2) << '\n';
@@ -49,6 +50,7 @@ ModelManifest ReadManifest(const std::string& model_dir) {
     m.executable = field("executable");
     m.action_dim = field("action_dim");
     m.model_config = j.value("model_config", nlohmann::json::object());
+    m.temporal_ensemble_decay = j.value("temporal_ensemble_decay", -1.0);
   } catch (const nlohmann::json::exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
   }

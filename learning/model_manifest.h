@@ -21,6 +21,9 @@ struct ModelManifest {
   int chunk = 1;                    // predicted actions per inference
   int executable = 1;               // of which executed
   int action_dim = 7;
+  // >= 0: the policy executes one action per tick, the temporal ensemble (decay d, as ACT)
+  // of every stored chunk that covers the tick; < 0: the chunk's rows as predicted.
+  double temporal_ensemble_decay = -1.0;
   nlohmann::json model_config;      // architecture (ems-model)
 };
 

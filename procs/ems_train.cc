@@ -24,9 +24,11 @@ validation), manifest.json and provenance.json.
 weights and its proprio normalisation; a mismatch is an error) to fine-tune it.
 --lr-schedule cosine decays the rate from --lr over this run's --epochs; warmup-cosine
 warms up linearly over --warmup-steps optimiser steps (default 500), then decays per step.
-s2 only: --predicted N predicts N actions per chunk (>= executable + redundant; the rest
-are extra training targets), --film lets the instruction modulate the conv stem,
---patch PX sets the patch side (default 8; 16 keeps 96 px views at 6 x 6 tokens each).
+--predicted N: s2 predicts N actions per chunk (>= executable + redundant; the rest are
+extra training targets); s1 predicts N and executes one per tick, the temporal ensemble
+(ACT's exp(-0.01 i)) of the overlapping predictions. --film lets the instruction
+modulate the conv features (FiLM). s2 only: --patch PX sets the patch side (default 8;
+16 keeps 96 px views at 6 x 6 tokens each).
 --augment sample shifts every view of every sample on its own (default: one shift per
 batch); --normalise-loss weights each motion entry's L1 by 1 / its std in the data.
 )";
@@ -64,9 +66,7 @@ int main(int argc, char** argv) {
     config.patch = flags.GetInt("patch", 8);
     config.augmentation = flags.Get("augment", "batch");
     config.normalise_loss = flags.Has("normalise-loss");
-    if (config.system != "s2" && (config.film || config.predicted != 0 || flags.Has("patch"))) {
-      throw std::invalid_argument("--film, --predicted and --patch are for s2 only");
-    }
+    if (config.system != "s2" && flags.Has("patch")) throw std::invalid_argument("--patch is for s2 only");
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";
     for (int i = 1; i < argc; ++i) config.command_line += " " + std::string(argv[i]);

@@ -149,6 +149,16 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
                                 nn::Conv2d(nn::Conv2dOptions(2 * c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
                                 nn::Conv2d(nn::Conv2dOptions(2 * c, config.keypoints, 3).stride(1).padding(1))));
   word_ = register_module("word", nn::Embedding(in.vocabulary_size, 32));
+  if (config.film) {
+    nn::ModuleList film;
+    for (const int channels : {c, 2 * c, 2 * c, config.keypoints}) {
+      nn::Linear modulation(32, 2 * channels);  // starts as the identity
+      nn::init::zeros_(modulation->weight);
+      nn::init::zeros_(modulation->bias);
+      film->push_back(modulation);
+    }
+    film_ = register_module("film", film);
+  }
   const int features = in.num_views * 2 * config.keypoints + 32 + in.proprio_dim;
   head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.hidden), nn::ReLU(),
@@ -173,9 +183,31 @@ torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
 torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                              const torch::Tensor& tokens) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
-  const torch::Tensor maps = encoder_->forward(images.reshape({batch * views, 3, size, size}) - 0.5);
+  const torch::Tensor language = PooledWords(word_, tokens);
+  torch::Tensor maps = images.reshape({batch * views, 3, size, size}) - 0.5;
+  if (!config_.film) {
+    maps = encoder_->forward(maps);
+  } else {
+    // The keypoints look for what the instruction names: each conv's channels scaled and
+    // shifted from the words, one (gamma, beta) per sample shared by its views.
+    size_t conv = 0;
+    for (size_t i = 0; i < encoder_->size(); ++i) {
+      const std::shared_ptr<torch::nn::Module> layer = encoder_->ptr(i);
+      if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
+        maps = convolution->forward(maps);
+        const torch::Tensor modulation = film_[conv++]->as<torch::nn::Linear>()->forward(language);
+        const int64_t c = maps.size(1);
+        const auto per_view = [&](const torch::Tensor& t) {
+          return t.unsqueeze(1).expand({batch, views, c}).reshape({batch * views, c, 1, 1});
+        };
+        maps = maps * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
+      } else {
+        maps = torch::relu(maps);
+      }
+    }
+  }
   const torch::Tensor features = SpatialSoftmax(maps).reshape({batch, -1});
-  const torch::Tensor x = torch::cat({features, PooledWords(word_, tokens), proprio}, 1);
+  const torch::Tensor x = torch::cat({features, language, proprio}, 1);
   return head_->forward(x).reshape({batch, config_.chunk, config_.inputs.action_dim});
 }
 
@@ -187,7 +219,7 @@ nlohmann::json ToJson(const S2Config& c) {
 
 nlohmann::json ToJson(const S1Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"keypoints", c.keypoints},
-          {"hidden", c.hidden},             {"chunk", c.chunk}};
+          {"hidden", c.hidden},             {"chunk", c.chunk},       {"film", c.film}};
 }
 
 S2Config S2ConfigFromJson(const nlohmann::json& j) {
@@ -211,6 +243,7 @@ S1Config S1ConfigFromJson(const nlohmann::json& j) {
   c.keypoints = j.at("keypoints");
   c.hidden = j.at("hidden");
   c.chunk = j.at("chunk");
+  c.film = j.value("film", false);  // models from before FiLM have no such key
   return c;
 }
 

@@ -66,6 +66,7 @@ struct S1Config {
   int keypoints = 32;  // channels of the last conv, each reduced to an expected (x, y) by a spatial softmax
   int hidden = 256;
   int chunk = 1;
+  bool film = false;   // the instruction scales and shifts every conv's feature maps (FiLM)
 };
 
 class S1CnnImpl : public torch::nn::Module {
@@ -78,6 +79,7 @@ class S1CnnImpl : public torch::nn::Module {
  private:
   S1Config config_;
   torch::nn::Sequential encoder_{nullptr};
+  torch::nn::ModuleList film_{nullptr};  // per conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
   torch::nn::Sequential head_{nullptr};
 };

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "learning/observation_features.h"
+#include "learning/temporal_ensemble.h"
 #include "learning/torch/models.h"
 
 namespace ems::learning {
@@ -40,10 +41,12 @@ class TorchPolicy : public Policy {
     }
     executable_ = config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk)
                                                  : manifest_.executable;
+    ensemble_ = TemporalEnsemble(std::max(0.0, manifest_.temporal_ensemble_decay));
   }
 
   void StartEpisode(const EpisodeInfo& episode) override {
     tokens_ = Tokenize(episode.instruction, manifest_.vocabulary, manifest_.max_tokens);
+    ensemble_.Reset();
   }
 
   ActionChunk Infer(const Observation& observation) override {
@@ -88,14 +91,21 @@ class TorchPolicy : public Policy {
     chunk.action_dim = 7;
     chunk.num_executable = executable_;
     chunk.values.assign(out.data_ptr<float>(), out.data_ptr<float>() + manifest_.chunk * 7);
+    if (ensembling()) {
+      // One action per tick: this tick's row of every stored prediction, averaged.
+      chunk.values = ensemble_.Add(observation.tick, chunk.values, 7);
+      chunk.num_executable = 1;
+    }
     return chunk;
   }
 
   bool needs_images() const override { return true; }
   bool needs_sim_state() const override { return false; }
   std::string description() const override {
-    return manifest_.kind + (manifest_.system.empty() ? "" : " " + manifest_.system) + " " + config_.model_path +
-           ", chunk " + std::to_string(executable_) + "+" + std::to_string(manifest_.chunk - executable_);
+    const std::string head = manifest_.kind + (manifest_.system.empty() ? "" : " " + manifest_.system) + " " +
+                             config_.model_path;
+    if (ensembling()) return head + ", one action per tick, temporal ensemble of " + std::to_string(manifest_.chunk);
+    return head + ", chunk " + std::to_string(executable_) + "+" + std::to_string(manifest_.chunk - executable_);
   }
 
  private:
@@ -103,8 +113,11 @@ class TorchPolicy : public Policy {
   ModelManifest manifest_;
   std::unique_ptr<ChunkModel> model_;
   torch::jit::script::Module script_;
+  bool ensembling() const { return manifest_.temporal_ensemble_decay >= 0 && executable_ == 1 && manifest_.chunk > 1; }
+
   std::vector<int64_t> tokens_;
   int executable_ = 1;
+  TemporalEnsemble ensemble_;
 };
 
 }  // namespace

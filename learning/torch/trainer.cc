@@ -166,8 +166,11 @@ TrainResult Train(const TrainConfig& config) {
                                 ") must be at least executable + redundant (" +
                                 std::to_string(config.executable + config.redundant) + ")");
   }
-  const int chunk = config.system != "s2" ? 1 : config.predicted > 0 ? config.predicted
-                                                                      : config.executable + config.redundant;
+  // S1 executes one action per tick; with --predicted k it learns k and its policy
+  // executes the temporal ensemble of the overlapping predictions.
+  const int chunk = config.system != "s2" ? std::max(1, config.predicted)
+                    : config.predicted > 0 ? config.predicted
+                                           : config.executable + config.redundant;
   const std::vector<std::string> vocabulary = SuiteVocabulary();
 
   ModelManifest manifest;
@@ -191,7 +194,10 @@ TrainResult Train(const TrainConfig& config) {
   } else {
     S1Config s1;
     s1.inputs = inputs;
+    s1.chunk = chunk;
+    s1.film = config.film;
     model_config = ToJson(s1);
+    if (chunk > 1) manifest.temporal_ensemble_decay = 0.01;  // ACT's exp(-0.01 i)
   }
   manifest.model_config = model_config;
   const std::string progress_file = config.out_dir + "/progress.json";

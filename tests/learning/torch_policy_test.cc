@@ -200,6 +200,52 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   EXPECT_THROW(Train(config), std::invalid_argument);
 }
 
+// S1 with FiLM and 3 predicted actions executes one per tick: the temporal ensemble of
+// the chunks that cover the tick (the first tick: its own row 0).
+TEST(Trainer, SystemOneWithAShortChunkExecutesItsTemporalEnsemble) {
+  TrainConfig config = TinySystemOne("s1_chunk");
+  config.epochs = 1;
+  config.predicted = 3;
+  config.film = true;
+  config.augmentation = "sample";
+  Train(config);
+  const ModelManifest manifest = ReadManifest(config.out_dir);
+  EXPECT_EQ(manifest.chunk, 3);
+  EXPECT_EQ(manifest.executable, 1);
+  EXPECT_DOUBLE_EQ(manifest.temporal_ensemble_decay, 0.01);
+  PolicyConfig policy_config;
+  policy_config.kind = "ems-model";
+  policy_config.model_path = config.out_dir;
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = Views(16, 120, 60);
+  const ActionChunk first = policy->Infer(observation);
+  EXPECT_EQ(first.num_actions(), 1);
+  EXPECT_EQ(first.num_executable, 1);
+  EXPECT_EQ(ValidateChunk(first, 7), "");
+  // The raw rows, from the same weights with the ensemble switched off in the manifest.
+  const std::string raw_dir = Temp("s1_chunk_raw");
+  std::filesystem::copy(config.out_dir, raw_dir);
+  ModelManifest raw_manifest = manifest;
+  raw_manifest.temporal_ensemble_decay = -1.0;
+  WriteManifest(raw_manifest, raw_dir + "/manifest.json");
+  policy_config.model_path = raw_dir;
+  auto raw_policy = MakePolicy(policy_config);
+  raw_policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  const ActionChunk raw = raw_policy->Infer(observation);
+  ASSERT_EQ(raw.num_actions(), 3);
+  // The same observation again at tick 1: row 1 of the old chunk (weight 1) and row 0 of
+  // the new one (weight exp(-0.01)).
+  observation.tick = 1;
+  const ActionChunk second = policy->Infer(observation);
+  const double w = std::exp(-0.01);
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(first.values[i], raw.Row(0)[i], 1e-6);
+    EXPECT_NEAR(second.values[i], (raw.Row(1)[i] + w * raw.Row(0)[i]) / (1 + w), 1e-5) << i;
+  }
+}
+
 // Fine-tuning at learning rate 0 on another dataset must hand back the starting model
 // unchanged: its weights and its normalisation, not the new data's.
 TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
