@@ -14,7 +14,7 @@
 
 namespace {
 constexpr const char* kUsage = R"(usage: ems dataset build RUN_DIR|LOG... --out FILE.h5 [--keep success|all]
-                         [--match-counts REFERENCE.h5]
+                         [--match-counts REFERENCE.h5 | --per-task N]
 
 Reads each run's log.lcm (or a .lcm file given directly) with LCM's LogFile API and
 writes every episode (--keep success: only successful ones, the default) as
@@ -27,7 +27,9 @@ converts what is complete; the report names the byte offset where reading stoppe
 many episodes as REFERENCE.h5 has demos of that task (the first ones in input order);
 a task that falls short is filled from the other tasks' remaining episodes, one per
 task in turn, and the report lists each task's count against the reference. Stage II
-gets the demo count of Stage I this way.
+gets the demo count of Stage I this way. --per-task N keeps the first N admitted
+episodes of each task in input order (the paper's 50 demonstrations per task from a
+larger collection).
 
 usage: ems dataset relabel RUN_DIR|LOG... --teacher expert|MODEL_DIR --out FILE.h5
                            [--keep all|success]
@@ -88,7 +90,7 @@ void ScanInput(const std::string& input, bool keep_all, bool report, Take take) 
 int main(int argc, char** argv) {
   using namespace ems;
   try {
-    procs::Flags flags(argc, argv, kUsage, {"out", "keep", "match-counts", "teacher"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"out", "keep", "match-counts", "teacher", "per-task"}, {});
     std::vector<std::string> inputs = flags.positional();
     const bool relabel = !inputs.empty() && inputs.front() == "relabel";
     if (!inputs.empty() && (inputs.front() == "build" || relabel)) inputs.erase(inputs.begin());
@@ -123,10 +125,25 @@ int main(int argc, char** argv) {
       std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
       return 0;
     }
+    if (flags.Has("per-task") && flags.Has("match-counts")) {
+      throw std::invalid_argument("--per-task and --match-counts exclude each other");
+    }
     if (!flags.Has("match-counts")) {
+      const int per_task = flags.GetInt("per-task", -1);
+      if (flags.Has("per-task") && per_task < 1) throw std::invalid_argument("--per-task must be >= 1");
+      std::map<std::string, int> kept;
       logger::RobomimicWriter writer(out);
       for (const std::string& input : inputs) {
-        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) { writer.Add(e, run_name(input)); });
+        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) {
+          if (per_task > 0 && kept[e.task] >= per_task) return;
+          ++kept[e.task];
+          writer.Add(e, run_name(input));
+        });
+      }
+      if (per_task > 0) {
+        for (const auto& [task, n] : kept) {
+          std::printf("  %-34s %4d%s\n", task.c_str(), n, n < per_task ? " (short)" : "");
+        }
       }
       const logger::DatasetStats stats = writer.Finish();
       std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);

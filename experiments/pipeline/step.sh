@@ -1,6 +1,6 @@
 # Sourced by the stage pipelines: `step NAME COMMAND...` runs COMMAND once. It leaves
 # $D/.done_NAME and is skipped when that exists, and appends its wall time to
-# $D/${PIPELINE}_wall_times.txt. Needs D (the data folder) and PIPELINE (stage2, stage3).
+# $D/${PIPELINE}_wall_times.txt. Needs D (the data folder) and PIPELINE (stage1, stage2, stage3).
 step() {
   local name=$1
   shift

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Stage I end to end (issue 11): expert demonstrations under the DART disturbance with
+# clean labels (100 per task on training seeds), the dataset, a 50-per-task dataset for
+# the paper's demo count, System 2 (96 px views, FiLM stem, 10 predicted / 5 executed /
+# 1 redundant, per-sample shifts, per-entry normalised loss, warm-up + cosine) and its
+# held-out evaluation with failure classes. Resumable like stage2.sh: each step leaves
+# DATA/.done_<step>; the training resumes from its last epoch when interrupted.
+#   experiments/pipeline/stage1.sh [DATA_DIR]    (default: data)
+# Wall times on 2 cores: collection ~7 min, dataset ~1 min, S2 ~2 h (16 epochs at ~130
+# samples/s with nothing else running), evaluation ~15 min.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+D=${1:-data}
+EPOCHS=${S2_EPOCHS:-16}
+mkdir -p "$D"
+PIPELINE=stage1
+source experiments/pipeline/step.sh
+
+step demos ./ems collect experiments/collect/stage1_dart.yaml --per-task 100 --out "$D/stage1_v2" --parallel 2
+step dataset ./ems dataset build "$D"/stage1_v2/round* --out "$D/stage1_v2.h5"
+step dataset50 ./ems dataset build "$D"/stage1_v2/round* --per-task 50 --out "$D/stage1_v2_50.h5"
+S2_FLAGS=(--image-size 96 --patch 16 --predicted 10 --film --augment sample --normalise-loss
+          --lr-schedule warmup-cosine --warmup-steps 500 --lr 3e-4 --threads 2)
+# --resume on a fresh folder starts from scratch; after an interruption it continues.
+step s2 ./ems train s2 --data "$D/stage1_v2.h5" --out "$D/models/s2_v2" --epochs "$EPOCHS" "${S2_FLAGS[@]}" --resume
+step eval_s2 ./ems launch experiments/s2_only.yaml --set trials=50 --set slow_policy.model="$(realpath -m "$D/models/s2_v2")" \
+  --set log.cameras=false --out "$D/eval50_s2_v2"
+step analyze_s2 ./ems analyze "$D/eval50_s2_v2" --out "$D/eval50_s2_v2/report"
+# The paper's 50 demonstrations per task, same recipe.
+step s2_50 ./ems train s2 --data "$D/stage1_v2_50.h5" --out "$D/models/s2_v2_50" --epochs "$EPOCHS" "${S2_FLAGS[@]}" --resume
+step eval_s2_50 ./ems launch experiments/s2_only.yaml --set trials=50 \
+  --set slow_policy.model="$(realpath -m "$D/models/s2_v2_50")" --set log.cameras=false --out "$D/eval50_s2_v2_50"
