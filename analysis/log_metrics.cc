@@ -41,6 +41,7 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
       case kSourceSlow: ++r.n_slow_actions; break;
       case kSourceFast: ++r.n_fast_actions; break;
       case kSourceFused: ++r.n_fused_actions; break;
+      case kSourceWait: ++r.idle_ticks; break;
       default: ++m.holds; break;
     }
   }
@@ -138,6 +139,7 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
     g.n_fused += e->record.n_fused_actions;
     g.holds += e->holds;
     g.total_wait_s += e->record.wait_s;
+    g.idle_ticks += e->record.idle_ticks;
     steps += e->record.steps;
     wall_s += e->wall_s;
     inference_slow_s += e->record.inference_s_slow;
@@ -165,6 +167,7 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
   g.mean_steps = Mean(steps, g.trials);
   g.mean_wall_s = Mean(wall_s, g.trials);
   g.mean_wait_s = Mean(g.total_wait_s, g.trials);
+  g.mean_idle_ticks = Mean(static_cast<double>(g.idle_ticks), g.trials);
   g.slow_calls_per_episode = Mean(slow_calls, g.trials);
   g.fast_calls_per_episode = Mean(fast_calls, g.trials);
   g.latency_slow = Latency(slow_ms);
@@ -197,6 +200,8 @@ nlohmann::json ToJson(const GroupMetrics& g) {
           {"mean_wall_s", g.mean_wall_s},
           {"mean_wait_s", g.mean_wait_s},
           {"total_wait_s", g.total_wait_s},
+          {"idle_ticks", g.idle_ticks},
+          {"mean_idle_ticks", g.mean_idle_ticks},
           {"slow_calls_per_episode", g.slow_calls_per_episode},
           {"fast_calls_per_episode", g.fast_calls_per_episode},
           {"latency_slow", ToJson(g.latency_slow)},
@@ -239,6 +244,7 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
     exact("n_slow_actions", a.n_slow_actions, b.n_slow_actions);
     exact("n_fast_actions", a.n_fast_actions, b.n_fast_actions);
     exact("n_fused_actions", a.n_fused_actions, b.n_fused_actions);
+    exact("idle_ticks", a.idle_ticks, b.idle_ticks);
     exact("slow_calls", a.slow_calls, b.slow_calls);
     exact("fast_calls", a.fast_calls, b.fast_calls);
     close("inference_s_slow", a.inference_s_slow, b.inference_s_slow, 1e-6);

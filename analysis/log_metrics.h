@@ -55,6 +55,8 @@ struct GroupMetrics {
   double f_action_chunk_slow_hz = 0, f_action_chunk_fast_hz = 0;  // the same per system
   double mean_steps = 0, mean_completion_s = 0, mean_wall_s = 0;
   double mean_wait_s = 0, total_wait_s = 0;
+  long long idle_ticks = 0;          // ticks held for a pending modelled inference (SOURCE_WAIT)
+  double mean_idle_ticks = 0;
   double slow_calls_per_episode = 0, fast_calls_per_episode = 0;
   LatencyStats latency_slow, latency_fast;
   std::map<std::string, int> failure_classes;  // episodes per failure class (every class, 0 if none)

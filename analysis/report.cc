@@ -70,7 +70,8 @@ void GroupRow(std::ostringstream& html, const std::string& name, const GroupMetr
        << "</td><td>" << Format("%.1f", g.mean_steps) << "</td><td>" << Format("%.2f", g.mean_completion_s)
        << "</td><td>" << Format("%.2f", g.mean_wall_s) << "</td><td>" << Percentiles(g.latency_slow) << "</td><td>"
        << Percentiles(g.latency_fast) << "</td><td>" << Format("%.3f", g.mean_wait_s) << "</td><td>"
-       << Format("%.2f", g.slow_calls_per_episode) << "</td></tr>\n";
+       << Format("%.1f", g.mean_idle_ticks) << "</td><td>" << Format("%.2f", g.slow_calls_per_episode)
+       << "</td></tr>\n";
 }
 
 const char* kGroupHeader =
@@ -78,7 +79,8 @@ const char* kGroupHeader =
     "<th>actions slow / fast / fused</th><th>f<sub>action</sub> measured (Hz)</th>"
     "<th>f<sub>action</sub> = N<sub>chunk</sub>&times;f<sub>infer</sub> (Hz)</th><th>mean steps</th>"
     "<th>completion (s)</th><th>wall (s)</th><th>slow latency p50/p90/p99 (ms)</th>"
-    "<th>fast latency p50/p90/p99 (ms)</th><th>empty-queue wait (s/episode)</th><th>slow calls / episode</th></tr>\n";
+    "<th>fast latency p50/p90/p99 (ms)</th><th>empty-queue wait (s/episode)</th><th>idle ticks / episode</th>"
+    "<th>slow calls / episode</th></tr>\n";
 
 const char* kStyle = R"(
 body{font-family:system-ui,sans-serif;margin:24px;color:#222;max-width:1400px}
@@ -93,7 +95,7 @@ th{background:#f3f3f3}.ok{color:#1a7f37}.bad{color:#c62828;font-weight:bold}.not
 // The plots: d3 v3 (Debian libjs-d3) over the EMS data object.
 const char* kScript = R"JS(
 (function(){
-var colours={F:'#2e9d44',S:'#f08c00',U:'#7b3fd1',H:'#9e9e9e','.':'#ffffff'};
+var colours={F:'#2e9d44',S:'#f08c00',U:'#7b3fd1',H:'#9e9e9e',W:'#f5d9a8','.':'#ffffff'};
 function segments(text){var out=[],start=0;for(var i=1;i<=text.length;i++){if(i==text.length||text[i]!=text[start]){out.push({from:start,to:i,c:text[start]});start=i;}}return out;}
 EMS.runs.forEach(function(run,ri){
   var box=d3.select('#timelines-'+ri);
@@ -109,7 +111,7 @@ EMS.runs.forEach(function(run,ri){
       .style('fill',e.success?'#222':'#c62828');
     segments(e.src).forEach(function(s){g.append('rect').attr('x',scale(s.from)).attr('y',2).attr('height',11)
       .attr('width',Math.max(0.5,scale(s.to)-scale(s.from))).style('fill',colours[s.c]||'#000')
-      .append('title').text(({F:'fast',S:'slow',U:'fused',H:'hold','.':'no command'})[s.c]+' ticks '+s.from+'-'+(s.to-1));});
+      .append('title').text(({F:'fast',S:'slow',U:'fused',H:'hold',W:'idle (modelled inference pending)','.':'no command'})[s.c]+' ticks '+s.from+'-'+(s.to-1));});
     segments(e.grip).forEach(function(s){if(s.c!='1')return;g.append('rect').attr('x',scale(s.from)).attr('y',15).attr('height',4)
       .attr('width',scale(s.to)-scale(s.from)).style('fill','#455a64').append('title').text('gripper closed');});
     e.boundaries.forEach(function(b){g.append('line').attr('x1',scale(b[0])).attr('x2',scale(b[0])).attr('y1',13).attr('y2',22)
@@ -150,8 +152,8 @@ std::string SourceString(const EpisodeTrace& trace, int steps) {
   std::string text(std::max(0, steps), '.');
   for (const auto& [tick, command] : trace.commands) {
     if (tick < 0 || tick >= steps) continue;
-    static const char kCode[] = {'F', 'S', 'U', 'H'};
-    text[tick] = command.source >= 0 && command.source <= 3 ? kCode[command.source] : 'H';
+    static const char kCode[] = {'F', 'S', 'U', 'H', 'W'};
+    text[tick] = command.source >= 0 && command.source <= 4 ? kCode[command.source] : 'H';
   }
   return text;
 }
@@ -265,7 +267,8 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
             "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
     html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
             "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
-            "<span style=\"background:#9e9e9e\"></span>hold; under it: <span style=\"background:#455a64\"></span>gripper "
+            "<span style=\"background:#9e9e9e\"></span>hold<span style=\"background:#f5d9a8\"></span>idle (modelled "
+            "latency); under it: <span style=\"background:#455a64\"></span>gripper "
             "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
          << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
          << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
@@ -318,7 +321,7 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
   row({"run", "episode_id", "suite", "task", "seed", "success", "reason", "steps", "completion_s", "wall_s", "wait_s",
        "n_slow_actions", "n_fast_actions", "n_fused_actions", "holds", "rho_sw", "slow_calls", "fast_calls",
        "inference_s_slow", "inference_s_fast", "slow_latency_p50_ms", "fast_latency_p50_ms", "rerequests",
-       "failure_class"});
+       "failure_class", "idle_ticks"});
   auto number = [](double value) { return Format("%.6g", value); };
   for (const RunAnalysis& run : runs) {
     for (const EpisodeMetrics& m : run.episodes) {
@@ -331,7 +334,7 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
            r.n_fast_actions > 0 ? number(static_cast<double>(r.n_slow_actions) / r.n_fast_actions) : "",
            std::to_string(r.slow_calls), std::to_string(r.fast_calls), number(r.inference_s_slow),
            number(r.inference_s_fast), slow.calls ? number(slow.p50_ms) : "", fast.calls ? number(fast.p50_ms) : "",
-           std::to_string(m.rerequests), m.failure_class});
+           std::to_string(m.rerequests), m.failure_class, std::to_string(r.idle_ticks)});
     }
   }
   if (std::ferror(file.get())) throw std::runtime_error("error writing " + path);

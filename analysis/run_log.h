@@ -19,6 +19,7 @@ constexpr int8_t kSourceFast = 0;
 constexpr int8_t kSourceSlow = 1;
 constexpr int8_t kSourceFused = 2;
 constexpr int8_t kSourceHold = 3;
+constexpr int8_t kSourceWait = 4;  // idle: a modelled inference is pending
 
 // The executed command of one tick (the first ARM_COMMAND of the tick: re-sends repeat it).
 struct CommandRecord {

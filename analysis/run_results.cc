@@ -42,7 +42,8 @@ nlohmann::json ToJson(const EpisodeRecord& e) {
           {"inference_s_slow", e.inference_s_slow},
           {"inference_s_fast", e.inference_s_fast},
           {"completion_s", e.completion_s},
-          {"wait_s", e.wait_s}};
+          {"wait_s", e.wait_s},
+          {"idle_ticks", e.idle_ticks}};
 }
 
 EpisodeRecord EpisodeFromJson(const nlohmann::json& j) {
@@ -61,6 +62,7 @@ EpisodeRecord EpisodeFromJson(const nlohmann::json& j) {
   e.inference_s_fast = j.at("inference_s_fast").get<double>();
   e.completion_s = j.at("completion_s").get<double>();
   e.wait_s = j.at("wait_s").get<double>();
+  e.idle_ticks = j.value("idle_ticks", 0LL);  // runs from before modelled latency have none
   return e;
 }
 

@@ -23,6 +23,7 @@ struct EpisodeRecord {
   double inference_s_fast = 0;
   double completion_s = 0;       // lockstep: sim seconds; realtime: wall seconds
   double wait_s = 0;             // time the arm had no action to execute
+  long long idle_ticks = 0;      // ticks the arm held while a modelled inference was pending (SOURCE_WAIT)
 };
 
 struct RunSummary {

@@ -5,6 +5,7 @@ add_library(learning
   action_chunk.cc
   action_fuser.cc
   expert_policy.cc
+  latency_model.cc
   learned_switcher.cc
   model_manifest.cc
   observation_features.cc

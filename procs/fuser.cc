@@ -2,8 +2,11 @@
 // from the queue; when the queue is empty it opens a decision boundary (BOUNDARY),
 // waits for the switcher's decision and the chosen policy's chunk (re-requesting on a
 // timeout), and fuses actions at handoffs.
+#include <algorithm>
 #include <cstdio>
 #include <optional>
+#include <set>
+#include <string>
 
 #include "ems/action_chunk_t.hpp"
 #include "ems/arm_command_t.hpp"
@@ -11,6 +14,7 @@
 #include "ems/robot_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "learning/action_fuser.h"
+#include "learning/latency_model.h"
 #include "procs/flags.h"
 #include "procs/node/channels.h"
 #include "procs/node/convert.h"
@@ -20,20 +24,45 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--clock lockstep|realtime] [--fusion true|false]
-                 [--rerequest-s S] [--hold-after N]
+                 [--rerequest-s S] [--hold-after N] [--latency-seed K]
+                 [--slow-latency-kind none|fixed|normal|lognormal|trace] [--slow-latency-mean-ms M]
+                 [--slow-latency-std-ms S] [--slow-latency-min-ms L] [--slow-latency-file F]
+                 [--slow-latency-order sequential|random]   (and the same --fast-latency-*)
 
 Lockstep: each ROBOT_STATE tick gets exactly one ARM_COMMAND; at a boundary the tick
 waits for the decision and the chunk. After S seconds (default 1.0) without them the
 boundary is re-published (request_count + 1); after N re-requests (default 10) the
 tick is commanded HOLD (counted) and the request stays open. Realtime: a tick whose
 queue is empty gets no command (the arm driver holds) while the boundary is open.
+Modelled latency (lockstep only): a decision whose system's modelled latency L exceeds
+the 50 ms control period delivers its chunk ceil(L / 50 ms) ticks after the boundary;
+the ticks before are commanded WAIT (the arm holds, counted as idle ticks), the
+synchronous baseline ("while_waiting: hold"). Draws are seeded by (seed, episode,
+decision): the same run twice gives the same log.
 )";
+
+learning::LatencyConfig LatencyFlags(const Flags& flags, const std::string& slot, uint64_t seed) {
+  learning::LatencyConfig config;
+  const std::string prefix = slot + "-latency-";
+  config.kind = flags.Get(prefix + "kind", "none");
+  config.mean_ms = flags.GetDouble(prefix + "mean-ms", 0.0);
+  config.std_ms = flags.GetDouble(prefix + "std-ms", 0.0);
+  config.min_ms = flags.GetDouble(prefix + "min-ms", 0.0);
+  config.file = flags.Get(prefix + "file", "");
+  config.order = flags.Get(prefix + "order", "sequential");
+  config.seed = seed * 2 + (slot == "slow" ? 1 : 0);  // the two slots draw independently
+  return config;
+}
 
 class FuserProcess {
  public:
-  FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after)
+  FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after,
+               learning::LatencyModel slow_latency, learning::LatencyModel fast_latency)
       : node_(node), lockstep_(lockstep), fusion_(config.fusion), fuser_(config), rerequest_s_(rerequest_s),
-        hold_after_(hold_after) {
+        hold_after_(hold_after), slow_latency_(std::move(slow_latency)), fast_latency_(std::move(fast_latency)) {
+    if (!lockstep_ && (slow_latency_.enabled() || fast_latency_.enabled())) {
+      throw std::invalid_argument("modelled latency is built for the lockstep clock only");
+    }
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -68,6 +97,7 @@ class FuserProcess {
       pending_tick_.reset();
       last_command_.reset();
       last_gripper_ = -1.0f;
+      deliver_tick_ = -1;
     }
     latest_state_tick_ = m.tick;
     if (m.tick <= last_commanded_tick_) {
@@ -85,6 +115,13 @@ class FuserProcess {
 
   void TryCommand() {
     if (!pending_tick_) return;
+    if (fuser_.HasAction() && *pending_tick_ < deliver_tick_) {
+      // The chunk is still "being computed" in modelled time: the arm holds.
+      PublishCommand(*pending_tick_, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
+      ++idle_ticks_;
+      pending_tick_.reset();
+      return;
+    }
     if (fuser_.HasAction()) {
       const learning::ExecutableAction next = fuser_.Pop();
       PublishCommand(*pending_tick_, next.source, next.action, next.decision_id);
@@ -117,14 +154,27 @@ class FuserProcess {
       ++node_.status().stale_messages;
       return;
     }
+    const int64_t open = fuser_.open_decision();
+    const bool fast_step = fuser_.awaiting_chunks() && fuser_.FastFusionStepFor(kSlow);
     const std::string error = fuser_.OnChunk(m.decision_id, m.source, FromMessage(m));
     if (!error.empty()) {
       if (error.find("expected a finite value") != std::string::npos) ++node_.status().rejected_actions;
       else ++node_.status().stale_messages;
       return;
     }
+    if (open != 0 && fuser_.open_decision() == 0) OnDecisionComplete(open, fast_step);
     if (!pending_tick_ && !lockstep_ && latest_state_tick_ > last_commanded_tick_) pending_tick_ = latest_state_tick_;
     TryCommand();
+  }
+
+  // The decision's modelled latency: its system's draw (a fast -> slow handoff's extra
+  // fast step runs beside the slow call, so the longer of the two).
+  void OnDecisionComplete(int64_t decision_id, bool fast_step) {
+    const bool slow = fuser_.previous_system() == kSlow;
+    double latency_ms = (slow ? slow_latency_ : fast_latency_).SampleMs(episode_id_, decision_id);
+    if (slow && fast_step) latency_ms = std::max(latency_ms, fast_latency_.SampleMs(episode_id_, decision_id));
+    deliver_tick_ = boundary_tick_ + learning::LatencyTicks(latency_ms, kControlPeriodMs);
+    delivered_decision_ = decision_id;
   }
 
   void PublishBoundary() {
@@ -161,7 +211,7 @@ class FuserProcess {
     if (action.size() >= 7) last_gripper_ = action[6];
     node_.status().detail = "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" +
                             std::to_string(rerequests_) + " holds=" + std::to_string(holds_) +
-                            " resent=" + std::to_string(resent_);
+                            " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_);
   }
 
   LcmNode& node_;
@@ -179,7 +229,12 @@ class FuserProcess {
   int boundary_tick_ = 0;
   int request_count_ = 0;
   double boundary_sent_s_ = 0.0;
-  int64_t rerequests_ = 0, holds_ = 0, resent_ = 0;
+  int64_t rerequests_ = 0, holds_ = 0, resent_ = 0, idle_ticks_ = 0;
+  learning::LatencyModel slow_latency_, fast_latency_;
+  int deliver_tick_ = -1;           // the first tick the completed decision's actions may run
+  int64_t delivered_decision_ = 0;
+  static constexpr int8_t kSlow = learning::kSystemSlow;
+  static constexpr double kControlPeriodMs = 50.0;
 };
 
 
@@ -189,13 +244,22 @@ class FuserProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name"}, {});
+    std::set<std::string> known = {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed"};
+    for (const char* slot : {"slow", "fast"}) {
+      for (const char* field : {"kind", "mean-ms", "std-ms", "min-ms", "file", "order"}) {
+        known.insert(std::string(slot) + "-latency-" + field);
+      }
+    }
+    Flags flags(argc, argv, kUsage, known, {});
+    const uint64_t latency_seed = static_cast<uint64_t>(flags.GetInt64("latency-seed", 0));
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     ems::learning::FuserConfig config;
     config.fusion = flags.GetBool("fusion", true);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""));
     FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
-                         flags.GetInt("hold-after", 10));
+                         flags.GetInt("hold-after", 10),
+                         ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),
+                         ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)));
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
   } catch (const std::exception& error) {

@@ -213,6 +213,7 @@ class RunnerProcess {
       case arm_command_t::SOURCE_SLOW: ++current_.n_slow_actions; break;
       case arm_command_t::SOURCE_FAST: ++current_.n_fast_actions; break;
       case arm_command_t::SOURCE_FUSED: ++current_.n_fused_actions; break;
+      case arm_command_t::SOURCE_WAIT: ++current_.idle_ticks; break;
       default: ++holds_; break;
     }
     if (clock_ == "lockstep" && boundary_wall_s_ >= 0) {

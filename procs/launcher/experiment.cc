@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/latency_model.h"
 #include "learning/policy.h"
 #include "learning/switcher.h"
 #include "procs/node/channels.h"
@@ -45,8 +46,12 @@ render:
   size: 128
   cameras: [agentview, eye_in_hand]
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
-slow_policy: {kind: expert, executable: 5, redundant: 1, model: ""}
-fast_policy: {kind: expert, executable: 1, redundant: 0, model: ""}
+slow_policy: {kind: expert, executable: 5, redundant: 1, model: "",
+              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
+fast_policy: {kind: expert, executable: 1, redundant: 0, model: "",
+              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
+latency_seed: 0            # seeds the modelled latencies (with episode and decision)
+while_waiting: hold        # what the arm does while a modelled inference is pending: hold
 switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
@@ -216,7 +221,48 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } catch (const std::exception& error) {
       Fail(path, slot, error.what());
     }
+    // A --set of the whole map (slow_policy.latency={kind: fixed, mean_ms: 120}) may leave
+    // fields out: they keep their defaults, and the map is written back complete.
+    YAML::Node latency = config[slot]["latency"];
+    const std::string key = std::string(slot) + ".latency";
+    if (!latency.IsMap()) Fail(path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
+    for (const auto& item : latency) {
+      static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
+      if (!kFields.count(item.first.as<std::string>())) Fail(path, key + "." + item.first.as<std::string>(), "unknown key");
+    }
+    learning::LatencyConfig model;
+    auto field = [&](const char* name, auto fallback) {
+      return latency[name] ? Get<decltype(fallback)>(latency[name], path, key + "." + name) : fallback;
+    };
+    model.kind = field("kind", std::string("none"));
+    model.mean_ms = field("mean_ms", 0.0);
+    model.std_ms = field("std_ms", 0.0);
+    model.min_ms = field("min_ms", 0.0);
+    model.file = field("file", std::string());
+    model.order = field("order", std::string("sequential"));
+    if (!model.file.empty() && model.file.front() != '/') model.file = repo_root + "/" + model.file;
+    latency["kind"] = model.kind;
+    latency["mean_ms"] = model.mean_ms;
+    latency["std_ms"] = model.std_ms;
+    latency["min_ms"] = model.min_ms;
+    latency["file"] = model.file;
+    latency["order"] = model.order;
+    try {
+      learning::LatencyModel check(model);
+    } catch (const std::invalid_argument& error) {
+      Fail(path, std::string(slot), error.what());
+    }
+    if (model.kind != "none" && experiment.clock != "lockstep") {
+      Fail(path, key, "modelled latency is built for the lockstep clock only so far");
+    }
   }
+  const std::string while_waiting = Get<std::string>(config["while_waiting"], path, "while_waiting");
+  if (while_waiting != "hold") {
+    Fail(path, "while_waiting", "only hold is built so far (the arm stands still while a modelled inference is "
+                                "pending), got '" + while_waiting + "'");
+  }
+  const long long latency_seed = Get<long long>(config["latency_seed"], path, "latency_seed");
+  if (latency_seed < 0) Fail(path, "latency_seed", "must be >= 0");
   learning::SwitcherConfig switcher;
   switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
   switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
@@ -282,6 +328,17 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } else if (name == "fuser") {
       a = {bin_dir + "/ems_fuser", "--clock", experiment.clock, "--fusion", fusion, "--rerequest-s",
            t["rerequest_s"].as<std::string>(), "--hold-after", t["hold_after"].as<std::string>()};
+      for (const char* slot : {"slow", "fast"}) {
+        const YAML::Node& latency = config[std::string(slot) + "_policy"]["latency"];
+        if (latency["kind"].as<std::string>() == "none") continue;
+        const std::string flag = std::string("--") + slot + "-latency-";
+        a.insert(a.end(), {flag + "kind", latency["kind"].as<std::string>(), flag + "mean-ms",
+                           latency["mean_ms"].as<std::string>(), flag + "std-ms", latency["std_ms"].as<std::string>(),
+                           flag + "min-ms", latency["min_ms"].as<std::string>(), flag + "order",
+                           latency["order"].as<std::string>()});
+        if (!latency["file"].as<std::string>().empty()) a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
+      }
+      if (latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(latency_seed)});
     } else if (name == "switcher") {
       a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
            "--slow-chunk", std::to_string(switcher.slow_chunk_length)};

@@ -193,6 +193,37 @@ TEST_F(ProcessSet, LockstepRunsWithTheSameSeedsAreIdentical) {
   }
 }
 
+// Modelled latency, lockstep, hold (issue 13): a fixed 120 ms slow latency delivers each
+// chunk 3 ticks after its boundary, so an S2-only expert episode runs as
+// (WAIT WAIT WAIT, 5 slow actions) per chunk; the same seeds give the same log twice.
+TEST_F(ProcessSet, ModelledSlowLatencyHoldsTheArmThreeTicksPerChunk) {
+  const std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
+                                         "--set", "render.enabled=false",
+                                         "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"};
+  const std::string first = FreshRunDir("latency_a"), second = FreshRunDir("latency_b");
+  ASSERT_EQ(Launch("expert/s2_only", args, first).exit_code, 0);
+  ASSERT_EQ(Launch("expert/s2_only", args, second).exit_code, 0);
+  const std::vector<LoggedEvent> log = ReadLog(first + "/log.lcm");
+  const auto commands = CommandsByEpisode(log);
+  ASSERT_EQ(commands.size(), 1u);
+  const std::map<int, std::vector<arm_command_t>>& ticks = commands.begin()->second;
+  const nlohmann::json episode = Results(first).at("episodes").at(0);
+  ASSERT_TRUE(episode.at("success").get<bool>()) << episode.dump();
+  const int steps = episode.at("steps");
+  ASSERT_EQ(static_cast<int>(ticks.size()), steps);
+  for (const auto& [tick, sent] : ticks) {
+    const int8_t expected = tick % 8 < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
+    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
+  }
+  const long long slow_calls = episode.at("slow_calls");
+  EXPECT_EQ(slow_calls, (steps + 7) / 8);
+  EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 3 * slow_calls);
+  EXPECT_EQ(episode.at("reason"), "success");  // idle ticks are not holds: no fault
+  const auto a = SimStates(log), b = SimStates(ReadLog(second + "/log.lcm"));
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].second, b[i].second) << "SIM_STATE of tick " << a[i].first;
+}
+
 // Publishes garbage, wrong-fingerprint messages and NaN actions on every channel while
 // an episode runs; nothing may crash and every refusal is counted.
 TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
