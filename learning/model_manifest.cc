@@ -1,5 +1,6 @@
 #include "learning/model_manifest.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -53,6 +54,20 @@ ModelManifest ReadManifest(const std::string& model_dir) {
     m.temporal_ensemble_decay = j.value("temporal_ensemble_decay", -1.0);
   } catch (const nlohmann::json::exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
+  }
+  if (m.image_size < 16 || m.image_size > 512) {
+    throw std::invalid_argument(path + ": image_size is " + std::to_string(m.image_size) + ", expected 16..512 px");
+  }
+  for (size_t i = 0; i < m.proprio_std.size(); ++i) {
+    if (!std::isfinite(m.proprio_std[i]) || m.proprio_std[i] <= 0) {
+      throw std::invalid_argument(path + ": proprio_std[" + std::to_string(i) + "] is " +
+                                  std::to_string(m.proprio_std[i]) + ", expected a finite value > 0");
+    }
+  }
+  for (size_t i = 0; i < m.proprio_mean.size(); ++i) {
+    if (!std::isfinite(m.proprio_mean[i])) {
+      throw std::invalid_argument(path + ": proprio_mean[" + std::to_string(i) + "] is not finite");
+    }
   }
   if (m.action_dim != 7) throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) + ", the arm takes 7");
   if (m.executable < 1 || m.executable > m.chunk) throw std::invalid_argument(path + ": executable must be in 1..chunk");

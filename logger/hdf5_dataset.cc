@@ -176,7 +176,20 @@ std::string ReadStringAttribute(const H5::Group& group, const std::string& name)
 
 }  // namespace
 
+namespace {
+
+// HDF5's own message for a missing file is "H5Fopen failed": say what is wrong instead.
+void RequireReadableFile(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) {
+    throw std::runtime_error("HDF5 dataset " + path + (std::filesystem::exists(path, error) ? " is not a file" : " does not exist"));
+  }
+}
+
+}  // namespace
+
 TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max_demos) {
+  RequireReadableFile(path);
   TrainingDemos demos;
   demos.image_size = image_size;
   demos.view_names = {"agentview_rgb", "eye_in_hand_rgb"};
@@ -237,6 +250,7 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
 }
 
 std::map<std::string, int> DemoCountsPerTask(const std::string& path) {
+  RequireReadableFile(path);
   std::map<std::string, int> counts;
   try {
     H5::Exception::dontPrint();

@@ -85,6 +85,14 @@ void ScanInput(const std::string& input, bool keep_all, bool report, Take take) 
   std::fflush(stdout);
 }
 
+// A dataset without a demo is no result: say why it is empty and leave no file.
+void RequireDemos(const ems::logger::DatasetStats& stats, const std::string& out) {
+  if (stats.demos > 0) return;
+  std::filesystem::remove(out);
+  throw std::runtime_error("no demo written (" + out + " removed): every episode was skipped; logs recorded with " +
+                           "log.cameras=false have no camera views, and --keep success skips failed episodes");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -122,7 +130,9 @@ int main(int argc, char** argv) {
       const logger::DatasetStats stats = writer.Finish();
       std::printf("relabelled %lld ticks with %s: %lld changed, mean |change| %.4f per entry\n", total.ticks,
                   teacher->description().c_str(), total.changed, total.ticks ? change_sum / total.ticks : 0.0);
-      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      RequireDemos(stats, out);
+      RequireDemos(stats, out);
+    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
       return 0;
     }
     if (flags.Has("per-task") && flags.Has("match-counts")) {
@@ -146,7 +156,9 @@ int main(int argc, char** argv) {
         }
       }
       const logger::DatasetStats stats = writer.Finish();
-      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      RequireDemos(stats, out);
+      RequireDemos(stats, out);
+    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
       return 0;
     }
     // --match-counts: a first pass lists the admitted episodes, MatchCounts picks among
@@ -198,6 +210,7 @@ int main(int argc, char** argv) {
       }
     }
     const logger::DatasetStats stats = writer.Finish();
+    RequireDemos(stats, out);
     std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
     return 0;
   } catch (const std::exception& error) {

@@ -31,6 +31,10 @@ Flags::Flags(int argc, char** argv, const char* usage, std::set<std::string> val
     } else if (valued.count(name)) {
       if (!inline_value) {
         if (i + 1 >= argc) throw std::invalid_argument("flag --" + name + " needs a value");
+        // "--set --out DIR" must not take "--out" as the value and lose the flag.
+        if (std::string(argv[i + 1]).rfind("--", 0) == 0) {
+          throw std::invalid_argument("flag --" + name + " needs a value, got the flag " + argv[i + 1]);
+        }
         value = argv[++i];
       }
       values_[name] = value;

@@ -1,5 +1,6 @@
 #include "learning/rl/transition_log.h"
 
+#include <filesystem>
 #include <H5Cpp.h>
 
 #include <map>
@@ -220,6 +221,9 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
 }
 
 D4rlData ReadD4rlHdf5(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw std::runtime_error("transitions file " + path + (std::filesystem::exists(path) ? " is not a file" : " does not exist"));
+  }
   D4rlData data;
   try {
     H5::Exception::dontPrint();

@@ -14,6 +14,7 @@
 #include "learning/switcher.h"
 #include "procs/node/channels.h"
 #include "sim/task.h"
+#include "sim/world.h"
 
 namespace ems::launcher {
 
@@ -75,6 +76,7 @@ void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, 
     const std::string full = prefix.empty() ? key : prefix + "." + key;
     if (!open && !base[key]) Fail(path, full, "unknown key");
     YAML::Node target = base[key];
+    if (!open && target.IsMap() && !item.second.IsMap()) Fail(path, full, "expected a mapping");
     if (target.IsMap() && item.second.IsMap()) {
       Merge(target, item.second, path, full, key == "processes" || open);
     } else {
@@ -291,6 +293,44 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     bool known = false;
     for (const std::string& process : ProcessNames()) known = known || process == name;
     if (!known) Fail(path, "processes." + name, "unknown process (known: " + Join(ProcessNames()) + ")");
+    if (!item.second.IsMap()) Fail(path, "processes." + name, "expected a mapping {enabled, restart, flags}");
+    for (const auto& field : item.second) {
+      const std::string key = field.first.as<std::string>();
+      if (key != "enabled" && key != "restart" && key != "flags") {
+        Fail(path, "processes." + name + "." + key, "unknown key (known: enabled, restart, flags)");
+      }
+    }
+    // Without these the rig cannot run an episode: the runner would re-send RESET forever.
+    static const std::set<std::string> kRequired = {"sim", "state_estimator", "arm_driver", "fuser", "switcher", "runner"};
+    if (kRequired.count(name) && item.second["enabled"] &&
+        !Get<bool>(item.second["enabled"], path, "processes." + name + ".enabled")) {
+      Fail(path, "processes." + name + ".enabled", "the rig cannot run without its " + name);
+    }
+  }
+  const YAML::Node& checked_timeouts = config["timeouts"];
+  for (const char* key : {"rerequest_s", "stall_s", "startup_s", "republish_s"}) {
+    const double seconds = Get<double>(checked_timeouts[key], path, std::string("timeouts.") + key);
+    if (!(seconds > 0)) Fail(path, std::string("timeouts.") + key, "must be > 0 s, got " + std::to_string(seconds));
+  }
+  if (Get<int>(checked_timeouts["hold_after"], path, "timeouts.hold_after") < 1) {
+    Fail(path, "timeouts.hold_after", "must be at least 1 re-request");
+  }
+  {
+    const YAML::Node& r = config["render"];
+    const int size = Get<int>(r["size"], path, "render.size");
+    if (size < 16 || size > 1024) Fail(path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
+    const int quality = Get<int>(r["jpeg_quality"], path, "render.jpeg_quality");
+    if (quality < 0 || quality > 100) Fail(path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
+    const auto cameras = Get<std::vector<std::string>>(r["cameras"], path, "render.cameras");
+    if (cameras.empty()) Fail(path, "render.cameras", "name at least one camera");
+    const sim::World scene(tasks.empty() ? *sim::TasksInSuite(suite).front() : sim::FindTask(tasks.front()));
+    std::vector<std::string> known_cameras;
+    for (int i = 0; i < scene.model().ncam; ++i) known_cameras.push_back(mj_id2name(&scene.model(), mjOBJ_CAMERA, i));
+    for (const std::string& camera : cameras) {
+      if (mj_name2id(&scene.model(), mjOBJ_CAMERA, camera.c_str()) < 0) {
+        Fail(path, "render.cameras", "no camera '" + camera + "' in the scene (known: " + Join(known_cameras) + ")");
+      }
+    }
   }
 
   const std::string& u = experiment.lcm_url;

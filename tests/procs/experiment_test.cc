@@ -86,5 +86,50 @@ TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
                                                   "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
 }
 
+// Issue 17, defects 8 and 10: inputs that used to start a run that stalls (or to fail
+// with a yaml-cpp message) are errors naming the file and key, before any process starts.
+TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
+  const std::string path = WriteExperiment("bad_values", kRandom);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"render.size=-5", "render.size: must be 16..1024 px, got -5"},
+      {"render.cameras=[nosuchcam]", "render.cameras: no camera 'nosuchcam' in the scene (known: "},
+      {"render.jpeg_quality=101", "render.jpeg_quality: must be 0 (raw RGB) or 1..100"},
+      {"timeouts.stall_s=-1", "timeouts.stall_s: must be > 0 s"},
+      {"timeouts.hold_after=0", "timeouts.hold_after: must be at least 1"},
+      {"processes.sim.host=robot2", "processes.sim.host: unknown key (known: enabled, restart, flags)"},
+      {"processes.sim.enabled=false", "processes.sim.enabled: the rig cannot run without its sim"},
+      {"render=5", "render: expected a mapping"},
+      {"slow_policy.latency.kind=gamma", "slow_policy: latency.kind: expected none, fixed"},
+      {"slow_policy.latency.colour=red", "slow_policy.latency.colour: unknown key"},
+      {"while_waiting=continue", "while_waiting: only hold is built so far"},
+  };
+  for (const auto& [bad, expected] : cases) {
+    try {
+      LoadExperiment(path, {bad}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const std::invalid_argument& error) {
+      const std::string what = error.what();
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << bad << ": " << what;
+      EXPECT_NE(what.find(expected), std::string::npos) << bad << ": " << what;
+    }
+  }
+}
+
+TEST(Experiment, ModelledLatencyReachesTheFuserCommand) {
+  const std::string path = WriteExperiment("latency", kRandom);
+  const Experiment experiment =
+      LoadExperiment(path, {"slow_policy.latency={kind: normal, mean_ms: 100, std_ms: 10}", "latency_seed=5"}, "/bin",
+                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const std::vector<std::string>& argv = Process(experiment, "fuser").argv;
+  EXPECT_EQ(FlagValue(argv, "--slow-latency-kind"), "normal");
+  EXPECT_EQ(std::stod(FlagValue(argv, "--slow-latency-mean-ms")), 100.0);
+  EXPECT_EQ(std::stod(FlagValue(argv, "--slow-latency-std-ms")), 10.0);
+  EXPECT_EQ(FlagValue(argv, "--latency-seed"), "5");
+  EXPECT_EQ(FlagValue(argv, "--fast-latency-kind"), "");  // none: no flags
+  EXPECT_THROW(LoadExperiment(path, {"slow_policy.latency={kind: fixed, mean_ms: 100}", "clock=realtime"}, "/bin",
+                              ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0"),
+               std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace ems::launcher

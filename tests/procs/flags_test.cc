@@ -46,6 +46,14 @@ TEST(Flags, ErrorsNameTheFlag) {
     EXPECT_STREQ(error.what(), "flag --trials expects an integer, got '3x'");
   }
   EXPECT_THROW(Parse({"--suite"}), std::invalid_argument);
+  // A valued flag followed by another flag is missing its value; it must not swallow it.
+  try {
+    Parse({"--suite", "--verbose"});
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_STREQ(error.what(), "flag --suite needs a value, got the flag --verbose");
+  }
+  EXPECT_EQ(Parse({"--trials", "-3"}).GetInt("trials", 0), -3);  // a negative number is a value
 }
 
 }  // namespace
