@@ -139,7 +139,8 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     EXPECT_GE(handoffs, 2) << "the every-4 schedule hands off both ways in a 40-step episode";
   }
 
-  // Each fused action is the mean of the two chunk actions it came from.
+  // Each fused action's motion is the mean of the two chunk actions it came from; its
+  // gripper is the incoming system's (slow for fast -> slow, fast for slow -> fast).
   std::map<std::pair<int64_t, int64_t>, std::map<int8_t, action_chunk_t>> chunks;
   for (const char* channel : {ch::kActionSlow, ch::kActionFast}) {
     for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel)) chunks[{m.episode_id, m.decision_id}][m.source] = m;
@@ -157,7 +158,8 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
       const std::vector<float>& slow_action =
           fast_to_slow ? here.at(kChunkSlow).actions[0] : chunks[{m.episode_id, last_slow_decision}].at(kChunkSlow).actions[5];
       const std::vector<float>& fast_action = here.at(kChunkFast).actions[0];
-      for (int i = 0; i < 7; ++i) EXPECT_FLOAT_EQ(m.action[i], 0.5f * (slow_action[i] + fast_action[i]));
+      for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(m.action[i], 0.5f * (slow_action[i] + fast_action[i]));
+      EXPECT_FLOAT_EQ(m.action[6], fast_to_slow ? slow_action[6] : fast_action[6]);
       ++checked;
     }
     if (here.count(kChunkSlow)) last_slow_decision = m.decision_id;
