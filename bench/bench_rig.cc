@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "lcmtypes/wire_check.h"
 #include "ems/episode_t.hpp"
 #include "learning/action_fuser.h"
 #include "learning/policy.h"
@@ -155,7 +156,10 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     const auto* data = static_cast<const uint8_t*>(event->data);
     if (event->channel == "EPISODE") {
       episode_t m;
-      if (m.decode(data, 0, event->datalen) < 0) continue;
+      if (!lcmtypes::WireLengthsFit("episode_t", data, static_cast<size_t>(event->datalen)) ||
+          m.decode(data, 0, event->datalen) < 0) {
+        continue;
+      }
       (m.event == episode_t::EVENT_START ? start_us : end_us)[m.episode_id] = event->timestamp;
       if (m.event == episode_t::EVENT_END) steps[m.episode_id] = m.steps;
       continue;

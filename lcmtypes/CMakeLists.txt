@@ -16,10 +16,21 @@ add_custom_command(
   COMMENT "lcm-gen --cpp (ems types)")
 add_custom_target(ems_lcmtypes_cpp DEPENDS ${EMS_LCM_HEADERS})
 
+# The wire-length checker: every type's layout, embedded from the same .lcm files.
+set(schemas_inc ${gen_dir}/lcm_schemas.inc)
+add_custom_command(
+  OUTPUT ${schemas_inc}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${schemas_inc} -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_schemas.cmake
+  DEPENDS ${EMS_LCM_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_schemas.cmake
+  COMMENT "embedding the message layouts for the wire checker"
+  VERBATIM)
+add_library(lcmtypes_wire STATIC wire_check.cc ${schemas_inc})
+target_include_directories(lcmtypes_wire PRIVATE ${gen_dir} PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(lcmtypes INTERFACE)
 add_dependencies(lcmtypes ems_lcmtypes_cpp)
 target_include_directories(lcmtypes SYSTEM INTERFACE ${gen_dir}/cpp)
-target_link_libraries(lcmtypes INTERFACE lcm::lcm)
+target_link_libraries(lcmtypes INTERFACE lcm::lcm lcmtypes_wire)
 
 # The spy jar. Built only when a JDK and lcm.jar are present (./ems spy needs them).
 find_package(Java COMPONENTS Development QUIET)

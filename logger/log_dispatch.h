@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -7,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "lcmtypes/wire_check.h"
 #include "logger/lcm_log_reader.h"
 
 namespace ems::logger {
@@ -35,7 +37,12 @@ class LogDispatcher {
   void On(const std::string& channel, Handler handler) {
     handlers_[channel] = [handler](const lcm::LogEvent& event) {
       Message message;
-      if (message.decode(event.data, 0, event.datalen) < 0) return false;
+      // A corrupted log must not crash the reader: lengths are checked before decoding.
+      if (!lcmtypes::WireLengthsFit(Message::getTypeName(), static_cast<const uint8_t*>(event.data),
+                                    static_cast<size_t>(std::max<int32_t>(0, event.datalen))) ||
+          message.decode(event.data, 0, event.datalen) < 0) {
+        return false;
+      }
       handler(message, event);
       return true;
     };

@@ -1,11 +1,13 @@
 #include "learning/rl/transition_log.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <H5Cpp.h>
 
 #include <map>
 #include <stdexcept>
 
+#include "lcmtypes/wire_check.h"
 #include "ems/episode_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -30,7 +32,9 @@ struct LoggedEpisode {
 
 template <typename Message>
 bool Decode(const lcm::LogEvent& event, Message& message) {
-  return message.decode(event.data, 0, event.datalen) >= 0;
+  return lcmtypes::WireLengthsFit(Message::getTypeName(), static_cast<const uint8_t*>(event.data),
+                                  static_cast<size_t>(std::max<int32_t>(0, event.datalen))) &&
+         message.decode(event.data, 0, event.datalen) >= 0;
 }
 
 }  // namespace

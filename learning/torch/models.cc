@@ -33,6 +33,16 @@ torch::Tensor PooledWords(torch::nn::Embedding& word, const torch::Tensor& token
   return (word->forward(tokens) * mask).sum(1) / mask.sum(1).clamp_min(1.0);
 }
 
+// FiLM: `maps` (B*V, C, H, W) scaled and shifted per channel by `modulation` (B, 2C) =
+// (gamma, beta) of each sample, shared by its V views: maps * (1 + gamma) + beta.
+torch::Tensor Modulate(const torch::Tensor& maps, const torch::Tensor& modulation, int64_t batch, int64_t views) {
+  const int64_t c = maps.size(1);
+  const auto per_view = [&](const torch::Tensor& t) {
+    return t.unsqueeze(1).expand({batch, views, c}).reshape({batch * views, c, 1, 1});
+  };
+  return maps * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
+}
+
 }  // namespace
 
 S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
@@ -105,13 +115,7 @@ torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const tor
     for (size_t i = 0; i < patchify_->size(); ++i) {
       const std::shared_ptr<torch::nn::Module> layer = patchify_->ptr(i);
       if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
-        x = convolution->forward(x);
-        const torch::Tensor modulation = film_[conv++]->as<torch::nn::Linear>()->forward(language);
-        const int64_t c = x.size(1);
-        const auto per_view = [&](const torch::Tensor& t) {
-          return t.unsqueeze(1).expand({batch, views, c}).reshape({batch * views, c, 1, 1});
-        };
-        x = x * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
+        x = Modulate(convolution->forward(x), film_[conv++]->as<torch::nn::Linear>()->forward(language), batch, views);
       } else {
         x = torch::relu(x);
       }
@@ -194,13 +198,8 @@ torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& p
     for (size_t i = 0; i < encoder_->size(); ++i) {
       const std::shared_ptr<torch::nn::Module> layer = encoder_->ptr(i);
       if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
-        maps = convolution->forward(maps);
-        const torch::Tensor modulation = film_[conv++]->as<torch::nn::Linear>()->forward(language);
-        const int64_t c = maps.size(1);
-        const auto per_view = [&](const torch::Tensor& t) {
-          return t.unsqueeze(1).expand({batch, views, c}).reshape({batch * views, c, 1, 1});
-        };
-        maps = maps * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
+        maps = Modulate(convolution->forward(maps), film_[conv++]->as<torch::nn::Linear>()->forward(language), batch,
+                        views);
       } else {
         maps = torch::relu(maps);
       }

@@ -10,6 +10,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "ems/process_status_t.hpp"
+#include "lcmtypes/wire_check.h"
 
 namespace ems::procs {
 
@@ -35,7 +36,10 @@ class LcmNode {
   void Subscribe(const std::string& channel, std::function<void(const Message&)> handler) {
     AddRaw(channel, [this, handler = std::move(handler)](const lcm::ReceiveBuffer* buffer) {
       Message message;
-      if (message.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) < 0) {
+      // Lengths first: LCM 1.3's decoders trust them (one forged datagram could crash us).
+      if (!lcmtypes::WireLengthsFit(Message::getTypeName(), static_cast<const uint8_t*>(buffer->data),
+                                    buffer->data_size) ||
+          message.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) < 0) {
         ++status_.bad_messages;
         return;
       }

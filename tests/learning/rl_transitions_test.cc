@@ -14,31 +14,13 @@
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
 #include "procs/node/convert.h"
+#include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 
 namespace ems::learning::rl {
 namespace {
 
-class LogWriter {
- public:
-  explicit LogWriter(const std::string& path) : log_(path, "w") {}
-  template <typename Message>
-  void Write(const std::string& channel, const Message& message) {
-    std::vector<uint8_t> buffer(message.getEncodedSize());
-    message.encode(buffer.data(), 0, static_cast<int>(buffer.size()));
-    lcm::LogEvent event;
-    event.eventnum = count_++;
-    event.timestamp = count_;
-    event.channel = channel;
-    event.datalen = static_cast<int32_t>(buffer.size());
-    event.data = buffer.data();
-    log_.writeEvent(&event);
-  }
-
- private:
-  lcm::LogFile log_;
-  int64_t count_ = 0;
-};
+using LogWriter = ems::testing::TestLogWriter;
 
 robot::ArmState StateAt(int tick) {
   robot::ArmState s;

@@ -13,11 +13,14 @@
 
 #include "ems/action_chunk_t.hpp"
 #include "ems/arm_command_t.hpp"
+#include "ems/arm_joints_t.hpp"
 #include "ems/boundary_t.hpp"
 #include "ems/camera_frame_t.hpp"
 #include "ems/driver_status_t.hpp"
 #include "ems/episode_t.hpp"
+#include "ems/joint_command_t.hpp"
 #include "ems/process_status_t.hpp"
+#include "ems/robot_state_t.hpp"
 #include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -243,7 +246,10 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
     std::atomic<int>* tick;
     void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
       sim_state_t m;
-      if (m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0) *tick = m.tick;
+      if (lcmtypes::WireLengthsFit("sim_state_t", static_cast<const uint8_t*>(buffer->data), buffer->data_size) &&
+          m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0) {
+        *tick = m.tick;
+      }
     }
   } watcher{&latest_tick};
   lcm.subscribe(ch::kSimState, &Watcher::OnState, &watcher);
@@ -255,6 +261,22 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   for (size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<uint8_t>(i * 37 + 11);
   task_t wrong_type{};
   wrong_type.task_name = "not the type you expect";
+  // Issue 17, defect 1: the right fingerprint with every length field near 2^28 (the
+  // 48-byte JOINT_COMMAND that segfaulted ems_sim), for each channel's own type.
+  auto forged = [](const auto& message) {
+    std::vector<uint8_t> bytes(message.getEncodedSize());
+    message.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    bytes.resize(std::max<size_t>(bytes.size(), 64));
+    std::fill(bytes.begin() + 8, bytes.end(), uint8_t{0x10});
+    return bytes;
+  };
+  const std::vector<std::pair<const char*, std::vector<uint8_t>>> forgeries = {
+      {ch::kJointCommand, forged(joint_command_t{})}, {ch::kSimState, forged(sim_state_t{})},
+      {ch::kArmJoints, forged(arm_joints_t{})},       {ch::kRobotState, forged(robot_state_t{})},
+      {ch::kCameras, forged(camera_frame_t{})},       {ch::kArmCommand, forged(arm_command_t{})},
+      {ch::kActionSlow, forged(action_chunk_t{})},    {ch::kActionFast, forged(action_chunk_t{})},
+      {ch::kSwitchDecision, forged(switch_decision_t{})}, {ch::kTask, forged(task_t{})},
+      {ch::kEpisode, forged(episode_t{})}};
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (waitpid(launcher, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline) {
     if (latest_tick >= 0) {
@@ -263,6 +285,9 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
                                   ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
         lcm.publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
         lcm.publish(channel, &wrong_type);
+      }
+      for (const auto& [channel, bytes] : forgeries) {
+        lcm.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
       }
       arm_command_t nan{};
       nan.episode_id = 1;

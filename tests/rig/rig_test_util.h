@@ -8,6 +8,8 @@
 
 #include <lcm/lcm-cpp.hpp>
 
+#include "lcmtypes/wire_check.h"
+
 namespace ems::rig_test {
 
 // Fails the calling test unless this process is in a network namespace whose only
@@ -42,7 +44,11 @@ std::vector<Message> DecodeAll(const std::vector<LoggedEvent>& events, const std
   for (const LoggedEvent& event : events) {
     if (event.channel != channel) continue;
     Message message;
-    if (message.decode(event.data.data(), 0, static_cast<int>(event.data.size())) >= 0) out.push_back(message);
+    // The log holds whatever was published, forged lengths included: check them first.
+    if (lcmtypes::WireLengthsFit(Message::getTypeName(), event.data.data(), event.data.size()) &&
+        message.decode(event.data.data(), 0, static_cast<int>(event.data.size())) >= 0) {
+      out.push_back(message);
+    }
   }
   return out;
 }
