@@ -55,8 +55,21 @@ class ArmDriverProcess {
   }
 
   void OnJoints(const arm_joints_t& m) {
-    CheckSingleArm(m);
-    if (joints_ && m.episode_id == joints_->episode_id && m.tick == joints_->tick) return;  // re-published
+    const std::string problem = ArmJointsProblem(m);
+    if (!problem.empty()) {  // never turn NaN joints into joint commands
+      ++node_.status().bad_messages;
+      last_error_ = "ARM_JOINTS refused: " + problem;
+      return;
+    }
+    if (joints_ && (m.episode_id < joints_->episode_id ||
+                    (m.episode_id == joints_->episode_id && m.tick < joints_->tick))) {
+      ++node_.status().stale_messages;  // an older episode or tick: the world has moved on
+      return;
+    }
+    if (joints_ && m.episode_id == joints_->episode_id && m.tick == joints_->tick) {
+      joints_ = m;  // the sim's re-publish of this tick: the newest valid copy is the one acted on
+      return;
+    }
     if (!joints_ || m.episode_id != joints_->episode_id) {
       last_commanded_tick_ = -1;
       finger_target_m_ = m.finger_position_m[0];

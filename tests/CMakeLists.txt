@@ -13,7 +13,7 @@ ems_test(robot_test SOURCES robot/panda_kinematics_test.cc robot/osc_pose_test.c
 ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert_test.cc LIBS sim)
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
-ems_test(procs_test SOURCES procs/flags_test.cc LIBS procs_flags)
+ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc LIBS procs_flags procs_node)
 ems_test(experiment_test SOURCES procs/experiment_test.cc LIBS launcher)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)

@@ -6,12 +6,12 @@
 # held-out evaluation with failure classes. Resumable like stage2.sh: each step leaves
 # DATA/.done_<step>; the training resumes from its last epoch when interrupted.
 #   experiments/pipeline/stage1.sh [DATA_DIR]    (default: data)
-# Wall times on 2 cores: collection ~7 min, dataset ~1 min, S2 ~2 h (16 epochs at ~130
+# Wall times on 2 cores: collection ~7 min, dataset ~1 min, S2 ~1.5 h (12 epochs at ~130
 # samples/s with nothing else running), evaluation ~15 min.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
-EPOCHS=${S2_EPOCHS:-16}
+EPOCHS=${S2_EPOCHS:-12}
 mkdir -p "$D"
 PIPELINE=stage1
 source experiments/pipeline/step.sh

@@ -1,5 +1,7 @@
 #include "procs/node/convert.h"
 
+#include <cmath>
+
 #include <stdexcept>
 
 namespace ems::procs {
@@ -77,6 +79,18 @@ learning::ActionChunk FromMessage(const action_chunk_t& m) {
     chunk.values.insert(chunk.values.end(), row.begin(), row.end());
   }
   return chunk;
+}
+
+std::string ArmJointsProblem(const arm_joints_t& m) {
+  if (m.num_arms != 1 || m.num_joints != robot::kArmDof || m.num_fingers != 2) {
+    return "expected 1 arm, 7 joints and 2 fingers";
+  }
+  for (const std::vector<double>* values : {&m.position_rad, &m.velocity_rad_s, &m.finger_position_m}) {
+    for (double value : *values) {
+      if (!std::isfinite(value)) return "a joint or finger value is not finite";
+    }
+  }
+  return "";
 }
 
 void CheckSingleArm(const arm_joints_t& m) {

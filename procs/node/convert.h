@@ -21,5 +21,7 @@ learning::ActionChunk FromMessage(const action_chunk_t& message);
 
 // Throws std::invalid_argument unless the message holds one 7-joint arm and 2 fingers.
 void CheckSingleArm(const arm_joints_t& message);
+// Why ARM_JOINTS cannot be acted on (wrong shape, a non-finite value), empty if it can.
+std::string ArmJointsProblem(const arm_joints_t& message);
 
 }  // namespace ems::procs

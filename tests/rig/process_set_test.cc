@@ -296,6 +296,17 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
       nan.action_dim = 7;
       nan.action = {0.1f, std::nanf(""), 0, 0, 0, 0, 1};
       lcm.publish(ch::kArmCommand, &nan);
+      // NaN joints for the current tick (issue 17, defect 2): never turned into a command.
+      arm_joints_t nan_joints{};
+      nan_joints.episode_id = 1;
+      nan_joints.tick = latest_tick;
+      nan_joints.num_arms = 1;
+      nan_joints.num_joints = 7;
+      nan_joints.position_rad.assign(7, std::nan(""));
+      nan_joints.velocity_rad_s.assign(7, 0.0);
+      nan_joints.num_fingers = 2;
+      nan_joints.finger_position_m = {0.04, 0.04};
+      lcm.publish(ch::kArmJoints, &nan_joints);
       ++nan_sent;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(15));
@@ -308,6 +319,10 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   ASSERT_EQ(WEXITSTATUS(status), 0) << ReadFile(run + "/launch.out");
   ASSERT_GT(nan_sent, 5);
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  // No joint command carries a non-finite target.
+  for (const joint_command_t& command : DecodeAll<joint_command_t>(log, ch::kJointCommand)) {
+    for (double q : command.joint_target_rad) ASSERT_TRUE(std::isfinite(q)) << "tick " << command.tick;
+  }
   // Nobody crashed: no restarts.
   const std::string events = ReadFile(run + "/events.txt");
   EXPECT_EQ(events.find("respawn"), std::string::npos) << events;
