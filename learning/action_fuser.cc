@@ -24,13 +24,13 @@ std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<fl
 
 }  // namespace
 
-ActionFuser::ActionFuser(FuserConfig config) : config_(config) {}
+ActionFuser::ActionFuser(FuserConfig config) : config_(config), next_decision_id_(config.first_decision_id) {}
 
 void ActionFuser::StartEpisode() {
   queue_.clear();
   redundant_slow_.reset();
   previous_system_ = kSystemNone;
-  next_decision_id_ = 1;
+  next_decision_id_ = config_.first_decision_id;
   open_decision_ = 0;
   decision_.reset();
   slow_chunk_.reset();

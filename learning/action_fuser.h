@@ -17,7 +17,15 @@ constexpr size_t kArmActionDim = 7;  // per arm: dx dy dz droll dpitch dyaw grip
 struct FuserConfig {
   bool fusion = true;   // average actions at handoffs (off for the ablation)
   int action_dim = 7;   // 7 per arm
+  // Decision ids of an episode are first_decision_id, +1, ...: a restarted fuser starts
+  // past every id its earlier incarnation used, so no answer cached for an old decision
+  // (by the switcher or a policy) is taken for a new one.
+  int64_t first_decision_id = 1;
 };
+
+// The first decision id of a fuser's incarnation k (0 = first start, k = k-th respawn).
+constexpr int64_t kDecisionIdsPerIncarnation = 1000000;
+inline int64_t FirstDecisionId(int64_t incarnation) { return incarnation * kDecisionIdsPerIncarnation + 1; }
 
 // One executable action with the system that produced it.
 struct ExecutableAction {
@@ -44,7 +52,8 @@ class ActionFuser {
   // The next action; the queue must not be empty.
   ExecutableAction Pop();
 
-  // Opens a boundary (queue empty): returns its decision id (1, 2, ... per episode).
+  // Opens a boundary (queue empty): returns its decision id (first_decision_id, +1, ...
+  // per episode).
   int64_t OpenDecision();
   bool awaiting_decision() const { return open_decision_ != 0 && !decision_.has_value(); }
   bool awaiting_chunks() const { return open_decision_ != 0 && decision_.has_value(); }

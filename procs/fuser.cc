@@ -4,6 +4,7 @@
 // timeout), and fuses actions at handoffs.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <set>
 #include <string>
@@ -255,6 +256,10 @@ int main(int argc, char** argv) {
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     ems::learning::FuserConfig config;
     config.fusion = flags.GetBool("fusion", true);
+    // The launcher numbers respawns; a restarted fuser's decision ids never repeat the
+    // earlier incarnation's (whose answers the switcher and the policies cache by id).
+    const char* incarnation = std::getenv("EMS_INCARNATION");
+    config.first_decision_id = ems::learning::FirstDecisionId(incarnation ? std::atoll(incarnation) : 0);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""));
     FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
                          flags.GetInt("hold-after", 10),

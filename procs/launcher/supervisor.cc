@@ -1,5 +1,6 @@
 #include "procs/launcher/supervisor.h"
 
+#include <cstdlib>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -75,6 +76,9 @@ void Supervisor::Spawn(Child& child) {
     if (err >= 0) dup2(err, STDERR_FILENO);
     const int null = open("/dev/null", O_RDONLY);
     if (null >= 0) dup2(null, STDIN_FILENO);
+    // 0 for the first start, k after the k-th respawn: a restarted process can tell its
+    // messages apart from its earlier incarnation's (the fuser's decision ids do).
+    setenv("EMS_INCARNATION", std::to_string(child.starts).c_str(), 1);
     std::vector<char*> argv;
     for (const std::string& arg : child.spec.argv) argv.push_back(const_cast<char*>(arg.c_str()));
     argv.push_back(nullptr);

@@ -401,6 +401,63 @@ TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
               reason.c_str(), ends.begin()->second.steps);
 }
 
+// Issue 17, defect 3: a restarted fuser numbered its decisions from 1 again, and the
+// switcher and the policies answered them from their caches (a slow chunk observed at
+// tick 0 was executed at ticks 16-20). Its decision ids now start past its earlier
+// incarnation's, so every executed slow action comes from a chunk observed at most one
+// chunk earlier.
+TEST_F(ProcessSet, KilledFuserIsRespawnedAndNeverExecutesAStaleChunk) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill_fuser");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url,
+                         "--set", "render.enabled=false"},
+      run);
+  lcm::LCM lcm(url);
+  ASSERT_TRUE(lcm.good());
+  struct Watcher {
+    int fuser_pid = -1;
+    int slow_chunks = 0;
+    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const process_status_t* m) {
+      if (m->name == "fuser") fuser_pid = m->pid;
+    }
+    void OnChunk(const lcm::ReceiveBuffer*, const std::string&, const action_chunk_t* m) {
+      if (m->observation_tick >= 10) ++slow_chunks;
+    }
+  } watcher;
+  lcm.subscribe(ch::kProcessStatus, &Watcher::OnStatus, &watcher);
+  lcm.subscribe(ch::kActionSlow, &Watcher::OnChunk, &watcher);
+  int killed_pid = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (killed_pid < 0 && std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
+    lcm.handleTimeout(10);
+    if (watcher.slow_chunks > 0 && watcher.fuser_pid > 0) {
+      killed_pid = watcher.fuser_pid;
+      kill(killed_pid, SIGKILL);
+    }
+  }
+  ASSERT_GT(killed_pid, 0) << "never saw the fuser at work";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  EXPECT_NE(ReadFile(run + "/events.txt").find("fuser: exit 137 (signal 9), respawn"), std::string::npos);
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  std::map<int64_t, int> observed;  // slow decision id -> observation tick of its chunk
+  for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, ch::kActionSlow)) observed.emplace(m.decision_id, m.observation_tick);
+  int slow_commands = 0;
+  bool restarted_ids = false;
+  for (const arm_command_t& m : DecodeAll<arm_command_t>(log, ch::kArmCommand)) {
+    if (m.source != kSlow) continue;
+    ++slow_commands;
+    restarted_ids = restarted_ids || m.decision_id > 1000000;
+    ASSERT_TRUE(observed.count(m.decision_id)) << "tick " << m.tick << " decision " << m.decision_id;
+    const int age = m.tick - observed.at(m.decision_id);
+    EXPECT_TRUE(age >= 0 && age < 6) << "tick " << m.tick << " executed a chunk observed at tick "
+                                     << observed.at(m.decision_id);
+  }
+  EXPECT_GT(slow_commands, 10);
+  EXPECT_TRUE(restarted_ids) << "the respawned fuser's decisions should be numbered from 1000001";
+}
+
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
   const std::string run = FreshRunDir("realtime");
   const LaunchResult result =
