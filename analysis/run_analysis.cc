@@ -77,6 +77,7 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
   }
   if (run.has_results) {
     // A cut-off log cannot hold the last episodes: compare what it has.
+    if (recorded.size() > run.episodes.size()) run.missing_from_log = recorded.size() - run.episodes.size();
     if (!run.log.read.summary.complete && recorded.size() > run.episodes.size()) {
       run.notes.push_back("results.json episodes " + std::to_string(run.episodes.size() + 1) + ".." +
                           std::to_string(recorded.size()) + " are not in the readable part of the log");
@@ -96,8 +97,13 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
     }
   }
   const logger::DispatchReport& read = run.log.read;
+  if (read.summary.skipped_bytes > 0) {
+    run.notes.push_back("log corrupted: " + Bytes(read.summary.skipped_bytes) + " skipped in " +
+                        std::to_string(read.summary.resyncs) + " stretch(es) to resynchronise on the next event, " +
+                        "the first at byte offset " + std::to_string(read.summary.first_skip_offset));
+  }
   if (!read.summary.complete) {
-    run.notes.push_back("log truncated or corrupted: reading stopped at byte offset " +
+    run.notes.push_back("log truncated or corrupted: last complete event ends at byte offset " +
                         std::to_string(read.summary.bytes_read) + " of " + Bytes(read.summary.file_bytes) + "; " +
                         Bytes(read.summary.file_bytes - read.summary.bytes_read) + " not read; " +
                         std::to_string(run.lost_episodes.size()) + " episode(s) cut off");
@@ -157,6 +163,7 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
                         {"has_results", run.has_results},
                         {"episodes", run.episodes.size()},
                         {"lost_episodes", run.lost_episodes},
+                        {"missing_from_log", run.missing_from_log},
                         {"overall", ToJson(run.overall)},
                         {"slow_call_timing", ToJson(run.slow_timing)},
                         {"notes", run.notes}};
@@ -164,6 +171,8 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
     r["log"] = {{"file_bytes", read.summary.file_bytes},
                 {"bytes_read", read.summary.bytes_read},
                 {"complete", read.summary.complete},
+                {"skipped_bytes", read.summary.skipped_bytes},
+                {"resyncs", read.summary.resyncs},
                 {"events", read.summary.events},
                 {"events_per_channel", read.summary.events_per_channel},
                 {"unknown_channels", read.unknown_channels},

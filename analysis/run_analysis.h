@@ -21,6 +21,7 @@ struct RunAnalysis {
   RunLog log;
   std::vector<EpisodeMetrics> episodes;  // complete episodes, in id order
   std::vector<int64_t> lost_episodes;    // in the log but cut off before their end
+  size_t missing_from_log = 0;           // results.json episodes the readable log does not hold
   std::vector<Mismatch> mismatches;      // log vs results.json
   GroupMetrics overall;
   std::map<std::string, GroupMetrics> by_task, by_suite;

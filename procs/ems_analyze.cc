@@ -19,8 +19,9 @@ time, inference latency p50/p90/p99 per system, empty-queue wait, slow calls per
 episode; switching timelines and when the slow system is called.
   --out DIR   output folder (default: RUN_DIR/analysis for one run, analysis/ for several)
   --strict    exit 1 when a recomputed count, outcome or sim-time metric does not match
-              results.json (wall-clock differences between the logger's and the
-              runner's receive times are reported but do not fail)
+              results.json, or episodes of results.json are not in the log (wall-clock
+              differences between the logger's and the runner's receive times are
+              reported but do not fail)
 Writes DIR/report.html (self-contained), DIR/summary.json, DIR/episodes.csv. A
 truncated log is analysed as far as it is complete (the report says where it stopped).
 )";
@@ -63,6 +64,10 @@ int main(int argc, char** argv) {
       }
       if (!phases.empty()) std::printf("  slow calls by phase: %s\n", phases.c_str());
       for (const std::string& note : run.notes) std::printf("  note: %s\n", note.c_str());
+      if (run.missing_from_log > 0) {
+        std::printf("  check: %zu episode(s) of results.json are not in the readable log\n", run.missing_from_log);
+        mismatches += run.missing_from_log;
+      }
       if (run.has_results) {
         if (run.mismatches.empty()) {
           std::printf("  check: every recomputed field matches results.json\n");

@@ -179,6 +179,7 @@ TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
   ASSERT_EQ(run.episodes.size(), 2u);
   EXPECT_EQ(run.lost_episodes, std::vector<int64_t>{3});
   EXPECT_TRUE(run.mismatches.empty());  // the two complete episodes still match results.json
+  EXPECT_EQ(run.missing_from_log, 1u);    // and --strict fails on the third one, which is not there
   bool named = false;
   for (const std::string& note : run.notes) {
     named = named || note.find("byte offset " + std::to_string(cut - 30)) != std::string::npos;
