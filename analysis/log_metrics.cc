@@ -36,7 +36,12 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
   EpisodeRecord& r = m.record;
   r.task = trace.task;
   r.seed = trace.seed;
+  DroppedActionTally dropped;
+  for (const ChunkRecord& chunk : trace.chunks) dropped.OnChunk(chunk.decision_id, chunk.source == kSourceSlow, chunk.num_executable);
   for (const auto& [tick, command] : trace.commands) {
+    if (command.source == kSourceSlow || command.source == kSourceFast || command.source == kSourceFused) {
+      dropped.OnExecuted(command.decision_id);
+    }
     switch (command.source) {
       case kSourceSlow: ++r.n_slow_actions; break;
       case kSourceFast: ++r.n_fast_actions; break;
@@ -59,6 +64,7 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
       m.latency_ms_fast.push_back(chunk.inference_us * 1e-3);
     }
   }
+  r.dropped_actions = dropped.Count();
   for (const BoundaryRecord& boundary : trace.boundaries) m.rerequests += boundary.requests > 1;
   // The runner: a failed episode in which the arm was held is a fault; a stalled one is
   // ended by the runner as a fault at the last commanded tick.
@@ -140,6 +146,7 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
     g.holds += e->holds;
     g.total_wait_s += e->record.wait_s;
     g.idle_ticks += e->record.idle_ticks;
+    g.dropped_actions += e->record.dropped_actions;
     steps += e->record.steps;
     wall_s += e->wall_s;
     inference_slow_s += e->record.inference_s_slow;
@@ -168,6 +175,7 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
   g.mean_wall_s = Mean(wall_s, g.trials);
   g.mean_wait_s = Mean(g.total_wait_s, g.trials);
   g.mean_idle_ticks = Mean(static_cast<double>(g.idle_ticks), g.trials);
+  g.mean_dropped_actions = Mean(static_cast<double>(g.dropped_actions), g.trials);
   g.slow_calls_per_episode = Mean(slow_calls, g.trials);
   g.fast_calls_per_episode = Mean(fast_calls, g.trials);
   g.latency_slow = Latency(slow_ms);
@@ -202,6 +210,8 @@ nlohmann::json ToJson(const GroupMetrics& g) {
           {"total_wait_s", g.total_wait_s},
           {"idle_ticks", g.idle_ticks},
           {"mean_idle_ticks", g.mean_idle_ticks},
+          {"dropped_actions", g.dropped_actions},
+          {"mean_dropped_actions", g.mean_dropped_actions},
           {"slow_calls_per_episode", g.slow_calls_per_episode},
           {"fast_calls_per_episode", g.fast_calls_per_episode},
           {"latency_slow", ToJson(g.latency_slow)},
@@ -245,6 +255,7 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
     exact("n_fast_actions", a.n_fast_actions, b.n_fast_actions);
     exact("n_fused_actions", a.n_fused_actions, b.n_fused_actions);
     exact("idle_ticks", a.idle_ticks, b.idle_ticks);
+    exact("dropped_actions", a.dropped_actions, b.dropped_actions);
     exact("slow_calls", a.slow_calls, b.slow_calls);
     exact("fast_calls", a.fast_calls, b.fast_calls);
     close("inference_s_slow", a.inference_s_slow, b.inference_s_slow, 1e-6);

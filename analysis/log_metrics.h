@@ -57,6 +57,8 @@ struct GroupMetrics {
   double mean_wait_s = 0, total_wait_s = 0;
   long long idle_ticks = 0;          // ticks held for a pending modelled inference (SOURCE_WAIT)
   double mean_idle_ticks = 0;
+  long long dropped_actions = 0;     // chunk actions dropped stale, superseded or blended away (DroppedActionTally)
+  double mean_dropped_actions = 0;
   double slow_calls_per_episode = 0, fast_calls_per_episode = 0;
   LatencyStats latency_slow, latency_fast;
   std::map<std::string, int> failure_classes;  // episodes per failure class (every class, 0 if none)

@@ -70,8 +70,8 @@ void GroupRow(std::ostringstream& html, const std::string& name, const GroupMetr
        << "</td><td>" << Format("%.1f", g.mean_steps) << "</td><td>" << Format("%.2f", g.mean_completion_s)
        << "</td><td>" << Format("%.2f", g.mean_wall_s) << "</td><td>" << Percentiles(g.latency_slow) << "</td><td>"
        << Percentiles(g.latency_fast) << "</td><td>" << Format("%.3f", g.mean_wait_s) << "</td><td>"
-       << Format("%.1f", g.mean_idle_ticks) << "</td><td>" << Format("%.2f", g.slow_calls_per_episode)
-       << "</td></tr>\n";
+       << Format("%.1f", g.mean_idle_ticks) << "</td><td>" << Format("%.1f", g.mean_dropped_actions) << "</td><td>"
+       << Format("%.2f", g.slow_calls_per_episode) << "</td></tr>\n";
 }
 
 const char* kGroupHeader =
@@ -80,7 +80,7 @@ const char* kGroupHeader =
     "<th>f<sub>action</sub> = N<sub>chunk</sub>&times;f<sub>infer</sub> (Hz)</th><th>mean steps</th>"
     "<th>completion (s)</th><th>wall (s)</th><th>slow latency p50/p90/p99 (ms)</th>"
     "<th>fast latency p50/p90/p99 (ms)</th><th>empty-queue wait (s/episode)</th><th>idle ticks / episode</th>"
-    "<th>slow calls / episode</th></tr>\n";
+    "<th>dropped actions / episode</th><th>slow calls / episode</th></tr>\n";
 
 const char* kStyle = R"(
 body{font-family:system-ui,sans-serif;margin:24px;color:#222;max-width:1400px}
@@ -321,7 +321,7 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
   row({"run", "episode_id", "suite", "task", "seed", "success", "reason", "steps", "completion_s", "wall_s", "wait_s",
        "n_slow_actions", "n_fast_actions", "n_fused_actions", "holds", "rho_sw", "slow_calls", "fast_calls",
        "inference_s_slow", "inference_s_fast", "slow_latency_p50_ms", "fast_latency_p50_ms", "rerequests",
-       "failure_class", "idle_ticks"});
+       "failure_class", "idle_ticks", "dropped_actions"});
   auto number = [](double value) { return Format("%.6g", value); };
   for (const RunAnalysis& run : runs) {
     for (const EpisodeMetrics& m : run.episodes) {
@@ -334,7 +334,8 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
            r.n_fast_actions > 0 ? number(static_cast<double>(r.n_slow_actions) / r.n_fast_actions) : "",
            std::to_string(r.slow_calls), std::to_string(r.fast_calls), number(r.inference_s_slow),
            number(r.inference_s_fast), slow.calls ? number(slow.p50_ms) : "", fast.calls ? number(fast.p50_ms) : "",
-           std::to_string(m.rerequests), m.failure_class, std::to_string(r.idle_ticks)});
+           std::to_string(m.rerequests), m.failure_class, std::to_string(r.idle_ticks),
+           std::to_string(r.dropped_actions)});
     }
   }
   if (std::ferror(file.get())) throw std::runtime_error("error writing " + path);

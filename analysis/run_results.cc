@@ -1,5 +1,7 @@
 #include "analysis/run_results.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -28,6 +30,26 @@ RunSummary Summarize(const std::vector<EpisodeRecord>& episodes, const std::stri
   return summary;
 }
 
+void DroppedActionTally::OnChunk(int64_t decision_id, bool slow, int num_executable) {
+  Decision& d = decisions_[decision_id];
+  (slow ? d.slow : d.fast) = num_executable;
+}
+
+void DroppedActionTally::OnExecuted(int64_t decision_id) {
+  ++decisions_[decision_id].executed;
+  last_executed_ = std::max(last_executed_, decision_id);
+}
+
+long long DroppedActionTally::Count() const {
+  long long dropped = 0;
+  for (const auto& [id, d] : decisions_) {
+    if (id >= last_executed_) break;
+    const int own = d.slow >= 0 ? d.slow : d.fast;
+    if (own > d.executed) dropped += own - d.executed;
+  }
+  return dropped;
+}
+
 nlohmann::json ToJson(const EpisodeRecord& e) {
   return {{"task", e.task},
           {"seed", e.seed},
@@ -43,7 +65,8 @@ nlohmann::json ToJson(const EpisodeRecord& e) {
           {"inference_s_fast", e.inference_s_fast},
           {"completion_s", e.completion_s},
           {"wait_s", e.wait_s},
-          {"idle_ticks", e.idle_ticks}};
+          {"idle_ticks", e.idle_ticks},
+          {"dropped_actions", e.dropped_actions}};
 }
 
 EpisodeRecord EpisodeFromJson(const nlohmann::json& j) {
@@ -63,6 +86,7 @@ EpisodeRecord EpisodeFromJson(const nlohmann::json& j) {
   e.completion_s = j.at("completion_s").get<double>();
   e.wait_s = j.at("wait_s").get<double>();
   e.idle_ticks = j.value("idle_ticks", 0LL);  // runs from before modelled latency have none
+  e.dropped_actions = j.value("dropped_actions", 0LL);
   return e;
 }
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,30 @@ struct EpisodeRecord {
   double completion_s = 0;       // lockstep: sim seconds; realtime: wall seconds
   double wait_s = 0;             // time the arm had no action to execute
   long long idle_ticks = 0;      // ticks the arm held while a modelled inference was pending (SOURCE_WAIT)
+  long long dropped_actions = 0; // executable chunk actions that never ran under their own decision (DroppedActionTally)
+};
+
+// Executable chunk actions that never ran under their own decision id: the stale ones
+// dropped at a modelled delivery (`while_waiting: continue`), queued ones a newer chunk
+// superseded, and ones blended into a newer chunk's action at an overlap. A decision's
+// own actions are those of its slow chunk, or of its fast chunk when it has none (the
+// extra fast step of a fast -> slow handoff is fused into the slow chunk's first action).
+// Decisions from the last one that executed on are not counted: the episode may end
+// while they still run. Always 0 with `while_waiting: hold`.
+class DroppedActionTally {
+ public:
+  void OnChunk(int64_t decision_id, bool slow, int num_executable);
+  // An executed action (SOURCE_SLOW, SOURCE_FAST or SOURCE_FUSED) of decision_id.
+  void OnExecuted(int64_t decision_id);
+  long long Count() const;
+
+ private:
+  struct Decision {
+    int slow = -1, fast = -1;  // executable actions of each system's chunk, -1 without one
+    long long executed = 0;
+  };
+  std::map<int64_t, Decision> decisions_;
+  int64_t last_executed_ = 0;
 };
 
 struct RunSummary {

@@ -1,5 +1,7 @@
 #include "learning/action_fuser.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace ems::learning {
@@ -24,10 +26,28 @@ std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<fl
 
 }  // namespace
 
+const char* OverlapMergeName(OverlapMerge merge) {
+  switch (merge) {
+    case OverlapMerge::kIncoming: return "incoming";
+    case OverlapMerge::kLinear: return "linear";
+    case OverlapMerge::kExponential: return "exponential";
+  }
+  return "?";
+}
+
+OverlapMerge ParseOverlapMerge(const std::string& name) {
+  for (const OverlapMerge merge : {OverlapMerge::kIncoming, OverlapMerge::kLinear, OverlapMerge::kExponential}) {
+    if (name == OverlapMergeName(merge)) return merge;
+  }
+  throw std::invalid_argument("overlap must be incoming, linear or exponential, got '" + name + "'");
+}
+
 ActionFuser::ActionFuser(FuserConfig config) : config_(config), next_decision_id_(config.first_decision_id) {}
 
 void ActionFuser::StartEpisode() {
   queue_.clear();
+  incoming_.clear();
+  delivery_ready_ = false;
   redundant_slow_.reset();
   previous_system_ = kSystemNone;
   next_decision_id_ = config_.first_decision_id;
@@ -92,25 +112,27 @@ std::string ActionFuser::OnChunk(int64_t decision_id, int8_t source, const Actio
 void ActionFuser::Complete() {
   const int8_t system = *decision_;
   const int64_t id = open_decision_;
+  std::deque<ExecutableAction>& out = config_.deferred_delivery ? incoming_ : queue_;
+  delivery_ready_ = config_.deferred_delivery;
   if (system == kSystemFast) {
     const ActionChunk& fast = *fast_chunk_;
     int first = 0;
     if (config_.fusion && previous_system_ == kSystemSlow && redundant_slow_) {
-      queue_.push_back({Fuse(Row(fast, 0), *redundant_slow_), kSourceFused, id});
+      out.push_back({Fuse(Row(fast, 0), *redundant_slow_), kSourceFused, id});
       ++fused_count_;
       first = 1;
     }
-    for (int i = first; i < fast.num_executable; ++i) queue_.push_back({Row(fast, i), kSystemFast, id});
+    for (int i = first; i < fast.num_executable; ++i) out.push_back({Row(fast, i), kSystemFast, id});
     redundant_slow_.reset();
   } else {
     const ActionChunk& slow = *slow_chunk_;
     int first = 0;
     if (needs_fast_step_) {
-      queue_.push_back({Fuse(Row(slow, 0), Row(*fast_chunk_, 0)), kSourceFused, id});
+      out.push_back({Fuse(Row(slow, 0), Row(*fast_chunk_, 0)), kSourceFused, id});
       ++fused_count_;
       first = 1;
     }
-    for (int i = first; i < slow.num_executable; ++i) queue_.push_back({Row(slow, i), kSystemSlow, id});
+    for (int i = first; i < slow.num_executable; ++i) out.push_back({Row(slow, i), kSystemSlow, id});
     if (slow.num_actions() > slow.num_executable) {
       redundant_slow_ = Row(slow, slow.num_executable);
     } else {
@@ -123,6 +145,36 @@ void ActionFuser::Complete() {
   slow_chunk_.reset();
   fast_chunk_.reset();
   needs_fast_step_ = false;
+}
+
+DeliveryCounts ActionFuser::Deliver(int stale) {
+  if (!HasDelivery()) throw std::logic_error("ActionFuser::Deliver without a completed decision");
+  DeliveryCounts counts;
+  counts.stale = std::min<int>(std::max(stale, 0), static_cast<int>(incoming_.size()));
+  incoming_.erase(incoming_.begin(), incoming_.begin() + counts.stale);
+  const size_t overlap = std::min(queue_.size(), incoming_.size());
+  if (config_.overlap != OverlapMerge::kIncoming) {
+    const double k_weight = std::exp(-config_.ensemble_k);  // ACT: the newer prediction's weight
+    for (size_t j = 0; j < overlap; ++j) {
+      // Weight of the incoming action at the j-th overlapping tick.
+      const double w = config_.overlap == OverlapMerge::kLinear ? static_cast<double>(j + 1) / (overlap + 1)
+                                                               : k_weight / (1.0 + k_weight);
+      std::vector<float>& action = incoming_[j].action;
+      const std::vector<float>& old = queue_[j].action;
+      for (size_t i = 0; i < action.size() && i < old.size(); ++i) {
+        if (i % kArmActionDim == kArmActionDim - 1) continue;  // the gripper comes from the incoming system
+        action[i] = static_cast<float>(w * action[i] + (1.0 - w) * old[i]);
+      }
+      incoming_[j].source = kSourceFused;
+      ++fused_count_;
+    }
+    counts.merged = static_cast<int>(overlap);
+  }
+  counts.superseded = static_cast<int>(queue_.size()) - counts.merged;
+  queue_ = std::move(incoming_);
+  incoming_.clear();
+  delivery_ready_ = false;
+  return counts;
 }
 
 }  // namespace ems::learning

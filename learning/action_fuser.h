@@ -14,6 +14,15 @@ namespace ems::learning {
 constexpr int8_t kSourceFused = 2;  // arm_command_t::SOURCE_FUSED
 constexpr size_t kArmActionDim = 7;  // per arm: dx dy dz droll dpitch dyaw gripper
 
+// How a delivered chunk's actions meet what the queue still holds for the same ticks
+// (modelled latency with `while_waiting: continue`, issue 13): the incoming actions only,
+// a linear ramp from the old to the new, or ACT's temporal-ensembling weights
+// (exp(-k i), the older prediction first).
+enum class OverlapMerge { kIncoming, kLinear, kExponential };
+const char* OverlapMergeName(OverlapMerge merge);
+// Throws std::invalid_argument for a name other than incoming, linear or exponential.
+OverlapMerge ParseOverlapMerge(const std::string& name);
+
 struct FuserConfig {
   bool fusion = true;   // average actions at handoffs (off for the ablation)
   int action_dim = 7;   // 7 per arm
@@ -21,6 +30,19 @@ struct FuserConfig {
   // past every id its earlier incarnation used, so no answer cached for an old decision
   // (by the switcher or a policy) is taken for a new one.
   int64_t first_decision_id = 1;
+  // Deferred delivery: a completed decision's actions wait until Deliver() (the fuser
+  // process calls it at the tick its modelled inference ends) instead of joining the
+  // queue at once; meanwhile the queue keeps executing what it holds.
+  bool deferred_delivery = false;
+  OverlapMerge overlap = OverlapMerge::kIncoming;
+  double ensemble_k = 0.01;  // OverlapMerge::kExponential
+};
+
+// What one Deliver() did with the actions of a decision and of the queue.
+struct DeliveryCounts {
+  int stale = 0;       // incoming actions for ticks already past, dropped
+  int superseded = 0;  // queued actions replaced by incoming ones (OverlapMerge::kIncoming) or past the incoming horizon
+  int merged = 0;      // ticks where an old and an incoming action were blended
 };
 
 // The first decision id of a fuser's incarnation k (0 = first start, k = k-th respawn).
@@ -49,6 +71,14 @@ class ActionFuser {
 
   void StartEpisode();
   bool HasAction() const { return !queue_.empty(); }
+  size_t queue_size() const { return queue_.size(); }
+  // Deferred delivery only: a completed decision's actions await Deliver().
+  bool HasDelivery() const { return !incoming_.empty() || delivery_ready_; }
+  // Deferred delivery: aligns the completed decision's actions to now, `stale` ticks after
+  // the observation they were computed from. The first `stale` are for ticks already past
+  // and are dropped; the next ones overlap what the queue still holds and are merged per
+  // config.overlap; the rest follow. Queued actions past the incoming ones are dropped.
+  DeliveryCounts Deliver(int stale);
   // The next action; the queue must not be empty.
   ExecutableAction Pop();
 
@@ -76,6 +106,8 @@ class ActionFuser {
 
   FuserConfig config_;
   std::deque<ExecutableAction> queue_;
+  std::deque<ExecutableAction> incoming_;  // deferred delivery: the completed decision's actions
+  bool delivery_ready_ = false;            // (a decision may leave no action: an all-stale chunk)
   std::optional<std::vector<float>> redundant_slow_;  // the slow chunk's action past its horizon
   int8_t previous_system_ = kSystemNone;
   int64_t next_decision_id_ = 1;

@@ -29,6 +29,8 @@ constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--clock lockst
                  [--slow-latency-kind none|fixed|normal|lognormal|trace] [--slow-latency-mean-ms M]
                  [--slow-latency-std-ms S] [--slow-latency-min-ms L] [--slow-latency-file F]
                  [--slow-latency-order sequential|random]   (and the same --fast-latency-*)
+                 [--while-waiting hold|continue] [--prefetch-ticks K]
+                 [--overlap incoming|linear|exponential] [--ensemble-k X]
 
 Lockstep: each ROBOT_STATE tick gets exactly one ARM_COMMAND; at a boundary the tick
 waits for the decision and the chunk. After S seconds (default 1.0) without them the
@@ -40,6 +42,14 @@ the 50 ms control period delivers its chunk ceil(L / 50 ms) ticks after the boun
 the ticks before are commanded WAIT (the arm holds, counted as idle ticks), the
 synchronous baseline ("while_waiting: hold"). Draws are seeded by (seed, episode,
 decision): the same run twice gives the same log.
+--while-waiting continue: the arm keeps executing what the queue still holds while an
+inference is pending, and WAITs only when it runs dry. A decision opens when the queue
+holds K actions or fewer (--prefetch-ticks, default 0: when it is empty); the tick waits
+(in wall time) for the decision and chunks computed from its observation, which are
+delivered d = ceil(L / 50 ms) ticks later: their first d actions are for ticks already
+past and are dropped; the next ones overlap what the queue still holds and are merged
+(--overlap: incoming only, the default; a linear ramp; or ACT's exp(-k i) weights with
+k = --ensemble-k, default 0.01), the motion entries only (the gripper is the incoming one).
 )";
 
 learning::LatencyConfig LatencyFlags(const Flags& flags, const std::string& slot, uint64_t seed) {
@@ -58,12 +68,15 @@ learning::LatencyConfig LatencyFlags(const Flags& flags, const std::string& slot
 class FuserProcess {
  public:
   FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after,
-               learning::LatencyModel slow_latency, learning::LatencyModel fast_latency)
-      : node_(node), lockstep_(lockstep), fusion_(config.fusion), fuser_(config), rerequest_s_(rerequest_s),
-        hold_after_(hold_after), slow_latency_(std::move(slow_latency)), fast_latency_(std::move(fast_latency)) {
-    if (!lockstep_ && (slow_latency_.enabled() || fast_latency_.enabled())) {
-      throw std::invalid_argument("modelled latency is built for the lockstep clock only");
+               learning::LatencyModel slow_latency, learning::LatencyModel fast_latency, int prefetch_ticks)
+      : node_(node), lockstep_(lockstep), fusion_(config.fusion), continue_(config.deferred_delivery),
+        prefetch_ticks_(prefetch_ticks), fuser_(config), rerequest_s_(rerequest_s), hold_after_(hold_after),
+        slow_latency_(std::move(slow_latency)), fast_latency_(std::move(fast_latency)) {
+    if (!lockstep_ && (slow_latency_.enabled() || fast_latency_.enabled() || continue_)) {
+      throw std::invalid_argument("modelled latency and --while-waiting continue are built for the lockstep clock only");
     }
+    if (prefetch_ticks_ < 0) throw std::invalid_argument("--prefetch-ticks must be >= 0");
+    if (prefetch_ticks_ > 0 && !continue_) throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -116,6 +129,10 @@ class FuserProcess {
 
   void TryCommand() {
     if (!pending_tick_) return;
+    if (continue_) {
+      TryCommandContinuing();
+      return;
+    }
     if (fuser_.HasAction() && *pending_tick_ < deliver_tick_) {
       // The chunk is still "being computed" in modelled time: the arm holds.
       PublishCommand(*pending_tick_, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
@@ -142,6 +159,43 @@ class FuserProcess {
       return;
     }
     if (!lockstep_) pending_tick_.reset();  // realtime: this tick goes without a command
+  }
+
+  // while_waiting: continue (lockstep). The tick of a boundary waits in wall time for the
+  // decision and its chunks (the policies compute from this tick's observation), then
+  // the old queue goes on until the modelled delivery tick.
+  void TryCommandContinuing() {
+    const int tick = *pending_tick_;
+    if (fuser_.HasDelivery() && tick >= deliver_tick_) {
+      const learning::DeliveryCounts counts = fuser_.Deliver(tick - boundary_tick_);
+      stale_dropped_ += counts.stale;
+      superseded_ += counts.superseded;
+    }
+    if (fuser_.open_decision() == 0 && !fuser_.HasDelivery() &&
+        fuser_.queue_size() <= static_cast<size_t>(prefetch_ticks_)) {
+      fuser_.OpenDecision();
+      boundary_tick_ = tick;
+      request_count_ = 1;
+      PublishBoundary();
+      return;  // OnChunk comes back here when the decision is complete
+    }
+    if (fuser_.open_decision() != 0) {
+      if (request_count_ > hold_after_) {
+        PublishCommand(tick, arm_command_t::SOURCE_HOLD, HoldAction(), fuser_.open_decision());
+        ++holds_;
+        pending_tick_.reset();
+      }
+      return;
+    }
+    if (fuser_.HasAction()) {
+      const learning::ExecutableAction next = fuser_.Pop();
+      PublishCommand(tick, next.source, next.action, next.decision_id);
+    } else {
+      // The queue ran dry before the modelled delivery: the arm holds (an idle tick).
+      PublishCommand(tick, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
+      ++idle_ticks_;
+    }
+    pending_tick_.reset();
   }
 
   void OnDecision(const switch_decision_t& m) {
@@ -212,12 +266,16 @@ class FuserProcess {
     if (action.size() >= 7) last_gripper_ = action[6];
     node_.status().detail = "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" +
                             std::to_string(rerequests_) + " holds=" + std::to_string(holds_) +
-                            " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_);
+                            " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_) +
+                            " stale_dropped=" + std::to_string(stale_dropped_) +
+                            " superseded=" + std::to_string(superseded_);
   }
 
   LcmNode& node_;
   bool lockstep_;
   bool fusion_;
+  bool continue_;       // while_waiting: continue (deferred delivery)
+  int prefetch_ticks_;  // open the next decision when the queue holds this many actions or fewer
   learning::ActionFuser fuser_;
   double rerequest_s_;
   int hold_after_;
@@ -230,7 +288,7 @@ class FuserProcess {
   int boundary_tick_ = 0;
   int request_count_ = 0;
   double boundary_sent_s_ = 0.0;
-  int64_t rerequests_ = 0, holds_ = 0, resent_ = 0, idle_ticks_ = 0;
+  int64_t rerequests_ = 0, holds_ = 0, resent_ = 0, idle_ticks_ = 0, stale_dropped_ = 0, superseded_ = 0;
   learning::LatencyModel slow_latency_, fast_latency_;
   int deliver_tick_ = -1;           // the first tick the completed decision's actions may run
   int64_t delivered_decision_ = 0;
@@ -245,7 +303,8 @@ class FuserProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    std::set<std::string> known = {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed"};
+    std::set<std::string> known = {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed",
+                                   "while-waiting", "prefetch-ticks", "overlap", "ensemble-k"};
     for (const char* slot : {"slow", "fast"}) {
       for (const char* field : {"kind", "mean-ms", "std-ms", "min-ms", "file", "order"}) {
         known.insert(std::string(slot) + "-latency-" + field);
@@ -256,6 +315,9 @@ int main(int argc, char** argv) {
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     ems::learning::FuserConfig config;
     config.fusion = flags.GetBool("fusion", true);
+    config.deferred_delivery = flags.GetChoice("while-waiting", "hold", {"hold", "continue"}) == "continue";
+    config.overlap = ems::learning::ParseOverlapMerge(flags.Get("overlap", "incoming"));
+    config.ensemble_k = flags.GetDouble("ensemble-k", 0.01);
     // The launcher numbers respawns; a restarted fuser's decision ids never repeat the
     // earlier incarnation's (whose answers the switcher and the policies cache by id).
     const char* incarnation = std::getenv("EMS_INCARNATION");
@@ -264,7 +326,8 @@ int main(int argc, char** argv) {
     FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
                          flags.GetInt("hold-after", 10),
                          ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),
-                         ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)));
+                         ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)),
+                         flags.GetInt("prefetch-ticks", 0));
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
   } catch (const std::exception& error) {

@@ -145,6 +145,7 @@ class RunnerProcess {
     current_.seed = plan_[index_].seed;
     commanded_ticks_.clear();
     chunks_seen_.clear();
+    dropped_ = analysis::DroppedActionTally();
     holds_ = 0;
     last_tick_ = 0;
     boundary_wall_s_ = -1;
@@ -209,6 +210,10 @@ class RunnerProcess {
     if (!in_episode_ || m.episode_id != episode_id() || !commanded_ticks_.insert(m.tick).second) return;
     progress_s_ = MonotonicS();
     last_tick_ = std::max(last_tick_, m.tick);
+    if (m.source == arm_command_t::SOURCE_SLOW || m.source == arm_command_t::SOURCE_FAST ||
+        m.source == arm_command_t::SOURCE_FUSED) {
+      dropped_.OnExecuted(m.decision_id);
+    }
     switch (m.source) {
       case arm_command_t::SOURCE_SLOW: ++current_.n_slow_actions; break;
       case arm_command_t::SOURCE_FAST: ++current_.n_fast_actions; break;
@@ -226,6 +231,7 @@ class RunnerProcess {
     if (!in_episode_ || m.episode_id != episode_id()) return;
     if (!chunks_seen_.insert({m.decision_id, m.source}).second) return;  // a re-sent chunk
     progress_s_ = MonotonicS();
+    dropped_.OnChunk(m.decision_id, m.source == action_chunk_t::SOURCE_SLOW, m.num_executable);
     if (m.source == action_chunk_t::SOURCE_SLOW) {
       ++current_.slow_calls;
       current_.inference_s_slow += m.inference_us * 1e-6;
@@ -239,6 +245,7 @@ class RunnerProcess {
     current_.success = success;
     current_.reason = reason;
     current_.steps = steps;
+    current_.dropped_actions = dropped_.Count();
     constexpr double kControlPeriodS = 0.05;
     if (clock_ == "lockstep") {
       current_.completion_s = steps * kControlPeriodS;
@@ -276,6 +283,7 @@ class RunnerProcess {
   analysis::EpisodeRecord current_;
   std::set<int> commanded_ticks_;
   std::set<std::pair<int64_t, int8_t>> chunks_seen_;
+  analysis::DroppedActionTally dropped_;
   std::vector<analysis::EpisodeRecord> episodes_;
 };
 

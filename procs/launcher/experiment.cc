@@ -4,11 +4,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/action_fuser.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
 #include "learning/switcher.h"
@@ -52,7 +54,10 @@ slow_policy: {kind: expert, executable: 5, redundant: 1, model: "",
 fast_policy: {kind: expert, executable: 1, redundant: 0, model: "",
               latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
 latency_seed: 0            # seeds the modelled latencies (with episode and decision)
-while_waiting: hold        # what the arm does while a modelled inference is pending: hold
+while_waiting: hold        # while a modelled inference is pending the arm: holds, or continues with the queue
+prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
+overlap: incoming          # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
+overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
 switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
@@ -259,10 +264,26 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     }
   }
   const std::string while_waiting = Get<std::string>(config["while_waiting"], path, "while_waiting");
-  if (while_waiting != "hold") {
-    Fail(path, "while_waiting", "only hold is built so far (the arm stands still while a modelled inference is "
-                                "pending), got '" + while_waiting + "'");
+  if (while_waiting != "hold" && while_waiting != "continue") {
+    Fail(path, "while_waiting", "expected hold (the arm stands still while a modelled inference is pending) or "
+                                "continue (it executes what the queue still holds), got '" + while_waiting + "'");
   }
+  if (while_waiting == "continue" && experiment.clock != "lockstep") {
+    Fail(path, "while_waiting", "continue is built for the lockstep clock only so far");
+  }
+  const int prefetch_ticks = Get<int>(config["prefetch_ticks"], path, "prefetch_ticks");
+  if (prefetch_ticks < 0) Fail(path, "prefetch_ticks", "must be >= 0");
+  if (prefetch_ticks > 0 && while_waiting != "continue") {
+    Fail(path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+  }
+  const std::string overlap = Get<std::string>(config["overlap"], path, "overlap");
+  try {
+    learning::ParseOverlapMerge(overlap);
+  } catch (const std::invalid_argument& error) {
+    Fail(path, "overlap", error.what());
+  }
+  const double overlap_k = Get<double>(config["overlap_k"], path, "overlap_k");
+  if (!(overlap_k >= 0.0) || !std::isfinite(overlap_k)) Fail(path, "overlap_k", "must be a finite number >= 0");
   const long long latency_seed = Get<long long>(config["latency_seed"], path, "latency_seed");
   if (latency_seed < 0) Fail(path, "latency_seed", "must be >= 0");
   learning::SwitcherConfig switcher;
@@ -379,6 +400,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
         if (!latency["file"].as<std::string>().empty()) a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
       }
       if (latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(latency_seed)});
+      if (while_waiting == "continue") {
+        a.insert(a.end(), {"--while-waiting", "continue", "--prefetch-ticks", std::to_string(prefetch_ticks),
+                           "--overlap", overlap, "--ensemble-k", config["overlap_k"].as<std::string>()});
+      }
     } else if (name == "switcher") {
       a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
            "--slow-chunk", std::to_string(switcher.slow_chunk_length)};

@@ -198,35 +198,88 @@ TEST_F(ProcessSet, LockstepRunsWithTheSameSeedsAreIdentical) {
   }
 }
 
+// One single-episode S2-only expert run of blue_cube_in_bowl with modelled latency,
+// launched twice: its commands by tick and its results.json episode; asserts the
+// episode succeeded, one command per tick, and the same SIM_STATEs in both runs.
+struct LatencyRun {
+  std::map<int, std::vector<arm_command_t>> ticks;
+  nlohmann::json episode;
+  int steps = 0;
+};
+
+LatencyRun RunTwiceWithLatency(const std::string& name, const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
+                                   "--set", "render.enabled=false",
+                                   "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const std::string first = FreshRunDir(name + "_a"), second = FreshRunDir(name + "_b");
+  LatencyRun run;
+  EXPECT_EQ(Launch("expert/s2_only", args, first).exit_code, 0);
+  EXPECT_EQ(Launch("expert/s2_only", args, second).exit_code, 0);
+  const std::vector<LoggedEvent> log = ReadLog(first + "/log.lcm");
+  const auto commands = CommandsByEpisode(log);
+  EXPECT_EQ(commands.size(), 1u);
+  if (commands.size() != 1u) return run;
+  run.ticks = commands.begin()->second;
+  run.episode = Results(first).at("episodes").at(0);
+  run.steps = run.episode.at("steps");
+  EXPECT_TRUE(run.episode.at("success").get<bool>()) << run.episode.dump();
+  EXPECT_EQ(run.episode.at("reason"), "success");  // idle ticks are not holds: no fault
+  EXPECT_EQ(static_cast<int>(run.ticks.size()), run.steps);
+  const auto a = SimStates(log), b = SimStates(ReadLog(second + "/log.lcm"));
+  EXPECT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    EXPECT_EQ(a[i].second, b[i].second) << "SIM_STATE of tick " << a[i].first;
+  }
+  return run;
+}
+
 // Modelled latency, lockstep, hold (issue 13): a fixed 120 ms slow latency delivers each
 // chunk 3 ticks after its boundary, so an S2-only expert episode runs as
 // (WAIT WAIT WAIT, 5 slow actions) per chunk; the same seeds give the same log twice.
 TEST_F(ProcessSet, ModelledSlowLatencyHoldsTheArmThreeTicksPerChunk) {
-  const std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
-                                         "--set", "render.enabled=false",
-                                         "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"};
-  const std::string first = FreshRunDir("latency_a"), second = FreshRunDir("latency_b");
-  ASSERT_EQ(Launch("expert/s2_only", args, first).exit_code, 0);
-  ASSERT_EQ(Launch("expert/s2_only", args, second).exit_code, 0);
-  const std::vector<LoggedEvent> log = ReadLog(first + "/log.lcm");
-  const auto commands = CommandsByEpisode(log);
-  ASSERT_EQ(commands.size(), 1u);
-  const std::map<int, std::vector<arm_command_t>>& ticks = commands.begin()->second;
-  const nlohmann::json episode = Results(first).at("episodes").at(0);
-  ASSERT_TRUE(episode.at("success").get<bool>()) << episode.dump();
-  const int steps = episode.at("steps");
-  ASSERT_EQ(static_cast<int>(ticks.size()), steps);
-  for (const auto& [tick, sent] : ticks) {
+  const LatencyRun run = RunTwiceWithLatency("latency", {});
+  ASSERT_GT(run.steps, 0);
+  for (const auto& [tick, sent] : run.ticks) {
     const int8_t expected = tick % 8 < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
     EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
   }
-  const long long slow_calls = episode.at("slow_calls");
-  EXPECT_EQ(slow_calls, (steps + 7) / 8);
-  EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 3 * slow_calls);
-  EXPECT_EQ(episode.at("reason"), "success");  // idle ticks are not holds: no fault
-  const auto a = SimStates(log), b = SimStates(ReadLog(second + "/log.lcm"));
-  ASSERT_EQ(a.size(), b.size());
-  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].second, b[i].second) << "SIM_STATE of tick " << a[i].first;
+  const long long slow_calls = run.episode.at("slow_calls");
+  EXPECT_EQ(slow_calls, (run.steps + 7) / 8);
+  EXPECT_EQ(run.episode.at("idle_ticks").get<long long>(), 3 * slow_calls);
+  EXPECT_EQ(run.episode.at("dropped_actions").get<long long>(), 0);
+}
+
+// Modelled latency, lockstep, continue with prefetch 3 (issue 13): each decision opens
+// when 3 actions are left, its 8-action chunk is delivered 3 ticks later with its first
+// 3 (stale) actions dropped, so after the first wait the arm never idles and every
+// decision runs 5 actions; the same seeds give the same log twice.
+TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
+  const LatencyRun run = RunTwiceWithLatency("prefetch", {"--set", "slow_policy.executable=8", "--set",
+                                                                 "while_waiting=continue", "--set", "prefetch_ticks=3"});
+  ASSERT_GT(run.steps, 0);
+  std::map<int64_t, int> actions_per_decision;
+  for (const auto& [tick, sent] : run.ticks) {
+    const int8_t expected = tick < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
+    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
+    if (tick >= 3) ++actions_per_decision[sent.front().decision_id];
+  }
+  // Decision k (k = 0, 1, ...) runs ticks 3 + 5k .. 7 + 5k; the last may be cut short by the success.
+  const long long decisions = static_cast<long long>(actions_per_decision.size());
+  ASSERT_GE(decisions, 2);
+  int last_count = 0, k = 0;
+  for (const auto& [decision, count] : actions_per_decision) {
+    if (++k < decisions) {
+      EXPECT_EQ(count, 5) << "decision " << decision;
+    }
+    last_count = count;
+  }
+  EXPECT_EQ(run.steps, 3 + 5 * (decisions - 1) + last_count);
+  // The last decision opened its successor at its third action (3 left in the queue).
+  EXPECT_EQ(run.episode.at("slow_calls").get<long long>(), decisions + (last_count >= 3 ? 1 : 0));
+  EXPECT_EQ(run.episode.at("idle_ticks").get<long long>(), 3);
+  // 3 stale actions per decision that ran to its end (the running one is not counted).
+  EXPECT_EQ(run.episode.at("dropped_actions").get<long long>(), 3 * (decisions - 1));
 }
 
 // Publishes garbage, wrong-fingerprint messages and NaN actions on every channel while
