@@ -32,7 +32,9 @@ Episode k of task i uses seed seed-base + k (the same seeds for every task). --o
 tasks (default) runs every trial of a task before the next task; trials runs trial k
 of every task, then trial k + 1.
 An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
-ended as a fault.
+ended as a fault: the runner STOPs it and records the ticks the world reports having
+executed (the log's count), or the last commanded tick + 1 when the world does not
+answer within 2 s.
 )";
 
 
@@ -113,14 +115,21 @@ class RunnerProcess {
       SendReset();  // the world may have been restarted and missed it
     }
     if (now - task_sent_s_ > 1.0) PublishTask();  // for processes that restarted mid-episode
-    if (started_episode_ && now - progress_s_ > stall_timeout_s_) {
+    if (stop_sent_s_ >= 0 && now - stop_sent_s_ > kStopAnswerS) {
+      // The world did not answer the STOP (it may be the process that is gone): the
+      // episode ends at the last commanded tick.
+      Finish(false, "fault", last_tick_ + 1);
+      return;
+    }
+    if (started_episode_ && stop_sent_s_ < 0 && now - progress_s_ > stall_timeout_s_) {
       node_.Log("episode " + std::to_string(episode_id()) + " stalled at tick " + std::to_string(last_tick_));
       episode_control_t stop{};
       stop.utime = WallTimeUs();
       stop.episode_id = episode_id();
       stop.command = episode_control_t::COMMAND_STOP;
       node_.Publish(channels::kEpisodeControl, stop);
-      Finish(false, "fault", last_tick_ + 1);
+      // The world's EPISODE end answers with the ticks it executed (the log's count too).
+      stop_sent_s_ = now;
     }
   }
 
@@ -149,6 +158,7 @@ class RunnerProcess {
     holds_ = 0;
     last_tick_ = 0;
     boundary_wall_s_ = -1;
+    stop_sent_s_ = -1;
     in_episode_ = true;
     started_episode_ = false;
     node_.status().episode_id = episode_id();
@@ -277,6 +287,8 @@ class RunnerProcess {
   size_t index_ = 0;
   std::set<std::string> alive_;
   bool ready_ = false, in_episode_ = false, started_episode_ = false, done_ = false;
+  static constexpr double kStopAnswerS = 2.0;  // how long a STOP waits for the world's EPISODE end
+  double stop_sent_s_ = -1;                    // a stalled episode's STOP, -1 when none is pending
   double started_s_ = 0, reset_sent_s_ = 0, task_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
   int last_tick_ = 0;
   int64_t holds_ = 0, resets_resent_ = 0;

@@ -1,9 +1,11 @@
 // Multi-process tests of the LCM process set, run through the real launcher. They
 // require a private network namespace (./ems test provides one).
 #include <signal.h>
+#include <sys/wait.h>
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <thread>
@@ -400,6 +402,37 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   std::printf("\n");
 }
 
+// Watches a background launch on `url` and kill -9s the process `name` (its pid from
+// PROCESS_STATUS) once the slow policy has answered an observation from tick 10 on.
+// Returns the killed pid, or -1 if that never happened within 60 s.
+int KillOnceSlowPolicyActs(const std::string& url, pid_t launcher, const std::string& name) {
+  lcm::LCM lcm(url);
+  if (!lcm.good()) return -1;
+  struct Watcher {
+    std::string name;
+    int pid = -1;
+    int slow_chunks = 0;
+    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const process_status_t* m) {
+      if (m->name == name) pid = m->pid;
+    }
+    void OnChunk(const lcm::ReceiveBuffer*, const std::string&, const action_chunk_t* m) {
+      if (m->observation_tick >= 10) ++slow_chunks;
+    }
+  } watcher;
+  watcher.name = name;
+  lcm.subscribe(ch::kProcessStatus, &Watcher::OnStatus, &watcher);
+  lcm.subscribe(ch::kActionSlow, &Watcher::OnChunk, &watcher);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
+    lcm.handleTimeout(10);
+    if (watcher.slow_chunks > 0 && watcher.pid > 0) {
+      kill(watcher.pid, SIGKILL);
+      return watcher.pid;
+    }
+  }
+  return -1;
+}
+
 // kill -9 of slow_policy mid-episode: the launcher respawns it, the fuser re-requests,
 // the episode ends (success or fault) and the world's ticks have no gap.
 TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
@@ -408,29 +441,7 @@ TEST_F(ProcessSet, KilledSlowPolicyIsRespawnedAndTheEpisodeFinishes) {
   const std::string run = FreshRunDir("kill");
   const pid_t launcher = LaunchInBackground(
       "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
-  lcm::LCM lcm(url);
-  ASSERT_TRUE(lcm.good());
-  struct Watcher {
-    int slow_pid = -1;
-    int slow_chunks = 0;
-    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const process_status_t* m) {
-      if (m->name == "slow_policy") slow_pid = m->pid;
-    }
-    void OnChunk(const lcm::ReceiveBuffer*, const std::string&, const action_chunk_t* m) {
-      if (m->observation_tick >= 10) ++slow_chunks;
-    }
-  } watcher;
-  lcm.subscribe(ch::kProcessStatus, &Watcher::OnStatus, &watcher);
-  lcm.subscribe(ch::kActionSlow, &Watcher::OnChunk, &watcher);
-  int killed_pid = -1;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (killed_pid < 0 && std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
-    lcm.handleTimeout(10);
-    if (watcher.slow_chunks > 0 && watcher.slow_pid > 0) {
-      killed_pid = watcher.slow_pid;
-      kill(killed_pid, SIGKILL);
-    }
-  }
+  const int killed_pid = KillOnceSlowPolicyActs(url, launcher, "slow_policy");
   ASSERT_GT(killed_pid, 0) << "never saw the slow policy act";
   const int exit_code = WaitLauncher(launcher, 120);
   ASSERT_EQ(exit_code, 0) << ReadFile(run + "/launch.out");
@@ -467,29 +478,7 @@ TEST_F(ProcessSet, KilledFuserIsRespawnedAndNeverExecutesAStaleChunk) {
       "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url,
                          "--set", "render.enabled=false"},
       run);
-  lcm::LCM lcm(url);
-  ASSERT_TRUE(lcm.good());
-  struct Watcher {
-    int fuser_pid = -1;
-    int slow_chunks = 0;
-    void OnStatus(const lcm::ReceiveBuffer*, const std::string&, const process_status_t* m) {
-      if (m->name == "fuser") fuser_pid = m->pid;
-    }
-    void OnChunk(const lcm::ReceiveBuffer*, const std::string&, const action_chunk_t* m) {
-      if (m->observation_tick >= 10) ++slow_chunks;
-    }
-  } watcher;
-  lcm.subscribe(ch::kProcessStatus, &Watcher::OnStatus, &watcher);
-  lcm.subscribe(ch::kActionSlow, &Watcher::OnChunk, &watcher);
-  int killed_pid = -1;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (killed_pid < 0 && std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
-    lcm.handleTimeout(10);
-    if (watcher.slow_chunks > 0 && watcher.fuser_pid > 0) {
-      killed_pid = watcher.fuser_pid;
-      kill(killed_pid, SIGKILL);
-    }
-  }
+  const int killed_pid = KillOnceSlowPolicyActs(url, launcher, "fuser");
   ASSERT_GT(killed_pid, 0) << "never saw the fuser at work";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
   EXPECT_NE(ReadFile(run + "/events.txt").find("fuser: exit 137 (signal 9), respawn"), std::string::npos);
@@ -509,6 +498,33 @@ TEST_F(ProcessSet, KilledFuserIsRespawnedAndNeverExecutesAStaleChunk) {
   }
   EXPECT_GT(slow_commands, 10);
   EXPECT_TRUE(restarted_ids) << "the respawned fuser's decisions should be numbered from 1000001";
+}
+
+// Issue 17, defect 6: a stalled episode (here the fuser is killed and not respawned, so
+// no tick is commanded) is STOPped by the runner, and results.json takes the ticks the
+// world executed from its EPISODE end, the count the log gives: analyze --strict agrees.
+// Realtime, where the world keeps ticking with the arm held, so the last commanded
+// tick + 1 (what the runner used to record) falls short of it.
+TEST_F(ProcessSet, StalledEpisodeIsAFaultWithTheWorldsStepsInResultsAndLog) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("stall");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url,
+                         "--set", "clock=realtime", "--set", "render.enabled=false", "--set", "timeouts.stall_s=2",
+                         "--set", "processes.fuser.restart={when: never}"},
+      run);
+  ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "fuser"), 0) << "never saw the fuser at work";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  const nlohmann::json episode = Results(run).at("episodes").at(0);
+  EXPECT_EQ(episode.at("reason"), "fault");
+  const auto ends = EpisodeEnds(ReadLog(run + "/log.lcm"));
+  ASSERT_EQ(ends.size(), 1u);
+  EXPECT_EQ(episode.at("steps").get<int>(), ends.begin()->second.steps);
+  const std::string analyze = BinDir() + "/ems_analyze " + run + " --strict --out " + run +
+                              "/report > " + run + "/analyze.txt 2>&1";
+  const int status = std::system(analyze.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadFile(run + "/analyze.txt");
 }
 
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {

@@ -98,4 +98,6 @@ std::string FreshRunDir(const std::string& name) {
 std::string LocalUrl(int port) { return launcher::LocalLcmUrl(port); }
 int FreePort() { return launcher::PickFreeUdpPort(); }
 
+std::string BinDir() { return EMS_BIN_DIR; }
+
 }  // namespace ems::rig_test

@@ -54,6 +54,8 @@ std::vector<Message> DecodeAll(const std::vector<LoggedEvent>& events, const std
 }
 
 std::string ReadFile(const std::string& path);
+// The build's bin/ folder (ems_launch, ems_analyze, ...).
+std::string BinDir();
 std::string FreshRunDir(const std::string& name);
 std::string LocalUrl(int port);
 int FreePort();
