@@ -34,7 +34,8 @@ of every task, then trial k + 1.
 An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
 ended as a fault: the runner STOPs it and records the ticks the world reports having
 executed (the log's count), or the last commanded tick + 1 when the world does not
-answer within 2 s.
+answer within 2 s. An episode whose world restarts (a new sim pid in PROCESS_STATUS)
+is recorded as a fault at once at its last commanded tick; the next episode goes on.
 )";
 
 
@@ -77,8 +78,10 @@ class RunnerProcess {
         for (const sim::TaskSpec* task : tasks) plan_.push_back({task, seed_base + k});
       }
     }
-    node_.Subscribe<process_status_t>(channels::kProcessStatus,
-                                      [this](const process_status_t& m) { alive_.insert(m.name); });
+    node_.Subscribe<process_status_t>(channels::kProcessStatus, [this](const process_status_t& m) {
+      alive_.insert(m.name);
+      if (m.name == "sim") OnWorldStatus(m);
+    });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
     node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) { OnCommand(m); });
     node_.Subscribe<action_chunk_t>(channels::kActionSlow, [this](const action_chunk_t& m) { OnChunk(m); });
@@ -216,6 +219,19 @@ class RunnerProcess {
     }
   }
 
+  // A respawned world has lost the running episode (its state is gone): the episode is
+  // recorded as a fault at once, not after the stall limit, and the run goes on with the
+  // next one (which the new world is RESET into).
+  void OnWorldStatus(const process_status_t& m) {
+    const int previous = world_pid_;
+    world_pid_ = m.pid;
+    if (previous <= 0 || m.pid == previous || !in_episode_ || !started_episode_ || stop_sent_s_ >= 0) return;
+    node_.Log("episode " + std::to_string(episode_id()) + ": the world restarted (pid " + std::to_string(previous) +
+              " -> " + std::to_string(m.pid) + ") and lost it at tick " + std::to_string(last_tick_) +
+              "; recorded as a fault");
+    Finish(false, "fault", last_tick_ + 1);
+  }
+
   void OnCommand(const arm_command_t& m) {
     if (!in_episode_ || m.episode_id != episode_id() || !commanded_ticks_.insert(m.tick).second) return;
     progress_s_ = MonotonicS();
@@ -289,6 +305,7 @@ class RunnerProcess {
   bool ready_ = false, in_episode_ = false, started_episode_ = false, done_ = false;
   static constexpr double kStopAnswerS = 2.0;  // how long a STOP waits for the world's EPISODE end
   double stop_sent_s_ = -1;                    // a stalled episode's STOP, -1 when none is pending
+  int world_pid_ = -1;                         // the sim's pid from PROCESS_STATUS
   double started_s_ = 0, reset_sent_s_ = 0, task_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
   int last_tick_ = 0;
   int64_t holds_ = 0, resets_resent_ = 0;

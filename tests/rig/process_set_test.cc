@@ -402,6 +402,15 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   std::printf("\n");
 }
 
+// `ems analyze RUN --strict` (output in RUN/analyze.txt): the log's recomputed metrics
+// match results.json.
+bool AnalyzeStrictPasses(const std::string& run) {
+  const std::string command =
+      BinDir() + "/ems_analyze " + run + " --strict --out " + run + "/report > " + run + "/analyze.txt 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
 // Watches a background launch on `url` and kill -9s the process `name` (its pid from
 // PROCESS_STATUS) once the slow policy has answered an observation from tick 10 on.
 // Returns the killed pid, or -1 if that never happened within 60 s.
@@ -521,10 +530,29 @@ TEST_F(ProcessSet, StalledEpisodeIsAFaultWithTheWorldsStepsInResultsAndLog) {
   const auto ends = EpisodeEnds(ReadLog(run + "/log.lcm"));
   ASSERT_EQ(ends.size(), 1u);
   EXPECT_EQ(episode.at("steps").get<int>(), ends.begin()->second.steps);
-  const std::string analyze = BinDir() + "/ems_analyze " + run + " --strict --out " + run +
-                              "/report > " + run + "/analyze.txt 2>&1";
-  const int status = std::system(analyze.c_str());
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << ReadFile(run + "/analyze.txt");
+  EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
+}
+
+// Issue 17, defect 4: kill -9 of the sim mid-episode. The respawned world has lost the
+// episode; the runner records it as a fault at once (not after the 30 s stall limit),
+// results.json and the log agree on it, and the next episode runs in the new world.
+TEST_F(ProcessSet, KilledSimFaultsItsEpisodeAtOnceAndTheNextOneRuns) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill_sim");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
+                         "--set", "render.enabled=false"},
+      run);
+  ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "sim"), 0) << "never saw the sim at work";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  const nlohmann::json episodes = Results(run).at("episodes");
+  ASSERT_EQ(episodes.size(), 2u);
+  EXPECT_EQ(episodes[0].at("reason"), "fault");
+  EXPECT_TRUE(episodes[1].at("success").get<bool>()) << episodes[1].dump();
+  EXPECT_NE(ReadFile(run + "/runner.stderr").find("the world restarted"), std::string::npos)
+      << ReadFile(run + "/runner.stderr");
+  EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
 }
 
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
