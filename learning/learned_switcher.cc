@@ -54,6 +54,7 @@ class OnlineDqnSwitcher : public Switcher {
     outcome.success = end.success;
     outcome.reason = end.reason;
     outcome.final_state = State(end.last, normalization_);
+    outcome.idle_ticks = end.idle_ticks;
     trainer_.EndEpisode(outcome, end.task);
   }
   void Stop() override { trainer_.Checkpoint(); }

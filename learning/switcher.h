@@ -38,6 +38,7 @@ struct SwitchEpisodeEnd {
   std::string reason;        // success, timeout, fault
   std::string task;
   SwitchInput last;          // the newest robot state of the episode (tick, max_steps set)
+  std::vector<int> idle_ticks;  // ticks commanded WAIT (a modelled inference pending)
 };
 
 // Picks the system that runs next; transport-free (the switcher process adapts it).

@@ -43,7 +43,8 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   its decision boundaries with rewards from the EPISODE outcome, trains (PER, double Q,
   dueling, target sync) and checkpoints DIR/checkpoint/ every 10 episodes and at the
   end. Training seeds start at --seed-base (default 0; evaluation uses 100000+).
-  --config: JSON {"dqn": {...DqnConfig}, "reward": {"outcome_reward", "slow_call_cost"},
+  --config: JSON {"dqn": {...DqnConfig}, "reward": {"outcome_reward", "slow_call_cost",
+  "idle_tick_cost"},
   "checkpoint_every": N}. Episodes are rounded up to whole trials of every task.
   Episodes go trial by trial through the tasks (order=trials), so no task drifts out of
   the replay. --set (repeatable) passes an override to every launch, e.g.

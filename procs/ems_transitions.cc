@@ -10,7 +10,7 @@
 
 namespace {
 constexpr const char* kUsage = R"(usage: ems dataset transitions RUN_DIR|LOG... --out FILE.h5
-                             [--outcome-reward R] [--slow-call-cost C]
+                             [--outcome-reward R] [--slow-call-cost C] [--idle-tick-cost I]
 
 Reads each run's log.lcm (or a .lcm file given directly) and writes one transition
 per executed decision boundary, D4RL-style: observations, actions (0 fast, 1 slow),
@@ -18,7 +18,8 @@ rewards, next_observations, terminals, timeouts, plus infos/steps, infos/ticks,
 infos/episode (learning/rl/transition_log.h). s_t is the switcher state of
 learning/rl/switcher_state.h from ROBOT_STATE at the boundary tick; the reward is
 R = +-outcome-reward (default 1) spread as R/T per tick, minus slow-call-cost
-(default 0) per slow decision. Fault episodes and episodes without END are skipped
+(default 0) per slow decision and idle-tick-cost (default 0) per idle tick (commanded
+WAIT: a modelled inference pending) within the decision. Fault episodes and episodes without END are skipped
 and reported. Logs of S1-only, S2-only, fixed-schedule and learned-switcher runs mix.
 )";
 }  // namespace
@@ -26,13 +27,14 @@ and reported. Logs of S1-only, S2-only, fixed-schedule and learned-switcher runs
 int main(int argc, char** argv) {
   using namespace ems;
   try {
-    procs::Flags flags(argc, argv, kUsage, {"out", "outcome-reward", "slow-call-cost"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost"}, {});
     std::vector<std::string> inputs = flags.positional();
     if (!inputs.empty() && inputs.front() == "transitions") inputs.erase(inputs.begin());
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
     learning::rl::RewardConfig reward;
     reward.outcome_reward = flags.GetDouble("outcome-reward", reward.outcome_reward);
     reward.slow_call_cost = flags.GetDouble("slow-call-cost", reward.slow_call_cost);
+    reward.idle_tick_cost = flags.GetDouble("idle-tick-cost", reward.idle_tick_cost);
     std::vector<learning::rl::TransitionEpisode> episodes;
     size_t transitions = 0, slow = 0;
     for (const std::string& input : inputs) {

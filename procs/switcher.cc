@@ -6,6 +6,7 @@
 #include <optional>
 #include <set>
 
+#include "ems/arm_command_t.hpp"
 #include "ems/boundary_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/robot_state_t.hpp"
@@ -37,6 +38,10 @@ class SwitcherProcess {
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<boundary_t>(channels::kBoundary, [this](const boundary_t& m) { OnBoundary(m); });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
+    // Idle ticks (the arm waiting for a modelled inference), for a reward that charges them.
+    node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) {
+      if (m.episode_id == episode_id_ && m.source == arm_command_t::SOURCE_WAIT) idle_ticks_.insert(m.tick);
+    });
   }
 
   void Periodic() {
@@ -51,6 +56,7 @@ class SwitcherProcess {
     node_.status().episode_id = episode_id;
     switcher_->StartEpisode();
     decisions_.clear();
+    idle_ticks_.clear();
     pending_.reset();
     latest_state_.reset();
   }
@@ -79,6 +85,7 @@ class SwitcherProcess {
     const auto task = tasks_.find(m.episode_id);
     end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
     if (latest_state_) end.last.state = FromMessage(*latest_state_);
+    end.idle_ticks.assign(idle_ticks_.begin(), idle_ticks_.end());
     switcher_->EndEpisode(end);
   }
 
@@ -136,6 +143,7 @@ class SwitcherProcess {
   std::map<int64_t, task_t> tasks_;  // per episode id, from the task channel
   std::map<int64_t, switch_decision_t> decisions_;
   std::set<int64_t> ended_;
+  std::set<int> idle_ticks_;  // this episode's WAIT ticks
   std::optional<boundary_t> pending_;
   double pending_since_s_ = 0.0;
   std::optional<robot_state_t> latest_state_;

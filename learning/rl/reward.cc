@@ -1,11 +1,13 @@
 #include "learning/rl/reward.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace ems::learning::rl {
 
 nlohmann::json ToJson(const RewardConfig& c) {
-  return {{"outcome_reward", c.outcome_reward}, {"slow_call_cost", c.slow_call_cost}};
+  return {{"outcome_reward", c.outcome_reward}, {"slow_call_cost", c.slow_call_cost},
+          {"idle_tick_cost", c.idle_tick_cost}};
 }
 
 RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
@@ -13,6 +15,7 @@ RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
   RewardConfig c;
   c.outcome_reward = merged["outcome_reward"];
   c.slow_call_cost = merged["slow_call_cost"];
+  c.idle_tick_cost = merged["idle_tick_cost"];
   return c;
 }
 
@@ -38,7 +41,11 @@ std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& de
     t.state = executed[k]->state;
     t.action = executed[k]->action;
     t.steps = end_tick - executed[k]->tick;
-    t.reward = per_tick * t.steps - (t.action == 1 ? config.slow_call_cost : 0.0);
+    const int first_tick = executed[k]->tick;
+    const auto idle = std::count_if(outcome.idle_ticks.begin(), outcome.idle_ticks.end(),
+                                    [&](int tick) { return tick >= first_tick && tick < end_tick; });
+    t.reward = per_tick * t.steps - (t.action == 1 ? config.slow_call_cost : 0.0) -
+               config.idle_tick_cost * static_cast<double>(idle);
     if (last) {
       t.next_state = outcome.final_state.size() == t.state.size() ? outcome.final_state : t.state;  // unused: done
     } else {

@@ -15,9 +15,13 @@ namespace ems::learning::rl {
 // so its transition's reward is R (t_{k+1} - t_k) / T - cost [a_k = slow] and it
 // bootstraps with gamma^(t_{k+1} - t_k) (intra-decision ticks are not discounted:
 // with gamma = 1 the return from tick t is exactly R (T - t) / T).
+// With modelled latency a slow call really costs the idle ticks it causes (the arm held
+// while its chunk is pending): idle_tick_cost is charged per idle tick to the decision
+// during which it falls (issue 13).
 struct RewardConfig {
   double outcome_reward = 1.0;   // r: +r on success, -r on failure
   double slow_call_cost = 0.0;   // subtracted from every decision that calls the slow system
+  double idle_tick_cost = 0.0;   // subtracted per idle (SOURCE_WAIT) tick within the decision
 };
 nlohmann::json ToJson(const RewardConfig& config);
 RewardConfig RewardConfigFromJson(const nlohmann::json& j);
@@ -34,6 +38,7 @@ struct EpisodeOutcome {
   bool success = false;
   std::string reason;        // success, timeout, fault, ...
   Vector final_state;        // s after the last tick (next_state of the last decision)
+  std::vector<int> idle_ticks;  // ticks the arm idled waiting for a modelled inference (any order)
 };
 
 // The episode's transitions in decision order; decisions at or after tick T (never

@@ -5,9 +5,11 @@
 #include <H5Cpp.h>
 
 #include <map>
+#include <set>
 #include <stdexcept>
 
 #include "lcmtypes/wire_check.h"
+#include "ems/arm_command_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -28,6 +30,7 @@ struct LoggedEpisode {
   episode_t end;
   std::map<int64_t, switch_decision_t> decisions;  // by decision id, first answer
   std::map<int, robot_state_t> states;             // by tick, first message
+  std::set<int> idle_ticks;                        // ticks commanded SOURCE_WAIT
 };
 
 template <typename Message>
@@ -63,6 +66,10 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
       switch_decision_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       episodes[m.episode_id].decisions.emplace(m.decision_id, m);
+    } else if (channel == "ARM_COMMAND") {
+      arm_command_t m;
+      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (m.source == arm_command_t::SOURCE_WAIT) episodes[m.episode_id].idle_ticks.insert(m.tick);
     } else if (channel == "ROBOT_STATE") {
       robot_state_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
@@ -109,7 +116,8 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
         const int8_t last_system = static_cast<int8_t>(records.back().action);
         EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
                                NormalizedSwitcherState(decode(last), e.end.steps, e.max_steps, last_system,
-                                                       normalization)};
+                                                       normalization),
+                               std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
         TransitionEpisode episode;
         episode.run = run_label;
         episode.episode_id = id;

@@ -1,5 +1,5 @@
 // Known answers for the switcher's reward: R = +-r spread as R / T per tick, a cost
-// per slow call, and with gamma = 1 the return (and the learned Q) from a decision at
+// per slow call and per idle tick, and with gamma = 1 the return (and the learned Q) from a decision at
 // tick t is R (T - t) / T.
 #include <gtest/gtest.h>
 
@@ -50,6 +50,23 @@ TEST(SpreadReward, SlowCallCostAndUnexecutedDecisions) {
   EXPECT_NEAR(t[1].reward, 0.6 - 0.05, 1e-12);   // slow: 6 ticks, minus the cost
   EXPECT_TRUE(t[1].done);
   EXPECT_THROW(EpisodeTransitions(Decisions({3, 3}, 10), {10, true, "", Vector()}, config), std::invalid_argument);
+}
+
+TEST(SpreadReward, IdleTickCostChargesEachIdleTickToTheDecisionItFallsIn) {
+  RewardConfig config;
+  config.slow_call_cost = 0.05;
+  config.idle_tick_cost = 0.01;
+  // Decisions at 0 (fast), 4 (slow), 9 (fast); T = 12. The slow call at 4 idled the arm at
+  // 4, 5 and 6; tick 11 idles within the last decision (given out of order).
+  EpisodeOutcome outcome{12, true, "success", Vector::Ones(1), {11, 4, 5, 6}};
+  const std::vector<Transition> t = EpisodeTransitions(Decisions({0, 4, 9}, 12), outcome, config);
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_NEAR(t[0].reward, 4.0 / 12, 1e-12);
+  EXPECT_NEAR(t[1].reward, 5.0 / 12 - 0.05 - 3 * 0.01, 1e-12);
+  EXPECT_NEAR(t[2].reward, 3.0 / 12 - 0.01, 1e-12);
+  config.idle_tick_cost = 0.0;  // the default charges nothing for idling
+  EXPECT_NEAR(EpisodeTransitions(Decisions({0, 4, 9}, 12), outcome, config)[1].reward, 5.0 / 12 - 0.05, 1e-12);
+  EXPECT_EQ(RewardConfigFromJson(ToJson(RewardConfig{1.0, 0.05, 0.01})).idle_tick_cost, 0.01);
 }
 
 TEST(SpreadReward, IqlWithGammaOneLearnsQEqualToRRemainingFraction) {

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include "ems/arm_command_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -136,6 +137,38 @@ TEST(LogTransitions, D4rlFileHoldsExactlyTheLoggedBoundaries) {
   EXPECT_TRUE(back.transitions[4].done);  // timeouts are not bootstrapped either
   EXPECT_FALSE(back.transitions[0].done);
   EXPECT_EQ(back.episodes[1]["reason"], "timeout");
+}
+
+TEST(LogTransitions, IdleTicksInTheLogAreChargedToTheirDecision) {
+  const std::string dir = ems::testing::TempPath("rl_transitions_idle");
+  std::filesystem::create_directories(dir);
+  const std::string log_path = dir + "/log.lcm";
+  {
+    LogWriter log(log_path);
+    // Slow at 0 (the arm waits at ticks 0-2), fast at 5, slow at 7 (waits at 7 and 8).
+    WriteEpisode(log, 1, 10, {Decision(1, 0, 1, 1, -1), Decision(1, 5, 2, 0, 1), Decision(1, 7, 3, 1, 0)}, true,
+                 "success");
+    for (int tick = 0; tick < 10; ++tick) {
+      arm_command_t command{};
+      command.episode_id = 1;
+      command.tick = tick;
+      command.source = (tick < 3 || tick == 7 || tick == 8) ? arm_command_t::SOURCE_WAIT : arm_command_t::SOURCE_SLOW;
+      command.action_dim = 7;
+      command.action.assign(7, 0.0f);
+      log.Write("ARM_COMMAND", command);
+    }
+  }
+  RewardConfig reward;
+  reward.slow_call_cost = 0.05;
+  reward.idle_tick_cost = 0.02;
+  const LogTransitions read =
+      ReadLogTransitions(log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+  ASSERT_EQ(read.episodes.size(), 1u);
+  const std::vector<Transition>& t = read.episodes[0].transitions;
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_NEAR(t[0].reward, 0.5 - 0.05 - 3 * 0.02, 1e-9);
+  EXPECT_NEAR(t[1].reward, 0.2, 1e-9);
+  EXPECT_NEAR(t[2].reward, 0.3 - 0.05 - 2 * 0.02, 1e-9);
 }
 
 TEST(LogTransitions, ReadingAnotherFileIsAnErrorNamingIt) {
