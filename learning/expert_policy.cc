@@ -29,8 +29,7 @@ void ExpertChunkPolicy::StartEpisode(const EpisodeInfo& episode) {
   }
   episode_ = episode;
   started_ = false;
-  plan_first_tick_ = -1;
-  plan_states_.clear();
+  last_tick_acted_ = -2;
 }
 
 ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
@@ -41,25 +40,14 @@ ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
     // Joining mid-episode (e.g. after a restart): take the phase from the world.
     if (observation.tick > 0) expert_.SyncToWorld(*world_);
     started_ = true;
-  } else {
-    // Resume the planner as it stood before acting at this tick in the last chunk's plan
-    // (the next chunk follows it directly, or a prefetched one overlaps it); after a gap
-    // (a wait, another system's actions) re-derive its phase from the world.
-    const int offset = observation.tick - plan_first_tick_;
-    if (offset > 0 && offset < static_cast<int>(plan_states_.size())) {
-      expert_ = plan_states_[offset];
-    } else if (offset != static_cast<int>(plan_states_.size())) {
-      expert_.SyncToWorld(*world_);
-    }
+  } else if (observation.tick != last_tick_acted_ + 1) {
+    expert_.SyncToWorld(*world_);
   }
   ActionChunk chunk;
   chunk.action_dim = robot::kSingleArmActionDim;
   chunk.num_executable = config_.executable_actions;
   const int total = config_.executable_actions + config_.redundant_actions;
-  plan_first_tick_ = observation.tick;
-  plan_states_.clear();
   for (int k = 0; k < total; ++k) {
-    plan_states_.push_back(expert_);
     const robot::ArmAction action = expert_.Act(*world_);
     for (int i = 0; i < robot::kSingleArmActionDim; ++i) chunk.values.push_back(static_cast<float>(action[i]));
     if (k + 1 < total) {
@@ -67,6 +55,7 @@ ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
       world_->Step({command.joints_rad, command.finger_opening_m});
     }
   }
+  last_tick_acted_ = observation.tick + config_.executable_actions - 1;
   return chunk;
 }
 

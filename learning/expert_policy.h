@@ -1,7 +1,6 @@
 #pragma once
 
 #include <memory>
-#include <vector>
 #include <string>
 
 #include "learning/policy.h"
@@ -31,11 +30,7 @@ class ExpertChunkPolicy : public Policy {
   robot::OscPoseController controller_;
   EpisodeInfo episode_;
   bool started_ = false;
-  // The planner's own state before each action of the last chunk, by tick: a next
-  // observation within the chunk (prefetching: the chunk still runs) resumes from that
-  // tick's state; any other tick re-derives the phase from the world.
-  int plan_first_tick_ = -1;
-  std::vector<sim::ExpertPolicy> plan_states_;
+  int last_tick_acted_ = -2;
 };
 
 }  // namespace ems::learning
