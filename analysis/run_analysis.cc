@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
@@ -193,6 +195,19 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
     out["runs"].push_back(r);
   }
   return out;
+}
+
+void DisambiguateLabels(std::vector<RunAnalysis>& runs, const std::vector<std::string>& dirs) {
+  namespace fs = std::filesystem;
+  if (runs.size() != dirs.size()) throw std::invalid_argument("DisambiguateLabels: one folder per run");
+  std::map<std::string, int> count;
+  for (const RunAnalysis& run : runs) ++count[run.label];
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (count[runs[i].label] < 2) continue;
+    fs::path folder = fs::path(dirs[i]).lexically_normal();
+    if (folder.filename().empty()) folder = folder.parent_path();  // "run/"
+    runs[i].label += " (" + folder.filename().string() + ")";
+  }
 }
 
 }  // namespace ems::analysis

@@ -34,6 +34,11 @@ struct RunAnalysis {
 // std::runtime_error naming the file when there is no readable log.
 RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress = {});
 
+// Runs of one system share a label (its name): those get their folder's name appended,
+// "S2 (hold)", so the report's tables and episodes.csv tell them apart. `dirs[i]` is
+// the folder of runs[i].
+void DisambiguateLabels(std::vector<RunAnalysis>& runs, const std::vector<std::string>& dirs);
+
 // The machine-readable summary of several runs (summary.json).
 nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs);
 

@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
         }
       }
     }
+    analysis::DisambiguateLabels(runs, dirs);
     analysis::WriteReport(runs, out);
     std::printf("wrote %s/report.html, summary.json, episodes.csv\n", out.c_str());
     return flags.Has("strict") && mismatches > 0 ? 1 : 0;

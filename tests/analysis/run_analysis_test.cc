@@ -62,6 +62,19 @@ TEST(Percentile, InterpolatesBetweenClosestRanks) {
   EXPECT_THROW(Percentile({1}, 101), std::invalid_argument);
 }
 
+TEST(DisambiguateLabels, RunsOfOneSystemGetTheirFolderNames) {
+  std::vector<RunAnalysis> runs(4);
+  runs[0].label = runs[1].label = "S2";
+  runs[2].label = "S1";
+  runs[3].label = "S2";
+  DisambiguateLabels(runs, {"out/hold", "out/prefetch/", "out/s1", "other/hold"});
+  EXPECT_EQ(runs[0].label, "S2 (hold)");
+  EXPECT_EQ(runs[1].label, "S2 (prefetch)");
+  EXPECT_EQ(runs[2].label, "S1");  // unique: unchanged
+  EXPECT_EQ(runs[3].label, "S2 (hold)");
+  EXPECT_THROW(DisambiguateLabels(runs, {"a"}), std::invalid_argument);
+}
+
 TEST(RunAnalysis, RecomputesTheKnownMetricsOfTheFixture) {
   const RunAnalysis run = AnalyzeRun(kFixture);
   EXPECT_EQ(run.label, "scripted");
