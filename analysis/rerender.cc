@@ -8,6 +8,7 @@
 #include "ems/episode_t.hpp"
 #include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/channels.h"
 #include "sim/task.h"
 #include "sim/world.h"
 
@@ -22,7 +23,7 @@ logger::EpisodeRecordLog RerenderEpisode(const std::string& log_path, int64_t ep
   std::map<int, arm_command_t> commands;
   bool known = false;
   logger::LogDispatcher dispatcher;
-  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+  dispatcher.On<task_t>(channels::kTask, [&](const task_t& m, const lcm::LogEvent&) {
     if (m.episode_id != episode_id) return;
     known = true;
     episode.suite = m.suite;
@@ -30,17 +31,17 @@ logger::EpisodeRecordLog RerenderEpisode(const std::string& log_path, int64_t ep
     episode.instruction = m.instruction;
     episode.seed = m.seed;
   });
-  dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent&) {
+  dispatcher.On<episode_t>(channels::kEpisode, [&](const episode_t& m, const lcm::LogEvent&) {
     if (m.episode_id != episode_id || m.event != episode_t::EVENT_END || episode.ended) return;
     episode.ended = true;
     episode.success = m.success;
     episode.reason = m.reason;
     episode.steps = m.steps;
   });
-  dispatcher.On<sim_state_t>("SIM_STATE", [&](const sim_state_t& m, const lcm::LogEvent&) {
+  dispatcher.On<sim_state_t>(channels::kSimState, [&](const sim_state_t& m, const lcm::LogEvent&) {
     if (m.episode_id == episode_id) qpos_by_tick.emplace(m.tick, m.qpos);  // the first one of a tick
   });
-  dispatcher.On<arm_command_t>("ARM_COMMAND", [&](const arm_command_t& m, const lcm::LogEvent&) {
+  dispatcher.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent&) {
     if (m.episode_id == episode_id && m.action_dim == 7) commands.emplace(m.tick, m);
   });
   dispatcher.Run(log_path, progress);

@@ -10,14 +10,15 @@
 #include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/channels.h"
 
 namespace ems::analysis {
 
 const std::vector<std::string>& RigChannels() {
   static const std::vector<std::string> channels = {
-      "SIM_STATE", "ARM_JOINTS",   "EPISODE",         "EPISODE_CONTROL", "TASK",           "CAMERAS",
-      "ROBOT_STATE", "BOUNDARY",   "SWITCH_DECISION", "ACTION_SLOW",     "ACTION_FAST",    "ARM_COMMAND",
-      "JOINT_COMMAND", "DRIVER_STATUS", "PROCESS_STATUS"};
+      channels::kSimState, channels::kArmJoints,   channels::kEpisode,         channels::kEpisodeControl, channels::kTask,           channels::kCameras,
+      channels::kRobotState, channels::kBoundary,   channels::kSwitchDecision, channels::kActionSlow,     channels::kActionFast,    channels::kArmCommand,
+      channels::kJointCommand, channels::kDriverStatus, channels::kProcessStatus};
   return channels;
 }
 
@@ -33,7 +34,7 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
   logger::LogDispatcher dispatcher;
   for (const std::string& channel : RigChannels()) dispatcher.Ignore(channel);
   dispatcher.Ignore("LCM_SELF_TEST");  // lcm-logger's own start-up probe
-  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+  dispatcher.On<task_t>(channels::kTask, [&](const task_t& m, const lcm::LogEvent&) {
     EpisodeTrace* e = episode(m.episode_id);
     if (!e) return;
     e->suite = m.suite;
@@ -42,7 +43,7 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
     e->seed = m.seed;
     e->max_steps = m.max_steps;
   });
-  dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent& event) {
+  dispatcher.On<episode_t>(channels::kEpisode, [&](const episode_t& m, const lcm::LogEvent& event) {
     EpisodeTrace* e = episode(m.episode_id);
     if (!e) return;
     if (e->suite.empty()) e->suite = m.suite;
@@ -63,7 +64,7 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
       throw std::invalid_argument("unknown episode event");
     }
   });
-  dispatcher.On<arm_command_t>("ARM_COMMAND", [&](const arm_command_t& m, const lcm::LogEvent& event) {
+  dispatcher.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent& event) {
     if (m.action_dim < 7 || static_cast<int>(m.action.size()) != m.action_dim) {
       throw std::invalid_argument("ARM_COMMAND without a 7-D action");
     }
@@ -81,9 +82,9 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
                          event.timestamp});
     (m.source == action_chunk_t::SOURCE_SLOW ? e->model_slow : e->model_fast) = m.model;
   };
-  dispatcher.On<action_chunk_t>("ACTION_SLOW", on_chunk);
-  dispatcher.On<action_chunk_t>("ACTION_FAST", on_chunk);
-  dispatcher.On<boundary_t>("BOUNDARY", [&](const boundary_t& m, const lcm::LogEvent& event) {
+  dispatcher.On<action_chunk_t>(channels::kActionSlow, on_chunk);
+  dispatcher.On<action_chunk_t>(channels::kActionFast, on_chunk);
+  dispatcher.On<boundary_t>(channels::kBoundary, [&](const boundary_t& m, const lcm::LogEvent& event) {
     EpisodeTrace* e = episode(m.episode_id);
     if (!e) return;
     for (BoundaryRecord& known : e->boundaries) {
@@ -94,18 +95,18 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
     }
     e->boundaries.push_back({m.tick, m.decision_id, m.previous_system, m.request_count, event.timestamp});
   });
-  dispatcher.On<switch_decision_t>("SWITCH_DECISION", [&](const switch_decision_t& m, const lcm::LogEvent&) {
+  dispatcher.On<switch_decision_t>(channels::kSwitchDecision, [&](const switch_decision_t& m, const lcm::LogEvent&) {
     EpisodeTrace* e = episode(m.episode_id);
     if (!e || e->decisions.count(m.decision_id)) return;
     e->decisions[m.decision_id] = {m.decision_id, m.tick, m.system, m.fast_fusion_step != 0, m.q_values, m.algorithm};
   });
-  dispatcher.On<robot_state_t>("ROBOT_STATE", [&](const robot_state_t& m, const lcm::LogEvent&) {
+  dispatcher.On<robot_state_t>(channels::kRobotState, [&](const robot_state_t& m, const lcm::LogEvent&) {
     if (m.num_arms < 1) throw std::invalid_argument("ROBOT_STATE without an arm");
     EpisodeTrace* e = episode(m.episode_id);
     if (!e) return;
     e->states.emplace(m.tick, m);
   });
-  dispatcher.On<sim_state_t>("SIM_STATE", [&](const sim_state_t& m, const lcm::LogEvent&) {
+  dispatcher.On<sim_state_t>(channels::kSimState, [&](const sim_state_t& m, const lcm::LogEvent&) {
     EpisodeTrace* e = episode(m.episode_id);
     if (!e || e->sim_states.count(m.tick)) return;
     e->sim_states[m.tick] = {m.qpos, m.qvel};

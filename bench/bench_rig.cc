@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "lcmtypes/channels.h"
 #include "lcmtypes/wire_check.h"
 #include "ems/episode_t.hpp"
 #include "learning/action_fuser.h"
@@ -154,7 +155,7 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
   std::map<int64_t, int32_t> steps;
   while (const lcm::LogEvent* event = reader.Next()) {
     const auto* data = static_cast<const uint8_t*>(event->data);
-    if (event->channel == "EPISODE") {
+    if (event->channel == channels::kEpisode) {
       episode_t m;
       if (!lcmtypes::WireLengthsFit("episode_t", data, static_cast<size_t>(event->datalen)) ||
           m.decode(data, 0, event->datalen) < 0) {
@@ -177,14 +178,14 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     first_seen.emplace(std::make_tuple(event->channel, episode, tick), event->timestamp);
   }
   for (const auto& [episode, start] : start_us) {
-    const auto tick1 = first_seen.find({"SIM_STATE", episode, 1});
+    const auto tick1 = first_seen.find({channels::kSimState, episode, 1});
     if (!end_us.count(episode) || tick1 == first_seen.end()) continue;
     run.throughput.ticks += steps[episode] - 1;
     run.throughput.seconds += (end_us[episode] - tick1->second) * 1e-6;
   }
   const std::vector<std::pair<std::string, std::string>> hops = {
-      {"SIM_STATE", "CAMERAS"},   {"ARM_JOINTS", "ROBOT_STATE"},  {"ROBOT_STATE", "ARM_COMMAND"},
-      {"ARM_COMMAND", "JOINT_COMMAND"}, {"ROBOT_STATE", "BOUNDARY"}, {"BOUNDARY", "SWITCH_DECISION"}};
+      {channels::kSimState, channels::kCameras},   {channels::kArmJoints, channels::kRobotState},  {channels::kRobotState, channels::kArmCommand},
+      {channels::kArmCommand, channels::kJointCommand}, {channels::kRobotState, channels::kBoundary}, {channels::kBoundary, channels::kSwitchDecision}};
   for (const auto& [key, received] : first_seen) {
     const auto& [channel, episode, tick] = key;
     for (const auto& [from, to] : hops) {
@@ -192,8 +193,8 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
       const auto before = first_seen.find({from, episode, tick});
       if (before != first_seen.end()) run.hop_ms[from + " -> " + to].push_back((received - before->second) * 1e-3);
     }
-    if (channel == "SIM_STATE" && tick > 0) {
-      const auto command = first_seen.find({"JOINT_COMMAND", episode, tick - 1});
+    if (channel == channels::kSimState && tick > 0) {
+      const auto command = first_seen.find({channels::kJointCommand, episode, tick - 1});
       if (command != first_seen.end()) run.hop_ms["JOINT_COMMAND -> SIM_STATE (step)"].push_back((received - command->second) * 1e-3);
     }
   }

@@ -13,6 +13,7 @@
 #include "ems/robot_state_t.hpp"
 #include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/channels.h"
 
 namespace ems::logger {
 
@@ -57,7 +58,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     return partial;
   };
   LogDispatcher dispatcher;
-  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+  dispatcher.On<task_t>(channels::kTask, [&](const task_t& m, const lcm::LogEvent&) {
     if (!wanted(m.episode_id)) return;
     EpisodeRecordLog& r = episode(m.episode_id).record;
     r.suite = m.suite;
@@ -66,7 +67,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     r.seed = m.seed;
     r.max_steps = m.max_steps;
   });
-  dispatcher.On<episode_t>("EPISODE", [&](const episode_t& m, const lcm::LogEvent&) {
+  dispatcher.On<episode_t>(channels::kEpisode, [&](const episode_t& m, const lcm::LogEvent&) {
     if (m.event != episode_t::EVENT_END || !wanted(m.episode_id)) return;
     EpisodeRecordLog& r = episode(m.episode_id).record;
     r.ended = true;
@@ -74,7 +75,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     r.reason = m.reason;
     r.steps = m.steps;
   });
-  dispatcher.On<camera_frame_t>("CAMERAS", [&](const camera_frame_t& m, const lcm::LogEvent&) {
+  dispatcher.On<camera_frame_t>(channels::kCameras, [&](const camera_frame_t& m, const lcm::LogEvent&) {
     if (!wanted(m.episode_id)) return;
     Partial& p = episode(m.episode_id);
     if (p.parts[m.tick] & 1) return;  // re-rendered after a wait
@@ -88,7 +89,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     }
     p.parts[m.tick] |= 1;
   });
-  dispatcher.On<robot_state_t>("ROBOT_STATE", [&](const robot_state_t& m, const lcm::LogEvent&) {
+  dispatcher.On<robot_state_t>(channels::kRobotState, [&](const robot_state_t& m, const lcm::LogEvent&) {
     if (m.num_arms != 1 || m.num_joints != 7) throw std::invalid_argument("bad ROBOT_STATE");
     if (!wanted(m.episode_id)) return;
     Partial& p = episode(m.episode_id);
@@ -103,7 +104,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     for (int i = 0; i < 7; ++i) t.joint_position_rad[i] = m.joint_position_rad[i];
     p.parts[m.tick] |= 2;
   });
-  dispatcher.On<arm_command_t>("ARM_COMMAND", [&](const arm_command_t& m, const lcm::LogEvent&) {
+  dispatcher.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent&) {
     if (m.action_dim != 7) throw std::invalid_argument("bad ARM_COMMAND");
     if (!wanted(m.episode_id)) return;
     Partial& p = episode(m.episode_id);
@@ -114,7 +115,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     t.action_source = m.source;
     p.parts[m.tick] |= 4;
   });
-  dispatcher.On<sim_state_t>("SIM_STATE", [&](const sim_state_t& m, const lcm::LogEvent&) {
+  dispatcher.On<sim_state_t>(channels::kSimState, [&](const sim_state_t& m, const lcm::LogEvent&) {
     if (!wanted(m.episode_id)) return;
     Partial& p = episode(m.episode_id);
     TickRecord& t = p.ticks[m.tick];
@@ -126,10 +127,10 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
   auto on_chunk = [&](const action_chunk_t& m, const lcm::LogEvent& event) {
     if (!wanted(m.episode_id)) return;
     EpisodeRecordLog& r = episode(m.episode_id).record;
-    (event.channel == "ACTION_SLOW" ? r.source_slow : r.source_fast) = m.model;
+    (event.channel == channels::kActionSlow ? r.source_slow : r.source_fast) = m.model;
   };
-  dispatcher.On<action_chunk_t>("ACTION_SLOW", on_chunk);
-  dispatcher.On<action_chunk_t>("ACTION_FAST", on_chunk);
+  dispatcher.On<action_chunk_t>(channels::kActionSlow, on_chunk);
+  dispatcher.On<action_chunk_t>(channels::kActionFast, on_chunk);
   const DispatchReport report = dispatcher.Run(log_path, options.progress);
   result.undecodable = report.TotalUndecodable() + report.TotalRejected();
   result.summary = report.summary;

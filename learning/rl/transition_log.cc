@@ -8,6 +8,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "lcmtypes/channels.h"
 #include "lcmtypes/wire_check.h"
 #include "ems/arm_command_t.hpp"
 #include "ems/episode_t.hpp"
@@ -49,28 +50,28 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
   int64_t undecodable = 0;
   while (const lcm::LogEvent* event = reader.Next()) {
     const std::string& channel = event->channel;
-    if (channel == "TASK") {
+    if (channel == channels::kTask) {
       task_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       LoggedEpisode& e = episodes[m.episode_id];
       e.task = m.task_name;
       e.seed = m.seed;
       e.max_steps = m.max_steps;
-    } else if (channel == "EPISODE") {
+    } else if (channel == channels::kEpisode) {
       episode_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       if (m.event != episode_t::EVENT_END || episodes[m.episode_id].ended) continue;
       episodes[m.episode_id].ended = true;
       episodes[m.episode_id].end = m;
-    } else if (channel == "SWITCH_DECISION") {
+    } else if (channel == channels::kSwitchDecision) {
       switch_decision_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       episodes[m.episode_id].decisions.emplace(m.decision_id, m);
-    } else if (channel == "ARM_COMMAND") {
+    } else if (channel == channels::kArmCommand) {
       arm_command_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       if (m.source == arm_command_t::SOURCE_WAIT) episodes[m.episode_id].idle_ticks.insert(m.tick);
-    } else if (channel == "ROBOT_STATE") {
+    } else if (channel == channels::kRobotState) {
       robot_state_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
       episodes[m.episode_id].states.emplace(m.tick, m);

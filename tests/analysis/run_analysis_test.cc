@@ -263,8 +263,11 @@ TEST(RunAnalysis, CorruptedBytesInsideTheLogAreSkippedAndCounted) {
   ASSERT_EQ(run.episodes.size(), 3u);
   // Episode 1 lost its first command (tick 0, slow): the log is used as far as it goes.
   EXPECT_EQ(run.episodes[0].record.n_slow_actions, 8);
-  ASSERT_EQ(run.mismatches.size(), 1u);
+  // ... so the log also shows one of its slow chunk's actions as never executed.
+  ASSERT_EQ(run.mismatches.size(), 2u);
   EXPECT_EQ(run.mismatches[0].field, "n_slow_actions");
+  EXPECT_EQ(run.mismatches[1].field, "dropped_actions");
+  EXPECT_EQ(run.episodes[0].record.dropped_actions, 1);
   fs::remove_all(dir);
 }
 

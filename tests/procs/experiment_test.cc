@@ -101,7 +101,11 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
       {"render=5", "render: expected a mapping"},
       {"slow_policy.latency.kind=gamma", "slow_policy: latency.kind: expected none, fixed"},
       {"slow_policy.latency.colour=red", "slow_policy.latency.colour: unknown key"},
-      {"while_waiting=continue", "while_waiting: only hold is built so far"},
+      {"while_waiting=wander", "while_waiting: expected hold (the arm stands still"},
+      {"prefetch_ticks=2", "prefetch_ticks: needs while_waiting: continue"},
+      {"prefetch_ticks=-1", "prefetch_ticks: must be >= 0"},
+      {"overlap=average", "overlap: overlap must be incoming, linear or exponential, got 'average'"},
+      {"overlap_k=-1", "overlap_k: must be a finite number >= 0"},
   };
   for (const auto& [bad, expected] : cases) {
     try {
@@ -115,7 +119,7 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
   }
 }
 
-TEST(Experiment, ModelledLatencyReachesTheFuserCommand) {
+TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
   const std::string path = WriteExperiment("latency", kRandom);
   const Experiment experiment =
       LoadExperiment(path, {"slow_policy.latency={kind: normal, mean_ms: 100, std_ms: 10}", "latency_seed=5"}, "/bin",
@@ -128,6 +132,18 @@ TEST(Experiment, ModelledLatencyReachesTheFuserCommand) {
   EXPECT_EQ(FlagValue(argv, "--fast-latency-kind"), "");  // none: no flags
   EXPECT_THROW(LoadExperiment(path, {"slow_policy.latency={kind: fixed, mean_ms: 100}", "clock=realtime"}, "/bin",
                               ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0"),
+               std::invalid_argument);
+  const Experiment prefetch =
+      LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear"}, "/bin",
+                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const std::vector<std::string>& fuser = Process(prefetch, "fuser").argv;
+  EXPECT_EQ(FlagValue(fuser, "--while-waiting"), "continue");
+  EXPECT_EQ(FlagValue(fuser, "--prefetch-ticks"), "3");
+  EXPECT_EQ(FlagValue(fuser, "--overlap"), "linear");
+  EXPECT_EQ(std::stod(FlagValue(fuser, "--ensemble-k")), 0.01);
+  EXPECT_EQ(FlagValue(argv, "--while-waiting"), "");  // hold: the fuser's default, no flag
+  EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
+                              "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
 }
 
