@@ -40,7 +40,7 @@ ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
     // Joining mid-episode (e.g. after a restart): take the phase from the world.
     if (observation.tick > 0) expert_.SyncToWorld(*world_);
     started_ = true;
-  } else if (observation.tick != last_tick_acted_ + 1) {
+  } else if (config_.resync_every_inference || observation.tick != last_tick_acted_ + 1) {
     expert_.SyncToWorld(*world_);
   }
   ActionChunk chunk;

@@ -64,6 +64,10 @@ struct PolicyConfig {
   int redundant_actions = 0;     // extra predicted actions past N (1 in the slow slot, for fusion)
   uint64_t noise_seed_offset = 0;  // separates the noise of two experts in one rig
   std::string model_path;        // for model-file kinds
+  // Expert only: re-derive the planner's phase from the world at every inference, for a
+  // teacher that labels states another policy produced (DAgger relabelling): its own
+  // actions were never executed, so its phase timers must not run on as if they had been.
+  bool resync_every_inference = false;
 };
 
 // The registry of policy kinds: the one place to add a kind.

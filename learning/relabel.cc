@@ -82,6 +82,9 @@ std::unique_ptr<Policy> MakeTeacher(const std::string& teacher, uint64_t expert_
   if (teacher == "expert") {
     config.kind = "expert";
     config.noise_seed_offset = expert_seed_offset;
+    // The logged states were produced by another policy's actions: the planner's phase
+    // comes from the world at every tick (on the expert's own log this changes nothing).
+    config.resync_every_inference = true;
     return MakePolicy(config);
   }
   if (!std::filesystem::exists(std::filesystem::path(teacher) / "manifest.json")) {

@@ -34,8 +34,10 @@ larger collection).
 usage: ems dataset relabel RUN_DIR|LOG... --teacher expert|MODEL_DIR --out FILE.h5
                            [--keep all|success]
 DAgger: the same layout, but every tick's action is the teacher's action for that
-tick's logged observation (row 0 of its chunk): the expert re-synced to the logged
-SIM_STATE, or a model on the logged views, robot state and instruction. The states stay
+tick's logged observation (row 0 of its chunk): the expert set to the logged SIM_STATE
+with its planner's phase re-derived from the world at every tick (its own actions were
+never executed, so its grasp and release timers must not run on as if they had been),
+or a model on the logged views, robot state and instruction. The states stay
 the ones the logged policy visited; --keep defaults to all (failures are the states a
 learner most needs labelled). Needs logs with camera views and SIM_STATE.
 )";
