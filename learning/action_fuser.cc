@@ -15,13 +15,18 @@ std::vector<float> Row(const ActionChunk& chunk, int index) {
 // The handoff action: the motion entries averaged, the gripper taken from the incoming
 // system. A gripper is a decision (open or closed), and the mean of "close" and "open"
 // is a half-closed grip that drops objects.
-std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<float>& outgoing) {
+// `weight` is the incoming action's share of the motion entries.
+std::vector<float> Blend(const std::vector<float>& incoming, const std::vector<float>& outgoing, double weight) {
   std::vector<float> out(incoming.size());
   for (size_t i = 0; i < incoming.size(); ++i) {
     const bool gripper = i % kArmActionDim == kArmActionDim - 1;
-    out[i] = gripper ? incoming[i] : 0.5f * (incoming[i] + outgoing[i]);
+    out[i] = gripper ? incoming[i] : static_cast<float>(weight * incoming[i] + (1.0 - weight) * outgoing[i]);
   }
   return out;
+}
+
+std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<float>& outgoing) {
+  return Blend(incoming, outgoing, 0.5);
 }
 
 }  // namespace
@@ -159,12 +164,7 @@ DeliveryCounts ActionFuser::Deliver(int stale) {
       // Weight of the incoming action at the j-th overlapping tick.
       const double w = config_.overlap == OverlapMerge::kLinear ? static_cast<double>(j + 1) / (overlap + 1)
                                                                : k_weight / (1.0 + k_weight);
-      std::vector<float>& action = incoming_[j].action;
-      const std::vector<float>& old = queue_[j].action;
-      for (size_t i = 0; i < action.size() && i < old.size(); ++i) {
-        if (i % kArmActionDim == kArmActionDim - 1) continue;  // the gripper comes from the incoming system
-        action[i] = static_cast<float>(w * action[i] + (1.0 - w) * old[i]);
-      }
+      incoming_[j].action = Blend(incoming_[j].action, queue_[j].action, w);
       incoming_[j].source = kSourceFused;
       ++fused_count_;
     }

@@ -73,7 +73,7 @@ class ActionFuser {
   bool HasAction() const { return !queue_.empty(); }
   size_t queue_size() const { return queue_.size(); }
   // Deferred delivery only: a completed decision's actions await Deliver().
-  bool HasDelivery() const { return !incoming_.empty() || delivery_ready_; }
+  bool HasDelivery() const { return delivery_ready_; }
   // Deferred delivery: aligns the completed decision's actions to now, `stale` ticks after
   // the observation they were computed from. The first `stale` are for ticks already past
   // and are dropped; the next ones overlap what the queue still holds and are merged per
@@ -107,7 +107,7 @@ class ActionFuser {
   FuserConfig config_;
   std::deque<ExecutableAction> queue_;
   std::deque<ExecutableAction> incoming_;  // deferred delivery: the completed decision's actions
-  bool delivery_ready_ = false;            // (a decision may leave no action: an all-stale chunk)
+  bool delivery_ready_ = false;            // a completed decision awaits Deliver() (incoming_ may be empty)
   std::optional<std::vector<float>> redundant_slow_;  // the slow chunk's action past its horizon
   int8_t previous_system_ = kSystemNone;
   int64_t next_decision_id_ = 1;
