@@ -2,6 +2,8 @@
 // over states from an expert rollout. Prints a table of medians; not a test.
 #include <algorithm>
 #include <chrono>
+#include <functional>
+#include <memory>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -55,26 +57,37 @@ int main(int argc, char** argv) {
     struct Config {
       std::string name;
       std::vector<std::string> cameras;
+      bool parallel = false;  // ParallelRenderer: one thread per view
       std::vector<double> ms;
     };
-    std::vector<Config> configs = {{"1 view (agentview)", {"agentview"}, {}},
-                                   {"2 views (agentview + eye_in_hand)", {"agentview", "eye_in_hand"}, {}}};
-    std::vector<std::unique_ptr<sim::OffscreenRenderer>> renderers;
+    std::vector<Config> configs = {{"1 view (agentview)", {"agentview"}, false, {}},
+                                   {"2 views (agentview + eye_in_hand)", {"agentview", "eye_in_hand"}, false, {}},
+                                   {"2 views, one thread per view", {"agentview", "eye_in_hand"}, true, {}}};
+    std::vector<std::function<std::vector<sim::RgbImage>(const std::vector<double>&)>> renderers;
+    std::vector<std::shared_ptr<void>> owners;
     for (const Config& config : configs) {
       sim::RenderConfig render_config;
       render_config.width = render_config.height = size;
       render_config.cameras = config.cameras;
       render_config.llvmpipe_threads = threads;
-      renderers.push_back(std::make_unique<sim::OffscreenRenderer>(world.model(), render_config));
+      if (config.parallel) {
+        auto renderer = std::make_shared<sim::ParallelRenderer>(world.model(), render_config);
+        owners.push_back(renderer);
+        renderers.push_back([renderer](const std::vector<double>& q) { return renderer->Render(q); });
+      } else {
+        auto renderer = std::make_shared<sim::OffscreenRenderer>(world.model(), render_config);
+        owners.push_back(renderer);
+        renderers.push_back([renderer](const std::vector<double>& q) { return renderer->Render(q); });
+      }
     }
     // Warm up, then interleave the configurations frame by frame so machine noise hits both.
-    for (auto& renderer : renderers) {
-      for (int k = 0; k < 20; ++k) renderer->Render(states[k % states.size()]);
+    for (auto& render : renderers) {
+      for (int k = 0; k < 20; ++k) render(states[k % states.size()]);
     }
     for (int frame = 0; frame < frames; ++frame) {
       for (size_t c = 0; c < configs.size(); ++c) {
         const auto start = std::chrono::steady_clock::now();
-        const auto images = renderers[c]->Render(states[frame % states.size()]);
+        const auto images = renderers[c](states[frame % states.size()]);
         const auto stop = std::chrono::steady_clock::now();
         configs[c].ms.push_back(std::chrono::duration<double, std::milli>(stop - start).count());
       }

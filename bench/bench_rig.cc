@@ -7,10 +7,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "lcmtypes/channels.h"
 #include "lcmtypes/wire_check.h"
@@ -20,10 +24,12 @@
 #include "learning/switcher.h"
 #include "logger/lcm_log_reader.h"
 #include "procs/flags.h"
+#include "procs/launcher/experiment.h"
 #include "procs/launcher/supervisor.h"
 #include "robot/arm_driver.h"
 #include "robot/state_estimator.h"
 #include "sim/renderer.h"
+#include "sim/task.h"
 #include "sim/world.h"
 
 namespace {
@@ -31,15 +37,20 @@ namespace {
 using namespace ems;
 
 constexpr const char* kUsage = R"(usage: ems bench rig [--tasks a,b] [--trials N] [--experiment FILE]
+                     [--set KEY=VALUE]... [--compare KEY=VALUE[;KEY=VALUE]]...
 
 Runs the experiment (default experiments/expert/fixed_switching.yaml: expert in both slots,
-slow every 4 chunks, fusion) for the given tasks and trials
-  1. in one process: world, renderer, state estimator, switcher, both policies,
-     fuser and arm driver called in a loop (no LCM),
-  2. as the LCM process set in lockstep with rendering,
-  3. as the process set without the renderer,
-and prints ticks per second, the distributed / in-process ratio and the median
-latency of each hop (from lcm-logger's receive times).
+slow every 4 chunks, fusion; experiments/ems.yaml for the bundled learned models and the
+DQN switcher) for the given tasks and trials, each configuration
+  - in one process: world, renderer, state estimator, the experiment's switcher and
+    policies, fuser and arm driver called in a loop (no LCM), and
+  - as the LCM process set in lockstep (the launcher, as `ems launch` runs it),
+for: the experiment (with every --set), the same without rendering (only when neither
+policy needs images), and the experiment with each --compare override on top. Prints
+ticks per second, the multiple of real time (one tick = 50 ms of sim time), the
+process set / in-process ratio, each process's CPU time per tick (the launcher's
+processes.json, minus a 1-trial run so start-up cancels) and the median latency of
+each hop (lcm-logger's receive times). The runs alternate, so machine noise hits each alike.
 )";
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -56,28 +67,76 @@ struct Throughput {
   double per_s() const { return seconds > 0 ? ticks / seconds : 0; }
 };
 
+// What the in-process loop runs: the experiment's own policies, switcher, fusion and
+// cameras, read from its resolved config (so the work matches the process set's).
+struct Work {
+  learning::PolicyConfig slow, fast;
+  learning::SwitcherConfig switcher;
+  bool fusion = true;
+  sim::RenderConfig render;
+  bool parallel_views = true;
+  std::vector<std::string> tasks;
+  int trials = 1;
+  long long seed_base = 100000;
+};
+
+Work ReadWork(const YAML::Node& c) {
+  Work w;
+  auto policy = [&](const char* slot, uint64_t noise_offset) {
+    const YAML::Node& p = c[slot];
+    learning::PolicyConfig config;
+    config.kind = p["kind"].as<std::string>();
+    config.executable_actions = p["executable"].as<int>();
+    config.redundant_actions = p["redundant"].as<int>();
+    config.noise_seed_offset = noise_offset;
+    config.model_path = p["model"].as<std::string>();
+    return config;
+  };
+  w.slow = policy("slow_policy", 0);
+  w.fast = policy("fast_policy", learning::kFastSlotExpertSeedOffset);
+  const YAML::Node& s = c["switcher"];
+  w.switcher.kind = s["kind"].as<std::string>();
+  w.switcher.every_k = s["every_k"].as<int>();
+  w.switcher.slow_chunk_length = w.slow.executable_actions;
+  w.switcher.slow_probability = s["slow_probability"].as<double>();
+  w.switcher.seed = s["seed"].as<uint64_t>();
+  w.switcher.model_dir = s["model"].as<std::string>();
+  w.fusion = c["fusion"].as<bool>();
+  w.render.width = w.render.height = c["render"]["size"].as<int>();
+  w.render.cameras = c["render"]["cameras"].as<std::vector<std::string>>();
+  w.parallel_views = c["render"]["parallel_views"].as<bool>();
+  w.tasks = c["tasks"].as<std::vector<std::string>>();
+  w.trials = c["trials"].as<int>();
+  w.seed_base = c["seed_base"].as<long long>();
+  return w;
+}
+
 // The same per-tick work as the process set, in one loop.
-Throughput InProcess(const std::vector<std::string>& tasks, int trials, long long seed_base, bool render) {
+Throughput InProcess(const Work& work, bool render) {
   Throughput total;
-  learning::PolicyConfig slow_config{"expert", 5, 1, 0, ""};
-  learning::PolicyConfig fast_config{"expert", 1, 0, 7919, ""};
-  auto slow = learning::MakePolicy(slow_config);
-  auto fast = learning::MakePolicy(fast_config);
-  learning::SwitcherConfig switcher_config;
-  switcher_config.kind = "every-k";
-  auto switcher = learning::MakeSwitcher(switcher_config);
-  learning::ActionFuser fuser;
+  auto slow = learning::MakePolicy(work.slow);
+  auto fast = learning::MakePolicy(work.fast);
+  auto switcher = learning::MakeSwitcher(work.switcher);
+  learning::FuserConfig fuser_config;
+  fuser_config.fusion = work.fusion;
+  learning::ActionFuser fuser(fuser_config);
   robot::StateEstimator estimator(sim::RobotBaseInWorld());
   robot::ArmDriver driver(sim::RobotBaseInWorld());
-  for (const std::string& name : tasks) {
-    sim::World world(sim::FindTask(name));
-    std::unique_ptr<sim::OffscreenRenderer> renderer;
+  for (const std::string& name : work.tasks) {
+    const sim::TaskSpec& task = sim::FindTask(name);
+    int task_index = 0;
+    const auto suite_tasks = sim::TasksInSuite(task.suite);
+    for (size_t i = 0; i < suite_tasks.size(); ++i) {
+      if (suite_tasks[i] == &task) task_index = static_cast<int>(i);
+    }
+    sim::World world(task);
+    std::unique_ptr<sim::ParallelRenderer> renderer;
     if (render) {
-      renderer = std::make_unique<sim::OffscreenRenderer>(world.model());
+      renderer = std::make_unique<sim::ParallelRenderer>(world.model(), work.render, work.parallel_views);
       renderer->Render(world.data().qpos);  // shader compilation, as the process does at start
     }
-    for (int trial = 0; trial < trials; ++trial) {
-      const uint64_t seed = static_cast<uint64_t>(seed_base + trial);
+    for (int trial = 0; trial < work.trials; ++trial) {
+      const uint64_t seed = static_cast<uint64_t>(work.seed_base + trial);
       double start = 0;  // the clock starts after tick 0: per-task model loading is not throughput
       world.Reset(seed);
       learning::EpisodeInfo info{trial + 1, world.task().suite, name, world.task().instruction, seed,
@@ -87,11 +146,21 @@ Throughput InProcess(const std::vector<std::string>& tasks, int trials, long lon
       switcher->StartEpisode();
       fuser.StartEpisode();
       estimator.Reset();
+      const bool images = slow->needs_images() || fast->needs_images();
       while (true) {
         std::vector<double> qpos(world.data().qpos, world.data().qpos + world.model().nq);
         std::vector<double> qvel(world.data().qvel, world.data().qvel + world.model().nv);
-        if (renderer) renderer->Render(qpos);
         learning::Observation observation;
+        if (renderer) {
+          std::vector<sim::RgbImage> views = renderer->Render(qpos);
+          if (images) {
+            for (size_t i = 0; i < views.size(); ++i) {
+              observation.images.push_back(
+                  {work.render.cameras[i], views[i].width, views[i].height, std::move(views[i].pixels)});
+            }
+          }
+        }
+        observation.episode_id = trial + 1;
         observation.tick = world.tick();
         observation.robot = estimator.Update(world.ArmJoints(), world.ArmVelocities(), world.FingerOpening(),
                                              world.FingerOpening());
@@ -101,7 +170,10 @@ Throughput InProcess(const std::vector<std::string>& tasks, int trials, long lon
           const int64_t id = fuser.OpenDecision();
           learning::SwitchInput input;
           input.decision_id = id;
+          input.episode_seed = static_cast<int64_t>(seed);
+          input.task_index = task_index;
           input.tick = world.tick();
+          input.max_steps = world.task().max_steps;
           input.previous_system = fuser.previous_system();
           input.state = observation.robot;
           const int8_t system = switcher->Decide(input).system;
@@ -132,6 +204,8 @@ Throughput InProcess(const std::vector<std::string>& tasks, int trials, long lon
 struct RigRun {
   Throughput throughput;
   std::map<std::string, std::vector<double>> hop_ms;
+  std::map<std::string, double> cpu_s;   // per process, whole lifetime (launcher's processes.json)
+  std::map<std::string, long> preempted;  // involuntary context switches
 };
 
 // Runs the launcher and measures from its log: wall time from the receipt of tick 1's
@@ -148,6 +222,14 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     throw std::runtime_error("the launcher failed; see " + run_dir + ".launch.out and " + run_dir);
   }
   RigRun run;
+  {
+    std::ifstream in(run_dir + "/processes.json");
+    const nlohmann::json processes = nlohmann::json::parse(in);
+    for (const auto& [name, p] : processes.items()) {
+      run.cpu_s[name] = p["cpu_user_s"].get<double>() + p["cpu_system_s"].get<double>();
+      run.preempted[name] = p["involuntary_switches"].get<long>();
+    }
+  }
   logger::LcmLogReader reader(run_dir + "/log.lcm");
   // Receive time (us) of the first message per (channel, episode, tick).
   std::map<std::tuple<std::string, int64_t, int32_t>, int64_t> first_seen;
@@ -185,7 +267,10 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
   }
   const std::vector<std::pair<std::string, std::string>> hops = {
       {channels::kSimState, channels::kCameras},   {channels::kArmJoints, channels::kRobotState},  {channels::kRobotState, channels::kArmCommand},
-      {channels::kArmCommand, channels::kJointCommand}, {channels::kRobotState, channels::kBoundary}, {channels::kBoundary, channels::kSwitchDecision}};
+      {channels::kArmCommand, channels::kJointCommand}, {channels::kRobotState, channels::kBoundary}, {channels::kBoundary, channels::kSwitchDecision},
+      {channels::kSwitchDecision, channels::kActionFast}, {channels::kCameras, channels::kActionFast},
+      {channels::kActionFast, channels::kArmCommand}, {channels::kSwitchDecision, channels::kActionSlow},
+      {channels::kActionSlow, channels::kArmCommand}};
   for (const auto& [key, received] : first_seen) {
     const auto& [channel, episode, tick] = key;
     for (const auto& [from, to] : hops) {
@@ -201,57 +286,162 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
   return run;
 }
 
+// Per process, the CPU time and preemptions a tick costs: the difference between a run
+// and a shorter one of the same tasks, so start-up (model loading, shader compilation,
+// per-task set-up) cancels.
+struct TickCost {
+  double cpu_ms = 0;
+  double preempted = 0;
+};
+std::map<std::string, TickCost> MarginalCost(const RigRun& run, const RigRun& shorter) {
+  std::map<std::string, TickCost> cost;
+  const double ticks = static_cast<double>(run.throughput.ticks - shorter.throughput.ticks);
+  if (ticks <= 0) return cost;
+  for (const auto& [name, seconds] : run.cpu_s) {
+    const auto base = shorter.cpu_s.find(name);
+    if (base == shorter.cpu_s.end()) continue;
+    cost[name].cpu_ms = 1e3 * (seconds - base->second) / ticks;
+    cost[name].preempted = (run.preempted.at(name) - shorter.preempted.at(name)) / ticks;
+  }
+  return cost;
+}
+
+std::string Format(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, value);
+  return text;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    procs::Flags flags(argc, argv, kUsage, {"tasks", "trials", "experiment"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"tasks", "trials", "experiment", "set", "compare"}, {});
     const std::string tasks_flag = flags.Get("tasks", "red_cube_on_plate,bottle_in_basket,blue_cube_in_bowl");
-    std::vector<std::string> tasks;
-    for (size_t start = 0; start < tasks_flag.size();) {
-      const size_t comma = tasks_flag.find(',', start);
-      tasks.push_back(tasks_flag.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
-      start = comma == std::string::npos ? tasks_flag.size() : comma + 1;
-    }
     const int trials = flags.GetInt("trials", 3);
-    const long long seed_base = 100000;
+    if (trials < 2) throw std::invalid_argument("--trials must be at least 2 (the CPU profile subtracts a 1-trial run)");
     const std::string bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
-    const char* root = std::getenv("EMS_ROOT");
-    const std::string experiment =
-        flags.Get("experiment", std::string(root ? root : ".") + "/experiments/expert/fixed_switching.yaml");
+    const char* root_env = std::getenv("EMS_ROOT");
+    const std::string root = root_env ? root_env : ".";
+    const std::string experiment = flags.Get("experiment", root + "/experiments/expert/fixed_switching.yaml");
     const std::string base = (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
-    const std::string task_list = "tasks=[" + tasks_flag + "]";
-    const std::string trial_set = "trials=" + std::to_string(trials);
+    std::vector<std::string> common = {"tasks=[" + tasks_flag + "]"};
+    for (const std::string& set : flags.GetAll("set")) common.push_back(set);
 
-    // Interleave the configurations so machine noise hits each alike.
-    const Throughput local_render = InProcess(tasks, trials, seed_base, true);
-    const RigRun rig_render = Distributed(bin_dir, experiment, {task_list, trial_set}, base + "_render");
-    const Throughput local_plain = InProcess(tasks, trials, seed_base, false);
-    const RigRun rig_plain =
-        Distributed(bin_dir, experiment, {task_list, trial_set, "render.enabled=false"}, base + "_norender");
-
-    std::printf("lockstep throughput, %zu tasks x %d trials (expert both slots, every-4, fusion), 2 cores\n",
-                tasks.size(), trials);
-    std::printf("| configuration | ticks | seconds | ticks/s | process set / in-process |\n|---|---|---|---|---|\n");
-    std::printf("| in-process, rendering 2x128x128 | %ld | %.2f | %.0f | |\n", local_render.ticks,
-                local_render.seconds, local_render.per_s());
-    std::printf("| process set, rendering 2x128x128 | %ld | %.2f | %.0f | %.2f |\n", rig_render.throughput.ticks,
-                rig_render.throughput.seconds, rig_render.throughput.per_s(),
-                rig_render.throughput.per_s() / local_render.per_s());
-    std::printf("| in-process, no rendering | %ld | %.2f | %.0f | |\n", local_plain.ticks, local_plain.seconds,
-                local_plain.per_s());
-    std::printf("| process set, no rendering | %ld | %.2f | %.0f | %.2f |\n", rig_plain.throughput.ticks,
-                rig_plain.throughput.seconds, rig_plain.throughput.per_s(),
-                rig_plain.throughput.per_s() / local_plain.per_s());
-    std::printf("\nper-hop latency (median ms, lcm-logger receive times, includes the receiver's work)\n");
-    std::printf("| hop | with rendering | without rendering |\n|---|---|---|\n");
-    for (const auto& [hop, values] : rig_render.hop_ms) {
-      const auto plain = rig_plain.hop_ms.find(hop);
-      std::printf("| %s | %.3f (n=%zu) | %s |\n", hop.c_str(), Median(values), values.size(),
-                  plain == rig_plain.hop_ms.end() ? "-" : std::to_string(Median(plain->second)).substr(0, 5).c_str());
+    struct Variant {
+      std::string name;
+      std::vector<std::string> overrides;  // on top of `common`, trials aside
+      Work work;
+      Throughput local;
+      RigRun rig, rig_short;
+      std::map<std::string, TickCost> cost;
+    };
+    auto resolve = [&](const std::vector<std::string>& overrides) {
+      std::vector<std::string> all = common;
+      all.insert(all.end(), overrides.begin(), overrides.end());
+      all.push_back("trials=" + std::to_string(trials));
+      return ReadWork(launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe",
+                                               "udpm://239.255.76.67:7667?ttl=0", root)
+                          .resolved);
+    };
+    std::vector<Variant> variants;
+    variants.push_back({"experiment", {}, resolve({}), {}, {}, {}, {}});
+    const Work work = variants.front().work;
+    // Learned policies wait for their tick's images: no run without the renderer.
+    if (!learning::MakePolicy(work.slow)->needs_images() && !learning::MakePolicy(work.fast)->needs_images()) {
+      variants.push_back({"no rendering", {"render.enabled=false"}, resolve({"render.enabled=false"}), {}, {}, {}, {}});
     }
-    std::filesystem::remove_all(base + "_render");
-    std::filesystem::remove_all(base + "_norender");
+    for (const std::string& compare : flags.GetAll("compare")) {
+      std::vector<std::string> overrides;  // "a=1;b=2": several overrides in one configuration
+      for (size_t start = 0; start <= compare.size();) {
+        const size_t semicolon = std::min(compare.find(';', start), compare.size());
+        if (semicolon > start) overrides.push_back(compare.substr(start, semicolon - start));
+        start = semicolon + 1;
+      }
+      variants.push_back({compare, overrides, resolve(overrides), {}, {}, {}, {}});
+    }
+    for (size_t v = 0; v < variants.size(); ++v) {
+      Variant& variant = variants[v];
+      const bool render = std::find(variant.overrides.begin(), variant.overrides.end(), "render.enabled=false") ==
+                          variant.overrides.end();
+      variant.local = InProcess(variant.work, render);
+      std::vector<std::string> all = common;
+      all.insert(all.end(), variant.overrides.begin(), variant.overrides.end());
+      std::vector<std::string> one = all;
+      all.push_back("trials=" + std::to_string(trials));
+      one.push_back("trials=1");
+      const std::string dir = base + "_" + std::to_string(v);
+      variant.rig = Distributed(bin_dir, experiment, all, dir);
+      variant.rig_short = Distributed(bin_dir, experiment, one, dir + "_short");
+      variant.cost = MarginalCost(variant.rig, variant.rig_short);
+      std::filesystem::remove_all(dir);
+      std::filesystem::remove_all(dir + "_short");
+    }
+    std::filesystem::remove_all(base + "_probe");
+    const double control_period_s = sim::WorldConfig{}.control_period_s;
+
+    const std::string size = std::to_string(work.render.width);
+    std::printf("lockstep throughput, %s: %zu tasks x %d trials, slow %s, fast %s, switcher %s, %zu views of %sx%s, "
+                "2 cores\n",
+                experiment.c_str(), work.tasks.size(), trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
+                work.switcher.kind.c_str(), work.render.cameras.size(), size.c_str(), size.c_str());
+    for (const std::string& set : flags.GetAll("set")) std::printf("  --set %s\n", set.c_str());
+    std::printf("| configuration | ticks | seconds | ticks/s | x real time | process set / in-process |\n"
+                "|---|---|---|---|---|---|\n");
+    for (const Variant& variant : variants) {
+      std::printf("| in-process, %s | %ld | %.2f | %.0f | %.1f | |\n", variant.name.c_str(), variant.local.ticks,
+                  variant.local.seconds, variant.local.per_s(), variant.local.per_s() * control_period_s);
+      const Throughput& t = variant.rig.throughput;
+      std::printf("| process set, %s | %ld | %.2f | %.0f | %.1f | %.2f |\n", variant.name.c_str(), t.ticks, t.seconds,
+                  t.per_s(), t.per_s() * control_period_s, t.per_s() / variant.local.per_s());
+    }
+
+    std::printf("\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "
+                "start-up cancels; in brackets involuntary context switches per tick)\n| process |");
+    for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
+    std::printf("\n|---|");
+    for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");
+    std::printf("\n");
+    std::set<std::string> names;
+    for (const Variant& variant : variants) {
+      for (const auto& [name, cost] : variant.cost) names.insert(name);
+    }
+    for (const std::string& name : names) {
+      std::printf("| %s |", name.c_str());
+      for (const Variant& variant : variants) {
+        const auto found = variant.cost.find(name);
+        if (found == variant.cost.end()) {
+          std::printf(" - |");
+        } else {
+          std::printf(" %.3f (%.2f) |", found->second.cpu_ms, found->second.preempted);
+        }
+      }
+      std::printf("\n");
+    }
+    std::printf("| all processes |");
+    for (const Variant& variant : variants) {
+      double sum = 0;
+      for (const auto& [name, cost] : variant.cost) sum += cost.cpu_ms;
+      std::printf(" %.3f |", sum);
+    }
+    std::printf("\n| in-process loop (wall) |");
+    for (const Variant& variant : variants) std::printf(" %.3f |", 1e3 / variant.local.per_s());
+    std::printf("\n| process set wall x 2 cores |");
+    for (const Variant& variant : variants) std::printf(" %.3f |", 2e3 / variant.rig.throughput.per_s());
+
+    std::printf("\n\nper-hop latency (median ms, lcm-logger receive times, includes the receiver's work)\n| hop |");
+    for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
+    std::printf("\n|---|");
+    for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");
+    std::printf("\n");
+    for (const auto& [hop, values] : variants.front().rig.hop_ms) {
+      std::printf("| %s |", hop.c_str());
+      for (const Variant& variant : variants) {
+        const auto found = variant.rig.hop_ms.find(hop);
+        std::printf(" %s |", found == variant.rig.hop_ms.end() ? "-" : Format("%.3f", Median(found->second)).c_str());
+      }
+      std::printf("\n");
+    }
     return 0;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "ems bench rig: %s\n", error.what());

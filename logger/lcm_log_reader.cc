@@ -21,7 +21,34 @@ uint64_t BigEndian(const uint8_t* bytes, int n) {
 
 }  // namespace
 
-LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
+// One log file, read tolerantly.
+class LcmLogReader::File {
+ public:
+  explicit File(const std::string& path);
+  const lcm::LogEvent* Next();
+  const Summary& summary() const { return summary_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Header {
+    int64_t event_number = 0, timestamp = 0;
+    int32_t channel_bytes = 0, data_bytes = 0;
+  };
+  // The header at `offset` if it is an event's that ends inside the file.
+  bool ReadHeader(int64_t offset, Header* header, bool* overruns);
+  void Finish(bool complete);
+
+  std::string path_;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_{nullptr, &std::fclose};
+  Summary summary_;
+  int64_t offset_ = 0;
+  bool finished_ = false;
+  std::string channel_;
+  std::vector<uint8_t> data_;
+  lcm::LogEvent event_{};
+};
+
+LcmLogReader::File::File(const std::string& path) : path_(path) {
   std::error_code error;
   const auto size = std::filesystem::file_size(path, error);
   if (error) throw std::runtime_error("cannot read LCM log '" + path + "': " + error.message());
@@ -30,7 +57,7 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
   summary_.file_bytes = static_cast<int64_t>(size);
 }
 
-bool LcmLogReader::ReadHeader(int64_t offset, Header* header, bool* overruns) {
+bool LcmLogReader::File::ReadHeader(int64_t offset, Header* header, bool* overruns) {
   *overruns = false;
   if (summary_.file_bytes - offset < kHeaderBytes) {
     *overruns = true;  // a header cut short by the end of the file
@@ -53,12 +80,12 @@ bool LcmLogReader::ReadHeader(int64_t offset, Header* header, bool* overruns) {
   return true;
 }
 
-void LcmLogReader::Finish(bool complete) {
+void LcmLogReader::File::Finish(bool complete) {
   finished_ = true;
   summary_.complete = complete && summary_.skipped_bytes == 0;
 }
 
-const lcm::LogEvent* LcmLogReader::Next() {
+const lcm::LogEvent* LcmLogReader::File::Next() {
   while (!finished_) {
     if (offset_ >= summary_.file_bytes) {
       Finish(true);
@@ -120,6 +147,64 @@ const lcm::LogEvent* LcmLogReader::Next() {
     offset_ = next;
   }
   return nullptr;
+}
+
+LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
+  files_.push_back(std::make_unique<File>(path));
+  const std::filesystem::path main(path);
+  if (main.filename() == "log.lcm") {
+    std::vector<std::string> buses;
+    std::error_code error;
+    for (const auto& entry : std::filesystem::directory_iterator(main.parent_path().empty() ? "." : main.parent_path(),
+                                                                 error)) {
+      const std::string name = entry.path().filename().string();
+      if (name.size() > 8 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0 &&
+          name != "log.lcm") {
+        buses.push_back(entry.path().string());
+      }
+    }
+    std::sort(buses.begin(), buses.end());
+    for (const std::string& bus : buses) files_.push_back(std::make_unique<File>(bus));
+  }
+  heads_.assign(files_.size(), nullptr);
+  for (size_t i = 0; i < files_.size(); ++i) heads_[i] = files_[i]->Next();
+}
+
+LcmLogReader::~LcmLogReader() = default;
+
+const lcm::LogEvent* LcmLogReader::Next() {
+  // The event returned last is still the head of its file: move that file on now.
+  if (returned_ >= 0) heads_[returned_] = files_[returned_]->Next();
+  returned_ = -1;
+  for (size_t i = 0; i < heads_.size(); ++i) {
+    if (heads_[i] != nullptr && (returned_ < 0 || heads_[i]->timestamp < heads_[returned_]->timestamp)) {
+      returned_ = static_cast<int>(i);
+    }
+  }
+  return returned_ < 0 ? nullptr : heads_[returned_];
+}
+
+const LcmLogReader::Summary& LcmLogReader::summary() const {
+  if (files_.size() == 1) return files_.front()->summary();
+  summary_ = Summary{};
+  for (const auto& file : files_) {
+    const Summary& s = file->summary();
+    summary_.events += s.events;
+    summary_.file_bytes += s.file_bytes;
+    summary_.bytes_read += s.bytes_read;
+    summary_.complete = summary_.complete && s.complete;
+    summary_.skipped_bytes += s.skipped_bytes;
+    summary_.resyncs += s.resyncs;
+    if (summary_.first_skip_offset < 0) summary_.first_skip_offset = s.first_skip_offset;
+    for (const auto& [channel, n] : s.events_per_channel) summary_.events_per_channel[channel] += n;
+  }
+  return summary_;
+}
+
+std::vector<std::string> LcmLogReader::files() const {
+  std::vector<std::string> paths;
+  for (const auto& file : files_) paths.push_back(file->path());
+  return paths;
 }
 
 }  // namespace ems::logger

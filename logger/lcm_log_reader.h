@@ -18,46 +18,44 @@ namespace ems::logger {
 // word that starts a well-formed event, as ZeroCM's tolerant reader does; the bytes
 // skipped are counted. A last event cut short ends the reading. `summary()` says how
 // much was read, skipped and left.
+// A run's log: given a file named log.lcm, the reader also reads the bus logs beside it
+// (log.<CHANNEL>.lcm, one per channel on a bus of its own; lcmtypes/buses.h) and merges
+// all of them into one stream in receive-time order (ties: log.lcm first), so every
+// reader of a run sees every channel whichever buses the run used.
 class LcmLogReader {
  public:
   struct Summary {
     int64_t events = 0;                      // complete events read
-    int64_t file_bytes = 0;                  // size of the file
-    int64_t bytes_read = 0;                  // offset after the last complete event
+    int64_t file_bytes = 0;                  // size of the file(s)
+    int64_t bytes_read = 0;                  // offset after the last complete event (summed over files)
     bool complete = true;                    // false when anything was skipped or left after the last event
     int64_t skipped_bytes = 0;               // bytes passed over to resynchronise after corruption
     int64_t resyncs = 0;                     // corrupted stretches skipped
-    int64_t first_skip_offset = -1;          // where the first one started (-1: none)
+    int64_t first_skip_offset = -1;          // where the first one started (-1: none), in the first damaged file
     std::map<std::string, int64_t> events_per_channel;
   };
 
-  // Throws std::runtime_error naming the file when it cannot be opened.
+  // Throws std::runtime_error naming the file when it (or a bus log beside it) cannot be opened.
   explicit LcmLogReader(const std::string& path);
+  ~LcmLogReader();
 
   // The next complete event, or nullptr at the end of the readable part of the log.
   // The pointer is valid until the next call.
   const lcm::LogEvent* Next();
 
-  const Summary& summary() const { return summary_; }
+  // Summed over the files read (one unless the run had buses).
+  const Summary& summary() const;
   const std::string& path() const { return path_; }
+  // Every file read: `path` first, then the bus logs in name order.
+  std::vector<std::string> files() const;
 
  private:
-  struct Header {
-    int64_t event_number = 0, timestamp = 0;
-    int32_t channel_bytes = 0, data_bytes = 0;
-  };
-  // The header at `offset` if it is an event's that ends inside the file.
-  bool ReadHeader(int64_t offset, Header* header, bool* overruns);
-  void Finish(bool complete);
-
+  class File;
   std::string path_;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_{nullptr, &std::fclose};
-  Summary summary_;
-  int64_t offset_ = 0;
-  bool finished_ = false;
-  std::string channel_;
-  std::vector<uint8_t> data_;
-  lcm::LogEvent event_{};
+  std::vector<std::unique_ptr<File>> files_;
+  std::vector<const lcm::LogEvent*> heads_;  // each file's next event (null: that file has ended)
+  int returned_ = -1;                        // the file whose head the last Next() returned
+  mutable Summary summary_;
 };
 
 }  // namespace ems::logger

@@ -19,7 +19,7 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_arm_driver --lcm-url URL [--clock lockstep|realtime] [--watchdog-s S]
+constexpr const char* kUsage = R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--watchdog-s S]
                       [--perturb-translation-std S] [--perturb-rotation-std S] [--perturb-seed N]
 
 Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
@@ -162,11 +162,11 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "clock", "watchdog-s", "name", "perturb-translation-std", "perturb-rotation-std",
+                {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std", "perturb-rotation-std",
                  "perturb-seed"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
-    LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     ems::robot::ArmDriverConfig config;
     config.perturbation.translation_std = flags.GetDouble("perturb-translation-std", 0.0);
     config.perturbation.rotation_std = flags.GetDouble("perturb-rotation-std", 0.0);

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/success_rate.h"
+#include "lcmtypes/buses.h"
 #include "procs/launcher/experiment.h"
 #include "procs/launcher/supervisor.h"
 
@@ -153,6 +154,10 @@ int main(int argc, char** argv) {
   }
   std::printf("run folder: %s\nLCM URL:    %s   (watch: ./ems spy --lcm-url '%s')\n", run_dir.c_str(),
               experiment.lcm_url.c_str(), experiment.lcm_url.c_str());
+  if (!experiment.bus_ports.empty()) {
+    std::printf("LCM buses:  %s (ports of the same group; each logged to log.<CHANNEL>.lcm)\n",
+                ems::buses::Format(experiment.bus_ports).c_str());
+  }
   std::fflush(stdout);
 
   struct sigaction action {};
@@ -165,10 +170,13 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   std::string failure;
   try {
-    for (const ProcessSpec& spec : experiment.processes) {
+    for (size_t i = 0; i < experiment.processes.size(); ++i) {
+      const ProcessSpec& spec = experiment.processes[i];
       supervisor.Start(spec);
-      // The logger must be listening before anything is published.
-      if (spec.is_logger) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      // The loggers (first in the list) must be listening before anything is published.
+      const bool last_logger = spec.is_logger && (i + 1 == experiment.processes.size() ||
+                                                  !experiment.processes[i + 1].is_logger);
+      if (last_logger) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
     size_t events_shown = 0;
     while (!interrupted) {
@@ -215,6 +223,7 @@ int main(int argc, char** argv) {
     std::ofstream events(run_dir / "events.txt");
     for (const std::string& event : supervisor.events()) events << event << "\n";
   }
+  std::ofstream(run_dir / "processes.json") << supervisor.ResourcesJson();
   if (!failure.empty()) std::fprintf(stderr, "ems launch: %s\n", failure.c_str());
   if (exit_code == 0) {
     PrintResults((run_dir / "results.json").string());

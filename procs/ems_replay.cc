@@ -21,8 +21,10 @@ constexpr const char* kUsage = R"(usage: ems replay LOG|RUN_DIR [--speed X] [--l
 
 Re-publish: every event of the log in log order, byte for byte, spaced by the logged
 receive times / X (default 1; 0 = as fast as possible), on URL (default
-udpm://239.255.76.67:7667?ttl=0: packets stay on this machine). --stock runs the stock
-lcm-logplayer instead (same speed and URL; no truncation report).
+udpm://239.255.76.67:7667?ttl=0: packets stay on this machine). A run's bus logs
+(log.CAMERAS.lcm beside log.lcm) are merged in and replayed on the same URL. --stock
+runs the stock lcm-logplayer instead (same speed and URL; no truncation report; the
+one file given, so log.lcm without the CAMERAS bus).
 
 Counterfactual (nothing is published): each logged decision boundary, with the logged
 robot state of its tick, is given to the switcher MODEL_DIR (a trained switcher folder

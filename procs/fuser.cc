@@ -24,7 +24,7 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--clock lockstep|realtime] [--fusion true|false]
+constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--fusion true|false]
                  [--rerequest-s S] [--hold-after N] [--latency-seed K]
                  [--slow-latency-kind none|fixed|normal|lognormal|trace] [--slow-latency-mean-ms M]
                  [--slow-latency-std-ms S] [--slow-latency-min-ms L] [--slow-latency-file F]
@@ -303,7 +303,7 @@ class FuserProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    std::set<std::string> known = {"lcm-url", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed",
+    std::set<std::string> known = {"lcm-url", "lcm-buses", "lcm-buses", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed",
                                    "while-waiting", "prefetch-ticks", "overlap", "ensemble-k"};
     for (const char* slot : {"slow", "fast"}) {
       for (const char* field : {"kind", "mean-ms", "std-ms", "min-ms", "file", "order"}) {
@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
     // earlier incarnation's (whose answers the switcher and the policies cache by id).
     const char* incarnation = std::getenv("EMS_INCARNATION");
     config.first_decision_id = ems::learning::FirstDecisionId(incarnation ? std::atoll(incarnation) : 0);
-    LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
                          flags.GetInt("hold-after", 10),
                          ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),

@@ -37,7 +37,7 @@ std::vector<uint8_t> ToRgb(const image_t& image) {
   return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
 }
 
-constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL --slot slow|fast --kind KIND [--executable N]
+constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
                   [--clock lockstep|realtime]
 
@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock"}, {});
+                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock"}, {});
     const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
     const bool slow = slot == "slow";
     learning::PolicyConfig config;
@@ -193,7 +193,7 @@ int main(int argc, char** argv) {
         flags.GetInt64("noise-seed-offset", slow ? 0 : static_cast<int64_t>(learning::kFastSlotExpertSeedOffset)));
     config.model_path = flags.Get("model", "");
     auto policy = learning::MakePolicy(config);
-    LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     node.Log("hosting " + policy->description());
     const bool lockstep = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"}) == "lockstep";
     PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy), lockstep);

@@ -20,18 +20,20 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_renderer --lcm-url URL [--size PX] [--cameras a,b] [--jpeg-quality Q]
+constexpr const char* kUsage = R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--size PX] [--cameras a,b] [--jpeg-quality Q]
+                    [--parallel-views]
 
 Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
 (one image_t per view, rows top-down). --jpeg-quality 0 (default) sends raw RGB;
-1..100 sends JPEG (pixel format MJPEG).
+1..100 sends JPEG (pixel format MJPEG). --parallel-views renders each view on its own
+thread (the same pixels, sooner when a core is free).
 )";
 
 
 class RendererProcess {
  public:
-  RendererProcess(LcmNode& node, sim::RenderConfig config, int jpeg_quality)
-      : node_(node), config_(std::move(config)), jpeg_quality_(jpeg_quality) {
+  RendererProcess(LcmNode& node, sim::RenderConfig config, int jpeg_quality, bool parallel_views)
+      : node_(node), config_(std::move(config)), jpeg_quality_(jpeg_quality), parallel_views_(parallel_views) {
     node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { OnTask(m); });
     node_.Subscribe<sim_state_t>(channels::kSimState, [this](const sim_state_t& m) { OnState(m); });
   }
@@ -41,7 +43,7 @@ class RendererProcess {
     auto& renderer = renderers_[m.task_name];
     if (!renderer) {
       const sim::World world(sim::FindTask(m.task_name));
-      renderer = std::make_unique<sim::OffscreenRenderer>(world.model(), config_);
+      renderer = std::make_unique<sim::ParallelRenderer>(world.model(), config_, parallel_views_);
       // llvmpipe compiles its shaders on the first frame (~0.1 s): pay it now.
       renderer->Render(world.data().qpos);
     }
@@ -54,26 +56,26 @@ class RendererProcess {
       ++node_.status().stale_messages;  // no TASK for this episode yet
       return;
     }
-    sim::OffscreenRenderer& renderer = *found->second;
-    if (m.nq != renderer.model().nq || static_cast<int>(m.qpos.size()) != m.nq) {
+    sim::ParallelRenderer& renderer = *found->second;
+    if (m.nq != renderer.nq() || static_cast<int>(m.qpos.size()) != m.nq) {
       ++node_.status().bad_messages;
       return;
     }
     node_.status().episode_id = m.episode_id;
     const auto start = std::chrono::steady_clock::now();
-    const std::vector<sim::RgbImage> views = renderer.Render(m.qpos);
+    std::vector<sim::RgbImage> views = renderer.Render(m.qpos);
     camera_frame_t frame{};
     frame.utime = m.utime;
     frame.episode_id = m.episode_id;
     frame.tick = m.tick;
     frame.num_views = static_cast<int32_t>(views.size());
     frame.view_names = config_.cameras;
-    for (const sim::RgbImage& view : views) frame.images.push_back(ToImage(view, m.utime));
+    for (sim::RgbImage& view : views) frame.images.push_back(ToImage(std::move(view), m.utime));
     frame.render_ms = std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start).count();
     node_.Publish(channels::kCameras, frame);
   }
 
-  image_t ToImage(const sim::RgbImage& view, int64_t utime) const {
+  image_t ToImage(sim::RgbImage view, int64_t utime) const {
     image_t image{};
     image.utime = utime;
     image.width = view.width;
@@ -91,7 +93,7 @@ class RendererProcess {
     } else {
       image.pixelformat = image_t::PIXEL_FORMAT_RGB;
       image.row_stride = view.width * 3;
-      image.data = view.pixels;
+      image.data = std::move(view.pixels);
     }
     image.size = static_cast<int32_t>(image.data.size());
     image.nmetadata = 0;
@@ -101,8 +103,9 @@ class RendererProcess {
   LcmNode& node_;
   sim::RenderConfig config_;
   int jpeg_quality_;
-  std::map<std::string, std::unique_ptr<sim::OffscreenRenderer>> renderers_;
-  std::map<int64_t, sim::OffscreenRenderer*> episode_tasks_;
+  bool parallel_views_;
+  std::map<std::string, std::unique_ptr<sim::ParallelRenderer>> renderers_;
+  std::map<int64_t, sim::ParallelRenderer*> episode_tasks_;
 };
 
 }  // namespace
@@ -111,15 +114,16 @@ class RendererProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"}, {});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"},
+                {"parallel-views"});
     ems::sim::RenderConfig config;
     config.width = config.height = flags.GetInt("size", 128);
     if (flags.Has("cameras")) config.cameras = SplitCommaList(flags.Get("cameras", ""));
     config.llvmpipe_threads = flags.GetInt("llvmpipe-threads", 1);
     const int quality = flags.GetInt("jpeg-quality", 0);
     if (quality < 0 || quality > 100) throw std::invalid_argument("--jpeg-quality must be 0..100");
-    LcmNode node(flags.Get("name", "renderer"), flags.Get("lcm-url", ""));
-    RendererProcess process(node, config, quality);
+    LcmNode node(flags.Get("name", "renderer"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
+    RendererProcess process(node, config, quality, flags.Has("parallel-views"));
     node.Run(nullptr, 0.05);
     return 0;
   } catch (const std::exception& error) {

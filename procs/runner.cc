@@ -23,7 +23,7 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL --out results.json [--experiment NAME] [--system LABEL]
+constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --out results.json [--experiment NAME] [--system LABEL]
                   [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
                   [--order tasks|trials]
                   [--expect name,name] [--startup-timeout-s T] [--stall-timeout-s T]
@@ -323,11 +323,11 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "order", "expect",
+                {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "order", "expect",
                  "startup-timeout-s", "stall-timeout-s", "name"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
-    LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     RunnerProcess process(node, flags);
     node.Run([&] { process.Periodic(); }, 0.02);
     return process.done() ? 0 : 3;

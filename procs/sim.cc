@@ -22,7 +22,7 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_sim --lcm-url URL [--clock lockstep|realtime] [--republish-s S]
+constexpr const char* kUsage = R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--republish-s S]
                [--wait-cameras] [--camera-lag N]
 
 The world process. Lockstep: advances one 50 ms control period when the
@@ -244,9 +244,9 @@ class SimProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "clock", "republish-s", "camera-lag", "name"}, {"wait-cameras"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "clock", "republish-s", "camera-lag", "name"}, {"wait-cameras"});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
-    LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0), flags.Has("wait-cameras"),
                        flags.GetInt("camera-lag", 2));
     node.Run([&] { process.Periodic(); }, 0.005);

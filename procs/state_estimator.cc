@@ -16,16 +16,16 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv,
-                "usage: ems_state_estimator --lcm-url URL [--velocity-alpha A]\n\n"
+                "usage: ems_state_estimator --lcm-url URL [--lcm-buses CH=PORT,...] [--velocity-alpha A]\n\n"
                 "Publishes ROBOT_STATE for every ARM_JOINTS: TCP pose by forward kinematics, TCP\n"
                 "velocity J(q) qd smoothed by an EMA with weight A (default 0.5), gripper state.\n",
-                {"lcm-url", "velocity-alpha", "name"}, {});
+                {"lcm-url", "lcm-buses", "velocity-alpha", "name"}, {});
     robot::StateEstimatorConfig config;
     config.velocity_filter_alpha = flags.GetDouble("velocity-alpha", 0.5);
     if (!(config.velocity_filter_alpha > 0 && config.velocity_filter_alpha <= 1)) {
       throw std::invalid_argument("--velocity-alpha must be in (0, 1]");
     }
-    LcmNode node(flags.Get("name", "state_estimator"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "state_estimator"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     robot::StateEstimator estimator(sim::RobotBaseInWorld(), config);
     int64_t episode_id = -1;
     node.Subscribe<arm_joints_t>(channels::kArmJoints, [&](const arm_joints_t& m) {

@@ -21,7 +21,7 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL --kind KIND [--every-k K] [--slow-chunk N]
+constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] --kind KIND [--every-k K] [--slow-chunk N]
                     [--model DIR | --train-dir DIR]
 
 Kinds: always-fast, always-slow, every-k (slow once every K chunk-slots of N actions;
@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"},
+                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"},
                 {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
@@ -167,7 +167,7 @@ int main(int argc, char** argv) {
     config.model_dir = flags.Get("model", "");
     config.train_dir = flags.Get("train-dir", "");
     auto switcher = ems::learning::MakeSwitcher(config);
-    LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""));
+    LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     ems::learning::Switcher& algorithm = *switcher;
     SwitcherProcess process(node, std::move(switcher));
     node.Run([&] { process.Periodic(); }, 0.02);

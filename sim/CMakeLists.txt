@@ -12,4 +12,4 @@ target_link_libraries(sim PUBLIC robot mujoco::mujoco Eigen3::Eigen)
 
 # Rendering lives in its own target so only the renderer's users link OSMesa.
 add_library(sim_render renderer.cc)
-target_link_libraries(sim_render PUBLIC sim osmesa::osmesa PRIVATE opencv::imgcodecs opencv::imgproc opencv::core)
+target_link_libraries(sim_render PUBLIC sim osmesa::osmesa Threads::Threads PRIVATE opencv::imgcodecs opencv::imgproc opencv::core)

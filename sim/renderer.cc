@@ -5,7 +5,12 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -106,6 +111,134 @@ std::vector<RgbImage> OffscreenRenderer::Render(const mjtNum* qpos) {
     }
     images.push_back(std::move(image));
   }
+  return images;
+}
+
+// One further camera's renderer on its own thread. The thread builds the renderer (so
+// its GL context is current there), then renders each posted state until shut down.
+struct ParallelRenderer::Worker {
+  std::mutex mutex;
+  std::condition_variable wake;
+  const mjtNum* qpos = nullptr;  // the posted state; null when idle
+  bool done = false;             // the posted state's image is ready
+  bool quit = false;
+  RgbImage image;
+  std::exception_ptr error;
+  std::thread thread;
+
+  Worker(const mjModel& model, RenderConfig config) {
+    bool ready = false;
+    thread = std::thread([this, &model, config, &ready] {
+      std::unique_ptr<OffscreenRenderer> renderer;
+      try {
+        renderer = std::make_unique<OffscreenRenderer>(model, config);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        ready = true;
+      }
+      wake.notify_all();
+      if (!renderer) return;
+      std::unique_lock<std::mutex> lock(mutex);
+      while (true) {
+        wake.wait(lock, [this] { return quit || qpos != nullptr; });
+        if (quit) return;
+        const mjtNum* state = qpos;
+        lock.unlock();
+        RgbImage rendered;
+        std::exception_ptr failure;
+        try {
+          rendered = std::move(renderer->Render(state).front());
+        } catch (...) {
+          failure = std::current_exception();
+        }
+        lock.lock();
+        image = std::move(rendered);
+        error = failure;
+        qpos = nullptr;
+        done = true;
+        wake.notify_all();
+      }
+    });
+    std::unique_lock<std::mutex> lock(mutex);
+    wake.wait(lock, [&ready] { return ready; });
+    if (error) {
+      lock.unlock();
+      thread.join();
+      std::rethrow_exception(error);
+    }
+  }
+  ~Worker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      quit = true;
+    }
+    wake.notify_all();
+    if (thread.joinable()) thread.join();
+  }
+  void Post(const mjtNum* state) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      qpos = state;
+      done = false;
+    }
+    wake.notify_all();
+  }
+  RgbImage Collect() {
+    std::unique_lock<std::mutex> lock(mutex);
+    wake.wait(lock, [this] { return done; });
+    done = false;
+    if (error) std::rethrow_exception(std::exchange(error, nullptr));
+    return std::move(image);
+  }
+};
+
+ParallelRenderer::ParallelRenderer(const mjModel& model, RenderConfig config, bool one_thread_per_view)
+    : config_(std::move(config)), nq_(model.nq) {
+  if (config_.cameras.empty()) throw std::invalid_argument("ParallelRenderer: no camera configured");
+  if (!one_thread_per_view) {
+    first_ = std::make_unique<OffscreenRenderer>(model, config_);
+    return;
+  }
+  RenderConfig one = config_;
+  for (size_t view = 1; view < config_.cameras.size(); ++view) {
+    one.cameras = {config_.cameras[view]};
+    workers_.push_back(std::make_unique<Worker>(model, one));
+  }
+  one.cameras = {config_.cameras.front()};
+  first_ = std::make_unique<OffscreenRenderer>(model, one);
+}
+
+ParallelRenderer::~ParallelRenderer() = default;
+
+std::vector<RgbImage> ParallelRenderer::Render(const std::vector<double>& qpos) {
+  if (static_cast<int>(qpos.size()) != nq_) {
+    throw std::invalid_argument("Render: qpos has " + std::to_string(qpos.size()) + " values, the model needs " +
+                                std::to_string(nq_));
+  }
+  return Render(qpos.data());
+}
+
+std::vector<RgbImage> ParallelRenderer::Render(const mjtNum* qpos) {
+  for (auto& worker : workers_) worker->Post(qpos);
+  std::vector<RgbImage> images;
+  std::exception_ptr failure;
+  try {
+    images = first_->Render(qpos);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  // Collect every worker before rethrowing: none may still read qpos.
+  for (auto& worker : workers_) {
+    try {
+      images.push_back(worker->Collect());
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
   return images;
 }
 

@@ -59,6 +59,33 @@ class OffscreenRenderer {
   std::vector<uint8_t> bottom_up_;
 };
 
+// Renders the views of one state in parallel: the calling thread renders the first
+// camera, one worker thread per further camera the others, each with its own
+// OffscreenRenderer (model copy, scene and GL context made current in its thread).
+// The images are the same as OffscreenRenderer's with every camera, in the config's
+// order (`ems bench render`: two 128-px views in ~0.8x the serial time on 2 cores).
+// With one_thread_per_view false it is one OffscreenRenderer drawing every view.
+class ParallelRenderer {
+ public:
+  // Throws as OffscreenRenderer does (a worker's failure is rethrown here).
+  ParallelRenderer(const mjModel& model, RenderConfig config = {}, bool one_thread_per_view = true);
+  ~ParallelRenderer();
+  ParallelRenderer(const ParallelRenderer&) = delete;
+  ParallelRenderer& operator=(const ParallelRenderer&) = delete;
+
+  std::vector<RgbImage> Render(const std::vector<double>& qpos);
+  std::vector<RgbImage> Render(const mjtNum* qpos);
+  const RenderConfig& config() const { return config_; }
+  int nq() const { return nq_; }
+
+ private:
+  struct Worker;
+  RenderConfig config_;
+  int nq_ = 0;
+  std::unique_ptr<OffscreenRenderer> first_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+};
+
 // All views side by side in one image (for people to look at).
 RgbImage SideBySide(const std::vector<RgbImage>& views);
 

@@ -33,13 +33,13 @@ step eval_s2_50 ./ems launch experiments/s2_only.yaml --set trials=50 \
 
 # DAgger round 1: rollouts of s2_v2 on training seeds 50000+ under the same disturbance,
 # every episode kept, the expert's action for every logged tick of them and of the
-# demonstrations, and s2_v2 fine-tuned on the union (4 epochs, ~1.2 h).
+# demonstrations, and s2_v2 fine-tuned on the union (2 epochs, ~1 h).
 step dagger1_rollouts ./ems collect experiments/collect/dagger_s2.yaml --per-task 50 --keep all --seed-base 50000 \
   --set slow_policy.model="$(realpath -m "$D/models/s2_v2")" --out "$D/dagger_s2_r1" --parallel 2
 step dagger1_relabel ./ems dataset relabel "$D"/stage1_v2/round* "$D"/dagger_s2_r1/round* --teacher expert --keep all \
   --out "$D/dagger_s2_r1.h5"
 step s2_dagger1 ./ems train s2 --data "$D/dagger_s2_r1.h5" --out "$D/models/s2_dagger1" --init "$D/models/s2_v2" \
-  --epochs 4 --image-size 96 --patch 16 --predicted 10 --film --augment sample --normalise-loss \
+  --epochs 2 --image-size 96 --patch 16 --predicted 10 --film --augment sample --normalise-loss \
   --lr-schedule warmup-cosine --warmup-steps 200 --lr 1.5e-4 --threads 2 --resume
 step eval_s2_dagger1 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_dagger1" 50 2 -- \
   --set slow_policy.model="$(realpath -m "$D/models/s2_dagger1")"

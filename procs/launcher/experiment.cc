@@ -5,11 +5,14 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <map>
 #include <cstdio>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "lcmtypes/buses.h"
 #include "learning/action_fuser.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
@@ -38,6 +41,10 @@ description: ""
 system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
 clock: lockstep            # lockstep | realtime
 lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=0
+lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
+                           # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); shared: every
+                           # channel on lcm_url, one log.lcm
+lcm_bus_ports: {}          # CHANNEL: port for the buses above; empty: free ports, picked at launch
 suite: spatial
 tasks: []                  # empty: every task of the suite
 trials: 1                  # episodes per task
@@ -49,6 +56,7 @@ render:
   size: 128
   cameras: [agentview, eye_in_hand]
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
+  parallel_views: true     # each view rendered on its own thread (the same pixels, sooner)
 slow_policy: {kind: expert, executable: 5, redundant: 1, model: "",
               latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
 fast_policy: {kind: expert, executable: 1, redundant: 0, model: "",
@@ -72,7 +80,7 @@ stop_grace_s: 3.0
 }
 
 // Merges `overlay` into `base` key by key; keys absent from `base` are errors, except
-// under `open` maps (processes).
+// under `open` maps (processes, lcm_bus_ports).
 void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& prefix,
            bool open) {
   if (!overlay.IsMap()) Fail(path, prefix.empty() ? "(top)" : prefix, "expected a mapping");
@@ -83,7 +91,7 @@ void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, 
     YAML::Node target = base[key];
     if (!open && target.IsMap() && !item.second.IsMap()) Fail(path, full, "expected a mapping");
     if (target.IsMap() && item.second.IsMap()) {
-      Merge(target, item.second, path, full, key == "processes" || open);
+      Merge(target, item.second, path, full, key == "processes" || key == "lcm_bus_ports" || open);
     } else {
       base[key] = item.second;
     }
@@ -195,6 +203,44 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   const std::string url = Get<std::string>(config["lcm_url"], path, "lcm_url");
   experiment.lcm_url = url == "auto" ? lcm_url : url;
   config["lcm_url"] = experiment.lcm_url;
+  const std::string bus_mode = Get<std::string>(config["lcm_buses"], path, "lcm_buses");
+  std::vector<std::string> own_bus;
+  // Only CAMERAS may leave the shared bus: its readers match frames to ticks by the tick
+  // field, while the other channels' readers rely on the order messages are published in,
+  // which only one socket keeps (a bus per channel measured 3x slower: the arm driver
+  // saw ARM_COMMAND(t) before ARM_JOINTS(t) and waited for the 1 s republish).
+  if (bus_mode == "cameras") {
+    own_bus = {procs::channels::kCameras};
+  } else if (bus_mode != "shared") {
+    Fail(path, "lcm_buses", "expected cameras or shared, got '" + bus_mode + "'");
+  }
+  const auto given_ports = Get<std::map<std::string, int>>(config["lcm_bus_ports"], path, "lcm_bus_ports");
+  // Never the run's own port: a bus must be a group of its own.
+  std::set<int> taken = {0};
+  {
+    const std::string& u = experiment.lcm_url;
+    const size_t host = u.find("://") == std::string::npos ? 0 : u.find("://") + 3;
+    const size_t colon = u.find(':', host);
+    if (colon != std::string::npos) taken.insert(std::atoi(u.c_str() + colon + 1));
+  }
+  for (const std::string& channel : own_bus) {
+    const auto given = given_ports.find(channel);
+    int port = given != given_ports.end() ? given->second : 0;
+    if (given != given_ports.end() && (port < 1 || port > 65535)) {
+      Fail(path, "lcm_bus_ports." + channel, "must be a port 1..65535");
+    }
+    while (port == 0 || (given == given_ports.end() && taken.count(port))) port = PickFreeUdpPort();
+    taken.insert(port);
+    experiment.bus_ports[channel] = port;
+  }
+  for (const auto& [channel, port] : given_ports) {
+    if (!experiment.bus_ports.count(channel)) {
+      Fail(path, "lcm_bus_ports." + channel, "is not on a bus of its own under lcm_buses: " + bus_mode);
+    }
+  }
+  YAML::Node recorded_ports(YAML::NodeType::Map);
+  for (const auto& [channel, port] : experiment.bus_ports) recorded_ports[channel] = port;
+  config["lcm_bus_ports"] = recorded_ports;
   experiment.stop_grace_s = Get<double>(config["stop_grace_s"], path, "stop_grace_s");
 
   // Validate what the processes would otherwise only reject after start-up.
@@ -382,6 +428,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       a = {bin_dir + "/ems_renderer", "--size", render["size"].as<std::string>(), "--cameras",
            Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")), "--jpeg-quality",
            render["jpeg_quality"].as<std::string>()};
+      if (Get<bool>(render["parallel_views"], path, "render.parallel_views")) a.push_back("--parallel-views");
     } else if (name == "state_estimator") {
       a = {bin_dir + "/ems_state_estimator"};
     } else if (name == "arm_driver") {
@@ -433,6 +480,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
            t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
     }
     a.insert(a.end(), {"--lcm-url", u, "--name", name});
+    if (!experiment.bus_ports.empty()) a.insert(a.end(), {"--lcm-buses", buses::Format(experiment.bus_ports)});
     if (overrides_node && overrides_node["flags"]) {
       for (const std::string& flag :
            Get<std::vector<std::string>>(overrides_node["flags"], path, "processes." + name + ".flags")) {
@@ -448,11 +496,22 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     logger.is_logger = true;
     logger.restart.when = "never";
     logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", run_dir + "/log.lcm"};
-    if (!Get<bool>(config["log"]["cameras"], path, "log.cameras")) {
+    const bool cameras = Get<bool>(config["log"]["cameras"], path, "log.cameras");
+    if (!cameras && !experiment.bus_ports.count(procs::channels::kCameras)) {
       // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
       logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
     }
-    experiment.processes.insert(experiment.processes.begin(), logger);
+    std::vector<ProcessSpec> loggers = {logger};
+    // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
+    for (const auto& [channel, port] : experiment.bus_ports) {
+      if (channel == procs::channels::kCameras && !cameras) continue;
+      ProcessSpec bus_logger = logger;
+      bus_logger.name = "lcm-logger-" + channel;
+      bus_logger.argv = {"lcm-logger", "--lcm-url=" + buses::WithPort(u, port), "--force", "--quiet",
+                         run_dir + "/log." + channel + ".lcm"};
+      loggers.push_back(bus_logger);
+    }
+    experiment.processes.insert(experiment.processes.begin(), loggers.begin(), loggers.end());
   }
   experiment.resolved = config;
   return experiment;

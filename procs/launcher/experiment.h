@@ -1,5 +1,6 @@
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,7 @@ struct Experiment {
   std::string name;
   std::string clock;               // lockstep | realtime
   std::string lcm_url;
+  std::map<std::string, int> bus_ports;  // channels on a port of their own (lcm_buses), by channel
   double stop_grace_s = 3.0;       // SIGINT, then SIGKILL after this
   YAML::Node resolved;             // the full config as run (written to the run folder)
   std::vector<ProcessSpec> processes;

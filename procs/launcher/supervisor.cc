@@ -3,15 +3,19 @@
 #include <cstdlib>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <deque>
 #include <fstream>
 #include <stdexcept>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 namespace ems::launcher {
 
@@ -107,10 +111,16 @@ std::vector<std::string> Supervisor::Poll() {
   std::vector<std::string> exited;
   int status = 0;
   pid_t pid;
-  while ((pid = waitpid(-1, &status, WNOHANG)) > 0) {
+  struct rusage usage {};
+  while ((pid = wait4(-1, &status, WNOHANG, &usage)) > 0) {
     for (auto& [name, child] : children_) {
       if (child.pid != pid || !child.running) continue;
       child.running = false;
+      child.cpu_user_s += usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6;
+      child.cpu_system_s += usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
+      child.voluntary_switches += usage.ru_nvcsw;
+      child.involuntary_switches += usage.ru_nivcsw;
+      child.max_rss_kb = std::max(child.max_rss_kb, static_cast<long>(usage.ru_maxrss));
       child.last_exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       exited.push_back(name);
       const RestartPolicy& policy = child.spec.restart;
@@ -168,6 +178,20 @@ void Supervisor::StopAll(double grace_s) {
   // Let the logger write the last messages before it goes.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   StopGroup(true, grace_s);
+}
+
+std::string Supervisor::ResourcesJson() const {
+  nlohmann::json all = nlohmann::json::object();
+  for (const auto& [name, c] : children_) {
+    all[name] = {{"starts", c.starts},
+                 {"exit_code", c.last_exit_code},
+                 {"cpu_user_s", c.cpu_user_s},
+                 {"cpu_system_s", c.cpu_system_s},
+                 {"voluntary_switches", c.voluntary_switches},
+                 {"involuntary_switches", c.involuntary_switches},
+                 {"max_rss_kb", c.max_rss_kb}};
+  }
+  return all.dump(2) + "\n";
 }
 
 std::string Supervisor::StderrTail(const std::string& name, int lines) const {

@@ -23,6 +23,13 @@ class Supervisor {
     int last_exit_code = 0;        // exit status, or 128 + signal
     double next_start_s = 0.0;     // pending respawn time (monotonic), 0 if none
     double backoff_s = 0.0;
+    // Resources used, summed over every incarnation that has exited (getrusage of the
+    // reaped child: its own threads, not the children it may spawn itself).
+    double cpu_user_s = 0.0;
+    double cpu_system_s = 0.0;
+    long voluntary_switches = 0;    // waits: blocked on a socket, a sleep
+    long involuntary_switches = 0;  // preemptions: more runnable threads than cores
+    long max_rss_kb = 0;
   };
 
   explicit Supervisor(std::string run_dir);
@@ -44,6 +51,9 @@ class Supervisor {
   std::string StderrTail(const std::string& name, int lines = 20) const;
   // Human-readable restart log ("slow_policy: exit 137 (killed), respawn in 0.01 s").
   const std::vector<std::string>& events() const { return events_; }
+  // Every child's starts, last exit code and resources as JSON, for <run_dir>/processes.json
+  // (complete once every child has exited, i.e. after StopAll).
+  std::string ResourcesJson() const;
 
  private:
   void Spawn(Child& child);

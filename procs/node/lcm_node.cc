@@ -1,12 +1,15 @@
 #include "procs/node/lcm_node.h"
 
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <stdexcept>
+#include <thread>
 
+#include "lcmtypes/buses.h"
 #include "procs/node/channels.h"
 
 namespace ems::procs {
@@ -53,11 +56,9 @@ struct LcmNode::Trampoline {
   }
 };
 
-LcmNode::LcmNode(std::string name, const std::string& lcm_url) : name_(std::move(name)), lcm_(lcm_url) {
-  if (!lcm_.good()) {
-    throw std::runtime_error("cannot open LCM at '" + lcm_url +
-                             "' (for udpm:// a multicast route is needed: ip route add 224.0.0.0/4 dev lo)");
-  }
+LcmNode::LcmNode(std::string name, const std::string& lcm_url, const std::string& bus_spec)
+    : name_(std::move(name)), default_url_(lcm_url), bus_ports_(buses::Parse(bus_spec)) {
+  Bus(channels::kProcessStatus);  // fails now, with the URL named, when LCM cannot open
   InstallSignalHandlers();
   status_.name = name_;
   status_.pid = static_cast<int32_t>(getpid());
@@ -66,18 +67,55 @@ LcmNode::LcmNode(std::string name, const std::string& lcm_url) : name_(std::move
 
 LcmNode::~LcmNode() = default;
 
+lcm::LCM& LcmNode::Bus(const std::string& channel) {
+  const auto port = bus_ports_.find(channel);
+  const std::string url = port == bus_ports_.end() ? default_url_ : buses::WithPort(default_url_, port->second);
+  auto& lcm = lcms_[url];
+  if (!lcm) {
+    lcm = std::make_unique<lcm::LCM>(url);
+    if (!lcm->good()) {
+      lcms_.erase(url);
+      throw std::runtime_error("cannot open LCM at '" + url +
+                               "' (for udpm:// a multicast route is needed: ip route add 224.0.0.0/4 dev lo)");
+    }
+  }
+  return *lcm;
+}
+
 void LcmNode::AddRaw(const std::string& channel, std::function<void(const lcm::ReceiveBuffer*)> handler) {
   trampolines_.push_back(std::make_unique<Trampoline>(Trampoline{this, std::move(handler)}));
-  lcm_.subscribe(channel, &Trampoline::Handle, trampolines_.back().get());
+  lcm::LCM& bus = Bus(channel);
+  bus.subscribe(channel, &Trampoline::Handle, trampolines_.back().get());
+  if (std::find(receiving_.begin(), receiving_.end(), &bus) == receiving_.end()) receiving_.push_back(&bus);
 }
 
 bool LcmNode::stopping() const { return stop_ || stop_requested != 0; }
 
 void LcmNode::HandleFor(double timeout_s) {
-  // handleTimeout, not select + handle: handle() blocks until a whole message is
-  // assembled, which never happens when a fragment was lost.
-  int handled = lcm_.handleTimeout(std::max(0, static_cast<int>(timeout_s * 1000.0)));
-  while (handled > 0 && !stopping()) handled = lcm_.handleTimeout(0);
+  const int timeout_ms = std::max(0, static_cast<int>(timeout_s * 1000.0));
+  if (receiving_.size() <= 1) {
+    if (receiving_.empty()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+      return;
+    }
+    // handleTimeout, not select + handle: handle() blocks until a whole message is
+    // assembled, which never happens when a fragment was lost.
+    int handled = receiving_.front()->handleTimeout(timeout_ms);
+    while (handled > 0 && !stopping()) handled = receiving_.front()->handleTimeout(0);
+    return;
+  }
+  // Several buses: wait on all their notify pipes (LCM's receive threads write one when
+  // a whole message is queued), then drain every bus that has something.
+  std::vector<pollfd> fds;
+  for (lcm::LCM* bus : receiving_) fds.push_back({bus->getFileno(), POLLIN, 0});
+  if (poll(fds.data(), fds.size(), timeout_ms) <= 0) return;
+  bool any = true;
+  while (any && !stopping()) {
+    any = false;
+    for (lcm::LCM* bus : receiving_) {
+      while (bus->handleTimeout(0) > 0 && !stopping()) any = true;
+    }
+  }
 }
 
 void LcmNode::Run(const std::function<void()>& periodic, double period_s) {
@@ -93,7 +131,7 @@ void LcmNode::Run(const std::function<void()>& periodic, double period_s) {
 void LcmNode::PublishStatus() {
   status_.utime = WallTimeUs();
   last_status_s_ = MonotonicS();
-  lcm_.publish(channels::kProcessStatus, &status_);
+  Bus(channels::kProcessStatus).publish(channels::kProcessStatus, &status_);
 }
 
 void LcmNode::Log(const std::string& message) const {

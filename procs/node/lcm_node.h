@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,15 +20,20 @@ int64_t WallTimeUs();
 // Seconds on a monotonic clock (for timeouts).
 double MonotonicS();
 
-// The LCM plumbing every rig process shares: one lcm::LCM, typed subscriptions that
-// decode inside a guard (undecodable payloads and wrong fingerprints are counted and
-// skipped; an exception from a handler is counted and logged, never thrown into
+// The LCM plumbing every rig process shares: an lcm::LCM per bus, typed subscriptions
+// that decode inside a guard (undecodable payloads and wrong fingerprints are counted
+// and skipped; an exception from a handler is counted and logged, never thrown into
 // LCM's C code), a 2 Hz PROCESS_STATUS heartbeat, and a loop that stops on
 // SIGINT/SIGTERM.
+// Buses (lcmtypes/buses.h): a channel named in `bus_spec` ("CH=PORT,...", the --lcm-buses
+// flag every rig process takes) travels on its own port of the run's multicast group,
+// so only its subscribers (and its logger) receive it; every other channel on `lcm_url`. An lcm::LCM is opened for a bus when the process first subscribes or
+// publishes there, and only subscribed ones get a receive thread.
 class LcmNode {
  public:
-  // Throws std::runtime_error when the URL cannot be opened (e.g. no multicast route).
-  LcmNode(std::string name, const std::string& lcm_url);
+  // Throws std::runtime_error when a URL cannot be opened (e.g. no multicast route),
+  // std::invalid_argument for a malformed `buses` spec.
+  LcmNode(std::string name, const std::string& lcm_url, const std::string& bus_spec = "");
   ~LcmNode();
   LcmNode(const LcmNode&) = delete;
   LcmNode& operator=(const LcmNode&) = delete;
@@ -49,7 +55,7 @@ class LcmNode {
 
   template <typename Message>
   void Publish(const std::string& channel, const Message& message) {
-    lcm_.publish(channel, &message);
+    Bus(channel).publish(channel, &message);
   }
 
   // Handles messages until Stop() or a signal; `periodic` runs at least every
@@ -70,9 +76,15 @@ class LcmNode {
  private:
   void AddRaw(const std::string& channel, std::function<void(const lcm::ReceiveBuffer*)> handler);
 
+  // The lcm::LCM that carries `channel` (opened on first use).
+  lcm::LCM& Bus(const std::string& channel);
+
   struct Trampoline;
   std::string name_;
-  lcm::LCM lcm_;
+  std::string default_url_;
+  std::map<std::string, int> bus_ports_;               // channel -> port, from --lcm-buses
+  std::map<std::string, std::unique_ptr<lcm::LCM>> lcms_;  // by URL
+  std::vector<lcm::LCM*> receiving_;                   // the ones with subscriptions
   std::vector<std::unique_ptr<Trampoline>> trampolines_;
   process_status_t status_{};
   bool stop_ = false;

@@ -4,6 +4,7 @@
 
 #include "ems/camera_frame_t.hpp"
 #include "ems/robot_state_t.hpp"
+#include "lcmtypes/buses.h"
 
 namespace ems {
 namespace {
@@ -57,6 +58,23 @@ TEST(LcmTypes, CameraFrameCarriesImagesInTheCommonLayout) {
   EXPECT_EQ(decoded.images[0].data, image.data);
   EXPECT_EQ(image_t::PIXEL_FORMAT_RGB, 859981650);
   EXPECT_EQ(image_t::PIXEL_FORMAT_MJPEG, 1196444237);
+}
+
+// Issue 19: the bus plan every process is given (--lcm-buses) and the URLs it names.
+TEST(Buses, PlanRoundTripsAndUrlsKeepTheGroupAndOptions) {
+  EXPECT_EQ(buses::WithPort("udpm://239.255.76.67:7667?ttl=0&recv_buf_size=8388608", 40001),
+            "udpm://239.255.76.67:40001?ttl=0&recv_buf_size=8388608");
+  EXPECT_EQ(buses::WithPort("udpm://239.255.76.67:7667", 5), "udpm://239.255.76.67:5");
+  EXPECT_THROW(buses::WithPort("udpm://239.255.76.67?ttl=0", 5), std::invalid_argument);
+  EXPECT_THROW(buses::WithPort("memq://", 5), std::invalid_argument);
+  const std::map<std::string, int> plan = buses::Parse("CAMERAS=7700,,SIM_STATE=7701");
+  EXPECT_EQ(plan, (std::map<std::string, int>{{"CAMERAS", 7700}, {"SIM_STATE", 7701}}));
+  EXPECT_EQ(buses::Format(plan), "CAMERAS=7700,SIM_STATE=7701");
+  EXPECT_TRUE(buses::Parse("").empty());
+  for (const char* bad : {"CAMERAS", "CAMERAS=", "=7700", "CAMERAS=77x", "CAMERAS=0", "CAMERAS=65536", "CAMERAS=-3",
+                          "CAMERAS=999999"}) {
+    EXPECT_THROW(buses::Parse(bad), std::invalid_argument) << bad;
+  }
 }
 
 }  // namespace

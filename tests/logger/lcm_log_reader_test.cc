@@ -133,5 +133,70 @@ TEST(LcmLogReader, RandomBytesAndAPartialHeaderAreNotCalledComplete) {
   EXPECT_EQ(cut.summary().file_bytes - cut.summary().bytes_read, 2);
 }
 
+// Issue 19: a run with CAMERAS on a bus of its own has log.lcm and log.CAMERAS.lcm; the
+// reader of log.lcm reads both as one log in receive-time order, log.lcm first on ties,
+// and sums their summaries (a damaged bus log is not called complete).
+TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
+  const std::filesystem::path dir = TempPath("bus_run");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto write = [](const std::filesystem::path& path, const std::string& channel,
+                  const std::vector<int64_t>& timestamps) {
+    lcm::LogFile log(path.string(), "w");
+    ASSERT_TRUE(log.good());
+    for (size_t i = 0; i < timestamps.size(); ++i) {
+      std::vector<uint8_t> payload(20, static_cast<uint8_t>(timestamps[i] % 251));
+      lcm::LogEvent event;
+      event.eventnum = static_cast<int64_t>(i);
+      event.timestamp = timestamps[i];
+      event.channel = channel;
+      event.datalen = static_cast<int32_t>(payload.size());
+      event.data = payload.data();
+      ASSERT_EQ(log.writeEvent(&event), 0);
+    }
+  };
+  write(dir / "log.lcm", "SIM_STATE", {100, 300, 500, 700});
+  write(dir / "log.CAMERAS.lcm", "CAMERAS", {200, 300, 650});
+  write(dir / "notes.lcm", "OTHER", {1});  // not a bus log: never read
+  LcmLogReader reader((dir / "log.lcm").string());
+  EXPECT_EQ(reader.files(), (std::vector<std::string>{(dir / "log.lcm").string(), (dir / "log.CAMERAS.lcm").string()}));
+  std::vector<std::pair<int64_t, std::string>> order;
+  while (const lcm::LogEvent* event = reader.Next()) {
+    EXPECT_EQ(static_cast<const uint8_t*>(event->data)[19], static_cast<uint8_t>(event->timestamp % 251));
+    order.emplace_back(event->timestamp, event->channel);
+  }
+  EXPECT_EQ(order, (std::vector<std::pair<int64_t, std::string>>{{100, "SIM_STATE"},
+                                                                 {200, "CAMERAS"},
+                                                                 {300, "SIM_STATE"},
+                                                                 {300, "CAMERAS"},
+                                                                 {500, "SIM_STATE"},
+                                                                 {650, "CAMERAS"},
+                                                                 {700, "SIM_STATE"}}));
+  EXPECT_EQ(reader.Next(), nullptr);
+  const auto& summary = reader.summary();
+  EXPECT_EQ(summary.events, 7);
+  EXPECT_TRUE(summary.complete);
+  EXPECT_EQ(summary.events_per_channel.at("CAMERAS"), 3);
+  EXPECT_EQ(summary.events_per_channel.at("SIM_STATE"), 4);
+  EXPECT_EQ(summary.file_bytes, static_cast<int64_t>(std::filesystem::file_size(dir / "log.lcm") +
+                                                     std::filesystem::file_size(dir / "log.CAMERAS.lcm")));
+  EXPECT_EQ(summary.bytes_read, summary.file_bytes);
+
+  // A truncated bus log: its last event is lost, the rest still merges, and the whole is incomplete.
+  std::filesystem::resize_file(dir / "log.CAMERAS.lcm", std::filesystem::file_size(dir / "log.CAMERAS.lcm") - 5);
+  LcmLogReader damaged((dir / "log.lcm").string());
+  int events = 0;
+  while (damaged.Next() != nullptr) ++events;
+  EXPECT_EQ(events, 6);
+  EXPECT_FALSE(damaged.summary().complete);
+  EXPECT_EQ(damaged.summary().events_per_channel.at("CAMERAS"), 2);
+
+  // Any other file name is read alone.
+  std::filesystem::copy_file(dir / "log.lcm", dir / "copy.lcm");
+  LcmLogReader alone((dir / "copy.lcm").string());
+  EXPECT_EQ(alone.files().size(), 1u);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace ems::logger

@@ -78,12 +78,49 @@ TEST(Experiment, EpisodeOrderReachesTheRunnerAndIsChecked) {
 TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   const std::string path = WriteExperiment("log_cameras", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
-  const std::vector<std::string> all = Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "lcm-logger").argv;
+  const std::vector<std::string> all =
+      Process(LoadExperiment(path, {"lcm_buses=shared"}, "/bin", "/tmp/run", url), "lcm-logger").argv;
   EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "/tmp/run/log.lcm"}));
   const std::vector<std::string> no_cameras =
-      Process(LoadExperiment(path, {"log.cameras=false"}, "/bin", "/tmp/run", url), "lcm-logger").argv;
+      Process(LoadExperiment(path, {"lcm_buses=shared", "log.cameras=false"}, "/bin", "/tmp/run", url), "lcm-logger")
+          .argv;
   EXPECT_EQ(no_cameras, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet",
                                                   "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+}
+
+// Issue 19: by default CAMERAS travels on a port of its own, which every process is
+// told and a second stock lcm-logger records beside log.lcm.
+TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
+  const std::string path = WriteExperiment("buses", kRandom);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const Experiment e = LoadExperiment(path, {"lcm_bus_ports={CAMERAS: 7700}"}, "/bin", "/tmp/run", url);
+  EXPECT_EQ(e.bus_ports, (std::map<std::string, int>{{"CAMERAS", 7700}}));
+  for (const char* name : {"sim", "renderer", "fast_policy", "fuser", "runner"}) {
+    EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-buses"), "CAMERAS=7700") << name;
+    EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-url"), url) << name;
+  }
+  EXPECT_EQ(Process(e, "lcm-logger").argv,
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "/tmp/run/log.lcm"}));
+  EXPECT_EQ(Process(e, "lcm-logger-CAMERAS").argv,
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=udpm://239.255.76.67:7700?ttl=0", "--force", "--quiet",
+                                      "/tmp/run/log.CAMERAS.lcm"}));
+  EXPECT_TRUE(Process(e, "lcm-logger-CAMERAS").is_logger);
+  EXPECT_EQ(e.resolved["lcm_bus_ports"]["CAMERAS"].as<int>(), 7700);
+  // Picked ports never reuse the run's own.
+  const Experiment picked = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
+  ASSERT_EQ(picked.bus_ports.count("CAMERAS"), 1u);
+  EXPECT_NE(picked.bus_ports.at("CAMERAS"), 7667);
+  // Without camera logging the frames still travel on their bus, unrecorded.
+  const Experiment unlogged = LoadExperiment(path, {"log.cameras=false"}, "/bin", "/tmp/run", url);
+  for (const ProcessSpec& spec : unlogged.processes) EXPECT_NE(spec.name, "lcm-logger-CAMERAS");
+  const Experiment shared = LoadExperiment(path, {"lcm_buses=shared"}, "/bin", "/tmp/run", url);
+  EXPECT_TRUE(shared.bus_ports.empty());
+  EXPECT_EQ(FlagValue(Process(shared, "sim").argv, "--lcm-buses"), "");
+  EXPECT_THROW(LoadExperiment(path, {"lcm_buses=per-channel"}, "/bin", "/tmp/run", url), std::invalid_argument);
+  EXPECT_THROW(LoadExperiment(path, {"lcm_bus_ports={SIM_STATE: 7701}"}, "/bin", "/tmp/run", url),
+               std::invalid_argument);
+  EXPECT_THROW(LoadExperiment(path, {"lcm_bus_ports={CAMERAS: 70000}"}, "/bin", "/tmp/run", url),
+               std::invalid_argument);
 }
 
 // Issue 17, defects 8 and 10: inputs that used to start a run that stalls (or to fail

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <thread>
@@ -26,6 +27,7 @@
 #include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
+#include "logger/lcm_log_reader.h"
 #include "procs/node/channels.h"
 #include "tests/rig/rig_test_util.h"
 
@@ -85,6 +87,19 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
                               ch::kProcessStatus}) {
     EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
   }
+  // Issue 19: CAMERAS travels on its own bus, recorded by its own stock lcm-logger.
+  std::set<std::string> main_channels, camera_bus_channels;
+  for (const LoggedEvent& event : ReadLog(run + "/log.CAMERAS.lcm")) camera_bus_channels.insert(event.channel);
+  {
+    logger::LcmLogReader main_only(run + "/log.lcm");
+    EXPECT_EQ(main_only.files().size(), 2u);
+  }
+  std::filesystem::copy_file(run + "/log.lcm", run + "/main_only.lcm");
+  for (const LoggedEvent& event : ReadLog(run + "/main_only.lcm")) main_channels.insert(event.channel);
+  camera_bus_channels.erase("LCM_SELF_TEST");  // every subscriber's start-up check, logged too
+  EXPECT_EQ(camera_bus_channels, (std::set<std::string>{ch::kCameras}));
+  EXPECT_FALSE(main_channels.count(ch::kCameras));
+  EXPECT_TRUE(main_channels.count(ch::kSimState));
 
   // Lockstep with rendering: every state the world published has its images in the log.
   std::set<std::pair<int64_t, int>> imaged;
@@ -289,11 +304,22 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
 TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
+  int camera_port = FreePort();
+  while (camera_port == port) camera_port = FreePort();
   const std::string run = FreshRunDir("garbage");
   const pid_t launcher = LaunchInBackground(
-      "expert/fixed_switching", {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url}, run);
+      "expert/fixed_switching",
+      {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url, "--set",
+       "lcm_bus_ports={CAMERAS: " + std::to_string(camera_port) + "}"},
+      run);
   lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
+  // CAMERAS travels on its own bus (issue 19): its garbage goes there.
+  lcm::LCM camera_bus(LocalUrl(camera_port));
+  ASSERT_TRUE(camera_bus.good());
+  auto bus = [&](const char* channel) -> lcm::LCM& {
+    return std::string(channel) == ch::kCameras ? camera_bus : lcm;
+  };
   std::atomic<int> latest_tick{-1};
   std::atomic<bool> done{false};
   // A raw handler: the garbage we publish ourselves must not trip a typed decoder here.
@@ -338,11 +364,11 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
       for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask,
                                   ch::kCameras, ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow,
                                   ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
-        lcm.publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
-        lcm.publish(channel, &wrong_type);
+        bus(channel).publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
+        bus(channel).publish(channel, &wrong_type);
       }
       for (const auto& [channel, bytes] : forgeries) {
-        lcm.publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+        bus(channel).publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
       }
       arm_command_t nan{};
       nan.episode_id = 1;

@@ -85,5 +85,35 @@ TEST(OffscreenRenderer, RejectsUnknownCamerasAndWrongStateSizes) {
   EXPECT_THROW(renderer.Render(std::vector<double>(3, 0.0)), std::invalid_argument);
 }
 
+// The parallel renderer is a speed-up only: the same pixels as one renderer drawing every
+// view in turn, for states along a moving episode and across renderers sharing a thread.
+TEST(ParallelRenderer, GivesTheSameImagesAsOneRendererWithEveryView) {
+  World world(FindTask("bottle_in_basket"));
+  world.Reset(11);
+  RenderConfig config;
+  config.cameras = {"agentview", "eye_in_hand"};
+  OffscreenRenderer serial(world.model(), config);
+  ParallelRenderer parallel(world.model(), config);
+  for (int tick = 0; tick < 6; ++tick) {
+    std::vector<double> qpos(world.data().qpos, world.data().qpos + world.model().nq);
+    // Move the arm and objects between frames, so stale images would differ.
+    qpos[0] += 0.05 * tick;
+    qpos[3] -= 0.04 * tick;
+    const std::vector<RgbImage> expected = serial.Render(qpos);
+    const std::vector<RgbImage> got = parallel.Render(qpos);
+    ASSERT_EQ(got.size(), 2u);
+    for (size_t view = 0; view < 2; ++view) {
+      EXPECT_EQ(got[view].width, 128);
+      EXPECT_EQ(got[view].height, 128);
+      EXPECT_TRUE(got[view].pixels == expected[view].pixels) << "tick " << tick << " view " << view;
+    }
+    if (tick > 0) EXPECT_FALSE(got[0].pixels == serial.Render(world.data().qpos)[0].pixels);
+  }
+  EXPECT_THROW(parallel.Render(std::vector<double>(3, 0.0)), std::invalid_argument);
+  RenderConfig bad = config;
+  bad.cameras = {"agentview", "no_such_camera"};
+  EXPECT_THROW(ParallelRenderer(world.model(), bad), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace ems::sim
