@@ -37,7 +37,7 @@ namespace {
 using namespace ems;
 
 constexpr const char* kUsage = R"(usage: ems bench rig [--tasks a,b] [--trials N] [--experiment FILE]
-                     [--set KEY=VALUE]... [--compare KEY=VALUE[;KEY=VALUE]]...
+                     [--set KEY=VALUE]... [--compare KEY=VALUE[;KEY=VALUE]]... [--repeat R]
 
 Runs the experiment (default experiments/expert/fixed_switching.yaml: expert in both slots,
 slow every 4 chunks, fusion; experiments/ems.yaml for the bundled learned models and the
@@ -50,7 +50,8 @@ policy needs images), and the experiment with each --compare override on top. Pr
 ticks per second, the multiple of real time (one tick = 50 ms of sim time), the
 process set / in-process ratio, each process's CPU time per tick (the launcher's
 processes.json, minus a 1-trial run so start-up cancels) and the median latency of
-each hop (lcm-logger's receive times). The runs alternate, so machine noise hits each alike.
+each hop (lcm-logger's receive times). The runs alternate, so machine noise hits each alike;
+--repeat R runs every configuration R times so and prints medians.
 )";
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -105,6 +106,7 @@ Work ReadWork(const YAML::Node& c) {
   w.render.width = w.render.height = c["render"]["size"].as<int>();
   w.render.cameras = c["render"]["cameras"].as<std::vector<std::string>>();
   w.parallel_views = c["render"]["parallel_views"].as<bool>();
+  w.render.llvmpipe_threads = c["render"]["llvmpipe_threads"].as<int>();
   w.tasks = c["tasks"].as<std::vector<std::string>>();
   w.trials = c["trials"].as<int>();
   w.seed_base = c["seed_base"].as<long long>();
@@ -316,7 +318,9 @@ std::string Format(const char* format, double value) {
 
 int main(int argc, char** argv) {
   try {
-    procs::Flags flags(argc, argv, kUsage, {"tasks", "trials", "experiment", "set", "compare"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"tasks", "trials", "experiment", "set", "compare", "repeat"}, {});
+    const int repeats = flags.GetInt("repeat", 1);
+    if (repeats < 1) throw std::invalid_argument("--repeat must be at least 1");
     const std::string tasks_flag = flags.Get("tasks", "red_cube_on_plate,bottle_in_basket,blue_cube_in_bowl");
     const int trials = flags.GetInt("trials", 3);
     if (trials < 2) throw std::invalid_argument("--trials must be at least 2 (the CPU profile subtracts a 1-trial run)");
@@ -333,8 +337,9 @@ int main(int argc, char** argv) {
       std::vector<std::string> overrides;  // on top of `common`, trials aside
       Work work;
       Throughput local;
-      RigRun rig, rig_short;
+      RigRun rig, rig_short;  // the first repeat's (CPU profile, hops)
       std::map<std::string, TickCost> cost;
+      std::vector<double> local_per_s, rig_per_s, ratios;  // ticks/s and process set / in-process, per repeat
     };
     auto resolve = [&](const std::vector<std::string>& overrides) {
       std::vector<std::string> all = common;
@@ -345,11 +350,12 @@ int main(int argc, char** argv) {
                           .resolved);
     };
     std::vector<Variant> variants;
-    variants.push_back({"experiment", {}, resolve({}), {}, {}, {}, {}});
+    variants.push_back({"experiment", {}, resolve({}), {}, {}, {}, {}, {}, {}, {}});
     const Work work = variants.front().work;
     // Learned policies wait for their tick's images: no run without the renderer.
     if (!learning::MakePolicy(work.slow)->needs_images() && !learning::MakePolicy(work.fast)->needs_images()) {
-      variants.push_back({"no rendering", {"render.enabled=false"}, resolve({"render.enabled=false"}), {}, {}, {}, {}});
+      variants.push_back(
+          {"no rendering", {"render.enabled=false"}, resolve({"render.enabled=false"}), {}, {}, {}, {}, {}, {}, {}});
     }
     for (const std::string& compare : flags.GetAll("compare")) {
       std::vector<std::string> overrides;  // "a=1;b=2": several overrides in one configuration
@@ -358,24 +364,35 @@ int main(int argc, char** argv) {
         if (semicolon > start) overrides.push_back(compare.substr(start, semicolon - start));
         start = semicolon + 1;
       }
-      variants.push_back({compare, overrides, resolve(overrides), {}, {}, {}, {}});
+      variants.push_back({compare, overrides, resolve(overrides), {}, {}, {}, {}, {}, {}, {}});
     }
-    for (size_t v = 0; v < variants.size(); ++v) {
-      Variant& variant = variants[v];
-      const bool render = std::find(variant.overrides.begin(), variant.overrides.end(), "render.enabled=false") ==
-                          variant.overrides.end();
-      variant.local = InProcess(variant.work, render);
-      std::vector<std::string> all = common;
-      all.insert(all.end(), variant.overrides.begin(), variant.overrides.end());
-      std::vector<std::string> one = all;
-      all.push_back("trials=" + std::to_string(trials));
-      one.push_back("trials=1");
-      const std::string dir = base + "_" + std::to_string(v);
-      variant.rig = Distributed(bin_dir, experiment, all, dir);
-      variant.rig_short = Distributed(bin_dir, experiment, one, dir + "_short");
-      variant.cost = MarginalCost(variant.rig, variant.rig_short);
-      std::filesystem::remove_all(dir);
-      std::filesystem::remove_all(dir + "_short");
+    // Repeats alternate the configurations, so slow spells of this machine hit each alike;
+    // the table gives medians, and the ratio is the median of each repeat's own ratio.
+    for (int repeat = 0; repeat < repeats; ++repeat) {
+      for (size_t v = 0; v < variants.size(); ++v) {
+        Variant& variant = variants[v];
+        const bool render = std::find(variant.overrides.begin(), variant.overrides.end(), "render.enabled=false") ==
+                            variant.overrides.end();
+        const Throughput local = InProcess(variant.work, render);
+        std::vector<std::string> all = common;
+        all.insert(all.end(), variant.overrides.begin(), variant.overrides.end());
+        std::vector<std::string> one = all;
+        all.push_back("trials=" + std::to_string(trials));
+        one.push_back("trials=1");
+        const std::string dir = base + "_" + std::to_string(v);
+        const RigRun rig = Distributed(bin_dir, experiment, all, dir);
+        std::filesystem::remove_all(dir);
+        variant.local_per_s.push_back(local.per_s());
+        variant.rig_per_s.push_back(rig.throughput.per_s());
+        variant.ratios.push_back(rig.throughput.per_s() / local.per_s());
+        if (repeat == 0) {
+          variant.local = local;
+          variant.rig = rig;
+          variant.rig_short = Distributed(bin_dir, experiment, one, dir + "_short");
+          variant.cost = MarginalCost(variant.rig, variant.rig_short);
+          std::filesystem::remove_all(dir + "_short");
+        }
+      }
     }
     std::filesystem::remove_all(base + "_probe");
     const double control_period_s = sim::WorldConfig{}.control_period_s;
@@ -386,14 +403,22 @@ int main(int argc, char** argv) {
                 experiment.c_str(), work.tasks.size(), trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
                 work.switcher.kind.c_str(), work.render.cameras.size(), size.c_str(), size.c_str());
     for (const std::string& set : flags.GetAll("set")) std::printf("  --set %s\n", set.c_str());
-    std::printf("| configuration | ticks | seconds | ticks/s | x real time | process set / in-process |\n"
-                "|---|---|---|---|---|---|\n");
+    std::printf("%d repeat(s); medians (min-max) over the repeats, ticks 1..end of every episode\n", repeats);
+    std::printf("| configuration | ticks | ticks/s | x real time | process set / in-process |\n|---|---|---|---|---|\n");
+    auto spread = [](const std::vector<double>& v) {
+      char text[64];
+      std::snprintf(text, sizeof(text), "%.0f (%.0f-%.0f)", Median(v), *std::min_element(v.begin(), v.end()),
+                    *std::max_element(v.begin(), v.end()));
+      return std::string(text);
+    };
     for (const Variant& variant : variants) {
-      std::printf("| in-process, %s | %ld | %.2f | %.0f | %.1f | |\n", variant.name.c_str(), variant.local.ticks,
-                  variant.local.seconds, variant.local.per_s(), variant.local.per_s() * control_period_s);
-      const Throughput& t = variant.rig.throughput;
-      std::printf("| process set, %s | %ld | %.2f | %.0f | %.1f | %.2f |\n", variant.name.c_str(), t.ticks, t.seconds,
-                  t.per_s(), t.per_s() * control_period_s, t.per_s() / variant.local.per_s());
+      std::printf("| in-process, %s | %ld | %s | %.1f | |\n", variant.name.c_str(), variant.local.ticks,
+                  spread(variant.local_per_s).c_str(), Median(variant.local_per_s) * control_period_s);
+      std::printf("| process set, %s | %ld | %s | %.1f | %.2f (%.2f-%.2f) |\n", variant.name.c_str(),
+                  variant.rig.throughput.ticks, spread(variant.rig_per_s).c_str(),
+                  Median(variant.rig_per_s) * control_period_s, Median(variant.ratios),
+                  *std::min_element(variant.ratios.begin(), variant.ratios.end()),
+                  *std::max_element(variant.ratios.begin(), variant.ratios.end()));
     }
 
     std::printf("\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "

@@ -21,12 +21,13 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--size PX] [--cameras a,b] [--jpeg-quality Q]
-                    [--parallel-views]
+                    [--parallel-views] [--llvmpipe-threads N]
 
 Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
 (one image_t per view, rows top-down). --jpeg-quality 0 (default) sends raw RGB;
 1..100 sends JPEG (pixel format MJPEG). --parallel-views renders each view on its own
-thread (the same pixels, sooner when a core is free).
+thread (the same pixels, sooner when a core is free). --llvmpipe-threads sets Mesa's
+rasteriser threads (default 1; 0 draws in the calling thread, the launcher's default).
 )";
 
 

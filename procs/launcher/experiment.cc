@@ -56,7 +56,8 @@ render:
   size: 128
   cameras: [agentview, eye_in_hand]
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
-  parallel_views: true     # each view rendered on its own thread (the same pixels, sooner)
+  parallel_views: false    # true: each view on its own thread (same pixels; faster alone, slower beside the rig on 2 cores)
+  llvmpipe_threads: 0      # Mesa's rasteriser threads; 0 draws in the renderer's own thread (no hand-off per draw)
 slow_policy: {kind: expert, executable: 5, redundant: 1, model: "",
               latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
 fast_policy: {kind: expert, executable: 1, redundant: 0, model: "",
@@ -386,6 +387,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     const YAML::Node& r = config["render"];
     const int size = Get<int>(r["size"], path, "render.size");
     if (size < 16 || size > 1024) Fail(path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
+    const int llvmpipe = Get<int>(r["llvmpipe_threads"], path, "render.llvmpipe_threads");
+    if (llvmpipe < 0 || llvmpipe > 16) Fail(path, "render.llvmpipe_threads", "must be 0..16");
     const int quality = Get<int>(r["jpeg_quality"], path, "render.jpeg_quality");
     if (quality < 0 || quality > 100) Fail(path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
     const auto cameras = Get<std::vector<std::string>>(r["cameras"], path, "render.cameras");
@@ -429,6 +432,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
            Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")), "--jpeg-quality",
            render["jpeg_quality"].as<std::string>()};
       if (Get<bool>(render["parallel_views"], path, "render.parallel_views")) a.push_back("--parallel-views");
+      a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
     } else if (name == "state_estimator") {
       a = {bin_dir + "/ems_state_estimator"};
     } else if (name == "arm_driver") {
