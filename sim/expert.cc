@@ -156,6 +156,10 @@ void ExpertPolicy::SyncToWorld(const World& world) {
     }
   }
   if (phase_ != before) phase_ticks_ = 0;
+  // Closing means the fingers move: while they are still wide open at the grasp point
+  // (the ticks were another policy's, which did not close), the close starts over, so a
+  // teacher keeps labelling "close" there instead of timing out into lift and approach.
+  if (phase_ == Phase::kGrasp && opening > 0.036) phase_ticks_ = 0;
   if (phase_ == Phase::kApproach) grasp_yaw_ = GraspYaw(world);
 }
 

@@ -22,6 +22,44 @@ TEST(Expert, SolvesEveryRegisteredTask) {
   }
 }
 
+// A DAgger teacher (re-synced at every tick) over states another policy produced: at the
+// grasp point with the fingers held open, it keeps labelling "close" for as long as the
+// fingers stay open; its grasp timer must not run out into lift and approach (the labels
+// that taught the first DAgger S2 to back away from cubes).
+TEST(Expert, ResyncedTeacherKeepsClosingWhileTheFingersStayOpen) {
+  World world(FindTask("red_cube_on_plate"));
+  ExpertPolicy teacher;
+  world.Reset(7);
+  teacher.Reset(world, 7);
+  const robot::OscPoseController controller(RobotBaseInWorld());
+  int tick = 0;
+  for (; tick < 200 && teacher.phase() != ExpertPolicy::Phase::kGrasp; ++tick) {
+    teacher.SyncToWorld(world);
+    const robot::ArmCommand command = controller.Command(world.ArmJoints(), teacher.Act(world));
+    world.Step({command.joints_rad, command.finger_opening_m});
+  }
+  ASSERT_EQ(teacher.phase(), ExpertPolicy::Phase::kGrasp) << "never reached the grasp after " << tick << " ticks";
+  const int grasp_ticks = ExpertConfig{}.grasp_ticks;
+  for (int k = 0; k < 3 * grasp_ticks; ++k) {
+    teacher.SyncToWorld(world);
+    robot::ArmAction label = teacher.Act(world);
+    EXPECT_EQ(label[6], 1.0) << "tick " << k << " after reaching the grasp: phase "
+                             << ExpertPolicy::PhaseName(teacher.phase());
+    label[6] = -1.0;  // the other policy keeps its fingers open
+    const robot::ArmCommand command = controller.Command(world.ArmJoints(), label);
+    world.Step({command.joints_rad, command.finger_opening_m});
+  }
+  // Once the fingers are let close, the teacher lifts the cube as usual.
+  bool lifted = false;
+  for (int k = 0; k < 60 && !lifted; ++k) {
+    teacher.SyncToWorld(world);
+    const robot::ArmCommand command = controller.Command(world.ArmJoints(), teacher.Act(world));
+    world.Step({command.joints_rad, command.finger_opening_m});
+    lifted = teacher.phase() == ExpertPolicy::Phase::kCarry;
+  }
+  EXPECT_TRUE(lifted) << "phase " << ExpertPolicy::PhaseName(teacher.phase());
+}
+
 TEST(Expert, ActionsAreValidOscPoseCommands) {
   World world(FindTask("bottle_in_basket"));
   ExpertPolicy expert;
