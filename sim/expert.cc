@@ -156,10 +156,12 @@ void ExpertPolicy::SyncToWorld(const World& world) {
     }
   }
   if (phase_ != before) phase_ticks_ = 0;
-  // Closing means the fingers move: while they are still wide open at the grasp point
-  // (the ticks were another policy's, which did not close), the close starts over, so a
-  // teacher keeps labelling "close" there instead of timing out into lift and approach.
-  if (phase_ == Phase::kGrasp && opening > 0.036) phase_ticks_ = 0;
+  // The grasp timer counts ticks of a grasp that is happening: while the fingers are not
+  // on the object and not shut either (the ticks were another policy's, which did not
+  // close, or closed only part way), the close starts over, so a teacher keeps labelling
+  // "close" there instead of timing out into lift and approach. Shut on nothing (a miss)
+  // the timer runs, and lift finds the hand empty and approaches again.
+  if (phase_ == Phase::kGrasp && !holding && opening >= 0.004) phase_ticks_ = 0;
   if (phase_ == Phase::kApproach) grasp_yaw_ = GraspYaw(world);
 }
 

@@ -40,14 +40,18 @@ TEST(Expert, ResyncedTeacherKeepsClosingWhileTheFingersStayOpen) {
   }
   ASSERT_EQ(teacher.phase(), ExpertPolicy::Phase::kGrasp) << "never reached the grasp after " << tick << " ticks";
   const int grasp_ticks = ExpertConfig{}.grasp_ticks;
-  for (int k = 0; k < 3 * grasp_ticks; ++k) {
-    teacher.SyncToWorld(world);
-    robot::ArmAction label = teacher.Act(world);
-    EXPECT_EQ(label[6], 1.0) << "tick " << k << " after reaching the grasp: phase "
-                             << ExpertPolicy::PhaseName(teacher.phase());
-    label[6] = -1.0;  // the other policy keeps its fingers open
-    const robot::ArmCommand command = controller.Command(world.ArmJoints(), label);
-    world.Step({command.joints_rad, command.finger_opening_m});
+  // The other policy keeps its fingers open, then closes them only part way (a learned
+  // policy's continuous gripper command), short of the object.
+  for (const double fingers : {-1.0, -0.3}) {
+    for (int k = 0; k < 3 * grasp_ticks; ++k) {
+      teacher.SyncToWorld(world);
+      robot::ArmAction label = teacher.Act(world);
+      EXPECT_EQ(label[6], 1.0) << "fingers " << fingers << ", tick " << k << " after reaching the grasp: phase "
+                               << ExpertPolicy::PhaseName(teacher.phase()) << ", opening " << world.FingerOpening();
+      label[6] = fingers;
+      const robot::ArmCommand command = controller.Command(world.ArmJoints(), label);
+      world.Step({command.joints_rad, command.finger_opening_m});
+    }
   }
   // Once the fingers are let close, the teacher lifts the cube as usual.
   bool lifted = false;
