@@ -153,6 +153,14 @@ void ExpertPolicy::SyncToWorld(const World& world) {
       phase_ = Phase::kApproach;
     } else if ((phase_ == Phase::kApproach || phase_ == Phase::kDescend) && near_grasp && opening < 0.038) {
       phase_ = Phase::kGrasp;  // another policy started closing on the object
+    } else if (phase_ == Phase::kApproach) {
+      // Another policy came down straight over the object without passing the approach
+      // waypoint above it: from here the expert's own next move is the descent, not a
+      // climb back to carry height (labels that taught a DAgger S2 to hover over cubes).
+      const Eigen::Vector3d tcp = world.TcpPose().translation(), grasp = GraspPoint(world);
+      if ((tcp - grasp).head<2>().norm() < 2.5 * config_.position_tolerance_m && tcp.z() > grasp.z()) {
+        phase_ = Phase::kDescend;
+      }
     }
   }
   if (phase_ != before) phase_ticks_ = 0;

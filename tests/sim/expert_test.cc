@@ -64,6 +64,37 @@ TEST(Expert, ResyncedTeacherKeepsClosingWhileTheFingersStayOpen) {
   EXPECT_TRUE(lifted) << "phase " << ExpertPolicy::PhaseName(teacher.phase());
 }
 
+// A teacher that joins over a state where another policy came straight down above the
+// cube (between the approach waypoint and the grasp): its label descends, it does not
+// climb back to carry height first.
+TEST(Expert, ResyncedTeacherDescendsFromBelowTheApproachWaypoint) {
+  World world(FindTask("red_cube_on_plate"));
+  ExpertPolicy expert;
+  world.Reset(7);
+  expert.Reset(world, 7);
+  const robot::OscPoseController controller(RobotBaseInWorld());
+  // Drive the expert down to halfway between its approach waypoint and the grasp.
+  double top_z = 0;
+  int tick = 0;
+  for (; tick < 200; ++tick) {
+    const double z = world.TcpPose().translation().z();
+    if (expert.phase() == ExpertPolicy::Phase::kDescend) {
+      if (top_z == 0) top_z = z;
+      if (z < top_z - 0.04) break;
+    }
+    const robot::ArmCommand command = controller.Command(world.ArmJoints(), expert.Act(world));
+    world.Step({command.joints_rad, command.finger_opening_m});
+  }
+  ASSERT_EQ(expert.phase(), ExpertPolicy::Phase::kDescend) << "after " << tick << " ticks";
+  ExpertPolicy teacher;  // joins here, in its first phase
+  teacher.Reset(world, 7);
+  teacher.SyncToWorld(world);
+  EXPECT_EQ(teacher.phase(), ExpertPolicy::Phase::kDescend);
+  const robot::ArmAction label = teacher.Act(world);
+  EXPECT_LT(label[2], 0.0) << "the label climbs";
+  EXPECT_EQ(label[6], -1.0);
+}
+
 TEST(Expert, ActionsAreValidOscPoseCommands) {
   World world(FindTask("bottle_in_basket"));
   ExpertPolicy expert;
