@@ -23,7 +23,8 @@ constexpr int kTicks = 40;
 
 // A logged episode of a "learner" on red_cube_on_plate: it executes the expert's action
 // plus a disturbance, and its log records zero actions as labels. Returns the actions a
-// fresh expert gives at each visited state (the answer relabelling must reproduce).
+// fresh teacher (the expert re-synced at every tick) gives at each visited state (the
+// answer relabelling must reproduce).
 std::vector<std::array<float, 7>> WriteLearnerEpisode(const std::string& path) {
   const sim::TaskSpec& task = sim::FindTask("red_cube_on_plate");
   sim::World world(task);
@@ -32,6 +33,7 @@ std::vector<std::array<float, 7>> WriteLearnerEpisode(const std::string& path) {
   const robot::OscPoseController controller(sim::RobotBaseInWorld());
   PolicyConfig config;
   config.kind = "expert";
+  config.resync_every_inference = true;  // the teacher relabelling uses (MakeTeacher("expert"))
   const std::unique_ptr<Policy> expert = MakePolicy(config);
   expert->StartEpisode({1, task.suite, task.name, task.instruction, seed, task.max_steps});
   testing::TestLogWriter log(path);
