@@ -4,6 +4,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 // LCM buses: a channel may travel on its own port of the run's multicast group, so that
 // only its subscribers (and its own lcm-logger) receive it; the others share the run's
@@ -12,18 +13,28 @@
 // log.<CHANNEL>.lcm beside log.lcm, and logger::LcmLogReader reads the set as one log.
 namespace ems::buses {
 
-// "udpm://239.255.76.67:7667?ttl=0&..." with another port (the same group and options).
-// Throws std::invalid_argument for a URL without a port.
-inline std::string WithPort(const std::string& url, int port) {
+// Where the port of "udpm://239.255.76.67:7667?ttl=0&..." starts and ends. Throws
+// std::invalid_argument for a URL without a port.
+inline std::pair<size_t, size_t> PortSpan(const std::string& url) {
   const size_t scheme = url.find("://");
-  const size_t host = scheme == std::string::npos ? 0 : scheme + 3;
-  const size_t colon = url.find(':', host);
+  const size_t colon = url.find(':', scheme == std::string::npos ? 0 : scheme + 3);
   size_t end = colon == std::string::npos ? colon : colon + 1;
   while (end != std::string::npos && end < url.size() && std::isdigit(static_cast<unsigned char>(url[end]))) ++end;
   if (colon == std::string::npos || end == colon + 1) {
     throw std::invalid_argument("LCM URL '" + url + "' names no port");
   }
-  return url.substr(0, colon + 1) + std::to_string(port) + url.substr(end);
+  return {colon + 1, end};
+}
+
+inline int PortOf(const std::string& url) {
+  const auto [begin, end] = PortSpan(url);
+  return std::stoi(url.substr(begin, end - begin));
+}
+
+// The URL with another port (the same group and options).
+inline std::string WithPort(const std::string& url, int port) {
+  const auto [begin, end] = PortSpan(url);
+  return url.substr(0, begin) + std::to_string(port) + url.substr(end);
 }
 
 // Channel -> port from "CAMERAS=7668,SIM_STATE=7669". Throws std::invalid_argument

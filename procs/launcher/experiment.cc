@@ -5,7 +5,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <map>
 #include <cstdio>
 #include <set>
@@ -218,12 +217,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   const auto given_ports = Get<std::map<std::string, int>>(config["lcm_bus_ports"], path, "lcm_bus_ports");
   // Never the run's own port: a bus must be a group of its own.
   std::set<int> taken = {0};
-  {
-    const std::string& u = experiment.lcm_url;
-    const size_t host = u.find("://") == std::string::npos ? 0 : u.find("://") + 3;
-    const size_t colon = u.find(':', host);
-    if (colon != std::string::npos) taken.insert(std::atoi(u.c_str() + colon + 1));
-  }
+  if (!own_bus.empty()) taken.insert(buses::PortOf(experiment.lcm_url));
   for (const std::string& channel : own_bus) {
     const auto given = given_ports.find(channel);
     int port = given != given_ports.end() ? given->second : 0;

@@ -67,6 +67,7 @@ TEST(Buses, PlanRoundTripsAndUrlsKeepTheGroupAndOptions) {
   EXPECT_EQ(buses::WithPort("udpm://239.255.76.67:7667", 5), "udpm://239.255.76.67:5");
   EXPECT_THROW(buses::WithPort("udpm://239.255.76.67?ttl=0", 5), std::invalid_argument);
   EXPECT_THROW(buses::WithPort("memq://", 5), std::invalid_argument);
+  EXPECT_EQ(buses::PortOf("udpm://239.255.76.67:7667?ttl=0"), 7667);
   const std::map<std::string, int> plan = buses::Parse("CAMERAS=7700,,SIM_STATE=7701");
   EXPECT_EQ(plan, (std::map<std::string, int>{{"CAMERAS", 7700}, {"SIM_STATE", 7701}}));
   EXPECT_EQ(buses::Format(plan), "CAMERAS=7700,SIM_STATE=7701");

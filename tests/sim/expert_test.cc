@@ -7,6 +7,12 @@
 namespace ems::sim {
 namespace {
 
+// One control tick: the OSC_POSE action through the controller into the world.
+void Execute(World& world, const robot::OscPoseController& controller, const robot::ArmAction& action) {
+  const robot::ArmCommand command = controller.Command(world.ArmJoints(), action);
+  world.Step({command.joints_rad, command.finger_opening_m});
+}
+
 // StepAllTasks: every registered task is solved by the expert on a few seeds.
 TEST(Expert, SolvesEveryRegisteredTask) {
   const robot::OscPoseController controller(RobotBaseInWorld());
@@ -35,8 +41,7 @@ TEST(Expert, ResyncedTeacherKeepsClosingWhileTheFingersStayOpen) {
   int tick = 0;
   for (; tick < 200 && teacher.phase() != ExpertPolicy::Phase::kGrasp; ++tick) {
     teacher.SyncToWorld(world);
-    const robot::ArmCommand command = controller.Command(world.ArmJoints(), teacher.Act(world));
-    world.Step({command.joints_rad, command.finger_opening_m});
+    Execute(world, controller, teacher.Act(world));
   }
   ASSERT_EQ(teacher.phase(), ExpertPolicy::Phase::kGrasp) << "never reached the grasp after " << tick << " ticks";
   const int grasp_ticks = ExpertConfig{}.grasp_ticks;
@@ -49,16 +54,14 @@ TEST(Expert, ResyncedTeacherKeepsClosingWhileTheFingersStayOpen) {
       EXPECT_EQ(label[6], 1.0) << "fingers " << fingers << ", tick " << k << " after reaching the grasp: phase "
                                << ExpertPolicy::PhaseName(teacher.phase()) << ", opening " << world.FingerOpening();
       label[6] = fingers;
-      const robot::ArmCommand command = controller.Command(world.ArmJoints(), label);
-      world.Step({command.joints_rad, command.finger_opening_m});
+      Execute(world, controller, label);
     }
   }
   // Once the fingers are let close, the teacher lifts the cube as usual.
   bool lifted = false;
   for (int k = 0; k < 60 && !lifted; ++k) {
     teacher.SyncToWorld(world);
-    const robot::ArmCommand command = controller.Command(world.ArmJoints(), teacher.Act(world));
-    world.Step({command.joints_rad, command.finger_opening_m});
+    Execute(world, controller, teacher.Act(world));
     lifted = teacher.phase() == ExpertPolicy::Phase::kCarry;
   }
   EXPECT_TRUE(lifted) << "phase " << ExpertPolicy::PhaseName(teacher.phase());
@@ -82,8 +85,7 @@ TEST(Expert, ResyncedTeacherDescendsFromBelowTheApproachWaypoint) {
       if (top_z == 0) top_z = z;
       if (z < top_z - 0.04) break;
     }
-    const robot::ArmCommand command = controller.Command(world.ArmJoints(), expert.Act(world));
-    world.Step({command.joints_rad, command.finger_opening_m});
+    Execute(world, controller, expert.Act(world));
   }
   ASSERT_EQ(expert.phase(), ExpertPolicy::Phase::kDescend) << "after " << tick << " ticks";
   ExpertPolicy teacher;  // joins here, in its first phase
