@@ -2,11 +2,14 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <stdexcept>
 
 #include <Eigen/Geometry>
 
 #include "learning/model_manifest.h"
+#include "sim/task.h"
+#include "sim/world.h"
 
 namespace ems::learning {
 
@@ -75,6 +78,31 @@ RelabelStats RelabelEpisode(logger::EpisodeRecordLog& episode, Policy& teacher) 
   }
   stats.mean_abs_change = stats.ticks ? change_sum / (7.0 * stats.ticks) : 0.0;
   return stats;
+}
+
+struct GoalPositionLabeler::Worlds {
+  std::map<std::string, std::unique_ptr<sim::World>> by_task;
+};
+
+GoalPositionLabeler::GoalPositionLabeler() : worlds_(std::make_unique<Worlds>()) {}
+GoalPositionLabeler::~GoalPositionLabeler() = default;
+
+std::vector<logger::ObsSeries> GoalPositionLabeler::Series(const logger::EpisodeRecordLog& episode) {
+  for (const logger::TickRecord& tick : episode.ticks) {
+    if (tick.sim_qpos.empty()) return {};
+  }
+  std::unique_ptr<sim::World>& world = worlds_->by_task[episode.task];
+  if (!world) world = std::make_unique<sim::World>(sim::FindTask(episode.task));
+  if (world->task().goals.empty()) throw std::invalid_argument("task " + episode.task + " has no goal");
+  const sim::Goal& goal = world->task().goals.front();
+  logger::ObsSeries object{"goal_object_pos", 3, {}}, destination{"goal_destination_pos", 3, {}};
+  for (const logger::TickRecord& tick : episode.ticks) {
+    world->SetState(tick.sim_qpos, tick.sim_qvel, tick.tick);
+    const Eigen::Vector3d o = world->Object(goal.object).position_m, d = world->Object(goal.destination).position_m;
+    object.values.insert(object.values.end(), o.data(), o.data() + 3);
+    destination.values.insert(destination.values.end(), d.data(), d.data() + 3);
+  }
+  return {object, destination};
 }
 
 std::unique_ptr<Policy> MakeTeacher(const std::string& teacher, uint64_t expert_seed_offset) {

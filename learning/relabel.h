@@ -1,6 +1,8 @@
 #pragma once
 
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "learning/policy.h"
 #include "logger/episode_log.h"
@@ -23,6 +25,24 @@ struct RelabelStats {
 // std::invalid_argument when the teacher needs what the log lacks (SIM_STATE for the
 // expert, camera views for a model).
 RelabelStats RelabelEpisode(logger::EpisodeRecordLog& episode, Policy& teacher);
+
+// Privileged training targets from a logged episode's SIM_STATE: per tick, the world
+// position of its task's first goal object (obs/goal_object_pos, T x 3) and of that
+// goal's destination (obs/goal_destination_pos, T x 3), from the logged state replayed
+// into the task's world. Models may learn to predict them from the views as an
+// auxiliary loss (`ems train --aux-weight`); no policy sees them at run time. Empty when
+// some tick has no SIM_STATE. Throws std::invalid_argument for an unknown task or a
+// state that does not fit its world. Keeps one world per task it has seen.
+class GoalPositionLabeler {
+ public:
+  GoalPositionLabeler();
+  ~GoalPositionLabeler();
+  std::vector<logger::ObsSeries> Series(const logger::EpisodeRecordLog& episode);
+
+ private:
+  struct Worlds;
+  std::unique_ptr<Worlds> worlds_;
+};
 
 // The teacher named on the command line: "expert" (re-synced to the logged SIM_STATE) or
 // a model folder (manifest.json; any registered model kind). `expert_seed_offset` seeds

@@ -29,6 +29,15 @@ struct TickRecord {
   std::vector<double> sim_qpos, sim_qvel;
 };
 
+// A per-tick series the dataset stores beside the logged observations, as obs/<name>
+// (T x cols): privileged quantities derived from SIM_STATE for training targets only
+// (a policy never sees them at run time).
+struct ObsSeries {
+  std::string name;
+  int cols = 0;
+  std::vector<double> values;  // T x cols, row-major
+};
+
 struct EpisodeRecordLog {
   int64_t episode_id = -1;
   std::string suite, task, instruction, reason;

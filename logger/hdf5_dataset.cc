@@ -74,9 +74,16 @@ RobomimicWriter::~RobomimicWriter() {
   std::filesystem::remove(partial_, ignored);
 }
 
-void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name) {
+void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name, const std::vector<ObsSeries>& extra) {
   if (!impl_) throw std::logic_error("RobomimicWriter::Add after Finish");
   if (e.ticks.empty()) return;
+  for (const ObsSeries& series : extra) {  // checked before the demo's group exists
+    if (series.cols < 1 || series.values.size() != e.ticks.size() * static_cast<size_t>(series.cols)) {
+      throw std::invalid_argument("obs/" + series.name + " has " + std::to_string(series.values.size()) +
+                                  " values, expected " + std::to_string(e.ticks.size()) + " ticks x " +
+                                  std::to_string(series.cols));
+    }
+  }
   try {
     const hsize_t T = e.ticks.size();
     H5::Group demo = impl_->data.createGroup("demo_" + std::to_string(stats_.demos));
@@ -104,6 +111,7 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
     WriteDoubles(obs, "ee_ori", ee_ori, T, 3);
     WriteDoubles(obs, "gripper_states", gripper, T, 2);
     WriteDoubles(obs, "joint_states", joints, T, 7);
+    for (const ObsSeries& series : extra) WriteDoubles(obs, series.name, series.values, T, series.cols);
     WriteDoubles(demo, "actions", actions, T, 7);
     WriteDoubles(demo, "rewards", rewards, T, 1);
     WriteDoubles(demo, "dones", dones, T, 1);
@@ -201,6 +209,7 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
       throw std::runtime_error("HDF5 dataset " + path + " has no data/total attribute (an unfinished build?)");
     }
     const hsize_t count = data.getNumObjs();
+    bool has_goal_positions = true;
     for (hsize_t d = 0; d < count && (max_demos < 0 || static_cast<int>(d) < max_demos); ++d) {
       H5::Group demo = data.openGroup("demo_" + std::to_string(d));
       H5::Group obs = demo.openGroup("obs");
@@ -216,6 +225,18 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
       const std::vector<double> pos = ReadDoubles(obs, "ee_pos", T, 3);
       const std::vector<double> ori = ReadDoubles(obs, "ee_ori", T, 3);
       const std::vector<double> grip = ReadDoubles(obs, "gripper_states", T, 2);
+      // Privileged goal positions (training targets only): kept when every demo has them.
+      const bool goals = obs.nameExists("goal_object_pos") && obs.nameExists("goal_destination_pos");
+      if (!goals) {
+        has_goal_positions = false;
+      } else if (has_goal_positions) {
+        const std::vector<double> object = ReadDoubles(obs, "goal_object_pos", T, 3);
+        const std::vector<double> destination = ReadDoubles(obs, "goal_destination_pos", T, 3);
+        for (hsize_t t = 0; t < T; ++t) {
+          for (int k = 0; k < 3; ++k) demos.goal_positions.push_back(static_cast<float>(object[3 * t + k]));
+          for (int k = 0; k < 3; ++k) demos.goal_positions.push_back(static_cast<float>(destination[3 * t + k]));
+        }
+      }
       std::vector<std::vector<uint8_t>> views;
       int height = 0, width = 0;
       for (const std::string& view : demos.view_names) {
@@ -242,6 +263,7 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
         for (int k = 0; k < 7; ++k) demos.actions.push_back(static_cast<float>(a[7 * t + k]));
       }
     }
+    if (!has_goal_positions) demos.goal_positions.clear();
   } catch (const H5::Exception& error) {
     throw std::runtime_error("cannot read HDF5 dataset " + path + ": " + error.getDetailMsg());
   }

@@ -37,7 +37,8 @@ class RobomimicWriter {
   ~RobomimicWriter();
   RobomimicWriter(const RobomimicWriter&) = delete;
   RobomimicWriter& operator=(const RobomimicWriter&) = delete;
-  void Add(const EpisodeRecordLog& episode, const std::string& run_name);
+  // `extra` series are written as obs/<name>; each must have one row per tick.
+  void Add(const EpisodeRecordLog& episode, const std::string& run_name, const std::vector<ObsSeries>& extra = {});
   DatasetStats Finish();
 
  private:
@@ -63,6 +64,9 @@ struct TrainingDemos {
   std::vector<int> demo_length;
   std::vector<std::string> instructions; // per demo
   std::vector<std::string> tasks;        // per demo
+  // N x 6: the goal object's and the goal destination's world positions (obs/goal_object_pos,
+  // obs/goal_destination_pos), when every demo has them; empty otherwise.
+  std::vector<float> goal_positions;
   size_t samples() const { return actions.size() / 7; }
 };
 

@@ -20,7 +20,10 @@ Reads each run's log.lcm (or a .lcm file given directly) with LCM's LogFile API 
 writes every episode (--keep success: only successful ones, the default) as
 data/demo_<i> in the robomimic / LIBERO layout: obs/agentview_rgb, obs/eye_in_hand_rgb,
 obs/ee_pos, obs/ee_ori, obs/gripper_states, obs/joint_states, actions, rewards, dones,
-with attributes task, instruction, seed, success, source_policy. A truncated log
+with attributes task, instruction, seed, success, source_policy. When the log has
+SIM_STATE, obs/goal_object_pos and obs/goal_destination_pos hold the world positions
+of the task's goal object and destination at every tick: training targets for an
+auxiliary loss (ems train --aux-weight), never a policy input. A truncated log
 converts what is complete; the report names the byte offset where reading stopped.
 
 --match-counts gives the output REFERENCE.h5's demo count: each task keeps at most as
@@ -108,6 +111,7 @@ int main(int argc, char** argv) {
     const bool keep_all = flags.GetChoice("keep", relabel ? "all" : "success", {"success", "all"}) == "all";
     const std::string out = flags.Get("out", "");
     auto run_name = [](const std::string& input) { return std::filesystem::path(input).filename().string(); };
+    learning::GoalPositionLabeler goals;  // obs/goal_*_pos from SIM_STATE, for auxiliary losses
     if (relabel) {
       if (!flags.Has("teacher")) throw std::invalid_argument("relabel needs --teacher expert|MODEL_DIR");
       if (flags.Has("match-counts")) throw std::invalid_argument("relabel does not take --match-counts");
@@ -126,15 +130,14 @@ int main(int argc, char** argv) {
           const std::string visited = e.source_fast.empty() ? e.source_slow : e.source_fast;
           e.source_slow.clear();
           e.source_fast = "labels: " + teacher->description() + "; states: " + visited;
-          writer.Add(e, run_name(input));
+          writer.Add(e, run_name(input), goals.Series(e));
         });
       }
       const logger::DatasetStats stats = writer.Finish();
       std::printf("relabelled %lld ticks with %s: %lld changed, mean |change| %.4f per entry\n", total.ticks,
                   teacher->description().c_str(), total.changed, total.ticks ? change_sum / total.ticks : 0.0);
       RequireDemos(stats, out);
-      RequireDemos(stats, out);
-    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
       return 0;
     }
     if (flags.Has("per-task") && flags.Has("match-counts")) {
@@ -149,7 +152,7 @@ int main(int argc, char** argv) {
         ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) {
           if (per_task > 0 && kept[e.task] >= per_task) return;
           ++kept[e.task];
-          writer.Add(e, run_name(input));
+          writer.Add(e, run_name(input), goals.Series(e));
         });
       }
       if (per_task > 0) {
@@ -159,8 +162,7 @@ int main(int argc, char** argv) {
       }
       const logger::DatasetStats stats = writer.Finish();
       RequireDemos(stats, out);
-      RequireDemos(stats, out);
-    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
       return 0;
     }
     // --match-counts: a first pass lists the admitted episodes, MatchCounts picks among
@@ -202,7 +204,7 @@ int main(int argc, char** argv) {
       size_t admitted = 0, next = 0;  // this input's admitted episodes so far; next local pick
       ScanInput(inputs[i], keep_all, false, [&](const logger::EpisodeRecordLog& e) {
         if (next < local[i].size() && local[i][next] == admitted) {
-          writer.Add(e, run_name(inputs[i]));
+          writer.Add(e, run_name(inputs[i]), goals.Series(e));
           ++next;
         }
         ++admitted;

@@ -13,6 +13,7 @@ constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DI
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
                  [--predicted N] [--film] [--patch PX] [--augment batch|sample] [--normalise-loss]
+                 [--aux-weight W]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
@@ -31,6 +32,12 @@ modulate the conv features (FiLM). s2 only: --patch PX sets the patch side (defa
 16 keeps 96 px views at 6 x 6 tokens each).
 --augment sample shifts every view of every sample on its own (default: one shift per
 batch); --normalise-loss weights each motion entry's L1 by 1 / its std in the data.
+--aux-weight W (> 0) adds an auxiliary head that predicts, from the views, where the
+task's goal object and its destination are relative to the gripper (the dataset's
+obs/goal_object_pos and obs/goal_destination_pos, written by ems dataset build from
+SIM_STATE), with weight W on its L1 in units of the data's spread. The head is a
+training signal only: the policy still acts from views, proprio and instruction.
+Each epoch reports the validation error of the predicted goal object position.
 )";
 }  // namespace
 
@@ -39,7 +46,8 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage,
                        {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
-                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch"},
+                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch",
+                        "aux-weight"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     learning::TrainConfig config;
@@ -66,6 +74,7 @@ int main(int argc, char** argv) {
     config.patch = flags.GetInt("patch", 8);
     config.augmentation = flags.Get("augment", "batch");
     config.normalise_loss = flags.Has("normalise-loss");
+    config.aux_weight = flags.GetDouble("aux-weight", 0.0);
     if (config.system != "s2" && flags.Has("patch")) throw std::invalid_argument("--patch is for s2 only");
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";

@@ -76,6 +76,7 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
   head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.width})));
+  if (config.aux_dim > 0) aux_head_ = register_module("aux_head", torch::nn::Linear(config.width, config.aux_dim));
   image_position_ = register_parameter("image_position", torch::randn({in.num_views * patches, config.width}) * 0.02);
   word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
   queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
@@ -126,6 +127,11 @@ torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const tor
 
 torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                                      const torch::Tensor& tokens) {
+  return RawWithAux(images, proprio, tokens, nullptr);
+}
+
+torch::Tensor S2TransformerImpl::RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
+                                            const torch::Tensor& tokens, torch::Tensor* aux) {
   const int64_t batch = images.size(0);
   torch::Tensor patches = Patchify(images, tokens);
   patches = patches + image_position_ + type_[0];
@@ -139,6 +145,11 @@ torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::T
   torch::Tensor sequence = torch::cat({patches, words, body, queries}, 1).transpose(0, 1);  // (T, B, W)
   sequence = encoder_->forward(sequence, {}, pad);
   const torch::Tensor out = sequence.slice(0, sequence.size(0) - config_.chunk).transpose(0, 1);
+  if (aux != nullptr) {
+    if (config_.aux_dim <= 0) throw std::logic_error("S2: RawWithAux on a model without an auxiliary head");
+    // The proprio token has attended to every view and word: it is asked where the goal is.
+    *aux = aux_head_->forward(sequence[sequence.size(0) - config_.chunk - 1]);
+  }
   return head_->forward(norm_->forward(out));
 }
 
@@ -167,6 +178,7 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
   head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.chunk * in.action_dim)));
+  if (config.aux_dim > 0) aux_head_ = register_module("aux_head", nn::Linear(features, config.aux_dim));
 }
 
 namespace {
@@ -186,6 +198,11 @@ torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
 
 torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                              const torch::Tensor& tokens) {
+  return RawWithAux(images, proprio, tokens, nullptr);
+}
+
+torch::Tensor S1CnnImpl::RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
+                                    const torch::Tensor& tokens, torch::Tensor* aux) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
   const torch::Tensor language = PooledWords(word_, tokens);
   torch::Tensor maps = images.reshape({batch * views, 3, size, size}) - 0.5;
@@ -207,18 +224,22 @@ torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& p
   }
   const torch::Tensor features = SpatialSoftmax(maps).reshape({batch, -1});
   const torch::Tensor x = torch::cat({features, language, proprio}, 1);
+  if (aux != nullptr) {
+    if (config_.aux_dim <= 0) throw std::logic_error("S1: RawWithAux on a model without an auxiliary head");
+    *aux = aux_head_->forward(x);
+  }
   return head_->forward(x).reshape({batch, config_.chunk, config_.inputs.action_dim});
 }
 
 nlohmann::json ToJson(const S2Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
           {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
-          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}};
+          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}, {"aux_dim", c.aux_dim}};
 }
 
 nlohmann::json ToJson(const S1Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"keypoints", c.keypoints},
-          {"hidden", c.hidden},             {"chunk", c.chunk},       {"film", c.film}};
+          {"hidden", c.hidden},             {"chunk", c.chunk},       {"film", c.film}, {"aux_dim", c.aux_dim}};
 }
 
 S2Config S2ConfigFromJson(const nlohmann::json& j) {
@@ -232,6 +253,7 @@ S2Config S2ConfigFromJson(const nlohmann::json& j) {
   c.dropout = j.at("dropout");
   c.chunk = j.at("chunk");
   c.film = j.value("film", false);  // models from before FiLM have no such key
+  c.aux_dim = j.value("aux_dim", 0);
   return c;
 }
 
@@ -243,6 +265,7 @@ S1Config S1ConfigFromJson(const nlohmann::json& j) {
   c.hidden = j.at("hidden");
   c.chunk = j.at("chunk");
   c.film = j.value("film", false);  // models from before FiLM have no such key
+  c.aux_dim = j.value("aux_dim", 0);
   return c;
 }
 
@@ -257,6 +280,10 @@ class HeldModel : public ChunkModel {
   }
   torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
     return model_->raw(images, proprio, tokens);
+  }
+  torch::Tensor RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens,
+                           torch::Tensor* aux) override {
+    return model_->RawWithAux(images, proprio, tokens, aux);
   }
   torch::nn::Module& module() override { return *model_; }
   int chunk() const override { return chunk_; }

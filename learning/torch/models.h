@@ -33,6 +33,7 @@ struct S2Config {
   double dropout = 0.1;
   int chunk = 6;        // predicted actions (executed + redundant, and any further ones trained as targets only)
   bool film = false;    // the instruction scales and shifts every conv-stem feature map (FiLM)
+  int aux_dim = 0;      // > 0: an auxiliary head on the proprio token's output (training targets only)
 };
 
 class S2TransformerImpl : public torch::nn::Module {
@@ -41,6 +42,9 @@ class S2TransformerImpl : public torch::nn::Module {
   // images: (B, V, 3, S, S) float in [0, 1]; proprio: (B, P); tokens: (B, L) int64.
   // Returns (B, chunk, action_dim) pre-activations (SquashActions maps them to actions).
   torch::Tensor raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
+  // raw(), and with aux_dim > 0 the auxiliary head's (B, aux_dim) output in *aux.
+  torch::Tensor RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens,
+                           torch::Tensor* aux);
   torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   const S2Config& config() const { return config_; }
 
@@ -51,7 +55,7 @@ class S2TransformerImpl : public torch::nn::Module {
   torch::nn::Sequential patchify_{nullptr};  // conv stem: one stride-2 conv per halving of the patch
   torch::nn::ModuleList film_{nullptr};      // per stem conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
-  torch::nn::Linear proprio_{nullptr}, head_{nullptr};
+  torch::nn::Linear proprio_{nullptr}, head_{nullptr}, aux_head_{nullptr};
   torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
   torch::Tensor image_position_, word_position_, queries_, type_;
   torch::nn::TransformerEncoder encoder_{nullptr};
@@ -67,12 +71,15 @@ struct S1Config {
   int hidden = 256;
   int chunk = 1;
   bool film = false;   // the instruction scales and shifts every conv's feature maps (FiLM)
+  int aux_dim = 0;     // > 0: an auxiliary linear head on the keypoint features (training targets only)
 };
 
 class S1CnnImpl : public torch::nn::Module {
  public:
   explicit S1CnnImpl(const S1Config& config);
   torch::Tensor raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
+  torch::Tensor RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens,
+                           torch::Tensor* aux);
   torch::Tensor forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens);
   const S1Config& config() const { return config_; }
 
@@ -82,6 +89,7 @@ class S1CnnImpl : public torch::nn::Module {
   torch::nn::ModuleList film_{nullptr};  // per conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
   torch::nn::Sequential head_{nullptr};
+  torch::nn::Linear aux_head_{nullptr};
 };
 TORCH_MODULE(S1Cnn);
 
@@ -103,6 +111,9 @@ class ChunkModel {
                                 const torch::Tensor& tokens) = 0;
   virtual torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio,
                             const torch::Tensor& tokens) = 0;
+  // Raw(), and the auxiliary head's output in *aux (the model must have aux_dim > 0).
+  virtual torch::Tensor RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
+                                   const torch::Tensor& tokens, torch::Tensor* aux) = 0;
   virtual torch::nn::Module& module() = 0;
   virtual int chunk() const = 0;
 };

@@ -36,6 +36,7 @@ struct Tensors {
   torch::Tensor targets;   // (N, C) int64: sample index of each chunk action (clamped to the demo)
   torch::Tensor mask;      // (N, C) float: 1 inside the demo
   torch::Tensor actions;   // (N, 7) float
+  torch::Tensor aux;       // (N, 6) float, normalised: goal object and destination minus the gripper (aux loss)
 };
 
 // Every view of every sample shifted on its own by up to `pad` px (replicate padding, then
@@ -55,7 +56,8 @@ torch::Tensor ShiftEachView(const torch::Tensor& images, int64_t pad) {
 }
 
 torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augment, torch::Tensor* proprio,
-                    torch::Tensor* tokens, torch::Tensor* target, torch::Tensor* mask, bool per_sample = false) {
+                    torch::Tensor* tokens, torch::Tensor* target, torch::Tensor* mask, bool per_sample = false,
+                    torch::Tensor* aux = nullptr) {
   torch::Tensor images = data.images.index_select(0, index).permute({0, 1, 4, 2, 3}).to(torch::kFloat) / 255.0;
   if (augment && per_sample) {
     images = ShiftEachView(images, std::max<int64_t>(2, images.size(3) / 12));
@@ -74,6 +76,7 @@ torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augmen
   const torch::Tensor chunk_index = data.targets.index_select(0, index);  // (B, C)
   *target = data.actions.index_select(0, chunk_index.reshape({-1})).reshape({index.size(0), -1, 7});
   *mask = data.mask.index_select(0, index);
+  if (aux != nullptr && data.aux.defined()) *aux = data.aux.index_select(0, index);
   return images;
 }
 
@@ -117,7 +120,12 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (init.executable != wanted.executable) {
     mismatch("executable", std::to_string(init.executable), std::to_string(wanted.executable));
   }
-  if (init.model_config != wanted.model_config) {
+  // The auxiliary head is a training-time extra: a model with or without one starts the other.
+  const auto architecture = [](nlohmann::json config) {
+    config.erase("aux_dim");
+    return config;
+  };
+  if (architecture(init.model_config) != architecture(wanted.model_config)) {
     mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
   }
   if (init.vocabulary != wanted.vocabulary) mismatch("vocabulary", "different", "the suite vocabulary");
@@ -126,6 +134,29 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
              std::to_string(kProprioDim));
   }
   return init;
+}
+
+// Loads the weights at `path`, saved by a model of `saved_config`, into `model`: every
+// saved parameter and buffer must exist in `model` with the same shape; parameters only
+// `model` has (an auxiliary head a fine-tuning adds) keep their initialisation.
+void LoadMatching(ChunkModel& model, const std::string& system, const nlohmann::json& saved_config,
+                  const std::string& path) {
+  std::unique_ptr<ChunkModel> saved = MakeChunkModel(system, saved_config);
+  torch::serialize::InputArchive archive;
+  archive.load_from(path);
+  saved->module().load(archive);
+  torch::NoGradGuard no_grad;
+  const auto copy_all = [&](const auto& from, auto to) {
+    for (const auto& item : from) {
+      torch::Tensor* target = to.find(item.key());
+      if (target == nullptr || !target->sizes().equals(item.value().sizes())) {
+        throw std::invalid_argument(path + ": its " + item.key() + " does not fit the model this training builds");
+      }
+      target->copy_(item.value());
+    }
+  };
+  copy_all(saved->module().named_parameters(true), model.module().named_parameters(true));
+  copy_all(saved->module().named_buffers(true), model.module().named_buffers(true));
 }
 
 }  // namespace
@@ -158,6 +189,11 @@ TrainResult Train(const TrainConfig& config) {
   std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
   const logger::TrainingDemos demos = logger::ReadRobomimicHdf5(config.data_path, config.image_size, config.max_demos);
   const int64_t n = static_cast<int64_t>(demos.samples());
+  if (config.aux_weight < 0) throw std::invalid_argument("aux_weight must be >= 0");
+  if (config.aux_weight > 0 && demos.goal_positions.size() != static_cast<size_t>(n) * 6) {
+    throw std::invalid_argument("--aux-weight needs obs/goal_object_pos and obs/goal_destination_pos in every demo of " +
+                                config.data_path + " (ems dataset build writes them from logs with SIM_STATE)");
+  }
   if (config.augmentation != "batch" && config.augmentation != "sample") {
     throw std::invalid_argument("augmentation must be batch or sample, not " + config.augmentation);
   }
@@ -190,12 +226,14 @@ TrainResult Train(const TrainConfig& config) {
     s2.chunk = chunk;
     s2.film = config.film;
     s2.patch = config.patch;
+    s2.aux_dim = config.aux_weight > 0 ? 6 : 0;
     model_config = ToJson(s2);
   } else {
     S1Config s1;
     s1.inputs = inputs;
     s1.chunk = chunk;
     s1.film = config.film;
+    s1.aux_dim = config.aux_weight > 0 ? 6 : 0;
     model_config = ToJson(s1);
     if (chunk > 1) manifest.temporal_ensemble_decay = 0.01;  // ACT's exp(-0.01 i)
   }
@@ -269,6 +307,21 @@ TrainResult Train(const TrainConfig& config) {
     motion_weight = 1.0 / spread;
     motion_weight = motion_weight / motion_weight.mean();
   }
+  // Auxiliary targets: where the goal object and its destination are, seen from the
+  // gripper, in units of their spread over the training samples.
+  torch::Tensor aux_mean, aux_std;
+  if (config.aux_weight > 0) {
+    const torch::Tensor goals = torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
+    const torch::Tensor gripper = torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat)
+                                      .slice(1, 0, 3)
+                                      .repeat({1, 2});
+    const torch::Tensor offsets = goals - gripper;
+    const torch::Tensor train_rows = torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())},
+                                                      torch::kLong).clone();
+    aux_mean = offsets.index_select(0, train_rows).mean(0);
+    aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
+    data.aux = (offsets - aux_mean) / aux_std;
+  }
   std::fprintf(stderr, "%zu demos, %lld samples (%zu train, %zu validation), chunk %d\n", demos.demo_start.size(),
                static_cast<long long>(n), train_index.size(), validation_index.size(), chunk);
 
@@ -299,9 +352,7 @@ TrainResult Train(const TrainConfig& config) {
     optimizer.load(optimizer_archive);
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
   } else if (fine_tuning) {
-    torch::serialize::InputArchive init_archive;
-    init_archive.load_from(config.init_dir + "/" + init.weights);
-    model->module().load(init_archive);
+    LoadMatching(*model, config.system, init.model_config, config.init_dir + "/" + init.weights);
     std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
                  initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
   }
@@ -328,9 +379,17 @@ TrainResult Train(const TrainConfig& config) {
       for (auto& group : optimizer.param_groups()) {
         static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
       }
+      torch::Tensor aux_target;
       const torch::Tensor images =
-          Batch(data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample");
-      const torch::Tensor loss = TrainingLoss(model->Raw(images, p, tokens), target, mask, motion_weight);
+          Batch(data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample", &aux_target);
+      torch::Tensor loss;
+      if (config.aux_weight > 0) {
+        torch::Tensor aux;
+        const torch::Tensor raw = model->RawWithAux(images, p, tokens, &aux);
+        loss = TrainingLoss(raw, target, mask, motion_weight) + config.aux_weight * (aux - aux_target).abs().mean();
+      } else {
+        loss = TrainingLoss(model->Raw(images, p, tokens), target, mask, motion_weight);
+      }
       optimizer.zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
@@ -355,15 +414,24 @@ TrainResult Train(const TrainConfig& config) {
     double validation_sum = 0;
     int validation_batches = 0;
     torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
+    double goal_error_sum = 0;                         // aux: metres between predicted and true goal object
     {
       torch::NoGradGuard no_grad;
       for (size_t b = 0; b < validation_index.size(); b += 256) {
         const size_t end = std::min(validation_index.size(), b + 256);
         const torch::Tensor index =
             torch::from_blob(validation_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
-        torch::Tensor p, tokens, target, mask;
-        const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask);
-        const torch::Tensor predicted = model->Forward(images, p, tokens);
+        torch::Tensor p, tokens, target, mask, aux_target;
+        const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask, false, &aux_target);
+        torch::Tensor predicted;
+        if (config.aux_weight > 0) {
+          torch::Tensor aux;
+          predicted = SquashActions(model->RawWithAux(images, p, tokens, &aux));
+          const torch::Tensor error_m = ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1);
+          goal_error_sum += error_m.mean().item<double>();
+        } else {
+          predicted = model->Forward(images, p, tokens);
+        }
         validation_sum += MaskedL1(predicted, target, mask).item<double>();
         per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
         ++validation_batches;
@@ -373,10 +441,13 @@ TrainResult Train(const TrainConfig& config) {
     result.validation_loss = validation_batches ? validation_sum / validation_batches : result.train_loss;
     result.epochs_done = epoch + 1;
     if (validation_batches) per_dimension /= validation_batches;
+    if (config.aux_weight > 0 && validation_batches) result.goal_object_error_m = goal_error_sum / validation_batches;
     std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f (per entry:", epoch + 1, config.epochs,
                  result.train_loss, result.validation_loss);
     for (int k = 0; k < 7; ++k) std::fprintf(stderr, " %.3f", per_dimension[k].item<double>());
-    std::fprintf(stderr, ")%s\n", std::string(20, ' ').c_str());
+    std::fprintf(stderr, ")");
+    if (result.goal_object_error_m >= 0) std::fprintf(stderr, " goal object error %.1f cm", 100 * result.goal_object_error_m);
+    std::fprintf(stderr, "%s\n", std::string(20, ' ').c_str());
     if (result.validation_loss < best_validation) {
       best_validation = result.validation_loss;
       SaveModule(model->module(), config.out_dir + "/model.pt");
@@ -395,6 +466,7 @@ TrainResult Train(const TrainConfig& config) {
                                                    {"proprio_std", manifest.proprio_std},
                                                    {"train_loss", result.train_loss},
                                                    {"validation_loss", result.validation_loss},
+                                                   {"validation_goal_object_error_m", result.goal_object_error_m},
                                                    {"validation_l1_per_entry",
                                                     std::vector<double>(per_dimension.data_ptr<float>(),
                                                                         per_dimension.data_ptr<float>() + 7)}}
@@ -417,11 +489,12 @@ TrainResult Train(const TrainConfig& config) {
                 {"samples", n}}},
       {"seed", config.seed},
       {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
-                   {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s}}},
+                   {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s},
+                   {"validation_goal_object_error_m", result.goal_object_error_m}}},
       {"trainer", {{"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
                    {"lr_schedule", config.lr_schedule}, {"warmup_steps", config.warmup_steps},
                    {"image_size", config.image_size}, {"film", config.film}, {"predicted", chunk},
-                   {"normalise_loss", config.normalise_loss},
+                   {"normalise_loss", config.normalise_loss}, {"aux_weight", config.aux_weight},
                    {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(),
                                                              motion_weight.data_ptr<float>() + 6)},
                    {"augmentation", config.augmentation == "sample"

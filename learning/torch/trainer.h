@@ -30,6 +30,8 @@ struct TrainConfig {
   int patch = 8;                 // S2: image patch side in px (tokens per view: (image_size / patch)^2)
   std::string augmentation = "batch";  // batch: one random shift per batch; sample: one per sample and view
   bool normalise_loss = false;   // weight each motion entry's L1 by 1 / its std in the training actions
+  double aux_weight = 0;         // > 0: also predict the goal object's and destination's offsets from the
+                                 // gripper (obs/goal_*_pos, privileged, training only), L1 in std units
   std::string command_line;      // recorded in provenance.json
   std::string revision;          // git revision, recorded in provenance.json
 };
@@ -40,6 +42,7 @@ struct TrainResult {
   int epochs_done = 0;
   double samples_per_s = 0;
   double wall_s = 0;
+  double goal_object_error_m = -1;  // aux_weight > 0: mean validation error of the goal object's position
 };
 
 // The learning rate of `epoch` (0-based): the base rate, or with "cosine"

@@ -159,5 +159,40 @@ TEST(RelabelEpisode, RefusesATeacherThatNeedsWhatTheLogLacks) {
   EXPECT_THROW(MakeTeacher(testing::TempPath("no_such_model")), std::invalid_argument);
 }
 
+// The privileged goal positions of a logged episode: the goal object's and destination's
+// world positions at every tick, from the logged SIM_STATE. At tick 0 they are where a
+// fresh reset with the same seed puts them (the log's own path: SIM_STATE -> SetState).
+TEST(GoalPositionLabeler, GivesTheGoalObjectAndDestinationAtEveryLoggedTick) {
+  const std::string path = testing::TempPath("learner_goals.lcm");
+  WriteLearnerEpisode(path);
+  const logger::EpisodeLog log = logger::ReadEpisodes(path);
+  const logger::EpisodeRecordLog& episode = log.episodes[0];
+  GoalPositionLabeler labeler;
+  const std::vector<logger::ObsSeries> series = labeler.Series(episode);
+  ASSERT_EQ(series.size(), 2u);
+  EXPECT_EQ(series[0].name, "goal_object_pos");
+  EXPECT_EQ(series[1].name, "goal_destination_pos");
+  ASSERT_EQ(series[0].values.size(), 3u * kTicks);
+  ASSERT_EQ(series[1].values.size(), 3u * kTicks);
+  sim::World world(sim::FindTask("red_cube_on_plate"));
+  world.Reset(7);
+  const Eigen::Vector3d cube = world.Object("red_cube").position_m, plate = world.Object("plate").position_m;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(series[0].values[k], cube[k], 1e-12);
+    EXPECT_NEAR(series[1].values[k], plate[k], 1e-12);
+  }
+  // The plate is not touched in these 40 ticks: it stays within 1 mm (it settles on the table).
+  for (int t = 1; t < kTicks; ++t) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(series[1].values[3 * t + k], plate[k], 1e-3) << "tick " << t;
+  }
+  // Without SIM_STATE there is nothing to derive them from.
+  logger::EpisodeRecordLog bare = episode;
+  bare.ticks[5].sim_qpos.clear();
+  EXPECT_TRUE(labeler.Series(bare).empty());
+  logger::EpisodeRecordLog unknown = episode;
+  unknown.task = "no_such_task";
+  EXPECT_THROW(labeler.Series(unknown), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace ems::learning

@@ -34,8 +34,10 @@ std::vector<CameraImage> Views(int size, uint8_t agentview_value, uint8_t wrist_
 // A tiny dataset the network must fit: the action's first entry is +0.5 when the
 // agentview is bright and -0.5 when it is dark; the gripper follows the finger state.
 // `ee_offset_m` shifts the end-effector positions (another dataset, other proprio statistics).
-std::string TinyDataset(double ee_offset_m = 0.0) {
-  const std::string path = Temp(ee_offset_m == 0.0 ? "tiny.h5" : "tiny_shifted.h5");
+// With `goals`, each tick also carries privileged goal positions: the goal object sits at
+// x = 0.30 m when the agentview is bright and 0.10 m when dark, the destination at x = 0.5.
+std::string TinyDataset(double ee_offset_m = 0.0, bool goals = false) {
+  const std::string path = Temp(goals ? "tiny_goals.h5" : ee_offset_m == 0.0 ? "tiny.h5" : "tiny_shifted.h5");
   std::vector<logger::EpisodeRecordLog> episodes(4);
   for (int e = 0; e < 4; ++e) {
     logger::EpisodeRecordLog& episode = episodes[e];
@@ -57,10 +59,31 @@ std::string TinyDataset(double ee_offset_m = 0.0) {
       episode.ticks.push_back(tick);
     }
   }
-  std::vector<const logger::EpisodeRecordLog*> pointers;
-  for (const auto& e : episodes) pointers.push_back(&e);
-  logger::WriteRobomimicHdf5(path, pointers, {});
+  logger::RobomimicWriter writer(path);
+  for (const auto& e : episodes) {
+    std::vector<logger::ObsSeries> extra;
+    if (goals) {
+      extra = {{"goal_object_pos", 3, {}}, {"goal_destination_pos", 3, {}}};
+      for (const logger::TickRecord& tick : e.ticks) {
+        const bool bright = tick.views_rgb[0][0] > 128;
+        extra[0].values.insert(extra[0].values.end(), {bright ? 0.30 : 0.10, 0.0, 0.02});
+        extra[1].values.insert(extra[1].values.end(), {0.5, 0.0, 0.0});
+      }
+    }
+    writer.Add(e, "tiny", extra);
+  }
+  writer.Finish();
   return path;
+}
+
+// Train(config) must refuse with std::invalid_argument whose message contains `expected`.
+void ExpectRefused(const TrainConfig& config, const std::string& expected) {
+  try {
+    Train(config);
+    FAIL() << "expected std::invalid_argument containing: " << expected;
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << error.what();
+  }
 }
 
 TEST(Trainer, SystemOneFitsATinyDataset) {
@@ -295,13 +318,71 @@ TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
   wrong.system = "s2";
   wrong.out_dir = Temp("s2_init_from_s1");
   wrong.init_dir = base.out_dir;
-  try {
-    Train(wrong);
-    FAIL();
-  } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find("its system is s1, this training builds s2"), std::string::npos)
-        << error.what();
+  ExpectRefused(wrong, "its system is s1, this training builds s2");
+}
+
+// The auxiliary goal-position head learns where the goal object is from the views: on
+// the tiny dataset the object's place follows the agentview's brightness, which only the
+// images show (the proprio does not), so a small error means the views were used.
+TEST(Trainer, AuxiliaryHeadLearnsTheGoalPositionFromTheViews) {
+  TrainConfig config;
+  config.system = "s1";
+  config.data_path = TinyDataset(0.0, true);
+  config.out_dir = Temp("s1_aux");
+  config.epochs = 60;
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.image_size = 16;
+  config.validation_fraction = 0.5;  // demos 1 and 3 held out
+  config.aux_weight = 1.0;
+  const TrainResult result = Train(config);
+  // Predicting the mean offset would miss by ~0.1 m (the object moves 0.2 m with the cue).
+  EXPECT_GE(result.goal_object_error_m, 0.0);
+  EXPECT_LT(result.goal_object_error_m, 0.03);
+  EXPECT_EQ(ReadManifest(config.out_dir).model_config.at("aux_dim"), 6);
+  std::ifstream provenance_file(config.out_dir + "/provenance.json");
+  const nlohmann::json provenance = nlohmann::json::parse(provenance_file);
+  EXPECT_EQ(provenance.at("trainer").at("aux_weight"), 1.0);
+  EXPECT_DOUBLE_EQ(provenance.at("metrics").at("validation_goal_object_error_m").get<double>(),
+                   result.goal_object_error_m);
+
+  // A dataset without the goal positions is refused before training.
+  TrainConfig without = config;
+  without.data_path = TinyDataset();
+  without.out_dir = Temp("s1_aux_no_goals");
+  ExpectRefused(without, "obs/goal_object_pos");
+}
+
+// Fine-tuning may add the auxiliary head to a model trained without one: every other
+// weight comes from the initial model, so at learning rate 0 it acts exactly as that one.
+TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
+  TrainConfig base;
+  base.system = "s2";
+  base.data_path = TinyDataset(0.0, true);
+  base.out_dir = Temp("s2_aux_base");
+  base.epochs = 1;
+  base.image_size = 16;
+  base.film = true;
+  base.patch = 4;
+  Train(base);
+  TrainConfig tuned = base;
+  tuned.out_dir = Temp("s2_aux_tuned");
+  tuned.init_dir = base.out_dir;
+  tuned.aux_weight = 0.5;
+  tuned.learning_rate = 0.0;
+  Train(tuned);
+  EXPECT_EQ(ReadManifest(base.out_dir).model_config.at("aux_dim"), 0);
+  EXPECT_EQ(ReadManifest(tuned.out_dir).model_config.at("aux_dim"), 6);
+  std::vector<std::unique_ptr<Policy>> policies;
+  for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
+    PolicyConfig policy_config{"ems-model", 5, 1, 0, dir};
+    policies.push_back(MakePolicy(policy_config));
+    policies.back()->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   }
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  observation.robot.ee_position_m[0] = 0.05;
+  EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
 }
 
 TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {

@@ -139,6 +139,43 @@ TEST(EpisodeDataset, ALoggedRunConvertsToExactlyTheLoggedTicksAndValues) {
   EXPECT_EQ(demos.images[(2 * 2 + 0) * 48 + 7], Pixel(2, 0, 7));  // 4 px views are not resized
 }
 
+// Privileged series are stored as obs/<name> and read back as goal positions only when
+// every demo has both; a series of the wrong length is refused before the demo exists.
+TEST(EpisodeDataset, GoalPositionSeriesAreStoredAndReadBack) {
+  const std::string log_path = Temp("goals_run.lcm"), h5_path = Temp("goals.h5"), mixed_path = Temp("goals_mixed.h5");
+  WriteRun(log_path);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  const EpisodeRecordLog& first = log.episodes[0];
+  std::vector<ObsSeries> goals = {{"goal_object_pos", 3, {}}, {"goal_destination_pos", 3, {}}};
+  for (int t = 0; t < 5; ++t) {
+    goals[0].values.insert(goals[0].values.end(), {0.1 * t, 0.2, 0.03});
+    goals[1].values.insert(goals[1].values.end(), {-0.1, 0.1 * t, 0.0});
+  }
+  {
+    RobomimicWriter writer(h5_path);
+    writer.Add(first, "run", goals);
+    std::vector<ObsSeries> short_series = goals;
+    short_series[0].values.pop_back();
+    EXPECT_THROW(writer.Add(first, "run", short_series), std::invalid_argument);
+    EXPECT_EQ(writer.Finish().demos, 1);
+  }
+  const TrainingDemos demos = ReadRobomimicHdf5(h5_path, 4);
+  ASSERT_EQ(demos.goal_positions.size(), 5u * 6);
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_FLOAT_EQ(demos.goal_positions[6 * t + 0], static_cast<float>(0.1 * t));
+    EXPECT_FLOAT_EQ(demos.goal_positions[6 * t + 2], 0.03f);
+    EXPECT_FLOAT_EQ(demos.goal_positions[6 * t + 3], -0.1f);
+    EXPECT_FLOAT_EQ(demos.goal_positions[6 * t + 4], static_cast<float>(0.1 * t));
+  }
+  {
+    RobomimicWriter writer(mixed_path);
+    writer.Add(first, "with", goals);
+    writer.Add(first, "without");
+    writer.Finish();
+  }
+  EXPECT_TRUE(ReadRobomimicHdf5(mixed_path, 4).goal_positions.empty());
+}
+
 TEST(EpisodeDataset, ATruncatedLogConvertsWhatIsCompleteAndSaysWhere) {
   const std::string log_path = Temp("cut.lcm");
   WriteRun(log_path);
