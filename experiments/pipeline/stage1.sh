@@ -43,3 +43,15 @@ step s2_dagger1 ./ems train s2 --data "$D/dagger_s2_r1.h5" --out "$D/models/s2_d
   --lr-schedule warmup-cosine --warmup-steps 200 --lr 1.5e-4 --threads 2 --resume
 step eval_s2_dagger1 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_dagger1" 50 2 -- \
   --set slow_policy.model="$(realpath -m "$D/models/s2_dagger1")"
+
+# Issue 11, v3: 200 demonstrations per task (seeds 0-~220, ~5 min), the dataset with the
+# privileged goal positions (obs/goal_*_pos, from SIM_STATE), and the bundled
+# models/s2_v2 fine-tuned on it with the auxiliary goal-position head (4 epochs, ~1 h at
+# ~126 samples/s), then its 500-episode evaluation.
+step demos_v3 ./ems collect experiments/collect/stage1_dart.yaml --per-task 200 --out "$D/stage1_v3" --parallel 2
+step dataset_v3 ./ems dataset build "$D"/stage1_v3/round* --out "$D/stage1_v3.h5"
+step s2_v3aux ./ems train s2 --data "$D/stage1_v3.h5" --out "$D/models/s2_v3aux" --init models/s2_v2 --epochs 4 \
+  --image-size 96 --patch 16 --predicted 10 --film --augment sample --normalise-loss --lr-schedule warmup-cosine \
+  --warmup-steps 300 --lr 2e-4 --aux-weight 0.3 --threads 2 --resume
+step eval_s2_v3aux experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v3aux" 50 2 -- \
+  --set slow_policy.model="$(realpath -m "$D/models/s2_v3aux")"
