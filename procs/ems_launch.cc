@@ -206,7 +206,8 @@ int main(int argc, char** argv) {
           exit_code = 2;
           failure = name + " cannot run (exit " + std::to_string(child.last_exit_code) + "):\n" +
                     supervisor.StderrTail(name);
-        } else if (child.spec.is_logger) {
+        } else if (child.spec.is_logger && child.next_start_s == 0) {
+          // A logger that will not be respawned (its restarts used up): nothing would record the run.
           finished = true;
           exit_code = 1;
           failure = "lcm-logger stopped (exit " + std::to_string(child.last_exit_code) + "):\n" +

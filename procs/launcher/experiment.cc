@@ -492,8 +492,11 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     ProcessSpec logger;
     logger.name = "lcm-logger";
     logger.is_logger = true;
-    logger.restart.when = "never";
-    logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", run_dir + "/log.lcm"};
+    // A killed logger is respawned like any process; the supervisor points the new one at
+    // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
+    // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
+    logger.restart = restart;
+    logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", "--flush-interval=20", run_dir + "/log.lcm"};
     const bool cameras = Get<bool>(config["log"]["cameras"], path, "log.cameras");
     if (!cameras && !experiment.bus_ports.count(procs::channels::kCameras)) {
       // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
@@ -506,7 +509,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       ProcessSpec bus_logger = logger;
       bus_logger.name = "lcm-logger-" + channel;
       bus_logger.argv = {"lcm-logger", "--lcm-url=" + buses::WithPort(u, port), "--force", "--quiet",
-                         run_dir + "/log." + channel + ".lcm"};
+                         "--flush-interval=20", run_dir + "/log." + channel + ".lcm"};
       loggers.push_back(bus_logger);
     }
     experiment.processes.insert(experiment.processes.begin(), loggers.begin(), loggers.end());

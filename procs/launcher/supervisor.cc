@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <fstream>
@@ -49,7 +50,21 @@ int WaitForExit(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
-Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)) {}
+Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)), started_s_(MonotonicNowS()) {}
+
+std::string LogPartPath(const std::string& path, int part) {
+  const std::string suffix = ".lcm";
+  const std::string stem = path.size() > suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0
+                               ? path.substr(0, path.size() - suffix.size())
+                               : path;
+  return stem + ".part" + std::to_string(part) + suffix;
+}
+
+void Supervisor::Event(const std::string& text) {
+  char stamp[32];
+  std::snprintf(stamp, sizeof(stamp), "%.3f s ", MonotonicNowS() - started_s_);
+  events_.push_back(stamp + text);
+}
 
 Supervisor::~Supervisor() {
   for (auto& [name, child] : children_) {
@@ -83,8 +98,10 @@ void Supervisor::Spawn(Child& child) {
     // 0 for the first start, k after the k-th respawn: a restarted process can tell its
     // messages apart from its earlier incarnation's (the fuser's decision ids do).
     setenv("EMS_INCARNATION", std::to_string(child.starts).c_str(), 1);
+    std::vector<std::string> args = child.spec.argv;
+    if (child.spec.is_logger && child.starts > 0) args.back() = LogPartPath(args.back(), child.starts);
     std::vector<char*> argv;
-    for (const std::string& arg : child.spec.argv) argv.push_back(const_cast<char*>(arg.c_str()));
+    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
     argv.push_back(nullptr);
     execvp(argv[0], argv.data());
     const int error = errno;
@@ -104,6 +121,7 @@ void Supervisor::Spawn(Child& child) {
   child.pid = pid;
   child.running = true;
   child.next_start_s = 0.0;
+  if (child.starts > 0) Event(child.spec.name + ": respawned, pid " + std::to_string(pid));
   ++child.starts;
 }
 
@@ -134,7 +152,7 @@ std::vector<std::string> Supervisor::Poll() {
         event += ", respawn in " + std::to_string(child.backoff_s) + " s";
         child.backoff_s = std::min(2 * child.backoff_s, policy.backoff_max_s);
       }
-      events_.push_back(event);
+      Event(event);
     }
   }
   const double now = MonotonicNowS();
@@ -163,7 +181,7 @@ void Supervisor::StopGroup(bool loggers, double grace_s) {
   for (auto& [name, child] : children_) {
     if (child.running && child.spec.is_logger == loggers) {
       kill(-child.pid, SIGKILL);
-      events_.push_back(name + ": did not stop within " + std::to_string(grace_s) + " s, killed");
+      Event(name + ": did not stop within " + std::to_string(grace_s) + " s, killed");
     }
   }
   while (any_running()) {

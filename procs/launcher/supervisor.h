@@ -49,7 +49,9 @@ class Supervisor {
   bool Has(const std::string& name) const { return children_.count(name) > 0; }
   // The last lines of a child's stderr (for error reports).
   std::string StderrTail(const std::string& name, int lines = 20) const;
-  // Human-readable restart log ("slow_policy: exit 137 (killed), respawn in 0.01 s").
+  // Human-readable restart log, each line stamped with the seconds since the supervisor
+  // started ("12.345 s slow_policy: exit 137 (signal 9), respawn in 0.01 s", then
+  // "12.356 s slow_policy: respawned, pid 4242").
   const std::vector<std::string>& events() const { return events_; }
   // Every child's starts, last exit code and resources as JSON, for <run_dir>/processes.json
   // (complete once every child has exited, i.e. after StopAll).
@@ -59,13 +61,21 @@ class Supervisor {
   void Spawn(Child& child);
   void StopGroup(bool loggers, double grace_s);
 
+  void Event(const std::string& text);
+
   std::string run_dir_;
+  double started_s_ = 0.0;
   std::map<std::string, Child> children_;
   std::vector<std::string> events_;
   bool stopping_ = false;
 };
 
 double MonotonicNowS();
+
+// The file a logger's k-th respawn writes: "run/log.lcm" -> "run/log.part<k>.lcm",
+// "run/log.CAMERAS.lcm" -> "run/log.CAMERAS.part<k>.lcm" (k >= 1). LcmLogReader reads a
+// run's log.lcm merged with every log.*.lcm beside it, so the parts read as one log.
+std::string LogPartPath(const std::string& path, int part);
 
 // Starts `argv` (argv[0] a path) as a child with stdout and stderr to `output_path`
 // (appended; inherited when empty); returns its pid.

@@ -3,10 +3,12 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <thread>
@@ -437,10 +439,26 @@ bool AnalyzeStrictPasses(const std::string& run) {
   return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
+// The pid of a running process whose command line contains every one of `parts`, or -1.
+int PidWithCommandLine(const std::vector<std::string>& parts) {
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = entry.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string command = ReadFile(entry.path().string() + "/cmdline");
+    std::replace(command.begin(), command.end(), '\0', ' ');
+    bool all = !command.empty();
+    for (const std::string& part : parts) all = all && command.find(part) != std::string::npos;
+    if (all) return std::stoi(pid);
+  }
+  return -1;
+}
+
 // Watches a background launch on `url` and kill -9s the process `name` (its pid from
-// PROCESS_STATUS) once the slow policy has answered an observation from tick 10 on.
+// PROCESS_STATUS, or from `find_pid` for a process that sends none, such as the stock
+// lcm-logger) once the slow policy has answered an observation from tick 10 on.
 // Returns the killed pid, or -1 if that never happened within 60 s.
-int KillOnceSlowPolicyActs(const std::string& url, pid_t launcher, const std::string& name) {
+int KillOnceSlowPolicyActs(const std::string& url, pid_t launcher, const std::string& name,
+                           const std::function<int()>& find_pid = {}) {
   lcm::LCM lcm(url);
   if (!lcm.good()) return -1;
   struct Watcher {
@@ -460,6 +478,7 @@ int KillOnceSlowPolicyActs(const std::string& url, pid_t launcher, const std::st
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (std::chrono::steady_clock::now() < deadline && waitpid(launcher, nullptr, WNOHANG) == 0) {
     lcm.handleTimeout(10);
+    if (find_pid && watcher.slow_chunks > 0) watcher.pid = find_pid();
     if (watcher.slow_chunks > 0 && watcher.pid > 0) {
       kill(watcher.pid, SIGKILL);
       return watcher.pid;
@@ -579,6 +598,45 @@ TEST_F(ProcessSet, KilledSimFaultsItsEpisodeAtOnceAndTheNextOneRuns) {
   EXPECT_NE(ReadFile(run + "/runner.stderr").find("the world restarted"), std::string::npos)
       << ReadFile(run + "/runner.stderr");
   EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
+}
+
+// Issue 17, defect 5 (the logger half): kill -9 of lcm-logger mid-episode. The launcher
+// respawns it into log.part1.lcm, the run completes, and every reader takes log.lcm and
+// its part as one log: both episodes' ends are in it, the second episode (all of it after
+// the respawn) has every SIM_STATE tick, and the first loses one stretch of ticks (what
+// the killed logger had not flushed, up to 20 ms, and the respawn gap: ~70 ms here, 14
+// lockstep ticks) and nothing after it.
+TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill_logger");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
+                         "--set", "render.enabled=false"},
+      run);
+  const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
+  ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  const std::string events = ReadFile(run + "/events.txt");
+  EXPECT_NE(events.find("lcm-logger: exit 137 (signal 9), respawn"), std::string::npos) << events;
+  EXPECT_NE(events.find("lcm-logger: respawned, pid"), std::string::npos) << events;
+  ASSERT_TRUE(std::filesystem::exists(run + "/log.part1.lcm"));
+  ASSERT_EQ(Results(run).at("episodes").size(), 2u);
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  const auto ends = EpisodeEnds(log);
+  ASSERT_EQ(ends.size(), 2u);
+  std::map<int64_t, std::set<int>> ticks;  // episode -> SIM_STATE ticks
+  for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) ticks[m.episode_id].insert(m.tick);
+  for (int tick = 0; tick <= ends.at(2).steps; ++tick) EXPECT_TRUE(ticks[2].count(tick)) << "episode 2 gap at " << tick;
+  int missing = 0, stretches = 0;
+  for (int tick = 0; tick <= ends.at(1).steps; ++tick) {
+    const bool lost = !ticks[1].count(tick);
+    stretches += lost && (tick == 0 || ticks[1].count(tick - 1));
+    missing += lost;
+  }
+  EXPECT_LE(stretches, 1) << "the kill should cost one contiguous stretch of episode 1, not " << stretches;
+  EXPECT_LT(missing, ends.at(1).steps) << "episode 1's ticks after the respawn are in log.part1.lcm";
+  std::printf("logger kill: episode 1 lost %d of %d SIM_STATE ticks\n", missing, ends.at(1).steps + 1);
 }
 
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
