@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "procs/launcher/experiment.h"
+#include "procs/launcher/supervisor.h"
 #include "tests/test_temp.h"
 
 namespace ems::launcher {
@@ -80,12 +81,18 @@ TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const std::vector<std::string> all =
       Process(LoadExperiment(path, {"lcm_buses=shared"}, "/bin", "/tmp/run", url), "lcm-logger").argv;
-  EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "/tmp/run/log.lcm"}));
+  EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", "/tmp/run/log.lcm"}));
   const std::vector<std::string> no_cameras =
       Process(LoadExperiment(path, {"lcm_buses=shared", "log.cameras=false"}, "/bin", "/tmp/run", url), "lcm-logger")
           .argv;
   EXPECT_EQ(no_cameras, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet",
-                                                  "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+                                                  "--flush-interval=20", "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+}
+
+// A respawned logger's file: a part beside the first, which LcmLogReader merges with log.lcm.
+TEST(Experiment, RespawnedLoggersWriteNumberedPartsBesideTheirLog) {
+  EXPECT_EQ(LogPartPath("/tmp/run/log.lcm", 1), "/tmp/run/log.part1.lcm");
+  EXPECT_EQ(LogPartPath("/tmp/run/log.CAMERAS.lcm", 2), "/tmp/run/log.CAMERAS.part2.lcm");
 }
 
 // Issue 19: by default CAMERAS travels on a port of its own, which every process is
@@ -100,11 +107,12 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
     EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-url"), url) << name;
   }
   EXPECT_EQ(Process(e, "lcm-logger").argv,
-            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "/tmp/run/log.lcm"}));
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", "/tmp/run/log.lcm"}));
   EXPECT_EQ(Process(e, "lcm-logger-CAMERAS").argv,
             (std::vector<std::string>{"lcm-logger", "--lcm-url=udpm://239.255.76.67:7700?ttl=0", "--force", "--quiet",
-                                      "/tmp/run/log.CAMERAS.lcm"}));
+                                      "--flush-interval=20", "/tmp/run/log.CAMERAS.lcm"}));
   EXPECT_TRUE(Process(e, "lcm-logger-CAMERAS").is_logger);
+  EXPECT_EQ(Process(e, "lcm-logger").restart.when, "on-failure");  // respawned into log.part<k>.lcm
   EXPECT_EQ(e.resolved["lcm_bus_ports"]["CAMERAS"].as<int>(), 7700);
   // Picked ports never reuse the run's own.
   const Experiment picked = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
