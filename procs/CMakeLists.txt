@@ -22,7 +22,7 @@ foreach(process sim renderer state_estimator fuser switcher policy arm_driver ru
   target_link_libraries(ems_${process} PRIVATE procs_node)
 endforeach()
 target_link_libraries(ems_renderer PRIVATE sim_render opencv::imgcodecs opencv::imgproc opencv::core)
-target_link_libraries(ems_runner PRIVATE analysis)
+target_link_libraries(ems_runner PRIVATE analysis logger)
 target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs opencv::imgproc opencv::core)
 
 # The launcher: experiment files (yaml-cpp), process supervision.

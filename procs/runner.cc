@@ -2,10 +2,14 @@
 // until every expected process is alive, publishes TASK and EPISODE_CONTROL, watches
 // the episode's messages to count actions and inference time, and writes
 // results.json when all episodes are done; then shuts the set down.
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
+#include <thread>
 
 #include "analysis/run_results.h"
 #include "ems/action_chunk_t.hpp"
@@ -15,6 +19,7 @@
 #include "ems/episode_t.hpp"
 #include "ems/process_status_t.hpp"
 #include "ems/task_t.hpp"
+#include "logger/log_dispatch.h"
 #include "procs/flags.h"
 #include "procs/node/channels.h"
 #include "procs/node/lcm_node.h"
@@ -36,6 +41,11 @@ ended as a fault: the runner STOPs it and records the ticks the world reports ha
 executed (the log's count), or the last commanded tick + 1 when the world does not
 answer within 2 s. An episode whose world restarts (a new sim pid in PROCESS_STATUS)
 is recorded as a fault at once at its last commanded tick; the next episode goes on.
+After every episode the runner writes runner_progress.json beside --out (the plan and
+the finished episodes). A respawned runner (EMS_INCARNATION > 0) resumes from it: the
+finished episodes are kept, and the episode that was running is taken over where it
+is, its counts so far recovered from the run's log (log.lcm and its parts); without a
+log it is stopped and run again.
 )";
 
 
@@ -90,6 +100,16 @@ class RunnerProcess {
       if (m.episode_id == episode_id() && m.request_count == 1) boundary_wall_s_ = MonotonicS();
     });
     started_s_ = MonotonicS();
+    const std::filesystem::path run_dir = std::filesystem::path(out_path_).parent_path();
+    progress_path_ = (run_dir / "runner_progress.json").string();
+    log_path_ = (run_dir / "log.lcm").string();
+    const char* incarnation = std::getenv("EMS_INCARNATION");
+    resumed_ = incarnation != nullptr && std::atoi(incarnation) > 0 && std::filesystem::exists(progress_path_);
+    if (resumed_) {
+      LoadProgress();
+    } else {
+      WriteProgress();  // a runner killed in its first episode resumes too
+    }
   }
 
   void Periodic() {
@@ -101,7 +121,11 @@ class RunnerProcess {
         ready_ = true;
         node_.Log("all " + std::to_string(expected_.size()) + " processes alive; " + std::to_string(plan_.size()) +
                   " episodes to run");
-        StartNext();
+        if (resumed_) {
+          Resume();
+        } else {
+          StartNext();
+        }
       } else if (now - started_s_ > startup_timeout_s_) {
         std::string missing;
         for (const std::string& name : expected_) {
@@ -152,6 +176,12 @@ class RunnerProcess {
       node_.Stop();
       return;
     }
+    BeginRecord();
+    SendReset();
+  }
+
+  // A fresh record and counters for episode index_, not yet started.
+  void BeginRecord() {
     current_ = analysis::EpisodeRecord();
     current_.task = plan_[index_].task->name;
     current_.seed = plan_[index_].seed;
@@ -165,7 +195,91 @@ class RunnerProcess {
     in_episode_ = true;
     started_episode_ = false;
     node_.status().episode_id = episode_id();
-    SendReset();
+  }
+
+  nlohmann::json PlanJson() const {
+    nlohmann::json plan = nlohmann::json::array();
+    for (const PlannedEpisode& e : plan_) plan.push_back({e.task->name, e.seed});
+    return plan;
+  }
+
+  // After every episode: the plan and the finished episodes, for a respawned runner.
+  void WriteProgress() const {
+    const std::string partial = progress_path_ + ".partial";
+    {
+      std::ofstream out(partial);
+      nlohmann::json episodes = nlohmann::json::array();
+      for (const analysis::EpisodeRecord& e : episodes_) episodes.push_back(analysis::ToJson(e));
+      out << nlohmann::json{{"plan", PlanJson()}, {"episodes", episodes}}.dump() << '\n';
+      if (!out) throw std::runtime_error("cannot write " + partial);
+    }
+    std::filesystem::rename(partial, progress_path_);
+  }
+
+  void LoadProgress() {
+    std::ifstream in(progress_path_);
+    const nlohmann::json progress = nlohmann::json::parse(in, nullptr, false);
+    if (progress.is_discarded() || !progress.contains("plan") || !progress.contains("episodes")) {
+      throw std::runtime_error(progress_path_ + " is not a runner progress file");
+    }
+    if (progress.at("plan") != PlanJson()) {
+      throw std::runtime_error(progress_path_ + " was written for another plan of episodes");
+    }
+    for (const nlohmann::json& e : progress.at("episodes")) episodes_.push_back(analysis::EpisodeFromJson(e));
+    index_ = episodes_.size();
+  }
+
+  // A respawned runner: the world may be in the middle of episode index_. Its messages so
+  // far are in the log; replaying them through the live handlers (which ignore copies of
+  // a tick or a chunk they have seen) gives its counts, and the episode goes on where it
+  // is. An episode that ended meanwhile is finished from the log.
+  void Resume() {
+    node_.Log("respawned: " + std::to_string(index_) + " of " + std::to_string(plan_.size()) +
+              " episodes done before");
+    if (index_ >= plan_.size()) {
+      StartNext();
+      return;
+    }
+    BeginRecord();
+    if (!std::filesystem::exists(log_path_)) {
+      // Nothing to recover the counts from: the episode is stopped and run again.
+      node_.Log("no log to resume episode " + std::to_string(episode_id()) + " from: it runs again");
+      episode_control_t stop{};
+      stop.utime = WallTimeUs();
+      stop.episode_id = episode_id();
+      stop.command = episode_control_t::COMMAND_STOP;
+      node_.Publish(channels::kEpisodeControl, stop);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      SendReset();
+      return;
+    }
+    // Subscribed already, so what arrives from now on is handled live; what came before
+    // is in the log once the logger has flushed (every 20 ms).
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const int64_t now_us = WallTimeUs();
+    const size_t resumed_index = index_;
+    logger::LogDispatcher replay;
+    replay.On<episode_t>(channels::kEpisode, [&](const episode_t& m, const lcm::LogEvent& event) {
+      const bool starts = m.event == episode_t::EVENT_START && !started_episode_;
+      OnEpisode(m);
+      // Realtime completion counts from when the episode really started.
+      if (starts && started_episode_) episode_wall_start_s_ = MonotonicS() - (now_us - event.timestamp) * 1e-6;
+    });
+    replay.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent&) { OnCommand(m); });
+    replay.On<action_chunk_t>(channels::kActionSlow, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
+    replay.On<action_chunk_t>(channels::kActionFast, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
+    replay.Run(log_path_);
+    progress_s_ = MonotonicS();
+    if (index_ != resumed_index) {  // it ended while no runner watched; the next one is under way
+      node_.Log("episode " + std::to_string(resumed_index + 1) + " ended while no runner watched: recorded from the log");
+      return;
+    }
+    if (started_episode_) {
+      node_.Log("resumed episode " + std::to_string(episode_id()) + " at tick " + std::to_string(last_tick_) +
+                " with its counts from the log");
+    } else {
+      SendReset();
+    }
   }
 
   void SendReset() {
@@ -286,6 +400,7 @@ class RunnerProcess {
     episodes_.push_back(current_);
     in_episode_ = false;
     ++index_;
+    WriteProgress();
     StartNext();
   }
 
@@ -296,7 +411,8 @@ class RunnerProcess {
   }
 
   LcmNode& node_;
-  std::string experiment_, system_, clock_, out_path_;
+  std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;
+  bool resumed_ = false;
   std::vector<std::string> expected_;
   double startup_timeout_s_, stall_timeout_s_;
   std::vector<PlannedEpisode> plan_;

@@ -143,7 +143,8 @@ std::vector<std::string> Supervisor::Poll() {
       exited.push_back(name);
       const RestartPolicy& policy = child.spec.restart;
       const bool failed = child.last_exit_code != 0;
-      const bool respawn = !stopping_ && !child.spec.is_runner && child.starts <= policy.max_restarts &&
+      // A runner that finished (exit 0) ends the run; a crashed one resumes from its progress file.
+      const bool respawn = !stopping_ && child.starts <= policy.max_restarts &&
                            (policy.when == "always" || (policy.when == "on-failure" && failed));
       std::string event = name + ": exit " + std::to_string(child.last_exit_code);
       if (WIFSIGNALED(status)) event += " (signal " + std::to_string(WTERMSIG(status)) + ")";

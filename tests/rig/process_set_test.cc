@@ -639,6 +639,34 @@ TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
   std::printf("logger kill: episode 1 lost %d of %d SIM_STATE ticks\n", missing, ends.at(1).steps + 1);
 }
 
+// Issue 17, defect 5 (the runner half): kill -9 of the runner mid-episode. The launcher
+// respawns it; it keeps the episodes of runner_progress.json, takes over the running
+// episode with its counts so far from the log, and the run completes with every
+// episode: results.json and the log agree (analyze --strict). Realtime, so the episode
+// (46 ticks, 2.3 s) is still running when the new runner is up (~1 s after the kill).
+TEST_F(ProcessSet, KilledRunnerResumesTheRunningEpisodeFromItsProgressAndTheLog) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill_runner");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
+                         "--set", "render.enabled=false", "--set", "clock=realtime"},
+      run);
+  ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "runner"), 0) << "never saw the runner";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  EXPECT_NE(ReadFile(run + "/events.txt").find("runner: exit 137 (signal 9), respawn"), std::string::npos)
+      << ReadFile(run + "/events.txt");
+  const std::string stderr_text = ReadFile(run + "/runner.stderr");
+  EXPECT_NE(stderr_text.find("resumed episode 1 at tick"), std::string::npos) << stderr_text;
+  const nlohmann::json episodes = Results(run).at("episodes");
+  ASSERT_EQ(episodes.size(), 2u);
+  for (const nlohmann::json& e : episodes) EXPECT_TRUE(e.at("success").get<bool>()) << e.dump();
+  const auto ends = EpisodeEnds(ReadLog(run + "/log.lcm"));
+  ASSERT_EQ(ends.size(), 2u);
+  EXPECT_EQ(episodes[0].at("steps").get<int>(), ends.at(1).steps);
+  EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
+}
+
 TEST_F(ProcessSet, RealtimeRunMeasuresWallClockCompletion) {
   const std::string run = FreshRunDir("realtime");
   const LaunchResult result =
