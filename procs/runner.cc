@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -105,8 +106,12 @@ class RunnerProcess {
     log_path_ = (run_dir / "log.lcm").string();
     const char* incarnation = std::getenv("EMS_INCARNATION");
     resumed_ = incarnation != nullptr && std::atoi(incarnation) > 0 && std::filesystem::exists(progress_path_);
+    resume_pending_ = resumed_;
     if (resumed_) {
       LoadProgress();
+      // From the subscription on, the running episode's messages count (the log's copies
+      // of them are ignored at the resume); only what came before is taken from the log.
+      if (index_ < plan_.size()) BeginRecord();
     } else {
       WriteProgress();  // a runner killed in its first episode resumes too
     }
@@ -240,10 +245,11 @@ class RunnerProcess {
       StartNext();
       return;
     }
-    BeginRecord();
     if (!std::filesystem::exists(log_path_)) {
       // Nothing to recover the counts from: the episode is stopped and run again.
       node_.Log("no log to resume episode " + std::to_string(episode_id()) + " from: it runs again");
+      resume_pending_ = false;
+      BeginRecord();
       episode_control_t stop{};
       stop.utime = WallTimeUs();
       stop.episode_id = episode_id();
@@ -269,6 +275,10 @@ class RunnerProcess {
     replay.On<action_chunk_t>(channels::kActionSlow, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
     replay.On<action_chunk_t>(channels::kActionFast, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
     replay.Run(log_path_);
+    resume_pending_ = false;
+    // An END that came live before the resume, while the log could not show it yet.
+    if (index_ == resumed_index && started_episode_ && early_end_) OnEpisode(*early_end_);
+    early_end_.reset();
     progress_s_ = MonotonicS();
     if (index_ != resumed_index) {  // it ended while no runner watched; the next one is under way
       node_.Log("episode " + std::to_string(resumed_index + 1) + " ended while no runner watched: recorded from the log");
@@ -326,6 +336,7 @@ class RunnerProcess {
       }
       return;
     }
+    if (m.event == episode_t::EVENT_END && !started_episode_ && resume_pending_) early_end_ = m;
     if (m.event == episode_t::EVENT_END && started_episode_) {
       std::string reason = m.reason;
       if (!m.success && holds_ > 0) reason = "fault";
@@ -413,6 +424,8 @@ class RunnerProcess {
   LcmNode& node_;
   std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;
   bool resumed_ = false;
+  bool resume_pending_ = false;          // respawned, Resume() not run yet
+  std::optional<episode_t> early_end_;   // the running episode's END, seen live before Resume()
   std::vector<std::string> expected_;
   double startup_timeout_s_, stall_timeout_s_;
   std::vector<PlannedEpisode> plan_;
