@@ -193,12 +193,22 @@ robot::ArmAction ExpertPolicy::Act(const World& world) {
   // Travel at carry height so the hand never sweeps through tall objects.
   const Eigen::Vector3d above_grasp(grasp.x(), grasp.y(), std::max(carry_z, grasp.z() + 0.05));
   switch (phase_) {
-    case Phase::kApproach:
+    case Phase::kApproach: {
       grasp_yaw_ = GraspYaw(world);
       if (Reached(world, above_grasp, 2.5 * config_.position_tolerance_m)) enter(Phase::kDescend);
-      return MoveTo(world, above_grasp, grasp_yaw_, kOpen);
+      // The hand turns to the object's yaw only once it is over the object, where the
+      // wrist camera shows that yaw: a turn made at the start, from views where a cube is
+      // a few pixels, is a turn a learned policy cannot see the reason for.
+      const double over_object_m = 0.05;
+      const bool over = (world.TcpPose().translation() - above_grasp).head<2>().norm() < over_object_m;
+      return MoveTo(world, above_grasp, over ? grasp_yaw_ : TcpYaw(world.TcpPose()), kOpen);
+    }
     case Phase::kDescend:
-      if (Reached(world, grasp, config_.position_tolerance_m)) enter(Phase::kGrasp);
+      // It closes only on an aligned hand, so reaching the grasp height alone never means "close".
+      if (Reached(world, grasp, config_.position_tolerance_m) &&
+          std::abs(WrapAngle(grasp_yaw_ - TcpYaw(world.TcpPose()))) < config_.grasp_yaw_tolerance_rad) {
+        enter(Phase::kGrasp);
+      }
       return MoveTo(world, grasp, grasp_yaw_, kOpen);
     case Phase::kGrasp:
       if (phase_ticks_ >= config_.grasp_ticks) enter(Phase::kLift);

@@ -22,6 +22,7 @@ struct ExpertConfig {
   // correction over about six ticks of the approach.
   double rotation_gain = 0.35;
   double position_tolerance_m = 0.006;  // waypoint reached
+  double grasp_yaw_tolerance_rad = 0.08;  // the hand's yaw off the grasp yaw under which it may close
   int grasp_ticks = 5;                  // ticks to close the gripper
   int release_ticks = 4;                // ticks to open it
 };
