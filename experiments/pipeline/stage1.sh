@@ -55,3 +55,14 @@ step s2_v3aux ./ems train s2 --data "$D/stage1_v3.h5" --out "$D/models/s2_v3aux"
   --warmup-steps 300 --lr 2e-4 --aux-weight 0.3 --threads 2 --resume
 step eval_s2_v3aux experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v3aux" 50 2 -- \
   --set slow_policy.model="$(realpath -m "$D/models/s2_v3aux")"
+
+# Issue 11, v4: the expert turns to a cube's yaw only over it and closes only aligned
+# (sim/expert.cc); 200 demonstrations per task again (~10 min), the dataset, and
+# s2_v3aux fine-tuned on them for 2 epochs (~32 min at ~120 samples/s), evaluated.
+step demos_v4 ./ems collect experiments/collect/stage1_dart.yaml --per-task 200 --out "$D/stage1_v4" --parallel 2
+step dataset_v4 ./ems dataset build "$D"/stage1_v4/round* --out "$D/stage1_v4.h5"
+step s2_v4aux ./ems train s2 --data "$D/stage1_v4.h5" --out "$D/models/s2_v4aux" --init "$D/models/s2_v3aux" --epochs 2 \
+  --image-size 96 --patch 16 --predicted 10 --film --augment sample --normalise-loss --lr-schedule warmup-cosine \
+  --warmup-steps 200 --lr 1.5e-4 --aux-weight 0.3 --threads 2 --resume
+step eval_s2_v4aux experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v4aux" 50 2 -- \
+  --set slow_policy.model="$(realpath -m "$D/models/s2_v4aux")"
