@@ -47,7 +47,8 @@ step eval_s2_dagger1 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "
 # Issue 11, v3: 200 demonstrations per task (seeds 0-~220, ~5 min), the dataset with the
 # privileged goal positions (obs/goal_*_pos, from SIM_STATE), and the bundled
 # models/s2_v2 fine-tuned on it with the auxiliary goal-position head (4 epochs, ~1 h at
-# ~126 samples/s), then its 500-episode evaluation.
+# ~126 samples/s), then its 500-episode evaluation. (Recorded before the expert's yaw change
+# of v4 below; with today's expert these steps give v4's demonstrations.)
 step demos_v3 ./ems collect experiments/collect/stage1_dart.yaml --per-task 200 --out "$D/stage1_v3" --parallel 2
 step dataset_v3 ./ems dataset build "$D"/stage1_v3/round* --out "$D/stage1_v3.h5"
 step s2_v3aux ./ems train s2 --data "$D/stage1_v3.h5" --out "$D/models/s2_v3aux" --init models/s2_v2 --epochs 4 \
