@@ -105,9 +105,8 @@ class RunnerProcess {
     progress_path_ = (run_dir / "runner_progress.json").string();
     log_path_ = (run_dir / "log.lcm").string();
     const char* incarnation = std::getenv("EMS_INCARNATION");
-    resumed_ = incarnation != nullptr && std::atoi(incarnation) > 0 && std::filesystem::exists(progress_path_);
-    resume_pending_ = resumed_;
-    if (resumed_) {
+    resume_pending_ = incarnation != nullptr && std::atoi(incarnation) > 0 && std::filesystem::exists(progress_path_);
+    if (resume_pending_) {
       LoadProgress();
       // From the subscription on, the running episode's messages count (the log's copies
       // of them are ignored at the resume); only what came before is taken from the log.
@@ -126,7 +125,7 @@ class RunnerProcess {
         ready_ = true;
         node_.Log("all " + std::to_string(expected_.size()) + " processes alive; " + std::to_string(plan_.size()) +
                   " episodes to run");
-        if (resumed_) {
+        if (resume_pending_) {
           Resume();
         } else {
           StartNext();
@@ -423,7 +422,6 @@ class RunnerProcess {
 
   LcmNode& node_;
   std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;
-  bool resumed_ = false;
   bool resume_pending_ = false;          // respawned, Resume() not run yet
   std::optional<episode_t> early_end_;   // the running episode's END, seen live before Resume()
   std::vector<std::string> expected_;

@@ -220,20 +220,21 @@ TrainResult Train(const TrainConfig& config) {
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
   inputs.max_tokens = manifest.max_tokens;
+  const int aux_dim = config.aux_weight > 0 ? 6 : 0;  // goal object and destination, xyz each
   if (config.system == "s2") {
     S2Config s2;
     s2.inputs = inputs;
     s2.chunk = chunk;
     s2.film = config.film;
     s2.patch = config.patch;
-    s2.aux_dim = config.aux_weight > 0 ? 6 : 0;
+    s2.aux_dim = aux_dim;
     model_config = ToJson(s2);
   } else {
     S1Config s1;
     s1.inputs = inputs;
     s1.chunk = chunk;
     s1.film = config.film;
-    s1.aux_dim = config.aux_weight > 0 ? 6 : 0;
+    s1.aux_dim = aux_dim;
     model_config = ToJson(s1);
     if (chunk > 1) manifest.temporal_ensemble_decay = 0.01;  // ACT's exp(-0.01 i)
   }
@@ -299,10 +300,10 @@ TrainResult Train(const TrainConfig& config) {
   }
   // Per-entry loss weights: rotations are small next to translations, so a plain mean
   // lets the model learn them last (the expert's yaw corrections were a third learnt).
+  const torch::Tensor train_rows =
+      torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())}, torch::kLong).clone();
   torch::Tensor motion_weight = torch::ones({6});
   if (config.normalise_loss) {
-    const torch::Tensor train_rows = torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())},
-                                                      torch::kLong).clone();
     const torch::Tensor spread = data.actions.index_select(0, train_rows).slice(1, 0, 6).std(0).clamp_min(0.05);
     motion_weight = 1.0 / spread;
     motion_weight = motion_weight / motion_weight.mean();
@@ -316,8 +317,6 @@ TrainResult Train(const TrainConfig& config) {
                                       .slice(1, 0, 3)
                                       .repeat({1, 2});
     const torch::Tensor offsets = goals - gripper;
-    const torch::Tensor train_rows = torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())},
-                                                      torch::kLong).clone();
     aux_mean = offsets.index_select(0, train_rows).mean(0);
     aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
     data.aux = (offsets - aux_mean) / aux_std;
@@ -382,14 +381,10 @@ TrainResult Train(const TrainConfig& config) {
       torch::Tensor aux_target;
       const torch::Tensor images =
           Batch(data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample", &aux_target);
-      torch::Tensor loss;
-      if (config.aux_weight > 0) {
-        torch::Tensor aux;
-        const torch::Tensor raw = model->RawWithAux(images, p, tokens, &aux);
-        loss = TrainingLoss(raw, target, mask, motion_weight) + config.aux_weight * (aux - aux_target).abs().mean();
-      } else {
-        loss = TrainingLoss(model->Raw(images, p, tokens), target, mask, motion_weight);
-      }
+      torch::Tensor aux;
+      const torch::Tensor raw = model->RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr);
+      torch::Tensor loss = TrainingLoss(raw, target, mask, motion_weight);
+      if (aux.defined()) loss = loss + config.aux_weight * (aux - aux_target).abs().mean();
       optimizer.zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
@@ -423,15 +418,10 @@ TrainResult Train(const TrainConfig& config) {
             torch::from_blob(validation_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
         torch::Tensor p, tokens, target, mask, aux_target;
         const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask, false, &aux_target);
-        torch::Tensor predicted;
-        if (config.aux_weight > 0) {
-          torch::Tensor aux;
-          predicted = SquashActions(model->RawWithAux(images, p, tokens, &aux));
-          const torch::Tensor error_m = ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1);
-          goal_error_sum += error_m.mean().item<double>();
-        } else {
-          predicted = model->Forward(images, p, tokens);
-        }
+        torch::Tensor aux;
+        const torch::Tensor predicted =
+            SquashActions(model->RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr));
+        if (aux.defined()) goal_error_sum += ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
         validation_sum += MaskedL1(predicted, target, mask).item<double>();
         per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
         ++validation_batches;
