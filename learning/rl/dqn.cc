@@ -139,7 +139,7 @@ UpdateStats DqnLearner::Update() {
     const Transition& t = replay_.at(sample.indices[i]);
     states.col(i) = t.state;
     next_states.col(i) = t.next_state;
-    rewards[i] = t.reward;
+    rewards[i] = t.reward - (t.action == 1 ? slow_call_cost_ : 0.0);
     discounts[i] = t.done ? 0.0 : std::pow(config_.gamma, t.steps);
     actions[i] = t.action;
   }
@@ -197,7 +197,8 @@ void DqnLearner::SaveCheckpoint(const std::string& json_path, const std::string&
   const nlohmann::json j = {{"config", ToJson(config_)},         {"state_dim", state_dim_},
                             {"online", online_->ToJson()},       {"target", target_->ToJson()},
                             {"optimizer", optimizer_->ToJson()}, {"updates", updates_},
-                            {"decisions", decisions_},           {"rng", generator.str()}};
+                            {"decisions", decisions_},           {"rng", generator.str()},
+                            {"slow_call_cost", slow_call_cost_}};
   const std::string temporary = json_path + ".tmp";
   {
     std::ofstream out(temporary);
@@ -225,6 +226,7 @@ void DqnLearner::LoadCheckpoint(const std::string& json_path, const std::string&
   optimizer_->LoadJson(j["optimizer"]);
   updates_ = j["updates"];
   decisions_ = j["decisions"];
+  slow_call_cost_ = j.value("slow_call_cost", 0.0);
   std::istringstream generator(j["rng"].get<std::string>());
   generator >> rng_;
   replay_.Load(replay_path);

@@ -67,6 +67,11 @@ class DqnLearner {
   bool ReadyToUpdate() const { return replay_.size() >= std::max(1, config_.learning_starts); }
   UpdateStats Update();  // one gradient step on a sampled batch
 
+  // The price of a slow call, subtracted from a slow transition's reward when it is
+  // sampled: the replay holds rewards without it, so a new price re-prices all of it.
+  void SetSlowCallCost(double cost) { slow_call_cost_ = cost; }
+  double slow_call_cost() const { return slow_call_cost_; }
+
   const DqnConfig& config() const { return config_; }
   const ReplayBuffer& replay() const { return replay_; }
   long long updates() const { return updates_; }
@@ -92,6 +97,7 @@ class DqnLearner {
   ReplayBuffer replay_;
   long long updates_ = 0;
   long long decisions_ = 0;
+  double slow_call_cost_ = 0;
 };
 
 }  // namespace ems::learning::rl

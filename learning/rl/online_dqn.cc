@@ -1,5 +1,6 @@
 #include "learning/rl/online_dqn.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,16 +13,24 @@ namespace {
 
 constexpr const char* kCurveHeader =
     "episode,task,success,reason,steps,return,decisions,slow_decisions,replay,updates,loss,mean_abs_td,mean_q,"
-    "wall_s";
+    "wall_s,slow_share,slow_call_cost";
 
-// Keeps the header and the rows of episodes 1..episodes.
+// Keeps the header and the rows of episodes 1..episodes. A curve written before the
+// last columns existed gets today's header, its rows "nan" in the new columns.
 void TruncateCurve(const std::string& path, int episodes) {
   std::ifstream in(path);
   if (!in) return;
+  const auto columns = [](const std::string& row) { return std::count(row.begin(), row.end(), ',') + 1; };
+  const long header_columns = columns(kCurveHeader);
   std::vector<std::string> kept;
   std::string line;
   while (std::getline(in, line)) {
-    if (kept.empty() || std::stoi(line.substr(0, line.find(','))) <= episodes) kept.push_back(line);
+    if (kept.empty()) {
+      kept.push_back(kCurveHeader);
+    } else if (std::stoi(line.substr(0, line.find(','))) <= episodes) {
+      for (long c = columns(line); c < header_columns; ++c) line += ",nan";
+      kept.push_back(line);
+    }
   }
   in.close();
   // Written beside and renamed over, so a reader (ems train switcher polls the curve)
@@ -60,14 +69,21 @@ OnlineDqnTrainer::OnlineDqnTrainer(const std::string& dir)
         }
       }()),
       learner_(kSwitcherStateDim, settings_.dqn),
+      price_(settings_.reward),
       started_(std::chrono::steady_clock::now()) {
   const std::string checkpoint = dir_ + "/checkpoint";
   if (std::filesystem::exists(checkpoint + "/trainer.json")) {
     const nlohmann::json trainer = ReadJsonFile(checkpoint + "/trainer.json");
+    if (!trainer.contains("replay_rewards") && settings_.reward.slow_call_cost != 0) {
+      throw std::invalid_argument(checkpoint + "/trainer.json: a checkpoint from before the slow call was priced "
+                                  "at sampling (its replay rewards include the cost); start a new training");
+    }
     learner_.LoadCheckpoint(checkpoint + "/learner.json", checkpoint + "/replay.bin");
     episodes_ = trainer.at("episodes");
     wall_s_ = trainer.at("wall_s");
+    price_.Restore(trainer.value("slow_call_cost", settings_.reward.slow_call_cost), trainer.value("slow_share", -1.0));
   }
+  learner_.SetSlowCallCost(price_.cost());
   TruncateCurve(dir_ + "/learning_curve.csv", episodes_);
   if (!std::filesystem::exists(dir_ + "/learning_curve.csv")) {
     std::ofstream(dir_ + "/learning_curve.csv") << kCurveHeader << '\n';
@@ -83,15 +99,20 @@ int OnlineDqnTrainer::Decide(const Vector& state, int tick, Vector* q_values) {
 }
 
 void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::string& task) {
+  RewardConfig unpriced = settings_.reward;
+  unpriced.slow_call_cost = 0;  // the learner prices slow calls when it samples them
   std::vector<Transition> transitions;
-  if (!decisions_.empty() && outcome.steps > 0) transitions = EpisodeTransitions(decisions_, outcome, settings_.reward);
+  if (!decisions_.empty() && outcome.steps > 0) transitions = EpisodeTransitions(decisions_, outcome, unpriced);
   double episode_return = 0;
   int slow = 0;
   for (const Transition& t : transitions) {
-    episode_return += t.reward;
+    episode_return += t.reward - (t.action == 1 ? price_.cost() : 0.0);
     slow += t.action;
     learner_.AddTransition(t);
   }
+  const double slow_share = SlowShare(transitions);
+  if (!transitions.empty()) price_.Observe(slow_share);
+  learner_.SetSlowCallCost(price_.cost());
   UpdateStats mean;
   int updates = 0;
   if (learner_.ReadyToUpdate()) {
@@ -112,7 +133,7 @@ void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::stri
   row << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ','
         << outcome.steps << ',' << episode_return << ',' << transitions.size() << ',' << slow << ','
         << learner_.replay().size() << ',' << learner_.updates() << ',' << mean.loss << ',' << mean.mean_abs_td
-        << ',' << mean.mean_q << ',' << wall_s << '\n';
+        << ',' << mean.mean_q << ',' << wall_s << ',' << slow_share << ',' << price_.cost() << '\n';
   std::ofstream curve(dir_ + "/learning_curve.csv", std::ios::app);
   curve << row.str() << std::flush;
   curve.close();
@@ -126,12 +147,18 @@ void OnlineDqnTrainer::Checkpoint() {
   const double wall_s =
       wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   WriteJsonFile(checkpoint + "/trainer.json",
-                {{"episodes", episodes_}, {"wall_s", wall_s}, {"updates", learner_.updates()},
-                 {"replay", learner_.replay().size()}});
+                {{"episodes", episodes_},
+                 {"wall_s", wall_s},
+                 {"updates", learner_.updates()},
+                 {"replay", learner_.replay().size()},
+                 {"replay_rewards", "without the slow call's cost"},
+                 {"slow_call_cost", price_.cost()},
+                 {"slow_share", price_.share()}});
   SwitcherManifest manifest;
   manifest.algorithm = "dqn";
   manifest.config = ToJson(settings_.dqn);
   manifest.reward = settings_.reward;
+  manifest.reward.slow_call_cost = price_.cost();  // the price the exported Q-values were learnt at
   WriteSwitcherModel(dir_, manifest, learner_.WeightsJson());
 }
 

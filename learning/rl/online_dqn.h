@@ -24,7 +24,11 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknow
 //   train_config.json          settings (written by the trainer tool)
 //   manifest.json, weights.json the latest exported model (a `dqn` model folder)
 //   checkpoint/learner.json, checkpoint/replay.bin, checkpoint/trainer.json   resume state
-//   learning_curve.csv         one row per finished episode
+//   learning_curve.csv         one row per finished episode (with the slow share and the
+//                              slow call's price after it)
+// The replay holds rewards without the slow call's cost; the learner subtracts the
+// current price when it samples them (a fixed cost, or a price that dual ascent moves
+// towards reward.target_slow_share, SlowCallPrice).
 // A new trainer resumes from DIR/checkpoint when it exists (a respawned switcher
 // process or `--resume`) and drops curve rows past the checkpoint.
 class OnlineDqnTrainer {
@@ -39,12 +43,14 @@ class OnlineDqnTrainer {
 
   int episodes() const { return episodes_; }
   DqnLearner& learner() { return learner_; }
+  const SlowCallPrice& price() const { return price_; }
   void Checkpoint();  // learner + replay + counters, then the model export
 
  private:
   std::string dir_;
   OnlineDqnSettings settings_;
   DqnLearner learner_;
+  SlowCallPrice price_;  // the slow call's cost: fixed, or tracking reward.target_slow_share
   std::vector<DecisionRecord> decisions_;
   int episodes_ = 0;
   double wall_s_ = 0;  // training wall time before this process

@@ -6,8 +6,10 @@
 namespace ems::learning::rl {
 
 nlohmann::json ToJson(const RewardConfig& c) {
-  return {{"outcome_reward", c.outcome_reward}, {"slow_call_cost", c.slow_call_cost},
-          {"idle_tick_cost", c.idle_tick_cost}};
+  return {{"outcome_reward", c.outcome_reward},     {"slow_call_cost", c.slow_call_cost},
+          {"idle_tick_cost", c.idle_tick_cost},     {"target_slow_share", c.target_slow_share},
+          {"cost_step", c.cost_step},               {"share_smoothing", c.share_smoothing},
+          {"max_cost", c.max_cost}};
 }
 
 RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
@@ -16,7 +18,41 @@ RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
   c.outcome_reward = merged["outcome_reward"];
   c.slow_call_cost = merged["slow_call_cost"];
   c.idle_tick_cost = merged["idle_tick_cost"];
+  c.target_slow_share = merged["target_slow_share"];
+  c.cost_step = merged["cost_step"];
+  c.share_smoothing = merged["share_smoothing"];
+  c.max_cost = merged["max_cost"];
+  SlowCallPrice{c};  // checks the price's settings
   return c;
+}
+
+SlowCallPrice::SlowCallPrice(const RewardConfig& config) : config_(config), cost_(config.slow_call_cost) {
+  if (!active()) return;
+  if (config.target_slow_share > 1) throw std::invalid_argument("reward config: target_slow_share must be <= 1");
+  if (!(config.cost_step > 0)) throw std::invalid_argument("reward config: cost_step must be > 0");
+  if (!(config.share_smoothing > 0 && config.share_smoothing <= 1)) {
+    throw std::invalid_argument("reward config: share_smoothing must be in (0, 1]");
+  }
+  if (!(config.max_cost >= config.slow_call_cost && config.slow_call_cost >= 0)) {
+    throw std::invalid_argument("reward config: need 0 <= slow_call_cost <= max_cost");
+  }
+}
+
+void SlowCallPrice::Observe(double episode_slow_share) {
+  if (!active()) return;
+  share_ = share_ < 0 ? episode_slow_share
+                      : (1 - config_.share_smoothing) * share_ + config_.share_smoothing * episode_slow_share;
+  cost_ = std::clamp(cost_ + config_.cost_step * (episode_slow_share - config_.target_slow_share), 0.0,
+                     config_.max_cost);
+}
+
+double SlowShare(const std::vector<Transition>& transitions) {
+  int slow = 0, all = 0;
+  for (const Transition& t : transitions) {
+    all += t.steps;
+    if (t.action == 1) slow += t.steps;
+  }
+  return all > 0 ? static_cast<double>(slow) / all : 0.0;
 }
 
 std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions,

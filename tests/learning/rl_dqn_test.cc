@@ -2,6 +2,7 @@
 // are known (as in the usual DQN debugging probes), learned with every part on and
 // with every part off.
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -107,6 +108,92 @@ TEST(DqnLearner, EvaluationIsDeterministicAndExplorationVaries) {
   learner.Act(s, true, &c);
   learner.Act(s, true, &d);
   EXPECT_NE(c, d);  // NoisyNet resamples per exploring decision
+}
+
+TEST(DqnLearner, PricesSlowTransitionsWhenItSamplesThem) {
+  // Both actions earn 1 in the replay; at a price of 0.4 the slow one is worth 0.6.
+  DqnLearner learner(1, ProbeConfig(false));
+  for (int copy = 0; copy < 20; ++copy) {
+    learner.AddTransition(Step(0, 0, 1, 0, true));
+    learner.AddTransition(Step(0, 1, 1, 0, true));
+  }
+  learner.SetSlowCallCost(0.4);
+  for (int i = 0; i < 2000; ++i) learner.Update();
+  const Vector q = learner.QValues(Vector::Constant(1, 0.0));
+  EXPECT_NEAR(q[0], 1.0, 0.1);
+  EXPECT_NEAR(q[1], 0.6, 0.1);
+}
+
+TEST(SlowCallPrice, FollowsTheRunningShareByDualAscent) {
+  RewardConfig reward;
+  reward.target_slow_share = 0.25;
+  reward.cost_step = 0.5;
+  reward.share_smoothing = 0.5;
+  reward.slow_call_cost = 0.1;
+  SlowCallPrice price(reward);
+  EXPECT_TRUE(price.active());
+  EXPECT_DOUBLE_EQ(price.cost(), 0.1);
+  price.Observe(0.75);  // the first episode sets the share: 0.1 + 0.5 (0.75 - 0.25)
+  EXPECT_DOUBLE_EQ(price.share(), 0.75);
+  EXPECT_DOUBLE_EQ(price.cost(), 0.35);
+  price.Observe(0.05);  // running share 0.4; the price follows the episode: 0.35 + 0.5 (0.05 - 0.25)
+  EXPECT_DOUBLE_EQ(price.share(), 0.4);
+  EXPECT_DOUBLE_EQ(price.cost(), 0.25);
+  for (int i = 0; i < 20; ++i) price.Observe(0.0);  // never below zero
+  EXPECT_DOUBLE_EQ(price.cost(), 0.0);
+  RewardConfig fixed;
+  fixed.slow_call_cost = 0.2;
+  SlowCallPrice constant(fixed);
+  constant.Observe(1.0);
+  EXPECT_FALSE(constant.active());
+  EXPECT_DOUBLE_EQ(constant.cost(), 0.2);
+  EXPECT_THROW(RewardConfigFromJson({{"target_slow_share", 1.5}}), std::invalid_argument);
+  EXPECT_THROW(RewardConfigFromJson({{"target_slow_share", 0.2}, {"cost_step", 0}}), std::invalid_argument);
+  EXPECT_THROW(RewardConfigFromJson({{"target_slow_share", 0.2}, {"share_smoothing", 0}}), std::invalid_argument);
+}
+
+TEST(SlowCallPrice, DqnWithDualAscentReachesTheTargetShareAndItsKnownPrice) {
+  // A bandit probe with a known answer: one decision per episode on a difficulty
+  // x ~ U[0, 1] (the state). The slow system always succeeds, the fast one with
+  // probability 1 - x; success earns +1, failure -1. So calling slow is worth 2x more
+  // than fast, and at price c the best policy calls slow iff x > c / 2: its slow share
+  // is 1 - c / 2. A target share of 0.25 has the price 1.5.
+  RewardConfig reward;
+  reward.target_slow_share = 0.25;
+  reward.cost_step = 0.02;
+  reward.share_smoothing = 0.01;
+  SlowCallPrice price(reward);
+  DqnConfig config = ProbeConfig(true);
+  config.replay.capacity = 500;
+  // Greedy acting (no NoisyNet, no epsilon): exploration would add slow calls at low x,
+  // and the price that holds the exploring share at the target would be higher. The
+  // moving threshold itself tries both systems across the difficulties.
+  config.noisy = false;
+  config.epsilon_start = config.epsilon_end = 0;
+  // Squared error: with +-1 outcomes a Huber loss estimates something between the mean
+  // and the median of the fast system's return, and the known price would move.
+  config.huber_delta = 0;
+  DqnLearner learner(1, config);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double price_sum = 0;
+  int priced = 0;
+  const int episodes = 6000;
+  for (int episode = 0; episode < episodes; ++episode) {
+    const double x = unit(rng);
+    const int action = learner.Act(Vector::Constant(1, x), true);
+    const bool success = action == 1 || unit(rng) < 1 - x;
+    learner.AddTransition(Step(x, action, success ? 1 : -1, x, true));
+    price.Observe(action);
+    learner.SetSlowCallCost(price.cost());
+    if (learner.ReadyToUpdate()) learner.Update();
+    if (episode >= episodes - 1000) price_sum += price.cost(), ++priced;
+  }
+  EXPECT_NEAR(price_sum / priced, 1.5, 0.25);
+  EXPECT_NEAR(price.share(), 0.25, 0.06);
+  int slow = 0;  // the greedy policy on a grid of difficulties
+  for (int i = 0; i < 100; ++i) slow += learner.Act(Vector::Constant(1, (i + 0.5) / 100), false);
+  EXPECT_NEAR(slow / 100.0, 0.25, 0.1);
 }
 
 TEST(DqnConfig, UnknownKeyIsAnErrorNamingIt) {

@@ -1,6 +1,7 @@
 // The learned switcher kinds of the registry: model folders load and decide (with
 // Q-values and the state they used), broken folders are clear errors, and the online
 // DQN switcher learns from episode ends, checkpoints and resumes.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -167,6 +168,57 @@ TEST(OnlineDqnSwitcher, LearnsFromEpisodeOutcomesCheckpointsAndResumes) {
   EXPECT_EQ(rows, 61);
   EXPECT_EQ(last.substr(0, 3), "61,");
   EXPECT_EQ(rl::ReadJsonFile(dir + "/checkpoint/trainer.json")["episodes"], 61);
+}
+
+// The last two columns of the curve's rows: the episode's slow share and the price after it.
+std::vector<std::pair<double, double>> SharesAndPrices(const std::string& path) {
+  std::ifstream curve(path);
+  std::string line;
+  std::getline(curve, line);
+  EXPECT_EQ(line.substr(line.size() - 25), "slow_share,slow_call_cost");
+  std::vector<std::pair<double, double>> rows;
+  while (std::getline(curve, line)) {
+    const size_t price = line.rfind(','), share = line.rfind(',', price - 1);
+    rows.emplace_back(std::stod(line.substr(share + 1, price - share - 1)), std::stod(line.substr(price + 1)));
+  }
+  return rows;
+}
+
+TEST(OnlineDqnSwitcher, PricesSlowCallsTowardsATargetShareAndResumesThePrice) {
+  const std::string dir = FreshDir("priced");
+  rl::OnlineDqnSettings settings;
+  settings.dqn.learning_starts = 12;
+  settings.dqn.batch_size = 16;
+  settings.checkpoint_every = 5;
+  settings.reward.target_slow_share = 0.1;
+  settings.reward.cost_step = 0.2;
+  settings.reward.slow_call_cost = 0.05;
+  rl::WriteJsonFile(dir + "/train_config.json", rl::ToJson(settings));
+  SwitcherConfig config;
+  config.kind = "dqn";
+  config.train_dir = dir;
+  const auto play = [&](int episodes) {
+    auto switcher = MakeSwitcher(config);
+    int first = 0;
+    for (int episode = 0; episode < episodes; ++episode) switcher->EndEpisode(PlayEpisode(*switcher, &first));
+    switcher->Stop();
+  };
+  play(10);
+  play(1);  // resumes from the checkpoint after episode 10
+  const auto rows = SharesAndPrices(dir + "/learning_curve.csv");
+  ASSERT_EQ(rows.size(), 11u);
+  double price = 0.05;  // every price is the one before plus 0.2 (share - 0.1), never below 0
+  for (const auto& [share, cost] : rows) {
+    EXPECT_GE(share, 0.0);
+    EXPECT_LE(share, 1.0);
+    price = std::max(0.0, price + 0.2 * (share - 0.1));
+    EXPECT_NEAR(cost, price, 1e-4);
+  }
+  const nlohmann::json trainer = rl::ReadJsonFile(dir + "/checkpoint/trainer.json");
+  EXPECT_NEAR(trainer["slow_call_cost"].get<double>(), price, 1e-4);  // the curve rounds to 6 digits
+  EXPECT_EQ(trainer["replay_rewards"], "without the slow call's cost");
+  // The exported model records the price its Q-values were learnt at.
+  EXPECT_NEAR(rl::ReadJsonFile(dir + "/manifest.json")["reward"]["slow_call_cost"].get<double>(), trainer["slow_call_cost"].get<double>(), 1e-12);
 }
 
 }  // namespace
