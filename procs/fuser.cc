@@ -37,11 +37,14 @@ waits for the decision and the chunk. After S seconds (default 1.0) without them
 boundary is re-published (request_count + 1); after N re-requests (default 10) the
 tick is commanded HOLD (counted) and the request stays open. Realtime: a tick whose
 queue is empty gets no command (the arm driver holds) while the boundary is open.
-Modelled latency (lockstep only): a decision whose system's modelled latency L exceeds
-the 50 ms control period delivers its chunk ceil(L / 50 ms) ticks after the boundary;
-the ticks before are commanded WAIT (the arm holds, counted as idle ticks), the
-synchronous baseline ("while_waiting: hold"). Draws are seeded by (seed, episode,
-decision): the same run twice gives the same log.
+Modelled latency, lockstep: a decision whose system's modelled latency L exceeds the
+50 ms control period delivers its chunk ceil(L / 50 ms) ticks after the boundary; the
+ticks before are commanded WAIT (the arm holds, counted as idle ticks), the synchronous
+baseline ("while_waiting: hold"). Draws are seeded by (seed, episode, decision): the
+same run twice gives the same log. Realtime: the chunk runs from the first tick that
+starts L after the boundary was published, its ticks before commanded WAIT; a decision
+whose real answer took longer than L runs as soon as it is complete and is counted as
+a latency overrun (the status detail gives the count and the last real latency).
 --while-waiting continue: the arm keeps executing what the queue still holds while an
 inference is pending, and WAITs only when it runs dry. A decision opens when the queue
 holds K actions or fewer (--prefetch-ticks, default 0: when it is empty); the tick waits
@@ -72,8 +75,8 @@ class FuserProcess {
       : node_(node), lockstep_(lockstep), fusion_(config.fusion), continue_(config.deferred_delivery),
         prefetch_ticks_(prefetch_ticks), fuser_(config), rerequest_s_(rerequest_s), hold_after_(hold_after),
         slow_latency_(std::move(slow_latency)), fast_latency_(std::move(fast_latency)) {
-    if (!lockstep_ && (slow_latency_.enabled() || fast_latency_.enabled() || continue_)) {
-      throw std::invalid_argument("modelled latency and --while-waiting continue are built for the lockstep clock only");
+    if (!lockstep_ && continue_) {
+      throw std::invalid_argument("--while-waiting continue is built for the lockstep clock only");
     }
     if (prefetch_ticks_ < 0) throw std::invalid_argument("--prefetch-ticks must be >= 0");
     if (prefetch_ticks_ > 0 && !continue_) throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
@@ -112,6 +115,7 @@ class FuserProcess {
       last_command_.reset();
       last_gripper_ = -1.0f;
       deliver_tick_ = -1;
+      deliver_time_s_ = 0.0;
     }
     latest_state_tick_ = m.tick;
     if (m.tick <= last_commanded_tick_) {
@@ -133,7 +137,8 @@ class FuserProcess {
       TryCommandContinuing();
       return;
     }
-    if (fuser_.HasAction() && *pending_tick_ < deliver_tick_) {
+    const bool computing = lockstep_ ? *pending_tick_ < deliver_tick_ : MonotonicS() < deliver_time_s_;
+    if (fuser_.HasAction() && computing) {
       // The chunk is still "being computed" in modelled time: the arm holds.
       PublishCommand(*pending_tick_, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
       ++idle_ticks_;
@@ -230,6 +235,19 @@ class FuserProcess {
     if (slow && fast_step) latency_ms = std::max(latency_ms, fast_latency_.SampleMs(episode_id_, decision_id));
     deliver_tick_ = boundary_tick_ + learning::LatencyTicks(latency_ms, kControlPeriodMs);
     delivered_decision_ = decision_id;
+    // Realtime: the chunk waits out what is left of L since the boundary went out; a
+    // real answer slower than L is not hidden but counted.
+    deliver_time_s_ = 0.0;
+    const bool modelled = (slow ? slow_latency_ : fast_latency_).enabled() || (slow && fast_step && fast_latency_.enabled());
+    if (!lockstep_ && modelled) {
+      const double real_ms = 1000.0 * (MonotonicS() - boundary_opened_s_);
+      if (real_ms >= latency_ms) {
+        ++latency_overruns_;
+        last_overrun_ms_ = real_ms;
+      } else {
+        deliver_time_s_ = boundary_opened_s_ + latency_ms / 1000.0;
+      }
+    }
   }
 
   void PublishBoundary() {
@@ -243,6 +261,7 @@ class FuserProcess {
     boundary.fusion_enabled = fusion_;
     node_.Publish(channels::kBoundary, boundary);
     boundary_sent_s_ = MonotonicS();
+    if (request_count_ <= 1) boundary_opened_s_ = boundary_sent_s_;
   }
 
   std::vector<float> HoldAction() const {
@@ -268,7 +287,13 @@ class FuserProcess {
                             std::to_string(rerequests_) + " holds=" + std::to_string(holds_) +
                             " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_) +
                             " stale_dropped=" + std::to_string(stale_dropped_) +
-                            " superseded=" + std::to_string(superseded_);
+                            " superseded=" + std::to_string(superseded_) +
+                            " latency_overruns=" + std::to_string(latency_overruns_);
+    if (latency_overruns_ > 0) {
+      char last[48];
+      std::snprintf(last, sizeof(last), " (last %.1f ms)", last_overrun_ms_);
+      node_.status().detail += last;
+    }
   }
 
   LcmNode& node_;
@@ -290,7 +315,11 @@ class FuserProcess {
   double boundary_sent_s_ = 0.0;
   int64_t rerequests_ = 0, holds_ = 0, resent_ = 0, idle_ticks_ = 0, stale_dropped_ = 0, superseded_ = 0;
   learning::LatencyModel slow_latency_, fast_latency_;
-  int deliver_tick_ = -1;           // the first tick the completed decision's actions may run
+  int deliver_tick_ = -1;           // lockstep: the first tick the completed decision's actions may run
+  double deliver_time_s_ = 0.0;     // realtime: the monotonic time they may run from
+  double boundary_opened_s_ = 0.0;  // when the open decision's boundary was first published
+  int64_t latency_overruns_ = 0;    // realtime: decisions whose real answer took longer than modelled
+  double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;
   static constexpr int8_t kSlow = learning::kSystemSlow;
   static constexpr double kControlPeriodMs = 50.0;

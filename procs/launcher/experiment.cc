@@ -300,9 +300,6 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } catch (const std::invalid_argument& error) {
       Fail(path, std::string(slot), error.what());
     }
-    if (model.kind != "none" && experiment.clock != "lockstep") {
-      Fail(path, key, "modelled latency is built for the lockstep clock only so far");
-    }
   }
   const std::string while_waiting = Get<std::string>(config["while_waiting"], path, "while_waiting");
   if (while_waiting != "hold" && while_waiting != "continue") {

@@ -175,8 +175,13 @@ TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
   EXPECT_EQ(std::stod(FlagValue(argv, "--slow-latency-std-ms")), 10.0);
   EXPECT_EQ(FlagValue(argv, "--latency-seed"), "5");
   EXPECT_EQ(FlagValue(argv, "--fast-latency-kind"), "");  // none: no flags
-  EXPECT_THROW(LoadExperiment(path, {"slow_policy.latency={kind: fixed, mean_ms: 100}", "clock=realtime"}, "/bin",
-                              ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0"),
+  // Realtime models latency too (the fuser waits it out in wall time); continue does not.
+  const Experiment realtime =
+      LoadExperiment(path, {"slow_policy.latency={kind: fixed, mean_ms: 100}", "clock=realtime"}, "/bin",
+                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(FlagValue(Process(realtime, "fuser").argv, "--slow-latency-kind"), "fixed");
+  EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
+                              "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
   const Experiment prefetch =
       LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear"}, "/bin",

@@ -301,6 +301,41 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
   EXPECT_EQ(run.episode.at("dropped_actions").get<long long>(), 3 * (decisions - 1));
 }
 
+// Modelled latency, realtime, hold (issue 13): the fuser waits out a fixed 120 ms from
+// each boundary in wall time, so every chunk's first slow command is logged at least
+// 120 ms after its boundary (the logger's receive times, a few ms of slack), the ticks
+// before are WAIT, and the episode still succeeds.
+TEST_F(ProcessSet, RealtimeModelledSlowLatencyWaitsOutEachChunk) {
+  const std::string run = FreshRunDir("realtime_latency");
+  const LaunchResult result =
+      Launch("expert/s2_only",
+             {"--set", "clock=realtime", "--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1", "--set",
+              "render.enabled=false", "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"},
+             run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json episode = Results(run).at("episodes").at(0);
+  EXPECT_TRUE(episode.at("success").get<bool>()) << episode.dump();
+  std::map<int64_t, int64_t> boundary_us, first_slow_us;
+  for (const LoggedEvent& event : ReadLog(run + "/log.lcm")) {
+    if (event.channel == channels::kBoundary) {
+      boundary_t m;
+      ASSERT_GT(m.decode(event.data.data(), 0, static_cast<int>(event.data.size())), 0);
+      boundary_us.emplace(m.decision_id, event.timestamp_us);  // the first publication
+    } else if (event.channel == channels::kArmCommand) {
+      arm_command_t m;
+      ASSERT_GT(m.decode(event.data.data(), 0, static_cast<int>(event.data.size())), 0);
+      if (m.source == kSlow) first_slow_us.emplace(m.decision_id, event.timestamp_us);
+    }
+  }
+  ASSERT_GE(first_slow_us.size(), 3u);
+  for (const auto& [decision, at_us] : first_slow_us) {
+    ASSERT_TRUE(boundary_us.count(decision)) << "decision " << decision;
+    EXPECT_GE(at_us - boundary_us.at(decision), 115000) << "decision " << decision;
+  }
+  // 120 ms is more than two 50 ms ticks: at least two WAIT ticks per slow call.
+  EXPECT_GE(episode.at("idle_ticks").get<long long>(), 2 * episode.at("slow_calls").get<long long>());
+}
+
 // Publishes garbage, wrong-fingerprint messages and NaN actions on every channel while
 // an episode runs; nothing may crash and every refusal is counted.
 TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {

@@ -79,7 +79,7 @@ std::vector<LoggedEvent> ReadLog(const std::string& path) {
   std::vector<LoggedEvent> events;
   while (const lcm::LogEvent* event = reader.Next()) {
     const auto* data = static_cast<const uint8_t*>(event->data);
-    events.push_back({event->channel, std::vector<uint8_t>(data, data + event->datalen)});
+    events.push_back({event->channel, std::vector<uint8_t>(data, data + event->datalen), event->timestamp});
   }
   return events;
 }

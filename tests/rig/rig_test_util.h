@@ -35,6 +35,7 @@ int WaitLauncher(pid_t pid, double timeout_s);
 struct LoggedEvent {
   std::string channel;
   std::vector<uint8_t> data;
+  int64_t timestamp_us = 0;  // the logger's receive time
 };
 std::vector<LoggedEvent> ReadLog(const std::string& path);
 
