@@ -3,6 +3,7 @@
 #include "learning/learned_switcher.h"
 #include "learning/registry.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -49,21 +50,29 @@ class EveryKSwitcher : public Switcher {
 // offline RL data that tries both systems in every phase. The draw is a hash of the
 // seed, the episode (world seed, task) and the decision id, so an episode repeats its
 // decisions exactly whichever run or collection set it is in.
+// With a list of chances, each episode draws one of them the same way (without the
+// decision id), so the episode's whole run of decisions shares it.
 class RandomSwitcher : public Switcher {
  public:
-  explicit RandomSwitcher(const SwitcherConfig& config) : p_(config.slow_probability), seed_(config.seed) {}
+  explicit RandomSwitcher(const SwitcherConfig& config)
+      : p_(config.slow_probability), mixture_(config.slow_probabilities), seed_(config.seed) {}
   void StartEpisode() override {}
   SwitchOutput Decide(const SwitchInput& input) override {
-    uint64_t z = Mix(seed_);
-    z = Mix(z ^ static_cast<uint64_t>(input.episode_seed));
-    z = Mix(z ^ static_cast<uint64_t>(input.task_index));
-    z = Mix(z ^ static_cast<uint64_t>(input.decision_id));
+    uint64_t episode = Mix(seed_);
+    episode = Mix(episode ^ static_cast<uint64_t>(input.episode_seed));
+    episode = Mix(episode ^ static_cast<uint64_t>(input.task_index));
+    const double p = mixture_.empty() ? p_ : mixture_[Mix(episode ^ 0x6d69787475726521ull) % mixture_.size()];
+    const uint64_t z = Mix(episode ^ static_cast<uint64_t>(input.decision_id));
     const double u = static_cast<double>(z >> 11) * 0x1.0p-53;  // uniform in [0, 1)
-    return {u < p_ ? kSystemSlow : kSystemFast, {}, {}};
+    return {u < p ? kSystemSlow : kSystemFast, {}, {}};
   }
   std::string algorithm() const override {
-    char name[48];
-    std::snprintf(name, sizeof(name), "random-%.2f", p_);
+    std::string name = "random-";
+    char value[16];
+    for (size_t i = 0; i < std::max<size_t>(1, mixture_.size()); ++i) {
+      std::snprintf(value, sizeof(value), "%.2f", mixture_.empty() ? p_ : mixture_[i]);
+      name += (i ? "/" : "") + std::string(value);
+    }
     return name;
   }
 
@@ -75,6 +84,7 @@ class RandomSwitcher : public Switcher {
     return z ^ (z >> 31);
   }
   double p_;
+  std::vector<double> mixture_;
   uint64_t seed_;
 };
 
@@ -98,6 +108,9 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
        [](const SwitcherConfig& config) {
          if (!(config.slow_probability >= 0 && config.slow_probability <= 1)) {
            throw std::invalid_argument("random switcher: slow_probability must be in [0, 1]");
+         }
+         for (const double p : config.slow_probabilities) {
+           if (!(p >= 0 && p <= 1)) throw std::invalid_argument("random switcher: every slow_probabilities entry must be in [0, 1]");
          }
          return std::make_unique<RandomSwitcher>(config);
        }},

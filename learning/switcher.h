@@ -59,6 +59,9 @@ struct SwitcherConfig {
   int every_k = 4;                   // every-k: slow once every k chunk-slots
   int slow_chunk_length = 5;         // executed actions per slow chunk (a chunk-slot)
   double slow_probability = 0.2;     // random: chance of slow at each boundary
+  // random: if not empty, each episode draws its own chance from these (hash of seed,
+  // episode seed, task), so behaviour data mixes nearly-fast and nearly-slow episodes.
+  std::vector<double> slow_probabilities;
   uint64_t seed = 0;                 // random: the draw hashes (seed, episode seed, task, decision)
   std::string model_dir;             // dqn, iql: the trained model folder (manifest.json + weights)
   std::string train_dir;             // dqn: learn online into this folder (train_config.json there)

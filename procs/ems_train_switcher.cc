@@ -37,7 +37,8 @@ iql: trains IQL (learning/rl/iql.h; tau 0.7, beta 3, clip 100, gamma 0.99, 64x64
   transitions of `ems dataset transitions` for --steps gradient steps (default 20000),
   checkpointing DIR/checkpoint.json every --checkpoint-every steps (default 2000).
   --config: JSON of IqlConfig fields (hidden, expectile, beta, advantage_clip, gamma,
-  polyak, learning_rate, batch_size, seed).
+  polyak, learning_rate, batch_size, seed, normalise_advantages: weight by the batch's
+  standardised advantages, extraction: awr | greedy-q).
 dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: DIR}`:
   the switcher acts with NoisyNet exploration, turns each episode into transitions at
   its decision boundaries with rewards from the EPISODE outcome, trains (PER, double Q,

@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include "ems/arm_command_t.hpp"
 #include "ems/boundary_t.hpp"
@@ -22,10 +23,12 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] --kind KIND [--every-k K] [--slow-chunk N]
+                    [--slow-probability P [--slow-probabilities P1,P2,...] --seed S]
                     [--model DIR | --train-dir DIR]
 
 Kinds: always-fast, always-slow, every-k (slow once every K chunk-slots of N actions;
-K = 4, N = 5 is the published fixed baseline), dqn (--model: a trained model folder;
+K = 4, N = 5 is the published fixed baseline), random (slow with chance P at each
+boundary; with a list, each episode draws its chance from it; seeded), dqn (--model: a trained model folder;
 --train-dir: learn online into that folder, as `ems train switcher --algo dqn` sets up),
 iql (--model: a trained model folder).
 )";
@@ -156,13 +159,24 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "seed", "model", "train-dir", "name"},
+                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "slow-probabilities", "seed", "model", "train-dir", "name"},
                 {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
     config.every_k = flags.GetInt("every-k", 4);
     config.slow_chunk_length = flags.GetInt("slow-chunk", 5);
     config.slow_probability = flags.GetDouble("slow-probability", config.slow_probability);
+    if (flags.Has("slow-probabilities")) {
+      std::stringstream list(flags.Get("slow-probabilities", ""));
+      std::string item;
+      while (std::getline(list, item, ',')) {
+        try {
+          config.slow_probabilities.push_back(std::stod(item));
+        } catch (const std::exception&) {
+          throw std::invalid_argument("--slow-probabilities: '" + item + "' is not a number");
+        }
+      }
+    }
     config.seed = static_cast<uint64_t>(flags.GetInt64("seed", 0));
     config.model_dir = flags.Get("model", "");
     config.train_dir = flags.Get("train-dir", "");

@@ -32,7 +32,8 @@ nlohmann::json ToJson(const IqlConfig& c) {
           {"beta", c.beta},             {"advantage_clip", c.advantage_clip},
           {"gamma", c.gamma},           {"polyak", c.polyak},
           {"learning_rate", c.learning_rate}, {"batch_size", c.batch_size},
-          {"seed", c.seed}};
+          {"seed", c.seed},             {"normalise_advantages", c.normalise_advantages},
+          {"extraction", c.extraction}};
 }
 
 IqlConfig IqlConfigFromJson(const nlohmann::json& j) {
@@ -47,6 +48,11 @@ IqlConfig IqlConfigFromJson(const nlohmann::json& j) {
   c.learning_rate = merged["learning_rate"];
   c.batch_size = merged["batch_size"];
   c.seed = merged["seed"];
+  c.normalise_advantages = merged["normalise_advantages"];
+  c.extraction = merged["extraction"];
+  if (c.extraction != "awr" && c.extraction != "greedy-q") {
+    throw std::invalid_argument("iql config: extraction must be awr or greedy-q, not '" + c.extraction + "'");
+  }
   if (!(c.expectile > 0 && c.expectile < 1)) throw std::invalid_argument("iql config: expectile must be in (0, 1)");
   if (c.batch_size < 1) throw std::invalid_argument("iql config: batch_size must be >= 1");
   return c;
@@ -151,12 +157,18 @@ IqlStats IqlLearner::Update(const std::vector<Transition>& data) {
   }
 
   // pi: advantage-weighted log-likelihood of the logged action.
+  Vector weighting = advantages;
+  if (config_.normalise_advantages && batch > 1) {
+    const double mean = advantages.mean();
+    const double std = std::sqrt((advantages.array() - mean).square().sum() / (batch - 1));
+    weighting = (advantages.array() - mean) / std::max(std, 1e-8);
+  }
   const Matrix logits = policy_->Forward(states);
   const Matrix probabilities = Softmax(logits);
   const Matrix log_probabilities = LogSoftmax(logits);
   Matrix d_logits = probabilities;
   for (int i = 0; i < batch; ++i) {
-    const double weight = std::min(std::exp(config_.beta * advantages[i]), config_.advantage_clip);
+    const double weight = std::min(std::exp(config_.beta * weighting[i]), config_.advantage_clip);
     stats.policy_loss -= weight * log_probabilities(actions[i], i) / batch;
     stats.mean_advantage += advantages[i] / batch;
     d_logits.col(i) *= weight / batch;
@@ -182,6 +194,12 @@ double IqlLearner::Value(const Vector& state) { return value_->Forward(state)(0,
 
 int IqlLearner::Act(const Vector& state, Vector* q_values) {
   int action = 0;
+  if (config_.extraction == "greedy-q") {
+    const Vector q = QValues(state);
+    q.maxCoeff(&action);
+    if (q_values) *q_values = q;
+    return action;
+  }
   policy_->Forward(state).col(0).maxCoeff(&action);
   if (q_values) *q_values = QValues(state);
   return action;

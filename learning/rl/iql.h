@@ -28,6 +28,12 @@ struct IqlConfig {
   double learning_rate = 3e-4;
   int batch_size = 256;
   unsigned long long seed = 1;
+  // The policy's weights use (A - mean) / std over the batch: with spread rewards the
+  // advantages are ~1e-3, so exp(beta A) ~ 1 and AWR would only copy the behaviour.
+  bool normalise_advantages = false;
+  // How the switcher acts: "awr" (argmax of the extracted policy) or "greedy-q" (argmax
+  // of min(Q1', Q2'), no policy extraction).
+  std::string extraction = "awr";
 };
 nlohmann::json ToJson(const IqlConfig& config);
 IqlConfig IqlConfigFromJson(const nlohmann::json& j);  // unknown keys are errors

@@ -66,7 +66,7 @@ while_waiting: hold        # while a modelled inference is pending the arm: hold
 prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
 overlap: incoming          # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
 overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
-switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn
+switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, slow_probabilities: [], seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn; slow_probabilities: random, one per episode
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
@@ -328,6 +328,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
   switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
   switcher.slow_probability = Get<double>(config["switcher"]["slow_probability"], path, "switcher.slow_probability");
+  switcher.slow_probabilities =
+      Get<std::vector<double>>(config["switcher"]["slow_probabilities"], path, "switcher.slow_probabilities");
   const long long switcher_seed = Get<long long>(config["switcher"]["seed"], path, "switcher.seed");
   if (switcher_seed < 0) Fail(path, "switcher.seed", "must be >= 0");
   switcher.seed = static_cast<uint64_t>(switcher_seed);
@@ -453,6 +455,14 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
         char probability[32];
         std::snprintf(probability, sizeof(probability), "%.17g", switcher.slow_probability);
         a.insert(a.end(), {"--slow-probability", probability, "--seed", std::to_string(switcher.seed)});
+        if (!switcher.slow_probabilities.empty()) {
+          std::string list;
+          for (const double p : switcher.slow_probabilities) {
+            std::snprintf(probability, sizeof(probability), "%.17g", p);
+            list += (list.empty() ? "" : ",") + std::string(probability);
+          }
+          a.insert(a.end(), {"--slow-probabilities", list});
+        }
       }
       if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
       if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});

@@ -80,6 +80,38 @@ TEST(IqlLearner, LearnsQExpectileValueAndTheAwrPolicy) {
   EXPECT_EQ(learner.Act(s), 1);
 }
 
+TEST(IqlLearner, NormalisedAdvantagesLiftATinyAdvantageThatPlainAwrIgnores) {
+  // Behaviour 80 % fast (reward 0), 20 % slow (reward 0.01), as spread rewards are:
+  // Q = [0, 0.01], V = the 0.7-expectile = 0.0037, A = [-0.0037, 0.0063]. Plain AWR
+  // weights are exp(3 A) ~ 1, so pi copies the behaviour (pi(slow) ~ 0.2); normalised
+  // over the batch, A becomes about [-0.5, 2] and pi(slow) ~ 0.99.
+  std::vector<Transition> data;
+  for (int i = 0; i < 100; ++i) data.push_back(i % 5 == 0 ? OneStep(1, 0.01) : OneStep(0, 0.0));
+  const Vector s = Vector::Zero(1);
+  IqlConfig plain_config = TestConfig(0.7, 3.0);
+  IqlLearner plain(1, plain_config);
+  IqlConfig normalised_config = plain_config;
+  normalised_config.normalise_advantages = true;
+  IqlLearner normalised(1, normalised_config);
+  IqlConfig greedy_config = plain_config;
+  greedy_config.extraction = "greedy-q";
+  IqlLearner greedy(1, greedy_config);
+  for (int i = 0; i < 4000; ++i) {
+    plain.Update(data);
+    normalised.Update(data);
+    greedy.Update(data);
+  }
+  EXPECT_NEAR(plain.QValues(s)[1] - plain.QValues(s)[0], 0.01, 0.004);
+  EXPECT_NEAR(plain.Policy(s)[1], 0.2, 0.05);
+  EXPECT_EQ(plain.Act(s), 0);
+  EXPECT_GT(normalised.Policy(s)[1], 0.9);
+  EXPECT_EQ(normalised.Act(s), 1);
+  // Greedy-Q extraction acts on the critics: slow, although its policy copies the data.
+  EXPECT_NEAR(greedy.Policy(s)[1], 0.2, 0.05);
+  EXPECT_EQ(greedy.Act(s), 1);
+  EXPECT_THROW(IqlConfigFromJson({{"extraction", "argmax"}}), std::invalid_argument);
+}
+
 TEST(IqlLearner, CheckpointResumesBitIdentically) {
   std::vector<Transition> data;
   for (int i = 0; i < 20; ++i) data.push_back(OneStep(i % 2, i % 3));

@@ -1,5 +1,6 @@
 // The fixed-schedule switcher kinds of the registry: every-k's known cycle, and the
 // seeded random behaviour switcher's frequency, repeatability and bounds.
+#include <algorithm>
 #include <stdexcept>
 #include <vector>
 
@@ -62,6 +63,23 @@ TEST(RandomSwitcher, ProbabilityZeroAndOneAreConstantAndOutsideIsAnError) {
   config.slow_probability = 1;
   for (int8_t s : Decisions(*MakeSwitcher(config), 1000)) EXPECT_EQ(s, kSystemSlow);
   config.slow_probability = 1.5;
+  EXPECT_THROW(MakeSwitcher(config), std::invalid_argument);
+}
+
+TEST(RandomSwitcher, AMixtureGivesEachEpisodeOneOfItsChances) {
+  SwitcherConfig config = RandomConfig(0.2, 3);
+  config.slow_probabilities = {0.0, 1.0};
+  auto switcher = MakeSwitcher(config);
+  EXPECT_EQ(switcher->algorithm(), "random-0.00/1.00");
+  int slow_episodes = 0;
+  for (int episode = 0; episode < 400; ++episode) {
+    const std::vector<int8_t> systems = Decisions(*switcher, 30, episode);
+    const int slow = static_cast<int>(std::count(systems.begin(), systems.end(), kSystemSlow));
+    EXPECT_TRUE(slow == 0 || slow == 30) << "episode " << episode << ": " << slow << " slow of 30";
+    slow_episodes += slow == 30;
+  }
+  EXPECT_NEAR(slow_episodes / 400.0, 0.5, 0.08);  // binomial sd 0.025
+  config.slow_probabilities = {0.1, -0.5};
   EXPECT_THROW(MakeSwitcher(config), std::invalid_argument);
 }
 

@@ -47,6 +47,11 @@ TEST(Experiment, RandomSwitcherSettingsReachTheSwitcherCommand) {
   EXPECT_EQ(FlagValue(argv, "--kind"), "random");
   EXPECT_EQ(std::stod(FlagValue(argv, "--slow-probability")), 0.25);
   EXPECT_EQ(FlagValue(argv, "--seed"), "11");
+  EXPECT_EQ(FlagValue(argv, "--slow-probabilities"), "");  // no mixture unless asked
+  const Experiment mixture =
+      LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin", ems::testing::TempDir(),
+                     "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(FlagValue(Process(mixture, "switcher").argv, "--slow-probabilities"), "0,0.10000000000000001,0.5,1");
   // Other kinds do not get the random switcher's flags.
   const Experiment fixed = LoadExperiment(path, {"switcher.kind=every-k"}, "/bin", ems::testing::TempDir(),
                                           "udpm://239.255.76.67:7667?ttl=0");
