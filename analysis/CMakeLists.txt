@@ -9,10 +9,12 @@ find_package(yaml-cpp REQUIRED)
 find_path(CSV_INCLUDE_DIR csv.h REQUIRED)
 find_library(CSV_LIBRARY csv REQUIRED)
 find_file(EMS_D3_JS d3.min.js PATHS /usr/share/javascript/d3 NO_DEFAULT_PATH REQUIRED)
-add_library(analysis_log run_log.cc log_metrics.cc run_analysis.cc report.cc counterfactual.cc failure_class.cc)
+add_library(analysis_log run_log.cc log_metrics.cc run_analysis.cc report.cc counterfactual.cc failure_class.cc
+            frontier.cc)
 target_include_directories(analysis_log PRIVATE ${CSV_INCLUDE_DIR})
 target_compile_definitions(analysis_log PRIVATE EMS_D3_JS="${EMS_D3_JS}")
-target_link_libraries(analysis_log PUBLIC analysis logger learning sim PRIVATE yaml-cpp ${CSV_LIBRARY})
+target_link_libraries(analysis_log PUBLIC analysis logger learning sim
+                      PRIVATE yaml-cpp ${CSV_LIBRARY} opencv::imgcodecs opencv::imgproc opencv::core)
 
 # Episode videos (OpenCV VideoWriter): its own target, so only ems_video links videoio.
 add_library(analysis_video episode_video.cc)

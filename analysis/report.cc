@@ -12,6 +12,7 @@
 #include <string>
 
 #include "analysis/failure_class.h"
+#include "analysis/frontier.h"
 
 namespace ems::analysis {
 
@@ -208,6 +209,23 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
          << Escape(run.clock) << "</td></tr>\n";
   }
   html << "</table>\n<p>Mean S.R. and mean &rho;<sub>sw</sub> are means over the suites, as the published table.</p>\n";
+  if (runs.size() >= 2) {
+    // The trade-off: success against the slow share, beside the fixed schedules' line.
+    html << "<h2>Success against slow calls</h2>\n<p><img src=\"frontier.png\" alt=\"success rate against the slow "
+            "share of executed actions\" width=\"900\"></p>\n<table><tr><th>run</th><th>family</th><th>S.R. %</th>"
+            "<th>Wilson 95 %</th><th>slow share</th><th>&rho;<sub>sw</sub></th><th>fixed every-k at this share "
+            "%</th></tr>\n";
+    for (const FrontierPoint& p : Frontier(runs)) {
+      html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>"
+           << Percent(p.success_rate) << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high)
+           << "]</td><td>" << Format("%.3f", p.slow_share) << "</td><td>"
+           << (p.rho_sw ? Format("%.3f", *p.rho_sw) : "&infin;") << "</td><td>"
+           << (p.fixed_frontier_success ? Percent(*p.fixed_frontier_success) : "&mdash;") << "</td></tr>\n";
+    }
+    html << "</table>\n<p>Slow share = N<sub>slow</sub>/(N<sub>slow</sub>+N<sub>fast</sub>) = &rho;<sub>sw</sub>/(1+"
+            "&rho;<sub>sw</sub>), finite for S2 only too. The last column is the fixed schedules' S.R. at the run's "
+            "share, linear between the two fixed runs (every-k, S1 only, S2 only) either side of it.</p>\n";
+  }
 
   nlohmann::json data = {{"runs", nlohmann::json::array()}, {"phases", TaskPhases()}};
   for (size_t ri = 0; ri < runs.size(); ++ri) {
@@ -349,7 +367,13 @@ void WriteReport(const std::vector<RunAnalysis>& runs, const std::string& out_di
   if (!html) throw std::runtime_error("cannot write " + html_path);
   const std::string summary_path = out_dir + "/summary.json";
   std::ofstream summary(summary_path);
-  summary << SummaryJson(runs).dump(2) << '\n';
+  nlohmann::json summary_json = SummaryJson(runs);
+  if (runs.size() >= 2) {
+    const std::vector<FrontierPoint> frontier = Frontier(runs);
+    summary_json["frontier"] = ToJson(frontier);
+    WriteFrontierPng(frontier, out_dir + "/frontier.png");
+  }
+  summary << summary_json.dump(2) << '\n';
   if (!summary) throw std::runtime_error("cannot write " + summary_path);
   WriteEpisodesCsv(runs, out_dir + "/episodes.csv");
 }

@@ -37,6 +37,13 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       if (config["system"]) run.label = config["system"].as<std::string>();
       if (config["experiment"]) run.experiment = config["experiment"].as<std::string>();
       if (config["clock"]) run.clock = config["clock"].as<std::string>();
+      if (const YAML::Node switcher = config["switcher"]; switcher && switcher["kind"]) {
+        run.switcher = switcher["kind"].as<std::string>();
+        if (run.switcher == "every-k" && switcher["every_k"]) run.switcher_parameter = switcher["every_k"].as<double>();
+        if (run.switcher == "random" && switcher["slow_probability"]) {
+          run.switcher_parameter = switcher["slow_probability"].as<double>();
+        }
+      }
     } catch (const YAML::Exception& error) {
       run.notes.push_back("config.yaml not read: " + std::string(error.what()));
     }

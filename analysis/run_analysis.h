@@ -17,6 +17,8 @@ struct RunAnalysis {
   std::string label;        // results.json "system", else config.yaml "system", else the folder name
   std::string experiment;
   std::string clock;        // lockstep / realtime
+  std::string switcher;     // config.yaml switcher.kind ("" when unknown)
+  double switcher_parameter = 0;  // every-k: k; random: slow_probability
   bool has_results = false; // results.json was found and read
   RunLog log;
   std::vector<EpisodeMetrics> episodes;  // complete episodes, in id order

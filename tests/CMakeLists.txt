@@ -26,6 +26,7 @@ target_link_libraries(analysis_fixture PUBLIC analysis logger lcmtypes lcm::lcm)
 add_executable(make_analysis_fixture fixtures/make_analysis_fixture.cc)
 target_link_libraries(make_analysis_fixture PRIVATE analysis_fixture)
 ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counterfactual_test.cc analysis/failure_class_test.cc
+         analysis/frontier_test.cc
          analysis/episode_video_test.cc analysis/rerender_test.cc logger/log_replayer_test.cc
          LIBS analysis_fixture analysis_log analysis_video analysis_rerender learning_rl procs_node opencv::videoio
               opencv::core)
