@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # Stage III end to end: behaviour data on training seeds, offline IQL, online DQN, and
-# the evaluation runs of the results table (docs/results.md). Resumable: each step
+# the evaluation runs of the results table (docs/results.md) and of the frontier
+# (success against slow share: fixed every-k for k = 1..8, random, S1 and S2 only). Resumable: each step
 # leaves DATA/.done_<step> and is skipped when that exists; the online DQN run resumes
-# from its checkpoint. Long: about 2 to 3 hours on 2 cores.
+# from its checkpoint. Long: about 3 to 4 hours on 2 cores.
 #   experiments/pipeline/stage3.sh [DATA_DIR]      (default: data)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
 mkdir -p "$D"
 COST=${SLOW_CALL_COST:-0.01}      # reward cost per slow call (learning/rl/reward.h)
+# Online DQN's slow share of ticks to hold by dual ascent on the slow call's price
+# (SlowCallPrice); empty: the fixed COST. 0.13 of the ticks is rho_sw 0.15.
+TARGET_SHARE=${TARGET_SLOW_SHARE:-}
 DQN_EPISODES=${DQN_EPISODES:-500}
 TRIALS=${TRIALS:-50}
 TRIALS_REALTIME=${TRIALS_REALTIME:-10}
@@ -29,20 +33,28 @@ evaluate() {
 # in every phase, and the fixed every-4 schedule; every episode kept), transitions,
 # offline IQL, and its evaluation.
 lane_offline() {
+  # One slow chance per episode from a mixture (nearly-fast to all-slow episodes).
   step behaviour_random ./ems collect experiments/collect/stage3_random_switching.yaml --per-task 20 --keep all \
-    --max-rounds 1 --seed-base 20000 --set log.cameras=false --out "$D/stage3_random"
+    --max-rounds 1 --seed-base 20000 --set log.cameras=false --set 'switcher.slow_probabilities=[0, 0.1, 0.25, 0.5, 1]' \
+    --out "$D/stage3_random"
   step behaviour_fixed ./ems collect experiments/fixed_switching.yaml --per-task 10 --keep all --max-rounds 1 \
     --seed-base 21000 --set log.cameras=false --out "$D/stage3_fixed"
   step transitions ./ems dataset transitions "$D"/stage3_random/round0_set* "$D"/stage3_fixed/round0_set* \
     --slow-call-cost "$COST" --out "$D/stage3.h5"
-  step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql"
+  echo '{"normalise_advantages": true}' > "$D/iql_config.json"
+  step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql" --config "$D/iql_config.json"
   evaluate ems_iql experiments/ems_iql.yaml --set switcher.model="$(realpath "$D/switcher_iql")"
 }
 
 # Lane B: online enhanced DQN (process sets whose switcher learns as it acts; training
 # seeds from 30000), then its evaluations with and without fusion.
 lane_online() {
-  echo "{\"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
+  if [[ -n "$TARGET_SHARE" ]]; then
+    echo "{\"reward\": {\"slow_call_cost\": $COST, \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02}}" \
+      > "$D/dqn_config.json"
+  else
+    echo "{\"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
+  fi
   local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/switcher_dqn" --seed-base 30000
               --set log.cameras=false)
   if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/dqn_config.json"); fi
@@ -52,8 +64,21 @@ lane_online() {
     --set switcher.model="$(realpath "$D/switcher_dqn")"
 }
 
-# Lane C: the fixed every-4 baseline (held-out seeds).
-lane_fixed() { evaluate fixed experiments/fixed_switching.yaml; }
+# Lane C: the fixed schedules along the whole trade-off (every-k, k = 1..8; every-4 is
+# the published baseline), random switching at three chances, S1 only and S2 only
+# (held-out seeds): the frontier EMS is compared against.
+lane_fixed() {
+  evaluate fixed experiments/fixed_switching.yaml
+  for k in 1 2 3 5 6 8; do
+    evaluate "fixed_every$k" experiments/fixed_switching.yaml --set switcher.every_k=$k --set system=fixed-every-$k
+  done
+  for p in 0.1 0.25 0.5; do
+    evaluate "random_$p" experiments/fixed_switching.yaml --set switcher.kind=random --set switcher.slow_probability=$p \
+      --set switcher.seed=7 --set system=random-$p
+  done
+  evaluate s1_only experiments/s1_only.yaml
+  evaluate s2_only experiments/s2_only.yaml
+}
 
 lane_offline > "$D/stage3_lane_offline.log" 2>&1 &
 lane_online > "$D/stage3_lane_online.log" 2>&1 &
@@ -73,3 +98,5 @@ realtime s2 experiments/s2_only.yaml
 realtime s1 experiments/s1_only.yaml
 realtime ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
 ./ems analyze "$D"/eval_* "$D"/realtime_* --out "$D/stage3_report"
+# The frontier figure (lockstep runs only): $D/stage3_frontier/frontier.png.
+./ems analyze "$D"/eval_* --out "$D/stage3_frontier"
