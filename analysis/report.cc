@@ -168,7 +168,8 @@ std::string GripperString(const EpisodeTrace& trace, int steps) {
   return text;
 }
 
-std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
+std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<RunAnalysis>* systems) {
+  if (systems == nullptr) systems = &runs;
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>EMS run report</title><style>" << kStyle
        << "</style></head><body>\n<h1>EMS run report</h1>\n";
@@ -209,13 +210,13 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs) {
          << Escape(run.clock) << "</td></tr>\n";
   }
   html << "</table>\n<p>Mean S.R. and mean &rho;<sub>sw</sub> are means over the suites, as the published table.</p>\n";
-  if (runs.size() >= 2) {
+  if (systems->size() >= 2) {
     // The trade-off: success against the slow share, beside the fixed schedules' line.
     html << "<h2>Success against slow calls</h2>\n<p><img src=\"frontier.png\" alt=\"success rate against the slow "
             "share of executed actions\" width=\"900\"></p>\n<table><tr><th>run</th><th>family</th><th>S.R. %</th>"
             "<th>Wilson 95 %</th><th>slow share</th><th>&rho;<sub>sw</sub></th><th>fixed every-k at this share "
             "%</th></tr>\n";
-    for (const FrontierPoint& p : Frontier(runs)) {
+    for (const FrontierPoint& p : Frontier(*systems)) {
       html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>"
            << Percent(p.success_rate) << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high)
            << "]</td><td>" << Format("%.3f", p.slow_share) << "</td><td>"
@@ -359,17 +360,19 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
   if (std::ferror(file.get())) throw std::runtime_error("error writing " + path);
 }
 
-void WriteReport(const std::vector<RunAnalysis>& runs, const std::string& out_dir) {
+void WriteReport(const std::vector<RunAnalysis>& runs, const std::string& out_dir,
+                 const std::vector<RunAnalysis>* systems) {
+  if (systems == nullptr) systems = &runs;
   std::filesystem::create_directories(out_dir);
   const std::string html_path = out_dir + "/report.html";
   std::ofstream html(html_path);
-  html << ReportHtml(runs);
+  html << ReportHtml(runs, systems);
   if (!html) throw std::runtime_error("cannot write " + html_path);
   const std::string summary_path = out_dir + "/summary.json";
   std::ofstream summary(summary_path);
   nlohmann::json summary_json = SummaryJson(runs);
-  if (runs.size() >= 2) {
-    const std::vector<FrontierPoint> frontier = Frontier(runs);
+  if (systems->size() >= 2) {
+    const std::vector<FrontierPoint> frontier = Frontier(*systems);
     summary_json["frontier"] = ToJson(frontier);
     WriteFrontierPng(frontier, out_dir + "/frontier.png");
   }

@@ -23,6 +23,52 @@ std::string Bytes(int64_t bytes) {
 
 }  // namespace
 
+void AggregateGroups(RunAnalysis& run) {
+  std::vector<const EpisodeMetrics*> all;
+  std::map<std::string, std::vector<const EpisodeMetrics*>> tasks, suites;
+  for (const EpisodeMetrics& m : run.episodes) {
+    all.push_back(&m);
+    tasks[m.record.task].push_back(&m);
+    suites[m.suite].push_back(&m);
+    run.suite_of_task[m.record.task] = m.suite;
+  }
+  run.overall = Aggregate(all, run.clock);
+  run.by_task.clear();
+  run.by_suite.clear();
+  for (const auto& [task, group] : tasks) run.by_task[task] = Aggregate(group, run.clock);
+  for (const auto& [suite, group] : suites) run.by_suite[suite] = Aggregate(group, run.clock);
+}
+
+std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs) {
+  std::vector<RunAnalysis> systems;
+  for (const RunAnalysis& run : runs) {
+    auto same = std::find_if(systems.begin(), systems.end(),
+                             [&](const RunAnalysis& s) {
+                               return s.label == run.label && s.clock == run.clock && s.identity == run.identity;
+                             });
+    if (same == systems.end()) {
+      RunAnalysis system;
+      system.dir = run.dir;
+      system.label = run.label;
+      system.experiment = run.experiment;
+      system.clock = run.clock;
+      system.switcher = run.switcher;
+      system.switcher_parameter = run.switcher_parameter;
+      system.identity = run.identity;
+      system.has_results = run.has_results;
+      systems.push_back(std::move(system));
+      same = systems.end() - 1;
+    } else {
+      same->dir += " + " + run.dir;
+    }
+    same->episodes.insert(same->episodes.end(), run.episodes.begin(), run.episodes.end());
+    same->missing_from_log += run.missing_from_log;
+    same->mismatches.insert(same->mismatches.end(), run.mismatches.begin(), run.mismatches.end());
+  }
+  for (RunAnalysis& system : systems) AggregateGroups(system);
+  return systems;
+}
+
 RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress) {
   namespace fs = std::filesystem;
   RunAnalysis run;
@@ -37,6 +83,15 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       if (config["system"]) run.label = config["system"].as<std::string>();
       if (config["experiment"]) run.experiment = config["experiment"].as<std::string>();
       if (config["clock"]) run.clock = config["clock"].as<std::string>();
+      for (const char* key : {"experiment", "suite", "fusion", "while_waiting", "prefetch_ticks", "overlap"}) {
+        if (config[key]) run.identity += std::string(key) + "=" + YAML::Dump(config[key]) + ";";
+      }
+      for (const char* section : {"slow_policy", "fast_policy", "switcher"}) {
+        if (!config[section] || !config[section].IsMap()) continue;
+        for (const auto& item : config[section]) {
+          run.identity += std::string(section) + "." + item.first.as<std::string>() + "=" + YAML::Dump(item.second) + ";";
+        }
+      }
       if (const YAML::Node switcher = config["switcher"]; switcher && switcher["kind"]) {
         run.switcher = switcher["kind"].as<std::string>();
         if (run.switcher == "every-k" && switcher["every_k"]) run.switcher_parameter = switcher["every_k"].as<double>();
@@ -127,17 +182,7 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
   for (const auto& [channel, count] : read.rejected) {
     run.notes.push_back("skipped " + std::to_string(count) + " malformed message(s) on " + channel);
   }
-  std::vector<const EpisodeMetrics*> all;
-  std::map<std::string, std::vector<const EpisodeMetrics*>> tasks, suites;
-  for (const EpisodeMetrics& m : run.episodes) {
-    all.push_back(&m);
-    tasks[m.record.task].push_back(&m);
-    suites[m.suite].push_back(&m);
-    run.suite_of_task[m.record.task] = m.suite;
-  }
-  run.overall = Aggregate(all, run.clock);
-  for (const auto& [task, group] : tasks) run.by_task[task] = Aggregate(group, run.clock);
-  for (const auto& [suite, group] : suites) run.by_suite[suite] = Aggregate(group, run.clock);
+  AggregateGroups(run);
   std::vector<const EpisodeTrace*> complete_traces;
   std::set<int64_t> complete_ids;
   for (const EpisodeMetrics& m : run.episodes) complete_ids.insert(m.episode_id);

@@ -18,6 +18,10 @@ struct RunAnalysis {
   std::string experiment;
   std::string clock;        // lockstep / realtime
   std::string switcher;     // config.yaml switcher.kind ("" when unknown)
+  // What makes two runs the same system (CombineByLabel): config.yaml's experiment,
+  // policies (kind, model, executable, latency), switcher, fusion and waiting settings;
+  // not trials, seeds or ports.
+  std::string identity;
   double switcher_parameter = 0;  // every-k: k; random: slow_probability
   bool has_results = false; // results.json was found and read
   RunLog log;
@@ -35,6 +39,13 @@ struct RunAnalysis {
 // Reads run_dir/log.lcm (and results.json, config.yaml when present). Throws
 // std::runtime_error naming the file when there is no readable log.
 RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress = {});
+
+// The runs of one system (one label, clock and identity, e.g. the process sets of one evaluation)
+// as one: their episodes together and every group aggregated again, in order of first
+// appearance; `dir` joins their folders; no log (no traces, timing or notes).
+std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs);
+// run.overall, by_task, by_suite and suite_of_task from run.episodes.
+void AggregateGroups(RunAnalysis& run);
 
 // Runs of one system share a label (its name): those get their folder's name appended,
 // "S2 (hold)", so the report's tables and episodes.csv tell them apart. `dirs[i]` is

@@ -24,6 +24,9 @@ episode; switching timelines and when the slow system is called.
               reported but do not fail)
 Writes DIR/report.html (self-contained), DIR/summary.json, DIR/episodes.csv. A
 truncated log is analysed as far as it is complete (the report says where it stopped).
+With two or more systems (runs with the same system name and clock, e.g. the process
+sets of one evaluation, count as one) it also plots success against the slow share of
+executed actions: DIR/frontier.png, beside the fixed schedules' line.
 )";
 
 }  // namespace
@@ -82,8 +85,10 @@ int main(int argc, char** argv) {
         }
       }
     }
+    // The process sets of one evaluation are one system on the frontier.
+    const std::vector<analysis::RunAnalysis> systems = analysis::CombineByLabel(runs);
     analysis::DisambiguateLabels(runs, dirs);
-    analysis::WriteReport(runs, out);
+    analysis::WriteReport(runs, out, &systems);
     std::printf("wrote %s/report.html, summary.json, episodes.csv\n", out.c_str());
     return flags.Has("strict") && mismatches > 0 ? 1 : 0;
   } catch (const std::exception& error) {

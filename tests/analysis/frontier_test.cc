@@ -16,6 +16,7 @@ RunAnalysis RunOf(const std::string& label, const std::string& switcher, double 
                 long long n_slow, long long n_fast) {
   RunAnalysis run;
   run.label = label;
+  run.clock = "lockstep";
   run.switcher = switcher;
   run.switcher_parameter = parameter;
   run.overall.trials = 100;
@@ -72,6 +73,45 @@ TEST(Frontier, WritesThePng) {
   in.read(signature.data(), 8);
   EXPECT_EQ(signature, std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_THROW(WriteFrontierPng({}, "/nonexistent-dir/frontier.png"), std::runtime_error);
+}
+
+EpisodeMetrics Episode(const std::string& task, bool success, long long n_slow, long long n_fast) {
+  EpisodeMetrics m;
+  m.suite = "spatial";
+  m.record.task = task;
+  m.record.success = success;
+  m.record.reason = success ? "success" : "timeout";
+  m.record.steps = static_cast<int>(n_slow + n_fast);
+  m.record.n_slow_actions = n_slow;
+  m.record.n_fast_actions = n_fast;
+  m.failure_class = success ? "success" : "still_trying_at_timeout";
+  return m;
+}
+
+TEST(CombineByLabel, TheProcessSetsOfOneSystemBecomeOnePoint) {
+  RunAnalysis set0 = RunOf("EMS-DQN", "dqn", 0, 0, 0, 0), set1 = set0, other = RunOf("S2", "always-slow", 0, 0, 0, 0);
+  set0.dir = "eval/set0";
+  set1.dir = "eval/set1";
+  set0.episodes = {Episode("a", true, 5, 15), Episode("b", false, 0, 20)};
+  set1.episodes = {Episode("a", true, 10, 10)};
+  other.episodes = {Episode("a", true, 40, 0)};
+  for (RunAnalysis* run : {&set0, &set1, &other}) AggregateGroups(*run);
+  const std::vector<RunAnalysis> systems = CombineByLabel({set0, other, set1});
+  ASSERT_EQ(systems.size(), 2u);
+  EXPECT_EQ(systems[0].label, "EMS-DQN");
+  EXPECT_EQ(systems[0].dir, "eval/set0 + eval/set1");
+  EXPECT_EQ(systems[0].overall.trials, 3);
+  EXPECT_EQ(systems[0].overall.successes, 2);
+  EXPECT_EQ(systems[0].overall.n_slow, 15);
+  EXPECT_EQ(systems[0].overall.n_fast, 45);
+  EXPECT_EQ(systems[0].by_task.at("a").trials, 2);
+  EXPECT_EQ(systems[1].overall.trials, 1);
+  const std::vector<FrontierPoint> points = Frontier(systems);
+  EXPECT_DOUBLE_EQ(points[0].slow_share, 0.25);
+  // The same name with another model (identity from config.yaml) is another system.
+  RunAnalysis expert = other;
+  expert.identity = "slow_policy.kind=expert;";
+  EXPECT_EQ(CombineByLabel({other, expert}).size(), 2u);
 }
 
 }  // namespace
