@@ -271,6 +271,34 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
   return demos;
 }
 
+TrainingDemos ReadRobomimicHdf5Files(const std::vector<std::string>& paths, int image_size, int max_demos) {
+  if (paths.empty()) throw std::runtime_error("no dataset files given");
+  TrainingDemos all;
+  bool every_file_has_goals = true;
+  for (const std::string& path : paths) {
+    const int left = max_demos < 0 ? -1 : max_demos - static_cast<int>(all.demo_start.size());
+    if (left == 0) break;
+    TrainingDemos part = ReadRobomimicHdf5(path, image_size, left);
+    if (all.demo_start.empty() && all.images.empty()) {
+      all = std::move(part);
+      every_file_has_goals = !all.goal_positions.empty() || all.samples() == 0;
+      continue;
+    }
+    const int offset = static_cast<int>(all.samples());
+    for (const int start : part.demo_start) all.demo_start.push_back(start + offset);
+    all.demo_length.insert(all.demo_length.end(), part.demo_length.begin(), part.demo_length.end());
+    all.instructions.insert(all.instructions.end(), part.instructions.begin(), part.instructions.end());
+    all.tasks.insert(all.tasks.end(), part.tasks.begin(), part.tasks.end());
+    all.images.insert(all.images.end(), part.images.begin(), part.images.end());
+    all.proprio.insert(all.proprio.end(), part.proprio.begin(), part.proprio.end());
+    all.actions.insert(all.actions.end(), part.actions.begin(), part.actions.end());
+    every_file_has_goals = every_file_has_goals && (!part.goal_positions.empty() || part.samples() == 0);
+    all.goal_positions.insert(all.goal_positions.end(), part.goal_positions.begin(), part.goal_positions.end());
+  }
+  if (!every_file_has_goals) all.goal_positions.clear();
+  return all;
+}
+
 std::map<std::string, int> DemoCountsPerTask(const std::string& path) {
   RequireReadableFile(path);
   std::map<std::string, int> counts;

@@ -73,6 +73,11 @@ struct TrainingDemos {
 // Throws std::runtime_error naming the file and the missing or mis-shaped dataset.
 TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max_demos = -1);
 
+// Several files as one dataset: their demos in file order (max_demos counts over all
+// of them); goal positions only when every demo of every file has them. DAgger trains
+// on the demonstrations and the relabelled rollouts together this way.
+TrainingDemos ReadRobomimicHdf5Files(const std::vector<std::string>& paths, int image_size, int max_demos = -1);
+
 // Number of demos per `task` attribute in a robomimic-layout file (images are not read).
 // Throws std::runtime_error naming the file when it cannot be read.
 std::map<std::string, int> DemoCountsPerTask(const std::string& path);

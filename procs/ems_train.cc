@@ -8,7 +8,7 @@
 #include "procs/flags.h"
 
 namespace {
-constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DIR [--epochs N] [--batch B] [--lr X]
+constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5[,FILE.h5...] --out DIR [--epochs N] [--batch B] [--lr X]
                  [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
@@ -17,10 +17,11 @@ constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5 --out DI
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
-validation loss. s2: the chunked transformer, chunk = executable + redundant (default
-5 + 1); s1: the single-step CNN. Writes DIR/checkpoint.pt + optimizer.pt +
-progress.json after each epoch (--resume continues from them), DIR/model.pt (best
-validation), manifest.json and provenance.json.
+validation loss. Several --data files, comma-separated, are one dataset (their demos
+in file order), e.g. the demonstrations and a DAgger relabelling. s2: the chunked
+transformer, chunk = executable + redundant (default 5 + 1); s1: the single-step CNN.
+Writes DIR/checkpoint.pt + optimizer.pt + progress.json after each epoch (--resume
+continues from them), DIR/model.pt (best validation), manifest.json and provenance.json.
 --init starts from a trained model folder of the same system and architecture (its
 weights and its proprio normalisation; a mismatch is an error) to fine-tune it.
 --lr-schedule cosine decays the rate from --lr over this run's --epochs; warmup-cosine

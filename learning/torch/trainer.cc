@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 #include "learning/observation_features.h"
@@ -78,6 +79,22 @@ torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augmen
   *mask = data.mask.index_select(0, index);
   if (aux != nullptr && data.aux.defined()) *aux = data.aux.index_select(0, index);
   return images;
+}
+
+// The training data in provenance.json: the file (path, hash, size), or with several
+// files each of them, and the demos and samples of all together.
+nlohmann::json DataProvenance(const std::vector<std::string>& files, const logger::TrainingDemos& demos) {
+  const auto describe = [](const std::string& path) {
+    return nlohmann::json{{"path", path}, {"fnv1a64", FileHash(path)}, {"bytes", std::filesystem::file_size(path)}};
+  };
+  nlohmann::json data = files.size() == 1 ? describe(files[0]) : nlohmann::json::object();
+  if (files.size() > 1) {
+    data["files"] = nlohmann::json::array();
+    for (const std::string& file : files) data["files"].push_back(describe(file));
+  }
+  data["demos"] = demos.demo_start.size();
+  data["samples"] = demos.samples();
+  return data;
 }
 
 torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& target, const torch::Tensor& mask) {
@@ -187,7 +204,14 @@ TrainResult Train(const TrainConfig& config) {
   const double start = Now();
 
   std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
-  const logger::TrainingDemos demos = logger::ReadRobomimicHdf5(config.data_path, config.image_size, config.max_demos);
+  std::vector<std::string> data_files;  // --data A.h5,B.h5: several files as one dataset
+  {
+    std::stringstream list(config.data_path);
+    for (std::string file; std::getline(list, file, ',');) {
+      if (!file.empty()) data_files.push_back(file);
+    }
+  }
+  const logger::TrainingDemos demos = logger::ReadRobomimicHdf5Files(data_files, config.image_size, config.max_demos);
   const int64_t n = static_cast<int64_t>(demos.samples());
   if (config.aux_weight < 0) throw std::invalid_argument("aux_weight must be >= 0");
   if (config.aux_weight > 0 && demos.goal_positions.size() != static_cast<size_t>(n) * 6) {
@@ -474,9 +498,7 @@ TrainResult Train(const TrainConfig& config) {
       {"command", config.command_line},
       {"commands", commands},
       {"revision", config.revision},
-      {"data", {{"path", config.data_path}, {"fnv1a64", FileHash(config.data_path)},
-                {"bytes", std::filesystem::file_size(config.data_path)}, {"demos", demos.demo_start.size()},
-                {"samples", n}}},
+      {"data", DataProvenance(data_files, demos)},
       {"seed", config.seed},
       {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
                    {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s},

@@ -176,6 +176,44 @@ TEST(EpisodeDataset, GoalPositionSeriesAreStoredAndReadBack) {
   EXPECT_TRUE(ReadRobomimicHdf5(mixed_path, 4).goal_positions.empty());
 }
 
+// Several files read as one dataset (DAgger: demonstrations plus relabelled rollouts):
+// demos in file order with their samples offset, goal positions only if every file has them.
+TEST(EpisodeDataset, SeveralFilesReadAsOneDatasetInFileOrder) {
+  const std::string log_path = Temp("files_run.lcm"), a_path = Temp("files_a.h5"), b_path = Temp("files_b.h5");
+  WriteRun(log_path);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  std::vector<ObsSeries> goals = {{"goal_object_pos", 3, std::vector<double>(15, 0.5)},
+                                  {"goal_destination_pos", 3, std::vector<double>(15, -0.5)}};
+  {
+    RobomimicWriter writer(a_path);
+    writer.Add(log.episodes[0], "a", goals);
+    writer.Finish();
+  }
+  {
+    RobomimicWriter writer(b_path);
+    writer.Add(log.episodes[0], "b", goals);
+    writer.Add(log.episodes[0], "b");
+    writer.Finish();
+  }
+  const TrainingDemos a = ReadRobomimicHdf5(a_path, 4), b = ReadRobomimicHdf5(b_path, 4);
+  const TrainingDemos both = ReadRobomimicHdf5Files({a_path, b_path}, 4);
+  ASSERT_EQ(both.demo_start.size(), 3u);
+  EXPECT_EQ(both.demo_start[0], 0);
+  EXPECT_EQ(both.demo_start[1], static_cast<int>(a.samples()));
+  EXPECT_EQ(both.demo_start[2], static_cast<int>(a.samples()) + b.demo_start[1]);
+  EXPECT_EQ(both.samples(), a.samples() + b.samples());
+  std::vector<float> actions = a.actions;
+  actions.insert(actions.end(), b.actions.begin(), b.actions.end());
+  EXPECT_EQ(both.actions, actions);
+  std::vector<uint8_t> images = a.images;
+  images.insert(images.end(), b.images.begin(), b.images.end());
+  EXPECT_EQ(both.images, images);
+  EXPECT_TRUE(both.goal_positions.empty());  // b's second demo has none
+  EXPECT_EQ(ReadRobomimicHdf5Files({a_path, a_path}, 4).goal_positions.size(), 2 * a.goal_positions.size());
+  EXPECT_EQ(ReadRobomimicHdf5Files({a_path, b_path}, 4, 2).demo_start.size(), 2u);  // max_demos over all files
+  EXPECT_THROW(ReadRobomimicHdf5Files({a_path, Temp("missing.h5")}, 4), std::runtime_error);
+}
+
 TEST(EpisodeDataset, ATruncatedLogConvertsWhatIsCompleteAndSaysWhere) {
   const std::string log_path = Temp("cut.lcm");
   WriteRun(log_path);
