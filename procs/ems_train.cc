@@ -12,7 +12,8 @@ constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5[,FILE.h5
                  [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
-                 [--predicted N] [--film] [--patch PX] [--augment batch|sample] [--normalise-loss]
+                 [--predicted N] [--film] [--patch PX] [--keypoints K] [--augment batch|sample]
+                 [--normalise-loss]
                  [--aux-weight W]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
@@ -30,7 +31,9 @@ warms up linearly over --warmup-steps optimiser steps (default 500), then decays
 extra training targets); s1 predicts N and executes one per tick, the temporal ensemble
 (ACT's exp(-0.01 i)) of the overlapping predictions. --film lets the instruction
 modulate the conv features (FiLM). s2 only: --patch PX sets the patch side (default 8;
-16 keeps 96 px views at 6 x 6 tokens each).
+16 keeps 96 px views at 6 x 6 tokens each); --keypoints K adds one token per view from K
+spatial-softmax keypoints of the stem's stride-4 map (finer than the patches; --init may
+add it to a model trained without).
 --augment sample shifts every view of every sample on its own (default: one shift per
 batch); --normalise-loss weights each motion entry's L1 by 1 / its std in the data.
 --aux-weight W (> 0) adds an auxiliary head that predicts, from the views, where the
@@ -47,7 +50,7 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage,
                        {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
-                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch",
+                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch", "keypoints",
                         "aux-weight"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
@@ -73,6 +76,9 @@ int main(int argc, char** argv) {
     config.predicted = flags.GetInt("predicted", 0);
     config.film = flags.Has("film");
     config.patch = flags.GetInt("patch", 8);
+    config.keypoints = flags.GetInt("keypoints", 0);
+    if (config.keypoints < 0) throw std::invalid_argument("--keypoints must be >= 0");
+    if (config.system != "s2" && flags.Has("keypoints")) throw std::invalid_argument("--keypoints is for s2 only");
     config.augmentation = flags.Get("augment", "batch");
     config.normalise_loss = flags.Has("normalise-loss");
     config.aux_weight = flags.GetDouble("aux-weight", 0.0);

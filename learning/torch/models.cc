@@ -43,6 +43,17 @@ torch::Tensor Modulate(const torch::Tensor& maps, const torch::Tensor& modulatio
   return maps * (1.0 + per_view(modulation.slice(1, 0, c))) + per_view(modulation.slice(1, c, 2 * c));
 }
 
+// (N, K, H, W) feature maps -> (N, 2K): the softmax-weighted mean image position of each
+// channel in [-1, 1] (a spatial softmax keeps where things are, which average pooling
+// throws away; pick-and-place needs little else from the image).
+torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
+  const int64_t n = maps.size(0), k = maps.size(1), h = maps.size(2), w = maps.size(3);
+  const torch::Tensor weights = torch::softmax(maps.reshape({n, k, h * w}), -1).reshape({n, k, h, w});
+  const torch::Tensor ys = torch::linspace(-1.0, 1.0, h).reshape({1, 1, h, 1});
+  const torch::Tensor xs = torch::linspace(-1.0, 1.0, w).reshape({1, 1, 1, w});
+  return torch::cat({(weights * xs).sum({2, 3}), (weights * ys).sum({2, 3})}, 1);
+}
+
 }  // namespace
 
 S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
@@ -77,6 +88,19 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
   norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.width})));
   if (config.aux_dim > 0) aux_head_ = register_module("aux_head", torch::nn::Linear(config.width, config.aux_dim));
+  if (config.keypoints > 0) {
+    if (config.patch < 4) throw std::invalid_argument("S2: keypoints need a patch of at least 4 (a stride-4 stem map)");
+    // The stride-4 map is the output of the stem's second conv (and its ReLU).
+    const int stride4_channels = patchify_[2]->as<torch::nn::Conv2d>()->options.out_channels();
+    keypoint_maps_ = register_module(
+        "keypoint_maps",
+        torch::nn::Conv2d(torch::nn::Conv2dOptions(stride4_channels, config.keypoints, 3).padding(1)));
+    keypoint_token_ = register_module("keypoint_token", torch::nn::Linear(2 * config.keypoints, config.width));
+    // Starts as a constant token per view, so a fine-tune that adds the branch starts
+    // close to its initial model.
+    torch::nn::init::zeros_(keypoint_token_->weight);
+    keypoint_position_ = register_parameter("keypoint_position", torch::randn({in.num_views, config.width}) * 0.02);
+  }
   image_position_ = register_parameter("image_position", torch::randn({in.num_views * patches, config.width}) * 0.02);
   word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
   queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
@@ -104,23 +128,31 @@ torch::Tensor S1CnnImpl::forward(const torch::Tensor& images, const torch::Tenso
 
 // (B, V, 3, S, S) -> (B, V * patches, W). With FiLM every conv's output is scaled and
 // shifted per channel from the instruction, so the stem looks for what the task names.
-torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const torch::Tensor& tokens) {
+// With keypoints, the stride-4 map (after the second conv's ReLU) also gives K spatial-
+// softmax keypoints per view, one token each view.
+torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const torch::Tensor& tokens,
+                                          torch::Tensor* keypoint_tokens) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
   torch::Tensor x = images.reshape({batch * views, 3, size, size}) - 0.5;
-  if (!config_.film) {
-    x = patchify_->forward(x);
-  } else {
-    // One (gamma, beta) per sample, shared by its views: (B, 2C) -> (B*V, C, 1, 1) each.
-    const torch::Tensor language = PooledWords(word_, tokens);
-    size_t conv = 0;
-    for (size_t i = 0; i < patchify_->size(); ++i) {
-      const std::shared_ptr<torch::nn::Module> layer = patchify_->ptr(i);
-      if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
-        x = Modulate(convolution->forward(x), film_[conv++]->as<torch::nn::Linear>()->forward(language), batch, views);
-      } else {
-        x = torch::relu(x);
-      }
+  const torch::Tensor language = config_.film ? PooledWords(word_, tokens) : torch::Tensor();
+  torch::Tensor stride4;
+  size_t conv = 0;
+  for (size_t i = 0; i < patchify_->size(); ++i) {
+    const std::shared_ptr<torch::nn::Module> layer = patchify_->ptr(i);
+    if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
+      x = convolution->forward(x);
+      // One (gamma, beta) per sample, shared by its views: (B, 2C) -> (B*V, C, 1, 1) each.
+      if (config_.film) x = Modulate(x, film_[conv]->as<torch::nn::Linear>()->forward(language), batch, views);
+      ++conv;
+    } else {
+      x = torch::relu(x);
+      if (conv == 2) stride4 = x;
     }
+  }
+  if (!stride4.defined()) stride4 = torch::relu(x);  // patch 4: the stem's last conv is the stride-4 one
+  if (keypoint_tokens != nullptr && config_.keypoints > 0) {
+    const torch::Tensor points = SpatialSoftmax(keypoint_maps_->forward(stride4)).reshape({batch, views, -1});
+    *keypoint_tokens = keypoint_token_->forward(points) + keypoint_position_;
   }
   return x.flatten(2).transpose(1, 2).reshape({batch, -1, config_.width});
 }
@@ -133,8 +165,10 @@ torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::T
 torch::Tensor S2TransformerImpl::RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
                                             const torch::Tensor& tokens, torch::Tensor* aux) {
   const int64_t batch = images.size(0);
-  torch::Tensor patches = Patchify(images, tokens);
+  torch::Tensor keypoints;
+  torch::Tensor patches = Patchify(images, tokens, &keypoints);
   patches = patches + image_position_ + type_[0];
+  if (keypoints.defined()) patches = torch::cat({patches, keypoints + type_[0]}, 1);  // image tokens too
   const torch::Tensor words = word_->forward(tokens) + word_position_.slice(0, 0, tokens.size(1)) + type_[1];
   const torch::Tensor body = proprio_->forward(proprio).unsqueeze(1) + type_[2];
   const torch::Tensor queries = (queries_ + type_[3]).unsqueeze(0).expand({batch, -1, -1});
@@ -181,20 +215,6 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
   if (config.aux_dim > 0) aux_head_ = register_module("aux_head", nn::Linear(features, config.aux_dim));
 }
 
-namespace {
-
-// (N, K, H, W) feature maps -> (N, 2K): the softmax-weighted mean image position of each
-// channel in [-1, 1] (a spatial softmax keeps where things are, which average pooling
-// throws away; pick-and-place needs little else from the image).
-torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
-  const int64_t n = maps.size(0), k = maps.size(1), h = maps.size(2), w = maps.size(3);
-  const torch::Tensor weights = torch::softmax(maps.reshape({n, k, h * w}), -1).reshape({n, k, h, w});
-  const torch::Tensor ys = torch::linspace(-1.0, 1.0, h).reshape({1, 1, h, 1});
-  const torch::Tensor xs = torch::linspace(-1.0, 1.0, w).reshape({1, 1, 1, w});
-  return torch::cat({(weights * xs).sum({2, 3}), (weights * ys).sum({2, 3})}, 1);
-}
-
-}  // namespace
 
 torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                              const torch::Tensor& tokens) {
@@ -234,7 +254,8 @@ torch::Tensor S1CnnImpl::RawWithAux(const torch::Tensor& images, const torch::Te
 nlohmann::json ToJson(const S2Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
           {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
-          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}, {"aux_dim", c.aux_dim}};
+          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}, {"aux_dim", c.aux_dim},
+          {"keypoints", c.keypoints}};
 }
 
 nlohmann::json ToJson(const S1Config& c) {
@@ -254,6 +275,7 @@ S2Config S2ConfigFromJson(const nlohmann::json& j) {
   c.chunk = j.at("chunk");
   c.film = j.value("film", false);  // models from before FiLM have no such key
   c.aux_dim = j.value("aux_dim", 0);
+  c.keypoints = j.value("keypoints", 0);  // models from before keypoint tokens have none
   return c;
 }
 

@@ -34,6 +34,9 @@ struct S2Config {
   int chunk = 6;        // predicted actions (executed + redundant, and any further ones trained as targets only)
   bool film = false;    // the instruction scales and shifts every conv-stem feature map (FiLM)
   int aux_dim = 0;      // > 0: an auxiliary head on the proprio token's output (training targets only)
+  // > 0: one more token per view from K keypoints (spatial softmax) of the stem's
+  // stride-4 feature map: where things are, finer than the patch grid.
+  int keypoints = 0;
 };
 
 class S2TransformerImpl : public torch::nn::Module {
@@ -49,13 +52,17 @@ class S2TransformerImpl : public torch::nn::Module {
   const S2Config& config() const { return config_; }
 
  private:
-  torch::Tensor Patchify(const torch::Tensor& images, const torch::Tensor& tokens);
+  // (B, V * patches, W) patch tokens; with keypoints > 0 also (B, V, W) keypoint tokens in *keypoint_tokens.
+  torch::Tensor Patchify(const torch::Tensor& images, const torch::Tensor& tokens, torch::Tensor* keypoint_tokens);
 
   S2Config config_;
   torch::nn::Sequential patchify_{nullptr};  // conv stem: one stride-2 conv per halving of the patch
   torch::nn::ModuleList film_{nullptr};      // per stem conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
   torch::nn::Linear proprio_{nullptr}, head_{nullptr}, aux_head_{nullptr};
+  torch::nn::Conv2d keypoint_maps_{nullptr};  // stride-4 stem features -> K maps (keypoints > 0)
+  torch::nn::Linear keypoint_token_{nullptr};  // a view's 2K keypoint coordinates -> one token
+  torch::Tensor keypoint_position_;           // (V, W): which view a keypoint token is
   torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
   torch::Tensor image_position_, word_position_, queries_, type_;
   torch::nn::TransformerEncoder encoder_{nullptr};

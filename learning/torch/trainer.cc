@@ -137,9 +137,11 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (init.executable != wanted.executable) {
     mismatch("executable", std::to_string(init.executable), std::to_string(wanted.executable));
   }
-  // The auxiliary head is a training-time extra: a model with or without one starts the other.
+  // The auxiliary head is a training-time extra, and keypoint tokens are a branch a
+  // fine-tune may add: a model with or without either starts the other.
   const auto architecture = [](nlohmann::json config) {
     config.erase("aux_dim");
+    config.erase("keypoints");
     return config;
   };
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
@@ -252,6 +254,7 @@ TrainResult Train(const TrainConfig& config) {
     s2.film = config.film;
     s2.patch = config.patch;
     s2.aux_dim = aux_dim;
+    s2.keypoints = config.keypoints;
     model_config = ToJson(s2);
   } else {
     S1Config s1;

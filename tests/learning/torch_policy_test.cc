@@ -385,6 +385,42 @@ TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
   EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
 }
 
+// Keypoint tokens: S2 with a keypoint token per view learns the view-only cue of the
+// tiny dataset, records the branch in its manifest and acts through the registry; a
+// fine-tune may add the branch to a model trained without it.
+TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
+  TrainConfig base;
+  base.system = "s2";
+  base.data_path = TinyDataset(0.0, true);
+  base.out_dir = Temp("s2_plain");
+  base.epochs = 1;
+  base.image_size = 16;
+  base.patch = 8;
+  base.film = true;
+  Train(base);
+  TrainConfig config = base;
+  config.out_dir = Temp("s2_keypoints");
+  config.init_dir = base.out_dir;  // adds the branch
+  config.keypoints = 8;
+  config.epochs = 60;
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.validation_fraction = 0.5;
+  config.aux_weight = 1.0;
+  const TrainResult result = Train(config);
+  EXPECT_GE(result.goal_object_error_m, 0.0);
+  EXPECT_LT(result.goal_object_error_m, 0.03);
+  EXPECT_EQ(ReadManifest(config.out_dir).model_config.at("keypoints"), 8);
+  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  const ActionChunk chunk = policy->Infer(observation);
+  ASSERT_EQ(chunk.values.size(), 6u * 7);
+  for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
+}
+
 TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
   PolicyConfig config{"ems-model", 1, 0, 0, "/nonexistent/model"};
   try {
