@@ -19,9 +19,18 @@ add_subdirectory(rl)
 add_library(learning_torch torch/models.cc torch/trainer.cc torch/torch_policy.cc)
 target_link_libraries(learning_torch PUBLIC learning ${TORCH_LIBRARIES} PRIVATE logger_hdf5 opencv::imgproc opencv::core)
 
-# The registry of policy kinds (expert, ems-model, torchscript): links torch.
+# Remote policies over openpi's websocket protocol: the client kind and the server of
+# `ems serve` (Boost.Beast, msgpack-cxx; no torch).
+find_package(Boost 1.74 REQUIRED)
+find_package(msgpack REQUIRED)
+add_library(learning_remote remote/openpi_protocol.cc remote/policy_server.cc remote/websocket_config.cc
+            remote/websocket_connection.cc remote/websocket_policy.cc)
+target_link_libraries(learning_remote PUBLIC learning PRIVATE msgpackc-cxx Boost::boost Threads::Threads
+                      opencv::imgproc opencv::core)
+
+# The registry of policy kinds (expert, ems-model, torchscript, websocket): links torch.
 add_library(policy_registry policy_registry.cc)
-target_link_libraries(policy_registry PUBLIC learning_torch)
+target_link_libraries(policy_registry PUBLIC learning_torch learning_remote)
 
 # DAgger relabelling of logged episodes by a teacher policy (ems dataset relabel).
 add_library(learning_relabel relabel.cc)

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "learning/action_chunk.h"
+#include "learning/remote/websocket_config.h"
 #include "robot/state_estimator.h"
 
 namespace ems::learning {
@@ -52,6 +53,9 @@ class Policy {
   virtual bool needs_sim_state() const = 0;
   // Human-readable: kind and model, for logs and results.
   virtual std::string description() const = 0;
+  // Counters for the hosting process's status ("key=value ..."), e.g. a remote policy's
+  // calls and failures by kind; empty for most kinds.
+  virtual std::string status_detail() const { return ""; }
 };
 
 // The fast slot's default noise_seed_offset (the slow slot's is 0): two experts in one
@@ -68,6 +72,7 @@ struct PolicyConfig {
   // teacher that labels states another policy produced (DAgger relabelling): its own
   // actions were never executed, so its phase timers must not run on as if they had been.
   bool resync_every_inference = false;
+  WebsocketPolicyConfig websocket;  // kind websocket: server URL, keys, image size, state layout, timeouts
 };
 
 // The registry of policy kinds: the one place to add a kind.

@@ -3,6 +3,7 @@
 #include "learning/expert_policy.h"
 #include "learning/policy.h"
 #include "learning/registry.h"
+#include "learning/remote/websocket_policy.h"
 #include "learning/torch/torch_policy.h"
 
 namespace ems::learning {
@@ -23,6 +24,9 @@ const std::vector<PolicyKind>& PolicyKinds() {
        [](const PolicyConfig& config) { return MakeTorchPolicy(config); }},
       {"torchscript", "a TorchScript module exported from PyTorch, with a manifest (docs/policy_contract.md)",
        [](const PolicyConfig& config) { return MakeTorchPolicy(config); }},
+      {"websocket",
+       "a policy served over openpi's websocket protocol (openpi's server, or ems serve), docs/remote_policies.md",
+       [](const PolicyConfig& config) { return std::make_unique<WebsocketPolicy>(config); }},
   };
   return kinds;
 }

@@ -27,7 +27,7 @@ target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs openc
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)
-add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc)
+add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim)
 
@@ -57,3 +57,7 @@ target_link_libraries(ems_transitions PRIVATE learning_rl_log procs_node procs_f
 
 add_executable(ems_train_switcher ems_train_switcher.cc)
 target_link_libraries(ems_train_switcher PRIVATE learning_rl_log learning launcher procs_flags)
+
+# ems serve: any rig policy over openpi's websocket protocol (learning/remote).
+add_executable(ems_serve ems_serve.cc)
+target_link_libraries(ems_serve PRIVATE policy_registry learning_remote procs_flags)

@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -17,6 +18,7 @@
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 #include "learning/policy.h"
+#include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
 #include "procs/flags.h"
 #include "procs/node/channels.h"
@@ -39,12 +41,17 @@ std::vector<uint8_t> ToRgb(const image_t& image) {
 
 constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
-                  [--clock lockstep|realtime]
+                  [--clock lockstep|realtime] [--websocket JSON]
 
 Hosts one policy of a registered kind (expert today) in the slow or fast slot.
 --executable N actions of each chunk are executed, R more are predicted for fusion
 (the slow slot's default is N = 5, R = 1; the fast slot's N = 1, R = 0).
 Lockstep infers on the decision tick's observation; realtime on the newest one.
+--websocket: the settings of kind websocket as JSON (the experiment's
+slow_policy.websocket map; docs/remote_policies.md).
+A failed inference (a remote server's error, a timeout) is logged and counted
+(inference_errors in the status detail) and nothing is published: the fuser's
+re-request of the decision tries again.
 )";
 
 class PolicyProcess {
@@ -150,7 +157,19 @@ class PolicyProcess {
       }
     }
     const auto start = std::chrono::steady_clock::now();
-    const learning::ActionChunk chunk = policy_->Infer(observation);
+    learning::ActionChunk chunk;
+    try {
+      chunk = policy_->Infer(observation);
+    } catch (const std::exception& error) {
+      // Counted, not fatal: the decision stays unanswered, so the fuser re-requests it
+      // (and, after its re-requests run out, holds the arm and the episode is a fault).
+      ++inference_errors_;
+      node_.Log("inference failed for decision " + std::to_string(pending_->decision_id) + ": " + error.what());
+      UpdateDetail();
+      pending_.reset();
+      return;
+    }
+    // Wall time of the whole call: for a remote policy, network and server included.
     const int64_t inference_us =
         std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - start).count();
     action_chunk_t message =
@@ -159,6 +178,13 @@ class PolicyProcess {
     node_.Publish(Channel(), message);
     answered_[pending_->decision_id] = message;
     pending_.reset();
+    UpdateDetail();
+  }
+
+  void UpdateDetail() {
+    const std::string policy_detail = policy_->status_detail();
+    node_.status().detail =
+        "inference_errors=" + std::to_string(inference_errors_) + (policy_detail.empty() ? "" : " " + policy_detail);
   }
 
   LcmNode& node_;
@@ -172,6 +198,7 @@ class PolicyProcess {
   std::optional<sim_state_t> sim_state_;
   std::optional<camera_frame_t> cameras_;
   bool lockstep_;
+  int64_t inference_errors_ = 0;
 };
 
 }  // namespace
@@ -182,7 +209,7 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock"}, {});
+                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock", "websocket"}, {});
     const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
     const bool slow = slot == "slow";
     learning::PolicyConfig config;
@@ -192,6 +219,15 @@ int main(int argc, char** argv) {
     config.noise_seed_offset = static_cast<uint64_t>(
         flags.GetInt64("noise-seed-offset", slow ? 0 : static_cast<int64_t>(learning::kFastSlotExpertSeedOffset)));
     config.model_path = flags.Get("model", "");
+    if (flags.Has("websocket")) {
+      nlohmann::json websocket;
+      try {
+        websocket = nlohmann::json::parse(flags.Get("websocket", "{}"));
+      } catch (const nlohmann::json::exception& error) {
+        throw std::invalid_argument(std::string("--websocket is not JSON: ") + error.what());
+      }
+      config.websocket = learning::WebsocketConfigFromJson(websocket);
+    }
     auto policy = learning::MakePolicy(config);
     LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     node.Log("hosting " + policy->description());

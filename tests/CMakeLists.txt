@@ -62,3 +62,8 @@ ems_test(torch_test SOURCES learning/torch_policy_test.cc LIBS policy_registry l
 target_compile_definitions(torch_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 ems_test(relabel_test SOURCES learning/relabel_test.cc LIBS learning_relabel)
+
+# Remote policies (issue 14): the websocket kind against the independent Python peer
+# (tests/remote/openpi_peer_server.py); loopback TCP only.
+ems_test(remote_test SOURCES remote/websocket_policy_test.cc LIBS policy_registry launcher)
+target_compile_definitions(remote_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,6 +15,7 @@
 #include "learning/action_fuser.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
+#include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
 #include "procs/node/channels.h"
 #include "sim/task.h"
@@ -57,10 +58,12 @@ render:
   jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
   parallel_views: false    # true: each view on its own thread (same pixels; faster alone, slower beside the rig on 2 cores)
   llvmpipe_threads: 0      # Mesa's rasteriser threads; 0 draws in the renderer's own thread (no hand-off per draw)
-slow_policy: {kind: expert, executable: 5, redundant: 1, model: "",
+slow_policy: {kind: expert, executable: 5, redundant: 1, model: "", websocket: {},
               latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
-fast_policy: {kind: expert, executable: 1, redundant: 0, model: "",
+fast_policy: {kind: expert, executable: 1, redundant: 0, model: "", websocket: {},
               latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
+                           # websocket: the settings of kind websocket (learning::WebsocketPolicyConfig,
+                           # docs/remote_policies.md); every field has a default
 latency_seed: 0            # seeds the modelled latencies (with episode and decision)
 while_waiting: hold        # while a modelled inference is pending the arm: holds, or continues with the queue
 prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
@@ -91,7 +94,9 @@ void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, 
     YAML::Node target = base[key];
     if (!open && target.IsMap() && !item.second.IsMap()) Fail(path, full, "expected a mapping");
     if (target.IsMap() && item.second.IsMap()) {
-      Merge(target, item.second, path, full, key == "processes" || key == "lcm_bus_ports" || open);
+      // websocket maps are checked field by field by their config struct (ReadWebsocket).
+      Merge(target, item.second, path, full,
+            key == "processes" || key == "lcm_bus_ports" || key == "websocket" || open);
     } else {
       base[key] = item.second;
     }
@@ -121,6 +126,46 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
     Fail(path, key, "backoff must satisfy 0 < backoff_initial_s <= backoff_max_s");
   }
   return policy;
+}
+
+// learning::WebsocketPolicyConfig from a YAML map and back, through its Serialize:
+// a missing field keeps its default, an unknown one or a wrong type names the key.
+struct YamlReader {
+  const YAML::Node& node;
+  const std::string& path;
+  const std::string& key;
+  std::set<std::string> known;
+  template <typename T>
+  void Visit(const char* name, T* value) {
+    known.insert(name);
+    if (node[name]) *value = Get<T>(node[name], path, key + "." + name);
+  }
+};
+
+struct YamlWriter {
+  YAML::Node node{YAML::NodeType::Map};
+  template <typename T>
+  void Visit(const char* name, T* value) {
+    node[name] = *value;
+  }
+};
+
+learning::WebsocketPolicyConfig ReadWebsocket(const YAML::Node& node, const std::string& path, const std::string& key) {
+  learning::WebsocketPolicyConfig config;
+  if (!node.IsMap()) Fail(path, key, "expected a mapping of websocket settings");
+  YamlReader reader{node, path, key, {}};
+  config.Serialize(&reader);
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    if (!reader.known.count(name)) Fail(path, key + "." + name, "unknown key");
+  }
+  return config;
+}
+
+YAML::Node WriteWebsocket(learning::WebsocketPolicyConfig config) {
+  YamlWriter writer;
+  config.Serialize(&writer);
+  return writer.node;
 }
 
 std::string Join(const std::vector<std::string>& parts) {
@@ -264,6 +309,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       policy.model_path = repo_root + "/" + policy.model_path;
       config[slot]["model"] = policy.model_path;
     }
+    policy.websocket = ReadWebsocket(config[slot]["websocket"], path, std::string(slot) + ".websocket");
+    config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
     try {
       learning::MakePolicy(policy);
     } catch (const std::exception& error) {
@@ -474,6 +521,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       if (!p["model"].as<std::string>().empty()) {
         a.push_back("--model");
         a.push_back(p["model"].as<std::string>());
+      }
+      if (p["kind"].as<std::string>() == "websocket") {
+        const std::string key = name + ".websocket";
+        a.insert(a.end(), {"--websocket", learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], path, key)).dump()});
       }
     } else if (name == "runner") {
       spec.is_runner = true;
