@@ -60,4 +60,4 @@ target_link_libraries(ems_train_switcher PRIVATE learning_rl_log learning launch
 
 # ems serve: any rig policy over openpi's websocket protocol (learning/remote).
 add_executable(ems_serve ems_serve.cc)
-target_link_libraries(ems_serve PRIVATE policy_registry learning_remote procs_flags)
+target_link_libraries(ems_serve PRIVATE policy_registry learning_remote procs_flags launcher)

@@ -117,14 +117,7 @@ int main(int argc, char** argv) {
     std::fputs(kUsage, stderr);
     return 2;
   }
-  // Children inherit it: OpenBLAS threads inside LibTorch's own threads oversubscribe the cores.
-  setenv("OPENBLAS_NUM_THREADS", "1", 0);
-  // And keep freed memory in their heaps, as ./ems sets for everything it starts: by default
-  // glibc returns every freed camera frame and tensor to the kernel and faults it in again
-  // at the next tick (brk/mmap and page faults are dear on this VM).
-  setenv("MALLOC_MMAP_THRESHOLD_", "33554432", 0);
-  setenv("MALLOC_TRIM_THRESHOLD_", "4294967296", 0);
-  setenv("MALLOC_TOP_PAD_", "268435456", 0);
+  SetRigEnvironment();  // children inherit it
   const char* root_env = std::getenv("EMS_ROOT");
   const std::filesystem::path root = root_env ? root_env : std::filesystem::current_path();
   const std::filesystem::path bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path();

@@ -1,6 +1,8 @@
 // ems serve: any rig policy (a model folder or the expert) served over openpi's
 // websocket protocol on 127.0.0.1, so openpi-protocol clients can drive the rig's
 // models and the rig can use them remotely (kind websocket). docs/remote_policies.md.
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 
@@ -10,6 +12,7 @@
 #include "learning/policy.h"
 #include "learning/remote/policy_server.h"
 #include "procs/flags.h"
+#include "procs/launcher/supervisor.h"
 
 namespace {
 
@@ -51,6 +54,14 @@ std::map<std::string, std::string> ParseImageKeys(const std::vector<std::string>
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The rig's environment (one OpenBLAS thread above all), read by the libraries as they
+  // load, so set before they do: without it the served model sums in another order and
+  // its actions differ from the in-process policy's in the 7th digit.
+  if (launcher::SetRigEnvironment()) {
+    execv("/proc/self/exe", argv);
+    std::perror("ems serve: re-exec with the rig's environment");
+    return 2;
+  }
   try {
     procs::Flags flags(argc, argv, kUsage,
                        {"port", "image-keys", "state-key", "state-layout", "prompt-key", "executable", "redundant"}, {});

@@ -67,3 +67,16 @@ ems_test(relabel_test SOURCES learning/relabel_test.cc LIBS learning_relabel)
 # (tests/remote/openpi_peer_server.py); loopback TCP only.
 ems_test(remote_test SOURCES remote/websocket_policy_test.cc LIBS policy_registry launcher)
 target_compile_definitions(remote_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The independent Python client against ems serve (the bundled S2, and the expert's
+# refusal without the rig's sim state).
+add_test(NAME remote_python_client_against_ems_serve
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/remote/openpi_peer_client.py
+                 --ems-serve $<TARGET_FILE:ems_serve> --model ${PROJECT_SOURCE_DIR}/models/s2)
+set_tests_properties(remote_python_client_against_ems_serve PROPERTIES TIMEOUT 120)
+
+# Same actions remote and local (issue 14): ems serve models/s2 through kind websocket
+# against the in-process kind, as process sets (the test namespace).
+ems_test(remote_rig_test SOURCES rig/remote_policy_test.cc LIBS rig_test_util procs_node nlohmann_json::nlohmann_json)
+target_compile_definitions(remote_rig_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(remote_rig_test ems_serve ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher
+                 ems_policy ems_arm_driver ems_runner)

@@ -20,6 +20,21 @@
 
 namespace ems::launcher {
 
+bool SetRigEnvironment() {
+  static const std::pair<const char*, const char*> kSettings[] = {{"OPENBLAS_NUM_THREADS", "1"},
+                                                                  {"MALLOC_MMAP_THRESHOLD_", "33554432"},
+                                                                  {"MALLOC_TRIM_THRESHOLD_", "4294967296"},
+                                                                  {"MALLOC_TOP_PAD_", "268435456"}};
+  bool changed = false;
+  for (const auto& [name, value] : kSettings) {
+    if (std::getenv(name) == nullptr) {
+      setenv(name, value, 0);
+      changed = true;
+    }
+  }
+  return changed;
+}
+
 double MonotonicNowS() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }

@@ -72,6 +72,14 @@ class Supervisor {
 
 double MonotonicNowS();
 
+// Sets, where unset, the environment every rig process runs with (children inherit it):
+// one OpenBLAS thread (its threads inside LibTorch's own oversubscribe the cores, and a
+// different count sums in another order: ems serve's actions then differ from the
+// in-process policy's in the 7th digit), and glibc heap settings that keep freed memory
+// (by default every freed camera frame and tensor goes back to the kernel and is
+// faulted in again at the next tick). Returns true when it changed anything.
+bool SetRigEnvironment();
+
 // The file a logger's k-th respawn writes: "run/log.lcm" -> "run/log.part<k>.lcm",
 // "run/log.CAMERAS.lcm" -> "run/log.CAMERAS.part<k>.lcm" (k >= 1). LcmLogReader reads a
 // run's log.lcm merged with every log.*.lcm beside it, so the parts read as one log.

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "procs/launcher/experiment.h"
 #include "procs/launcher/supervisor.h"
@@ -67,6 +68,45 @@ TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {
     } catch (const std::exception& error) {
       const std::string what = error.what();
       EXPECT_NE(what.find("switcher"), std::string::npos) << bad << ": " << what;
+    }
+  }
+}
+
+constexpr const char* kRemote =
+    "experiment: remote\n"
+    "tasks: [red_cube_on_plate]\n"
+    "slow_policy: {kind: websocket, executable: 5, redundant: 1,\n"
+    "              websocket: {url: 'ws://127.0.0.1:8123', image_size: 96, rig_extras: true}}\n"
+    "switcher: {kind: always-slow}\n";
+
+// Kind websocket (issue 14): the settings reach ems_policy as JSON, with every default
+// filled in (and recorded so in config.yaml); bad ones are errors naming the key.
+TEST(Experiment, WebsocketSettingsReachThePolicyCommandAndBadOnesNameTheKey) {
+  const std::string path = WriteExperiment("remote", kRemote);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const Experiment experiment = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
+  const nlohmann::json settings = nlohmann::json::parse(FlagValue(Process(experiment, "slow_policy").argv, "--websocket"));
+  EXPECT_EQ(settings.at("url"), "ws://127.0.0.1:8123");
+  EXPECT_EQ(settings.at("image_size"), 96);
+  EXPECT_EQ(settings.at("resize"), "pad");  // the default
+  EXPECT_EQ(settings.at("rig_extras"), true);
+  EXPECT_EQ(settings.at("state_layout"), nlohmann::json({"ee_pos", "ee_axis_angle", "fingers_signed"}));
+  EXPECT_EQ(experiment.resolved["slow_policy"]["websocket"]["state_key"].as<std::string>(), "observation/state");
+  EXPECT_EQ(FlagValue(Process(experiment, "fast_policy").argv, "--websocket"), "");  // an expert
+  const std::pair<std::string, std::string> bad[] = {
+      {"slow_policy.websocket.bogus=1", "slow_policy.websocket.bogus: unknown key"},
+      {"slow_policy.websocket.image_size=8", "slow_policy: websocket.image_size: must be 16..1024 px, got 8"},
+      {"slow_policy.websocket.url=localhost:80", "slow_policy: websocket.url: expected ws://HOST:PORT[/PATH]"},
+      {"slow_policy.websocket.state_layout=[ee_pos, knee]", "slow_policy: websocket.state_layout: unknown part 'knee'"},
+      {"slow_policy.websocket.request_timeout_s=abc", "slow_policy.websocket.request_timeout_s: cannot read"},
+      {"slow_policy.websocket=5", "slow_policy.websocket: expected a mapping"},
+  };
+  for (const auto& [assignment, expected] : bad) {
+    try {
+      LoadExperiment(path, {assignment}, "/bin", "/tmp/run", url);
+      ADD_FAILURE() << assignment << " was accepted";
+    } catch (const std::invalid_argument& error) {
+      EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << assignment << ": " << error.what();
     }
   }
 }
