@@ -8,7 +8,8 @@ add_dependencies(bench_rig ems_launch ems_sim ems_renderer ems_state_estimator e
                  ems_arm_driver ems_runner)
 
 add_executable(bench_policies bench_policies.cc)
-target_link_libraries(bench_policies PRIVATE policy_registry procs_flags)
+target_link_libraries(bench_policies PRIVATE policy_registry procs_flags launcher)
+add_dependencies(bench_policies ems_serve)  # --remote
 
 add_executable(bench_switcher bench_switcher.cc)
 target_link_libraries(bench_switcher PRIVATE learning learning_rl procs_flags)

@@ -3,23 +3,31 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <torch/torch.h>
 
 #include "learning/model_manifest.h"
 #include "learning/policy.h"
+#include "learning/remote/websocket_policy.h"
 #include "learning/torch/models.h"
 #include "procs/flags.h"
+#include "procs/launcher/listening_child.h"
 
 namespace {
 
 using namespace ems;
 
-constexpr const char* kUsage = R"(usage: ems bench policies [--s2 DIR] [--s1 DIR] [--calls N]
+constexpr const char* kUsage = R"(usage: ems bench policies [--s2 DIR] [--s1 DIR] [--calls N] [--remote]
 
 Loads the two model folders (default models/s2 and models/s1), runs N inferences each
 (default 200) on 128x128 views at 1 and at 2 torch threads, interleaved, and prints
 p50/p99 latency; then times training steps (batch 64, 2 threads) of each model's own
 architecture at its own image size, as its manifest describes it.
+--remote: only the websocket overhead instead: starts `ems_serve S2_DIR --port 0` on
+127.0.0.1 and runs N calls through kind websocket (128 px views as rendered, float64
+state) interleaved with N in-process calls (1 thread each); prints p50/p99 of both and
+of the overhead per call (the call's wall time minus the server's own infer_ms:
+encoding, loopback TCP, decoding).
 )";
 
 double Percentile(std::vector<double> v, double q) {
@@ -43,11 +51,55 @@ std::string Describe(const learning::ModelManifest& m) {
   return text;
 }
 
+// In-process S2 against the same model served by ems serve through kind websocket.
+int BenchRemote(const std::string& s2_dir, int calls, const learning::Observation& observation) {
+  const std::string bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path();
+  launcher::ListeningChild server({bin_dir + "/ems_serve", s2_dir, "--port", "0"}, 60.0);
+  learning::PolicyConfig local_config;
+  local_config.kind = "ems-model";
+  local_config.executable_actions = 5;
+  local_config.redundant_actions = 1;
+  local_config.model_path = s2_dir;
+  learning::PolicyConfig remote_config = local_config;
+  remote_config.kind = "websocket";
+  remote_config.websocket.url = "ws://127.0.0.1:" + std::to_string(server.port());
+  remote_config.websocket.image_size = 0;
+  remote_config.websocket.resize = "none";
+  auto local = learning::MakePolicy(local_config);
+  auto remote = learning::MakePolicy(remote_config);
+  const auto& remote_stats = dynamic_cast<const learning::WebsocketPolicy&>(*remote).stats();
+  const learning::EpisodeInfo episode{1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220};
+  local->StartEpisode(episode);
+  remote->StartEpisode(episode);
+  torch::set_num_threads(1);
+  for (int k = 0; k < 10; ++k) {  // warm-up (and the connection)
+    local->Infer(observation);
+    remote->Infer(observation);
+  }
+  std::vector<double> local_ms, remote_ms, overhead_ms;
+  for (int k = 0; k < calls; ++k) {
+    auto start = std::chrono::steady_clock::now();
+    local->Infer(observation);
+    local_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    start = std::chrono::steady_clock::now();
+    remote->Infer(observation);
+    remote_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    overhead_ms.push_back(remote_ms.back() - remote_stats.last_server_infer_ms);
+  }
+  std::printf("| S2 %s, %d calls each | p50 ms | p99 ms |\n|---|---|---|\n", s2_dir.c_str(), calls);
+  std::printf("| in-process (ems-model, 1 thread) | %.2f | %.2f |\n", Percentile(local_ms, 0.5), Percentile(local_ms, 0.99));
+  std::printf("| websocket to ems serve on 127.0.0.1 (whole call) | %.2f | %.2f |\n", Percentile(remote_ms, 0.5),
+              Percentile(remote_ms, 0.99));
+  std::printf("| overhead per call (whole call - server infer_ms) | %.2f | %.2f |\n", Percentile(overhead_ms, 0.5),
+              Percentile(overhead_ms, 0.99));
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    procs::Flags flags(argc, argv, kUsage, {"s2", "s1", "calls"}, {});
+    procs::Flags flags(argc, argv, kUsage, {"s2", "s1", "calls"}, {"remote"});
     const char* root = std::getenv("EMS_ROOT");
     const std::string base = root ? root : ".";
     std::vector<std::pair<std::string, learning::ModelManifest>> models;
@@ -60,6 +112,7 @@ int main(int argc, char** argv) {
     std::vector<uint8_t> pixels(128 * 128 * 3);
     for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<uint8_t>(i * 7);
     observation.images = {{"agentview", 128, 128, pixels}, {"eye_in_hand", 128, 128, pixels}};
+    if (flags.Has("remote")) return BenchRemote(models.front().first, calls, observation);
     std::printf("| model | architecture | threads | p50 ms | p99 ms |\n|---|---|---|---|---|\n");
     for (const auto& [dir, manifest] : models) {
       learning::PolicyConfig config{"ems-model", 0, 0, 0, dir};
