@@ -66,7 +66,9 @@ ems_test(relabel_test SOURCES learning/relabel_test.cc LIBS learning_relabel)
 # Remote policies (issue 14): the websocket kind against the independent Python peer
 # (tests/remote/openpi_peer_server.py); loopback TCP only.
 ems_test(remote_test SOURCES remote/websocket_policy_test.cc LIBS policy_registry launcher)
-target_compile_definitions(remote_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(remote_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                              EMS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(remote_test ems_serve)
 # The independent Python client against ems serve (the bundled S2, and the expert's
 # refusal without the rig's sim state).
 add_test(NAME remote_python_client_against_ems_serve

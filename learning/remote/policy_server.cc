@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include <boost/asio/io_context.hpp>
@@ -144,7 +145,11 @@ void RunPolicyServer(std::unique_ptr<Policy> policy, const PolicyServerConfig& c
     acceptor.accept(socket, error);
     if (error) continue;
     socket.set_option(tcp::no_delay(true), error);
-    std::thread(ServeConnection, std::move(socket), std::ref(shared), std::cref(metadata)).detach();
+    try {
+      std::thread(ServeConnection, std::move(socket), std::ref(shared), std::cref(metadata)).detach();
+    } catch (const std::system_error& failure) {  // out of threads: refuse this client, serve on
+      std::fprintf(stderr, "ems serve: cannot serve a connection: %s\n", failure.what());
+    }
   }
 }
 

@@ -82,7 +82,7 @@ WebsocketUrl ParseWebsocketUrl(const std::string& url) {
   parsed.host = authority.substr(0, colon);
   parsed.port = authority.substr(colon + 1);
   for (const char c : parsed.port) {
-    if (c < '0' || c > '9') Fail("url", "port '" + parsed.port + "' is not a number");
+    if (c < '0' || c > '9' || parsed.port.size() > 5) Fail("url", "port '" + parsed.port + "' is not a port number");
   }
   const long port = std::stol(parsed.port);
   if (port < 1 || port > 65535) Fail("url", "port must be 1..65535, got " + parsed.port);

@@ -12,6 +12,8 @@
 #include "learning/remote/websocket_connection.h"
 #include "learning/remote/websocket_policy.h"
 #include "procs/launcher/listening_child.h"
+#include "sim/task.h"
+#include "sim/world.h"
 
 namespace ems::learning {
 namespace {
@@ -260,6 +262,37 @@ TEST(WebsocketPolicy, DeadServerFailsFastDuringTheBackOff) {
   EXPECT_NE(message.find("(back-off)"), std::string::npos) << message;
   EXPECT_EQ(Stats(policy).failures.at("connect"), 2);
   EXPECT_EQ(Stats(policy).connects, 0);
+}
+
+// ems serve expert with the rig's extras: the expert re-built from the privileged state
+// sent over the wire gives exactly the in-process expert's chunks, tick after tick.
+TEST(EmsServe, ServedExpertGivesTheInProcessExpertsChunks) {
+  launcher::ListeningChild server({EMS_BIN_DIR "/ems_serve", "expert", "--port", "0"}, 30.0);
+  WebsocketPolicyConfig settings = Settings(server.port());
+  settings.rig_extras = true;
+  const auto remote = MakeRemote(settings);
+  EXPECT_TRUE(remote->needs_sim_state());
+  PolicyConfig local_config;
+  local_config.kind = "expert";
+  local_config.executable_actions = 5;
+  local_config.redundant_actions = 1;
+  const auto local = MakePolicy(local_config);
+  sim::World world(sim::FindTask("red_cube_on_plate"));
+  world.Reset(100003);
+  const EpisodeInfo episode{7, "spatial", "red_cube_on_plate", world.task().instruction, 100003, 220};
+  local->StartEpisode(episode);
+  remote->StartEpisode(episode);
+  Observation observation = MakeObservation();
+  observation.episode_id = 7;
+  observation.sim_qpos.assign(world.data().qpos, world.data().qpos + world.model().nq);
+  observation.sim_qvel.assign(world.data().qvel, world.data().qvel + world.model().nv);
+  for (int tick = 0; tick < 4; ++tick) {
+    observation.tick = tick;
+    const ActionChunk expected = local->Infer(observation);
+    const ActionChunk served = remote->Infer(observation);
+    EXPECT_EQ(served.values, expected.values) << "tick " << tick;
+    EXPECT_EQ(served.num_executable, expected.num_executable);
+  }
 }
 
 TEST(WebsocketPolicy, BadSettingsAreErrorsNamingTheKey) {

@@ -3,7 +3,9 @@
 // s2_remote.yaml) gives exactly the actions of the in-process kind
 // (experiments/fixed_switching.yaml) on the same seeds, System 1 local in both. Runs in
 // ./ems test's private network namespace (LCM); the server is on its loopback.
+#include <chrono>
 #include <map>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -11,6 +13,7 @@
 
 #include "ems/action_chunk_t.hpp"
 #include "ems/arm_command_t.hpp"
+#include "ems/process_status_t.hpp"
 #include "procs/launcher/listening_child.h"
 #include "procs/node/channels.h"
 #include "tests/rig/rig_test_util.h"
@@ -103,6 +106,51 @@ TEST(RemotePolicy, ServedSystem2GivesTheSameActionsAsInProcessOnTheSameSeeds) {
               remote_results["episodes"][1]["success"].dump().c_str(),
               local_results["episodes"][0]["success"].dump().c_str(),
               local_results["episodes"][1]["success"].dump().c_str());
+}
+
+// A policy server that is not there when the rig starts: the slow policy's calls fail,
+// counted, the arm holds, the rig runs on; once the server is up the next re-request
+// connects and the episode finishes with System 2's chunks.
+TEST(RemotePolicy, RigRunsOnWhileTheServerIsDownAndUsesItOnceItIsUp) {
+  ASSERT_TRUE(InPrivateNetwork()) << "multi-process LCM tests must run in a private network namespace (./ems test)";
+  int port = 0;
+  {
+    launcher::ListeningChild probe({BinDir() + "/ems_serve", "expert", "--port", "0"}, 30.0);
+    port = probe.port();  // free again once the probe stops
+  }
+  const std::string run = FreshRunDir("remote_down");
+  const pid_t launcher = LaunchInBackground(
+      "remote/s2_remote",
+      {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1", "--set",
+       "slow_policy.websocket.url=ws://127.0.0.1:" + std::to_string(port), "--set",
+       "slow_policy.websocket.reconnect_initial_s=0.05", "--set", "slow_policy.websocket.reconnect_max_s=0.1", "--set",
+       "timeouts.rerequest_s=0.2"},
+      run);
+  // Start the server only once the slow policy has reported a failed call.
+  bool failed_first = false;
+  for (int waited = 0; waited < 600 && !failed_first; ++waited) {
+    failed_first = ReadFile(run + "/slow_policy.stderr").find("inference failed") != std::string::npos;
+    if (!failed_first) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(failed_first) << ReadFile(run + "/slow_policy.stderr");
+  launcher::ListeningChild server({BinDir() + "/ems_serve", EMS_SOURCE_DIR "/models/s2", "--port",
+                                   std::to_string(port)}, 60.0);
+  ASSERT_EQ(WaitLauncher(launcher, 240), 0) << ReadFile(run + "/launch.out");
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  const nlohmann::json results = nlohmann::json::parse(ReadFile(run + "/results.json"));
+  ASSERT_EQ(results.at("episodes").size(), 1u);
+  EXPECT_GT(results["episodes"][0].at("steps").get<int>(), 0);
+  const auto slow = ChunksByEpisode(log, ch::kActionSlow);
+  ASSERT_EQ(slow.size(), 1u);
+  EXPECT_FALSE(slow[0].empty());  // System 2 answered once the server was up
+  std::string detail;
+  for (const process_status_t& status : DecodeAll<process_status_t>(log, ch::kProcessStatus)) {
+    if (status.name == "slow_policy") detail = status.detail;
+  }
+  std::printf("slow_policy status: %s; episode: %s\n", detail.c_str(), results["episodes"][0].dump().c_str());
+  EXPECT_EQ(detail.find("inference_errors=0"), std::string::npos) << detail;
+  EXPECT_NE(detail.find(" connect="), std::string::npos) << detail;  // the refused connects, counted
+  EXPECT_NE(detail.find(" connects=1"), std::string::npos) << detail;
 }
 
 }  // namespace
