@@ -109,7 +109,7 @@ TEST(RemotePolicy, ServedSystem2GivesTheSameActionsAsInProcessOnTheSameSeeds) {
 }
 
 // A policy server that is not there when the rig starts: the slow policy's calls fail,
-// counted, the arm holds, the rig runs on; once the server is up the next re-request
+// counted, and are re-requested by the fuser; once the server is up the next re-request
 // connects and the episode finishes with System 2's chunks.
 TEST(RemotePolicy, RigRunsOnWhileTheServerIsDownAndUsesItOnceItIsUp) {
   ASSERT_TRUE(InPrivateNetwork()) << "multi-process LCM tests must run in a private network namespace (./ems test)";
@@ -124,7 +124,10 @@ TEST(RemotePolicy, RigRunsOnWhileTheServerIsDownAndUsesItOnceItIsUp) {
       {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1", "--set",
        "slow_policy.websocket.url=ws://127.0.0.1:" + std::to_string(port), "--set",
        "slow_policy.websocket.reconnect_initial_s=0.05", "--set", "slow_policy.websocket.reconnect_max_s=0.1", "--set",
-       "timeouts.rerequest_s=0.2"},
+       // The first decision stays open (re-requested every 0.2 s, no HOLD) until the server
+       // answers, however long its start takes; with the default hold_after the arm would
+       // hold every tick and the episode end as a fault, which is the fuser's tested path.
+       "timeouts.rerequest_s=0.2", "--set", "timeouts.hold_after=100000", "--set", "timeouts.stall_s=300"},
       run);
   // Start the server only once the slow policy has reported a failed call.
   bool failed_first = false;
