@@ -156,5 +156,43 @@ TEST(RemotePolicy, RigRunsOnWhileTheServerIsDownAndUsesItOnceItIsUp) {
   EXPECT_NE(detail.find(" connects=1"), std::string::npos) << detail;
 }
 
+// A policy server that never comes up: each episode's slow calls fail (counted), the
+// fuser holds the arm after its re-requests, the runner ends the episode as a fault,
+// and the run goes on to the next episode and ends normally.
+TEST(RemotePolicy, ADeadServerMarksEachEpisodeAFaultAndTheRunGoesOn) {
+  ASSERT_TRUE(InPrivateNetwork()) << "multi-process LCM tests must run in a private network namespace (./ems test)";
+  int port = 0;
+  {
+    launcher::ListeningChild probe({BinDir() + "/ems_serve", "expert", "--port", "0"}, 30.0);
+    port = probe.port();  // nothing listens there once the probe stops
+  }
+  const std::string run = FreshRunDir("remote_dead");
+  const LaunchResult result =
+      Launch("remote/s2_remote",
+             {"--set", "tasks=[blue_cube_in_bowl, bottle_on_plate]", "--set", "trials=1", "--set",
+              "switcher.kind=always-slow", "--set", "slow_policy.websocket.url=ws://127.0.0.1:" + std::to_string(port),
+              "--set", "slow_policy.websocket.reconnect_initial_s=0.05", "--set",
+              // 20 re-requests 0.05 s apart before the fuser holds: a second of failing calls.
+              "slow_policy.websocket.reconnect_max_s=0.1", "--set", "timeouts.rerequest_s=0.05", "--set",
+              "timeouts.hold_after=20"},
+             run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const nlohmann::json results = nlohmann::json::parse(ReadFile(run + "/results.json"));
+  ASSERT_EQ(results.at("episodes").size(), 2u);
+  for (const nlohmann::json& episode : results["episodes"]) {
+    EXPECT_FALSE(episode.at("success").get<bool>()) << episode.dump();
+    EXPECT_EQ(episode.at("reason"), "fault") << episode.dump();
+  }
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  EXPECT_TRUE(DecodeAll<action_chunk_t>(log, ch::kActionSlow).empty());  // no chunk was ever answered
+  std::string detail;
+  for (const process_status_t& status : DecodeAll<process_status_t>(log, ch::kProcessStatus)) {
+    if (status.name == "slow_policy") detail = status.detail;
+  }
+  EXPECT_NE(detail.find("inference_errors="), std::string::npos) << detail;
+  EXPECT_EQ(detail.find("inference_errors=0 "), std::string::npos) << detail;
+  EXPECT_NE(detail.find(" connects=0"), std::string::npos) << detail;
+}
+
 }  // namespace
 }  // namespace ems::rig_test
