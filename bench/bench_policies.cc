@@ -42,6 +42,7 @@ std::string Describe(const learning::ModelManifest& m) {
   text += ", " + std::to_string(m.image_size) + " px";
   if (m.system == "s2") text += ", patch " + std::to_string(c.value("patch", 8));
   if (c.value("film", false)) text += ", FiLM";
+  if (m.system == "s2" && c.value("keypoints", 0) > 0) text += ", " + std::to_string(c.value("keypoints", 0)) + " keypoints";
   if (m.system == "s2") {
     text += ", " + std::to_string(m.chunk) + " predicted / " + std::to_string(m.executable) + " executed";
   } else {
