@@ -41,8 +41,9 @@ Modelled latency, lockstep: a decision whose system's modelled latency L exceeds
 50 ms control period delivers its chunk ceil(L / 50 ms) ticks after the boundary; the
 ticks before are commanded WAIT (the arm holds, counted as idle ticks), the synchronous
 baseline ("while_waiting: hold"). Draws are seeded by (seed, episode, decision): the
-same run twice gives the same log. Realtime: the chunk runs from the first tick that
-starts L after the boundary was published, its ticks before commanded WAIT; a decision
+same run twice gives the same log. Realtime: a chunk whose L exceeds the period runs
+from the first tick that starts L after the boundary was published, its ticks before
+commanded WAIT (within the period it is absorbed, as in lockstep); a decision
 whose real answer took longer than L runs as soon as it is complete and is counted as
 a latency overrun (the status detail gives the count and the last real latency).
 --while-waiting continue: the arm keeps executing what the queue still holds while an
@@ -244,7 +245,9 @@ class FuserProcess {
       if (real_ms >= latency_ms) {
         ++latency_overruns_;
         last_overrun_ms_ = real_ms;
-      } else {
+      } else if (deliver_tick_ > boundary_tick_) {
+        // As in lockstep, a latency within one control period is absorbed by the tick it
+        // was asked in; a longer one holds the ticks that start before it is over.
         deliver_time_s_ = boundary_opened_s_ + latency_ms / 1000.0;
       }
     }
