@@ -279,11 +279,8 @@ TrainingDemos ReadRobomimicHdf5Files(const std::vector<std::string>& paths, int 
     const int left = max_demos < 0 ? -1 : max_demos - static_cast<int>(all.demo_start.size());
     if (left == 0) break;
     TrainingDemos part = ReadRobomimicHdf5(path, image_size, left);
-    if (all.demo_start.empty() && all.images.empty()) {
-      all = std::move(part);
-      every_file_has_goals = !all.goal_positions.empty() || all.samples() == 0;
-      continue;
-    }
+    all.image_size = part.image_size;
+    all.view_names = part.view_names;
     const int offset = static_cast<int>(all.samples());
     for (const int start : part.demo_start) all.demo_start.push_back(start + offset);
     all.demo_length.insert(all.demo_length.end(), part.demo_length.begin(), part.demo_length.end());
