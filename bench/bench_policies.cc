@@ -40,9 +40,16 @@ std::string Describe(const learning::ModelManifest& m) {
   const nlohmann::json& c = m.model_config;
   std::string text = m.system == "s2" ? "S2 transformer" : "S1 CNN";
   text += ", " + std::to_string(m.image_size) + " px";
-  if (m.system == "s2") text += ", patch " + std::to_string(c.value("patch", 8));
+  const bool cnn_tokens = m.system == "s2" && c.value("encoder", "patches") == "keypoint-cnn";
+  if (cnn_tokens) {
+    text += ", keypoint-CNN tokens (" + std::to_string(c.value("cnn_channels", 32)) + " channels)";
+  } else if (m.system == "s2") {
+    text += ", patch " + std::to_string(c.value("patch", 8));
+  } else {
+    text += ", " + std::to_string(c.value("channels", 32)) + " channels";
+  }
   if (c.value("film", false)) text += ", FiLM";
-  if (m.system == "s2" && c.value("keypoints", 0) > 0) text += ", " + std::to_string(c.value("keypoints", 0)) + " keypoints";
+  if (c.value("keypoints", 0) > 0) text += ", " + std::to_string(c.value("keypoints", 0)) + " keypoints";
   if (m.system == "s2") {
     text += ", " + std::to_string(m.chunk) + " predicted / " + std::to_string(m.executable) + " executed";
   } else {

@@ -13,6 +13,7 @@ constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5[,FILE.h5
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
                  [--predicted N] [--film] [--patch PX] [--keypoints K] [--augment batch|sample]
+                 [--encoder patches|keypoint-cnn] [--channels C]
                  [--normalise-loss]
                  [--aux-weight W]
 
@@ -33,7 +34,11 @@ extra training targets); s1 predicts N and executes one per tick, the temporal e
 modulate the conv features (FiLM). s2 only: --patch PX sets the patch side (default 8;
 16 keeps 96 px views at 6 x 6 tokens each); --keypoints K adds one token per view from K
 spatial-softmax keypoints of the stem's stride-4 map (finer than the patches; --init may
-add it to a model trained without).
+add it to a model trained without). --encoder keypoint-cnn gives s2 System 1's CNN
+instead of the patch stem: its image tokens are the K keypoints of each view (--keypoints,
+default 32), one token each, and one summary token per view. --channels C sets that CNN's
+first conv width (s1 and keypoint-cnn; default 32, then 2C, 2C, K); for s1, --keypoints K
+sets its keypoints (default 32).
 --augment sample shifts every view of every sample on its own (default: one shift per
 batch); --normalise-loss weights each motion entry's L1 by 1 / its std in the data.
 --aux-weight W (> 0) adds an auxiliary head that predicts, from the views, where the
@@ -51,7 +56,7 @@ int main(int argc, char** argv) {
     procs::Flags flags(argc, argv, kUsage,
                        {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
                         "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch", "keypoints",
-                        "aux-weight"},
+                        "aux-weight", "encoder", "channels"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     learning::TrainConfig config;
@@ -78,7 +83,13 @@ int main(int argc, char** argv) {
     config.patch = flags.GetInt("patch", 8);
     config.keypoints = flags.GetInt("keypoints", 0);
     if (config.keypoints < 0) throw std::invalid_argument("--keypoints must be >= 0");
-    if (config.system != "s2" && flags.Has("keypoints")) throw std::invalid_argument("--keypoints is for s2 only");
+    config.encoder = flags.Get("encoder", "patches");
+    if (config.encoder != "patches" && config.encoder != "keypoint-cnn") {
+      throw std::invalid_argument("--encoder must be patches or keypoint-cnn");
+    }
+    if (config.system != "s2" && flags.Has("encoder")) throw std::invalid_argument("--encoder is for s2 only");
+    config.channels = flags.GetInt("channels", 32);
+    if (config.channels <= 0) throw std::invalid_argument("--channels must be > 0");
     config.augmentation = flags.Get("augment", "batch");
     config.normalise_loss = flags.Has("normalise-loss");
     config.aux_weight = flags.GetDouble("aux-weight", 0.0);

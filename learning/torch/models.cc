@@ -1,6 +1,9 @@
 #include "learning/torch/models.h"
 
+#include <malloc.h>
+
 #include <algorithm>
+#include <climits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -54,9 +57,89 @@ torch::Tensor SpatialSoftmax(const torch::Tensor& maps) {
   return torch::cat({(weights * xs).sum({2, 3}), (weights * ys).sum({2, 3})}, 1);
 }
 
+// The keypoint CNN of System 1 (and of System 2's "keypoint-cnn" encoder): stride 4
+// overall, so a 48 px view ends as a 12 x 12 map per keypoint channel.
+torch::nn::Sequential KeypointCnn(int channels, int keypoints) {
+  namespace nn = torch::nn;
+  const int c = channels;
+  return nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, c, 5).stride(2).padding(2)), nn::ReLU(),
+                        nn::Conv2d(nn::Conv2dOptions(c, 2 * c, 3).stride(1).padding(1)), nn::ReLU(),
+                        nn::Conv2d(nn::Conv2dOptions(2 * c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
+                        nn::Conv2d(nn::Conv2dOptions(2 * c, keypoints, 3).stride(1).padding(1)));
+}
+
+// One FiLM generator per conv of `cnn`: language (B, E) -> (gamma, beta) of its output
+// channels, zero-initialised so the modulation starts as the identity.
+torch::nn::ModuleList FilmFor(torch::nn::Sequential& cnn, int language_width) {
+  torch::nn::ModuleList film;
+  for (size_t i = 0; i < cnn->size(); ++i) {
+    if (auto* convolution = cnn->ptr(i)->as<torch::nn::Conv2d>()) {
+      torch::nn::Linear modulation(language_width, 2 * convolution->options.out_channels());
+      torch::nn::init::zeros_(modulation->weight);
+      torch::nn::init::zeros_(modulation->bias);
+      film->push_back(modulation);
+    }
+  }
+  return film;
+}
+
+// Runs `cnn` on (B*V, 3, S, S) maps; with FiLM each conv's channels are scaled and
+// shifted from the instruction, one (gamma, beta) per sample shared by its views.
+torch::Tensor RunCnn(torch::nn::Sequential& cnn, torch::nn::ModuleList* film, torch::Tensor maps,
+                     const torch::Tensor& language, int64_t batch, int64_t views) {
+  if (film == nullptr) return cnn->forward(maps);
+  size_t conv = 0;
+  for (size_t i = 0; i < cnn->size(); ++i) {
+    if (auto* convolution = cnn->ptr(i)->as<torch::nn::Conv2d>()) {
+      maps = Modulate(convolution->forward(maps), (*film)[conv++]->as<torch::nn::Linear>()->forward(language), batch,
+                      views);
+    } else {
+      maps = torch::relu(maps);
+    }
+  }
+  return maps;
+}
+
 }  // namespace
 
 S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
+  const ModelInputs& in = config.inputs;
+  if (config.encoder == "keypoint-cnn") {
+    InitKeypointCnnEncoder();
+  } else if (config.encoder != "patches") {
+    throw std::invalid_argument("S2: unknown encoder '" + config.encoder + "' (expected patches or keypoint-cnn)");
+  } else {
+    InitPatchEncoder();
+  }
+  word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
+  proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
+  head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
+  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.width})));
+  if (config.aux_dim > 0) aux_head_ = register_module("aux_head", torch::nn::Linear(config.width, config.aux_dim));
+  word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
+  queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
+  type_ = register_parameter("type", torch::randn({4, config.width}) * 0.02);  // image, word, proprio, query
+  auto layer = torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(config.width, config.heads)
+                                                      .dim_feedforward(config.feedforward)
+                                                      .dropout(config.dropout));
+  encoder_ = register_module("encoder", torch::nn::TransformerEncoder(layer, config.layers));
+}
+
+void S2TransformerImpl::InitKeypointCnnEncoder() {
+  const S2Config& config = config_;
+  const int views = config.inputs.num_views, k = config.keypoints;
+  if (k <= 0) throw std::invalid_argument("S2: encoder keypoint-cnn needs keypoints > 0");
+  if (config.cnn_channels <= 0) throw std::invalid_argument("S2: cnn_channels must be > 0");
+  cnn_ = register_module("cnn", KeypointCnn(config.cnn_channels, k));
+  if (config.film) film_ = register_module("film", FilmFor(cnn_, config.width));
+  point_projection_ = register_parameter("point_projection", torch::randn({views * k, 2, config.width}) * 0.4);
+  point_identity_ = register_parameter("point_identity", torch::randn({views * k, config.width}) * 0.02);
+  keypoint_token_ = register_module("keypoint_token", torch::nn::Linear(2 * k, config.width));
+  keypoint_position_ = register_parameter("keypoint_position", torch::randn({views, config.width}) * 0.02);
+}
+
+void S2TransformerImpl::InitPatchEncoder() {
+  const S2Config& config = config_;
   const ModelInputs& in = config.inputs;
   if (in.image_size % config.patch != 0) throw std::invalid_argument("S2: image_size must be a multiple of patch");
   const int patches = (in.image_size / config.patch) * (in.image_size / config.patch);
@@ -83,11 +166,6 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
   }
   patchify_ = register_module("patchify", stem);
   if (config.film) film_ = register_module("film", film);
-  word_ = register_module("word", torch::nn::Embedding(in.vocabulary_size, config.width));
-  proprio_ = register_module("proprio", torch::nn::Linear(in.proprio_dim, config.width));
-  head_ = register_module("head", torch::nn::Linear(config.width, in.action_dim));
-  norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({config.width})));
-  if (config.aux_dim > 0) aux_head_ = register_module("aux_head", torch::nn::Linear(config.width, config.aux_dim));
   if (config.keypoints > 0) {
     if (config.patch < 4) throw std::invalid_argument("S2: keypoints need a patch of at least 4 (a stride-4 stem map)");
     // The stride-4 map is the output of the stem's second conv (and its ReLU).
@@ -102,13 +180,6 @@ S2TransformerImpl::S2TransformerImpl(const S2Config& config) : config_(config) {
     keypoint_position_ = register_parameter("keypoint_position", torch::randn({in.num_views, config.width}) * 0.02);
   }
   image_position_ = register_parameter("image_position", torch::randn({in.num_views * patches, config.width}) * 0.02);
-  word_position_ = register_parameter("word_position", torch::randn({in.max_tokens, config.width}) * 0.02);
-  queries_ = register_parameter("queries", torch::randn({config.chunk, config.width}) * 0.02);
-  type_ = register_parameter("type", torch::randn({4, config.width}) * 0.02);  // image, word, proprio, query
-  auto layer = torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(config.width, config.heads)
-                                                      .dim_feedforward(config.feedforward)
-                                                      .dropout(config.dropout));
-  encoder_ = register_module("encoder", torch::nn::TransformerEncoder(layer, config.layers));
 }
 
 torch::Tensor SquashActions(const torch::Tensor& raw) {
@@ -157,6 +228,20 @@ torch::Tensor S2TransformerImpl::Patchify(const torch::Tensor& images, const tor
   return x.flatten(2).transpose(1, 2).reshape({batch, -1, config_.width});
 }
 
+// Each keypoint's (x, y) through its own projection plus its identity, then per view a
+// summary token of all its keypoints (what System 1's MLP sees at once).
+torch::Tensor S2TransformerImpl::KeypointCnnTokens(const torch::Tensor& images, const torch::Tensor& tokens) {
+  const int64_t batch = images.size(0), views = images.size(1), size = images.size(3), k = config_.keypoints;
+  const torch::Tensor language = config_.film ? PooledWords(word_, tokens) : torch::Tensor();
+  const torch::Tensor maps = RunCnn(cnn_, config_.film ? &film_ : nullptr,
+                                    images.reshape({batch * views, 3, size, size}) - 0.5, language, batch, views);
+  const torch::Tensor points = SpatialSoftmax(maps);  // (B*V, 2K): K x's, then K y's
+  const torch::Tensor coords = points.reshape({batch, views, 2, k}).permute({0, 1, 3, 2}).reshape({batch, views * k, 2});
+  const torch::Tensor per_point = (coords.unsqueeze(-1) * point_projection_).sum(2) + point_identity_;
+  const torch::Tensor per_view = keypoint_token_->forward(points.reshape({batch, views, 2 * k})) + keypoint_position_;
+  return torch::cat({per_point, per_view}, 1);
+}
+
 torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
                                      const torch::Tensor& tokens) {
   return RawWithAux(images, proprio, tokens, nullptr);
@@ -165,10 +250,14 @@ torch::Tensor S2TransformerImpl::raw(const torch::Tensor& images, const torch::T
 torch::Tensor S2TransformerImpl::RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
                                             const torch::Tensor& tokens, torch::Tensor* aux) {
   const int64_t batch = images.size(0);
-  torch::Tensor keypoints;
-  torch::Tensor patches = Patchify(images, tokens, &keypoints);
-  patches = patches + image_position_ + type_[0];
-  if (keypoints.defined()) patches = torch::cat({patches, keypoints + type_[0]}, 1);  // image tokens too
+  torch::Tensor patches;
+  if (config_.encoder == "keypoint-cnn") {
+    patches = KeypointCnnTokens(images, tokens) + type_[0];
+  } else {
+    torch::Tensor keypoints;
+    patches = Patchify(images, tokens, &keypoints) + image_position_ + type_[0];
+    if (keypoints.defined()) patches = torch::cat({patches, keypoints + type_[0]}, 1);  // image tokens too
+  }
   const torch::Tensor words = word_->forward(tokens) + word_position_.slice(0, 0, tokens.size(1)) + type_[1];
   const torch::Tensor body = proprio_->forward(proprio).unsqueeze(1) + type_[2];
   const torch::Tensor queries = (queries_ + type_[3]).unsqueeze(0).expand({batch, -1, -1});
@@ -189,25 +278,10 @@ torch::Tensor S2TransformerImpl::RawWithAux(const torch::Tensor& images, const t
 
 S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
   const ModelInputs& in = config.inputs;
-  const int c = config.channels;
   namespace nn = torch::nn;
-  // Stride 4 overall: a 48 px view ends as a 12 x 12 map per keypoint channel.
-  encoder_ = register_module(
-      "encoder", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(3, c, 5).stride(2).padding(2)), nn::ReLU(),
-                                nn::Conv2d(nn::Conv2dOptions(c, 2 * c, 3).stride(1).padding(1)), nn::ReLU(),
-                                nn::Conv2d(nn::Conv2dOptions(2 * c, 2 * c, 3).stride(2).padding(1)), nn::ReLU(),
-                                nn::Conv2d(nn::Conv2dOptions(2 * c, config.keypoints, 3).stride(1).padding(1))));
+  encoder_ = register_module("encoder", KeypointCnn(config.channels, config.keypoints));
   word_ = register_module("word", nn::Embedding(in.vocabulary_size, 32));
-  if (config.film) {
-    nn::ModuleList film;
-    for (const int channels : {c, 2 * c, 2 * c, config.keypoints}) {
-      nn::Linear modulation(32, 2 * channels);  // starts as the identity
-      nn::init::zeros_(modulation->weight);
-      nn::init::zeros_(modulation->bias);
-      film->push_back(modulation);
-    }
-    film_ = register_module("film", film);
-  }
+  if (config.film) film_ = register_module("film", FilmFor(encoder_, 32));
   const int features = in.num_views * 2 * config.keypoints + 32 + in.proprio_dim;
   head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
                                                  nn::Linear(config.hidden, config.hidden), nn::ReLU(),
@@ -225,23 +299,9 @@ torch::Tensor S1CnnImpl::RawWithAux(const torch::Tensor& images, const torch::Te
                                     const torch::Tensor& tokens, torch::Tensor* aux) {
   const int64_t batch = images.size(0), views = images.size(1), size = images.size(3);
   const torch::Tensor language = PooledWords(word_, tokens);
-  torch::Tensor maps = images.reshape({batch * views, 3, size, size}) - 0.5;
-  if (!config_.film) {
-    maps = encoder_->forward(maps);
-  } else {
-    // The keypoints look for what the instruction names: each conv's channels scaled and
-    // shifted from the words, one (gamma, beta) per sample shared by its views.
-    size_t conv = 0;
-    for (size_t i = 0; i < encoder_->size(); ++i) {
-      const std::shared_ptr<torch::nn::Module> layer = encoder_->ptr(i);
-      if (auto* convolution = layer->as<torch::nn::Conv2d>()) {
-        maps = Modulate(convolution->forward(maps), film_[conv++]->as<torch::nn::Linear>()->forward(language), batch,
-                        views);
-      } else {
-        maps = torch::relu(maps);
-      }
-    }
-  }
+  // With FiLM the keypoints look for what the instruction names.
+  const torch::Tensor maps = RunCnn(encoder_, config_.film ? &film_ : nullptr,
+                                    images.reshape({batch * views, 3, size, size}) - 0.5, language, batch, views);
   const torch::Tensor features = SpatialSoftmax(maps).reshape({batch, -1});
   const torch::Tensor x = torch::cat({features, language, proprio}, 1);
   if (aux != nullptr) {
@@ -255,7 +315,7 @@ nlohmann::json ToJson(const S2Config& c) {
   return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
           {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
           {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}, {"aux_dim", c.aux_dim},
-          {"keypoints", c.keypoints}};
+          {"keypoints", c.keypoints}, {"encoder", c.encoder}, {"cnn_channels", c.cnn_channels}};
 }
 
 nlohmann::json ToJson(const S1Config& c) {
@@ -276,6 +336,8 @@ S2Config S2ConfigFromJson(const nlohmann::json& j) {
   c.film = j.value("film", false);  // models from before FiLM have no such key
   c.aux_dim = j.value("aux_dim", 0);
   c.keypoints = j.value("keypoints", 0);  // models from before keypoint tokens have none
+  c.encoder = j.value("encoder", "patches");  // and from before the keypoint-CNN encoder
+  c.cnn_channels = j.value("cnn_channels", 32);
   return c;
 }
 
@@ -327,6 +389,16 @@ std::unique_ptr<ChunkModel> MakeChunkModel(const std::string& system, const nloh
     return std::make_unique<HeldModel<S1Cnn>>(S1Cnn(c), c.chunk);
   }
   throw std::invalid_argument("unknown model system '" + system + "' (expected s1 or s2)");
+}
+
+void KeepTensorMemoryInHeap() {
+  static const bool done = [] {
+    mallopt(M_MMAP_MAX, 0);               // large blocks come from the heap too
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);   // and freed ones stay there for the next step
+    mallopt(M_TOP_PAD, 256 << 20);        // the heap grows in 256 MB steps (address space; touched pages only)
+    return true;
+  }();
+  (void)done;
 }
 
 std::vector<std::string> SuiteVocabulary() {

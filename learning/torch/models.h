@@ -37,6 +37,12 @@ struct S2Config {
   // > 0: one more token per view from K keypoints (spatial softmax) of the stem's
   // stride-4 feature map: where things are, finer than the patch grid.
   int keypoints = 0;
+  // "patches": image tokens are the conv stem's patch grid (plus the keypoint tokens
+  // above). "keypoint-cnn": image tokens are K keypoints per view of System 1's CNN
+  // (channels cnn_channels, 2x, 2x, K; stride 4; FiLM when film), one token per keypoint
+  // and one summary token per view; no patch grid. keypoints must be > 0.
+  std::string encoder = "patches";
+  int cnn_channels = 32;
 };
 
 class S2TransformerImpl : public torch::nn::Module {
@@ -54,6 +60,10 @@ class S2TransformerImpl : public torch::nn::Module {
  private:
   // (B, V * patches, W) patch tokens; with keypoints > 0 also (B, V, W) keypoint tokens in *keypoint_tokens.
   torch::Tensor Patchify(const torch::Tensor& images, const torch::Tensor& tokens, torch::Tensor* keypoint_tokens);
+  // encoder "keypoint-cnn": (B, V * K + V, W) tokens, one per keypoint, then one per view.
+  torch::Tensor KeypointCnnTokens(const torch::Tensor& images, const torch::Tensor& tokens);
+  void InitPatchEncoder();
+  void InitKeypointCnnEncoder();
 
   S2Config config_;
   torch::nn::Sequential patchify_{nullptr};  // conv stem: one stride-2 conv per halving of the patch
@@ -63,6 +73,9 @@ class S2TransformerImpl : public torch::nn::Module {
   torch::nn::Conv2d keypoint_maps_{nullptr};  // stride-4 stem features -> K maps (keypoints > 0)
   torch::nn::Linear keypoint_token_{nullptr};  // a view's 2K keypoint coordinates -> one token
   torch::Tensor keypoint_position_;           // (V, W): which view a keypoint token is
+  torch::nn::Sequential cnn_{nullptr};        // encoder "keypoint-cnn": System 1's keypoint CNN
+  torch::Tensor point_projection_;            // (V * K, 2, W): each keypoint's (x, y) -> its token
+  torch::Tensor point_identity_;              // (V * K, W): which keypoint of which view
   torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
   torch::Tensor image_position_, word_position_, queries_, type_;
   torch::nn::TransformerEncoder encoder_{nullptr};
@@ -109,6 +122,12 @@ S1Config S1ConfigFromJson(const nlohmann::json& json);
 // a logit of "closed" (trained with a binary cross-entropy, since an L1 fit of a
 // +-1 target collapses to its median), mapped to 2 sigmoid - 1 = tanh(logit / 2).
 torch::Tensor SquashActions(const torch::Tensor& raw);
+
+// LibTorch allocates and frees its activations every step, tens of MB each in training:
+// glibc would map and unmap every one of them and page-fault it in again, which took
+// 40 % of a training step in system time (keypoint-CNN System 2 at 64 px: 49 -> 81
+// samples/s on 2 threads). Keeps freed memory in the process heap instead. Idempotent.
+void KeepTensorMemoryInHeap();
 
 // Either model behind one call.
 class ChunkModel {

@@ -20,6 +20,7 @@ class TorchPolicy : public Policy {
                                   "/manifest.json says '" + manifest_.kind + "'");
     }
     torch::set_num_threads(1);
+    KeepTensorMemoryInHeap();
     const std::string weights = config.model_path + "/" + manifest_.weights;
     try {
       if (manifest_.kind == "torchscript") {

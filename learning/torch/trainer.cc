@@ -139,7 +139,9 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   }
   // The auxiliary head is a training-time extra, and keypoint tokens are a branch a
   // fine-tune may add: a model with or without either starts the other.
-  const auto architecture = [](nlohmann::json config) {
+  const auto architecture = [&](nlohmann::json config) {
+    // Configs written before a key existed mean its default.
+    if (wanted.system == "s2") config = ToJson(S2ConfigFromJson(config));
     config.erase("aux_dim");
     config.erase("keypoints");
     return config;
@@ -200,6 +202,7 @@ TrainResult Train(const TrainConfig& config) {
   if (config.epochs < 1 || config.batch_size < 1) throw std::invalid_argument("epochs and batch_size must be >= 1");
   ScheduledLearningRate(config, 0);  // an unknown schedule fails before the data is read
   torch::set_num_threads(config.threads);
+  KeepTensorMemoryInHeap();
   torch::manual_seed(config.seed);
   std::mt19937_64 rng(config.seed);
   std::filesystem::create_directories(config.out_dir);
@@ -255,6 +258,9 @@ TrainResult Train(const TrainConfig& config) {
     s2.patch = config.patch;
     s2.aux_dim = aux_dim;
     s2.keypoints = config.keypoints;
+    s2.encoder = config.encoder;
+    s2.cnn_channels = config.channels;
+    if (s2.encoder == "keypoint-cnn" && s2.keypoints == 0) s2.keypoints = 32;
     model_config = ToJson(s2);
   } else {
     S1Config s1;
@@ -262,6 +268,8 @@ TrainResult Train(const TrainConfig& config) {
     s1.chunk = chunk;
     s1.film = config.film;
     s1.aux_dim = aux_dim;
+    s1.channels = config.channels;
+    if (config.keypoints > 0) s1.keypoints = config.keypoints;
     model_config = ToJson(s1);
     if (chunk > 1) manifest.temporal_ensemble_decay = 0.01;  // ACT's exp(-0.01 i)
   }

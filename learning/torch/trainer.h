@@ -28,7 +28,10 @@ struct TrainConfig {
                                  // ones past executable + redundant are training targets only
   bool film = false;             // S2: the instruction modulates the conv stem (FiLM)
   int patch = 8;                 // S2: image patch side in px (tokens per view: (image_size / patch)^2)
-  int keypoints = 0;             // S2: > 0 adds a keypoint token per view (S2Config::keypoints)
+  int keypoints = 0;             // S2: > 0 adds a keypoint token per view (S2Config::keypoints);
+                                 // S1 and S2's keypoint-cnn encoder: the CNN's keypoints (0: 32)
+  std::string encoder = "patches";  // S2: patches or keypoint-cnn (S2Config::encoder)
+  int channels = 32;             // S1, and S2's keypoint-cnn encoder: the CNN's first conv width
   std::string augmentation = "batch";  // batch: one random shift per batch; sample: one per sample and view
   bool normalise_loss = false;   // weight each motion entry's L1 by 1 / its std in the training actions
   double aux_weight = 0;         // > 0: also predict the goal object's and destination's offsets from the

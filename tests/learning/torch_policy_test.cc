@@ -421,6 +421,78 @@ TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
   for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
 }
 
+// System 2 on System 1's keypoint CNN: its image tokens are the CNN's keypoints (one
+// token each, and one per view); it learns the view-only cue of the tiny dataset, records
+// the encoder in its manifest and acts through the registry. A patch-stem model cannot
+// start it (another architecture).
+TEST(Trainer, SystemTwoOnKeypointCnnTokensLearnsFromTheViews) {
+  TrainConfig config;
+  config.system = "s2";
+  config.data_path = TinyDataset(0.0, true);
+  config.out_dir = Temp("s2_cnn_tokens");
+  config.encoder = "keypoint-cnn";
+  config.channels = 8;
+  config.keypoints = 8;
+  config.film = true;
+  config.epochs = 60;
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.image_size = 16;
+  config.validation_fraction = 0.5;
+  config.aux_weight = 1.0;
+  const TrainResult result = Train(config);
+  EXPECT_GE(result.goal_object_error_m, 0.0);
+  EXPECT_LT(result.goal_object_error_m, 0.03);
+  const nlohmann::json model_config = ReadManifest(config.out_dir).model_config;
+  EXPECT_EQ(model_config.at("encoder"), "keypoint-cnn");
+  EXPECT_EQ(model_config.at("cnn_channels"), 8);
+  EXPECT_EQ(model_config.at("keypoints"), 8);
+  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  const ActionChunk chunk = policy->Infer(observation);
+  ASSERT_EQ(chunk.values.size(), 6u * 7);
+  for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
+
+  TrainConfig patches;
+  patches.system = "s2";
+  patches.data_path = config.data_path;
+  patches.out_dir = Temp("s2_cnn_tokens_patches");
+  patches.epochs = 1;
+  patches.image_size = 16;
+  patches.film = true;
+  patches.patch = 4;
+  Train(patches);
+  TrainConfig from_patches = config;
+  from_patches.out_dir = Temp("s2_cnn_tokens_from_patches");
+  from_patches.init_dir = patches.out_dir;
+  ExpectRefused(from_patches, "model_config");
+}
+
+// System 1's CNN width and keypoint count are training options, recorded in the manifest.
+TEST(Trainer, SystemOneCnnWidthAndKeypointsAreOptions) {
+  TrainConfig config;
+  config.system = "s1";
+  config.data_path = TinyDataset();
+  config.out_dir = Temp("s1_narrow");
+  config.epochs = 1;
+  config.image_size = 16;
+  config.channels = 8;
+  config.keypoints = 4;
+  Train(config);
+  const nlohmann::json model_config = ReadManifest(config.out_dir).model_config;
+  EXPECT_EQ(model_config.at("channels"), 8);
+  EXPECT_EQ(model_config.at("keypoints"), 4);
+  PolicyConfig policy_config{"ems-model", 1, 0, 0, config.out_dir};
+  auto policy = MakePolicy(policy_config);
+  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  EXPECT_EQ(policy->Infer(observation).values.size(), 7u);
+}
+
 TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
   PolicyConfig config{"ems-model", 1, 0, 0, "/nonexistent/model"};
   try {
