@@ -284,18 +284,24 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<R
             "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div>"
             "<div><b>slow calls per 100 ticks, by task phase</b> (from the gripper state: start = first 10 ticks, "
             "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
-    html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
-            "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
-            "<span style=\"background:#9e9e9e\"></span>hold<span style=\"background:#f5d9a8\"></span>idle (modelled "
-            "latency); under it: <span style=\"background:#455a64\"></span>gripper "
-            "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
-         << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
-         << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
-    const auto& read = run.log.read;
-    html << "<h3>Log</h3>\n<p>" << read.summary.events << " events, " << read.summary.bytes_read << " of "
-         << read.summary.file_bytes << " bytes read" << (read.summary.complete ? " (complete)" : " (stopped early)")
-         << "; skipped: " << read.TotalUnknown() << " on unknown channels, " << read.TotalUndecodable()
-         << " undecodable, " << read.TotalRejected() << " malformed.</p>\n";
+    if (run.combined_from > 0) {
+      // A sweep setting: its episodes come from several runs, each with its own log.
+      html << "<h3>Runs</h3>\n<p>The episodes of " << run.combined_from << " run folder(s): " << Escape(run.dir)
+           << ". Their switching timelines and logs are in each folder's own report (ems analyze RUN_DIR).</p>\n";
+    } else {
+      html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
+              "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
+              "<span style=\"background:#9e9e9e\"></span>hold<span style=\"background:#f5d9a8\"></span>idle (modelled "
+              "latency); under it: <span style=\"background:#455a64\"></span>gripper "
+              "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
+           << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
+           << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
+      const auto& read = run.log.read;
+      html << "<h3>Log</h3>\n<p>" << read.summary.events << " events, " << read.summary.bytes_read << " of "
+           << read.summary.file_bytes << " bytes read" << (read.summary.complete ? " (complete)" : " (stopped early)")
+           << "; skipped: " << read.TotalUnknown() << " on unknown channels, " << read.TotalUndecodable()
+           << " undecodable, " << read.TotalRejected() << " malformed.</p>\n";
+    }
 
     nlohmann::json r = {{"label", run.label}, {"timing", ToJson(run.slow_timing)}, {"timelines", nlohmann::json::array()}};
     std::map<int64_t, const EpisodeMetrics*> measured;

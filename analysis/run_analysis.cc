@@ -39,14 +39,36 @@ void AggregateGroups(RunAnalysis& run) {
   for (const auto& [suite, group] : suites) run.by_suite[suite] = Aggregate(group, run.clock);
 }
 
-std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs) {
+namespace {
+
+// Adds `more` into `total`: every count, bin by bin and phase by phase.
+void AddTiming(SlowCallTiming& total, const SlowCallTiming& more) {
+  const auto add = [](std::vector<long long>& into, const std::vector<long long>& from) {
+    if (into.size() < from.size()) into.resize(from.size(), 0);
+    for (size_t i = 0; i < from.size(); ++i) into[i] += from[i];
+  };
+  add(total.calls_by_time, more.calls_by_time);
+  add(total.executed_by_time, more.executed_by_time);
+  add(total.slow_executed_by_time, more.slow_executed_by_time);
+  total.calls_gripper_open += more.calls_gripper_open;
+  total.calls_gripper_closed += more.calls_gripper_closed;
+  total.ticks_gripper_open += more.ticks_gripper_open;
+  total.ticks_gripper_closed += more.ticks_gripper_closed;
+  for (const auto& [phase, n] : more.calls_by_phase) total.calls_by_phase[phase] += n;
+  for (const auto& [phase, n] : more.ticks_by_phase) total.ticks_by_phase[phase] += n;
+}
+
+}  // namespace
+
+std::vector<RunAnalysis> CombineRuns(const std::vector<RunAnalysis>& runs, const std::vector<std::string>& keys) {
+  if (keys.size() != runs.size()) throw std::invalid_argument("CombineRuns: one key per run");
   std::vector<RunAnalysis> systems;
-  for (const RunAnalysis& run : runs) {
-    auto same = std::find_if(systems.begin(), systems.end(),
-                             [&](const RunAnalysis& s) {
-                               return s.label == run.label && s.clock == run.clock && s.identity == run.identity;
-                             });
-    if (same == systems.end()) {
+  std::vector<std::string> system_keys;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const RunAnalysis& run = runs[i];
+    const auto found = std::find(system_keys.begin(), system_keys.end(), keys[i]);
+    RunAnalysis* same = nullptr;
+    if (found == system_keys.end()) {
       RunAnalysis system;
       system.dir = run.dir;
       system.label = run.label;
@@ -57,16 +79,95 @@ std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs) {
       system.identity = run.identity;
       system.has_results = run.has_results;
       systems.push_back(std::move(system));
-      same = systems.end() - 1;
+      system_keys.push_back(keys[i]);
+      same = &systems.back();
     } else {
+      same = &systems[found - system_keys.begin()];
       same->dir += " + " + run.dir;
     }
+    ++same->combined_from;
+    AddTiming(same->slow_timing, run.slow_timing);
     same->episodes.insert(same->episodes.end(), run.episodes.begin(), run.episodes.end());
     same->missing_from_log += run.missing_from_log;
     same->mismatches.insert(same->mismatches.end(), run.mismatches.begin(), run.mismatches.end());
   }
-  for (RunAnalysis& system : systems) AggregateGroups(system);
+  for (RunAnalysis& system : systems) {
+    AggregateGroups(system);
+    std::map<std::pair<std::string, long long>, int> seen;
+    for (const EpisodeMetrics& m : system.episodes) ++seen[{m.record.task, m.record.seed}];
+    for (const auto& [episode, count] : seen) {
+      if (count < 2) continue;
+      system.notes.push_back(episode.first + " seed " + std::to_string(episode.second) + " occurs " +
+                             std::to_string(count) + " times");
+      ++system.sweep_problems;
+    }
+  }
   return systems;
+}
+
+std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs) {
+  std::vector<std::string> keys;
+  for (const RunAnalysis& run : runs) keys.push_back(run.label + "\n" + run.clock + "\n" + run.identity);
+  return CombineRuns(runs, keys);
+}
+
+bool IsSweepDir(const std::string& dir) { return std::filesystem::exists(std::filesystem::path(dir) / "sweep.json"); }
+
+std::vector<RunAnalysis> AnalyzeSweep(const std::string& dir, std::vector<RunAnalysis>* shards,
+                                      const std::function<void(const std::string&)>& on_shard) {
+  const std::string path = (std::filesystem::path(dir) / "sweep.json").string();
+  nlohmann::json plan;
+  try {
+    plan = nlohmann::json::parse(std::ifstream(path));
+  } catch (const nlohmann::json::exception& error) {
+    throw std::runtime_error(path + " is not a sweep plan: " + error.what());
+  }
+  std::map<std::string, std::string> label_of;
+  for (const auto& setting : plan.at("settings")) label_of[setting.at("id")] = setting.at("label");
+  std::vector<RunAnalysis> runs;
+  std::vector<std::string> keys;
+  std::map<std::string, std::vector<std::string>> absent;  // setting -> shards without results
+  for (const auto& shard : plan.at("shards")) {
+    const std::string setting = shard.at("setting"), run_dir = shard.at("run_dir");
+    if (!std::filesystem::exists(std::filesystem::path(run_dir) / "results.json")) {
+      absent[setting].push_back(shard.at("id"));
+      continue;
+    }
+    if (on_shard) on_shard(run_dir);
+    runs.push_back(AnalyzeRun(run_dir));
+    runs.back().label = label_of.at(setting);
+    keys.push_back(setting);
+  }
+  const std::vector<RunAnalysis> combined = CombineRuns(runs, keys);
+  std::vector<std::string> order;  // CombineRuns' order: first appearance of each key
+  for (const std::string& key : keys) {
+    if (std::find(order.begin(), order.end(), key) == order.end()) order.push_back(key);
+  }
+  // One row per setting in the plan's order; a setting with no shard at all still gets
+  // its (empty) row, so nothing disappears silently.
+  std::vector<RunAnalysis> settings;
+  for (const auto& setting : plan.at("settings")) {
+    const std::string id = setting.at("id");
+    const auto found = std::find(order.begin(), order.end(), id);
+    RunAnalysis row;
+    if (found != order.end()) {
+      row = combined[found - order.begin()];
+    } else {
+      row.label = setting.at("label");
+      row.dir = dir;
+      row.clock = "lockstep";  // unknown without a run; nothing is timed
+      AggregateGroups(row);  // zero counts, every failure class present
+    }
+    if (absent.count(id)) {
+      std::string ids;
+      for (const std::string& shard : absent[id]) ids += (ids.empty() ? "" : ", ") + shard;
+      row.notes.push_back("shards without results.json (not run, or failed): " + ids);
+      row.sweep_problems += absent[id].size();
+    }
+    settings.push_back(std::move(row));
+  }
+  if (shards != nullptr) *shards = std::move(runs);
+  return settings;
 }
 
 RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress) {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -34,6 +35,8 @@ struct RunAnalysis {
   std::map<std::string, std::string> suite_of_task;
   SlowCallTiming slow_timing;
   std::vector<std::string> notes;        // what the reader should know (truncation, skipped events)
+  size_t combined_from = 0;              // > 0: the episodes of this many runs (no log of its own)
+  size_t sweep_problems = 0;             // a sweep setting's missing shards and repeated (task, seed) pairs
 };
 
 // Reads run_dir/log.lcm (and results.json, config.yaml when present). Throws
@@ -44,6 +47,18 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
 // as one: their episodes together and every group aggregated again, in order of first
 // appearance; `dir` joins their folders; no log (no traces, timing or notes).
 std::vector<RunAnalysis> CombineByLabel(const std::vector<RunAnalysis>& runs);
+// The same for any grouping: runs with equal keys[i] become one (labelled as the first),
+// in order of first appearance. Each combined run notes a (task, seed) pair that occurs
+// more than once (counted in sweep_problems).
+std::vector<RunAnalysis> CombineRuns(const std::vector<RunAnalysis>& runs, const std::vector<std::string>& keys);
+
+// A sweep folder (ems sweep: DIR/sweep.json) analysed as one run per setting: every
+// shard's run folder read and checked as AnalyzeRun does, the shards of a setting
+// combined (labelled with the setting), and a setting whose shards are not all there
+// noted and counted in sweep_problems. `shards` gets the shard runs themselves.
+bool IsSweepDir(const std::string& dir);
+std::vector<RunAnalysis> AnalyzeSweep(const std::string& dir, std::vector<RunAnalysis>* shards,
+                                      const std::function<void(const std::string&)>& on_shard = {});
 // run.overall, by_task, by_suite and suite_of_task from run.episodes.
 void AggregateGroups(RunAnalysis& run);
 

@@ -27,7 +27,7 @@ target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs openc
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)
-add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc)
+add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc launcher/sweep.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim)
 
@@ -42,6 +42,9 @@ target_link_libraries(ems_train PRIVATE learning_torch procs_flags)
 
 add_executable(ems_collect ems_collect.cc)
 target_link_libraries(ems_collect PRIVATE launcher procs_flags nlohmann_json::nlohmann_json)
+
+add_executable(ems_sweep ems_sweep.cc)
+target_link_libraries(ems_sweep PRIVATE launcher procs_flags nlohmann_json::nlohmann_json)
 
 # Analysis and replay of run folders (issue 6).
 add_executable(ems_analyze ems_analyze.cc)

@@ -14,7 +14,7 @@ ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
 ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc LIBS procs_flags procs_node)
-ems_test(experiment_test SOURCES procs/experiment_test.cc LIBS launcher)
+ems_test(experiment_test SOURCES procs/experiment_test.cc procs/sweep_test.cc LIBS launcher)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 

@@ -367,5 +367,58 @@ TEST(SlowCallPhases, TicksAndSlowCallsFallInTheKnownPhases) {
   EXPECT_EQ(timing.calls_by_phase, calls);  // the fast call at 50 is not counted
 }
 
+// A sweep folder: the shards of each setting are read and put together as one row, a
+// task and seed run twice is noted, a shard without results is noted, and a setting
+// with no shard at all still has its row.
+TEST(AnalyzeSweep, ShardsOfASettingBecomeOneRowAndGapsAreNoted) {
+  const fs::path dir = fs::path(ems::testing::TempPath("analysis_sweep"));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string a0 = TempCopy("sweep_a0"), a1 = TempCopy("sweep_a1"), b0 = TempCopy("sweep_b0");
+  const nlohmann::json plan = {
+      {"sweep", "demo"},
+      {"settings",
+       {{{"id", "s00"}, {"label", "exp k=2"}}, {{"id", "s01"}, {"label", "exp k=4"}}, {{"id", "s02"}, {"label", "exp k=8"}}}},
+      {"shards",
+       {{{"id", "s00_0"}, {"setting", "s00"}, {"run_dir", a0}},
+        {{"id", "s00_1"}, {"setting", "s00"}, {"run_dir", a1}},
+        {{"id", "s01_0"}, {"setting", "s01"}, {"run_dir", b0}},
+        {{"id", "s01_1"}, {"setting", "s01"}, {"run_dir", (dir / "s01" / "shard1").string()}},
+        {{"id", "s02_0"}, {"setting", "s02"}, {"run_dir", (dir / "s02" / "shard0").string()}}}}};
+  std::ofstream(dir / "sweep.json") << plan.dump();
+  ASSERT_TRUE(IsSweepDir(dir.string()));
+  ASSERT_FALSE(IsSweepDir(a0));
+  std::vector<RunAnalysis> shards;
+  const std::vector<RunAnalysis> settings = AnalyzeSweep(dir.string(), &shards);
+  ASSERT_EQ(shards.size(), 3u);
+  ASSERT_EQ(settings.size(), 3u);
+  // s00: the fixture twice (3 episodes, 2 successes each), so every task and seed twice.
+  EXPECT_EQ(settings[0].label, "exp k=2");
+  EXPECT_EQ(settings[0].combined_from, 2u);
+  EXPECT_EQ(settings[0].overall.trials, 6);
+  EXPECT_EQ(settings[0].overall.successes, 4);
+  EXPECT_EQ(settings[0].by_task.at("red_cube_on_plate").trials, 2);
+  EXPECT_EQ(settings[0].sweep_problems, 3u);
+  ASSERT_EQ(settings[0].notes.size(), 3u);
+  EXPECT_EQ(settings[0].notes[0], "bottle_in_basket seed 100001 occurs 2 times");
+  EXPECT_EQ(settings[0].dir, a0 + " + " + a1);
+  // s01: one shard read, one without results.
+  EXPECT_EQ(settings[1].overall.trials, 3);
+  EXPECT_EQ(settings[1].sweep_problems, 1u);
+  ASSERT_EQ(settings[1].notes.size(), 1u);
+  EXPECT_EQ(settings[1].notes[0], "shards without results.json (not run, or failed): s01_1");
+  EXPECT_EQ(settings[1].slow_timing.ticks_by_phase, shards[2].slow_timing.ticks_by_phase);
+  // s02: nothing ran, the row is there and empty.
+  EXPECT_EQ(settings[2].label, "exp k=8");
+  EXPECT_EQ(settings[2].overall.trials, 0);
+  EXPECT_EQ(settings[2].sweep_problems, 1u);
+  // The report of the rows is written (one row per setting, no timelines of their own).
+  const std::string out = (dir / "report").string();
+  WriteReport(settings, out, nullptr);
+  const std::string html = Slurp(out + "/report.html");
+  EXPECT_NE(html.find("The episodes of 2 run folder(s)"), std::string::npos);
+  EXPECT_NE(html.find("exp k=8"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace ems::analysis
