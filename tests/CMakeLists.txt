@@ -50,6 +50,12 @@ ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node 
 add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
 
+# ems sweep through the local backend and a real single-node Slurm (issue 16).
+ems_test(sweep_rig_test SOURCES rig/sweep_test.cc LIBS rig_test_util nlohmann_json::nlohmann_json)
+target_compile_definitions(sweep_rig_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(sweep_rig_test ems_sweep ems_analyze ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser
+                 ems_switcher ems_policy ems_arm_driver ems_runner)
+
 ems_test(rl_online_test SOURCES rig/rl_online_test.cc LIBS rig_test_util learning learning_rl procs_node)
 target_compile_definitions(rl_online_test PRIVATE EMS_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
                                                   EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

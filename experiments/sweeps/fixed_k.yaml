@@ -11,4 +11,4 @@ set: [log.cameras=false]
 grid:
   switcher.every_k: [2, 4, 6, 8]
 local: {parallel: 2}
-slurm: {cpus_per_task: 2, mem: 4G, time: "00:30:00"}
+slurm: {cpus_per_task: 1, mem: 512M, time: "00:30:00"}   # 2 shards at a time on a 2-CPU node

@@ -273,6 +273,17 @@ cmd_start() {
   # Unix socket paths are limited to 107 bytes.
   ((${#dir} <= 80)) || die "path too long for the munge socket: $dir"
 
+  # Slurm's daemons resolve their listening address with getaddrinfo(AI_ADDRCONFIG),
+  # which finds nothing on a host whose only addresses are loopback ones, as in the
+  # private network namespace of ./ems test ("Unable to bind listen port"). There, and
+  # only there (no interface but lo), give lo a private address of its own; nothing
+  # leaves the namespace.
+  if ! ip -o addr show scope global 2>/dev/null | grep -q . &&
+     [[ "$(ip -o link show 2>/dev/null | awk -F': ' '{print $2}' | tr '\n' ' ')" == "lo " ]]; then
+    ip addr add 10.254.0.1/32 dev lo || die "cannot give lo an address for slurmd"
+    log "no global address in this namespace: added 10.254.0.1/32 on lo"
+  fi
+
   local ctld_port=${SLURM_TEST_PORT:-16817}
   local slurmd_port=$((ctld_port + 1))
   for p in "$ctld_port" "$slurmd_port"; do
