@@ -13,3 +13,8 @@ add_dependencies(bench_policies ems_serve)  # --remote
 
 add_executable(bench_switcher bench_switcher.cc)
 target_link_libraries(bench_switcher PRIVATE learning learning_rl procs_flags)
+
+add_executable(bench_fuzz bench_fuzz.cc)
+target_link_libraries(bench_fuzz PRIVATE lcmtypes procs_flags launcher nlohmann_json::nlohmann_json)
+add_dependencies(bench_fuzz ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
+                 ems_arm_driver ems_runner)

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "lcmtypes/finite.h"
 #include "lcmtypes/wire_check.h"
 #include "logger/lcm_log_reader.h"
 
@@ -40,8 +41,8 @@ class LogDispatcher {
       // A corrupted log must not crash the reader: lengths are checked before decoding.
       if (!lcmtypes::WireLengthsFit(Message::getTypeName(), static_cast<const uint8_t*>(event.data),
                                     static_cast<size_t>(std::max<int32_t>(0, event.datalen))) ||
-          message.decode(event.data, 0, event.datalen) < 0) {
-        return false;
+          message.decode(event.data, 0, event.datalen) < 0 || !lcmtypes::MessageFinite(message)) {
+        return false;  // undecodable, or a NaN state or action no rig process acted on
       }
       handler(message, event);
       return true;

@@ -91,6 +91,7 @@ class RunnerProcess {
     }
     node_.Subscribe<process_status_t>(channels::kProcessStatus, [this](const process_status_t& m) {
       alive_.insert(m.name);
+      refusals_[m.name][m.pid] = {m.bad_messages, m.stale_messages, m.rejected_actions};
       if (m.name == "sim") OnWorldStatus(m);
     });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
@@ -417,8 +418,28 @@ class RunnerProcess {
   void WriteResults() {
     std::ofstream out(out_path_);
     if (!out) throw std::runtime_error("cannot write " + out_path_);
-    out << analysis::ResultsJson(experiment_, clock_, system_, episodes_).dump(2) << '\n';
+    nlohmann::json results = analysis::ResultsJson(experiment_, clock_, system_, episodes_);
+    // What every process refused, from its last heartbeat (summed over its incarnations;
+    // the runner's own counts as of now).
+    const process_status_t& own = node_.status();
+    refusals_[own.name][own.pid] = {own.bad_messages, own.stale_messages, own.rejected_actions};
+    nlohmann::json processes = nlohmann::json::object();
+    for (const auto& [name, by_pid] : refusals_) {
+      Refusals total;
+      for (const auto& [pid, r] : by_pid) {
+        total.bad += r.bad, total.stale += r.stale, total.rejected += r.rejected;
+      }
+      processes[name] = {{"incarnations", by_pid.size()}, {"bad_messages", total.bad},
+                         {"stale_messages", total.stale}, {"rejected_actions", total.rejected}};
+    }
+    results["processes"] = processes;
+    out << results.dump(2) << '\n';
   }
+
+  struct Refusals {
+    int64_t bad = 0, stale = 0, rejected = 0;
+  };
+  std::map<std::string, std::map<int32_t, Refusals>> refusals_;  // PROCESS_STATUS counters by name and pid
 
   LcmNode& node_;
   std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;

@@ -11,6 +11,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "ems/process_status_t.hpp"
+#include "lcmtypes/finite.h"
 #include "lcmtypes/wire_check.h"
 
 namespace ems::procs {
@@ -21,8 +22,8 @@ int64_t WallTimeUs();
 double MonotonicS();
 
 // The LCM plumbing every rig process shares: an lcm::LCM per bus, typed subscriptions
-// that decode inside a guard (undecodable payloads and wrong fingerprints are counted
-// and skipped; an exception from a handler is counted and logged, never thrown into
+// that decode inside a guard (undecodable payloads, wrong fingerprints and non-finite
+// states or actions are counted and skipped; an exception from a handler is counted and logged, never thrown into
 // LCM's C code), a 2 Hz PROCESS_STATUS heartbeat, and a loop that stops on
 // SIGINT/SIGTERM.
 // Buses (lcmtypes/buses.h): a channel named in `bus_spec` ("CH=PORT,...", the --lcm-buses
@@ -47,6 +48,10 @@ class LcmNode {
                                     buffer->data_size) ||
           message.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) < 0) {
         ++status_.bad_messages;
+        return;
+      }
+      if (!lcmtypes::MessageFinite(message)) {  // a NaN state or action: refused, never handled
+        ++(lcmtypes::kCarriesActions<Message> ? status_.rejected_actions : status_.bad_messages);
         return;
       }
       handler(message);

@@ -1,6 +1,9 @@
 #include "lcmtypes/wire_check.h"
+#include "lcmtypes/finite.h"
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -153,4 +156,46 @@ TEST(WireLengthsFit, FuzzedDatagramsNeverReachADecoderThatCannotTakeThem) {
 }
 
 }  // namespace
+// A NaN or an infinity anywhere in a state or an action makes the message refused;
+// the same message with finite numbers passes, and types without numbers always do.
+TEST(MessageFinite, ANonFiniteStateOrActionIsRefused) {
+  const double nan = std::nan(""), inf = std::numeric_limits<double>::infinity();
+  robot_state_t state{};
+  state.num_arms = 1;
+  state.ee_position_m = {{0.1, 0.2, 0.3}};
+  state.gripper_fingers_m = {{0.04, 0.04}};
+  state.joint_position_rad = {0.0, 1.0};
+  EXPECT_TRUE(lcmtypes::MessageFinite(state));
+  state.joint_position_rad[1] = nan;
+  EXPECT_FALSE(lcmtypes::MessageFinite(state));
+  state.joint_position_rad[1] = 1.0;
+  state.ee_position_m[0][2] = inf;
+  EXPECT_FALSE(lcmtypes::MessageFinite(state));
+  sim_state_t sim{};
+  sim.qpos = {0.0, 0.5};
+  sim.qvel = {0.0};
+  EXPECT_TRUE(lcmtypes::MessageFinite(sim));
+  sim.qvel[0] = nan;
+  EXPECT_FALSE(lcmtypes::MessageFinite(sim));
+  action_chunk_t chunk{};
+  chunk.actions = {{0.1f, 0.2f}, {0.3f, 0.4f}};
+  EXPECT_TRUE(lcmtypes::MessageFinite(chunk));
+  chunk.actions[1][0] = std::nanf("");
+  EXPECT_FALSE(lcmtypes::MessageFinite(chunk));
+  arm_command_t command{};
+  command.action = {0.0f, -std::numeric_limits<float>::infinity()};
+  EXPECT_FALSE(lcmtypes::MessageFinite(command));
+  joint_command_t joints{};
+  joints.joint_target_rad = {0.0};
+  joints.finger_target_m = {nan};
+  EXPECT_FALSE(lcmtypes::MessageFinite(joints));
+  arm_joints_t measured{};
+  measured.position_rad = {0.0};
+  measured.velocity_rad_s = {nan};
+  EXPECT_FALSE(lcmtypes::MessageFinite(measured));
+  EXPECT_TRUE(lcmtypes::MessageFinite(task_t{}));
+  EXPECT_TRUE(lcmtypes::kCarriesActions<action_chunk_t>);
+  EXPECT_FALSE(lcmtypes::kCarriesActions<robot_state_t>);
+}
+
 }  // namespace ems::lcmtypes

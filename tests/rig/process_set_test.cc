@@ -452,10 +452,8 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
     ASSERT_TRUE(last_status.count(name)) << name;
     EXPECT_GT(last_status[name].bad_messages, 0) << name;
   }
-  long long refused = 0;
-  for (const driver_status_t& m : DecodeAll<driver_status_t>(log, ch::kDriverStatus)) {
-    refused = std::max<long long>(refused, m.rejected_non_finite);
-  }
+  // The NaN commands never reached the driver's handler: refused where they were decoded.
+  const long long refused = last_status["arm_driver"].rejected_actions;
   EXPECT_GT(refused, 0);
   RecordProperty("nan_actions_refused", std::to_string(refused));
   const nlohmann::json results = Results(run);
