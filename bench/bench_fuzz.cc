@@ -48,7 +48,8 @@ Runs experiments/expert/fixed_switching.yaml (lockstep, the expert in both slots
 cameras logged) twice on the same seeds: clean, then while this program publishes at
 least N (default 10000) hostile datagrams on each of the rig's channels, spread over
 five kinds: random bytes, a wrong fingerprint (another type), a real message cut short,
-a real message with its length fields near 2^28, and a well-formed message of the
+a real message filled with 0x10 after its fingerprint (every length near 2^28; for
+BOUNDARY, which has none, a well-formed boundary of an episode nobody runs), and a well-formed message of the
 running episode and tick full of NaN (types with numbers; the others get a second
 random one), about 1000 per channel and second while the run lasts: give enough
 tasks and trials for N (the table names the least count reached). Prints per channel what was sent, per process what it refused (PROCESS_STATUS and
@@ -78,7 +79,6 @@ struct ChannelSample {
   std::string channel;
   std::vector<uint8_t> real;
   std::function<std::vector<uint8_t>(int64_t episode, int tick)> nan;  // empty: none
-  bool has_lengths = true;  // false: no array or string, so no length to forge (boundary_t)
 };
 
 std::vector<ChannelSample> Samples() {
@@ -173,9 +173,7 @@ std::vector<ChannelSample> Samples() {
     samples.push_back({ch::kCameras, Encode(m), {}});
   }
   samples.push_back({ch::kSwitchDecision, Encode(switch_decision_t{}), {}});
-  // Fixed fields only: filled with 0x10 it would be a well-formed boundary of another
-  // episode, not a forged length.
-  samples.push_back({ch::kBoundary, Encode(boundary_t{}), {}, false});
+  samples.push_back({ch::kBoundary, Encode(boundary_t{}), {}});
   samples.push_back({ch::kTask, Encode(task_t{}), {}});
   samples.push_back({ch::kEpisode, Encode(episode_t{}), {}});
   samples.push_back({ch::kEpisodeControl, Encode(episode_control_t{}), {}});
@@ -293,15 +291,13 @@ int main(int argc, char** argv) {
         std::vector<uint8_t> cut = s.real;
         cut.resize(8 + rng() % std::max<size_t>(1, cut.size() - 8));
         publish(cut), ++count.truncated;
-        if (s.has_lengths) {
-          std::vector<uint8_t> forged = s.real;
-          forged.resize(std::max<size_t>(forged.size(), 64));
-          std::fill(forged.begin() + 8, forged.end(), uint8_t{0x10});  // every int32 near 2^28
-          publish(forged), ++count.oversized;
-        } else {
-          for (uint8_t& b : random) b = static_cast<uint8_t>(rng());
-          publish(random), ++count.random;
-        }
+        // Every byte after the fingerprint 0x10: each int32 length near 2^28 (refused by
+        // the length check), or for a type with no length (boundary_t) a well-formed
+        // message of episode 0x1010... that nobody announced (stale to every process).
+        std::vector<uint8_t> forged = s.real;
+        forged.resize(std::max<size_t>(forged.size(), 64));
+        std::fill(forged.begin() + 8, forged.end(), uint8_t{0x10});
+        publish(forged), ++count.oversized;
         if (s.nan) {
           publish(s.nan(episode, tick)), publish(s.nan(episode, tick + 1));
           count.nan += 2;
@@ -318,7 +314,7 @@ int main(int argc, char** argv) {
     const double fuzz_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - fuzz_start).count();
     const int fuzz_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 
-    std::printf("\n| channel | random | wrong type | truncated | length ~2^28 | NaN | total |\n|---|---|---|---|---|---|---|\n");
+    std::printf("\n| channel | random | wrong type | truncated | 0x10-filled | NaN | total |\n|---|---|---|---|---|---|---|\n");
     long long least = -1;
     for (const auto& [channel, s] : sent) {
       std::printf("| %s | %lld | %lld | %lld | %lld | %lld | %lld |\n", channel.c_str(), s.random, s.wrong_type,

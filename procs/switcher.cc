@@ -64,12 +64,20 @@ class SwitcherProcess {
     latest_state_.reset();
   }
 
-  void OnState(const robot_state_t& m) {
-    if (m.episode_id < episode_id_) {
+  // Messages of an older episode are stale; a newer episode starts only once the runner
+  // has announced it (TASK, re-sent every second for restarted processes), so a forged
+  // but well-formed message of an episode nobody runs cannot end the running one.
+  bool Admit(int64_t episode_id) {
+    if (episode_id < episode_id_ || (episode_id > episode_id_ && !tasks_.count(episode_id))) {
       ++node_.status().stale_messages;
-      return;
+      return false;
     }
-    StartEpisodeIfNew(m.episode_id);
+    StartEpisodeIfNew(episode_id);
+    return true;
+  }
+
+  void OnState(const robot_state_t& m) {
+    if (!Admit(m.episode_id)) return;
     FromMessage(m);  // validates the layout before we keep it
     latest_state_ = m;
     if (pending_ && pending_->tick == m.tick) Decide(*pending_);
@@ -77,8 +85,8 @@ class SwitcherProcess {
 
   // A learning switcher trains on the episode's outcome (once per episode).
   void OnEpisode(const episode_t& m) {
-    if (m.event != episode_t::EVENT_END || m.episode_id < episode_id_ || !ended_.insert(m.episode_id).second) return;
-    StartEpisodeIfNew(m.episode_id);
+    if (m.event != episode_t::EVENT_END || ended_.count(m.episode_id) || !Admit(m.episode_id)) return;
+    ended_.insert(m.episode_id);
     learning::SwitchEpisodeEnd end;
     end.steps = m.steps;
     end.success = m.success;
@@ -93,11 +101,7 @@ class SwitcherProcess {
   }
 
   void OnBoundary(const boundary_t& m) {
-    if (m.episode_id < episode_id_) {
-      ++node_.status().stale_messages;
-      return;
-    }
-    StartEpisodeIfNew(m.episode_id);
+    if (!Admit(m.episode_id)) return;
     const auto known = decisions_.find(m.decision_id);
     if (known != decisions_.end()) {
       node_.Publish(channels::kSwitchDecision, known->second);
