@@ -9,7 +9,7 @@ shows >= 10, >= 500 and the last-but-one episode finished. Prints, per process, 
 at each point and the growth from 500 to the end (warm-up excluded), then the run's
 episodes per second (wall, start-up included), faults and respawns.
 
-  bench/soak.py [--experiment E] [--trials T] [--out DIR]
+  bench/soak.py [--experiment E] [--trials T] [--order trials|tasks] [--out DIR]
 
 Every LCM packet stays on this machine (ttl=0, the launcher's own free port).
 """
@@ -73,6 +73,10 @@ def main():
     parser.add_argument("--experiment", default="experiments/expert/fixed_switching.yaml")
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--out", default="runs/soak")
+    parser.add_argument("--order", default="trials", choices=["trials", "tasks"],
+                        help="trials (default): trial k of every task, then k + 1, so every scene is loaded in "
+                             "the first 10 episodes and the warm-up is over by the first sample; tasks: all "
+                             "trials of a task, then the next")
     args = parser.parse_args()
     os.chdir(ROOT)
     bin_dir = os.path.join(ROOT, "build", "bin")
@@ -82,7 +86,7 @@ def main():
     url = f"udpm://239.255.76.67:{port}?ttl=0&recv_buf_size=8388608"
     subprocess.run(["rm", "-rf", args.out], check=True)
     command = [os.path.join(bin_dir, "ems_launch"), args.experiment, "--out", args.out, "--quiet",
-               "--set", f"trials={args.trials}", "--set", "log.cameras=false", "--set", f"lcm_url={url}"]
+               "--set", f"trials={args.trials}", "--set", "log.cameras=false", "--set", f"lcm_url={url}", "--set", f"order={args.order}"]
     start = time.monotonic()
     launch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
     progress_path = os.path.join(args.out, "runner_progress.json")
