@@ -7,8 +7,10 @@
 # like stage1.sh: each step leaves DATA/.done_<step>; trainings resume from their last epoch.
 #   experiments/pipeline/competent.sh [DATA_DIR]    (default: data; needs DATA_DIR/stage1_v4.h5
 #                                                    from stage1.sh's demos_v4 and dataset_v4)
-# Wall times on 2 cores: S2 ~65 min (3 epochs at ~80 samples/s), each evaluation ~4 min,
-# rollouts ~12 min, S1 ~20 min.
+# Wall times on 2 cores: S2 ~65 min (3 epochs at ~80 samples/s; 110 min at 48 beside
+# other work), each evaluation ~4 min, rollouts ~12 min, S1 ~20 min.
+# Measured (2026-12-18, docs/results.md): s2_v6 reached 51.4 % on the 500 held-out
+# episodes (never grasped 176), so the Stage II steps below were not run from it.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
