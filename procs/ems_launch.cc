@@ -38,17 +38,6 @@ Run folder: log.lcm, config.yaml (as resolved), git.txt (revision, status), git.
 volatile std::sig_atomic_t interrupted = 0;
 void OnSignal(int) { interrupted = 1; }
 
-std::string Command(const std::string& command) {
-  std::string out;
-  if (FILE* pipe = popen(command.c_str(), "r")) {
-    char buffer[4096];
-    size_t n;
-    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out.append(buffer, n);
-    pclose(pipe);
-  }
-  return out;
-}
-
 std::string Timestamp() {
   const std::time_t now = std::time(nullptr);
   char text[32];
@@ -141,9 +130,9 @@ int main(int argc, char** argv) {
   {
     std::ofstream(run_dir / "config.yaml") << experiment.resolved << '\n';
     const std::string git = "git -C '" + root.string() + "' ";
-    std::ofstream(run_dir / "git.txt") << "revision: " << Command(git + "rev-parse HEAD 2>/dev/null")
-                                       << "status:\n" << Command(git + "status --short 2>/dev/null");
-    std::ofstream(run_dir / "git.diff") << Command(git + "diff HEAD 2>/dev/null");
+    std::ofstream(run_dir / "git.txt") << "revision: " << CommandOutput(git + "rev-parse HEAD 2>/dev/null")
+                                       << "status:\n" << CommandOutput(git + "status --short 2>/dev/null");
+    std::ofstream(run_dir / "git.diff") << CommandOutput(git + "diff HEAD 2>/dev/null");
     std::ofstream commands(run_dir / "commands.txt");
     for (const ProcessSpec& spec : experiment.processes) {
       commands << spec.name << ":";

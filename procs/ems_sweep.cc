@@ -1,7 +1,11 @@
 // ems sweep: experiments crossed with a grid of overrides, split into shards (trial
 // ranges), each shard one `ems launch` on its own LCM port; run here, P at a time, or as
 // one Slurm job array. Re-running skips the shards whose run folder is complete.
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
 
 #include <chrono>
 #include <cstdio>
@@ -54,15 +58,6 @@ namespace fs = std::filesystem;
 using ems::launcher::SweepPlan;
 using ems::launcher::SweepShard;
 
-std::string Tail(const fs::path& path, size_t lines) {
-  std::ifstream in(path);
-  std::vector<std::string> all;
-  for (std::string line; std::getline(in, line);) all.push_back(line);
-  std::string out;
-  for (size_t i = all.size() > lines ? all.size() - lines : 0; i < all.size(); ++i) out += "    " + all[i] + "\n";
-  return out;
-}
-
 // A run folder left by an earlier, unfinished attempt goes aside, not away.
 void MoveAside(const SweepShard& shard) {
   if (!fs::exists(shard.run_dir)) return;
@@ -74,19 +69,6 @@ void MoveAside(const SweepShard& shard) {
       return;
     }
   }
-}
-
-// Output of `command` (via popen), and its exit status in *status.
-std::string Capture(const std::string& command, int* status) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) throw std::runtime_error("cannot run: " + command);
-  char buffer[4096];
-  size_t n;
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out.append(buffer, n);
-  const int raw = pclose(pipe);
-  *status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128;
-  return out;
 }
 
 void RunLocal(const SweepPlan& plan, const std::vector<int>& todo, int parallel, const std::string& bin) {
@@ -105,10 +87,18 @@ void RunLocal(const SweepPlan& plan, const std::vector<int>& todo, int parallel,
           ems::launcher::SpawnCommand({"/bin/bash", "-c", ems::launcher::WithMulticastRoute(line)}, output), todo[next]);
       ++next;
     }
-    // Wait for the oldest; the next starts as soon as a slot is free.
-    const auto [pid, index] = running.front();
-    running.erase(running.begin());
-    const int code = ems::launcher::WaitForExit(pid);
+    // Whichever shard ends first frees its slot (the shards are this process's only children).
+    int raw = 0;
+    const pid_t pid = waitpid(-1, &raw, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error("waitpid failed while shards were running");
+    }
+    const auto done = std::find_if(running.begin(), running.end(), [&](const auto& r) { return r.first == pid; });
+    if (done == running.end()) continue;
+    const int index = done->second;
+    running.erase(done);
+    const int code = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
     std::printf("%s: ems launch exited %d\n", plan.shards[index].id.c_str(), code);
     std::fflush(stdout);
   }
@@ -124,7 +114,7 @@ void RunSlurm(const SweepPlan& plan, const std::vector<int>& todo, const std::st
   }
   command += " " + ems::launcher::ShellQuote(script_path) + " 2>&1";
   int status = 0;
-  std::string job = Capture(command, &status);
+  std::string job = ems::launcher::CommandOutput(command, &status);
   while (!job.empty() && (job.back() == '\n' || job.back() == ' ')) job.pop_back();
   if (status != 0) throw std::runtime_error("sbatch failed (" + std::to_string(status) + "): " + job);
   job = job.substr(0, job.find(';'));  // --parsable: "jobid[;cluster]"
@@ -136,7 +126,7 @@ void RunSlurm(const SweepPlan& plan, const std::vector<int>& todo, const std::st
   // or "Invalid job id" once slurmctld has forgotten the job (MinJobAge after its end).
   int errors = 0;
   for (;;) {
-    const std::string listed = Capture("squeue -h -j " + job + " -o %i 2>&1", &status);
+    const std::string listed = ems::launcher::CommandOutput("squeue -h -j " + job + " -o %i 2>&1", &status);
     if (status == 0 && listed.find_first_not_of(" \n") == std::string::npos) break;
     if (status != 0 && listed.find("Invalid job id") != std::string::npos) break;
     if (status != 0 && ++errors >= 30) throw std::runtime_error("squeue keeps failing: " + listed);
@@ -222,7 +212,7 @@ int main(int argc, char** argv) {
                 wall_s, plan.backend.c_str());
     for (const std::string id : status["failed"]) {
       const fs::path output = fs::path(plan.dir) / plan.backend / (id + ".out");
-      std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(), Tail(output, 8).c_str());
+      std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(), ems::launcher::FileTail(output.string(), 8).c_str());
     }
     if (!status["failed"].empty()) {
       std::printf("re-run the failed ones alone: ems sweep %s --out %s --only <ids>\n", flags.positional()[0].c_str(),

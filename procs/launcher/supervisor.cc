@@ -229,7 +229,11 @@ std::string Supervisor::ResourcesJson() const {
 }
 
 std::string Supervisor::StderrTail(const std::string& name, int lines) const {
-  std::ifstream in(run_dir_ + "/" + name + ".stderr");
+  return FileTail(run_dir_ + "/" + name + ".stderr", lines);
+}
+
+std::string FileTail(const std::string& path, int lines) {
+  std::ifstream in(path);
   std::deque<std::string> tail;
   std::string line;
   while (std::getline(in, line)) {
@@ -238,6 +242,21 @@ std::string Supervisor::StderrTail(const std::string& name, int lines) const {
   }
   std::string out;
   for (const std::string& l : tail) out += "    " + l + "\n";
+  return out;
+}
+
+std::string CommandOutput(const std::string& command, int* status) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) {
+    if (status != nullptr) *status = 128;
+    return out;
+  }
+  char buffer[4096];
+  size_t n;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) out.append(buffer, n);
+  const int raw = pclose(pipe);
+  if (status != nullptr) *status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128;
   return out;
 }
 

@@ -85,6 +85,12 @@ bool SetRigEnvironment();
 // run's log.lcm merged with every log.*.lcm beside it, so the parts read as one log.
 std::string LogPartPath(const std::string& path, int part);
 
+// The standard output of a shell command (popen), and its exit status in *status when
+// given (128 when it did not exit normally).
+std::string CommandOutput(const std::string& command, int* status = nullptr);
+// The last `lines` lines of a text file, each indented by four spaces (for error reports).
+std::string FileTail(const std::string& path, int lines);
+
 // Starts `argv` (argv[0] a path) as a child with stdout and stderr to `output_path`
 // (appended; inherited when empty); returns its pid.
 pid_t SpawnCommand(const std::vector<std::string>& argv, const std::string& output_path = "");

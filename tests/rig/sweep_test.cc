@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "procs/launcher/supervisor.h"
 #include "tests/rig/rig_test_util.h"
 #include "tests/test_temp.h"
 
@@ -25,15 +26,9 @@ const std::string kSource = EMS_SOURCE_DIR;
 // Runs a shell command from the source folder (relative model paths); its exit status
 // and output (stdout and stderr) in *output.
 int Shell(const std::string& command, std::string* output) {
-  const std::string line = "cd '" + kSource + "' && " + command + " 2>&1";
-  FILE* pipe = popen(line.c_str(), "r");
-  if (pipe == nullptr) return -1;
-  char buffer[4096];
-  size_t n;
-  output->clear();
-  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) output->append(buffer, n);
-  const int status = pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  int status = 0;
+  *output = launcher::CommandOutput("cd '" + kSource + "' && " + command + " 2>&1", &status);
+  return status;
 }
 
 // Every episode of every shard, in plan order, without its wall-clock fields.
