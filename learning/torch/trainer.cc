@@ -122,6 +122,8 @@ void SaveModule(torch::nn::Module& module, const std::string& path) {
 
 // The manifest of the model a fine-tuning starts from; it must be the model this
 // training builds (system, sizes, architecture, vocabulary), or the weights do not fit.
+// The one exception is the chunk: a model may start one that predicts more (or fewer)
+// actions, its chunk-sized weights extended by LoadMatching.
 ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wanted) {
   const ModelManifest init = ReadManifest(init_dir);
   const auto mismatch = [&](const std::string& field, const std::string& have, const std::string& want) {
@@ -133,7 +135,6 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (init.image_size != wanted.image_size) {
     mismatch("image_size", std::to_string(init.image_size), std::to_string(wanted.image_size));
   }
-  if (init.chunk != wanted.chunk) mismatch("chunk", std::to_string(init.chunk), std::to_string(wanted.chunk));
   if (init.executable != wanted.executable) {
     mismatch("executable", std::to_string(init.executable), std::to_string(wanted.executable));
   }
@@ -144,6 +145,7 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
     if (wanted.system == "s2") config = ToJson(S2ConfigFromJson(config));
     config.erase("aux_dim");
     config.erase("keypoints");
+    config.erase("chunk");
     return config;
   };
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
@@ -157,23 +159,45 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   return init;
 }
 
+// Copies `from` into `to`, whose leading dimension holds `to_chunk` blocks where `from`
+// holds `from_chunk` (one block per predicted action: a row of query tokens, or the 7
+// outputs of a head): the common blocks are copied, extra ones repeat the last saved
+// action. False when the shapes are not such a pair.
+bool CopyChunkBlocks(const torch::Tensor& from, torch::Tensor& to, int from_chunk, int to_chunk) {
+  if (from_chunk == to_chunk || from.dim() != to.dim() || from.dim() == 0) return false;
+  for (int64_t d = 1; d < from.dim(); ++d) {
+    if (from.size(d) != to.size(d)) return false;
+  }
+  if (from.size(0) % from_chunk != 0) return false;
+  const int64_t block = from.size(0) / from_chunk;
+  if (to.size(0) != block * to_chunk) return false;
+  const int common = std::min(from_chunk, to_chunk);
+  to.slice(0, 0, common * block).copy_(from.slice(0, 0, common * block));
+  const torch::Tensor last = from.slice(0, (from_chunk - 1) * block, from_chunk * block);
+  for (int c = common; c < to_chunk; ++c) to.slice(0, c * block, (c + 1) * block).copy_(last);
+  return true;
+}
+
 // Loads the weights at `path`, saved by a model of `saved_config`, into `model`: every
-// saved parameter and buffer must exist in `model` with the same shape; parameters only
-// `model` has (an auxiliary head a fine-tuning adds) keep their initialisation.
+// saved parameter and buffer must exist in `model` with the same shape, or, when the
+// chunk differs, with the chunk's blocks (CopyChunkBlocks); parameters only `model` has
+// (an auxiliary head a fine-tuning adds) keep their initialisation.
 void LoadMatching(ChunkModel& model, const std::string& system, const nlohmann::json& saved_config,
-                  const std::string& path) {
+                  const std::string& path, int chunk) {
   std::unique_ptr<ChunkModel> saved = MakeChunkModel(system, saved_config);
   torch::serialize::InputArchive archive;
   archive.load_from(path);
   saved->module().load(archive);
   torch::NoGradGuard no_grad;
+  const int saved_chunk = saved_config.at("chunk").get<int>();
   const auto copy_all = [&](const auto& from, auto to) {
     for (const auto& item : from) {
       torch::Tensor* target = to.find(item.key());
-      if (target == nullptr || !target->sizes().equals(item.value().sizes())) {
+      if (target != nullptr && target->sizes().equals(item.value().sizes())) {
+        target->copy_(item.value());
+      } else if (target == nullptr || !CopyChunkBlocks(item.value(), *target, saved_chunk, chunk)) {
         throw std::invalid_argument(path + ": its " + item.key() + " does not fit the model this training builds");
       }
-      target->copy_(item.value());
     }
   };
   copy_all(saved->module().named_parameters(true), model.module().named_parameters(true));
@@ -386,7 +410,7 @@ TrainResult Train(const TrainConfig& config) {
     optimizer.load(optimizer_archive);
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
   } else if (fine_tuning) {
-    LoadMatching(*model, config.system, init.model_config, config.init_dir + "/" + init.weights);
+    LoadMatching(*model, config.system, init.model_config, config.init_dir + "/" + init.weights, chunk);
     std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
                  initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
   }

@@ -321,6 +321,48 @@ TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
   ExpectRefused(wrong, "its system is s1, this training builds s2");
 }
 
+// A fine-tuning may predict a longer chunk than the model it starts from (System 2 from
+// a System 1 of the same architecture): the saved actions keep their weights, the new
+// ones start as copies of the last saved action, so with a zero learning rate the
+// 4-action model answers the 2-action model's chunk with its last action repeated.
+TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
+  TrainConfig base = TinySystemOne("s1_chunk2");
+  base.predicted = 2;
+  Train(base);
+  TrainConfig longer = base;
+  longer.out_dir = Temp("s1_chunk4_from_2");
+  longer.predicted = 4;
+  longer.epochs = 1;
+  longer.learning_rate = 0.0;
+  longer.init_dir = base.out_dir;
+  Train(longer);
+  EXPECT_EQ(ReadManifest(longer.out_dir).chunk, 4);
+  EXPECT_EQ(ReadManifest(longer.out_dir).model_config.at("chunk"), 4);
+
+  Observation observation;
+  observation.images = Views(16, 200, 90);
+  observation.robot.ee_position_m[0] = 0.05;
+  observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
+  std::vector<std::vector<float>> chunks;
+  for (const auto& [dir, executable] : {std::pair{base.out_dir, 2}, std::pair{longer.out_dir, 4}}) {
+    PolicyConfig policy_config{"ems-model", executable, 0, 0, dir};
+    std::unique_ptr<Policy> policy = MakePolicy(policy_config);
+    policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+    chunks.push_back(policy->Infer(observation).values);
+  }
+  ASSERT_EQ(chunks[0].size(), 14u);
+  ASSERT_EQ(chunks[1].size(), 28u);
+  for (int i = 0; i < 14; ++i) EXPECT_FLOAT_EQ(chunks[1][i], chunks[0][i]) << i;
+  for (int i = 14; i < 28; ++i) EXPECT_FLOAT_EQ(chunks[1][i], chunks[0][7 + i % 7]) << i;
+  EXPECT_NE(chunks[0][0], chunks[0][7]);  // the two saved actions differ, so the copy is of the last
+
+  // Another architecture is still refused.
+  TrainConfig wider = longer;
+  wider.out_dir = Temp("s1_wider_from_2");
+  wider.channels = 16;
+  ExpectRefused(wider, "its model_config is");
+}
+
 // The auxiliary goal-position head learns where the goal object is from the views: on
 // the tiny dataset the object's place follows the agentview's brightness, which only the
 // images show (the proprio does not), so a small error means the views were used.
