@@ -4,7 +4,7 @@
 add_library(procs_flags STATIC flags.cc)
 target_include_directories(procs_flags PUBLIC ${PROJECT_SOURCE_DIR})
 
-add_library(procs_node STATIC node/lcm_node.cc node/convert.cc)
+add_library(procs_node STATIC node/lcm_node.cc node/convert.cc node/impairment.cc)
 target_link_libraries(procs_node PUBLIC lcmtypes learning robot procs_flags)
 
 add_executable(ems_expert ems_expert.cc)
@@ -17,7 +17,7 @@ add_executable(ems_tasks ems_tasks.cc)
 target_link_libraries(ems_tasks PRIVATE sim procs_flags)
 
 # The rig's processes (DESIGN.md §2).
-foreach(process sim renderer state_estimator fuser switcher policy arm_driver runner)
+foreach(process sim renderer state_estimator fuser switcher policy arm_driver runner relay)
   add_executable(ems_${process} ${process}.cc)
   target_link_libraries(ems_${process} PRIVATE procs_node)
 endforeach()
@@ -29,7 +29,7 @@ target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs openc
 find_package(yaml-cpp REQUIRED)
 add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc launcher/sweep.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim)
+target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim procs_node)
 
 add_executable(ems_launch ems_launch.cc)
 target_link_libraries(ems_launch PRIVATE launcher analysis nlohmann_json::nlohmann_json)

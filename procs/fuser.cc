@@ -219,8 +219,14 @@ class FuserProcess {
     const bool fast_step = fuser_.awaiting_chunks() && fuser_.FastFusionStepFor(kSlow);
     const std::string error = fuser_.OnChunk(m.decision_id, m.source, FromMessage(m));
     if (!error.empty()) {
-      if (error.find("expected a finite value") != std::string::npos) ++node_.status().rejected_actions;
-      else ++node_.status().stale_messages;
+      if (error.find("expected a finite value") != std::string::npos) {
+        ++node_.status().rejected_actions;
+      } else {
+        ++node_.status().stale_messages;
+        // A chunk for a decision that is no longer open: a duplicate, or an answer that
+        // arrived after its re-request was answered (a late one on a slow network).
+        if (open == 0 || m.decision_id < open) ++late_chunks_;
+      }
       return;
     }
     if (open != 0 && fuser_.open_decision() == 0) OnDecisionComplete(open, fast_step);
@@ -291,7 +297,8 @@ class FuserProcess {
                             " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_) +
                             " stale_dropped=" + std::to_string(stale_dropped_) +
                             " superseded=" + std::to_string(superseded_) +
-                            " latency_overruns=" + std::to_string(latency_overruns_);
+                            " latency_overruns=" + std::to_string(latency_overruns_) +
+                            " late_chunks=" + std::to_string(late_chunks_);
     if (latency_overruns_ > 0) {
       char last[48];
       std::snprintf(last, sizeof(last), " (last %.1f ms)", last_overrun_ms_);
@@ -321,6 +328,7 @@ class FuserProcess {
   int deliver_tick_ = -1;           // lockstep: the first tick the completed decision's actions may run
   double deliver_time_s_ = 0.0;     // realtime: the monotonic time they may run from
   double boundary_opened_s_ = 0.0;  // when the open decision's boundary was first published
+  int64_t late_chunks_ = 0;          // chunks for decisions already closed (duplicates, late answers)
   int64_t latency_overruns_ = 0;    // realtime: decisions whose real answer took longer than modelled
   double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;

@@ -92,6 +92,7 @@ class RunnerProcess {
     node_.Subscribe<process_status_t>(channels::kProcessStatus, [this](const process_status_t& m) {
       alive_.insert(m.name);
       refusals_[m.name][m.pid] = {m.bad_messages, m.stale_messages, m.rejected_actions};
+      details_[m.name] = m.detail;
       if (m.name == "sim") OnWorldStatus(m);
     });
     node_.Subscribe<episode_t>(channels::kEpisode, [this](const episode_t& m) { OnEpisode(m); });
@@ -436,6 +437,9 @@ class RunnerProcess {
       }
       processes[name] = {{"incarnations", by_pid.size()}, {"bad_messages", total.bad},
                          {"stale_messages", total.stale}, {"rejected_actions", total.rejected}};
+      // The process's own counters ("key=value ..."), from its last heartbeat.
+      const auto detail = details_.find(name);
+      if (detail != details_.end() && !detail->second.empty()) processes[name]["detail"] = detail->second;
     }
     results["processes"] = processes;
     out << results.dump(2) << '\n';
@@ -445,6 +449,7 @@ class RunnerProcess {
     int64_t bad = 0, stale = 0, rejected = 0;
   };
   std::map<std::string, std::map<int32_t, Refusals>> refusals_;  // PROCESS_STATUS counters by name and pid
+  std::map<std::string, std::string> details_;                    // the last PROCESS_STATUS detail by name
 
   LcmNode& node_;
   std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;

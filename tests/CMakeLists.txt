@@ -13,7 +13,7 @@ ems_test(robot_test SOURCES robot/panda_kinematics_test.cc robot/osc_pose_test.c
 ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert_test.cc LIBS sim)
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
-ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc LIBS procs_flags procs_node)
+ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc procs/impairment_test.cc LIBS procs_flags procs_node)
 ems_test(experiment_test SOURCES procs/experiment_test.cc procs/sweep_test.cc LIBS launcher)
 ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc LIBS lcmtypes)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
@@ -49,6 +49,11 @@ ems_test(rig_test SOURCES rig/process_set_test.cc LIBS rig_test_util procs_node 
 # The rig's binaries must exist before these tests run.
 add_dependencies(rig_test ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher ems_policy
                  ems_arm_driver ems_runner)
+
+# A policy behind an impaired link (the relay; issue 17).
+ems_test(network_rig_test SOURCES rig/network_test.cc LIBS rig_test_util nlohmann_json::nlohmann_json)
+add_dependencies(network_rig_test ems_relay ems_launch ems_sim ems_renderer ems_state_estimator ems_fuser ems_switcher
+                 ems_policy ems_arm_driver ems_runner)
 
 # ems sweep through the local backend and a real single-node Slurm (issue 16).
 ems_test(sweep_rig_test SOURCES rig/sweep_test.cc LIBS rig_test_util nlohmann_json::nlohmann_json)

@@ -18,6 +18,7 @@
 #include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
 #include "procs/node/channels.h"
+#include "procs/node/impairment.h"
 #include "sim/task.h"
 #include "sim/world.h"
 
@@ -126,6 +127,30 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
     Fail(path, key, "backoff must satisfy 0 < backoff_initial_s <= backoff_max_s");
   }
   return policy;
+}
+
+// processes.<policy>.network: the link between the rig and a policy on another host.
+procs::ImpairmentConfig ReadNetwork(const YAML::Node& node, const std::string& path, const std::string& key) {
+  if (!node.IsMap()) Fail(path, key, "expected a mapping {delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed}");
+  procs::ImpairmentConfig link;
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    const std::string where = key + "." + name;
+    if (name == "delay_ms") link.delay_ms = Get<double>(field.second, path, where);
+    else if (name == "jitter_ms") link.jitter_ms = Get<double>(field.second, path, where);
+    else if (name == "loss") link.loss = Get<double>(field.second, path, where);
+    else if (name == "duplicate") link.duplicate = Get<double>(field.second, path, where);
+    else if (name == "reorder") link.reorder = Get<double>(field.second, path, where);
+    else if (name == "reorder_extra_ms") link.reorder_extra_ms = Get<double>(field.second, path, where);
+    else if (name == "seed") link.seed = Get<uint64_t>(field.second, path, where);
+    else Fail(path, where, "unknown key (known: delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed)");
+  }
+  try {
+    procs::ValidateImpairment(link);
+  } catch (const std::invalid_argument& error) {
+    Fail(path, key, error.what());
+  }
+  return link;
 }
 
 // learning::WebsocketPolicyConfig from a YAML map and back, through its Serialize:
@@ -402,12 +427,18 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     for (const std::string& process : ProcessNames()) known = known || process == name;
     if (!known) Fail(path, "processes." + name, "unknown process (known: " + Join(ProcessNames()) + ")");
     if (!item.second.IsMap()) Fail(path, "processes." + name, "expected a mapping {enabled, restart, flags}");
+    const bool policy = name == "slow_policy" || name == "fast_policy";
     for (const auto& field : item.second) {
       const std::string key = field.first.as<std::string>();
-      if (key != "enabled" && key != "restart" && key != "flags") {
-        Fail(path, "processes." + name + "." + key, "unknown key (known: enabled, restart, flags)");
+      if (key == "network" && !policy) {
+        Fail(path, "processes." + name + ".network", "only a policy (slow_policy, fast_policy) can sit behind a link");
+      }
+      if (key != "enabled" && key != "restart" && key != "flags" && key != "network") {
+        Fail(path, "processes." + name + "." + key,
+             std::string("unknown key (known: enabled, restart, flags") + (policy ? ", network)" : ")"));
       }
     }
+    if (policy && item.second["network"]) ReadNetwork(item.second["network"], path, "processes." + name + ".network");
     // Without these the rig cannot run an episode: the runner would re-send RESET forever.
     static const std::set<std::string> kRequired = {"sim", "state_estimator", "arm_driver", "fuser", "switcher", "runner"};
     if (kRequired.count(name) && item.second["enabled"] &&
@@ -535,8 +566,49 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
            run_dir + "/results.json", "--expect", Join(expected), "--startup-timeout-s",
            t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
     }
-    a.insert(a.end(), {"--lcm-url", u, "--name", name});
-    if (!experiment.bus_ports.empty()) a.insert(a.end(), {"--lcm-buses", buses::Format(experiment.bus_ports)});
+    std::string process_url = u;
+    std::map<std::string, int> process_buses = experiment.bus_ports;
+    if (overrides_node && overrides_node["network"]) {
+      // A policy on a host of its own: its own port (and bus ports) of the group, and a
+      // relay between it and the rig that impairs every datagram (procs/relay.cc).
+      const procs::ImpairmentConfig link = ReadNetwork(overrides_node["network"], path, "processes." + name + ".network");
+      const auto free_port = [&taken] {
+        int port = 0;
+        while (port == 0 || taken.count(port)) port = PickFreeUdpPort();
+        taken.insert(port);
+        return port;
+      };
+      taken.insert(buses::PortOf(u));
+      for (const auto& [channel, port] : experiment.bus_ports) taken.insert(port);
+      process_url = buses::WithPort(u, free_port());
+      for (auto& [channel, port] : process_buses) port = free_port();
+      ProcessSpec relay;
+      relay.name = name + "_link";
+      relay.restart = spec.restart;
+      const auto number = [](double value) {
+        char text[32];
+        std::snprintf(text, sizeof(text), "%.17g", value);
+        return std::string(text);
+      };
+      relay.argv = {bin_dir + "/ems_relay", "--lcm-url", u, "--remote-url", process_url, "--to-remote",
+                    Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
+                          procs::channels::kSimState, procs::channels::kCameras}),
+                    "--from-remote",
+                    Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
+                          procs::channels::kProcessStatus}),
+                    "--delay-ms", number(link.delay_ms), "--jitter-ms", number(link.jitter_ms), "--loss",
+                    number(link.loss), "--duplicate", number(link.duplicate), "--reorder", number(link.reorder),
+                    "--reorder-extra-ms", number(link.reorder_extra_ms), "--seed", std::to_string(link.seed),
+                    "--stats", run_dir + "/" + relay.name + ".json", "--name", relay.name};
+      if (!experiment.bus_ports.empty()) {
+        relay.argv.insert(relay.argv.end(), {"--lcm-buses", buses::Format(experiment.bus_ports), "--remote-buses",
+                                             buses::Format(process_buses)});
+      }
+      expected.push_back(relay.name);
+      experiment.processes.push_back(relay);
+    }
+    a.insert(a.end(), {"--lcm-url", process_url, "--name", name});
+    if (!process_buses.empty()) a.insert(a.end(), {"--lcm-buses", buses::Format(process_buses)});
     if (overrides_node && overrides_node["flags"]) {
       for (const std::string& flag :
            Get<std::vector<std::string>>(overrides_node["flags"], path, "processes." + name + ".flags")) {

@@ -89,6 +89,25 @@ void LcmNode::AddRaw(const std::string& channel, std::function<void(const lcm::R
   if (std::find(receiving_.begin(), receiving_.end(), &bus) == receiving_.end()) receiving_.push_back(&bus);
 }
 
+void LcmNode::SubscribeRaw(const std::string& channel, std::function<void(const void* data, size_t size)> handler) {
+  AddRaw(channel, [handler = std::move(handler)](const lcm::ReceiveBuffer* buffer) {
+    handler(buffer->data, buffer->data_size);
+  });
+}
+
+std::vector<int> LcmNode::ReceiveFilenos() const {
+  std::vector<int> fds;
+  for (lcm::LCM* bus : receiving_) fds.push_back(bus->getFileno());
+  return fds;
+}
+
+void LcmNode::HandlePending() {
+  for (lcm::LCM* bus : receiving_) {
+    while (!stopping() && bus->handleTimeout(0) > 0) {
+    }
+  }
+}
+
 bool LcmNode::stopping() const { return stop_ || stop_requested != 0; }
 
 void LcmNode::HandleFor(double timeout_s) {

@@ -63,6 +63,19 @@ class LcmNode {
     Bus(channel).publish(channel, &message);
   }
 
+  // Datagrams as they arrive, undecoded and unchecked, and published as given: for a
+  // relay that forwards what it hears (procs/relay.cc).
+  void SubscribeRaw(const std::string& channel, std::function<void(const void* data, size_t size)> handler);
+  void PublishRaw(const std::string& channel, const void* data, size_t size) {
+    Bus(channel).publish(channel, data, static_cast<unsigned int>(size));
+  }
+
+  // For a process that waits on several nodes at once: the descriptors that turn
+  // readable when a message is queued on one of this node's subscribed buses, and a
+  // drain of everything queued, without waiting.
+  std::vector<int> ReceiveFilenos() const;
+  void HandlePending();
+
   // Handles messages until Stop() or a signal; `periodic` runs at least every
   // `period_s` (and after every handled message burst).
   void Run(const std::function<void()>& periodic, double period_s);

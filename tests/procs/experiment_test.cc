@@ -209,6 +209,60 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
   }
 }
 
+// A policy behind an impaired link (issue 17, multi-host): it gets a port (and bus
+// ports) of its own, and a relay between it and the rig carries the channels it reads
+// and writes, with the link's settings; the runner waits for the relay's heartbeat too.
+TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
+  const std::string path = WriteExperiment("network", kRandom);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const Experiment e = LoadExperiment(
+      path, {"lcm_bus_ports={CAMERAS: 7700}",
+             "processes.slow_policy.network={delay_ms: 50, jitter_ms: 10, loss: 0.05, duplicate: 0.01, seed: 4}"},
+      "/bin", "/tmp/run", url);
+  const ProcessSpec& policy = Process(e, "slow_policy");
+  const ProcessSpec& relay = Process(e, "slow_policy_link");
+  const std::string remote = FlagValue(policy.argv, "--lcm-url");
+  EXPECT_NE(remote, url);
+  EXPECT_EQ(remote.rfind("udpm://239.255.76.67:", 0), 0u) << remote;
+  EXPECT_NE(remote.find("?ttl=0"), std::string::npos) << remote;  // still on this host
+  const std::string remote_buses = FlagValue(policy.argv, "--lcm-buses");
+  EXPECT_EQ(remote_buses.rfind("CAMERAS=", 0), 0u);
+  EXPECT_NE(remote_buses, "CAMERAS=7700");
+  EXPECT_EQ(FlagValue(Process(e, "fast_policy").argv, "--lcm-url"), url);  // only the named policy moves
+  EXPECT_EQ(relay.argv.front(), "/bin/ems_relay");
+  EXPECT_EQ(FlagValue(relay.argv, "--lcm-url"), url);
+  EXPECT_EQ(FlagValue(relay.argv, "--lcm-buses"), "CAMERAS=7700");
+  EXPECT_EQ(FlagValue(relay.argv, "--remote-url"), remote);
+  EXPECT_EQ(FlagValue(relay.argv, "--remote-buses"), remote_buses);
+  EXPECT_EQ(FlagValue(relay.argv, "--to-remote"), "TASK,SWITCH_DECISION,ROBOT_STATE,SIM_STATE,CAMERAS");
+  EXPECT_EQ(FlagValue(relay.argv, "--from-remote"), "ACTION_SLOW,PROCESS_STATUS");
+  EXPECT_EQ(FlagValue(relay.argv, "--delay-ms"), "50");
+  EXPECT_EQ(FlagValue(relay.argv, "--jitter-ms"), "10");
+  EXPECT_EQ(FlagValue(relay.argv, "--loss"), "0.050000000000000003");
+  EXPECT_EQ(FlagValue(relay.argv, "--duplicate"), "0.01");
+  EXPECT_EQ(FlagValue(relay.argv, "--reorder"), "0");
+  EXPECT_EQ(FlagValue(relay.argv, "--seed"), "4");
+  EXPECT_EQ(FlagValue(relay.argv, "--stats"), "/tmp/run/slow_policy_link.json");
+  const std::string expected = FlagValue(Process(e, "runner").argv, "--expect");
+  EXPECT_NE(expected.find("slow_policy_link"), std::string::npos) << expected;
+
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"processes.sim.network={delay_ms: 5}", "processes.sim.network: only a policy"},
+      {"processes.slow_policy.network={loss: 1.5}", "processes.slow_policy.network: loss must be in [0, 1]"},
+      {"processes.slow_policy.network={delay_ms: -1}", "processes.slow_policy.network: delay_ms must be >= 0"},
+      {"processes.fast_policy.network={latency: 5}", "processes.fast_policy.network.latency: unknown key"},
+      {"processes.fast_policy.network=5", "processes.fast_policy.network: expected a mapping"},
+  };
+  for (const auto& [assignment, message] : bad) {
+    try {
+      LoadExperiment(path, {assignment}, "/bin", "/tmp/run", url);
+      ADD_FAILURE() << assignment << " was accepted";
+    } catch (const std::invalid_argument& error) {
+      EXPECT_NE(std::string(error.what()).find(message), std::string::npos) << assignment << ": " << error.what();
+    }
+  }
+}
+
 TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
   const std::string path = WriteExperiment("latency", kRandom);
   const Experiment experiment =
