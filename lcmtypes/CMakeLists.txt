@@ -27,6 +27,13 @@ add_custom_command(
 add_library(lcmtypes_wire STATIC wire_check.cc ${schemas_inc})
 target_include_directories(lcmtypes_wire PRIVATE ${gen_dir} PUBLIC ${PROJECT_SOURCE_DIR})
 
+# The one image_t codec (raw RGB, JPEG): the renderer encodes, policies and logs decode.
+add_library(lcmtypes_image STATIC image_codec.cc)
+add_dependencies(lcmtypes_image ems_lcmtypes_cpp)
+target_include_directories(lcmtypes_image SYSTEM PUBLIC ${gen_dir}/cpp)
+target_include_directories(lcmtypes_image PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lcmtypes_image PRIVATE opencv::imgcodecs opencv::imgproc opencv::core)
+
 add_library(lcmtypes INTERFACE)
 add_dependencies(lcmtypes ems_lcmtypes_cpp)
 target_include_directories(lcmtypes SYSTEM INTERFACE ${gen_dir}/cpp)

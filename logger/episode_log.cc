@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "ems/action_chunk_t.hpp"
 #include "ems/arm_command_t.hpp"
 #include "ems/camera_frame_t.hpp"
@@ -14,29 +11,11 @@
 #include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
 #include "lcmtypes/channels.h"
+#include "lcmtypes/image_codec.h"
 
 namespace ems::logger {
 
 namespace {
-
-std::vector<uint8_t> ToRgb(const image_t& image) {
-  if (image.pixelformat == image_t::PIXEL_FORMAT_RGB) {
-    if (static_cast<int>(image.data.size()) != image.width * image.height * 3) {
-      throw std::invalid_argument("RGB image of wrong size");
-    }
-    return image.data;
-  }
-  if (image.pixelformat == image_t::PIXEL_FORMAT_MJPEG) {
-    const cv::Mat bgr = cv::imdecode(image.data, cv::IMREAD_COLOR);
-    if (bgr.empty() || bgr.cols != image.width || bgr.rows != image.height) {
-      throw std::invalid_argument("JPEG image does not decode");
-    }
-    cv::Mat rgb;
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
-  }
-  throw std::invalid_argument("unknown pixel format " + std::to_string(image.pixelformat));
-}
 
 struct Partial {
   EpisodeRecordLog record;
@@ -83,7 +62,7 @@ EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& 
     t.tick = m.tick;
     t.view_names = m.view_names;
     for (const image_t& image : m.images) {
-      t.views_rgb.push_back(ToRgb(image));
+      t.views_rgb.push_back(lcmtypes::DecodeImage(image));
       t.image_width = image.width;
       t.image_height = image.height;
     }

@@ -21,9 +21,9 @@ foreach(process sim renderer state_estimator fuser switcher policy arm_driver ru
   add_executable(ems_${process} ${process}.cc)
   target_link_libraries(ems_${process} PRIVATE procs_node)
 endforeach()
-target_link_libraries(ems_renderer PRIVATE sim_render opencv::imgcodecs opencv::imgproc opencv::core)
+target_link_libraries(ems_renderer PRIVATE sim_render lcmtypes_image)
 target_link_libraries(ems_runner PRIVATE analysis logger)
-target_link_libraries(ems_policy PRIVATE policy_registry opencv::imgcodecs opencv::imgproc opencv::core)
+target_link_libraries(ems_policy PRIVATE policy_registry lcmtypes_image)
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)

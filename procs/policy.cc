@@ -8,8 +8,6 @@
 #include <optional>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "ems/action_chunk_t.hpp"
 #include "ems/camera_frame_t.hpp"
@@ -17,6 +15,7 @@
 #include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/image_codec.h"
 #include "learning/policy.h"
 #include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
@@ -27,17 +26,6 @@
 
 namespace ems::procs {
 namespace {
-
-// Raw RGB as is; JPEG (the renderer's --jpeg-quality) decoded.
-std::vector<uint8_t> ToRgb(const image_t& image) {
-  if (image.pixelformat == image_t::PIXEL_FORMAT_RGB) return image.data;
-  if (image.pixelformat != image_t::PIXEL_FORMAT_MJPEG) throw std::invalid_argument("unknown pixel format");
-  const cv::Mat bgr = cv::imdecode(image.data, cv::IMREAD_COLOR);
-  if (bgr.empty() || bgr.cols != image.width || bgr.rows != image.height) throw std::invalid_argument("bad JPEG view");
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
-}
 
 constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
@@ -153,7 +141,7 @@ class PolicyProcess {
     if (policy_->needs_images()) {
       for (int i = 0; i < cameras_->num_views; ++i) {
         const image_t& image = cameras_->images[i];
-        observation.images.push_back({cameras_->view_names[i], image.width, image.height, ToRgb(image)});
+        observation.images.push_back({cameras_->view_names[i], image.width, image.height, lcmtypes::DecodeImage(image)});
       }
     }
     const auto start = std::chrono::steady_clock::now();

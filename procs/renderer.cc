@@ -5,12 +5,10 @@
 #include <map>
 #include <memory>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "ems/camera_frame_t.hpp"
 #include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/image_codec.h"
 #include "procs/flags.h"
 #include "procs/node/channels.h"
 #include "procs/node/lcm_node.h"
@@ -71,34 +69,12 @@ class RendererProcess {
     frame.tick = m.tick;
     frame.num_views = static_cast<int32_t>(views.size());
     frame.view_names = config_.cameras;
-    for (sim::RgbImage& view : views) frame.images.push_back(ToImage(std::move(view), m.utime));
+    for (sim::RgbImage& view : views) {
+      frame.images.push_back(
+          lcmtypes::EncodeImage(view.width, view.height, std::move(view.pixels), jpeg_quality_, m.utime));
+    }
     frame.render_ms = std::chrono::duration<float, std::milli>(std::chrono::steady_clock::now() - start).count();
     node_.Publish(channels::kCameras, frame);
-  }
-
-  image_t ToImage(sim::RgbImage view, int64_t utime) const {
-    image_t image{};
-    image.utime = utime;
-    image.width = view.width;
-    image.height = view.height;
-    if (jpeg_quality_ > 0) {
-      // OpenCV encodes BGR; swap in place on a copy.
-      cv::Mat rgb(view.height, view.width, CV_8UC3, const_cast<uint8_t*>(view.pixels.data()));
-      cv::Mat bgr;
-      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      std::vector<uint8_t> encoded;
-      cv::imencode(".jpg", bgr, encoded, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality_});
-      image.pixelformat = image_t::PIXEL_FORMAT_MJPEG;
-      image.row_stride = 0;
-      image.data = std::move(encoded);
-    } else {
-      image.pixelformat = image_t::PIXEL_FORMAT_RGB;
-      image.row_stride = view.width * 3;
-      image.data = std::move(view.pixels);
-    }
-    image.size = static_cast<int32_t>(image.data.size());
-    image.nmetadata = 0;
-    return image;
   }
 
   LcmNode& node_;

@@ -15,7 +15,7 @@ ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc LIBS analysis)
 ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc procs/impairment_test.cc LIBS procs_flags procs_node)
 ems_test(experiment_test SOURCES procs/experiment_test.cc procs/sweep_test.cc LIBS launcher)
-ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc LIBS lcmtypes)
+ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc lcmtypes/image_codec_test.cc LIBS lcmtypes lcmtypes_image)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 
 # Analysis and replay (issue 6): a synthetic run with hand-computed metrics, written by
