@@ -5,6 +5,12 @@ evaluation's report (experiments/pipeline/evaluate.sh OUT: OUT/report/summary.js
 OUT/wall_s.txt).
 
   experiments/pipeline/bundle.py MODEL_DIR EVAL_DIR DEST_DIR --command "EVALUATION COMMAND" [--execution TEXT]
+                                 [--executable N]
+
+--executable N writes N as the manifest's default of actions executed per inference
+(what `ems serve` and a slot without `executable` use) and records the change in the
+provenance: the trainer writes 1 for the keypoint-CNN family, whose single-step use
+ensembles its predictions, which a model run on its chunks must not do.
 """
 import argparse
 import json
@@ -32,6 +38,7 @@ def main():
     parser.add_argument("dest_dir")
     parser.add_argument("--command", required=True, help="the evaluation's command line, recorded as is")
     parser.add_argument("--execution", default="", help="how the model was run in the evaluation")
+    parser.add_argument("--executable", type=int, default=0, help="the manifest's default executable actions")
     args = parser.parse_args()
     with open(os.path.join(args.model_dir, "provenance.json")) as f:
         provenance = json.load(f)
@@ -58,8 +65,19 @@ def main():
         with open(wall) as f:
             evaluation["wall_s"] = float(f.read())
     os.makedirs(args.dest_dir, exist_ok=True)
-    for name in ("model.pt", "manifest.json"):
-        shutil.copyfile(os.path.join(args.model_dir, name), os.path.join(args.dest_dir, name))
+    shutil.copyfile(os.path.join(args.model_dir, "model.pt"), os.path.join(args.dest_dir, "model.pt"))
+    with open(os.path.join(args.model_dir, "manifest.json")) as f:
+        manifest = json.load(f)
+    if args.executable:
+        if not 1 <= args.executable <= manifest["chunk"]:
+            print(f"bundle: --executable must be 1..{manifest['chunk']}", file=sys.stderr)
+            return 2
+        provenance["manifest_executable"] = (f"set to {args.executable} at bundling (the trainer wrote "
+                                             f"{manifest['executable']}): the model runs on its chunks")
+        manifest["executable"] = args.executable
+    with open(os.path.join(args.dest_dir, "manifest.json"), "w") as f:
+        json.dump(manifest, f, indent=1)
+        f.write("\n")
     provenance["evaluation"] = evaluation
     provenance["bundled"] = f"manifest.json and model.pt copied from {os.path.normpath(args.model_dir)}"
     provenance["weights_fnv1a64"] = fnv1a64(os.path.join(args.dest_dir, "model.pt"))

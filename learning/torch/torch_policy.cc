@@ -103,8 +103,10 @@ class TorchPolicy : public Policy {
   bool needs_images() const override { return true; }
   bool needs_sim_state() const override { return false; }
   std::string description() const override {
-    const std::string head = manifest_.kind + (manifest_.system.empty() ? "" : " " + manifest_.system) + " " +
-                             config_.model_path;
+    // The network family, not the slot: a System 2 may be a larger keypoint CNN.
+    const std::string& system = manifest_.system;
+    const std::string network = system == "s1" ? "keypoint-cnn" : system == "s2" ? "transformer" : system;
+    const std::string head = manifest_.kind + (network.empty() ? "" : " " + network) + " " + config_.model_path;
     if (ensembling()) return head + ", one action per tick, temporal ensemble of " + std::to_string(manifest_.chunk);
     return head + ", chunk " + std::to_string(executable_) + "+" + std::to_string(manifest_.chunk - executable_);
   }
