@@ -31,7 +31,8 @@ constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL [--lcm-buses C
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
                   [--clock lockstep|realtime] [--websocket JSON]
 
-Hosts one policy of a registered kind (expert today) in the slow or fast slot.
+Hosts one policy of a registered kind (expert, expert-resync, ems-model, torchscript,
+websocket; learning/policy_registry.cc) in the slow or fast slot.
 --executable N actions of each chunk are executed, R more are predicted for fusion
 (the slow slot's default is N = 5, R = 1; the fast slot's N = 1, R = 0).
 Lockstep infers on the decision tick's observation; realtime on the newest one.

@@ -26,7 +26,7 @@ struct Goal {
 };
 
 // A language-specified task: data only. Its success predicate is "every goal holds"
-// (sim/goal.h evaluates it on sim state).
+// (sim::World::GoalHolds and Succeeded evaluate it on the world's state).
 struct TaskSpec {
   std::string suite;
   std::string name;
