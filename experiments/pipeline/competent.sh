@@ -42,3 +42,10 @@ step s1_v7 ./ems train s1 --data "$D/stage2_v7.h5" --out "$S1" --epochs 3 --imag
   --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s1_v7 experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1_v7" 50 2 -- \
   --set fast_policy.model="$S1" --set fast_policy.executable=4
+# Measured: s1_v7 solved 74.0 % (never grasped 71), under the 80 % asked for, with its
+# losses still falling; 5 more epochs from it at half the rate.
+S1B="$(realpath -m "$D/models/s1_v7b")"
+step s1_v7b ./ems train s1 --data "$D/stage2_v7.h5" --out "$S1B" --init "$S1" --epochs 5 --image-size 48 --channels 16 \
+  --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
+step eval_s1_v7b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1_v7b" 50 2 -- \
+  --set fast_policy.model="$S1B" --set fast_policy.executable=4
