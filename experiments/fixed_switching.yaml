@@ -8,5 +8,5 @@ suite: spatial
 trials: 2
 fusion: true
 slow_policy: {kind: ems-model, model: models/s2, executable: 5, redundant: 1}
-fast_policy: {kind: ems-model, model: models/s1, executable: 1, redundant: 0}
+fast_policy: {kind: ems-model, model: models/s1, executable: 4, redundant: 0}
 switcher: {kind: every-k, every_k: 4}

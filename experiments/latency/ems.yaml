@@ -14,7 +14,7 @@ trials: 2
 fusion: true
 slow_policy: {kind: ems-model, model: models/s2, executable: 5, redundant: 1,
               latency: {kind: normal, mean_ms: 100, std_ms: 10, min_ms: 60}}
-fast_policy: {kind: ems-model, model: models/s1, executable: 1, redundant: 0,
+fast_policy: {kind: ems-model, model: models/s1, executable: 4, redundant: 0,
               latency: {kind: normal, mean_ms: 10, std_ms: 2, min_ms: 5}}
 switcher: {kind: dqn, model: models/switcher_dqn}
 latency_seed: 1

@@ -11,7 +11,7 @@ system: S1-latency
 clock: lockstep
 suite: spatial
 trials: 2
-fast_policy: {kind: ems-model, model: models/s1, executable: 1, redundant: 0,
+fast_policy: {kind: ems-model, model: models/s1, executable: 4, redundant: 0,
               latency: {kind: normal, mean_ms: 10, std_ms: 2, min_ms: 5}}
 switcher: {kind: always-fast}
 latency_seed: 1

@@ -49,3 +49,11 @@ step s1_v7b ./ems train s1 --data "$D/stage2_v7.h5" --out "$S1B" --init "$S1" --
   --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
 step eval_s1_v7b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1_v7b" 50 2 -- \
   --set fast_policy.model="$S1B" --set fast_policy.executable=4
+# Measured: s1_v7b solved 83.8 %, bundled as models/s1.
+# The paper's 50 demonstrations per task: System 2's network and chunk from scratch on
+# the 50-per-task dataset (no --init: models/s1_v4 has seen all 200).
+S2_50="$(realpath -m "$D/models/s2_v7_50")"
+step s2_v7_50 ./ems train s1 --data "$D/stage1_v4_50.h5" --out "$S2_50" --epochs 10 --image-size 64 --predicted 10 \
+  --warmup-steps 300 "${COMMON[@]}" --resume
+step eval_s2_v7_50 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v7_50" 50 2 -- \
+  --set slow_policy.model="$S2_50"

@@ -29,5 +29,5 @@ slow_policy:
     connect_timeout_s: 5.0
     reconnect_initial_s: 0.5
     reconnect_max_s: 10.0
-fast_policy: {kind: ems-model, model: models/s1, executable: 1, redundant: 0}
+fast_policy: {kind: ems-model, model: models/s1, executable: 4, redundant: 0}
 switcher: {kind: every-k, every_k: 4}

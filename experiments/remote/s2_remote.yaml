@@ -22,5 +22,5 @@ slow_policy:
     resize: none
     rig_extras: true     # episode id, tick and task travel too: the server starts episodes exactly
     request_timeout_s: 10.0
-fast_policy: {kind: ems-model, model: models/s1, executable: 1, redundant: 0}
+fast_policy: {kind: ems-model, model: models/s1, executable: 4, redundant: 0}
 switcher: {kind: every-k, every_k: 4}
