@@ -42,6 +42,12 @@ class TorchPolicy : public Policy {
     }
     executable_ = config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk)
                                                  : manifest_.executable;
+    // A slot's chunk carries the executed actions and the redundant ones its fuser blends
+    // at a handoff, as a remote policy's does; the rest of a longer prediction stays here.
+    // Without a slot's setting (ems serve) the whole predicted chunk goes out.
+    sent_ = config_.executable_actions > 0
+                ? std::min(manifest_.chunk, executable_ + std::max(0, config_.redundant_actions))
+                : manifest_.chunk;
     ensemble_ = TemporalEnsemble(std::max(0.0, manifest_.temporal_ensemble_decay));
   }
 
@@ -91,7 +97,7 @@ class TorchPolicy : public Policy {
     ActionChunk chunk;
     chunk.action_dim = 7;
     chunk.num_executable = executable_;
-    chunk.values.assign(out.data_ptr<float>(), out.data_ptr<float>() + manifest_.chunk * 7);
+    chunk.values.assign(out.data_ptr<float>(), out.data_ptr<float>() + (ensembling() ? manifest_.chunk : sent_) * 7);
     if (ensembling()) {
       // One action per tick: this tick's row of every stored prediction, averaged.
       chunk.values = ensemble_.Add(observation.tick, chunk.values, 7);
@@ -108,7 +114,8 @@ class TorchPolicy : public Policy {
     const std::string network = system == "s1" ? "keypoint-cnn" : system == "s2" ? "transformer" : system;
     const std::string head = manifest_.kind + (network.empty() ? "" : " " + network) + " " + config_.model_path;
     if (ensembling()) return head + ", one action per tick, temporal ensemble of " + std::to_string(manifest_.chunk);
-    return head + ", chunk " + std::to_string(executable_) + "+" + std::to_string(manifest_.chunk - executable_);
+    return head + ", chunk " + std::to_string(executable_) + "+" + std::to_string(sent_ - executable_) +
+           (manifest_.chunk > sent_ ? " of " + std::to_string(manifest_.chunk) + " predicted" : "");
   }
 
  private:
@@ -120,6 +127,7 @@ class TorchPolicy : public Policy {
 
   std::vector<int64_t> tokens_;
   int executable_ = 1;
+  int sent_ = 1;  // actions per published chunk (not ensembling)
   TemporalEnsemble ensemble_;
 };
 

@@ -215,8 +215,14 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   Observation observation;
   observation.images = Views(128, 90, 90);
   const ActionChunk chunk = policy->Infer(observation);
-  EXPECT_EQ(chunk.num_actions(), 10);
+  EXPECT_EQ(chunk.num_actions(), 6);  // the slot's 5 executed + 1 redundant of the 10 predicted
   EXPECT_EQ(chunk.num_executable, 5);
+  EXPECT_EQ(policy->description().substr(policy->description().find(", chunk")), ", chunk 5+1 of 10 predicted");
+  // Without a slot's setting (ems serve) the whole prediction goes out.
+  PolicyConfig served{"ems-model", 0, 1, 0, config.out_dir};
+  auto whole = MakePolicy(served);
+  whole->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  EXPECT_EQ(whole->Infer(observation).num_actions(), 10);
   EXPECT_EQ(ValidateChunk(chunk, 7), "");
   config.predicted = 4;  // fewer than executable + redundant
   config.out_dir = Temp("s2_short");

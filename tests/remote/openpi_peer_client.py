@@ -89,7 +89,10 @@ async def check_model_server(port, manifest):
         check(all(reply["actions"] == actions for reply in replies), "the same observation gives the same actions")
         timing = [reply["server_timing"] for reply in replies]
         check("infer_ms" in timing[0] and "prev_total_ms" not in timing[0], "first call: infer_ms, no prev_total_ms")
-        check(all("prev_total_ms" in t and t["prev_total_ms"] >= t["infer_ms"] for t in timing[1:]),
+        # The previous call's whole handling includes that call's inference (not this one's:
+        # two calls' times compared would be a race).
+        check(all("prev_total_ms" in t and t["prev_total_ms"] >= before["infer_ms"]
+                  for before, t in zip(timing, timing[1:])),
               "later calls: prev_total_ms (the previous call's whole handling)")
         await websocket.send(openpi_peer.pack(observation(state_dtype="<f4")))
         check(openpi_peer.unpack(await websocket.recv())["actions"].shape == [manifest["chunk"], 7],

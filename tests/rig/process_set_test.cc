@@ -740,13 +740,14 @@ TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
   const std::vector<action_chunk_t> fast = DecodeAll<action_chunk_t>(log, ch::kActionFast);
   ASSERT_FALSE(slow.empty());
   ASSERT_FALSE(fast.empty());
-  // Both are keypoint CNNs (System 2 the larger, predicting 10 actions); System 1
-  // executes its 4-action chunks.
+  // Both are keypoint CNNs (System 2 the larger, predicting 10 actions and sending the 5
+  // it executes and 1 for fusion); System 1 executes its 4-action chunks.
   EXPECT_EQ(slow.front().model.rfind("ems-model keypoint-cnn /", 0), 0u) << slow.front().model;
-  EXPECT_NE(slow.front().model.find("/models/s2, chunk 5+5"), std::string::npos) << slow.front().model;
+  EXPECT_NE(slow.front().model.find("/models/s2, chunk 5+1 of 10 predicted"), std::string::npos)
+      << slow.front().model;
   EXPECT_EQ(fast.front().model.rfind("ems-model keypoint-cnn /", 0), 0u) << fast.front().model;
   EXPECT_NE(fast.front().model.find("/models/s1, chunk 4+0"), std::string::npos) << fast.front().model;
-  for (const action_chunk_t& chunk : slow) EXPECT_EQ(chunk.num_actions, 10);
+  for (const action_chunk_t& chunk : slow) EXPECT_EQ(chunk.num_actions, 6);  // 5 executed + 1 for fusion
   for (const action_chunk_t& chunk : fast) EXPECT_EQ(chunk.num_actions, 4);
   // The bundled DQN switcher (models/switcher_dqn) made every decision, with both Q-values.
   const std::vector<switch_decision_t> decisions = DecodeAll<switch_decision_t>(log, ch::kSwitchDecision);
