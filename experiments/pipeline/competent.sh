@@ -12,8 +12,12 @@
 # Resumable like stage1.sh: each step leaves DATA/.done_<step>; trainings resume from
 # their last epoch.
 #   experiments/pipeline/competent.sh [DATA_DIR]    (default: data)
-# Wall times on 2 cores: demonstrations ~10 min, dataset ~3 min, System 2 ~35 min
-# (2 epochs at ~110 samples/s), each evaluation ~4 min, rollouts ~15 min, System 1 ~25 min.
+# Wall times measured on 2 cores (2026-12-19, data/competent_wall_times.txt):
+# demonstrations 9.5 min, dataset 2.5 min, System 2 19 min (2 epochs at 192 samples/s),
+# each evaluation 3-6 min, rollouts ~20 min per 2000 episodes, System 1 5 + 10 min,
+# the 50-demo System 2 29 min (beside other work).
+# Results: System 2 90.8 % (models/s2), System 1 74.0 % then 83.8 % (models/s1), the
+# 50-demo System 2 84.0 % (models/s2_50); docs/results.md.
 # (v6, System 2 as a transformer on the keypoint CNN's tokens, reached 51.4 %:
 # docs/results.md.)
 set -euo pipefail
