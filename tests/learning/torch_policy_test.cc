@@ -260,6 +260,7 @@ TEST(Trainer, SystemOneWithAShortChunkExecutesItsTemporalEnsemble) {
   raw_manifest.temporal_ensemble_decay = -1.0;
   WriteManifest(raw_manifest, raw_dir + "/manifest.json");
   policy_config.model_path = raw_dir;
+  policy_config.executable_actions = 0;  // no slot setting: the whole predicted chunk comes back
   auto raw_policy = MakePolicy(policy_config);
   raw_policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   const ActionChunk raw = raw_policy->Infer(observation);
