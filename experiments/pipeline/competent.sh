@@ -26,6 +26,8 @@ D=${1:-data}
 mkdir -p "$D"
 PIPELINE=competent
 source experiments/pipeline/step.sh
+# Trainings take paths relative to the repository (they go into provenance.json); the
+# evaluations absolute ones (the launcher resolves a model path from its own folder).
 S2="$(realpath -m "$D/models/s2_v7")"
 S1="$(realpath -m "$D/models/s1_v7")"
 
@@ -34,7 +36,7 @@ step dataset_v4 ./ems dataset build "$D"/stage1_v4/round* --out "$D/stage1_v4.h5
 step dataset_v4_50 ./ems dataset build "$D"/stage1_v4/round* --per-task 50 --out "$D/stage1_v4_50.h5"
 
 COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --aux-weight 0.3 --threads 2)
-step s2_v7 ./ems train s1 --data "$D/stage1_v4.h5" --out "$S2" --init models/s1_v4 --epochs 2 --image-size 64 \
+step s2_v7 ./ems train s1 --data "$D/stage1_v4.h5" --out "$D/models/s2_v7" --init models/s1_v4 --epochs 2 --image-size 64 \
   --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
 step eval_s2_v7 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v7" 50 2 -- \
   --set slow_policy.model="$S2"
@@ -42,14 +44,14 @@ step eval_s2_v7 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/ev
 step rollouts_v7 ./ems collect experiments/collect/stage2_s2_rollouts.yaml --per-task 200 --max-rounds 2 --parallel 2 \
   --set slow_policy.model="$S2" --out "$D/stage2_v7"
 step dataset_v7 ./ems dataset build "$D"/stage2_v7/round* --keep success --out "$D/stage2_v7.h5"
-step s1_v7 ./ems train s1 --data "$D/stage2_v7.h5" --out "$S1" --epochs 3 --image-size 48 --channels 16 --predicted 4 \
+step s1_v7 ./ems train s1 --data "$D/stage2_v7.h5" --out "$D/models/s1_v7" --epochs 3 --image-size 48 --channels 16 --predicted 4 \
   --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s1_v7 experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1_v7" 50 2 -- \
   --set fast_policy.model="$S1" --set fast_policy.executable=4
 # Measured: s1_v7 solved 74.0 % (never grasped 71), under the 80 % asked for, with its
 # losses still falling; 5 more epochs from it at half the rate.
 S1B="$(realpath -m "$D/models/s1_v7b")"
-step s1_v7b ./ems train s1 --data "$D/stage2_v7.h5" --out "$S1B" --init "$S1" --epochs 5 --image-size 48 --channels 16 \
+step s1_v7b ./ems train s1 --data "$D/stage2_v7.h5" --out "$D/models/s1_v7b" --init "$D/models/s1_v7" --epochs 5 --image-size 48 --channels 16 \
   --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
 step eval_s1_v7b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1_v7b" 50 2 -- \
   --set fast_policy.model="$S1B" --set fast_policy.executable=4
@@ -57,7 +59,7 @@ step eval_s1_v7b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/e
 # The paper's 50 demonstrations per task: System 2's network and chunk from scratch on
 # the 50-per-task dataset (no --init: models/s1_v4 has seen all 200).
 S2_50="$(realpath -m "$D/models/s2_v7_50")"
-step s2_v7_50 ./ems train s1 --data "$D/stage1_v4_50.h5" --out "$S2_50" --epochs 10 --image-size 64 --predicted 10 \
+step s2_v7_50 ./ems train s1 --data "$D/stage1_v4_50.h5" --out "$D/models/s2_v7_50" --epochs 10 --image-size 64 --predicted 10 \
   --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s2_v7_50 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2_v7_50" 50 2 -- \
   --set slow_policy.model="$S2_50"
