@@ -36,7 +36,7 @@ std J ms (never negative), lost with probability P, delivered twice with probabi
 overtake it. The fate of the k-th datagram of a channel in one direction depends only
 on --seed, the direction, the channel and k. The two channel lists must not share a
 channel (the relay would hear its own output). Counters per direction and channel go
-to --stats (JSON, rewritten every second and at exit; in_flight: copies still queued
+to --stats (JSON, rewritten with every heartbeat and at exit; in_flight: copies still queued
 when it was written, which a stopping relay drops) and, summed, to the relay's
 PROCESS_STATUS detail on side A.
 )";
@@ -88,7 +88,7 @@ class Relay {
         far_.HandlePending();
       }
       Release(MonotonicS());
-      if (MonotonicS() - last_stats_s >= 1.0) {
+      if (MonotonicS() - last_stats_s >= 0.5) {  // the rig's 2 Hz heartbeat
         last_stats_s = MonotonicS();
         Report();
       }

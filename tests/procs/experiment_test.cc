@@ -196,6 +196,11 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
       {"prefetch_ticks=-1", "prefetch_ticks: must be >= 0"},
       {"overlap=average", "overlap: overlap must be incoming, linear or exponential, got 'average'"},
       {"overlap_k=-1", "overlap_k: must be a finite number >= 0"},
+      {"processes.sim.network={delay_ms: 5}", "processes.sim.network: only a policy"},
+      {"processes.slow_policy.network={loss: 1.5}", "processes.slow_policy.network: loss must be in [0, 1]"},
+      {"processes.slow_policy.network={delay_ms: -1}", "processes.slow_policy.network: delay_ms must be >= 0"},
+      {"processes.fast_policy.network={latency: 5}", "processes.fast_policy.network.latency: unknown key"},
+      {"processes.fast_policy.network=5", "processes.fast_policy.network: expected a mapping"},
   };
   for (const auto& [bad, expected] : cases) {
     try {
@@ -245,22 +250,6 @@ TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
   EXPECT_EQ(FlagValue(relay.argv, "--stats"), "/tmp/run/slow_policy_link.json");
   const std::string expected = FlagValue(Process(e, "runner").argv, "--expect");
   EXPECT_NE(expected.find("slow_policy_link"), std::string::npos) << expected;
-
-  const std::vector<std::pair<std::string, std::string>> bad = {
-      {"processes.sim.network={delay_ms: 5}", "processes.sim.network: only a policy"},
-      {"processes.slow_policy.network={loss: 1.5}", "processes.slow_policy.network: loss must be in [0, 1]"},
-      {"processes.slow_policy.network={delay_ms: -1}", "processes.slow_policy.network: delay_ms must be >= 0"},
-      {"processes.fast_policy.network={latency: 5}", "processes.fast_policy.network.latency: unknown key"},
-      {"processes.fast_policy.network=5", "processes.fast_policy.network: expected a mapping"},
-  };
-  for (const auto& [assignment, message] : bad) {
-    try {
-      LoadExperiment(path, {assignment}, "/bin", "/tmp/run", url);
-      ADD_FAILURE() << assignment << " was accepted";
-    } catch (const std::invalid_argument& error) {
-      EXPECT_NE(std::string(error.what()).find(message), std::string::npos) << assignment << ": " << error.what();
-    }
-  }
 }
 
 TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
