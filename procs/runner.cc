@@ -32,11 +32,13 @@ namespace {
 constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --out results.json [--experiment NAME] [--system LABEL]
                   [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
                   [--order tasks|trials]
-                  [--expect name,name] [--startup-timeout-s T] [--stall-timeout-s T]
+                  [--expect name,name] [--await-learner NAME] [--startup-timeout-s T] [--stall-timeout-s T]
 
 Episode k of task i uses seed seed-base + k (the same seeds for every task). --order
 tasks (default) runs every trial of a task before the next task; trials runs trial k
-of every task, then trial k + 1.
+of every task, then trial k + 1. --await-learner NAME: after the last episode the run
+ends only once NAME's heartbeat reports learnt_through=<the last episode> (a switcher
+learning online), or after --stall-timeout-s.
 An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
 ended as a fault: the runner STOPs it and records the ticks the world reports having
 executed (the log's count), or the last commanded tick + 1 when the world does not
@@ -64,6 +66,7 @@ class RunnerProcess {
         clock_(flags.Get("clock", "lockstep")),
         out_path_(flags.Get("out", "")),
         expected_(flags.GetList("expect", {})),
+        learner_(flags.Get("await-learner", "")),
         startup_timeout_s_(flags.GetDouble("startup-timeout-s", 60)),
         stall_timeout_s_(flags.GetDouble("stall-timeout-s", 30)) {
     if (out_path_.empty()) throw std::invalid_argument("--out is required");
@@ -141,6 +144,15 @@ class RunnerProcess {
       }
       return;
     }
+    if (learner_wait_s_ >= 0 && !done_) {
+      if (!LearnerBehind() || now - learner_wait_s_ > stall_timeout_s_) {
+        if (LearnerBehind()) node_.Log(learner_ + " had not learnt from the last episode after " +
+                                       std::to_string(stall_timeout_s_) + " s; stopping anyway");
+        learner_.clear();
+        StartNext();
+      }
+      return;
+    }
     if (!in_episode_) return;
     if (!started_episode_ && now - reset_sent_s_ > 2.0) {
       ++resets_resent_;
@@ -171,8 +183,25 @@ class RunnerProcess {
  private:
   int64_t episode_id() const { return static_cast<int64_t>(index_) + 1; }
 
+  // Whether --await-learner's heartbeat has not yet reported learnt_through (the last
+  // episode it trained on) at the plan's last episode.
+  bool LearnerBehind() const {
+    const auto detail = details_.find(learner_);
+    if (detail == details_.end()) return true;
+    const std::string key = "learnt_through=";
+    const size_t at = detail->second.find(key);
+    if (at == std::string::npos) return true;
+    return std::atoll(detail->second.c_str() + at + key.size()) < static_cast<long long>(plan_.size());
+  }
+
   void StartNext() {
     if (index_ >= plan_.size()) {
+      // A learning switcher trains on each episode's END: the set stops only once it has
+      // learnt from the last one (else stopping may drop that END unhandled).
+      if (!learner_.empty() && LearnerBehind()) {
+        if (learner_wait_s_ < 0) learner_wait_s_ = MonotonicS();
+        return;
+      }
       WriteResults();
       episode_control_t shutdown{};
       shutdown.utime = WallTimeUs();
@@ -456,6 +485,8 @@ class RunnerProcess {
   bool resume_pending_ = false;          // respawned, Resume() not run yet
   std::optional<episode_t> early_end_;   // the running episode's END, seen live before Resume()
   std::vector<std::string> expected_;
+  std::string learner_;                  // --await-learner: a process that learns from each episode
+  double learner_wait_s_ = -1;           // when the run's end began waiting for it, -1 before
   double startup_timeout_s_, stall_timeout_s_;
   std::vector<PlannedEpisode> plan_;
   size_t index_ = 0;
@@ -484,7 +515,7 @@ int main(int argc, char** argv) {
   try {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "order", "expect",
-                 "startup-timeout-s", "stall-timeout-s", "name"},
+                 "await-learner", "startup-timeout-s", "stall-timeout-s", "name"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));

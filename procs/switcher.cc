@@ -98,6 +98,9 @@ class SwitcherProcess {
     if (latest_state_) end.last.state = FromMessage(*latest_state_);
     end.idle_ticks.assign(idle_ticks_.begin(), idle_ticks_.end());
     switcher_->EndEpisode(end);
+    // At once, not at the next heartbeat: the runner ends the run on it (--await-learner).
+    node_.status().detail = "learnt_through=" + std::to_string(m.episode_id);
+    node_.PublishStatus();
   }
 
   void OnBoundary(const boundary_t& m) {

@@ -565,6 +565,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
            order, "--out",
            run_dir + "/results.json", "--expect", Join(expected), "--startup-timeout-s",
            t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
+      if (!switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
     }
     std::string process_url = u;
     std::map<std::string, int> process_buses = experiment.bus_ports;
