@@ -17,35 +17,48 @@ SwitchOutput Output(int action, const rl::Vector& q, const rl::Vector& state) {
   return out;
 }
 
-rl::Vector State(const SwitchInput& input, const rl::StateNormalization& normalization) {
-  return rl::NormalizedSwitcherState(input.state, input.tick, input.max_steps, input.previous_system, normalization);
+// The input's state in the layout, with the episode's slow calls so far.
+rl::Vector State(const SwitchInput& input, const rl::SwitcherStateLayout& layout, const rl::SwitcherHistory& history,
+                 const rl::StateNormalization& normalization) {
+  const rl::SwitcherContext context =
+      history.Context(input.tick, input.max_steps, input.previous_system, input.task_index);
+  return layout.Normalized(input.state, context, normalization);
 }
 
 class TrainedSwitcher : public Switcher {
  public:
-  TrainedSwitcher(const std::string& dir, const std::string& algorithm) : model_(dir, algorithm), algorithm_(algorithm) {}
-  void StartEpisode() override {}
+  TrainedSwitcher(const std::string& dir, const std::string& algorithm)
+      : model_(dir, algorithm), layout_(model_.manifest().layout()), algorithm_(algorithm) {}
+  void StartEpisode() override { history_.Reset(); }
   SwitchOutput Decide(const SwitchInput& input) override {
-    const rl::Vector state = State(input, model_.manifest().normalization);
+    const rl::Vector state = State(input, layout_, history_, model_.manifest().normalization);
     rl::Vector q;
     const int action = model_.Decide(state, &q);
+    history_.Record(action, input.tick);
     return Output(action, q, state);
   }
   std::string algorithm() const override { return algorithm_; }
 
  private:
   rl::SwitcherModel model_;
+  rl::SwitcherStateLayout layout_;
+  rl::SwitcherHistory history_;
   std::string algorithm_;
 };
 
 class OnlineDqnSwitcher : public Switcher {
  public:
-  explicit OnlineDqnSwitcher(const std::string& dir) : trainer_(dir) {}
-  void StartEpisode() override { trainer_.StartEpisode(); }
+  explicit OnlineDqnSwitcher(const std::string& dir)
+      : trainer_(dir), normalization_(trainer_.layout().DefaultNormalization()) {}
+  void StartEpisode() override {
+    trainer_.StartEpisode();
+    history_.Reset();
+  }
   SwitchOutput Decide(const SwitchInput& input) override {
-    const rl::Vector state = State(input, normalization_);
+    const rl::Vector state = State(input, trainer_.layout(), history_, normalization_);
     rl::Vector q;
     const int action = trainer_.Decide(state, input.tick, &q);
+    history_.Record(action, input.tick);
     return Output(action, q, state);
   }
   void EndEpisode(const SwitchEpisodeEnd& end) override {
@@ -53,7 +66,7 @@ class OnlineDqnSwitcher : public Switcher {
     outcome.steps = end.steps;
     outcome.success = end.success;
     outcome.reason = end.reason;
-    outcome.final_state = State(end.last, normalization_);
+    outcome.final_state = State(end.last, trainer_.layout(), history_, normalization_);
     outcome.idle_ticks = end.idle_ticks;
     trainer_.EndEpisode(outcome, end.task);
   }
@@ -62,7 +75,8 @@ class OnlineDqnSwitcher : public Switcher {
 
  private:
   rl::OnlineDqnTrainer trainer_;
-  rl::StateNormalization normalization_ = rl::DefaultStateNormalization();
+  rl::StateNormalization normalization_;
+  rl::SwitcherHistory history_;
 };
 
 }  // namespace

@@ -28,22 +28,24 @@ class ConstantSwitcher : public Switcher {
 class EveryKSwitcher : public Switcher {
  public:
   explicit EveryKSwitcher(const SwitcherConfig& config)
-      : fast_decisions_per_cycle_((config.every_k - 1) * config.slow_chunk_length), every_k_(config.every_k) {}
-  void StartEpisode() override { fast_since_slow_ = -1; }
-  SwitchOutput Decide(const SwitchInput&) override {
-    if (fast_since_slow_ < 0 || fast_since_slow_ >= fast_decisions_per_cycle_) {
-      fast_since_slow_ = 0;
+      : period_ticks_(config.every_k * config.slow_chunk_length), every_k_(config.every_k) {}
+  void StartEpisode() override { last_slow_tick_ = -1; }
+  // A cycle is k chunk-slots of the slow chunk's length in ticks: slow at the first
+  // boundary of each, fast until the cycle is over, whatever the fast chunk's length
+  // (one tick per fast chunk: 1 slow decision then (k - 1) x slow_chunk_length fast ones).
+  SwitchOutput Decide(const SwitchInput& input) override {
+    if (last_slow_tick_ < 0 || input.tick - last_slow_tick_ >= period_ticks_) {
+      last_slow_tick_ = input.tick;
       return {kSystemSlow, {}, {}};
     }
-    ++fast_since_slow_;
     return {kSystemFast, {}, {}};
   }
   std::string algorithm() const override { return "every-" + std::to_string(every_k_); }
 
  private:
-  int fast_decisions_per_cycle_;
+  int period_ticks_;
   int every_k_;
-  int fast_since_slow_ = -1;
+  int last_slow_tick_ = -1;
 };
 
 // Slow with probability p at each boundary, independently: a behaviour policy for

@@ -100,7 +100,7 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
 
   std::filesystem::create_directories(out);
   const std::string checkpoint = out + "/checkpoint.json";
-  IqlLearner learner(kSwitcherStateDim, config);
+  IqlLearner learner(data.layout.dim(), config);
   double wall_before_s = 0;
   if (std::filesystem::exists(checkpoint)) {
     if (!flags.GetBool("resume", false)) {
@@ -152,6 +152,8 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
   }
   SwitcherManifest manifest;
   manifest.algorithm = "iql";
+  manifest.features = data.layout.names();
+  manifest.normalization = data.layout.DefaultNormalization();
   manifest.config = ToJson(config);
   manifest.reward = RewardConfigFromJson(data.reward);
   WriteSwitcherModel(out, manifest, learner.WeightsJson());

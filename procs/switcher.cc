@@ -95,6 +95,7 @@ class SwitcherProcess {
     end.last.tick = m.steps;
     const auto task = tasks_.find(m.episode_id);
     end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
+    end.last.task_index = task != tasks_.end() ? task->second.task_index : -1;
     if (latest_state_) end.last.state = FromMessage(*latest_state_);
     end.idle_ticks.assign(idle_ticks_.begin(), idle_ticks_.end());
     switcher_->EndEpisode(end);

@@ -36,7 +36,7 @@ ems_test(learning_test SOURCES learning/action_chunk_test.cc learning/action_fus
          LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc
          learning/rl_iql_test.cc learning/rl_reward_test.cc LIBS learning_rl)
-ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc
+ems_test(rl_log_test SOURCES learning/rl_transitions_test.cc learning/rl_switcher_test.cc learning/rl_state_test.cc
          LIBS learning_rl_log learning procs_node)
 
 # Multi-process tests of the process set (need ./ems test's network namespace).

@@ -3,8 +3,13 @@
 # the evaluation runs of the results table (docs/results.md) and of the frontier
 # (success against slow share: fixed every-k for k = 1..8, random, S1 and S2 only). Resumable: each step
 # leaves DATA/.done_<step> and is skipped when that exists; the online DQN run resumes
-# from its checkpoint. Long: about 3 to 4 hours on 2 cores.
+# from its checkpoint. Long: about 3 to 4 hours on 2 cores. Every evaluation is split
+# over SETS process sets side by side (experiments/pipeline/evaluate.sh: the same seeds
+# as one set); an evaluation made before (e.g. S2 only by competent.sh) is reused by
+# linking it as DATA/eval_NAME and touching DATA/.done_eval_NAME.
 #   experiments/pipeline/stage3.sh [DATA_DIR]      (default: data)
+# Lanes: LANES="online fixed offline" (the default) runs all three side by side; a
+# subset runs only those (e.g. LANES=offline after the others).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
@@ -12,9 +17,12 @@ mkdir -p "$D"
 COST=${SLOW_CALL_COST:-0.01}      # reward cost per slow call (learning/rl/reward.h)
 # Online DQN's slow share of ticks to hold by dual ascent on the slow call's price
 # (SlowCallPrice); empty: the fixed COST. 0.13 of the ticks is rho_sw 0.15.
-TARGET_SHARE=${TARGET_SLOW_SHARE:-}
-DQN_EPISODES=${DQN_EPISODES:-500}
+TARGET_SHARE=${TARGET_SLOW_SHARE-0.13}
+DQN_EPISODES=${DQN_EPISODES:-1500}
+DQN_UPDATES=${DQN_UPDATES:-2}      # gradient updates per new transition
 TRIALS=${TRIALS:-50}
+SETS=${SETS:-2}
+LANES=${LANES:-online fixed offline}
 TRIALS_REALTIME=${TRIALS_REALTIME:-10}
 
 PIPELINE=stage3
@@ -24,9 +32,9 @@ source experiments/pipeline/step.sh
 # on messages, so two or three sets use 2 cores better than one); realtime runs go last,
 # alone, so nothing else disturbs their wall clock.
 evaluate() {
-  local name=$1
-  shift
-  step "eval_$name" ./ems launch "$@" --set trials="$TRIALS" --set log.cameras=false --out "$D/eval_$name"
+  local name=$1 experiment=$2
+  shift 2
+  step "eval_$name" experiments/pipeline/evaluate.sh "$experiment" "$D/eval_$name" "$TRIALS" "$SETS" -- "$@"
 }
 
 # Lane A: behaviour data on training seeds (random switching, which tries both systems
@@ -50,10 +58,10 @@ lane_offline() {
 # seeds from 30000), then its evaluations with and without fusion.
 lane_online() {
   if [[ -n "$TARGET_SHARE" ]]; then
-    echo "{\"reward\": {\"slow_call_cost\": $COST, \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02}}" \
+    echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {\"slow_call_cost\": $COST, \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02}}" \
       > "$D/dqn_config.json"
   else
-    echo "{\"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
+    echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
   fi
   local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/switcher_dqn" --seed-base 30000
               --set log.cameras=false)
@@ -69,7 +77,7 @@ lane_online() {
 # (held-out seeds): the frontier EMS is compared against.
 lane_fixed() {
   evaluate fixed experiments/fixed_switching.yaml
-  for k in 1 2 3 5 6 8; do
+  for k in 8 2 6 3 5 1; do
     evaluate "fixed_every$k" experiments/fixed_switching.yaml --set switcher.every_k=$k --set system=fixed-every-$k
   done
   for p in 0.1 0.25 0.5; do
@@ -80,9 +88,9 @@ lane_fixed() {
   evaluate s2_only experiments/s2_only.yaml
 }
 
-lane_offline > "$D/stage3_lane_offline.log" 2>&1 &
-lane_online > "$D/stage3_lane_online.log" 2>&1 &
-lane_fixed > "$D/stage3_lane_fixed.log" 2>&1 &
+for lane in $LANES; do
+  "lane_$lane" > "$D/stage3_lane_$lane.log" 2>&1 &
+done
 failed=0
 for job in $(jobs -p); do wait "$job" || failed=1; done
 if (( failed )); then echo "stage3: a lane failed; see $D/stage3_lane_*.log" >&2; exit 1; fi
@@ -94,9 +102,10 @@ realtime() {
   step "realtime_$name" ./ems launch "$@" --set clock=realtime --set trials="$TRIALS_REALTIME" \
     --set log.cameras=false --out "$D/realtime_$name"
 }
+[[ -e "$D/.done_dqn" ]] || { echo "stage3: no trained DQN switcher yet; realtime rows and the report wait for it"; exit 0; }
 realtime s2 experiments/s2_only.yaml
 realtime s1 experiments/s1_only.yaml
 realtime ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
-./ems analyze "$D"/eval_* "$D"/realtime_* --out "$D/stage3_report"
+./ems analyze "$D"/eval_*/set* "$D"/realtime_* --out "$D/stage3_report"
 # The frontier figure (lockstep runs only): $D/stage3_frontier/frontier.png.
-./ems analyze "$D"/eval_* --out "$D/stage3_frontier"
+./ems analyze "$D"/eval_*/set* --out "$D/stage3_frontier"

@@ -46,7 +46,10 @@ void TruncateCurve(const std::string& path, int episodes) {
 }  // namespace
 
 nlohmann::json ToJson(const OnlineDqnSettings& s) {
-  return {{"dqn", ToJson(s.dqn)}, {"reward", ToJson(s.reward)}, {"checkpoint_every", s.checkpoint_every}};
+  return {{"dqn", ToJson(s.dqn)},
+          {"reward", ToJson(s.reward)},
+          {"checkpoint_every", s.checkpoint_every},
+          {"state_features", s.state_features}};
 }
 
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
@@ -56,6 +59,8 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
   if (j.contains("reward")) s.reward = RewardConfigFromJson(j["reward"]);
   s.checkpoint_every = j.value("checkpoint_every", s.checkpoint_every);
   if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
+  s.state_features = j.value("state_features", s.state_features);
+  SwitcherStateLayout{s.state_features};  // names the bad group
   return s;
 }
 
@@ -68,7 +73,8 @@ OnlineDqnTrainer::OnlineDqnTrainer(const std::string& dir)
           throw std::invalid_argument(dir + "/train_config.json: " + error.what());
         }
       }()),
-      learner_(kSwitcherStateDim, settings_.dqn),
+      layout_(settings_.state_features),
+      learner_(layout_.dim(), settings_.dqn),
       price_(settings_.reward),
       started_(std::chrono::steady_clock::now()) {
   const std::string checkpoint = dir_ + "/checkpoint";
@@ -156,6 +162,8 @@ void OnlineDqnTrainer::Checkpoint() {
                  {"slow_share", price_.share()}});
   SwitcherManifest manifest;
   manifest.algorithm = "dqn";
+  manifest.features = layout_.names();
+  manifest.normalization = layout_.DefaultNormalization();
   manifest.config = ToJson(settings_.dqn);
   manifest.reward = settings_.reward;
   manifest.reward.slow_call_cost = price_.cost();  // the price the exported Q-values were learnt at

@@ -16,6 +16,7 @@ struct OnlineDqnSettings {
   DqnConfig dqn;
   RewardConfig reward;
   int checkpoint_every = 10;  // episodes between checkpoints (and model exports)
+  std::vector<std::string> state_features;  // extra groups of the switcher state (SwitcherStateLayout)
 };
 nlohmann::json ToJson(const OnlineDqnSettings& settings);
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknown keys are errors
@@ -42,6 +43,7 @@ class OnlineDqnTrainer {
   void EndEpisode(const EpisodeOutcome& outcome, const std::string& task);
 
   int episodes() const { return episodes_; }
+  const SwitcherStateLayout& layout() const { return layout_; }
   DqnLearner& learner() { return learner_; }
   const SlowCallPrice& price() const { return price_; }
   void Checkpoint();  // learner + replay + counters, then the model export
@@ -49,6 +51,7 @@ class OnlineDqnTrainer {
  private:
   std::string dir_;
   OnlineDqnSettings settings_;
+  SwitcherStateLayout layout_;
   DqnLearner learner_;
   SlowCallPrice price_;  // the slow call's cost: fixed, or tracking reward.target_slow_share
   std::vector<DecisionRecord> decisions_;

@@ -63,7 +63,7 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
   }
   try {
     m.features = field("state").at("features").get<std::vector<std::string>>();
-    m.normalization = StateNormalizationFromJson(field("state"));
+    m.normalization = StateNormalizationFromJson(field("state"), static_cast<int>(m.features.size()));
     m.config = field("config");
     m.reward = RewardConfigFromJson(field("reward"));
     m.weights = field("weights").get<std::string>();
@@ -72,9 +72,11 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
   } catch (const std::invalid_argument& error) {
     throw std::invalid_argument(path + ": " + error.what());
   }
-  if (m.features != SwitcherStateNames()) {
+  try {
+    SwitcherStateLayout::FromFeatureNames(m.features);
+  } catch (const std::invalid_argument& error) {
     throw std::invalid_argument(path + ": state.features " + nlohmann::json(m.features).dump() +
-                                " are not this build's switcher state (learning/rl/switcher_state.h)");
+                                " are not a switcher state of this build (learning/rl/switcher_state.h): " + error.what());
   }
   if (!std::filesystem::exists(dir + "/" + m.weights)) {
     throw std::invalid_argument(path + ": weights file " + dir + "/" + m.weights + " is missing");
@@ -88,10 +90,10 @@ SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorith
   const nlohmann::json weights = ReadJsonFile(weights_path);
   try {
     if (algorithm == "dqn") {
-      dqn_ = std::make_unique<DqnLearner>(kSwitcherStateDim, DqnConfigFromJson(manifest_.config));
+      dqn_ = std::make_unique<DqnLearner>(manifest_.layout().dim(), DqnConfigFromJson(manifest_.config));
       dqn_->LoadWeightsJson(weights);
     } else if (algorithm == "iql") {
-      iql_ = std::make_unique<IqlLearner>(kSwitcherStateDim, IqlConfigFromJson(manifest_.config));
+      iql_ = std::make_unique<IqlLearner>(manifest_.layout().dim(), IqlConfigFromJson(manifest_.config));
       iql_->LoadWeightsJson(weights);
     } else {
       throw std::invalid_argument("unknown algorithm '" + algorithm + "'");

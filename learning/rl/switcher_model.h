@@ -32,13 +32,14 @@ struct SwitcherManifest {
   nlohmann::json config;  // ToJson(DqnConfig) or ToJson(IqlConfig)
   RewardConfig reward;
   std::string weights = "weights.json";
+  SwitcherStateLayout layout() const { return SwitcherStateLayout::FromFeatureNames(features); }
 };
 
 // Writes manifest.json and the weights file into `dir` (created if missing).
 void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& manifest, const nlohmann::json& weights);
 // Reads and checks manifest.json: missing files, another format or algorithm, a feature
-// list that is not this build's (SwitcherStateNames) are std::invalid_argument errors
-// naming the file and field.
+// list that is not a layout of this build (SwitcherStateLayout::FromFeatureNames) are
+// std::invalid_argument errors naming the file and field.
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm);
 
 // A loaded model, deciding on normalised states (evaluation: no noise, no exploration).

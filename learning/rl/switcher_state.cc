@@ -1,5 +1,6 @@
 #include "learning/rl/switcher_state.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "robot/panda_kinematics.h"
@@ -42,17 +43,19 @@ nlohmann::json ToJson(const StateNormalization& n) {
           {"scale", std::vector<double>(n.scale.data(), n.scale.data() + n.scale.size())}};
 }
 
-StateNormalization StateNormalizationFromJson(const nlohmann::json& j) {
+StateNormalization StateNormalizationFromJson(const nlohmann::json& j, int dim) {
   const auto offset = j.at("offset").get<std::vector<double>>();
   const auto scale = j.at("scale").get<std::vector<double>>();
-  if (offset.size() != kSwitcherStateDim || scale.size() != kSwitcherStateDim) {
-    throw std::invalid_argument("state normalisation: expected " + std::to_string(kSwitcherStateDim) +
+  if (static_cast<int>(offset.size()) != dim || static_cast<int>(scale.size()) != dim) {
+    throw std::invalid_argument("state normalisation: expected " + std::to_string(dim) +
                                 " offsets and scales, got " + std::to_string(offset.size()) + " and " +
                                 std::to_string(scale.size()));
   }
   StateNormalization n;
-  for (int i = 0; i < kSwitcherStateDim; ++i) {
-    if (!(scale[i] > 0)) throw std::invalid_argument("state normalisation: scale of " + SwitcherStateNames()[i] + " is not positive");
+  n.offset.resize(dim);
+  n.scale.resize(dim);
+  for (int i = 0; i < dim; ++i) {
+    if (!(scale[i] > 0)) throw std::invalid_argument("state normalisation: scale of feature " + std::to_string(i) + " is not positive");
     n.offset[i] = offset[i];
     n.scale[i] = scale[i];
   }
@@ -80,6 +83,120 @@ Vector RawSwitcherState(const robot::ArmState& s, int tick, int max_steps, int p
 Vector NormalizedSwitcherState(const robot::ArmState& state, int tick, int max_steps, int previous_system,
                                const StateNormalization& n) {
   return (RawSwitcherState(state, tick, max_steps, previous_system) - n.offset).cwiseQuotient(n.scale);
+}
+
+SwitcherContext SwitcherHistory::Context(int tick, int max_steps, int previous_system, int task_index) const {
+  SwitcherContext c;
+  c.tick = tick;
+  c.max_steps = max_steps;
+  c.previous_system = previous_system;
+  c.ticks_since_slow = last_slow_tick_ < 0 ? tick : tick - last_slow_tick_;
+  c.slow_calls = slow_calls_;
+  c.task_index = task_index;
+  return c;
+}
+
+void SwitcherHistory::Record(int system, int tick) {
+  if (system != 1) return;
+  last_slow_tick_ = tick;
+  ++slow_calls_;
+}
+
+namespace {
+
+// Names of a group's features.
+std::vector<std::string> GroupNames(const std::string& group) {
+  if (group != "task") return {group};
+  std::vector<std::string> names;
+  for (int i = 0; i < kTaskSlots; ++i) names.push_back("task_" + std::to_string(i));
+  return names;
+}
+
+}  // namespace
+
+const std::vector<std::string>& SwitcherStateLayout::Groups() {
+  static const std::vector<std::string> groups = {"held", "since_slow", "slow_calls", "task"};
+  return groups;
+}
+
+SwitcherStateLayout::SwitcherStateLayout(const std::vector<std::string>& extras) {
+  for (const std::string& group : Groups()) {
+    const long count = std::count(extras.begin(), extras.end(), group);
+    if (count > 1) throw std::invalid_argument("switcher state: feature group '" + group + "' named twice");
+    if (count == 0) continue;
+    extras_.push_back(group);
+    for (const std::string& name : GroupNames(group)) names_.push_back(name);
+  }
+  for (const std::string& group : extras) {
+    if (std::find(Groups().begin(), Groups().end(), group) == Groups().end()) {
+      throw std::invalid_argument("switcher state: unknown feature group '" + group +
+                                  "' (known: held, since_slow, slow_calls, task)");
+    }
+  }
+}
+
+SwitcherStateLayout SwitcherStateLayout::FromFeatureNames(const std::vector<std::string>& names) {
+  const std::vector<std::string>& base = SwitcherStateNames();
+  if (names.size() < base.size() || !std::equal(base.begin(), base.end(), names.begin())) {
+    throw std::invalid_argument("switcher state: the features do not start with this build's " +
+                                std::to_string(base.size()) + " base features");
+  }
+  std::vector<std::string> extras;
+  size_t at = base.size();
+  for (const std::string& group : Groups()) {
+    const std::vector<std::string> group_names = GroupNames(group);
+    if (at < names.size() && names[at] == group_names.front()) {
+      if (names.size() - at < group_names.size() ||
+          !std::equal(group_names.begin(), group_names.end(), names.begin() + static_cast<long>(at))) {
+        throw std::invalid_argument("switcher state: feature group '" + group + "' is incomplete");
+      }
+      extras.push_back(group);
+      at += group_names.size();
+    }
+  }
+  if (at != names.size()) throw std::invalid_argument("switcher state: unknown feature '" + names[at] + "'");
+  return SwitcherStateLayout(extras);
+}
+
+bool SwitcherStateLayout::has(const std::string& group) const {
+  return std::find(extras_.begin(), extras_.end(), group) != extras_.end();
+}
+
+StateNormalization SwitcherStateLayout::DefaultNormalization() const {
+  StateNormalization n = DefaultStateNormalization();
+  n.offset.conservativeResize(dim());
+  n.scale.conservativeResize(dim());
+  // Every derived feature lies in [0, 1]: -> [-1, 1].
+  n.offset.tail(dim() - kSwitcherStateDim).setConstant(0.5);
+  n.scale.tail(dim() - kSwitcherStateDim).setConstant(0.5);
+  return n;
+}
+
+Vector SwitcherStateLayout::Raw(const robot::ArmState& s, const SwitcherContext& c) const {
+  Vector x(dim());
+  x.head(kSwitcherStateDim) = RawSwitcherState(s, c.tick, c.max_steps, c.previous_system);
+  int at = kSwitcherStateDim;
+  for (const std::string& group : extras_) {
+    if (group == "held") {
+      x[at++] = s.gripper_closed && s.finger_left_m + s.finger_right_m > kHeldOpeningM ? 1.0 : 0.0;
+    } else if (group == "since_slow") {
+      x[at++] = std::clamp(static_cast<double>(c.ticks_since_slow) / kSinceSlowTicks, 0.0, 1.0);
+    } else if (group == "slow_calls") {
+      x[at++] = std::min(1.0, static_cast<double>(c.slow_calls) / kSlowCallsScale);
+    } else {  // task
+      for (int i = 0; i < kTaskSlots; ++i) x[at++] = c.task_index == i ? 1.0 : 0.0;
+    }
+  }
+  return x;
+}
+
+Vector SwitcherStateLayout::Normalized(const robot::ArmState& state, const SwitcherContext& context,
+                                       const StateNormalization& n) const {
+  if (n.offset.size() != dim() || n.scale.size() != dim()) {
+    throw std::invalid_argument("switcher state: a normalisation of " + std::to_string(n.offset.size()) +
+                                " features for a layout of " + std::to_string(dim()));
+  }
+  return (Raw(state, context) - n.offset).cwiseQuotient(n.scale);
 }
 
 }  // namespace ems::learning::rl

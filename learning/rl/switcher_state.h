@@ -26,17 +26,75 @@ namespace ems::learning::rl {
 // Normalised as (raw - offset) / scale with fixed physical ranges (the workspace
 // around the table, velocity and joint limits), so online learning needs no data
 // statistics; the manifest of a model stores the offsets and scales it was trained with.
-constexpr int kSwitcherStateDim = 28;
-const std::vector<std::string>& SwitcherStateNames();
+//
+// Derived features a layout may add after these 28 (SwitcherStateLayout), in this order:
+//   held                 1 when the gripper is closed on something (closed with the
+//                        fingers more than kHeldOpeningM apart in all)
+//   since_slow           ticks since the last slow call (since the episode's start
+//                        before one) / 100, at most 1
+//   slow_calls           slow calls so far in the episode / 20, at most 1
+//   task_0..task_9       (group "task") one-hot task index in its suite. A deviation
+//                        from the paper, whose switcher sees the robot state only.
+constexpr int kSwitcherStateDim = 28;  // the base features, every layout's first ones
+const std::vector<std::string>& SwitcherStateNames();  // the base features' names
+constexpr double kHeldOpeningM = 0.01;
+constexpr int kSinceSlowTicks = 100, kSlowCallsScale = 20, kTaskSlots = 10;
 
 struct StateNormalization {
   Vector offset = Vector::Zero(kSwitcherStateDim);
   Vector scale = Vector::Ones(kSwitcherStateDim);
 };
-StateNormalization DefaultStateNormalization();
+StateNormalization DefaultStateNormalization();  // of the base layout
 nlohmann::json ToJson(const StateNormalization& normalization);
-// Throws std::invalid_argument unless both vectors have kSwitcherStateDim positive-scale entries.
-StateNormalization StateNormalizationFromJson(const nlohmann::json& j);
+// Throws std::invalid_argument unless both vectors have `dim` positive-scale entries.
+StateNormalization StateNormalizationFromJson(const nlohmann::json& j, int dim = kSwitcherStateDim);
+
+// What a decision knows beyond the robot state: the boundary and the episode so far.
+struct SwitcherContext {
+  int tick = 0;
+  int max_steps = 0;         // 0 when unknown
+  int previous_system = -1;  // 0 fast, 1 slow, anything else none
+  int ticks_since_slow = 0;  // since the last slow call, or since the episode's start
+  int slow_calls = 0;        // slow calls so far in the episode
+  int task_index = -1;       // in its suite; < 0 unknown
+};
+
+// An episode's slow calls, for the context of its next decision.
+class SwitcherHistory {
+ public:
+  void Reset() { last_slow_tick_ = -1, slow_calls_ = 0; }
+  SwitcherContext Context(int tick, int max_steps, int previous_system, int task_index) const;
+  void Record(int system, int tick);  // the decision just taken at `tick`
+
+ private:
+  int last_slow_tick_ = -1;
+  int slow_calls_ = 0;
+};
+
+// Which features a switcher sees: the 28 base ones, then the named extra groups
+// (held, since_slow, slow_calls, task) in that order.
+class SwitcherStateLayout {
+ public:
+  SwitcherStateLayout() = default;  // the base features only
+  // Throws std::invalid_argument naming an unknown or repeated group.
+  explicit SwitcherStateLayout(const std::vector<std::string>& extras);
+  // From a model's or a dataset's feature names; throws std::invalid_argument when they
+  // are not the base names followed by whole groups in order.
+  static SwitcherStateLayout FromFeatureNames(const std::vector<std::string>& names);
+  static const std::vector<std::string>& Groups();  // every extra group, in order
+
+  int dim() const { return static_cast<int>(names_.size()); }
+  const std::vector<std::string>& names() const { return names_; }
+  const std::vector<std::string>& extras() const { return extras_; }
+  bool has(const std::string& group) const;
+  StateNormalization DefaultNormalization() const;
+  Vector Raw(const robot::ArmState& state, const SwitcherContext& context) const;
+  Vector Normalized(const robot::ArmState& state, const SwitcherContext& context, const StateNormalization& n) const;
+
+ private:
+  std::vector<std::string> extras_;
+  std::vector<std::string> names_ = SwitcherStateNames();
+};
 
 // previous_system: 0 fast, 1 slow, anything else none.
 Vector RawSwitcherState(const robot::ArmState& state, int tick, int max_steps, int previous_system);

@@ -27,6 +27,7 @@ struct LoggedEpisode {
   std::string task;
   int64_t seed = 0;
   int max_steps = 0;
+  int task_index = -1;
   bool ended = false;
   episode_t end;
   std::map<int64_t, switch_decision_t> decisions;  // by decision id, first answer
@@ -44,7 +45,8 @@ bool Decode(const lcm::LogEvent& event, Message& message) {
 }  // namespace
 
 LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
-                                  const RobotStateDecoder& decode, const RewardConfig& reward) {
+                                  const RobotStateDecoder& decode, const RewardConfig& reward,
+                                  const SwitcherStateLayout& layout) {
   logger::LcmLogReader reader(log_path);
   std::map<int64_t, LoggedEpisode> episodes;
   int64_t undecodable = 0;
@@ -57,6 +59,7 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
       e.task = m.task_name;
       e.seed = m.seed;
       e.max_steps = m.max_steps;
+      e.task_index = m.task_index;
     } else if (channel == channels::kEpisode) {
       episode_t m;
       if (!Decode(*event, m)) { ++undecodable; continue; }
@@ -79,7 +82,7 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
   }
   LogTransitions out;
   if (undecodable > 0) out.skipped.push_back(std::to_string(undecodable) + " undecodable messages");
-  const StateNormalization normalization = DefaultStateNormalization();
+  const StateNormalization normalization = layout.DefaultNormalization();
   for (auto& [id, e] : episodes) {
     if (id <= 0) continue;
     const std::string label = "episode " + std::to_string(id);
@@ -101,6 +104,7 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
     std::vector<DecisionRecord> records;
     std::vector<int> ticks;
     std::string missing;
+    SwitcherHistory history;
     try {
       for (const auto& [tick, decision] : by_tick) {
         const auto state = e.states.find(tick);
@@ -108,16 +112,17 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
           missing = "no ROBOT_STATE at boundary tick " + std::to_string(tick);
           break;
         }
-        records.push_back({NormalizedSwitcherState(decode(state->second), tick, e.max_steps,
-                                                   decision->previous_system, normalization),
-                           decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0, tick});
+        const int action = decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0;
+        const SwitcherContext context = history.Context(tick, e.max_steps, decision->previous_system, e.task_index);
+        records.push_back({layout.Normalized(decode(state->second), context, normalization), action, tick});
+        history.Record(action, tick);
       }
       if (missing.empty()) {
         const robot_state_t& last = e.states.rbegin()->second;
         const int8_t last_system = static_cast<int8_t>(records.back().action);
+        const SwitcherContext context = history.Context(e.end.steps, e.max_steps, last_system, e.task_index);
         EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
-                               NormalizedSwitcherState(decode(last), e.end.steps, e.max_steps, last_system,
-                                                       normalization),
+                               layout.Normalized(decode(last), context, normalization),
                                std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
         TransitionEpisode episode;
         episode.run = run_label;
@@ -181,7 +186,8 @@ std::vector<T> ReadDataset(const H5::H5File& file, const std::string& path, cons
 }  // namespace
 
 void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes,
-                   const RewardConfig& reward) {
+                   const RewardConfig& reward, const SwitcherStateLayout& layout) {
+  const int dim = layout.dim();
   std::vector<float> observations, next_observations, rewards;
   std::vector<int32_t> actions, steps, ticks, episode_index;
   std::vector<uint8_t> terminals, timeouts;
@@ -194,7 +200,11 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
                             {"steps", episode.steps}});
     for (size_t k = 0; k < episode.transitions.size(); ++k) {
       const Transition& t = episode.transitions[k];
-      for (int i = 0; i < kSwitcherStateDim; ++i) {
+      if (t.state.size() != dim || t.next_state.size() != dim) {
+        throw std::invalid_argument("transitions of " + std::to_string(t.state.size()) + " features for a layout of " +
+                                    std::to_string(dim));
+      }
+      for (int i = 0; i < dim; ++i) {
         observations.push_back(static_cast<float>(t.state[i]));
         next_observations.push_back(static_cast<float>(t.next_state[i]));
       }
@@ -208,8 +218,8 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
       episode_index.push_back(static_cast<int32_t>(e));
     }
   }
-  const hsize_t n = actions.size(), d = kSwitcherStateDim;
-  const StateNormalization normalization = DefaultStateNormalization();
+  const hsize_t n = actions.size(), d = static_cast<hsize_t>(dim);
+  const StateNormalization normalization = layout.DefaultNormalization();
   try {
     H5::Exception::dontPrint();
     H5::H5File file(path, H5F_ACC_TRUNC);
@@ -224,7 +234,7 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
     WriteDataset(infos, "ticks", H5::PredType::NATIVE_INT32, ticks, n, 0);
     WriteDataset(infos, "episode", H5::PredType::NATIVE_INT32, episode_index, n, 0);
     StringAttribute(file, "format", kTransitionsFormat);
-    StringAttribute(file, "feature_names", nlohmann::json(SwitcherStateNames()).dump());
+    StringAttribute(file, "feature_names", nlohmann::json(layout.names()).dump());
     StringAttribute(file, "state_normalization", ToJson(normalization).dump());
     StringAttribute(file, "reward", ToJson(reward).dump());
     StringAttribute(file, "episodes", episode_info.dump());
@@ -244,13 +254,16 @@ D4rlData ReadD4rlHdf5(const std::string& path) {
     if (ReadStringAttribute(file, "format") != kTransitionsFormat) {
       throw std::runtime_error(path + ": not an " + std::string(kTransitionsFormat) + " file");
     }
-    if (nlohmann::json::parse(ReadStringAttribute(file, "feature_names")) != nlohmann::json(SwitcherStateNames())) {
-      throw std::runtime_error(path + ": its feature_names are not this build's switcher state");
+    try {
+      data.layout = SwitcherStateLayout::FromFeatureNames(
+          nlohmann::json::parse(ReadStringAttribute(file, "feature_names")).get<std::vector<std::string>>());
+    } catch (const std::exception& error) {
+      throw std::runtime_error(path + ": its feature_names are not a switcher state of this build: " + error.what());
     }
     const H5::DataSet actions_set = file.openDataSet("actions");
     hsize_t n = 0;
     actions_set.getSpace().getSimpleExtentDims(&n);
-    const hsize_t d = kSwitcherStateDim;
+    const hsize_t d = static_cast<hsize_t>(data.layout.dim());
     const auto observations = ReadDataset<float>(file, path, "observations", H5::PredType::NATIVE_FLOAT, n, d);
     const auto next = ReadDataset<float>(file, path, "next_observations", H5::PredType::NATIVE_FLOAT, n, d);
     const auto actions = ReadDataset<int32_t>(file, path, "actions", H5::PredType::NATIVE_INT32, n, 0);

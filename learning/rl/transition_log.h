@@ -8,6 +8,7 @@
 
 #include "ems/robot_state_t.hpp"
 #include "learning/rl/reward.h"
+#include "learning/rl/switcher_state.h"
 #include "robot/state_estimator.h"
 
 namespace ems::learning::rl {
@@ -36,15 +37,18 @@ struct LogTransitions {
 // Converts a logged robot_state_t (the process set's conversion, procs/node/convert.h).
 using RobotStateDecoder = std::function<robot::ArmState(const robot_state_t&)>;
 
-// Throws std::runtime_error naming the file if the log cannot be read.
+// Throws std::runtime_error naming the file if the log cannot be read. The states are in
+// `layout` (the slow calls so far from the episode's logged decisions).
 LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
-                                  const RobotStateDecoder& decode, const RewardConfig& reward);
+                                  const RobotStateDecoder& decode, const RewardConfig& reward,
+                                  const SwitcherStateLayout& layout = SwitcherStateLayout());
 
 // D4RL-style offline-RL file, one row per transition, in episode order:
-//   observations (N, 28) float32      normalised s_t (switcher_state.h)
+//   observations (N, D) float32       normalised s_t (switcher_state.h; D = 28 and the
+//                                     layout's extra features)
 //   actions (N,) int32                0 fast, 1 slow
 //   rewards (N,) float32              R (ticks covered) / T - cost [slow]
-//   next_observations (N, 28) float32
+//   next_observations (N, D) float32
 //   terminals (N,) uint8              1 at the last decision of an episode that ended
 //                                     in success or failure other than the step limit
 //   timeouts (N,) uint8               1 at the last decision of an episode that hit
@@ -57,15 +61,16 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
 // state_scale, reward (JSON), episodes (JSON: run, episode_id, task, seed, success,
 // reason, steps). Throws std::runtime_error naming the file on I/O errors.
 void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes,
-                   const RewardConfig& reward);
+                   const RewardConfig& reward, const SwitcherStateLayout& layout = SwitcherStateLayout());
 
 struct D4rlData {
+  SwitcherStateLayout layout;  // from feature_names
   std::vector<Transition> transitions;
   nlohmann::json episodes;   // the episodes attribute
   nlohmann::json reward;     // the reward attribute
 };
-// Reads a file written by WriteD4rlHdf5; a missing dataset, a wrong shape or another
-// feature list is a std::runtime_error naming the file and dataset.
+// Reads a file written by WriteD4rlHdf5; a missing dataset, a wrong shape or a feature
+// list that is no layout of this build is a std::runtime_error naming the file and dataset.
 D4rlData ReadD4rlHdf5(const std::string& path);
 
 }  // namespace ems::learning::rl

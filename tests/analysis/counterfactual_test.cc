@@ -41,12 +41,15 @@ TEST(ReplaySwitcher, AlwaysSlowDiffersWhereTheLogWentFast) {
 }
 
 TEST(ReplaySwitcher, EveryKRestartsEachEpisode) {
-  // k = 2 with chunk-slots of 1: slow, fast, slow, ... from each episode's start.
+  // k = 2 with chunk-slots of 1: slow at a boundary 2 or more ticks after the last slow
+  // one, from each episode's start. Episode 1's boundaries at ticks 0 5 6 7 8 9 (logged
+  // S F F F F S) replay as S S F S F S; episode 2's at 0..4 (all F) as S F S F S;
+  // episode 3's at 0 and 5 (S S) as S S.
   const CounterfactualReport report = Replay("every-k", 2, 1);
   EXPECT_EQ(report.algorithm, "every-2");
-  EXPECT_EQ(report.differ, 3 + 3 + 1);
+  EXPECT_EQ(report.differ, 2 + 3 + 0);
   const nlohmann::json json = ToJson(report);
-  EXPECT_EQ(json["differ"].get<int>(), 7);
+  EXPECT_EQ(json["differ"].get<int>(), 5);
   EXPECT_EQ(json["decisions"].size(), 13u);
 }
 

@@ -90,7 +90,7 @@ TEST(LearnedSwitchers, MissingOrMismatchedModelIsAClearError) {
   nlohmann::json manifest = rl::ReadJsonFile(config.model_dir + "/manifest.json");
   manifest["state"]["features"][0] = "ee_position_x";
   rl::WriteJsonFile(config.model_dir + "/manifest.json", manifest);
-  EXPECT_NE(ErrorOf(config).find("are not this build's switcher state"), std::string::npos) << ErrorOf(config);
+  EXPECT_NE(ErrorOf(config).find("are not a switcher state of this build"), std::string::npos) << ErrorOf(config);
   // Weights of another architecture than the manifest's config.
   config.model_dir = WriteModel("weights", "dqn");
   manifest = rl::ReadJsonFile(config.model_dir + "/manifest.json");

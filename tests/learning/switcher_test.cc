@@ -31,14 +31,41 @@ SwitcherConfig RandomConfig(double slow_probability, uint64_t seed) {
   return config;
 }
 
+// Decisions at the boundaries an episode would reach: a slow chunk covers 5 ticks, a
+// fast one `fast_chunk`.
+std::vector<std::pair<int, int8_t>> Schedule(Switcher& switcher, int ticks, int fast_chunk) {
+  std::vector<std::pair<int, int8_t>> decisions;
+  switcher.StartEpisode();
+  for (int tick = 0; tick < ticks;) {
+    SwitchInput input;
+    input.decision_id = static_cast<int64_t>(decisions.size()) + 1;
+    input.tick = tick;
+    const int8_t system = switcher.Decide(input).system;
+    decisions.push_back({tick, system});
+    tick += system == kSystemSlow ? 5 : fast_chunk;
+  }
+  return decisions;
+}
+
 TEST(EveryKSwitcher, OneSlowChunkThenThreeChunkSlotsOfFastSteps) {
   SwitcherConfig config;
   config.kind = "every-k";
   config.every_k = 4;
   config.slow_chunk_length = 5;
   auto switcher = MakeSwitcher(config);
-  const std::vector<int8_t> systems = Decisions(*switcher, 33);
-  for (int i = 0; i < 33; ++i) EXPECT_EQ(systems[i], i % 16 == 0 ? kSystemSlow : kSystemFast) << i;
+  // One fast action per chunk: slow, 15 fast decisions, slow (the published cycle).
+  const auto one = Schedule(*switcher, 45, 1);
+  ASSERT_EQ(one.size(), 33u);
+  for (int i = 0; i < 33; ++i) EXPECT_EQ(one[i].second, i % 16 == 0 ? kSystemSlow : kSystemFast) << i;
+  EXPECT_EQ(one[16].first, 20);
+  // Fast chunks of 4: slow at 0, fast at 5, 9, 13, 17, slow again at 21 (the cycle's
+  // 20 ticks are over), and the same from a new episode's start.
+  const auto four = Schedule(*switcher, 42, 4);
+  const std::vector<std::pair<int, int8_t>> expected = {{0, kSystemSlow},  {5, kSystemFast},  {9, kSystemFast},
+                                                        {13, kSystemFast}, {17, kSystemFast}, {21, kSystemSlow},
+                                                        {26, kSystemFast}, {30, kSystemFast}, {34, kSystemFast},
+                                                        {38, kSystemFast}};
+  EXPECT_EQ(four, expected);
   EXPECT_EQ(switcher->algorithm(), "every-4");
 }
 

@@ -1,0 +1,221 @@
+// The switcher state's derived features (held, since_slow, slow_calls, task) and the
+// layouts that name them: known values, the history of slow calls, names that round
+// trip and bad names that are errors; models and logs in a layout with extras.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "ems/episode_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "ems/task_t.hpp"
+#include "learning/rl/switcher_model.h"
+#include "learning/rl/switcher_state.h"
+#include "learning/rl/transition_log.h"
+#include "learning/switcher.h"
+#include "procs/node/convert.h"
+#include "tests/logger/test_log_writer.h"
+#include "tests/test_temp.h"
+
+namespace ems::learning::rl {
+namespace {
+
+robot::ArmState Fingers(double each_m) {
+  robot::ArmState s;
+  s.ee_position_m = Eigen::Vector3d(0.0, 0.0, 1.0);
+  s.finger_left_m = s.finger_right_m = each_m;
+  s.gripper_closed = each_m < 0.035;  // the state estimator's default threshold
+  return s;
+}
+
+std::string ErrorOf(const std::vector<std::string>& names) {
+  try {
+    SwitcherStateLayout::FromFeatureNames(names);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(SwitcherState, HeldIsOneOnlyWhenTheGripperIsClosedOnSomething) {
+  const SwitcherStateLayout layout({"held"});
+  ASSERT_EQ(layout.dim(), kSwitcherStateDim + 1);
+  EXPECT_EQ(layout.names().back(), "held");
+  const SwitcherContext context;
+  EXPECT_EQ(layout.Raw(Fingers(0.022), context)[kSwitcherStateDim], 1.0);  // closed on a 4.4 cm cube
+  EXPECT_EQ(layout.Raw(Fingers(0.001), context)[kSwitcherStateDim], 0.0);  // closed on nothing
+  EXPECT_EQ(layout.Raw(Fingers(0.04), context)[kSwitcherStateDim], 0.0);   // open
+  // The base features are the base layout's, unchanged.
+  const Vector base = RawSwitcherState(Fingers(0.022), 0, 0, -1);
+  EXPECT_TRUE(layout.Raw(Fingers(0.022), context).head(kSwitcherStateDim).isApprox(base));
+}
+
+TEST(SwitcherState, SinceSlowAndSlowCallsFollowTheEpisodesSlowCalls) {
+  const SwitcherStateLayout layout({"slow_calls", "since_slow"});  // any order: stored in the canonical one
+  ASSERT_EQ(layout.extras(), (std::vector<std::string>{"since_slow", "slow_calls"}));
+  const int since = kSwitcherStateDim, calls = kSwitcherStateDim + 1;
+  SwitcherHistory history;
+  const robot::ArmState s = Fingers(0.04);
+  // Before any slow call: ticks since the episode's start.
+  Vector x = layout.Raw(s, history.Context(0, 200, -1, 0));
+  EXPECT_DOUBLE_EQ(x[since], 0.0);
+  EXPECT_DOUBLE_EQ(x[calls], 0.0);
+  history.Record(0, 0);  // fast at 0
+  x = layout.Raw(s, history.Context(4, 200, 0, 0));
+  EXPECT_DOUBLE_EQ(x[since], 0.04);
+  history.Record(1, 4);  // slow at 4 and at 13
+  history.Record(0, 9);
+  history.Record(1, 13);
+  x = layout.Raw(s, history.Context(18, 200, 1, 0));
+  EXPECT_DOUBLE_EQ(x[since], 0.05);  // 5 ticks / 100
+  EXPECT_DOUBLE_EQ(x[calls], 0.1);   // 2 calls / 20
+  // Both saturate at 1.
+  for (int tick = 20; tick < 500; tick += 20) history.Record(1, tick);
+  x = layout.Raw(s, history.Context(700, 800, 1, 0));
+  EXPECT_DOUBLE_EQ(x[since], 1.0);
+  EXPECT_DOUBLE_EQ(x[calls], 1.0);
+  history.Reset();
+  x = layout.Raw(s, history.Context(30, 200, -1, 0));
+  EXPECT_DOUBLE_EQ(x[since], 0.3);
+  EXPECT_DOUBLE_EQ(x[calls], 0.0);
+}
+
+TEST(SwitcherState, TaskIsAOneHotOfItsIndex) {
+  const SwitcherStateLayout layout({"task"});
+  ASSERT_EQ(layout.dim(), kSwitcherStateDim + kTaskSlots);
+  SwitcherContext context;
+  context.task_index = 3;
+  const Vector x = layout.Raw(Fingers(0.04), context);
+  for (int i = 0; i < kTaskSlots; ++i) EXPECT_EQ(x[kSwitcherStateDim + i], i == 3 ? 1.0 : 0.0) << i;
+  for (const int unknown : {-1, kTaskSlots}) {
+    context.task_index = unknown;
+    EXPECT_EQ(layout.Raw(Fingers(0.04), context).tail(kTaskSlots).sum(), 0.0) << unknown;
+  }
+}
+
+TEST(SwitcherState, DerivedFeaturesAreNormalisedToPlusMinusOne) {
+  const SwitcherStateLayout layout({"held", "since_slow", "slow_calls", "task"});
+  const StateNormalization n = layout.DefaultNormalization();
+  ASSERT_EQ(n.offset.size(), layout.dim());
+  EXPECT_TRUE(n.offset.head(kSwitcherStateDim).isApprox(DefaultStateNormalization().offset));
+  SwitcherContext context;
+  context.task_index = 0;
+  const Vector x = layout.Normalized(Fingers(0.022), context, n);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim], 1.0);       // held
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 1], -1.0);  // since_slow 0
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 3], 1.0);   // task_0
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 4], -1.0);  // task_1
+  EXPECT_THROW(layout.Normalized(Fingers(0.022), context, DefaultStateNormalization()), std::invalid_argument);
+}
+
+TEST(SwitcherStateLayout, FeatureNamesRoundTripAndBadOnesAreErrors) {
+  const SwitcherStateLayout layout({"task", "held"});
+  EXPECT_EQ(layout.names()[kSwitcherStateDim], "held");
+  EXPECT_EQ(layout.names()[kSwitcherStateDim + 1], "task_0");
+  EXPECT_EQ(SwitcherStateLayout::FromFeatureNames(layout.names()).extras(), (std::vector<std::string>{"held", "task"}));
+  EXPECT_EQ(SwitcherStateLayout::FromFeatureNames(SwitcherStateNames()).dim(), kSwitcherStateDim);
+  EXPECT_THROW(SwitcherStateLayout({"gripper_force"}), std::invalid_argument);
+  EXPECT_THROW(SwitcherStateLayout({"held", "held"}), std::invalid_argument);
+  std::vector<std::string> names = layout.names();
+  names.pop_back();  // task_9 missing
+  EXPECT_NE(ErrorOf(names).find("'task' is incomplete"), std::string::npos) << ErrorOf(names);
+  names = SwitcherStateNames();
+  names.push_back("wrist_torque");
+  EXPECT_NE(ErrorOf(names).find("unknown feature 'wrist_torque'"), std::string::npos) << ErrorOf(names);
+  names = SwitcherStateNames();
+  names[0] = "ee_position_x";
+  EXPECT_NE(ErrorOf(names).find("base features"), std::string::npos) << ErrorOf(names);
+}
+
+// A dqn model folder in a layout with extras: the switcher builds that state, its
+// since_slow and slow_calls from its own decisions of the episode.
+TEST(SwitcherStateLayout, AModelWithExtraFeaturesSeesItsOwnSlowCalls) {
+  const std::string dir = ems::testing::TempPath("rl_state_model");
+  std::filesystem::remove_all(dir);
+  const SwitcherStateLayout layout({"since_slow", "slow_calls"});
+  DqnConfig config;
+  config.seed = 3;
+  DqnLearner learner(layout.dim(), config);
+  SwitcherManifest manifest;
+  manifest.algorithm = "dqn";
+  manifest.features = layout.names();
+  manifest.normalization = layout.DefaultNormalization();
+  manifest.config = ToJson(learner.config());
+  WriteSwitcherModel(dir, manifest, learner.WeightsJson());
+  SwitcherConfig switcher_config;
+  switcher_config.kind = "dqn";
+  switcher_config.model_dir = dir;
+  auto switcher = MakeSwitcher(switcher_config);
+  switcher->StartEpisode();
+  int last_slow = -1, slow_calls = 0;
+  for (int tick = 0; tick < 60; tick += 5) {
+    SwitchInput input;
+    input.tick = tick;
+    input.max_steps = 200;
+    input.state = Fingers(0.04);
+    const SwitchOutput out = switcher->Decide(input);
+    ASSERT_EQ(out.state.size(), static_cast<size_t>(layout.dim()));
+    const double since = (tick - (last_slow < 0 ? 0 : last_slow)) / 100.0, calls = slow_calls / 20.0;
+    EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim], static_cast<float>((since - 0.5) / 0.5)) << tick;
+    EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim + 1], static_cast<float>((calls - 0.5) / 0.5)) << tick;
+    if (out.system == kSystemSlow) last_slow = tick, ++slow_calls;
+  }
+}
+
+// Transitions read from a log in a layout with slow_calls: the column counts the
+// episode's logged slow decisions before each boundary; the file names its features.
+TEST(SwitcherStateLayout, LogTransitionsCountTheLoggedSlowCalls) {
+  const std::string dir = ems::testing::TempPath("rl_state_log");
+  std::filesystem::create_directories(dir);
+  const std::string log_path = dir + "/log.lcm", h5_path = dir + "/transitions.h5";
+  {
+    ems::testing::TestLogWriter log(log_path);
+    task_t task{};
+    task.episode_id = 1;
+    task.task_name = "red_cube_on_plate";
+    task.task_index = 2;
+    task.max_steps = 40;
+    log.Write("TASK", task);
+    const int8_t systems[] = {1, 1, 0, 1};  // at ticks 0, 5, 10, 15
+    for (int tick = 0; tick < 20; ++tick) {
+      log.Write("ROBOT_STATE", procs::ToMessage(Fingers(0.04), 1, tick, tick * 50000));
+      if (tick % 5 == 0) {
+        switch_decision_t d{};
+        d.episode_id = 1;
+        d.tick = tick;
+        d.decision_id = tick / 5 + 1;
+        d.system = systems[tick / 5];
+        d.previous_system = tick == 0 ? -1 : systems[tick / 5 - 1];
+        d.algorithm = "test";
+        log.Write("SWITCH_DECISION", d);
+      }
+    }
+    episode_t end{};
+    end.episode_id = 1;
+    end.event = episode_t::EVENT_END;
+    end.steps = 20;
+    end.success = true;
+    end.reason = "success";
+    log.Write("EPISODE", end);
+  }
+  const SwitcherStateLayout layout({"slow_calls", "task"});
+  const LogTransitions read = ReadLogTransitions(
+      log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, RewardConfig(), layout);
+  ASSERT_EQ(read.episodes.size(), 1u);
+  const std::vector<Transition>& t = read.episodes[0].transitions;
+  ASSERT_EQ(t.size(), 4u);
+  const double calls_before[] = {0, 1, 2, 2};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_DOUBLE_EQ(t[i].state[kSwitcherStateDim], (calls_before[i] / 20 - 0.5) / 0.5) << i;
+    EXPECT_DOUBLE_EQ(t[i].state[kSwitcherStateDim + 1 + 2], 1.0) << i;  // task_2
+  }
+  WriteD4rlHdf5(h5_path, read.episodes, RewardConfig(), layout);
+  const D4rlData back = ReadD4rlHdf5(h5_path);
+  EXPECT_EQ(back.layout.names(), layout.names());
+  ASSERT_EQ(back.transitions.size(), 4u);
+  EXPECT_TRUE(back.transitions[2].state.isApprox(t[2].state.cast<float>().cast<double>()));
+  // A file's transitions must have the layout's width.
+  EXPECT_THROW(WriteD4rlHdf5(h5_path, read.episodes, RewardConfig()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ems::learning::rl
