@@ -6,7 +6,9 @@
 #   experiments/pipeline/evaluate.sh EXPERIMENT.yaml OUT_DIR [TRIALS_PER_TASK [SETS]] [-- --set k=v ...]
 # e.g. experiments/pipeline/evaluate.sh experiments/s2_only.yaml data/eval50_s2 50 2 -- \
 #        --set slow_policy.model=models/s2
-# Wall time of the whole evaluation goes to OUT_DIR/wall_s.txt.
+# Wall time of the whole evaluation goes to OUT_DIR/wall_s.txt. SEED_BASE (default
+# 100000, the held-out seeds) moves the seeds, e.g. to validation seeds among the
+# training ones.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 [[ $# -ge 2 ]] || { sed -n 2,9p "$0" >&2; exit 2; }
@@ -24,7 +26,7 @@ for ((p = 0; p < SETS; ++p)); do
   first=$(( p * TRIALS / SETS )) next=$(( (p + 1) * TRIALS / SETS ))
   dir="$OUT/set$p"
   dirs+=("$dir")
-  ./ems launch "$EXPERIMENT" "$@" --set trials=$(( next - first )) --set seed_base=$(( 100000 + first )) \
+  ./ems launch "$EXPERIMENT" "$@" --set trials=$(( next - first )) --set seed_base=$(( ${SEED_BASE:-100000} + first )) \
     --set log.cameras=false --out "$dir" > "$OUT/set$p.out" 2>&1 &
   pids+=($!)
 done

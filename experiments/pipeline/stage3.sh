@@ -8,8 +8,9 @@
 # as one set); an evaluation made before (e.g. S2 only by competent.sh) is reused by
 # linking it as DATA/eval_NAME and touching DATA/.done_eval_NAME.
 #   experiments/pipeline/stage3.sh [DATA_DIR]      (default: data)
-# Lanes: LANES="online fixed offline" (the default) runs all three side by side; a
-# subset runs only those (e.g. LANES=offline after the others).
+# Lanes: LANES="online fixed offline" (the default) runs those side by side; a subset
+# runs only those (e.g. LANES=offline after the others); "ablation" trains and
+# evaluates the DQN switchers of the state ablation.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
@@ -20,7 +21,11 @@ COST=${SLOW_CALL_COST:-0.01}      # reward cost per slow call (learning/rl/rewar
 TARGET_SHARE=${TARGET_SLOW_SHARE-0.13}
 DQN_EPISODES=${DQN_EPISODES:-1500}
 DQN_UPDATES=${DQN_UPDATES:-2}      # gradient updates per new transition
+DQN_SNAPSHOT_EVERY=${DQN_SNAPSHOT_EVERY:-250}  # episodes between the snapshots validation chooses from
+VALIDATION_TRIALS=${VALIDATION_TRIALS:-20}     # per task, on seeds from 40000
+MAX_RHO=${MAX_RHO:-0.15}                       # the validation choice's largest rho_sw
 TRIALS=${TRIALS:-50}
+BEHAVIOUR_PER_TASK=${BEHAVIOUR_PER_TASK:-50}   # random-switching behaviour episodes per task
 SETS=${SETS:-2}
 LANES=${LANES:-online fixed offline}
 TRIALS_REALTIME=${TRIALS_REALTIME:-10}
@@ -42,34 +47,61 @@ evaluate() {
 # offline IQL, and its evaluation.
 lane_offline() {
   # One slow chance per episode from a mixture (nearly-fast to all-slow episodes).
-  step behaviour_random ./ems collect experiments/collect/stage3_random_switching.yaml --per-task 20 --keep all \
-    --max-rounds 1 --seed-base 20000 --set log.cameras=false --set 'switcher.slow_probabilities=[0, 0.1, 0.25, 0.5, 1]' \
-    --out "$D/stage3_random"
+  step behaviour_random ./ems collect experiments/collect/stage3_random_switching.yaml --per-task "$BEHAVIOUR_PER_TASK" \
+    --keep all --max-rounds 1 --parallel "$SETS" --seed-base 20000 --set log.cameras=false \
+    --set 'switcher.slow_probabilities=[0, 0.1, 0.25, 0.5, 1]' --out "$D/stage3_random"
   step behaviour_fixed ./ems collect experiments/fixed_switching.yaml --per-task 10 --keep all --max-rounds 1 \
-    --seed-base 21000 --set log.cameras=false --out "$D/stage3_fixed"
+    --parallel "$SETS" --seed-base 21000 --set log.cameras=false --out "$D/stage3_fixed"
   step transitions ./ems dataset transitions "$D"/stage3_random/round0_set* "$D"/stage3_fixed/round0_set* \
     --slow-call-cost "$COST" --out "$D/stage3.h5"
+  # Both ways of acting on the learnt critics: the AWR policy and greedy Q.
   echo '{"normalise_advantages": true}' > "$D/iql_config.json"
+  echo '{"normalise_advantages": true, "extraction": "greedy-q"}' > "$D/iql_greedy_config.json"
   step iql ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql" --config "$D/iql_config.json"
+  step iql_greedy ./ems train switcher --algo iql --data "$D/stage3.h5" --out "$D/switcher_iql_greedy" \
+    --config "$D/iql_greedy_config.json"
   evaluate ems_iql experiments/ems_iql.yaml --set switcher.model="$(realpath "$D/switcher_iql")"
+  evaluate ems_iql_greedy experiments/ems_iql.yaml --set switcher.model="$(realpath "$D/switcher_iql_greedy")" \
+    --set system=EMS-IQL-greedy-Q
 }
 
 # Lane B: online enhanced DQN (process sets whose switcher learns as it acts; training
 # seeds from 30000), then its evaluations with and without fusion.
-lane_online() {
-  if [[ -n "$TARGET_SHARE" ]]; then
-    echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {\"slow_call_cost\": $COST, \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02}}" \
-      > "$D/dqn_config.json"
-  else
-    echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {\"slow_call_cost\": $COST}}" > "$D/dqn_config.json"
-  fi
-  local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/switcher_dqn" --seed-base 30000
+# train_dqn NAME FEATURES: DATA/NAME, the switcher state's extra groups FEATURES (a JSON
+# list, learning/rl/switcher_state.h), then its held-out evaluation.
+train_dqn() {
+  local name=$1 features=$2
+  local reward="\"slow_call_cost\": $COST"
+  [[ -n "$TARGET_SHARE" ]] && reward+=", \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02"
+  echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {$reward}, \"state_features\": $features," \
+    "\"snapshot_every\": $DQN_SNAPSHOT_EVERY}" > "$D/${name}_config.json"
+  local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
               --set log.cameras=false)
-  if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/dqn_config.json"); fi
-  step dqn ./ems train switcher "${args[@]}"
-  evaluate ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
+  if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
+  step "${name#switcher_}" ./ems train switcher "${args[@]}"
+  local system=EMS-DQN
+  [[ $name == switcher_dqn ]] || system="EMS-DQN-${name#switcher_dqn_}"
+  evaluate "ems_${name#switcher_}" experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/$name")" \
+    --set system="$system"
+  # The snapshot (or final model) best on validation seeds, evaluated on the held-out ones.
+  if [[ -d "$D/$name/snapshots" ]]; then
+    step "select_${name#switcher_}" experiments/pipeline/select_switcher.py "$D/$name" --trials "$VALIDATION_TRIALS" \
+      --sets "$SETS" --max-rho "$MAX_RHO"
+    evaluate "ems_${name#switcher_}_selected" experiments/ems.yaml --set switcher.kind=dqn \
+      --set switcher.model="$(realpath "$D/$name/selected")" --set system="$system-selected"
+  fi
+}
+lane_online() {
+  train_dqn switcher_dqn '[]'
   evaluate ems_dqn_nofusion experiments/ems.yaml --set fusion=false --set system=EMS-DQN-no-fusion --set switcher.kind=dqn \
     --set switcher.model="$(realpath "$D/switcher_dqn")"
+}
+
+# Lane D: the state ablation, after lane B's DQN: the derived features (held, ticks since
+# the last slow call, slow calls so far), then those and the task one-hot.
+lane_ablation() {
+  train_dqn switcher_dqn_derived '["held", "since_slow", "slow_calls"]'
+  train_dqn switcher_dqn_task '["held", "since_slow", "slow_calls", "task"]'
 }
 
 # Lane C: the fixed schedules along the whole trade-off (every-k, k = 1..8; every-4 is

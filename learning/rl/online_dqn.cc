@@ -1,6 +1,7 @@
 #include "learning/rl/online_dqn.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -49,6 +50,7 @@ nlohmann::json ToJson(const OnlineDqnSettings& s) {
   return {{"dqn", ToJson(s.dqn)},
           {"reward", ToJson(s.reward)},
           {"checkpoint_every", s.checkpoint_every},
+          {"snapshot_every", s.snapshot_every},
           {"state_features", s.state_features}};
 }
 
@@ -59,6 +61,8 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
   if (j.contains("reward")) s.reward = RewardConfigFromJson(j["reward"]);
   s.checkpoint_every = j.value("checkpoint_every", s.checkpoint_every);
   if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
+  s.snapshot_every = j.value("snapshot_every", s.snapshot_every);
+  if (s.snapshot_every < 0) throw std::invalid_argument("online dqn settings: snapshot_every must be >= 0");
   s.state_features = j.value("state_features", s.state_features);
   SwitcherStateLayout{s.state_features};  // names the bad group
   return s;
@@ -144,6 +148,22 @@ void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::stri
   curve << row.str() << std::flush;
   curve.close();
   if (episodes_ % settings_.checkpoint_every == 0) Checkpoint();
+  if (settings_.snapshot_every > 0 && episodes_ % settings_.snapshot_every == 0) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "episode_%05d", episodes_);
+    WriteSwitcherModel(dir_ + "/snapshots/" + name, Manifest(), learner_.WeightsJson());
+  }
+}
+
+SwitcherManifest OnlineDqnTrainer::Manifest() const {
+  SwitcherManifest manifest;
+  manifest.algorithm = "dqn";
+  manifest.features = layout_.names();
+  manifest.normalization = layout_.DefaultNormalization();
+  manifest.config = ToJson(settings_.dqn);
+  manifest.reward = settings_.reward;
+  manifest.reward.slow_call_cost = price_.cost();  // the price the exported Q-values were learnt at
+  return manifest;
 }
 
 void OnlineDqnTrainer::Checkpoint() {
@@ -160,14 +180,7 @@ void OnlineDqnTrainer::Checkpoint() {
                  {"replay_rewards", "without the slow call's cost"},
                  {"slow_call_cost", price_.cost()},
                  {"slow_share", price_.share()}});
-  SwitcherManifest manifest;
-  manifest.algorithm = "dqn";
-  manifest.features = layout_.names();
-  manifest.normalization = layout_.DefaultNormalization();
-  manifest.config = ToJson(settings_.dqn);
-  manifest.reward = settings_.reward;
-  manifest.reward.slow_call_cost = price_.cost();  // the price the exported Q-values were learnt at
-  WriteSwitcherModel(dir_, manifest, learner_.WeightsJson());
+  WriteSwitcherModel(dir_, Manifest(), learner_.WeightsJson());
 }
 
 }  // namespace ems::learning::rl

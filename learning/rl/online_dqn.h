@@ -16,6 +16,8 @@ struct OnlineDqnSettings {
   DqnConfig dqn;
   RewardConfig reward;
   int checkpoint_every = 10;  // episodes between checkpoints (and model exports)
+  int snapshot_every = 0;     // > 0: also keep the model every this many episodes in
+                              // DIR/snapshots/episode_NNNNN (for choosing one on validation seeds)
   std::vector<std::string> state_features;  // extra groups of the switcher state (SwitcherStateLayout)
 };
 nlohmann::json ToJson(const OnlineDqnSettings& settings);
@@ -27,6 +29,8 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknow
 //   checkpoint/learner.json, checkpoint/replay.bin, checkpoint/trainer.json   resume state
 //   learning_curve.csv         one row per finished episode (with the slow share and the
 //                              slow call's price after it)
+//   snapshots/episode_NNNNN/   the model after episode N (snapshot_every > 0), each a
+//                              `dqn` model folder
 // The replay holds rewards without the slow call's cost; the learner subtracts the
 // current price when it samples them (a fixed cost, or a price that dual ascent moves
 // towards reward.target_slow_share, SlowCallPrice).
@@ -49,6 +53,7 @@ class OnlineDqnTrainer {
   void Checkpoint();  // learner + replay + counters, then the model export
 
  private:
+  SwitcherManifest Manifest() const;  // of the model as it is now
   std::string dir_;
   OnlineDqnSettings settings_;
   SwitcherStateLayout layout_;

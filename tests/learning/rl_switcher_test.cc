@@ -130,6 +130,7 @@ TEST(OnlineDqnSwitcher, LearnsFromEpisodeOutcomesCheckpointsAndResumes) {
   settings.dqn.target_sync_every = 50;
   settings.dqn.updates_per_transition = 4;
   settings.checkpoint_every = 20;
+  settings.snapshot_every = 25;
   settings.dqn.replay.capacity = 2000;
   rl::WriteJsonFile(dir + "/train_config.json", rl::ToJson(settings));
   SwitcherConfig config;
@@ -151,6 +152,15 @@ TEST(OnlineDqnSwitcher, LearnsFromEpisodeOutcomesCheckpointsAndResumes) {
   const SwitchOutput first = greedy->Decide(Input(0, kSystemNone));
   EXPECT_EQ(first.system, kSystemSlow);
   EXPECT_GT(first.q_values[1], first.q_values[0]);
+  // Snapshots after episodes 25 and 50 (not 60): dqn model folders that load.
+  std::vector<std::string> snapshots;
+  for (const auto& entry : std::filesystem::directory_iterator(dir + "/snapshots")) {
+    snapshots.push_back(entry.path().filename().string());
+  }
+  std::sort(snapshots.begin(), snapshots.end());
+  EXPECT_EQ(snapshots, (std::vector<std::string>{"episode_00025", "episode_00050"}));
+  trained.model_dir = dir + "/snapshots/episode_00050";
+  EXPECT_EQ(MakeSwitcher(trained)->Decide(Input(0, kSystemNone)).q_values.size(), 2u);
   // Resume: the curve keeps 60 rows and training continues from episode 61.
   {
     auto resumed = MakeSwitcher(config);
