@@ -48,6 +48,8 @@ CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switc
       input.decision_id = boundary.decision_id;
       input.tick = boundary.tick;
       input.max_steps = trace.max_steps;
+      input.episode_seed = trace.seed;  // as the switcher process has them from TASK
+      input.task_index = trace.task_index;
       input.previous_system = boundary.previous_system;
       input.state = to_state(state->second);
       const learning::SwitchOutput output = switcher.Decide(input);

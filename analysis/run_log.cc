@@ -42,6 +42,7 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
     e->instruction = m.instruction;
     e->seed = m.seed;
     e->max_steps = m.max_steps;
+    e->task_index = m.task_index;
   });
   dispatcher.On<episode_t>(channels::kEpisode, [&](const episode_t& m, const lcm::LogEvent& event) {
     EpisodeTrace* e = episode(m.episode_id);

@@ -69,6 +69,7 @@ struct EpisodeTrace {
   std::string suite, task, instruction;
   int64_t seed = 0;
   int max_steps = 0;
+  int task_index = -1;    // in its suite, from TASK
   bool started = false;   // EPISODE START logged
   bool ended = false;     // EPISODE END logged
   bool success = false;

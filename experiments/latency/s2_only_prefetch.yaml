@@ -11,7 +11,7 @@ system: S2-prefetch
 clock: lockstep
 suite: spatial
 trials: 2
-slow_policy: {kind: ems-model, model: models/s2_v2, executable: 8, redundant: 1,
+slow_policy: {kind: ems-model, model: models/s2, executable: 8, redundant: 1,
               latency: {kind: normal, mean_ms: 100, std_ms: 10, min_ms: 60}}
 switcher: {kind: always-slow}
 latency_seed: 1

@@ -5,14 +5,14 @@
 # then realtime (TRIALS_REALTIME per task, one set at a time so nothing disturbs the wall
 # clock), and one `ems analyze` over all of them. Resumable per row ($D/.done_latency_*).
 #   experiments/pipeline/latency.sh [DATA_DIR]          (default: data)
-#   S2=models/s2 S1=models/s1 PREFETCH_S2=models/s2_v2 TRIALS=50 TRIALS_REALTIME=5
+#   S2=models/s2 S1=models/s1 PREFETCH_S2=models/s2 TRIALS=50 TRIALS_REALTIME=5
 # The prefetch row needs a System 2 that predicts at least 9 actions (8 executable + 1).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
 mkdir -p "$D"
 S2=$(realpath "${S2:-models/s2}") S1=$(realpath "${S1:-models/s1}")
-PREFETCH_S2=$(realpath "${PREFETCH_S2:-models/s2_v2}")
+PREFETCH_S2=$(realpath "${PREFETCH_S2:-models/s2}")
 TRIALS=${TRIALS:-50} TRIALS_REALTIME=${TRIALS_REALTIME:-5}
 PIPELINE=latency
 source experiments/pipeline/step.sh

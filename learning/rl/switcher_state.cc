@@ -97,6 +97,8 @@ SwitcherContext SwitcherHistory::Context(int tick, int max_steps, int previous_s
 }
 
 void SwitcherHistory::Record(int system, int tick) {
+  if (tick <= last_tick_) return;
+  last_tick_ = tick;
   if (system != 1) return;
   last_slow_tick_ = tick;
   ++slow_calls_;

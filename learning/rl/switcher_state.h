@@ -28,8 +28,9 @@ namespace ems::learning::rl {
 // statistics; the manifest of a model stores the offsets and scales it was trained with.
 //
 // Derived features a layout may add after these 28 (SwitcherStateLayout), in this order:
-//   held                 1 when the gripper is closed on something (closed with the
-//                        fingers more than kHeldOpeningM apart in all)
+//   held                 1 when the gripper is closed on something: it counts as closed
+//                        (robot_state_t's gripper_closed) with the fingers more than
+//                        kHeldOpeningM apart in all (also, briefly, while it closes)
 //   since_slow           ticks since the last slow call (since the episode's start
 //                        before one) / 100, at most 1
 //   slow_calls           slow calls so far in the episode / 20, at most 1
@@ -59,15 +60,18 @@ struct SwitcherContext {
   int task_index = -1;       // in its suite; < 0 unknown
 };
 
-// An episode's slow calls, for the context of its next decision.
+// An episode's slow calls, for the context of its next decision. Only the first
+// decision at a tick counts (a decision re-opened at the same tick, e.g. by a respawned
+// fuser, is the log's re-send), as the log's transitions count them.
 class SwitcherHistory {
  public:
-  void Reset() { last_slow_tick_ = -1, slow_calls_ = 0; }
+  void Reset() { last_slow_tick_ = last_tick_ = -1, slow_calls_ = 0; }
   SwitcherContext Context(int tick, int max_steps, int previous_system, int task_index) const;
   void Record(int system, int tick);  // the decision just taken at `tick`
 
  private:
   int last_slow_tick_ = -1;
+  int last_tick_ = -1;
   int slow_calls_ = 0;
 };
 

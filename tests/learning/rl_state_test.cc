@@ -127,38 +127,71 @@ TEST(SwitcherStateLayout, FeatureNamesRoundTripAndBadOnesAreErrors) {
 }
 
 // A dqn model folder in a layout with extras: the switcher builds that state, its
-// since_slow and slow_calls from its own decisions of the episode.
+// since_slow and slow_calls from its own decisions of the episode. A linear Q whose
+// slow value is since_slow's normalised value + 0.85 calls slow once 10 ticks have
+// passed since the last slow call: with boundaries every 5 ticks, F F S F S F S ...
+// (a switcher that did not record its slow calls would call slow at every boundary
+// from tick 10 on).
 TEST(SwitcherStateLayout, AModelWithExtraFeaturesSeesItsOwnSlowCalls) {
   const std::string dir = ems::testing::TempPath("rl_state_model");
   std::filesystem::remove_all(dir);
   const SwitcherStateLayout layout({"since_slow", "slow_calls"});
   DqnConfig config;
-  config.seed = 3;
+  config.hidden = {};
+  config.dueling = false;
+  config.noisy = false;
   DqnLearner learner(layout.dim(), config);
+  nlohmann::json weights = learner.WeightsJson();
+  nlohmann::json& layer = weights["q"]["layers"][0];
+  ASSERT_EQ(layer["weight_mu"]["rows"], 2);
+  ASSERT_EQ(layer["weight_mu"]["cols"], layout.dim());
+  std::vector<double> w(2 * layout.dim(), 0.0);
+  w[layout.dim() + kSwitcherStateDim] = 1.0;  // slow row, since_slow column
+  layer["weight_mu"]["values"] = w;
+  layer["bias_mu"]["values"] = {0.0, 0.85};
   SwitcherManifest manifest;
   manifest.algorithm = "dqn";
   manifest.features = layout.names();
   manifest.normalization = layout.DefaultNormalization();
   manifest.config = ToJson(learner.config());
-  WriteSwitcherModel(dir, manifest, learner.WeightsJson());
+  WriteSwitcherModel(dir, manifest, weights);
   SwitcherConfig switcher_config;
   switcher_config.kind = "dqn";
   switcher_config.model_dir = dir;
   auto switcher = MakeSwitcher(switcher_config);
-  switcher->StartEpisode();
-  int last_slow = -1, slow_calls = 0;
-  for (int tick = 0; tick < 60; tick += 5) {
-    SwitchInput input;
-    input.tick = tick;
-    input.max_steps = 200;
-    input.state = Fingers(0.04);
-    const SwitchOutput out = switcher->Decide(input);
-    ASSERT_EQ(out.state.size(), static_cast<size_t>(layout.dim()));
-    const double since = (tick - (last_slow < 0 ? 0 : last_slow)) / 100.0, calls = slow_calls / 20.0;
-    EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim], static_cast<float>((since - 0.5) / 0.5)) << tick;
-    EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim + 1], static_cast<float>((calls - 0.5) / 0.5)) << tick;
-    if (out.system == kSystemSlow) last_slow = tick, ++slow_calls;
+  for (int episode = 0; episode < 2; ++episode) {  // the history restarts with each episode
+    switcher->StartEpisode();
+    std::string systems;
+    int last_slow = -1, slow_calls = 0;
+    for (int tick = 0; tick < 40; tick += 5) {
+      SwitchInput input;
+      input.tick = tick;
+      input.max_steps = 200;
+      input.state = Fingers(0.04);
+      const SwitchOutput out = switcher->Decide(input);
+      ASSERT_EQ(out.state.size(), static_cast<size_t>(layout.dim()));
+      const double since = (tick - (last_slow < 0 ? 0 : last_slow)) / 100.0, calls = slow_calls / 20.0;
+      EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim], static_cast<float>((since - 0.5) / 0.5)) << tick;
+      EXPECT_FLOAT_EQ(out.state[kSwitcherStateDim + 1], static_cast<float>((calls - 0.5) / 0.5)) << tick;
+      if (out.system == kSystemSlow) last_slow = tick, ++slow_calls;
+      systems += out.system == kSystemSlow ? 'S' : 'F';
+    }
+    EXPECT_EQ(systems, "FFSFSFSF") << "episode " << episode;
   }
+}
+
+// A decision re-opened at a tick already decided (a respawned fuser's new decision id)
+// is not another slow call: the history counts the first decision at each tick, as the
+// log's transitions do.
+TEST(SwitcherState, ASecondDecisionAtATickIsNotCountedAgain) {
+  SwitcherHistory history;
+  history.Record(1, 10);
+  history.Record(1, 10);
+  history.Record(0, 12);
+  history.Record(1, 12);  // the tick's first decision was fast
+  const SwitcherContext c = history.Context(20, 200, 1, 0);
+  EXPECT_EQ(c.slow_calls, 1);
+  EXPECT_EQ(c.ticks_since_slow, 10);
 }
 
 // Transitions read from a log in a layout with slow_calls: the column counts the
