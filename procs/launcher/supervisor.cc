@@ -113,6 +113,10 @@ void Supervisor::Spawn(Child& child) {
     // 0 for the first start, k after the k-th respawn: a restarted process can tell its
     // messages apart from its earlier incarnation's (the fuser's decision ids do).
     setenv("EMS_INCARNATION", std::to_string(child.starts).c_str(), 1);
+    // A logger starved of CPU drops datagrams (its LCM queue overflows while the rig's
+    // processes run): it gets a higher priority than the rig where that is allowed
+    // (root, CAP_SYS_NICE); elsewhere it stays at the launcher's.
+    if (child.spec.is_logger) (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - kLoggerPriorityBoost);
     std::vector<std::string> args = child.spec.argv;
     if (child.spec.is_logger && child.starts > 0) args.back() = LogPartPath(args.back(), child.starts);
     std::vector<char*> argv;

@@ -1,6 +1,10 @@
 // Experiment files resolve into process commands: the random behaviour switcher's
 // settings reach the switcher's command line, and bad values are errors naming the key.
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -283,6 +287,36 @@ TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
   EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
                               "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace ems::launcher
+
+namespace ems::launcher {
+namespace {
+
+// A logger runs kLoggerPriorityBoost nice levels above the rig's processes where the
+// system lets the launcher raise a priority (root here, as ./ems test runs); otherwise
+// at the same one.
+TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
+  const std::string dir = ems::testing::TempPath("supervisor_priority");
+  std::filesystem::create_directories(dir);
+  Supervisor supervisor(dir);
+  ProcessSpec logger{"lcm-logger", {"sleep", "30"}, {}, false, true};
+  ProcessSpec rig{"sim", {"sleep", "30"}, {}, false, false};
+  supervisor.Start(logger);
+  supervisor.Start(rig);
+  errno = 0;
+  const int logger_nice = getpriority(PRIO_PROCESS, supervisor.child("lcm-logger").pid);
+  const int rig_nice = getpriority(PRIO_PROCESS, supervisor.child("sim").pid);
+  const int own = getpriority(PRIO_PROCESS, 0);
+  supervisor.StopAll(1.0);
+  EXPECT_EQ(rig_nice, own);
+  if (geteuid() == 0) {
+    EXPECT_EQ(logger_nice, std::max(-20, own - kLoggerPriorityBoost));
+  } else {
+    EXPECT_LE(logger_nice, own);
+  }
 }
 
 }  // namespace
