@@ -222,7 +222,14 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
   const StateNormalization normalization = layout.DefaultNormalization();
   try {
     H5::Exception::dontPrint();
-    H5::H5File file(path, H5F_ACC_TRUNC);
+    // The attributes hold JSON texts that grow with the episodes (about 100 bytes each):
+    // past 64 KiB an attribute needs dense storage (HDF5 1.8 file format), so the root
+    // group keeps all of its attributes dense.
+    H5::FileCreatPropList creation;
+    H5Pset_attr_phase_change(creation.getId(), 0, 0);
+    H5::FileAccPropList access;
+    H5Pset_libver_bounds(access.getId(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+    H5::H5File file(path, H5F_ACC_TRUNC, creation, access);
     WriteDataset(file, "observations", H5::PredType::NATIVE_FLOAT, observations, n, d);
     WriteDataset(file, "actions", H5::PredType::NATIVE_INT32, actions, n, 0);
     WriteDataset(file, "rewards", H5::PredType::NATIVE_FLOAT, rewards, n, 0);

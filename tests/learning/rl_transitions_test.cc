@@ -171,6 +171,39 @@ TEST(LogTransitions, IdleTicksInTheLogAreChargedToTheirDecision) {
   EXPECT_NEAR(t[2].reward, 0.3 - 0.05 - 2 * 0.02, 1e-9);
 }
 
+// 1500 episodes: the episode list attribute is ~150 KB, past HDF5's 64 KiB limit for an
+// attribute in compact storage (the Stage III behaviour data hit it at ~600 episodes).
+TEST(LogTransitions, AFileOfManyEpisodesKeepsEveryEpisodesRecord) {
+  std::vector<TransitionEpisode> episodes(1500);
+  for (size_t e = 0; e < episodes.size(); ++e) {
+    TransitionEpisode& episode = episodes[e];
+    episode.run = "data/stage3/stage3_random/round0_set" + std::to_string(e % 2);
+    episode.episode_id = static_cast<int64_t>(e) + 1;
+    episode.task = "red_cube_from_plate_to_basket";
+    episode.seed = 20000 + static_cast<int64_t>(e);
+    episode.success = e % 3 != 0;
+    episode.reason = episode.success ? "success" : "timeout";
+    episode.steps = 40;
+    Transition t;
+    t.state = Vector::Constant(kSwitcherStateDim, 0.25);
+    t.next_state = t.state;
+    t.action = static_cast<int>(e % 2);
+    t.reward = 1.0;
+    t.steps = 40;
+    t.done = true;
+    episode.transitions = {t};
+    episode.ticks = {0};
+  }
+  const std::string path = ems::testing::TempPath("rl_transitions_many.h5");
+  WriteD4rlHdf5(path, episodes, RewardConfig());
+  const D4rlData back = ReadD4rlHdf5(path);
+  ASSERT_EQ(back.transitions.size(), 1500u);
+  ASSERT_EQ(back.episodes.size(), 1500u);
+  EXPECT_EQ(back.episodes[1499]["seed"], 21499);
+  EXPECT_EQ(back.episodes[1499]["run"], "data/stage3/stage3_random/round0_set1");
+  EXPECT_EQ(back.transitions[1499].action, 1);
+}
+
 TEST(LogTransitions, ReadingAnotherFileIsAnErrorNamingIt) {
   const std::string path = ems::testing::TempPath("not_transitions.h5");
   { H5::H5File file(path, H5F_ACC_TRUNC); }
