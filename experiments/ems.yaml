@@ -1,6 +1,7 @@
 # EMS with the bundled learned models: System 2 (models/s2), System 1 (models/s1) and
-# the online enhanced-DQN switcher (models/switcher_dqn, Stage III: 500 episodes on
-# training seeds, slow-call cost 0.01), with action fusion at every handoff.
+# the online enhanced-DQN switcher (models/switcher_dqn, Stage III: 1500 episodes on
+# training seeds with these two systems, the slow call priced by dual ascent towards
+# 0.13 of the ticks), with action fusion at every handoff.
 # EMS-IQL: experiments/ems_iql.yaml (the same with models/switcher_iql).
 experiment: ems
 system: EMS-DQN

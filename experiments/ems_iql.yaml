@@ -1,5 +1,6 @@
 # EMS with the offline IQL switcher (models/switcher_iql, Stage III: 20000 steps on the
-# transitions of 300 random-switching and every-4 episodes on training seeds).
+# transitions of 595 episodes on training seeds: random switching with one slow chance
+# per episode from [0, 0.1, 0.25, 0.5, 1], and fixed every-4; normalised advantages, AWR).
 experiment: ems_iql
 system: EMS-IQL
 clock: lockstep

@@ -22,7 +22,7 @@ TARGET_SHARE=${TARGET_SLOW_SHARE-0.13}
 DQN_EPISODES=${DQN_EPISODES:-1500}
 DQN_UPDATES=${DQN_UPDATES:-2}      # gradient updates per new transition
 DQN_SNAPSHOT_EVERY=${DQN_SNAPSHOT_EVERY:-250}  # episodes between the snapshots validation chooses from
-VALIDATION_TRIALS=${VALIDATION_TRIALS:-20}     # per task, on seeds from 40000
+VALIDATION_TRIALS=${VALIDATION_TRIALS:-10}     # per task, on seeds from 40000
 MAX_RHO=${MAX_RHO:-0.15}                       # the validation choice's largest rho_sw
 TRIALS=${TRIALS:-50}
 BEHAVIOUR_PER_TASK=${BEHAVIOUR_PER_TASK:-50}   # random-switching behaviour episodes per task
@@ -104,12 +104,13 @@ lane_ablation() {
   train_dqn switcher_dqn_task '["held", "since_slow", "slow_calls", "task"]'
 }
 
-# Lane C: the fixed schedules along the whole trade-off (every-k, k = 1..8; every-4 is
+# Lane C: the fixed schedules along the whole trade-off (every-k, k = 1..8 and 13, about one
+# slow chunk per episode; every-4 is
 # the published baseline), random switching at three chances, S1 only and S2 only
 # (held-out seeds): the frontier EMS is compared against.
 lane_fixed() {
   evaluate fixed experiments/fixed_switching.yaml
-  for k in 8 2 6 3 5 1; do
+  for k in 13 8 2 6 3 5 1; do
     evaluate "fixed_every$k" experiments/fixed_switching.yaml --set switcher.every_k=$k --set system=fixed-every-$k
   done
   for p in 0.1 0.25 0.5; do
