@@ -12,14 +12,8 @@ import json
 import os
 import sys
 
-
-def wilson(successes, n, z=1.959963984540054):
-    if n == 0:
-        return 0.0, 0.0
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * ((p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5) / (1 + z * z / n)
-    return centre - half, centre + half
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from eval_table import wilson  # noqa: E402
 
 
 def episodes_of(folder):
