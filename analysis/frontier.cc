@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 
@@ -98,24 +99,42 @@ nlohmann::json ToJson(const std::vector<FrontierPoint>& points) {
   return out;
 }
 
+namespace {
+
+// Lowest success-rate gridline: 5 % steps under the lowest interval, so a frontier of
+// competent systems (all near 90 %) is not squeezed into the top of a 0-100 % axis.
+double AxisFloor(const std::vector<FrontierPoint>& points) {
+  double lowest = 1.0;
+  for (const FrontierPoint& p : points) lowest = std::min(lowest, p.wilson95.low);
+  return std::clamp(std::floor((lowest - 0.02) * 20.0) / 20.0, 0.0, 0.9);
+}
+
+}  // namespace
+
 void WriteFrontierPng(const std::vector<FrontierPoint>& points, const std::string& path) {
-  const int width = 900, height = 600, left = 80, right = 230, top = 40, bottom = 70;
+  const int width = 1000, height = 600, left = 80, right = 330, top = 40, bottom = 70;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const double floor_rate = AxisFloor(points);
   const auto x_of = [&](double share) { return left + static_cast<int>(share * (width - left - right)); };
-  const auto y_of = [&](double rate) { return height - bottom - static_cast<int>(rate * (height - top - bottom)); };
+  const auto y_of = [&](double rate) {
+    return height - bottom - static_cast<int>((rate - floor_rate) / (1.0 - floor_rate) * (height - top - bottom));
+  };
   const cv::Scalar axis(0, 0, 0), grid(225, 225, 225);
   const int font = cv::FONT_HERSHEY_SIMPLEX;
-  char text[96];
+  char text[128];
   for (int i = 0; i <= 10; ++i) {
     const double v = i / 10.0;
-    cv::line(image, {x_of(v), y_of(0)}, {x_of(v), y_of(1)}, grid, 1);
-    cv::line(image, {x_of(0), y_of(v)}, {x_of(1), y_of(v)}, grid, 1);
+    cv::line(image, {x_of(v), y_of(floor_rate)}, {x_of(v), y_of(1)}, grid, 1);
     std::snprintf(text, sizeof(text), "%.1f", v);
-    cv::putText(image, text, {x_of(v) - 10, y_of(0) + 20}, font, 0.45, axis, 1, cv::LINE_AA);
-    std::snprintf(text, sizeof(text), "%d %%", i * 10);
+    cv::putText(image, text, {x_of(v) - 10, y_of(floor_rate) + 20}, font, 0.45, axis, 1, cv::LINE_AA);
+  }
+  const double step = 1.0 - floor_rate <= 0.3 ? 0.05 : 0.1;
+  for (double v = floor_rate; v <= 1.0 + 1e-9; v += step) {
+    cv::line(image, {x_of(0), y_of(v)}, {x_of(1), y_of(v)}, grid, 1);
+    std::snprintf(text, sizeof(text), "%d %%", static_cast<int>(std::lround(v * 100)));
     cv::putText(image, text, {left - 50, y_of(v) + 5}, font, 0.45, axis, 1, cv::LINE_AA);
   }
-  cv::rectangle(image, {x_of(0), y_of(1)}, {x_of(1), y_of(0)}, axis, 1);
+  cv::rectangle(image, {x_of(0), y_of(1)}, {x_of(1), y_of(floor_rate)}, axis, 1);
   cv::putText(image, "slow share of executed actions  N_slow / (N_slow + N_fast)", {left + 60, height - 25}, font, 0.5,
               axis, 1, cv::LINE_AA);
   cv::putText(image, "success rate (Wilson 95 %)", {10, 25}, font, 0.5, axis, 1, cv::LINE_AA);
@@ -130,32 +149,39 @@ void WriteFrontierPng(const std::vector<FrontierPoint>& points, const std::strin
              {x_of(fixed[i + 1]->slow_share), y_of(fixed[i + 1]->success_rate)}, ColourOf("fixed every-k"), 1,
              cv::LINE_AA);
   }
+  // Each point is numbered beside its marker; the key on the right names it, with its
+  // rho_sw and S.R. (labels written beside close points would overlap).
   int legend_y = top + 10;
   std::map<std::string, bool> in_legend;
   for (const FrontierPoint& p : points) {
+    if (in_legend[p.family]) continue;
+    in_legend[p.family] = true;
+    cv::circle(image, {width - right + 25, legend_y - 4}, 5, ColourOf(p.family), cv::FILLED, cv::LINE_AA);
+    cv::putText(image, p.family, {width - right + 37, legend_y}, font, 0.5, ColourOf(p.family), 1, cv::LINE_AA);
+    legend_y += 20;
+  }
+  legend_y += 12;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const FrontierPoint& p = points[i];
     const cv::Scalar colour = ColourOf(p.family);
     const int x = x_of(p.slow_share), y = y_of(p.success_rate);
     cv::line(image, {x, y_of(p.wilson95.low)}, {x, y_of(p.wilson95.high)}, colour, 1, cv::LINE_AA);
     cv::line(image, {x - 4, y_of(p.wilson95.low)}, {x + 4, y_of(p.wilson95.low)}, colour, 1);
     cv::line(image, {x - 4, y_of(p.wilson95.high)}, {x + 4, y_of(p.wilson95.high)}, colour, 1);
     cv::circle(image, {x, y}, 5, colour, cv::FILLED, cv::LINE_AA);
-    if (p.rho_sw) {
-      std::snprintf(text, sizeof(text), "%s (%.3f)", p.label.c_str(), *p.rho_sw);
-    } else {
-      std::snprintf(text, sizeof(text), "%s", p.label.c_str());
-    }
-    int baseline = 0;
-    const int text_width = cv::getTextSize(text, font, 0.4, 1, &baseline).width;
-    const int text_x = x + 7 + text_width > x_of(1) ? x - 7 - text_width : x + 7;  // inside the plot
-    cv::putText(image, text, {text_x, y - 7}, font, 0.4, colour, 1, cv::LINE_AA);
-    if (!in_legend[p.family]) {
-      in_legend[p.family] = true;
-      cv::circle(image, {width - right + 25, legend_y - 4}, 5, colour, cv::FILLED, cv::LINE_AA);
-      cv::putText(image, p.family, {width - right + 37, legend_y}, font, 0.5, colour, 1, cv::LINE_AA);
-      legend_y += 22;
-    }
+    const std::string number = std::to_string(i + 1);
+    const int text_x = x + 7 + 14 > x_of(1) ? x - 7 - 14 : x + 7;  // inside the plot
+    cv::putText(image, number, {text_x, y - 7}, font, 0.4, colour, 1, cv::LINE_AA);
+    const std::string rho = p.rho_sw ? [&] {
+      char value[16];
+      std::snprintf(value, sizeof(value), "%.3f", *p.rho_sw);
+      return std::string(value);
+    }() : std::string("inf");
+    std::snprintf(text, sizeof(text), "%zu %s  %.1f %% at %s", i + 1, p.label.c_str(), 100 * p.success_rate, rho.c_str());
+    cv::putText(image, text, {width - right + 15, legend_y}, font, 0.38, colour, 1, cv::LINE_AA);
+    legend_y += 16;
   }
-  cv::putText(image, "label (rho_sw)", {width - right + 20, legend_y + 10}, font, 0.45, axis, 1, cv::LINE_AA);
+  cv::putText(image, "n label  S.R. at rho_sw", {width - right + 15, legend_y + 8}, font, 0.4, axis, 1, cv::LINE_AA);
   if (!cv::imwrite(path, image)) throw std::runtime_error("cannot write " + path);
 }
 

@@ -40,4 +40,4 @@ realtime s2_only experiments/latency/s2_only.yaml --set slow_policy.model="$S2" 
 realtime fixed experiments/latency/fixed_switching.yaml "${models[@]}" --set system=fixed-latency-realtime
 realtime ems experiments/latency/ems.yaml "${models[@]}" --set system=EMS-DQN-latency-realtime
 
-./ems analyze "$D"/latency_*/set* "$D"/latency_realtime_* --out "$D/latency_report" | tee "$D/latency_analyze.txt"
+./ems analyze "$D"/latency_*/set*/ "$D"/latency_realtime_* --out "$D/latency_report" | tee "$D/latency_analyze.txt"

@@ -139,6 +139,6 @@ realtime() {
 realtime s2 experiments/s2_only.yaml
 realtime s1 experiments/s1_only.yaml
 realtime ems_dqn experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/switcher_dqn")"
-./ems analyze "$D"/eval_*/set* "$D"/realtime_* --out "$D/stage3_report"
+./ems analyze "$D"/eval_*/set*/ "$D"/realtime_* --out "$D/stage3_report"
 # The frontier figure (lockstep runs only): $D/stage3_frontier/frontier.png.
-./ems analyze "$D"/eval_*/set* --out "$D/stage3_frontier"
+./ems analyze "$D"/eval_*/set*/ --out "$D/stage3_frontier"
