@@ -87,7 +87,16 @@ launch() {
   local dir=$1 name=$2; shift 2
   env "$MARKER=$dir" SLURM_CONF="$dir/slurm.conf" \
     setsid "$@" </dev/null >"$dir/log/$name.stdout" 2>&1 &
-  echo $! >"$dir/run/$name.pid"
+  local pid=$! i
+  echo "$pid" >"$dir/run/$name.pid"
+  # Until the background shell has exec'd env, its environ lacks the marker, and a
+  # check right after this (is_ours) would take the daemon for one that exited: wait
+  # (up to 1 s) for the marker, or for the process to be gone.
+  for ((i = 0; i < 50; i++)); do
+    is_ours "$pid" "$dir" && return 0
+    kill -0 "$pid" 2>/dev/null || return 0
+    sleep 0.02
+  done
 }
 
 # On failure: the daemons' log files, then the end of their stdout/stderr
