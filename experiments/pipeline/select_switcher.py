@@ -22,22 +22,17 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from stage3_table import episodes_of  # noqa: E402
 
 
 def measure(out_dir):
     """Successes, episodes and rho_sw (slow over fast executed actions) over the sets' results.json."""
-    successes = episodes = slow = fast = 0
-    for name in sorted(os.listdir(out_dir)):
-        path = os.path.join(out_dir, name, "results.json")
-        if not (name.startswith("set") and os.path.exists(path)):
-            continue
-        with open(path) as f:
-            for e in json.load(f)["episodes"]:
-                episodes += 1
-                successes += 1 if e["success"] else 0
-                slow += e["n_slow_actions"]
-                fast += e["n_fast_actions"]
-    return {"episodes": episodes, "successes": successes, "success_rate": successes / max(1, episodes),
+    episodes = episodes_of(out_dir)[1]
+    successes = sum(1 for e in episodes if e["success"])
+    slow = sum(e["n_slow_actions"] for e in episodes)
+    fast = sum(e["n_fast_actions"] for e in episodes)
+    return {"episodes": len(episodes), "successes": successes, "success_rate": successes / max(1, len(episodes)),
             "rho_sw": slow / fast if fast else None}  # None: no fast action (JSON null)
 
 

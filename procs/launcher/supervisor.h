@@ -13,8 +13,8 @@ namespace ems::launcher {
 // Starts, watches, respawns and stops the processes of one set. Each child runs in
 // its own process group (the launcher alone decides the stop order), with stdout and
 // stderr appended to <run_dir>/<name>.stdout / .stderr across restarts.
-// How much nicer than the launcher every non-logger child is not: loggers run at the
-// launcher's nice value minus this, when the system allows it.
+// Loggers run at the launcher's nice value minus this (a higher priority than the
+// rig's processes, which keep the launcher's), when the system allows it.
 constexpr int kLoggerPriorityBoost = 5;
 
 class Supervisor {
