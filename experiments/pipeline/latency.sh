@@ -28,6 +28,8 @@ row s2_only experiments/latency/s2_only.yaml --set slow_policy.model="$S2"
 row s2_prefetch experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="$PREFETCH_S2"
 row fixed experiments/latency/fixed_switching.yaml "${models[@]}"
 row ems experiments/latency/ems.yaml "${models[@]}"
+# Fixed switching at EMS-DQN's slow share (every-13: rho_sw 0.105 without latency).
+row fixed13 experiments/latency/fixed_switching.yaml "${models[@]}" --set switcher.every_k=13 --set system=fixed-every-13-latency
 row s2_none experiments/s2_only.yaml --set slow_policy.model="$S2" --set system=S2-no-latency
 
 realtime() {  # realtime NAME EXPERIMENT [--set ...]
