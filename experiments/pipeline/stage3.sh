@@ -10,7 +10,8 @@
 #   experiments/pipeline/stage3.sh [DATA_DIR]      (default: data)
 # Lanes: LANES="online fixed offline" (the default) runs those side by side; a subset
 # runs only those (e.g. LANES=offline after the others); "ablation" trains and
-# evaluates the DQN switchers of the state ablation.
+# evaluates the DQN switchers of the state ablation, "costs" those with Monte-Carlo
+# returns at three target shares.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
@@ -67,14 +68,16 @@ lane_offline() {
 
 # Lane B: online enhanced DQN (process sets whose switcher learns as it acts; training
 # seeds from 30000), then its evaluations with and without fusion.
-# train_dqn NAME FEATURES: DATA/NAME, the switcher state's extra groups FEATURES (a JSON
-# list, learning/rl/switcher_state.h), then its held-out evaluation.
+# train_dqn NAME FEATURES [SHARE [N_STEP]]: DATA/NAME, the switcher state's extra groups
+# FEATURES (a JSON list, learning/rl/switcher_state.h), the target slow share SHARE
+# (default TARGET_SHARE) and n-step returns N_STEP (default 1; 0: Monte-Carlo), then its
+# held-out evaluation.
 train_dqn() {
-  local name=$1 features=$2
+  local name=$1 features=$2 share=${3-$TARGET_SHARE} n_step=${4:-1}
   local reward="\"slow_call_cost\": $COST"
-  [[ -n "$TARGET_SHARE" ]] && reward+=", \"target_slow_share\": $TARGET_SHARE, \"cost_step\": 0.02"
-  echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES}, \"reward\": {$reward}, \"state_features\": $features," \
-    "\"snapshot_every\": $DQN_SNAPSHOT_EVERY}" > "$D/${name}_config.json"
+  [[ -n "$share" ]] && reward+=", \"target_slow_share\": $share, \"cost_step\": 0.02"
+  echo "{\"dqn\": {\"updates_per_transition\": $DQN_UPDATES, \"n_step\": $n_step}, \"reward\": {$reward}," \
+    "\"state_features\": $features, \"snapshot_every\": $DQN_SNAPSHOT_EVERY}" > "$D/${name}_config.json"
   local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
               --set log.cameras=false)
   if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
@@ -84,9 +87,13 @@ train_dqn() {
   evaluate "ems_${name#switcher_}" experiments/ems.yaml --set switcher.kind=dqn --set switcher.model="$(realpath "$D/$name")" \
     --set system="$system"
   # The snapshot (or final model) best on validation seeds, evaluated on the held-out ones.
+  # Its rho_sw cap is MAX_RHO scaled by the target's rho (share / (1 - share)).
   if [[ -d "$D/$name/snapshots" ]]; then
+    local max_rho=$MAX_RHO
+    [[ -n "$share" && -n "$TARGET_SHARE" ]] && max_rho=$(awk -v s="$share" -v t="$TARGET_SHARE" -v m="$MAX_RHO" \
+      'BEGIN { printf "%.3f", m * (s / (1 - s)) / (t / (1 - t)) }')
     step "select_${name#switcher_}" experiments/pipeline/select_switcher.py "$D/$name" --trials "$VALIDATION_TRIALS" \
-      --sets "$SETS" --max-rho "$MAX_RHO"
+      --sets "$SETS" --max-rho "$max_rho"
     evaluate "ems_${name#switcher_}_selected" experiments/ems.yaml --set switcher.kind=dqn \
       --set switcher.model="$(realpath "$D/$name/selected")" --set system="$system-selected"
   fi
@@ -102,6 +109,15 @@ lane_online() {
 lane_ablation() {
   train_dqn switcher_dqn_derived '["held", "since_slow", "slow_calls"]'
   train_dqn switcher_dqn_task '["held", "since_slow", "slow_calls", "task"]'
+}
+
+# Lane E: the base state with Monte-Carlo returns (every decision's return to the
+# episode's end, no bootstrap), at the base recipe's target share and at two others, for
+# EMS-DQN at several costs along the frontier.
+lane_costs() {
+  train_dqn switcher_dqn_mc '[]' "$TARGET_SHARE" 0
+  train_dqn switcher_dqn_mc_share25 '[]' 0.25 0
+  train_dqn switcher_dqn_mc_share06 '[]' 0.06 0
 }
 
 # Lane C: the fixed schedules along the whole trade-off (every-k, k = 1..8 and 13, about one

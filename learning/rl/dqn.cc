@@ -30,6 +30,7 @@ nlohmann::json ToJson(const DqnConfig& c) {
           {"noisy_sigma0", c.noisy_sigma0},
           {"double_q", c.double_q},
           {"gamma", c.gamma},
+          {"n_step", c.n_step},
           {"learning_rate", c.learning_rate},
           {"max_grad_norm", c.max_grad_norm},
           {"batch_size", c.batch_size},
@@ -53,6 +54,7 @@ DqnConfig DqnConfigFromJson(const nlohmann::json& j) {
   c.noisy_sigma0 = merged["noisy_sigma0"];
   c.double_q = merged["double_q"];
   c.gamma = merged["gamma"];
+  c.n_step = merged["n_step"];
   c.learning_rate = merged["learning_rate"];
   c.max_grad_norm = merged["max_grad_norm"];
   c.batch_size = merged["batch_size"];
@@ -67,6 +69,7 @@ DqnConfig DqnConfigFromJson(const nlohmann::json& j) {
   c.seed = merged["seed"];
   if (c.batch_size < 1) throw std::invalid_argument("dqn config: batch_size must be >= 1");
   if (!(c.gamma >= 0 && c.gamma <= 1)) throw std::invalid_argument("dqn config: gamma must be in [0, 1]");
+  if (c.n_step < 0) throw std::invalid_argument("dqn config: n_step must be >= 0 (0: Monte-Carlo returns)");
   return c;
 }
 
@@ -139,7 +142,7 @@ UpdateStats DqnLearner::Update() {
     const Transition& t = replay_.at(sample.indices[i]);
     states.col(i) = t.state;
     next_states.col(i) = t.next_state;
-    rewards[i] = t.reward - (t.action == 1 ? slow_call_cost_ : 0.0);
+    rewards[i] = PricedReward(t, slow_call_cost_);
     discounts[i] = t.done ? 0.0 : std::pow(config_.gamma, t.steps);
     actions[i] = t.action;
   }

@@ -8,7 +8,8 @@
 
 namespace ems::learning::rl {
 
-// The enhanced DQN of the source work (Rainbow's parts without n-step/distributional):
+// The enhanced DQN of the source work (Rainbow's parts without distributional; n-step
+// returns optional, n_step):
 // dueling head, NoisyNet exploration, double-Q targets, proportional prioritized replay,
 // periodic hard target sync. Every part can be switched off for ablations; with
 // noisy off, exploration is epsilon-greedy. Defaults as the small-scale DQN/PER/NoisyNet
@@ -21,6 +22,7 @@ struct DqnConfig {
   double noisy_sigma0 = 0.5;
   bool double_q = true;                // online net picks argmax, target net evaluates it
   double gamma = 0.99;                 // per tick; a decision covering k ticks bootstraps with gamma^k
+  int n_step = 1;                      // online: decisions per return (NStepTransitions); 0: Monte-Carlo
   double learning_rate = 2.5e-4;
   double max_grad_norm = 10.0;
   int batch_size = 128;

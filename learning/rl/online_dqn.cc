@@ -116,9 +116,11 @@ void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::stri
   double episode_return = 0;
   int slow = 0;
   for (const Transition& t : transitions) {
-    episode_return += t.reward - (t.action == 1 ? price_.cost() : 0.0);
+    episode_return += PricedReward(t, price_.cost());
     slow += t.action;
-    learner_.AddTransition(t);
+  }
+  for (Transition& t : NStepTransitions(transitions, settings_.dqn.n_step, settings_.dqn.gamma)) {
+    learner_.AddTransition(std::move(t));
   }
   const double slow_share = SlowShare(transitions);
   if (!transitions.empty()) price_.Observe(slow_share);

@@ -121,9 +121,39 @@ void ReplayBuffer::UpdatePriorities(const std::vector<int>& indices, const Vecto
   }
 }
 
+std::vector<Transition> NStepTransitions(const std::vector<Transition>& one_step, int n, double gamma) {
+  const size_t count = one_step.size();
+  const size_t window = n <= 0 ? count : static_cast<size_t>(n);
+  std::vector<Transition> out;
+  out.reserve(count);
+  for (size_t k = 0; k < count; ++k) {
+    Transition t = one_step[k];
+    t.reward = 0;
+    t.slow_calls = 0;
+    t.steps = 0;
+    double discount = 1;
+    const size_t end = std::min(count, k + window);
+    for (size_t j = k; j < end; ++j) {
+      const Transition& step = one_step[j];
+      t.reward += discount * step.reward;
+      t.slow_calls += discount * step.SlowCalls();
+      t.steps += step.steps;
+      discount *= std::pow(gamma, step.steps);
+      t.next_state = step.next_state;
+      t.done = step.done;
+      if (step.done) break;
+    }
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
 namespace {
 
-constexpr char kReplayMagic[8] = {'E', 'M', 'S', 'R', 'P', 'L', 'Y', '1'};
+// Version 2 adds each transition's priced slow calls; version 1 files (one-step
+// transitions only) are still read.
+constexpr char kReplayMagicV1[8] = {'E', 'M', 'S', 'R', 'P', 'L', 'Y', '1'};
+constexpr char kReplayMagic[8] = {'E', 'M', 'S', 'R', 'P', 'L', 'Y', '2'};
 
 template <typename T>
 void WriteValue(std::ofstream& out, const T& value) {
@@ -154,6 +184,7 @@ void ReplayBuffer::Save(const std::string& path) const {
     WriteValue(out, t.reward);
     WriteValue(out, static_cast<int32_t>(t.done));
     WriteValue(out, static_cast<int32_t>(t.steps));
+    WriteValue(out, t.slow_calls);
     WriteValue(out, tree_.Get(i));
   }
   if (!out) throw std::runtime_error("write failed: " + path);
@@ -164,7 +195,8 @@ void ReplayBuffer::Load(const std::string& path) {
   if (!in) throw std::runtime_error("cannot read " + path);
   char magic[sizeof(kReplayMagic)];
   in.read(magic, sizeof(magic));
-  if (!in || !std::equal(magic, magic + sizeof(magic), kReplayMagic)) {
+  const bool version2 = in && std::equal(magic, magic + sizeof(magic), kReplayMagic);
+  if (!version2 && !(in && std::equal(magic, magic + sizeof(magic), kReplayMagicV1))) {
     throw std::runtime_error(path + ": not a replay file");
   }
   int32_t count = 0, dim = 0, next = 0;
@@ -187,6 +219,7 @@ void ReplayBuffer::Load(const std::string& path) {
     ReadValue(in, t.reward);
     ReadValue(in, done);
     ReadValue(in, steps);
+    if (version2) ReadValue(in, t.slow_calls);
     ReadValue(in, priority);
     t.action = action;
     t.done = done != 0;

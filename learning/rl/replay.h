@@ -15,7 +15,24 @@ struct Transition {
   Vector next_state;   // s at the next boundary (or the episode's last state)
   bool done = false;   // no bootstrap from next_state
   int steps = 1;       // ticks covered; the bootstrap discount is gamma^steps
+  // The slow calls the reward is priced for: an n-step transition spans several
+  // decisions, and each slow one among them costs the price discounted to the first.
+  // < 0 (the default): a one-step transition, its own action's call.
+  double slow_calls = -1;
+  double SlowCalls() const { return slow_calls >= 0 ? slow_calls : (action == 1 ? 1.0 : 0.0); }
 };
+// The reward with the slow call's price taken off.
+inline double PricedReward(const Transition& t, double slow_call_cost) {
+  return t.reward - slow_call_cost * t.SlowCalls();
+}
+
+// n-step returns over one episode's one-step transitions (in decision order): the k-th
+// keeps state and action k and sums the rewards of decisions k..k+m-1, each discounted
+// by gamma to the power of the ticks before it (m = min(n, what is left)); it
+// bootstraps from decision k+m's state with gamma^(ticks of all m), done if the
+// episode ended within them. n <= 0: Monte-Carlo, every transition runs to the
+// episode's end (done, no bootstrap). n = 1 gives the transitions back unchanged.
+std::vector<Transition> NStepTransitions(const std::vector<Transition>& one_step, int n, double gamma);
 
 // A complete binary tree over `capacity` leaves holding the sum and the minimum of
 // its subtrees: O(log n) update, total, and prefix-sum search. Leaves never set count

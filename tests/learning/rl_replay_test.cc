@@ -1,9 +1,12 @@
 // Known answers for the sum tree and proportional prioritized replay.
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "learning/rl/replay.h"
+#include "tests/test_temp.h"
 
 namespace ems::learning::rl {
 namespace {
@@ -122,6 +125,88 @@ TEST(PrioritizedReplay, UniformModeHasUnitWeights) {
   const SampledBatch sample = buffer.Sample(32, 0.4, rng);
   EXPECT_EQ(sample.weights, Vector::Ones(32));
   EXPECT_DOUBLE_EQ(buffer.Probability(4), 0.1);
+}
+
+
+// An episode of three decisions covering 2, 3 and 1 ticks, slow-fast-slow, the last done.
+std::vector<Transition> ThreeDecisions() {
+  std::vector<Transition> steps(3);
+  const double rewards[] = {0.1, 0.2, 0.3};
+  const int ticks[] = {2, 3, 1}, actions[] = {1, 0, 1};
+  for (int k = 0; k < 3; ++k) {
+    steps[k].state = Vector::Constant(1, k);
+    steps[k].next_state = Vector::Constant(1, k + 1);
+    steps[k].reward = rewards[k];
+    steps[k].steps = ticks[k];
+    steps[k].action = actions[k];
+    steps[k].done = k == 2;
+  }
+  return steps;
+}
+
+TEST(NStepTransitions, TwoStepReturnsDiscountEachRewardByTheTicksBeforeIt) {
+  const std::vector<Transition> two = NStepTransitions(ThreeDecisions(), 2, 0.9);
+  ASSERT_EQ(two.size(), 3u);
+  EXPECT_EQ(two[0].action, 1);
+  EXPECT_DOUBLE_EQ(two[0].state[0], 0);
+  EXPECT_NEAR(two[0].reward, 0.1 + 0.81 * 0.2, 1e-12);
+  EXPECT_NEAR(two[0].slow_calls, 1.0, 1e-12);
+  EXPECT_EQ(two[0].steps, 5);
+  EXPECT_DOUBLE_EQ(two[0].next_state[0], 2);  // bootstraps from decision 2's state
+  EXPECT_FALSE(two[0].done);
+  EXPECT_EQ(two[1].action, 0);
+  EXPECT_NEAR(two[1].reward, 0.2 + 0.729 * 0.3, 1e-12);
+  EXPECT_NEAR(two[1].slow_calls, 0.729, 1e-12);  // the fast decision pays for the slow one after it
+  EXPECT_EQ(two[1].steps, 4);
+  EXPECT_TRUE(two[1].done);
+  EXPECT_NEAR(two[2].reward, 0.3, 1e-12);
+  EXPECT_NEAR(two[2].slow_calls, 1.0, 1e-12);
+  EXPECT_EQ(two[2].steps, 1);
+  EXPECT_TRUE(two[2].done);
+  // Priced: 0.262 - 0.5 * 1 and 0.4187 - 0.5 * 0.729.
+  EXPECT_NEAR(PricedReward(two[0], 0.5), 0.262 - 0.5, 1e-12);
+  EXPECT_NEAR(PricedReward(two[1], 0.5), 0.4187 - 0.3645, 1e-12);
+}
+
+TEST(NStepTransitions, MonteCarloRunsToTheEndAndOneStepIsTheIdentity) {
+  const std::vector<Transition> mc = NStepTransitions(ThreeDecisions(), 0, 0.9);
+  ASSERT_EQ(mc.size(), 3u);
+  EXPECT_NEAR(mc[0].reward, 0.1 + 0.81 * 0.2 + std::pow(0.9, 5) * 0.3, 1e-12);
+  EXPECT_NEAR(mc[0].slow_calls, 1 + std::pow(0.9, 5), 1e-12);
+  EXPECT_EQ(mc[0].steps, 6);
+  for (const Transition& t : mc) EXPECT_TRUE(t.done);
+  EXPECT_NEAR(mc[1].reward, 0.2 + 0.729 * 0.3, 1e-12);
+  // A window past the end is Monte-Carlo too.
+  EXPECT_NEAR(NStepTransitions(ThreeDecisions(), 7, 0.9)[0].reward, mc[0].reward, 1e-15);
+  const std::vector<Transition> one = NStepTransitions(ThreeDecisions(), 1, 0.9), original = ThreeDecisions();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_DOUBLE_EQ(one[k].reward, original[k].reward);
+    EXPECT_DOUBLE_EQ(one[k].SlowCalls(), original[k].SlowCalls());
+    EXPECT_EQ(one[k].steps, original[k].steps);
+    EXPECT_EQ(one[k].done, original[k].done);
+    EXPECT_DOUBLE_EQ(one[k].next_state[0], original[k].next_state[0]);
+  }
+  // A one-step transition prices its own action.
+  EXPECT_DOUBLE_EQ(PricedReward(original[1], 0.5), 0.2);
+  EXPECT_DOUBLE_EQ(PricedReward(original[2], 0.5), 0.3 - 0.5);
+}
+
+TEST(PrioritizedReplay, SaveAndLoadKeepTheSlowCalls) {
+  ReplayConfig config;
+  config.capacity = 8;
+  ReplayBuffer buffer(config);
+  for (const Transition& t : NStepTransitions(ThreeDecisions(), 2, 0.9)) buffer.Add(t);
+  buffer.Add(ThreeDecisions()[0]);  // one-step: slow_calls stays "its own action"
+  const std::string path = ems::testing::TempPath("replay_slow_calls.bin");
+  buffer.Save(path);
+  ReplayBuffer loaded(config);
+  loaded.Load(path);
+  ASSERT_EQ(loaded.size(), 4);
+  EXPECT_DOUBLE_EQ(loaded.at(1).slow_calls, buffer.at(1).slow_calls);
+  EXPECT_NEAR(loaded.at(1).slow_calls, 0.729, 1e-12);
+  EXPECT_DOUBLE_EQ(loaded.at(3).slow_calls, -1);
+  EXPECT_DOUBLE_EQ(loaded.at(3).SlowCalls(), 1);
+  EXPECT_EQ(loaded.at(0).steps, 5);
 }
 
 }  // namespace

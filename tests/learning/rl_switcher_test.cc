@@ -2,6 +2,7 @@
 // Q-values and the state they used), broken folders are clear errors, and the online
 // DQN switcher learns from episode ends, checkpoints and resumes.
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -229,6 +230,45 @@ TEST(OnlineDqnSwitcher, PricesSlowCallsTowardsATargetShareAndResumesThePrice) {
   EXPECT_EQ(trainer["replay_rewards"], "without the slow call's cost");
   // The exported model records the price its Q-values were learnt at.
   EXPECT_NEAR(rl::ReadJsonFile(dir + "/manifest.json")["reward"]["slow_call_cost"].get<double>(), trainer["slow_call_cost"].get<double>(), 1e-12);
+}
+
+
+TEST(OnlineDqnSwitcher, MonteCarloReturnsGoIntoTheReplay) {
+  const std::string dir = FreshDir("monte_carlo");
+  rl::OnlineDqnSettings settings;
+  settings.dqn.n_step = 0;
+  settings.dqn.learning_starts = 1000;  // no updates: the replay is all this test reads
+  settings.checkpoint_every = 1;
+  rl::WriteJsonFile(dir + "/train_config.json", rl::ToJson(settings));
+  SwitcherConfig config;
+  config.kind = "dqn";
+  config.train_dir = dir;
+  std::vector<int> outcomes;
+  {
+    auto switcher = MakeSwitcher(config);
+    for (int episode = 0; episode < 2; ++episode) {
+      int first = 0;
+      const SwitchEpisodeEnd end = PlayEpisode(*switcher, &first);
+      outcomes.push_back(end.success ? 1 : -1);
+      switcher->EndEpisode(end);
+    }
+    switcher->Stop();
+  }
+  rl::ReplayBuffer replay(settings.dqn.replay);
+  replay.Load(dir + "/checkpoint/replay.bin");
+  ASSERT_EQ(replay.size(), 12);  // 6 decisions of 5 ticks per episode
+  for (int episode = 0; episode < 2; ++episode) {
+    for (int k = 0; k < 6; ++k) {
+      // Decision k's return: R / 6 for each remaining decision, discounted 0.99^5 per decision.
+      double expected = 0;
+      for (int j = k; j < 6; ++j) expected += std::pow(0.99, 5 * (j - k)) * outcomes[episode] / 6.0;
+      const rl::Transition& t = replay.at(episode * 6 + k);
+      EXPECT_NEAR(t.reward, expected, 1e-12) << episode << " " << k;
+      EXPECT_TRUE(t.done);
+      EXPECT_EQ(t.steps, 30 - 5 * k);
+    }
+  }
+  EXPECT_EQ(rl::ReadJsonFile(dir + "/train_config.json")["dqn"]["n_step"], 0);
 }
 
 }  // namespace
