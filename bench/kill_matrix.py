@@ -11,7 +11,10 @@ says whether the run completed with results.json, how many episodes it holds, wh
 missing from the log, and the time from the kill to the respawned process's first
 heartbeat (for the logger: to the first event of log.part1.lcm).
 
-  bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S]
+  bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S] [--set K=V ...]
+
+The policies run with a hot standby in the realtime clock (restart.standby: auto), so
+their respawn is a promotion; --set restart.standby=false measures the cold start.
 
 Every LCM packet stays on this machine (ttl=0, the launcher's default URL).
 """
@@ -123,6 +126,7 @@ def main():
     parser.add_argument("--out", default="data/kill_matrix")
     parser.add_argument("--only", default="")
     parser.add_argument("--after-s", type=float, default=1.5)
+    parser.add_argument("--set", action="append", default=[], help="an override passed to every launch")
     args = parser.parse_args()
     os.chdir(ROOT)
     names = args.only.split(",") if args.only else PROCESSES
@@ -133,7 +137,8 @@ def main():
         subprocess.run(["rm", "-rf", run])
         launch = subprocess.Popen(
             ["./ems", "launch", args.experiment, "--set", "trials=2", "--set", "tasks=[red_cube_on_plate]",
-             "--set", "clock=realtime", "--set", "log.cameras=false", "--out", run],
+             "--set", "clock=realtime", "--set", "log.cameras=false", "--out", run]
+            + [arg for override in args.set for arg in ("--set", override)],
             stdout=open(run + ".launch.txt", "w"), stderr=subprocess.STDOUT)
         killed, kill_s = -1, None
         deadline = time.time() + 120

@@ -218,6 +218,8 @@ int main(int argc, char** argv) {
       config.websocket = learning::WebsocketConfigFromJson(websocket);
     }
     auto policy = learning::MakePolicy(config);
+    // A hot standby waits here, LibTorch and its model loaded, until it is promoted.
+    if (!AwaitPromotionIfStandby()) return 0;
     LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     node.Log("hosting " + policy->description());
     const bool lockstep = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"}) == "lockstep";

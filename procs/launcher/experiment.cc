@@ -72,7 +72,9 @@ overlap: incoming          # continue: a delivered chunk meets the queue's actio
 overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
 switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, slow_probabilities: [], seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn; slow_probabilities: random, one per episode
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
-restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20}
+restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20, standby: auto}
+                           # standby (policies only): a loaded second instance takes over at once when
+                           # the policy dies; auto: in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
 log: {enabled: true, cameras: true}  # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it)
 stop_grace_s: 3.0
@@ -120,6 +122,17 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
   if (node["backoff_initial_s"]) policy.backoff_initial_s = Get<double>(node["backoff_initial_s"], path, key);
   if (node["backoff_max_s"]) policy.backoff_max_s = Get<double>(node["backoff_max_s"], path, key);
   if (node["max_restarts"]) policy.max_restarts = Get<int>(node["max_restarts"], path, key);
+  if (node["standby"]) policy.standby = Get<std::string>(node["standby"], path, key + ".standby");
+  if (policy.standby != "auto" && policy.standby != "true" && policy.standby != "false") {
+    Fail(path, key + ".standby", "expected auto, true or false, got '" + policy.standby + "'");
+  }
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    if (name != "when" && name != "backoff_initial_s" && name != "backoff_max_s" && name != "max_restarts" &&
+        name != "standby") {
+      Fail(path, key + "." + name, "unknown key (known: when, backoff_initial_s, backoff_max_s, max_restarts, standby)");
+    }
+  }
   if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
     Fail(path, key + ".when", "expected never, on-failure or always, got '" + policy.when + "'");
   }
@@ -493,6 +506,13 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     spec.name = name;
     spec.restart = ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), path,
                                "processes." + name + ".restart", restart);
+    const bool is_policy = name == "slow_policy" || name == "fast_policy";
+    if (!is_policy && overrides_node && overrides_node["restart"] && overrides_node["restart"]["standby"] &&
+        spec.restart.standby == "true") {
+      Fail(path, "processes." + name + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
+    }
+    spec.standby = is_policy && (spec.restart.standby == "true" ||
+                                 (spec.restart.standby == "auto" && experiment.clock == "realtime"));
     auto& a = spec.argv;
     if (name == "sim") {
       a = {bin_dir + "/ems_sim", "--clock", experiment.clock, "--republish-s", t["republish_s"].as<std::string>()};

@@ -13,6 +13,10 @@ struct RestartPolicy {
   double backoff_initial_s = 0.01;  // first respawn delay, doubling per crash
   double backoff_max_s = 1.0;       // delay cap
   int max_restarts = 20;            // then the process stays down
+  // A hot standby (policies only): auto (on in the realtime clock, where a respawn's
+  // wait is wall time the arm holds; off in lockstep, where the world waits anyway),
+  // true or false. See ProcessSpec::standby.
+  std::string standby = "auto";
 };
 
 // One process of the set, ready to exec.
@@ -22,6 +26,11 @@ struct ProcessSpec {
   RestartPolicy restart;
   bool is_runner = false;          // the set stops when the runner exits
   bool is_logger = false;          // started first, stopped last
+  // A second instance starts with the process and waits, loaded but unheard, to take
+  // over the moment the active one dies (AwaitPromotionIfStandby); a new standby then
+  // starts behind it. Costs a second model in memory; buys a respawn without LibTorch's
+  // start-up and the model load (the policies' 1.7 s, issue 17).
+  bool standby = false;
 };
 
 // An experiment file resolved against defaults, overrides and the run folder.

@@ -84,6 +84,7 @@ void Supervisor::Event(const std::string& text) {
 Supervisor::~Supervisor() {
   for (auto& [name, child] : children_) {
     if (child.running) kill(-child.pid, SIGKILL);
+    if (child.standby_pid > 0) kill(-child.standby_pid, SIGKILL);
   }
 }
 
@@ -94,7 +95,7 @@ void Supervisor::Start(const ProcessSpec& spec) {
   Spawn(child);
 }
 
-void Supervisor::Spawn(Child& child) {
+pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
   const std::string out_path = run_dir_ + "/" + child.spec.name + ".stdout";
   const std::string err_path = run_dir_ + "/" + child.spec.name + ".stderr";
   // A pipe closed on exec tells the parent whether exec succeeded.
@@ -112,13 +113,26 @@ void Supervisor::Spawn(Child& child) {
     if (null >= 0) dup2(null, STDIN_FILENO);
     // 0 for the first start, k after the k-th respawn: a restarted process can tell its
     // messages apart from its earlier incarnation's (the fuser's decision ids do).
-    setenv("EMS_INCARNATION", std::to_string(child.starts).c_str(), 1);
+    setenv("EMS_INCARNATION", std::to_string(incarnation).c_str(), 1);
+    if (standby) {
+      // Blocked from exec on, so a promotion (or a stop) that comes while the standby is
+      // still loading waits for AwaitPromotionIfStandby instead of killing it.
+      setenv("EMS_STANDBY", "1", 1);
+      sigset_t signals;
+      sigemptyset(&signals);
+      sigaddset(&signals, SIGUSR1);
+      sigaddset(&signals, SIGINT);
+      sigaddset(&signals, SIGTERM);
+      sigprocmask(SIG_BLOCK, &signals, nullptr);
+    } else {
+      unsetenv("EMS_STANDBY");
+    }
     // A logger starved of CPU drops datagrams (its LCM queue overflows while the rig's
     // processes run): it gets a higher priority than the rig where that is allowed
     // (root, CAP_SYS_NICE); elsewhere it stays at the launcher's.
     if (child.spec.is_logger) (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - kLoggerPriorityBoost);
     std::vector<std::string> args = child.spec.argv;
-    if (child.spec.is_logger && child.starts > 0) args.back() = LogPartPath(args.back(), child.starts);
+    if (child.spec.is_logger && incarnation > 0) args.back() = LogPartPath(args.back(), incarnation);
     std::vector<char*> argv;
     for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
     argv.push_back(nullptr);
@@ -137,11 +151,39 @@ void Supervisor::Spawn(Child& child) {
     throw std::runtime_error("cannot start " + child.spec.name + " (" + child.spec.argv[0] +
                              "): " + std::strerror(exec_error));
   }
-  child.pid = pid;
+  return pid;
+}
+
+void Supervisor::Spawn(Child& child) {
+  if (child.standby_pid > 0) {
+    // The standby has LibTorch and its model loaded: it joins the rig at once.
+    child.pid = child.standby_pid;
+    child.standby_pid = -1;
+    kill(child.pid, SIGUSR1);
+    ++child.promotions;
+    Event(child.spec.name + ": standby promoted, pid " + std::to_string(child.pid));
+  } else {
+    child.pid = Fork(child, false, child.starts);
+    if (child.starts > 0) Event(child.spec.name + ": respawned, pid " + std::to_string(child.pid));
+  }
   child.running = true;
   child.next_start_s = 0.0;
-  if (child.starts > 0) Event(child.spec.name + ": respawned, pid " + std::to_string(pid));
   ++child.starts;
+  if (child.spec.standby && !stopping_ && child.starts <= child.spec.restart.max_restarts) SpawnStandby(child);
+}
+
+void Supervisor::SpawnStandby(Child& child) {
+  // The incarnation it will have once promoted.
+  child.standby_pid = Fork(child, true, child.starts);
+  ++child.standbys;
+}
+
+void Supervisor::Account(Child& child, const struct rusage& usage) {
+  child.cpu_user_s += usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6;
+  child.cpu_system_s += usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
+  child.voluntary_switches += usage.ru_nvcsw;
+  child.involuntary_switches += usage.ru_nivcsw;
+  child.max_rss_kb = std::max(child.max_rss_kb, static_cast<long>(usage.ru_maxrss));
 }
 
 std::vector<std::string> Supervisor::Poll() {
@@ -151,13 +193,16 @@ std::vector<std::string> Supervisor::Poll() {
   struct rusage usage {};
   while ((pid = wait4(-1, &status, WNOHANG, &usage)) > 0) {
     for (auto& [name, child] : children_) {
+      if (child.standby_pid == pid) {
+        Account(child, usage);
+        child.standby_pid = -1;
+        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        if (!stopping_) Event(name + ": standby exited " + std::to_string(code) + ", not replaced");
+        continue;
+      }
       if (child.pid != pid || !child.running) continue;
       child.running = false;
-      child.cpu_user_s += usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6;
-      child.cpu_system_s += usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
-      child.voluntary_switches += usage.ru_nvcsw;
-      child.involuntary_switches += usage.ru_nivcsw;
-      child.max_rss_kb = std::max(child.max_rss_kb, static_cast<long>(usage.ru_maxrss));
+      Account(child, usage);
       child.last_exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       exited.push_back(name);
       const RestartPolicy& policy = child.spec.restart;
@@ -185,12 +230,14 @@ std::vector<std::string> Supervisor::Poll() {
 void Supervisor::StopGroup(bool loggers, double grace_s) {
   for (auto& [name, child] : children_) {
     child.next_start_s = 0.0;  // no respawns while stopping
-    if (child.running && child.spec.is_logger == loggers) kill(-child.pid, SIGINT);
+    if (child.spec.is_logger != loggers) continue;
+    if (child.running) kill(-child.pid, SIGINT);
+    if (child.standby_pid > 0) kill(-child.standby_pid, SIGINT);  // it exits 0 without joining
   }
   const double deadline = MonotonicNowS() + grace_s;
   auto any_running = [&] {
     for (auto& [name, child] : children_) {
-      if (child.running && child.spec.is_logger == loggers) return true;
+      if ((child.running || child.standby_pid > 0) && child.spec.is_logger == loggers) return true;
     }
     return false;
   };
@@ -199,10 +246,12 @@ void Supervisor::StopGroup(bool loggers, double grace_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   for (auto& [name, child] : children_) {
-    if (child.running && child.spec.is_logger == loggers) {
+    if (child.spec.is_logger != loggers) continue;
+    if (child.running) {
       kill(-child.pid, SIGKILL);
       Event(name + ": did not stop within " + std::to_string(grace_s) + " s, killed");
     }
+    if (child.standby_pid > 0) kill(-child.standby_pid, SIGKILL);
   }
   while (any_running()) {
     Poll();
@@ -227,7 +276,9 @@ std::string Supervisor::ResourcesJson() const {
                  {"cpu_system_s", c.cpu_system_s},
                  {"voluntary_switches", c.voluntary_switches},
                  {"involuntary_switches", c.involuntary_switches},
-                 {"max_rss_kb", c.max_rss_kb}};
+                 {"max_rss_kb", c.max_rss_kb},
+                 {"standbys", c.standbys},
+                 {"promotions", c.promotions}};
   }
   return all.dump(2) + "\n";
 }

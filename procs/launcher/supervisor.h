@@ -1,5 +1,6 @@
 #pragma once
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <map>
@@ -12,7 +13,10 @@ namespace ems::launcher {
 
 // Starts, watches, respawns and stops the processes of one set. Each child runs in
 // its own process group (the launcher alone decides the stop order), with stdout and
-// stderr appended to <run_dir>/<name>.stdout / .stderr across restarts.
+// stderr appended to <run_dir>/<name>.stdout / .stderr across restarts. A child with
+// ProcessSpec::standby has a second, loaded instance waiting; its respawn promotes that
+// one (SIGUSR1) and starts the next standby behind it. A standby that dies is not
+// replaced until the next promotion would need it (the respawn is then a cold start).
 // Loggers run at the launcher's nice value minus this (a higher priority than the
 // rig's processes, which keep the launcher's), when the system allows it.
 constexpr int kLoggerPriorityBoost = 5;
@@ -27,6 +31,9 @@ class Supervisor {
     int last_exit_code = 0;        // exit status, or 128 + signal
     double next_start_s = 0.0;     // pending respawn time (monotonic), 0 if none
     double backoff_s = 0.0;
+    pid_t standby_pid = -1;        // the loaded standby waiting to take over (spec.standby), or -1
+    int standbys = 0;              // standbys started
+    int promotions = 0;            // respawns served by promoting the standby
     // Resources used, summed over every incarnation that has exited (getrusage of the
     // reaped child: its own threads, not the children it may spawn itself).
     double cpu_user_s = 0.0;
@@ -63,6 +70,11 @@ class Supervisor {
 
  private:
   void Spawn(Child& child);
+  // Forks and execs the child's command in a process group of its own; a standby gets
+  // EMS_STANDBY=1 and starts with its promotion and stop signals blocked.
+  pid_t Fork(const Child& child, bool standby, int incarnation);
+  void SpawnStandby(Child& child);
+  void Account(Child& child, const struct rusage& usage);
   void StopGroup(bool loggers, double grace_s);
 
   void Event(const std::string& text);

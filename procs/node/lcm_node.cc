@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdlib>
+#include <string>
 #include <cstdio>
 #include <stdexcept>
 #include <thread>
@@ -32,6 +34,26 @@ void InstallSignalHandlers() {
 }
 
 }  // namespace
+
+bool AwaitPromotionIfStandby() {
+  const char* standby = std::getenv("EMS_STANDBY");
+  if (standby == nullptr || std::string(standby) != "1") return true;
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGUSR1);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  // Blocked before the wait, so a promotion sent at any moment is kept pending, not lost.
+  // The supervisor blocks them in the child before exec as well (the mask is inherited),
+  // for a promotion that arrives while the process is still loading.
+  sigprocmask(SIG_BLOCK, &signals, nullptr);
+  int received = 0;
+  while (sigwait(&signals, &received) != 0) {
+  }
+  sigprocmask(SIG_UNBLOCK, &signals, nullptr);
+  unsetenv("EMS_STANDBY");
+  return received == SIGUSR1;
+}
 
 int64_t WallTimeUs() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch())

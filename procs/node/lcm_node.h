@@ -21,6 +21,14 @@ int64_t WallTimeUs();
 // Seconds on a monotonic clock (for timeouts).
 double MonotonicS();
 
+// A hot standby (the supervisor starts one beside a process whose restart policy asks
+// for it, with EMS_STANDBY=1 in its environment) calls this once its slow start-up work
+// is done (LibTorch loaded, the model read) and before it opens LCM: it waits, unheard,
+// until the supervisor promotes it (SIGUSR1) when the active process dies. Returns
+// true at once for an ordinary start or on promotion, false when the standby is told to
+// stop instead (SIGINT, SIGTERM): the process then exits 0 without joining the rig.
+bool AwaitPromotionIfStandby();
+
 // The LCM plumbing every rig process shares: an lcm::LCM per bus, typed subscriptions
 // that decode inside a guard (undecodable payloads, wrong fingerprints and non-finite
 // states or actions are counted and skipped; an exception from a handler is counted and logged, never thrown into

@@ -1,5 +1,6 @@
 // Experiment files resolve into process commands: the random behaviour switcher's
 // settings reach the switcher's command line, and bad values are errors naming the key.
+#include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -7,6 +8,7 @@
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -317,6 +319,91 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   } else {
     EXPECT_LE(logger_nice, own);
   }
+}
+
+
+// The files the probe's active instances wrote: pid -> the incarnation it was given.
+std::map<int, std::string> ActiveProbes(const std::string& dir) {
+  std::map<int, std::string> active;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("active.", 0) != 0) continue;
+    std::ifstream in(entry.path());
+    std::string incarnation;
+    in >> incarnation;
+    active[std::stoi(name.substr(7))] = incarnation;
+  }
+  return active;
+}
+
+// Polls the supervisor until `done` or 10 s.
+template <typename Done>
+bool PollUntil(Supervisor& supervisor, Done done) {
+  const double deadline = MonotonicNowS() + 10;
+  while (!done() && MonotonicNowS() < deadline) {
+    supervisor.Poll();
+    usleep(5000);
+  }
+  return done();
+}
+
+// A process with a standby: the standby waits unheard (it never writes its file) until
+// the active one dies; then it is the one promoted, as incarnation 1, and a new
+// standby waits behind it. Stopping the set stops the standby too, without it joining.
+TEST(Supervisor, AStandbyTakesOverWhenTheActiveProcessDies) {
+  const std::string dir = ems::testing::TempPath("supervisor_standby");
+  std::filesystem::create_directories(dir);
+  Supervisor supervisor(dir);
+  ProcessSpec policy{"slow_policy", {EMS_STANDBY_PROBE, dir}, {}, false, false};
+  policy.standby = true;
+  supervisor.Start(policy);
+  const pid_t first = supervisor.child("slow_policy").pid;
+  const pid_t standby = supervisor.child("slow_policy").standby_pid;
+  ASSERT_GT(standby, 0);
+  ASSERT_TRUE(PollUntil(supervisor, [&] { return ActiveProbes(dir).size() == 1; }));
+  usleep(200000);  // the standby has had time to start: it must still be waiting
+  EXPECT_EQ(ActiveProbes(dir), (std::map<int, std::string>{{first, "0"}}));
+  kill(first, SIGKILL);
+  ASSERT_TRUE(PollUntil(supervisor, [&] { return ActiveProbes(dir).size() == 2; }));
+  const Supervisor::Child& child = supervisor.child("slow_policy");
+  EXPECT_EQ(child.pid, standby);
+  EXPECT_TRUE(child.running);
+  EXPECT_EQ(ActiveProbes(dir).at(standby), "1");
+  EXPECT_EQ(child.promotions, 1);
+  EXPECT_EQ(child.standbys, 2);
+  EXPECT_EQ(child.starts, 2);
+  const pid_t next_standby = child.standby_pid;
+  EXPECT_GT(next_standby, 0);
+  EXPECT_NE(next_standby, standby);
+  supervisor.StopAll(3.0);
+  EXPECT_EQ(supervisor.child("slow_policy").standby_pid, -1);
+  EXPECT_EQ(kill(next_standby, 0), -1);  // reaped
+  EXPECT_EQ(ActiveProbes(dir).size(), 2u);  // the last standby never joined
+  EXPECT_EQ(supervisor.child("slow_policy").last_exit_code, 0);
+  const nlohmann::json resources = nlohmann::json::parse(supervisor.ResourcesJson());
+  EXPECT_EQ(resources["slow_policy"]["promotions"], 1);
+}
+
+// standby: auto is on for the policies in the realtime clock only; a standby for
+// anything but a policy, or a value other than auto/true/false, is an error.
+TEST(Experiment, PoliciesHaveAStandbyInRealtimeUnlessTurnedOff) {
+  const std::string path = ems::testing::TempPath("standby.yaml");
+  std::ofstream(path) << "experiment: standby\nsuite: spatial\n";
+  const auto load = [&](const std::vector<std::string>& overrides) {
+    return LoadExperiment(path, overrides, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  };
+  EXPECT_FALSE(Process(load({}), "slow_policy").standby);
+  const Experiment realtime = load({"clock=realtime"});
+  EXPECT_TRUE(Process(realtime, "slow_policy").standby);
+  EXPECT_TRUE(Process(realtime, "fast_policy").standby);
+  EXPECT_FALSE(Process(realtime, "sim").standby);
+  EXPECT_FALSE(Process(realtime, "fuser").standby);
+  EXPECT_FALSE(Process(load({"clock=realtime", "restart.standby=false"}), "slow_policy").standby);
+  EXPECT_TRUE(Process(load({"processes.fast_policy.restart.standby=true"}), "fast_policy").standby);
+  EXPECT_FALSE(Process(load({"processes.fast_policy.restart.standby=true"}), "slow_policy").standby);
+  EXPECT_THROW(load({"processes.sim.restart.standby=true"}), std::invalid_argument);
+  EXPECT_THROW(load({"restart.standby=maybe"}), std::invalid_argument);
+  EXPECT_THROW(load({"processes.slow_policy.restart.standbye=true"}), std::invalid_argument);
 }
 
 }  // namespace
