@@ -267,6 +267,10 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
                         std::to_string(read.summary.resyncs) + " stretch(es) to resynchronise on the next event, " +
                         "the first at byte offset " + std::to_string(read.summary.first_skip_offset));
   }
+  if (read.summary.filled_from_mirror > 0) {
+    run.notes.push_back(std::to_string(read.summary.filled_from_mirror) +
+                        " event(s) of a logger's respawn gap read from the mirror log (mirror/log.lcm)");
+  }
   if (!read.summary.complete) {
     run.notes.push_back("log truncated or corrupted: last complete event ends at byte offset " +
                         std::to_string(read.summary.bytes_read) + " of " + Bytes(read.summary.file_bytes) + "; " +
@@ -329,6 +333,7 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
                 {"skipped_bytes", read.summary.skipped_bytes},
                 {"resyncs", read.summary.resyncs},
                 {"events", read.summary.events},
+                {"filled_from_mirror", read.summary.filled_from_mirror},
                 {"events_per_channel", read.summary.events_per_channel},
                 {"unknown_channels", read.unknown_channels},
                 {"undecodable", read.undecodable},

@@ -8,7 +8,8 @@ frames in the log) is launched; once episode 1 has run for --after-s seconds its
 (from PROCESS_STATUS in the run's log; the logger's from /proc) gets SIGKILL. The table
 says whether the run completed with results.json, how many episodes it holds, whether
 `ems analyze --strict` agrees with it, how many SIM_STATE ticks of the episodes are
-missing from the log, and the time from the kill to the respawned process's first
+missing from the log (from every part of it, and the mirror logger's when the run has
+one: --set log.mirror=true), and the time from the kill to the respawned process's first
 heartbeat (for the logger: to the first event of log.part1.lcm).
 
   bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S] [--set K=V ...]
@@ -51,7 +52,12 @@ def events(path):
 
 
 def log_files(run):
-    return [os.path.join(run, f) for f in sorted(os.listdir(run)) if f.startswith("log.") and f.endswith(".lcm")]
+    """The run's log files, with the mirror logger's (log.mirror: true) after them."""
+    files = [os.path.join(run, f) for f in sorted(os.listdir(run)) if f.startswith("log.") and f.endswith(".lcm")]
+    mirror = os.path.join(run, "mirror")
+    if os.path.isdir(mirror):
+        files += [os.path.join(mirror, f) for f in sorted(os.listdir(mirror)) if f.endswith(".lcm")]
+    return files
 
 
 def status(payload):

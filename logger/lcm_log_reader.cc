@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 namespace ems::logger {
@@ -149,10 +153,100 @@ const lcm::LogEvent* LcmLogReader::File::Next() {
   return nullptr;
 }
 
+namespace {
+
+bool SameEvent(const lcm::LogEvent& a, const lcm::LogEvent& b) {
+  return a.channel == b.channel && a.datalen == b.datalen &&
+         (a.datalen == 0 || std::memcmp(a.data, b.data, static_cast<size_t>(a.datalen)) == 0);
+}
+
+// The k of "log.part<k>.lcm" (a respawned logger's part of the main log), or -1.
+int MainPartNumber(const std::string& name) {
+  const std::string prefix = "log.part", suffix = ".lcm";
+  if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return -1;
+  }
+  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (digits.empty() || !std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(c) != 0; })) {
+    return -1;
+  }
+  return std::stoi(digits);
+}
+
+}  // namespace
+
+void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror) {
+  // Each gap: a copy of the last event before it and of the first after it.
+  struct Gap {
+    OwnedEvent last, first;
+  };
+  const auto copy = [](const lcm::LogEvent& event) {
+    OwnedEvent owned;
+    owned.event = event;
+    owned.bytes.assign(static_cast<const uint8_t*>(event.data), static_cast<const uint8_t*>(event.data) + event.datalen);
+    owned.event.data = owned.bytes.data();
+    return owned;
+  };
+  std::vector<Gap> gaps;
+  std::optional<OwnedEvent> previous_last;
+  for (const std::string& part : parts) {
+    File file(part);
+    std::optional<OwnedEvent> first, last;
+    for (const lcm::LogEvent* event = file.Next(); event != nullptr; event = file.Next()) {
+      if (!first) first = copy(*event);
+      last = copy(*event);
+    }
+    if (previous_last && first) gaps.push_back({std::move(*previous_last), std::move(*first)});
+    if (last) previous_last = std::move(last);
+  }
+  if (gaps.empty()) return;
+  // One pass over the mirror, keeping the events near the current gap (within kWindowUs
+  // of its two ends: the loggers stamp one datagram at slightly different times).
+  constexpr int64_t kWindowUs = 1000000;
+  LcmLogReader reader(mirror);
+  std::deque<OwnedEvent> window;
+  size_t g = 0;
+  const auto resolve = [&] {
+    const Gap& gap = gaps[g];
+    // The mirror's copy of the gap's last event before (the one closest in time), and of
+    // its first event after it.
+    std::optional<size_t> start, end;
+    for (size_t i = 0; i < window.size(); ++i) {
+      if (SameEvent(window[i].event, gap.last.event) &&
+          (!start || std::llabs(window[i].event.timestamp - gap.last.event.timestamp) <
+                         std::llabs(window[*start].event.timestamp - gap.last.event.timestamp))) {
+        start = i;
+      }
+    }
+    for (size_t i = start ? *start + 1 : 0; i < window.size() && !end; ++i) {
+      if (SameEvent(window[i].event, gap.first.event)) end = i;
+    }
+    for (size_t i = start ? *start + 1 : 0; i < (end ? *end : window.size()); ++i) {
+      const int64_t t = window[i].event.timestamp;
+      // An unmatched end is bounded by the other logger's receive time.
+      if ((!start && t <= gap.last.event.timestamp) || (!end && t >= gap.first.event.timestamp)) continue;
+      filled_.push_back(window[i]);
+    }
+    ++g;
+  };
+  for (const lcm::LogEvent* event = reader.Next(); event != nullptr && g < gaps.size(); event = reader.Next()) {
+    while (g < gaps.size() && event->timestamp > gaps[g].first.event.timestamp + kWindowUs) resolve();
+    if (g == gaps.size()) break;
+    while (!window.empty() && window.front().event.timestamp < gaps[g].last.event.timestamp - kWindowUs) {
+      window.pop_front();
+    }
+    if (event->timestamp >= gaps[g].last.event.timestamp - kWindowUs) window.push_back(copy(*event));
+  }
+  while (g < gaps.size()) resolve();
+  for (OwnedEvent& event : filled_) event.event.data = event.bytes.data();
+}
+
 LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
   files_.push_back(std::make_unique<File>(path));
   const std::filesystem::path main(path);
   if (main.filename() == "log.lcm") {
+    std::vector<std::pair<int, std::string>> parts = {{0, path}};
     std::vector<std::string> buses;
     std::error_code error;
     for (const auto& entry : std::filesystem::directory_iterator(main.parent_path().empty() ? "." : main.parent_path(),
@@ -161,10 +255,18 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
       if (name.size() > 8 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0 &&
           name != "log.lcm") {
         buses.push_back(entry.path().string());
+        if (MainPartNumber(name) > 0) parts.emplace_back(MainPartNumber(name), entry.path().string());
       }
     }
     std::sort(buses.begin(), buses.end());
     for (const std::string& bus : buses) files_.push_back(std::make_unique<File>(bus));
+    const std::filesystem::path mirror = main.parent_path() / "mirror" / "log.lcm";
+    if (parts.size() > 1 && std::filesystem::exists(mirror)) {
+      std::sort(parts.begin(), parts.end());
+      std::vector<std::string> paths;
+      for (const auto& part : parts) paths.push_back(part.second);
+      FillGapsFromMirror(paths, mirror.string());
+    }
   }
   heads_.assign(files_.size(), nullptr);
   for (size_t i = 0; i < files_.size(); ++i) heads_[i] = files_[i]->Next();
@@ -174,19 +276,35 @@ LcmLogReader::~LcmLogReader() = default;
 
 const lcm::LogEvent* LcmLogReader::Next() {
   // The event returned last is still the head of its file: move that file on now.
-  if (returned_ >= 0) heads_[returned_] = files_[returned_]->Next();
+  // The mirror's gap events are one more source, after the files (index files_.size()).
+  const int filled_source = static_cast<int>(files_.size());
+  if (returned_ == filled_source) {
+    ++filled_next_;
+  } else if (returned_ >= 0) {
+    heads_[returned_] = files_[returned_]->Next();
+  }
   returned_ = -1;
+  const lcm::LogEvent* best = nullptr;
   for (size_t i = 0; i < heads_.size(); ++i) {
-    if (heads_[i] != nullptr && (returned_ < 0 || heads_[i]->timestamp < heads_[returned_]->timestamp)) {
+    if (heads_[i] != nullptr && (best == nullptr || heads_[i]->timestamp < best->timestamp)) {
       returned_ = static_cast<int>(i);
+      best = heads_[i];
     }
   }
-  return returned_ < 0 ? nullptr : heads_[returned_];
+  if (filled_next_ < filled_.size() &&
+      (best == nullptr || filled_[filled_next_].event.timestamp < best->timestamp)) {
+    returned_ = filled_source;
+    best = &filled_[filled_next_].event;
+  }
+  return best;
 }
 
 const LcmLogReader::Summary& LcmLogReader::summary() const {
-  if (files_.size() == 1) return files_.front()->summary();
+  if (files_.size() == 1 && filled_.empty()) return files_.front()->summary();
   summary_ = Summary{};
+  summary_.filled_from_mirror = static_cast<int64_t>(filled_.size());
+  summary_.events = summary_.filled_from_mirror;
+  for (const OwnedEvent& event : filled_) ++summary_.events_per_channel[event.event.channel];
   for (const auto& file : files_) {
     const Summary& s = file->summary();
     summary_.events += s.events;

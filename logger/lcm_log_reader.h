@@ -22,6 +22,14 @@ namespace ems::logger {
 // (log.<CHANNEL>.lcm, one per channel on a bus of its own; lcmtypes/buses.h) and merges
 // all of them into one stream in receive-time order (ties: log.lcm first), so every
 // reader of a run sees every channel whichever buses the run used.
+// A respawned logger writes a new part (log.part<k>.lcm); what the killed one had not
+// flushed, and what came during the respawn, is in no part. When the run had a mirror
+// logger (log.mirror: true, mirror/log.lcm with its own parts), each such gap between
+// part k's last event and part k+1's first is filled from the mirror: the mirror's
+// events after the one equal (channel and bytes) to part k's last, up to the one equal
+// to part k+1's first; where the mirror lacks either end, its events strictly between
+// the two receive times. Nothing is then read twice, and the summary counts the
+// events filled (filled_from_mirror).
 class LcmLogReader {
  public:
   struct Summary {
@@ -33,6 +41,7 @@ class LcmLogReader {
     int64_t resyncs = 0;                     // corrupted stretches skipped
     int64_t first_skip_offset = -1;          // where the first one started (-1: none), in the first damaged file
     std::map<std::string, int64_t> events_per_channel;
+    int64_t filled_from_mirror = 0;          // events of a respawn gap read from mirror/log.lcm
   };
 
   // Throws std::runtime_error naming the file when it (or a bus log beside it) cannot be opened.
@@ -51,7 +60,16 @@ class LcmLogReader {
 
  private:
   class File;
+  struct OwnedEvent {
+    lcm::LogEvent event{};
+    std::vector<uint8_t> bytes;
+  };
+  // The mirror's events in the gaps between the parts of `parts` (log.lcm, log.part1.lcm, ...).
+  void FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror);
+
   std::string path_;
+  std::vector<OwnedEvent> filled_;  // gap events from the mirror, in order; read as one more file
+  size_t filled_next_ = 0;
   std::vector<std::unique_ptr<File>> files_;
   std::vector<const lcm::LogEvent*> heads_;  // each file's next event (null: that file has ended)
   int returned_ = -1;                        // the file whose head the last Next() returned

@@ -135,6 +135,8 @@ int main(int argc, char** argv) {
     std::ofstream(run_dir / "git.diff") << CommandOutput(git + "diff HEAD 2>/dev/null");
     std::ofstream commands(run_dir / "commands.txt");
     for (const ProcessSpec& spec : experiment.processes) {
+      // A logger's file may sit in a folder of its own (the mirror's mirror/log.lcm).
+      if (spec.is_logger) std::filesystem::create_directories(std::filesystem::path(spec.argv.back()).parent_path());
       commands << spec.name << ":";
       for (const std::string& arg : spec.argv) commands << " " << arg;
       commands << "\n";

@@ -76,7 +76,10 @@ restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_res
                            # standby (policies only): a loaded second instance takes over at once when
                            # the policy dies; auto: in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true, cameras: true}  # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it)
+log: {enabled: true, cameras: true, mirror: false}
+                           # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
+                           # mirror: a second lcm-logger of the main URL into mirror/log.lcm, from which
+                           # every log reader fills the gap a killed logger leaves
 stop_grace_s: 3.0
 )");
 }
@@ -654,6 +657,15 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
     }
     std::vector<ProcessSpec> loggers = {logger};
+    // A redundant logger of the main URL: a killed logger's gap (unflushed events and the
+    // respawn) is in the mirror, and LcmLogReader fills it from there. The buses (the
+    // camera frames) are not mirrored.
+    if (Get<bool>(config["log"]["mirror"], path, "log.mirror")) {
+      ProcessSpec mirror = logger;
+      mirror.name = "lcm-logger-mirror";
+      mirror.argv.back() = run_dir + "/mirror/log.lcm";
+      loggers.push_back(mirror);
+    }
     // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
     for (const auto& [channel, port] : experiment.bus_ports) {
       if (channel == procs::channels::kCameras && !cameras) continue;

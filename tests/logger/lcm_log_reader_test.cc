@@ -198,5 +198,60 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
   std::filesystem::remove_all(dir);
 }
 
+
+// Events of the rig's stream by index: SIM_STATE, the payload says which.
+void WriteStream(const std::filesystem::path& path, const std::vector<int>& indices, int64_t stamp_offset) {
+  lcm::LogFile log(path.string(), "w");
+  ASSERT_TRUE(log.good());
+  for (size_t i = 0; i < indices.size(); ++i) {
+    std::vector<uint8_t> payload(16, static_cast<uint8_t>(indices[i]));
+    lcm::LogEvent event;
+    event.eventnum = static_cast<int64_t>(i);
+    event.timestamp = 100 * indices[i] + stamp_offset;
+    event.channel = "SIM_STATE";
+    event.datalen = static_cast<int32_t>(payload.size());
+    event.data = payload.data();
+    ASSERT_EQ(log.writeEvent(&event), 0);
+  }
+}
+
+// The stream indices a run's log reads as, and how many came from the mirror.
+std::pair<std::vector<int>, int64_t> ReadStream(const std::filesystem::path& dir) {
+  LcmLogReader reader((dir / "log.lcm").string());
+  std::vector<int> indices;
+  while (const lcm::LogEvent* event = reader.Next()) indices.push_back(static_cast<const uint8_t*>(event->data)[0]);
+  return {indices, reader.summary().filled_from_mirror};
+}
+
+// A logger killed after event 3 and respawned before event 7 (log.lcm, log.part1.lcm):
+// the mirror's copies of 4-6 fill the gap, matched by content at both ends although the
+// mirror stamps every event 3 us later; nothing is read twice.
+TEST(LcmLogReader, ARespawnGapIsFilledFromTheMirrorOnce) {
+  const std::filesystem::path dir = TempPath("mirror_run");
+  std::filesystem::create_directories(dir / "mirror");
+  WriteStream(dir / "log.lcm", {0, 1, 2, 3}, 0);
+  WriteStream(dir / "log.part1.lcm", {7, 8, 9}, 0);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 7, 8, 9}, 0}));  // no mirror yet
+  WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3}));
+  LcmLogReader reader((dir / "log.lcm").string());
+  while (reader.Next() != nullptr) {
+  }
+  EXPECT_EQ(reader.summary().events, 10);
+  EXPECT_EQ(reader.summary().events_per_channel.at("SIM_STATE"), 10);
+  // A mirror that lacks both ends of the gap (its own datagrams lost there): what it
+  // stamped strictly inside the gap, nothing else.
+  WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 4, 5, 6, 8, 9}, 3);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3}));
+  // One that lost an event inside the gap too: the rest of the gap, and no more.
+  WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 6, 7, 8, 9}, 3);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 6, 7, 8, 9}, 2}));
+  // Two respawns: both gaps.
+  WriteStream(dir / "log.part1.lcm", {6, 7}, 0);
+  WriteStream(dir / "log.part2.lcm", {9}, 0);
+  WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3}));
+}
+
 }  // namespace
 }  // namespace ems::logger

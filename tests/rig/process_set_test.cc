@@ -672,6 +672,43 @@ TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
   std::printf("logger kill: episode 1 lost %d of %d SIM_STATE ticks\n", missing, ends.at(1).steps + 1);
 }
 
+// The same kill with log.mirror: true. The mirror logger (mirror/log.lcm) heard what the
+// killed logger had not flushed and what came during its respawn; every reader fills
+// the gap from it, so the log holds every SIM_STATE tick of both episodes once and
+// agrees with results.json (analyze --strict).
+TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
+  const int port = FreePort();
+  const std::string url = LocalUrl(port);
+  const std::string run = FreshRunDir("kill_logger_mirror");
+  const pid_t launcher = LaunchInBackground(
+      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
+                         "--set", "render.enabled=false", "--set", "log.mirror=true"},
+      run);
+  const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
+  ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
+  ASSERT_TRUE(std::filesystem::exists(run + "/log.part1.lcm"));
+  ASSERT_TRUE(std::filesystem::exists(run + "/mirror/log.lcm"));
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  const auto ends = EpisodeEnds(log);
+  ASSERT_EQ(ends.size(), 2u);
+  // episode -> SIM_STATE ticks with their repeats (the sim re-publishes a state now and then)
+  const auto ticks_of = [](const std::vector<LoggedEvent>& events) {
+    std::map<int64_t, std::multiset<int>> ticks;
+    for (const sim_state_t& m : DecodeAll<sim_state_t>(events, ch::kSimState)) ticks[m.episode_id].insert(m.tick);
+    return ticks;
+  };
+  const auto ticks = ticks_of(log);
+  for (int episode = 1; episode <= 2; ++episode) {
+    for (int tick = 0; tick <= ends.at(episode).steps; ++tick) {
+      EXPECT_GE(ticks.at(episode).count(tick), 1u) << "episode " << episode << " tick " << tick;
+    }
+  }
+  // Nothing twice: the merged log has exactly the mirror's own SIM_STATEs (it was never killed).
+  EXPECT_EQ(ticks, ticks_of(ReadLog(run + "/mirror/log.lcm")));
+  EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
+}
+
 // Issue 17, defect 5 (the runner half): kill -9 of the runner mid-episode. The launcher
 // respawns it; it keeps the episodes of runner_progress.json, takes over the running
 // episode with its counts so far from the log, and the run completes with every
