@@ -137,7 +137,7 @@ int main(int argc, char** argv) {
     for (const ProcessSpec& spec : experiment.processes) {
       // A logger's file may sit in a folder of its own (the mirror's mirror/log.lcm).
       if (spec.is_logger) std::filesystem::create_directories(std::filesystem::path(spec.argv.back()).parent_path());
-      commands << spec.name << ":";
+      commands << spec.name << (spec.netns.empty() ? "" : " (network namespace " + spec.netns + ")") << ":";
       for (const std::string& arg : spec.argv) commands << " " << arg;
       commands << "\n";
     }

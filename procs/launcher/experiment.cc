@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <cstdio>
 #include <set>
@@ -41,7 +42,11 @@ experiment: experiment     # name: the run folder and results.json carry it
 description: ""
 system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
 clock: lockstep            # lockstep | realtime
-lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=0
+lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=lcm_ttl
+lcm_ttl: 0                 # 0: packets never leave this network namespace; 1 (opt in): one hop, for
+                           # processes on other hosts (hosts, processes.<name>.host)
+hosts: {}                  # NAME: {netns: NS}: a host as a network namespace (ip netns add NS), joined
+                           # to this one by a link of your own (e.g. a veth pair with multicast routes)
 lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
                            # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); shared: every
                            # channel on lcm_url, one log.lcm
@@ -102,7 +107,7 @@ void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, 
     if (target.IsMap() && item.second.IsMap()) {
       // websocket maps are checked field by field by their config struct (ReadWebsocket).
       Merge(target, item.second, path, full,
-            key == "processes" || key == "lcm_bus_ports" || key == "websocket" || open);
+            key == "processes" || key == "lcm_bus_ports" || key == "websocket" || key == "hosts" || open);
     } else {
       base[key] = item.second;
     }
@@ -143,6 +148,30 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
     Fail(path, key, "backoff must satisfy 0 < backoff_initial_s <= backoff_max_s");
   }
   return policy;
+}
+
+// hosts: NAME -> network namespace. Each namespace must exist (ip netns add), so that a
+// typo is an error here and not a process that never answers.
+std::map<std::string, std::string> ReadHosts(const YAML::Node& node, const std::string& path) {
+  std::map<std::string, std::string> hosts;
+  if (!node.IsMap()) Fail(path, "hosts", "expected a mapping NAME: {netns: NS}");
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    const std::string key = "hosts." + name;
+    if (!item.second.IsMap()) Fail(path, key, "expected a mapping {netns: NS}");
+    for (const auto& field : item.second) {
+      const std::string field_name = field.first.as<std::string>();
+      if (field_name == "ssh") Fail(path, key + ".ssh", "ssh targets are not built; a host is a network namespace (netns)");
+      if (field_name != "netns") Fail(path, key + "." + field_name, "unknown key (known: netns)");
+    }
+    if (!item.second["netns"]) Fail(path, key, "needs netns: NS");
+    const std::string netns = Get<std::string>(item.second["netns"], path, key + ".netns");
+    if (netns.empty() || netns.find('/') != std::string::npos || !std::filesystem::exists("/var/run/netns/" + netns)) {
+      Fail(path, key + ".netns", "no network namespace '" + netns + "' (create it with: ip netns add " + netns + ")");
+    }
+    hosts[name] = netns;
+  }
+  return hosts;
 }
 
 // processes.<policy>.network: the link between the rig and a policy on another host.
@@ -288,7 +317,14 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   }
   const std::string url = Get<std::string>(config["lcm_url"], path, "lcm_url");
   experiment.lcm_url = url == "auto" ? lcm_url : url;
+  const int ttl = Get<int>(config["lcm_ttl"], path, "lcm_ttl");
+  if (ttl != 0 && ttl != 1) Fail(path, "lcm_ttl", "must be 0 (this host only) or 1 (one hop to another host)");
+  if (url == "auto" && ttl == 1) {
+    const size_t at = experiment.lcm_url.find("ttl=0");
+    if (at != std::string::npos) experiment.lcm_url.replace(at, 5, "ttl=1");
+  }
   config["lcm_url"] = experiment.lcm_url;
+  const std::map<std::string, std::string> host_netns = ReadHosts(config["hosts"], path);
   const std::string bus_mode = Get<std::string>(config["lcm_buses"], path, "lcm_buses");
   std::vector<std::string> own_bus;
   // Only CAMERAS may leave the shared bus: its readers match frames to ticks by the tick
@@ -449,9 +485,18 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       if (key == "network" && !policy) {
         Fail(path, "processes." + name + ".network", "only a policy (slow_policy, fast_policy) can sit behind a link");
       }
-      if (key != "enabled" && key != "restart" && key != "flags" && key != "network") {
+      if (key != "enabled" && key != "restart" && key != "flags" && key != "network" && key != "host") {
         Fail(path, "processes." + name + "." + key,
-             std::string("unknown key (known: enabled, restart, flags") + (policy ? ", network)" : ")"));
+             std::string("unknown key (known: enabled, restart, flags, host") + (policy ? ", network)" : ")"));
+      }
+      if (key == "host") {
+        const std::string host = Get<std::string>(field.second, path, "processes." + name + ".host");
+        if (!host_netns.count(host)) Fail(path, "processes." + name + ".host", "no host '" + host + "' under hosts");
+        if (name == "runner") Fail(path, "processes.runner.host", "the runner stays with the launcher");
+        if (experiment.lcm_url.find("ttl=0") != std::string::npos || experiment.lcm_url.find("ttl=") == std::string::npos) {
+          Fail(path, "processes." + name + ".host",
+               "a process on another host needs lcm_ttl: 1 (with TTL 0 no packet leaves this namespace)");
+        }
       }
     }
     if (policy && item.second["network"]) ReadNetwork(item.second["network"], path, "processes." + name + ".network");
@@ -507,6 +552,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     if (!enabled) continue;
     ProcessSpec spec;
     spec.name = name;
+    if (overrides_node && overrides_node["host"]) spec.netns = host_netns.at(overrides_node["host"].as<std::string>());
     spec.restart = ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), path,
                                "processes." + name + ".restart", restart);
     const bool is_policy = name == "slow_policy" || name == "fast_policy";

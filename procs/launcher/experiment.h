@@ -31,6 +31,9 @@ struct ProcessSpec {
   // starts behind it. Costs a second model in memory; buys a respawn without LibTorch's
   // start-up and the model load (the policies' 1.7 s, issue 17).
   bool standby = false;
+  // Runs in this network namespace (/var/run/netns/<netns>: processes.<name>.host's
+  // hosts entry); empty: the launcher's own.
+  std::string netns;
 };
 
 // An experiment file resolved against defaults, overrides and the run folder.

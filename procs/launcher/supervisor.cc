@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -114,6 +115,16 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
     // 0 for the first start, k after the k-th respawn: a restarted process can tell its
     // messages apart from its earlier incarnation's (the fuser's decision ids do).
     setenv("EMS_INCARNATION", std::to_string(incarnation).c_str(), 1);
+    if (!child.spec.netns.empty()) {
+      // Another host: the process joins that network namespace before it execs.
+      const int ns = open(("/var/run/netns/" + child.spec.netns).c_str(), O_RDONLY | O_CLOEXEC);
+      if (ns < 0 || setns(ns, CLONE_NEWNET) != 0) {
+        const int error = errno;
+        (void)!write(status_pipe[1], &error, sizeof(error));
+        _exit(127);
+      }
+      close(ns);
+    }
     if (standby) {
       // Blocked from exec on, so a promotion (or a stop) that comes while the standby is
       // still loading waits for AwaitPromotionIfStandby instead of killing it.
