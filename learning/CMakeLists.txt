@@ -9,6 +9,7 @@ add_library(learning
   learned_switcher.cc
   model_manifest.cc
   observation_features.cc
+  provenance.cc
   switcher.cc
   temporal_ensemble.cc)
 target_include_directories(learning PUBLIC ${PROJECT_SOURCE_DIR})

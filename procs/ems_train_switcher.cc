@@ -18,6 +18,7 @@
 #include "learning/model_manifest.h"
 #include "learning/rl/iql.h"
 #include "learning/rl/online_dqn.h"
+#include "learning/provenance.h"
 #include "learning/rl/switcher_model.h"
 #include "learning/rl/transition_log.h"
 #include "procs/flags.h"
@@ -60,17 +61,6 @@ it an existing checkpoint is an error.
 )";
 
 using Clock = std::chrono::steady_clock;
-
-std::string CommandLine(int argc, char** argv) {
-  std::string command;
-  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
-  return command;
-}
-
-std::string Revision() {
-  const char* revision = std::getenv("EMS_REVISION");
-  return revision ? revision : "unknown";
-}
 
 nlohmann::json ReadConfigFile(const ems::procs::Flags& flags) {
   if (!flags.Has("config")) return nlohmann::json::object();
@@ -164,14 +154,17 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
       {"policy_slow_fraction_on_data", static_cast<double>(chose_slow) / data.transitions.size()},
       {"policy_agreement_with_data", static_cast<double>(agrees) / data.transitions.size()},
       {"steps", learner.steps()}};
-  WriteJsonFile(out + "/provenance.json", {{"command", command},
-                                           {"revision", Revision()},
-                                           {"algorithm", "iql"},
-                                           {"data", std::filesystem::absolute(data_path).string()},
-                                           {"data_hash_fnv1a64", ems::learning::FileHash(data_path)},
-                                           {"seed", config.seed},
-                                           {"wall_s", wall_s()},
-                                           {"metrics", metrics}});
+  ems::learning::Provenance provenance;
+  provenance.command = command;
+  provenance.revision = ems::learning::SourceRevision();
+  provenance.trainer = {{"kind", "iql"}, {"config", ToJson(config)}};
+  provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(data_path).string());
+  provenance.data["transitions"] = data.transitions.size();
+  provenance.data["episodes"] = data.episodes.size();
+  provenance.seed = config.seed;
+  provenance.wall_s = wall_s();
+  provenance.metrics = metrics;
+  ems::learning::WriteProvenance(out, provenance);
   std::printf("wrote %s (manifest.json, weights.json, provenance.json): policy picks slow on %.1f %% of the data's "
               "states, agrees with the logged action on %.1f %%; %.0f s\n",
               out.c_str(), 100.0 * chose_slow / data.transitions.size(), 100.0 * agrees / data.transitions.size(),
@@ -296,21 +289,23 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
   const auto rows = CurveRows(out_dir + "/learning_curve.csv");
   const auto [success, slow] = RecentPerformance(rows, 50);
   const nlohmann::json trainer = ReadJsonFile(out_dir + "/checkpoint/trainer.json");
-  WriteJsonFile(out_dir + "/provenance.json",
-                {{"command", command},
-                 {"revision", Revision()},
-                 {"algorithm", "dqn"},
-                 {"experiment", std::filesystem::absolute(experiment_path).string()},
-                 {"experiment_hash_fnv1a64", ems::learning::FileHash(experiment_path)},
-                 {"seed", ReadJsonFile(out_dir + "/train_config.json")["dqn"]["seed"]},
-                 {"training_seed_base", flags.GetInt64("seed-base", 0)},
-                 {"wall_s", trainer.value("wall_s", 0.0)},
-                 {"metrics",
-                  {{"episodes", trainer["episodes"]},
-                   {"updates", trainer["updates"]},
-                   {"replay", trainer["replay"]},
-                   {"last_50_success_rate", success},
-                   {"last_50_slow_decision_fraction", slow}}}});
+  const nlohmann::json settings = ReadJsonFile(out_dir + "/train_config.json");
+  ems::learning::Provenance provenance;
+  provenance.command = command;
+  provenance.revision = ems::learning::SourceRevision();
+  provenance.trainer = {{"kind", "dqn"}, {"config", settings}};
+  // Online: it learnt from the episodes of this experiment on training seeds.
+  provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(experiment_path).string());
+  provenance.data["training_seed_base"] = flags.GetInt64("seed-base", 0);
+  provenance.data["overrides"] = flags.GetAll("set");
+  provenance.seed = settings["dqn"]["seed"].get<unsigned long long>();
+  provenance.wall_s = trainer.value("wall_s", 0.0);
+  provenance.metrics = {{"episodes", trainer["episodes"]},
+                        {"updates", trainer["updates"]},
+                        {"replay", trainer["replay"]},
+                        {"last_50_success_rate", success},
+                        {"last_50_slow_decision_fraction", slow}};
+  ems::learning::WriteProvenance(out_dir, provenance);
   std::printf("wrote %s (manifest.json, weights.json, provenance.json, learning_curve.csv): %d episodes, last-50 "
               "success %.0f %%, slow decisions %.0f %%\n",
               out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
@@ -328,7 +323,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> positional = flags.positional();
     const std::string algo = flags.GetChoice("algo", "", {"iql", "dqn"});
     if (!flags.Has("out")) throw std::invalid_argument("--out DIR is required (see --help)");
-    const std::string command = CommandLine(argc, argv);
+    const std::string command = ems::learning::CommandLine(argc, argv);
     if (algo == "iql") {
       if (!positional.empty() && !(positional.size() == 1 && positional[0] == "switcher")) {
         throw std::invalid_argument("--algo iql takes no positional arguments");

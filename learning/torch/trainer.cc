@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "learning/observation_features.h"
+#include "learning/provenance.h"
 #include "learning/torch/models.h"
 #include "learning/model_manifest.h"
 #include "logger/hdf5_dataset.h"
@@ -84,13 +85,10 @@ torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augmen
 // The training data in provenance.json: the file (path, hash, size), or with several
 // files each of them, and the demos and samples of all together.
 nlohmann::json DataProvenance(const std::vector<std::string>& files, const logger::TrainingDemos& demos) {
-  const auto describe = [](const std::string& path) {
-    return nlohmann::json{{"path", path}, {"fnv1a64", FileHash(path)}, {"bytes", std::filesystem::file_size(path)}};
-  };
-  nlohmann::json data = files.size() == 1 ? describe(files[0]) : nlohmann::json::object();
+  nlohmann::json data = files.size() == 1 ? FileProvenance(files[0]) : nlohmann::json::object();
   if (files.size() > 1) {
     data["files"] = nlohmann::json::array();
-    for (const std::string& file : files) data["files"].push_back(describe(file));
+    for (const std::string& file : files) data["files"].push_back(FileProvenance(file));
   }
   data["demos"] = demos.demo_start.size();
   data["samples"] = demos.samples();
@@ -529,16 +527,18 @@ TrainResult Train(const TrainConfig& config) {
     result.samples_per_s = earlier_samples / earlier_wall_s;  // nothing left to train: the earlier runs' rate
   }
   WriteManifest(manifest, config.out_dir + "/manifest.json");
-  nlohmann::json provenance = {
-      {"command", config.command_line},
-      {"commands", commands},
-      {"revision", config.revision},
-      {"data", DataProvenance(data_files, demos)},
-      {"seed", config.seed},
-      {"metrics", {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
-                   {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s}, {"wall_s", result.wall_s},
-                   {"validation_goal_object_error_m", result.goal_object_error_m}}},
-      {"trainer", {{"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
+  Provenance provenance;
+  provenance.command = config.command_line;
+  provenance.commands = commands;
+  provenance.revision = config.revision;
+  provenance.data = DataProvenance(data_files, demos);
+  provenance.seed = config.seed;
+  provenance.wall_s = result.wall_s;
+  provenance.metrics = {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
+                        {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s},
+                        {"wall_s", result.wall_s}, {"validation_goal_object_error_m", result.goal_object_error_m}};
+  provenance.initialised_from = initialised_from;
+  provenance.trainer = {{"kind", config.system}, {"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
                    {"lr_schedule", config.lr_schedule}, {"warmup_steps", config.warmup_steps},
                    {"image_size", config.image_size}, {"film", config.film}, {"predicted", chunk},
                    {"normalise_loss", config.normalise_loss}, {"aux_weight", config.aux_weight},
@@ -546,9 +546,8 @@ TrainResult Train(const TrainConfig& config) {
                                                              motion_weight.data_ptr<float>() + 6)},
                    {"augmentation", config.augmentation == "sample"
                                         ? "random shift up to image_size/12 px per sample and view"
-                                        : "random shift up to 4 px per batch"}}}};
-  if (!initialised_from.is_null()) provenance["initialised_from"] = initialised_from;
-  std::ofstream(config.out_dir + "/provenance.json") << provenance.dump(2) << '\n';
+                                        : "random shift up to 4 px per batch"}};
+  WriteProvenance(config.out_dir, provenance);
   return result;
 }
 

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Issue 13, item 6: the online DQN switcher trained with the slow system's modelled
+# latency in the loop (experiments/latency/ems.yaml: System 2 as PI0, normal(100, 10) ms,
+# the arm holding), its reward charging what a slow call really costs, the idle ticks it
+# causes (reward.idle_tick_cost per WAIT tick), instead of a constant or a target share.
+# 0.006 per idle tick prices a call of about 2.5 idle ticks near the 0.0148 dual ascent
+# found for the 0.13 share (docs/results.md). Then its held-out evaluation under the same
+# latency. Resumable per step ($D/.done_*); the training resumes from its checkpoint.
+#   experiments/pipeline/latency_switcher.sh [DATA_DIR]     (default: data)
+#   IDLE_TICK_COST=0.006 DQN_EPISODES=1500 TRIALS=50
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+D=${1:-data}
+mkdir -p "$D"
+IDLE_TICK_COST=${IDLE_TICK_COST:-0.006} DQN_EPISODES=${DQN_EPISODES:-1500} TRIALS=${TRIALS:-50}
+PIPELINE=latency_switcher
+source experiments/pipeline/step.sh
+name=switcher_dqn_idle
+echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\": 0, \"idle_tick_cost\": $IDLE_TICK_COST}," \
+  "\"snapshot_every\": 250}" > "$D/${name}_config.json"
+args=(--algo dqn experiments/latency/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
+      --set log.cameras=false)
+if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
+step dqn_idle ./ems train switcher "${args[@]}"
+step latency_ems_idle experiments/pipeline/evaluate.sh experiments/latency/ems.yaml "$D/latency_ems_idle" "$TRIALS" 2 -- \
+  --set switcher.model="$(realpath "$D/$name")" --set system=EMS-DQN-idle-cost-latency

@@ -1,0 +1,51 @@
+#include "learning/provenance.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "learning/model_manifest.h"
+
+namespace ems::learning {
+
+nlohmann::json ToJson(const Provenance& p) {
+  nlohmann::json j = {{"command", p.command},
+                      {"commands", p.commands.empty() ? std::vector<std::string>{p.command} : p.commands},
+                      {"revision", p.revision},
+                      {"trainer", p.trainer},
+                      {"data", p.data},
+                      {"seed", p.seed},
+                      {"wall_s", p.wall_s},
+                      {"metrics", p.metrics}};
+  if (!p.initialised_from.is_null()) j["initialised_from"] = p.initialised_from;
+  return j;
+}
+
+void WriteProvenance(const std::string& dir, const Provenance& provenance) {
+  const std::string path = dir + "/provenance.json", temporary = path + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + temporary);
+    out << ToJson(provenance).dump(2) << '\n';
+    if (!out) throw std::runtime_error("write failed: " + temporary);
+  }
+  std::filesystem::rename(temporary, path);
+}
+
+nlohmann::json FileProvenance(const std::string& path) {
+  return {{"path", path}, {"fnv1a64", FileHash(path)}, {"bytes", std::filesystem::file_size(path)}};
+}
+
+std::string SourceRevision() {
+  const char* revision = std::getenv("EMS_REVISION");
+  return revision != nullptr ? revision : "unknown";
+}
+
+std::string CommandLine(int argc, char** argv) {
+  std::string command;
+  for (int i = 0; i < argc; ++i) command += (i ? " " : "") + std::string(argv[i]);
+  return command;
+}
+
+}  // namespace ems::learning
