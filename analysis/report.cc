@@ -168,18 +168,10 @@ std::string GripperString(const EpisodeTrace& trace, int steps) {
   return text;
 }
 
-std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<RunAnalysis>* systems) {
-  if (systems == nullptr) systems = &runs;
-  std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>EMS run report</title><style>" << kStyle
-       << "</style></head><body>\n<h1>EMS run report</h1>\n";
-  html << "<p>Every figure is recomputed from the runs' <code>log.lcm</code> and checked against their "
-          "<code>results.json</code>. Definitions: &rho;<sub>sw</sub> = N<sub>slow</sub>/N<sub>fast</sub> over "
-          "executed actions (fused in neither); f<sub>action</sub> measured = executed actions &divide; summed "
-          "inference wall time (lockstep) or &divide; episode wall time (realtime); f<sub>action</sub> = "
-          "N<sub>chunk</sub>&times;f<sub>infer</sub> = executable actions the calls predicted &divide; their "
-          "inference time (the paper's definition).</p>\n";
-  // The published table's layout: rows = systems, columns = suites.
+namespace {
+
+// The published table's layout: rows = systems, columns = suites.
+void SystemsTable(std::ostringstream& html, const std::vector<RunAnalysis>& runs) {
   const std::vector<std::string> suites = SuiteColumns(runs);
   html << "<h2>Systems side by side</h2>\n<table><tr><th>system</th>";
   for (const std::string& suite : suites) html << "<th>" << Escape(suite) << " S.R. %</th>";
@@ -210,123 +202,160 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<R
          << Escape(run.clock) << "</td></tr>\n";
   }
   html << "</table>\n<p>Mean S.R. and mean &rho;<sub>sw</sub> are means over the suites, as the published table.</p>\n";
-  if (systems->size() >= 2) {
-    // The trade-off: success against the slow share, beside the fixed schedules' line.
-    html << "<h2>Success against slow calls</h2>\n<p><img src=\"frontier.png\" alt=\"success rate against the slow "
-            "share of executed actions\" width=\"900\"></p>\n<table><tr><th>run</th><th>family</th><th>S.R. %</th>"
-            "<th>Wilson 95 %</th><th>slow share</th><th>&rho;<sub>sw</sub></th><th>fixed every-k at this share "
-            "%</th></tr>\n";
-    for (const FrontierPoint& p : Frontier(*systems)) {
-      html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>"
-           << Percent(p.success_rate) << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high)
-           << "]</td><td>" << Format("%.3f", p.slow_share) << "</td><td>"
-           << (p.rho_sw ? Format("%.3f", *p.rho_sw) : "&infin;") << "</td><td>"
-           << (p.fixed_frontier_success ? Percent(*p.fixed_frontier_success) : "&mdash;") << "</td></tr>\n";
+}
+
+// The trade-off: success against the slow share, beside the fixed schedules' line.
+void FrontierSection(std::ostringstream& html, const std::vector<RunAnalysis>& systems) {
+  html << "<h2>Success against slow calls</h2>\n<p><img src=\"frontier.png\" alt=\"success rate against the slow "
+          "share of executed actions\" width=\"900\"></p>\n<table><tr><th>run</th><th>family</th><th>S.R. %</th>"
+          "<th>Wilson 95 %</th><th>slow share</th><th>&rho;<sub>sw</sub></th><th>fixed every-k at this share "
+          "%</th></tr>\n";
+  for (const FrontierPoint& p : Frontier(systems)) {
+    html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>"
+         << Percent(p.success_rate) << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high)
+         << "]</td><td>" << Format("%.3f", p.slow_share) << "</td><td>"
+         << (p.rho_sw ? Format("%.3f", *p.rho_sw) : "&infin;") << "</td><td>"
+         << (p.fixed_frontier_success ? Percent(*p.fixed_frontier_success) : "&mdash;") << "</td></tr>\n";
+  }
+  html << "</table>\n<p>Slow share = N<sub>slow</sub>/(N<sub>slow</sub>+N<sub>fast</sub>) = &rho;<sub>sw</sub>/(1+"
+          "&rho;<sub>sw</sub>), finite for S2 only too. The last column is the fixed schedules' S.R. at the run's "
+          "share, linear between the two fixed runs (every-k, S1 only, S2 only) either side of it.</p>\n";
+}
+
+// The check against results.json, and the analysis's notes on the run.
+void CheckSection(std::ostringstream& html, const RunAnalysis& run) {
+  if (!run.has_results) {
+    html << "<p class=\"note\">No results.json: nothing to check against.</p>\n";
+  } else if (run.mismatches.empty()) {
+    html << "<p class=\"ok\">Check against results.json: every recomputed field matches.</p>\n";
+  } else {
+    size_t wrong = 0;
+    for (const Mismatch& m : run.mismatches) wrong += !m.timing;
+    html << "<p class=\"" << (wrong ? "bad" : "note") << "\">Check against results.json: " << wrong
+         << " mismatch(es) in counts, outcomes or sim time; " << run.mismatches.size() - wrong
+         << " wall-clock difference(s) beyond tolerance (the log has the logger's receive times, results.json the "
+            "runner's).</p>\n<table><tr><th>episode</th><th>field</th><th>from the log</th><th>results.json</th>"
+            "<th>kind</th></tr>\n";
+    for (const Mismatch& m : run.mismatches) {
+      html << "<tr><td>" << m.episode_id << "</td><td>" << Escape(m.field) << "</td><td>" << Escape(m.logged)
+           << "</td><td>" << Escape(m.recorded) << "</td><td>" << (m.timing ? "wall clock" : "mismatch")
+           << "</td></tr>\n";
     }
-    html << "</table>\n<p>Slow share = N<sub>slow</sub>/(N<sub>slow</sub>+N<sub>fast</sub>) = &rho;<sub>sw</sub>/(1+"
-            "&rho;<sub>sw</sub>), finite for S2 only too. The last column is the fixed schedules' S.R. at the run's "
-            "share, linear between the two fixed runs (every-k, S1 only, S2 only) either side of it.</p>\n";
+    html << "</table>\n";
+  }
+  if (!run.notes.empty()) {
+    html << "<ul>";
+    for (const std::string& note : run.notes) html << "<li class=\"note\">" << Escape(note) << "</li>";
+    html << "</ul>\n";
+  }
+}
+
+// Per suite, per task and the failure classes.
+void MetricTables(std::ostringstream& html, const RunAnalysis& run) {
+  html << "<h3>Per suite</h3>\n<table>" << kGroupHeader;
+  for (const auto& [suite, metrics] : run.by_suite) GroupRow(html, suite, metrics);
+  GroupRow(html, "all", run.overall);
+  html << "</table>\n<h3>Per task</h3>\n<table>" << kGroupHeader;
+  for (const auto& [task, metrics] : run.by_task) GroupRow(html, task, metrics);
+  html << "</table>\n";
+  html << "<h3>Failure classes</h3>\n<p>Failed episodes by why they failed, from the logged world state and "
+          "contacts (first goal not met: never grasped, grasped the wrong object, dropped with the gripper "
+          "closed, released away from the target, still holding it at the timeout; faults are stalls).</p>\n"
+          "<table><tr><th>task</th><th>failed</th>";
+  for (const std::string& name : FailureClasses()) html << "<th>" << Escape(name) << "</th>";
+  html << "</tr>\n";
+  auto failure_row = [&](const std::string& name, const GroupMetrics& metrics) {
+    html << "<tr><td>" << Escape(name) << "</td><td>" << metrics.trials - metrics.successes << "</td>";
+    for (const std::string& kind : FailureClasses()) html << "<td>" << metrics.failure_classes.at(kind) << "</td>";
+    html << "</tr>\n";
+  };
+  for (const auto& [task, metrics] : run.by_task) failure_row(task, metrics);
+  failure_row("all", run.overall);
+  html << "</table>\n";
+}
+
+// Where the slow calls fall, the switching timelines (or a sweep setting's runs) and the log's summary.
+void SlowCallsTimelinesAndLog(std::ostringstream& html, const RunAnalysis& run, size_t ri) {
+  html << "<h3>When is the slow system called</h3>\n<div style=\"display:flex;gap:24px;flex-wrap:wrap\">"
+          "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-" << ri << "\"></div></div>"
+          "<div><b>slow share of executed actions</b><div id=\"slowshare-" << ri << "\"></div></div>"
+          "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div>"
+          "<div><b>slow calls per 100 ticks, by task phase</b> (from the gripper state: start = first 10 ticks, "
+          "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
+  if (run.combined_from > 0) {
+    // A sweep setting: its episodes come from several runs, each with its own log.
+    html << "<h3>Runs</h3>\n<p>The episodes of " << run.combined_from << " run folder(s): " << Escape(run.dir)
+         << ". Their switching timelines and logs are in each folder's own report (ems analyze RUN_DIR).</p>\n";
+  } else {
+    html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
+            "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
+            "<span style=\"background:#9e9e9e\"></span>hold<span style=\"background:#f5d9a8\"></span>idle (modelled "
+            "latency); under it: <span style=\"background:#455a64\"></span>gripper "
+            "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
+         << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
+         << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
+    const auto& read = run.log.read;
+    html << "<h3>Log</h3>\n<p>" << read.summary.events << " events, " << read.summary.bytes_read << " of "
+         << read.summary.file_bytes << " bytes read" << (read.summary.complete ? " (complete)" : " (stopped early)")
+         << "; skipped: " << read.TotalUnknown() << " on unknown channels, " << read.TotalUndecodable()
+         << " undecodable, " << read.TotalRejected() << " malformed.</p>\n";
   }
 
+}
+
+// The run's timelines for the report's script.
+nlohmann::json TimelineData(const RunAnalysis& run) {
+  nlohmann::json r = {{"label", run.label}, {"timing", ToJson(run.slow_timing)}, {"timelines", nlohmann::json::array()}};
+  std::map<int64_t, const EpisodeMetrics*> measured;
+  for (const EpisodeMetrics& m : run.episodes) measured[m.episode_id] = &m;
+  for (const EpisodeTrace& trace : run.log.episodes) {
+    const auto m = measured.find(trace.episode_id);
+    if (m == measured.end()) continue;
+    const int steps = m->second->record.steps;
+    nlohmann::json boundaries = nlohmann::json::array();
+    for (const BoundaryRecord& b : trace.boundaries) {
+      const auto decision = trace.decisions.find(b.decision_id);
+      boundaries.push_back({b.tick, decision == trace.decisions.end() ? -1 : decision->second.system, b.requests});
+    }
+    r["timelines"].push_back({{"id", trace.episode_id},
+                              {"task", trace.task},
+                              {"seed", trace.seed},
+                              {"success", m->second->record.success},
+                              {"reason", m->second->record.reason},
+                              {"failure", m->second->failure_class},
+                              {"steps", steps},
+                              {"src", SourceString(trace, steps)},
+                              {"grip", GripperString(trace, steps)},
+                              {"boundaries", boundaries}});
+  }
+  return r;
+}
+
+}  // namespace
+
+std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<RunAnalysis>* systems) {
+  if (systems == nullptr) systems = &runs;
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>EMS run report</title><style>" << kStyle
+       << "</style></head><body>\n<h1>EMS run report</h1>\n";
+  html << "<p>Every figure is recomputed from the runs' <code>log.lcm</code> and checked against their "
+          "<code>results.json</code>. Definitions: &rho;<sub>sw</sub> = N<sub>slow</sub>/N<sub>fast</sub> over "
+          "executed actions (fused in neither); f<sub>action</sub> measured = executed actions &divide; summed "
+          "inference wall time (lockstep) or &divide; episode wall time (realtime); f<sub>action</sub> = "
+          "N<sub>chunk</sub>&times;f<sub>infer</sub> = executable actions the calls predicted &divide; their "
+          "inference time (the paper's definition).</p>\n";
+  SystemsTable(html, runs);
+  if (systems->size() >= 2) FrontierSection(html, *systems);
   nlohmann::json data = {{"runs", nlohmann::json::array()}, {"phases", TaskPhases()}};
   for (size_t ri = 0; ri < runs.size(); ++ri) {
     const RunAnalysis& run = runs[ri];
     html << "<h2>" << Escape(run.label) << " <small>(" << Escape(run.dir) << ")</small></h2>\n";
     html << "<p>experiment " << Escape(run.experiment) << ", clock " << Escape(run.clock) << ", "
          << run.episodes.size() << " episodes from the log.</p>\n";
-    if (!run.has_results) {
-      html << "<p class=\"note\">No results.json: nothing to check against.</p>\n";
-    } else if (run.mismatches.empty()) {
-      html << "<p class=\"ok\">Check against results.json: every recomputed field matches.</p>\n";
-    } else {
-      size_t wrong = 0;
-      for (const Mismatch& m : run.mismatches) wrong += !m.timing;
-      html << "<p class=\"" << (wrong ? "bad" : "note") << "\">Check against results.json: " << wrong
-           << " mismatch(es) in counts, outcomes or sim time; " << run.mismatches.size() - wrong
-           << " wall-clock difference(s) beyond tolerance (the log has the logger's receive times, results.json the "
-              "runner's).</p>\n<table><tr><th>episode</th><th>field</th><th>from the log</th><th>results.json</th>"
-              "<th>kind</th></tr>\n";
-      for (const Mismatch& m : run.mismatches) {
-        html << "<tr><td>" << m.episode_id << "</td><td>" << Escape(m.field) << "</td><td>" << Escape(m.logged)
-             << "</td><td>" << Escape(m.recorded) << "</td><td>" << (m.timing ? "wall clock" : "mismatch")
-             << "</td></tr>\n";
-      }
-      html << "</table>\n";
-    }
-    if (!run.notes.empty()) {
-      html << "<ul>";
-      for (const std::string& note : run.notes) html << "<li class=\"note\">" << Escape(note) << "</li>";
-      html << "</ul>\n";
-    }
-    html << "<h3>Per suite</h3>\n<table>" << kGroupHeader;
-    for (const auto& [suite, metrics] : run.by_suite) GroupRow(html, suite, metrics);
-    GroupRow(html, "all", run.overall);
-    html << "</table>\n<h3>Per task</h3>\n<table>" << kGroupHeader;
-    for (const auto& [task, metrics] : run.by_task) GroupRow(html, task, metrics);
-    html << "</table>\n";
-    html << "<h3>Failure classes</h3>\n<p>Failed episodes by why they failed, from the logged world state and "
-            "contacts (first goal not met: never grasped, grasped the wrong object, dropped with the gripper "
-            "closed, released away from the target, still holding it at the timeout; faults are stalls).</p>\n"
-            "<table><tr><th>task</th><th>failed</th>";
-    for (const std::string& name : FailureClasses()) html << "<th>" << Escape(name) << "</th>";
-    html << "</tr>\n";
-    auto failure_row = [&](const std::string& name, const GroupMetrics& metrics) {
-      html << "<tr><td>" << Escape(name) << "</td><td>" << metrics.trials - metrics.successes << "</td>";
-      for (const std::string& kind : FailureClasses()) html << "<td>" << metrics.failure_classes.at(kind) << "</td>";
-      html << "</tr>\n";
-    };
-    for (const auto& [task, metrics] : run.by_task) failure_row(task, metrics);
-    failure_row("all", run.overall);
-    html << "</table>\n";
-    html << "<h3>When is the slow system called</h3>\n<div style=\"display:flex;gap:24px;flex-wrap:wrap\">"
-            "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-" << ri << "\"></div></div>"
-            "<div><b>slow share of executed actions</b><div id=\"slowshare-" << ri << "\"></div></div>"
-            "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div>"
-            "<div><b>slow calls per 100 ticks, by task phase</b> (from the gripper state: start = first 10 ticks, "
-            "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
-    if (run.combined_from > 0) {
-      // A sweep setting: its episodes come from several runs, each with its own log.
-      html << "<h3>Runs</h3>\n<p>The episodes of " << run.combined_from << " run folder(s): " << Escape(run.dir)
-           << ". Their switching timelines and logs are in each folder's own report (ems analyze RUN_DIR).</p>\n";
-    } else {
-      html << "<h3>Switching timelines</h3>\n<p class=\"legend\">executed action from:<span style=\"background:#2e9d44\">"
-              "</span>fast<span style=\"background:#f08c00\"></span>slow<span style=\"background:#7b3fd1\"></span>fused"
-              "<span style=\"background:#9e9e9e\"></span>hold<span style=\"background:#f5d9a8\"></span>idle (modelled "
-              "latency); under it: <span style=\"background:#455a64\"></span>gripper "
-              "closed, ticks = decision boundaries (colour: system chosen; red: re-requested).</p>\n<details"
-           << (run.episodes.size() <= 50 ? " open" : "") << "><summary>" << run.episodes.size()
-           << " episodes</summary><div id=\"timelines-" << ri << "\"></div></details>\n";
-      const auto& read = run.log.read;
-      html << "<h3>Log</h3>\n<p>" << read.summary.events << " events, " << read.summary.bytes_read << " of "
-           << read.summary.file_bytes << " bytes read" << (read.summary.complete ? " (complete)" : " (stopped early)")
-           << "; skipped: " << read.TotalUnknown() << " on unknown channels, " << read.TotalUndecodable()
-           << " undecodable, " << read.TotalRejected() << " malformed.</p>\n";
-    }
-
-    nlohmann::json r = {{"label", run.label}, {"timing", ToJson(run.slow_timing)}, {"timelines", nlohmann::json::array()}};
-    std::map<int64_t, const EpisodeMetrics*> measured;
-    for (const EpisodeMetrics& m : run.episodes) measured[m.episode_id] = &m;
-    for (const EpisodeTrace& trace : run.log.episodes) {
-      const auto m = measured.find(trace.episode_id);
-      if (m == measured.end()) continue;
-      const int steps = m->second->record.steps;
-      nlohmann::json boundaries = nlohmann::json::array();
-      for (const BoundaryRecord& b : trace.boundaries) {
-        const auto decision = trace.decisions.find(b.decision_id);
-        boundaries.push_back({b.tick, decision == trace.decisions.end() ? -1 : decision->second.system, b.requests});
-      }
-      r["timelines"].push_back({{"id", trace.episode_id},
-                                {"task", trace.task},
-                                {"seed", trace.seed},
-                                {"success", m->second->record.success},
-                                {"reason", m->second->record.reason},
-                                {"failure", m->second->failure_class},
-                                {"steps", steps},
-                                {"src", SourceString(trace, steps)},
-                                {"grip", GripperString(trace, steps)},
-                                {"boundaries", boundaries}});
-    }
-    data["runs"].push_back(r);
+    CheckSection(html, run);
+    MetricTables(html, run);
+    SlowCallsTimelinesAndLog(html, run, ri);
+    data["runs"].push_back(TimelineData(run));
   }
   html << "<script>" << ReadText(EMS_D3_JS) << "</script>\n<script>var EMS=" << ScriptJson(data) << ";</script>\n<script>"
        << kScript << "</script>\n</body></html>\n";
