@@ -19,6 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "procs/node/lcm_node.h"
+
 namespace ems::launcher {
 
 bool SetRigEnvironment() {
@@ -129,12 +131,7 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
       // Blocked from exec on, so a promotion (or a stop) that comes while the standby is
       // still loading waits for AwaitPromotionIfStandby instead of killing it.
       setenv("EMS_STANDBY", "1", 1);
-      sigset_t signals;
-      sigemptyset(&signals);
-      sigaddset(&signals, SIGUSR1);
-      sigaddset(&signals, SIGINT);
-      sigaddset(&signals, SIGTERM);
-      sigprocmask(SIG_BLOCK, &signals, nullptr);
+      procs::BlockStandbySignals();
     } else {
       unsetenv("EMS_STANDBY");
     }

@@ -35,18 +35,30 @@ void InstallSignalHandlers() {
 
 }  // namespace
 
-bool AwaitPromotionIfStandby() {
-  const char* standby = std::getenv("EMS_STANDBY");
-  if (standby == nullptr || std::string(standby) != "1") return true;
+namespace {
+sigset_t StandbySignals() {
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGUSR1);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  return signals;
+}
+}  // namespace
+
+void BlockStandbySignals() {
+  const sigset_t signals = StandbySignals();
+  sigprocmask(SIG_BLOCK, &signals, nullptr);
+}
+
+bool AwaitPromotionIfStandby() {
+  const char* standby = std::getenv("EMS_STANDBY");
+  if (standby == nullptr || std::string(standby) != "1") return true;
   // Blocked before the wait, so a promotion sent at any moment is kept pending, not lost.
   // The supervisor blocks them in the child before exec as well (the mask is inherited),
   // for a promotion that arrives while the process is still loading.
-  sigprocmask(SIG_BLOCK, &signals, nullptr);
+  BlockStandbySignals();
+  sigset_t signals = StandbySignals();
   int received = 0;
   while (sigwait(&signals, &received) != 0) {
   }

@@ -28,6 +28,9 @@ double MonotonicS();
 // true at once for an ordinary start or on promotion, false when the standby is told to
 // stop instead (SIGINT, SIGTERM): the process then exits 0 without joining the rig.
 bool AwaitPromotionIfStandby();
+// The signals a standby waits for (SIGUSR1: promoted; SIGINT, SIGTERM: stop), blocked in
+// the calling thread; the supervisor blocks them in a standby's child before exec.
+void BlockStandbySignals();
 
 // The LCM plumbing every rig process shares: an lcm::LCM per bus, typed subscriptions
 // that decode inside a guard (undecodable payloads, wrong fingerprints and non-finite
