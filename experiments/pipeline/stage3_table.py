@@ -5,8 +5,10 @@ folder (its set*/results.json together) with successes, S.R. and its 95 % Wilson
 interval, rho_sw = slow / fast executed actions, mean steps, slow calls per episode
 and mean completion (sim s in lockstep), in markdown.
 
-  experiments/pipeline/stage3_table.py EVAL_DIR... [--tasks]
---tasks adds one line per evaluation with its successes per task.
+  experiments/pipeline/stage3_table.py EVAL_DIR... [--tasks] [--latency]
+--tasks adds one line per evaluation with its successes per task; --latency adds the
+modelled-latency columns (issue 13): idle ticks (the arm held waiting for a chunk) and
+stale actions dropped per episode, and each row's completion over the first row's.
 """
 import json
 import os
@@ -33,11 +35,15 @@ def episodes_of(folder):
 
 def main(argv):
     show_tasks = "--tasks" in argv
-    folders = [a for a in argv if a != "--tasks"]
+    latency = "--latency" in argv
+    folders = [a for a in argv if a not in ("--tasks", "--latency")]
     if not folders:
         sys.exit(__doc__)
-    print("| system | folder | successes | S.R. | 95 % Wilson | rho_sw | mean steps | slow calls / episode | completion (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    extra = " idle ticks / episode | dropped / episode | completion / first row |" if latency else ""
+    print("| system | folder | successes | S.R. | 95 % Wilson | rho_sw | mean steps | slow calls / episode | completion (s) |"
+          + extra)
+    print("|---|---|---|---|---|---|---|---|---|" + ("---|---|---|" if latency else ""))
+    first_completion = None
     task_lines = []
     for folder in folders:
         system, episodes = episodes_of(folder)
@@ -49,10 +55,16 @@ def main(argv):
         fast = sum(e["n_fast_actions"] for e in episodes)
         low, high = wilson(successes, n)
         rho = "%.3f" % (slow / fast) if fast else "inf"
-        print("| %s | `%s` | %d/%d | %.1f %% | [%.1f, %.1f] | %s | %.1f | %.2f | %.2f |" % (
+        completion = sum(e["completion_s"] for e in episodes) / n
+        first_completion = first_completion or completion
+        row = "| %s | `%s` | %d/%d | %.1f %% | [%.1f, %.1f] | %s | %.1f | %.2f | %.2f |" % (
             system, os.path.normpath(folder), successes, n, 100 * successes / n, 100 * low, 100 * high, rho,
-            sum(e["steps"] for e in episodes) / n, sum(e["slow_calls"] for e in episodes) / n,
-            sum(e["completion_s"] for e in episodes) / n))
+            sum(e["steps"] for e in episodes) / n, sum(e["slow_calls"] for e in episodes) / n, completion)
+        if latency:
+            row += " %.1f | %.1f | %.2f |" % (sum(e.get("idle_ticks", 0) for e in episodes) / n,
+                                             sum(e.get("dropped_actions", 0) for e in episodes) / n,
+                                             completion / first_completion)
+        print(row)
         by_task = {}
         for e in episodes:
             s, t = by_task.get(e["task"], (0, 0))
