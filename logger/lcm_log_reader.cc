@@ -222,11 +222,17 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
     for (size_t i = start ? *start + 1 : 0; i < window.size() && !end; ++i) {
       if (SameEvent(window[i].event, gap.first.event)) end = i;
     }
+    // The two loggers stamp one datagram microseconds to milliseconds apart: the filled
+    // events keep the mirror's order and are stamped inside the gap, so that the merge by
+    // receive time puts them between the two parts, never among their events.
+    int64_t stamp = gap.last.event.timestamp;
     for (size_t i = start ? *start + 1 : 0; i < (end ? *end : window.size()); ++i) {
       const int64_t t = window[i].event.timestamp;
       // An unmatched end is bounded by the other logger's receive time.
       if ((!start && t <= gap.last.event.timestamp) || (!end && t >= gap.first.event.timestamp)) continue;
+      stamp = std::min(std::max(t, stamp + 1), gap.first.event.timestamp - 1);
       filled_.push_back(window[i]);
+      filled_.back().event.timestamp = stamp;
     }
     ++g;
   };

@@ -60,9 +60,21 @@ class LcmLogReader {
 
  private:
   class File;
+  // An event with its own bytes; a copy points at its own copy of them.
   struct OwnedEvent {
     lcm::LogEvent event{};
     std::vector<uint8_t> bytes;
+    OwnedEvent() = default;
+    OwnedEvent(const OwnedEvent& other) : event(other.event), bytes(other.bytes) { event.data = bytes.data(); }
+    OwnedEvent(OwnedEvent&& other) noexcept : event(other.event), bytes(std::move(other.bytes)) {
+      event.data = bytes.data();
+    }
+    OwnedEvent& operator=(OwnedEvent other) noexcept {
+      event = other.event;
+      bytes = std::move(other.bytes);
+      event.data = bytes.data();
+      return *this;
+    }
   };
   // The mirror's events in the gaps between the parts of `parts` (log.lcm, log.part1.lcm, ...).
   void FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror);

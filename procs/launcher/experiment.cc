@@ -81,10 +81,10 @@ restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_res
                            # standby (policies only): a loaded second instance takes over at once when
                            # the policy dies; auto: in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true, cameras: true, mirror: false}
+log: {enabled: true, cameras: true, mirror: true}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
-                           # mirror: a second lcm-logger of the main URL into mirror/log.lcm, from which
-                           # every log reader fills the gap a killed logger leaves
+                           # mirror: a second lcm-logger of the main URL (not the camera bus) into
+                           # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves
 stop_grace_s: 3.0
 )");
 }
@@ -166,7 +166,8 @@ std::map<std::string, std::string> ReadHosts(const YAML::Node& node, const std::
     }
     if (!item.second["netns"]) Fail(path, key, "needs netns: NS");
     const std::string netns = Get<std::string>(item.second["netns"], path, key + ".netns");
-    if (netns.empty() || netns.find('/') != std::string::npos || !std::filesystem::exists("/var/run/netns/" + netns)) {
+    if (netns.empty() || netns == "." || netns == ".." || netns.find('/') != std::string::npos ||
+        !std::filesystem::exists("/var/run/netns/" + netns)) {
       Fail(path, key + ".netns", "no network namespace '" + netns + "' (create it with: ip netns add " + netns + ")");
     }
     hosts[name] = netns;
@@ -495,7 +496,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
         if (name == "runner") Fail(path, "processes.runner.host", "the runner stays with the launcher");
         if (experiment.lcm_url.find("ttl=0") != std::string::npos || experiment.lcm_url.find("ttl=") == std::string::npos) {
           Fail(path, "processes." + name + ".host",
-               "a process on another host needs lcm_ttl: 1 (with TTL 0 no packet leaves this namespace)");
+               "a process on another host needs lcm_ttl: 1, or ttl=1 in an explicit lcm_url (with TTL 0 no packet "
+               "leaves this namespace)");
         }
       }
     }

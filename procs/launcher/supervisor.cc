@@ -62,10 +62,15 @@ pid_t SpawnCommand(const std::vector<std::string>& args, const std::string& outp
   return pid;
 }
 
+namespace {
+// A wait status as an exit code: the code, or 128 + the signal.
+int ExitCode(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
+}  // namespace
+
 int WaitForExit(pid_t pid) {
   int status = 0;
   if (waitpid(pid, &status, 0) != pid) return -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return ExitCode(status);
 }
 
 Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)), started_s_(MonotonicNowS()) {}
@@ -164,6 +169,16 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
 
 void Supervisor::Spawn(Child& child) {
   if (child.standby_pid > 0) {
+    // A standby that died since the last Poll is reaped here and replaced by a cold start.
+    int status = 0;
+    struct rusage usage {};
+    if (wait4(child.standby_pid, &status, WNOHANG, &usage) == child.standby_pid) {
+      Account(child, usage);
+      Event(child.spec.name + ": standby exited " + std::to_string(ExitCode(status)) + ", not replaced");
+      child.standby_pid = -1;
+    }
+  }
+  if (child.standby_pid > 0) {
     // The standby has LibTorch and its model loaded: it joins the rig at once.
     child.pid = child.standby_pid;
     child.standby_pid = -1;
@@ -177,7 +192,10 @@ void Supervisor::Spawn(Child& child) {
   child.running = true;
   child.next_start_s = 0.0;
   ++child.starts;
-  if (child.spec.standby && !stopping_ && child.starts <= child.spec.restart.max_restarts) SpawnStandby(child);
+  if (child.spec.standby && child.spec.restart.when != "never" && !stopping_ &&
+      child.starts <= child.spec.restart.max_restarts) {
+    SpawnStandby(child);
+  }
 }
 
 void Supervisor::SpawnStandby(Child& child) {
@@ -204,14 +222,13 @@ std::vector<std::string> Supervisor::Poll() {
       if (child.standby_pid == pid) {
         Account(child, usage);
         child.standby_pid = -1;
-        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        if (!stopping_) Event(name + ": standby exited " + std::to_string(code) + ", not replaced");
+        if (!stopping_) Event(name + ": standby exited " + std::to_string(ExitCode(status)) + ", not replaced");
         continue;
       }
       if (child.pid != pid || !child.running) continue;
       child.running = false;
       Account(child, usage);
-      child.last_exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      child.last_exit_code = ExitCode(status);
       exited.push_back(name);
       const RestartPolicy& policy = child.spec.restart;
       const bool failed = child.last_exit_code != 0;
@@ -240,7 +257,7 @@ void Supervisor::StopGroup(bool loggers, double grace_s) {
     child.next_start_s = 0.0;  // no respawns while stopping
     if (child.spec.is_logger != loggers) continue;
     if (child.running) kill(-child.pid, SIGINT);
-    if (child.standby_pid > 0) kill(-child.standby_pid, SIGINT);  // it exits 0 without joining
+    if (child.standby_pid > 0) kill(-child.standby_pid, SIGKILL);  // it has nothing to flush
   }
   const double deadline = MonotonicNowS() + grace_s;
   auto any_running = [&] {

@@ -62,6 +62,9 @@ bool AwaitPromotionIfStandby() {
   int received = 0;
   while (sigwait(&signals, &received) != 0) {
   }
+  // The rig's stop handlers before the unblock: a stop that comes now sets the flag the
+  // node's loop reads instead of killing the process.
+  InstallSignalHandlers();
   sigprocmask(SIG_UNBLOCK, &signals, nullptr);
   unsetenv("EMS_STANDBY");
   return received == SIGUSR1;

@@ -246,6 +246,10 @@ TEST(LcmLogReader, ARespawnGapIsFilledFromTheMirrorOnce) {
   // One that lost an event inside the gap too: the rest of the gap, and no more.
   WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 6, 7, 8, 9}, 3);
   EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 6, 7, 8, 9}, 2}));
+  // A mirror that stamps 150 us earlier than the main logger: its copies of 4-6 would sort
+  // before 3 by their own stamps; they are stamped inside the gap and read in place.
+  WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, -150);
+  EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3}));
   // Two respawns: both gaps.
   WriteStream(dir / "log.part1.lcm", {6, 7}, 0);
   WriteStream(dir / "log.part2.lcm", {9}, 0);

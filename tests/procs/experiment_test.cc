@@ -163,6 +163,14 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
             (std::vector<std::string>{"lcm-logger", "--lcm-url=udpm://239.255.76.67:7700?ttl=0", "--force", "--quiet",
                                       "--flush-interval=20", "/tmp/run/log.CAMERAS.lcm"}));
   EXPECT_TRUE(Process(e, "lcm-logger-CAMERAS").is_logger);
+  // The mirror logger (log.mirror, on by default) records the main URL only, into mirror/log.lcm.
+  EXPECT_EQ(Process(e, "lcm-logger-mirror").argv,
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
+                                      "/tmp/run/mirror/log.lcm"}));
+  EXPECT_TRUE(Process(e, "lcm-logger-mirror").is_logger);
+  for (const ProcessSpec& spec : LoadExperiment(path, {"log.mirror=false"}, "/bin", "/tmp/run", url).processes) {
+    EXPECT_NE(spec.name, "lcm-logger-mirror");
+  }
   EXPECT_EQ(Process(e, "lcm-logger").restart.when, "on-failure");  // respawned into log.part<k>.lcm
   EXPECT_EQ(e.resolved["lcm_bus_ports"]["CAMERAS"].as<int>(), 7700);
   // Picked ports never reuse the run's own.

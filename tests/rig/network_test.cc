@@ -125,6 +125,10 @@ TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
   ASSERT_EQ(unshare(CLONE_NEWNET), 0) << "unshare(CLONE_NEWNET) needs root";
   const std::string host = "ems_gpu_" + std::to_string(getpid());
   const std::string in_host = "ip netns exec " + host + " ";
+  struct RemoveHost {
+    std::string name;
+    ~RemoveHost() { Shell("ip netns del " + name + " 2>/dev/null"); }
+  } remove_host{host};  // also when the set-up below fails half-way
   ASSERT_EQ(Shell("ip link set lo up && ip netns add " + host + " && " + in_host + "ip link set lo up && "
                   "ip link add ems_rig0 type veth peer name ems_gpu0 netns " + host + " && "
                   "ip addr add 10.231.0.1/24 dev ems_rig0 && ip link set ems_rig0 up && "
@@ -132,10 +136,6 @@ TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
                   in_host + "ip addr add 10.231.0.2/24 dev ems_gpu0 && " + in_host + "ip link set ems_gpu0 up && " +
                   in_host + "ip route add 224.0.0.0/4 dev ems_gpu0"),
             0);
-  struct RemoveHost {
-    std::string name;
-    ~RemoveHost() { Shell("ip netns del " + name + " 2>/dev/null"); }
-  } remove_host{host};
   const std::vector<std::string> common = {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2",
                                            "--set", "log.cameras=false", "--set", "render.enabled=false",
                                            "--set", "lcm_ttl=1"};

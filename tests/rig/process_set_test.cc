@@ -645,7 +645,7 @@ TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
   const std::string run = FreshRunDir("kill_logger");
   const pid_t launcher = LaunchInBackground(
       "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false"},
+                         "--set", "render.enabled=false", "--set", "log.mirror=false"},
       run);
   const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
@@ -692,20 +692,19 @@ TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
   const auto ends = EpisodeEnds(log);
   ASSERT_EQ(ends.size(), 2u);
-  // episode -> SIM_STATE ticks with their repeats (the sim re-publishes a state now and then)
-  const auto ticks_of = [](const std::vector<LoggedEvent>& events) {
-    std::map<int64_t, std::multiset<int>> ticks;
-    for (const sim_state_t& m : DecodeAll<sim_state_t>(events, ch::kSimState)) ticks[m.episode_id].insert(m.tick);
-    return ticks;
-  };
-  const auto ticks = ticks_of(log);
+  // episode -> SIM_STATE ticks (with the sim's occasional re-publications)
+  std::map<int64_t, std::multiset<int>> ticks;
+  for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) ticks[m.episode_id].insert(m.tick);
   for (int episode = 1; episode <= 2; ++episode) {
     for (int tick = 0; tick <= ends.at(episode).steps; ++tick) {
       EXPECT_GE(ticks.at(episode).count(tick), 1u) << "episode " << episode << " tick " << tick;
     }
   }
-  // Nothing twice: the merged log has exactly the mirror's own SIM_STATEs (it was never killed).
-  EXPECT_EQ(ticks, ticks_of(ReadLog(run + "/mirror/log.lcm")));
+  // The gap came from the mirror (and nothing twice: --strict compares every count with results.json).
+  logger::LcmLogReader reader(run + "/log.lcm");
+  while (reader.Next() != nullptr) {
+  }
+  EXPECT_GT(reader.summary().filled_from_mirror, 0);
   EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
 }
 
