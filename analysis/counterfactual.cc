@@ -77,10 +77,14 @@ CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switc
 }
 
 nlohmann::json ToJson(const CounterfactualReport& r) {
-  nlohmann::json out = {{"algorithm", r.algorithm},         {"boundaries", r.boundaries},
-                        {"compared", r.compared},           {"differ", r.differ},
-                        {"skipped_no_state", r.skipped_no_state}, {"logged_slow", r.logged_slow},
-                        {"replayed_slow", r.replayed_slow}, {"decisions", nlohmann::json::array()}};
+  nlohmann::json out = {{"algorithm", r.algorithm},
+                        {"boundaries", r.boundaries},
+                        {"compared", r.compared},
+                        {"differ", r.differ},
+                        {"skipped_no_state", r.skipped_no_state},
+                        {"logged_slow", r.logged_slow},
+                        {"replayed_slow", r.replayed_slow},
+                        {"decisions", nlohmann::json::array()}};
   for (const CounterfactualDecision& d : r.decisions) {
     out["decisions"].push_back({{"episode_id", d.episode_id},
                                 {"decision_id", d.decision_id},

@@ -24,17 +24,17 @@ struct CounterfactualDecision {
   int64_t episode_id = 0;
   int64_t decision_id = 0;
   int tick = 0;
-  int8_t logged_system = -1;     // -1: the log has no decision for this boundary
+  int8_t logged_system = -1;  // -1: the log has no decision for this boundary
   int8_t replayed_system = 0;
-  std::vector<float> q_values;   // the replayed switcher's predicted values (empty for schedules)
+  std::vector<float> q_values;  // the replayed switcher's predicted values (empty for schedules)
   std::vector<float> logged_q_values;
-  bool state_at_tick = true;     // false: decided on the newest earlier state, as the switcher process does
+  bool state_at_tick = true;  // false: decided on the newest earlier state, as the switcher process does
 };
 
 struct CounterfactualReport {
   std::string algorithm;
-  long long boundaries = 0;      // decisions replayed
-  long long compared = 0;        // of which the log has the logged decision
+  long long boundaries = 0;  // decisions replayed
+  long long compared = 0;    // of which the log has the logged decision
   long long differ = 0;
   long long skipped_no_state = 0;  // boundaries before any state of their episode
   long long logged_slow = 0, replayed_slow = 0;

@@ -15,10 +15,14 @@ constexpr int kCaptionPx = 26;
 
 const char* SourceName(int source) {
   switch (source) {
-    case 0: return "fast";
-    case 1: return "slow";
-    case 2: return "fused";
-    default: return "hold";
+    case 0:
+      return "fast";
+    case 1:
+      return "slow";
+    case 2:
+      return "fused";
+    default:
+      return "hold";
   }
 }
 
@@ -32,7 +36,8 @@ cv::Mat ToBgr(const Frame& frame) {
 }  // namespace
 
 void SourceColourRgb(int source, unsigned char rgb[3]) {
-  static const unsigned char kColours[4][3] = {{0x2e, 0x9d, 0x44}, {0xf0, 0x8c, 0x00}, {0x7b, 0x3f, 0xd1}, {0x9e, 0x9e, 0x9e}};
+  static const unsigned char kColours[4][3] = {
+      {0x2e, 0x9d, 0x44}, {0xf0, 0x8c, 0x00}, {0x7b, 0x3f, 0xd1}, {0x9e, 0x9e, 0x9e}};
   const int index = source >= 0 && source <= 2 ? source : 3;
   std::copy(kColours[index], kColours[index] + 3, rgb);
 }
@@ -59,8 +64,8 @@ Frame ComposeFrame(const logger::TickRecord& tick, const std::string& caption, c
                 cv::FILLED);
   const std::string text = "tick " + std::to_string(tick.tick) + "  " + SourceName(tick.action_source) + "  gripper " +
                            (tick.action[6] > 0 ? "closed" : "open") + (caption.empty() ? "" : "  " + caption);
-  cv::putText(canvas, text, cv::Point(b + 6, caption_top + 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 20, 20), 1,
-              cv::LINE_AA);
+  cv::putText(canvas, text, cv::Point(b + 6, caption_top + 18), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(20, 20, 20),
+              1, cv::LINE_AA);
   Frame frame;
   frame.width = width;
   frame.height = height;
@@ -77,16 +82,18 @@ VideoResult WriteEpisodeVideo(const logger::EpisodeRecordLog& episode, const std
   if (ticks.empty()) {
     throw std::runtime_error("episode " + std::to_string(episode.episode_id) + " has no executed tick with images");
   }
-  if (options.fourcc.size() != 4) throw std::runtime_error("fourcc must have 4 characters, got '" + options.fourcc + "'");
+  if (options.fourcc.size() != 4)
+    throw std::runtime_error("fourcc must have 4 characters, got '" + options.fourcc + "'");
   const std::string caption = episode.task + " seed " + std::to_string(episode.seed);
   const Frame first = ComposeFrame(*ticks.front(), caption, options);
-  const int fourcc = cv::VideoWriter::fourcc(options.fourcc[0], options.fourcc[1], options.fourcc[2], options.fourcc[3]);
+  const int fourcc =
+      cv::VideoWriter::fourcc(options.fourcc[0], options.fourcc[1], options.fourcc[2], options.fourcc[3]);
   cv::VideoWriter writer(path, cv::CAP_FFMPEG, fourcc, options.fps, cv::Size(first.width, first.height));
   if (!writer.isOpened()) {
     throw std::runtime_error("OpenCV VideoWriter cannot write '" + path + "' with fourcc " + options.fourcc);
   }
-  const int png_index = png_frame < 0 ? static_cast<int>(ticks.size()) / 2
-                                      : std::min(png_frame, static_cast<int>(ticks.size()) - 1);
+  const int png_index =
+      png_frame < 0 ? static_cast<int>(ticks.size()) / 2 : std::min(png_frame, static_cast<int>(ticks.size()) - 1);
   VideoResult result{0, first.width, first.height};
   for (size_t i = 0; i < ticks.size(); ++i) {
     const Frame frame = i == 0 ? first : ComposeFrame(*ticks[i], caption, options);
@@ -102,7 +109,8 @@ VideoResult WriteEpisodeVideo(const logger::EpisodeRecordLog& episode, const std
     cv::VideoCapture capture(path, cv::CAP_FFMPEG);
     cv::Mat decoded;
     for (int i = 0; i <= png_index; ++i) {
-      if (!capture.read(decoded)) throw std::runtime_error("cannot read frame " + std::to_string(i) + " back from " + path);
+      if (!capture.read(decoded))
+        throw std::runtime_error("cannot read frame " + std::to_string(i) + " back from " + path);
     }
     if (!cv::imwrite(png_path, decoded)) throw std::runtime_error("cannot write " + png_path);
   }

@@ -14,8 +14,8 @@ constexpr double kLiftedM = 0.01;  // above the first logged height: off its sup
 }  // namespace
 
 const std::vector<std::string>& FailureClasses() {
-  static const std::vector<std::string> classes = {"never_grasped",       "wrong_object",
-                                                   "dropped_in_transport", "released_off_target",
+  static const std::vector<std::string> classes = {"never_grasped",           "wrong_object",
+                                                   "dropped_in_transport",    "released_off_target",
                                                    "still_trying_at_timeout", "fault"};
   return classes;
 }

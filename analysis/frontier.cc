@@ -15,9 +15,9 @@ namespace ems::analysis {
 namespace {
 
 std::string FamilyOf(const RunAnalysis& run) {
-  static const std::map<std::string, std::string> families = {
-      {"always-fast", "S1 only"}, {"always-slow", "S2 only"}, {"every-k", "fixed every-k"},
-      {"random", "random"},       {"dqn", "EMS-DQN"},        {"iql", "EMS-IQL"}};
+  static const std::map<std::string, std::string> families = {{"always-fast", "S1 only"},   {"always-slow", "S2 only"},
+                                                              {"every-k", "fixed every-k"}, {"random", "random"},
+                                                              {"dqn", "EMS-DQN"},           {"iql", "EMS-IQL"}};
   const auto found = families.find(run.switcher);
   return found != families.end() ? found->second : "other";
 }
@@ -45,8 +45,8 @@ std::optional<double> FixedFrontierAt(const std::vector<FrontierPoint>& points, 
 
 cv::Scalar ColourOf(const std::string& family) {  // BGR
   static const std::map<std::string, cv::Scalar> colours = {
-      {"S1 only", {60, 160, 60}},       {"S2 only", {40, 40, 200}},  {"fixed every-k", {60, 60, 60}},
-      {"random", {160, 160, 160}},      {"EMS-DQN", {200, 110, 30}}, {"EMS-IQL", {160, 60, 160}}};
+      {"S1 only", {60, 160, 60}},  {"S2 only", {40, 40, 200}},  {"fixed every-k", {60, 60, 60}},
+      {"random", {160, 160, 160}}, {"EMS-DQN", {200, 110, 30}}, {"EMS-IQL", {160, 60, 160}}};
   const auto found = colours.find(family);
   return found != colours.end() ? found->second : cv::Scalar(30, 140, 220);
 }
@@ -91,9 +91,8 @@ nlohmann::json ToJson(const std::vector<FrontierPoint>& points) {
                         {"n_fast", p.n_fast},
                         {"slow_share", p.slow_share},
                         {"rho_sw", p.rho_sw ? nlohmann::json(*p.rho_sw) : nlohmann::json(nullptr)},
-                        {"fixed_frontier_success", p.fixed_frontier_success
-                                                       ? nlohmann::json(*p.fixed_frontier_success)
-                                                       : nlohmann::json(nullptr)}};
+                        {"fixed_frontier_success", p.fixed_frontier_success ? nlohmann::json(*p.fixed_frontier_success)
+                                                                            : nlohmann::json(nullptr)}};
     out.push_back(j);
   }
   return out;
@@ -177,7 +176,8 @@ void WriteFrontierPng(const std::vector<FrontierPoint>& points, const std::strin
       std::snprintf(value, sizeof(value), "%.3f", *p.rho_sw);
       return std::string(value);
     }() : std::string("inf");
-    std::snprintf(text, sizeof(text), "%zu %s  %.1f %% at %s", i + 1, p.label.c_str(), 100 * p.success_rate, rho.c_str());
+    std::snprintf(text, sizeof(text), "%zu %s  %.1f %% at %s", i + 1, p.label.c_str(), 100 * p.success_rate,
+                  rho.c_str());
     cv::putText(image, text, {width - right + 15, legend_y}, font, 0.38, colour, 1, cv::LINE_AA);
     legend_y += 16;
   }

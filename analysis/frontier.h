@@ -13,14 +13,14 @@ namespace ems::analysis {
 // One run as a point of the success / slow-call trade-off (issue 12's frontier).
 struct FrontierPoint {
   std::string label;
-  std::string family;     // S1 only, S2 only, fixed every-k, random, EMS-DQN, EMS-IQL, other
-  double parameter = 0;   // every-k: k; random: p
+  std::string family;    // S1 only, S2 only, fixed every-k, random, EMS-DQN, EMS-IQL, other
+  double parameter = 0;  // every-k: k; random: p
   int trials = 0, successes = 0;
   double success_rate = 0;
   Interval wilson95;
   long long n_slow = 0, n_fast = 0;
-  double slow_share = 0;              // N_slow / (N_slow + N_fast): finite for S2 only too
-  std::optional<double> rho_sw;       // N_slow / N_fast
+  double slow_share = 0;         // N_slow / (N_slow + N_fast): finite for S2 only too
+  std::optional<double> rho_sw;  // N_slow / N_fast
   // The fixed schedules' success at this point's slow share, linear between the two
   // fixed runs either side of it (every-k runs, and S1 only and S2 only as its ends;
   // none outside their range, and none for the fixed runs themselves); a learned

@@ -37,17 +37,28 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
   r.task = trace.task;
   r.seed = trace.seed;
   DroppedActionTally dropped;
-  for (const ChunkRecord& chunk : trace.chunks) dropped.OnChunk(chunk.decision_id, chunk.source == kSourceSlow, chunk.num_executable);
+  for (const ChunkRecord& chunk : trace.chunks)
+    dropped.OnChunk(chunk.decision_id, chunk.source == kSourceSlow, chunk.num_executable);
   for (const auto& [tick, command] : trace.commands) {
     if (command.source == kSourceSlow || command.source == kSourceFast || command.source == kSourceFused) {
       dropped.OnExecuted(command.decision_id);
     }
     switch (command.source) {
-      case kSourceSlow: ++r.n_slow_actions; break;
-      case kSourceFast: ++r.n_fast_actions; break;
-      case kSourceFused: ++r.n_fused_actions; break;
-      case kSourceWait: ++r.idle_ticks; break;
-      default: ++m.holds; break;
+      case kSourceSlow:
+        ++r.n_slow_actions;
+        break;
+      case kSourceFast:
+        ++r.n_fast_actions;
+        break;
+      case kSourceFused:
+        ++r.n_fused_actions;
+        break;
+      case kSourceWait:
+        ++r.idle_ticks;
+        break;
+      default:
+        ++m.holds;
+        break;
     }
   }
   for (const ChunkRecord& chunk : trace.chunks) {
@@ -269,8 +280,8 @@ std::vector<Mismatch> CompareWithResults(const std::vector<EpisodeMetrics>& meas
 }
 
 const std::vector<std::string>& TaskPhases() {
-  static const std::vector<std::string> phases = {"start", "approach", "grasp", "transport",
-                                                  "release", "regrasp", "retreat"};
+  static const std::vector<std::string> phases = {"start",   "approach", "grasp",  "transport",
+                                                  "release", "regrasp",  "retreat"};
   return phases;
 }
 
@@ -299,12 +310,18 @@ std::vector<std::string> PhaseOfTicks(const EpisodeTrace& trace, int steps) {
   for (int tick = 0; tick < steps; ++tick) {
     const auto grasps_before = std::count_if(grasps.begin(), grasps.end(), [&](int g) { return g <= tick; });
     const bool grasp_later = std::any_of(grasps.begin(), grasps.end(), [&](int g) { return g > tick; });
-    if (tick < kStartTicks) phases[tick] = "start";
-    else if (near(grasps, tick)) phases[tick] = "grasp";
-    else if (near(releases, tick)) phases[tick] = "release";
-    else if (closed[tick]) phases[tick] = "transport";
-    else if (grasps_before == 0) phases[tick] = "approach";
-    else phases[tick] = grasp_later ? "regrasp" : "retreat";
+    if (tick < kStartTicks)
+      phases[tick] = "start";
+    else if (near(grasps, tick))
+      phases[tick] = "grasp";
+    else if (near(releases, tick))
+      phases[tick] = "release";
+    else if (closed[tick])
+      phases[tick] = "transport";
+    else if (grasps_before == 0)
+      phases[tick] = "approach";
+    else
+      phases[tick] = grasp_later ? "regrasp" : "retreat";
   }
   return phases;
 }
@@ -327,11 +344,14 @@ SlowCallTiming TimeSlowCalls(const std::vector<const EpisodeTrace*>& traces, int
     for (const ChunkRecord& chunk : trace->chunks) {
       if (chunk.source != kSourceSlow) continue;
       ++t.calls_by_time[bin_of(chunk.observation_tick, steps)];
-      if (chunk.observation_tick >= 0 && chunk.observation_tick < steps) ++t.calls_by_phase[phases[chunk.observation_tick]];
+      if (chunk.observation_tick >= 0 && chunk.observation_tick < steps)
+        ++t.calls_by_phase[phases[chunk.observation_tick]];
       const auto state = trace->states.find(chunk.observation_tick);
       if (state == trace->states.end()) continue;
-      if (state->second.gripper_closed.at(0)) ++t.calls_gripper_closed;
-      else ++t.calls_gripper_open;
+      if (state->second.gripper_closed.at(0))
+        ++t.calls_gripper_closed;
+      else
+        ++t.calls_gripper_open;
     }
     for (const auto& [tick, command] : trace->commands) {
       if (command.source == kSourceHold) continue;
@@ -340,8 +360,10 @@ SlowCallTiming TimeSlowCalls(const std::vector<const EpisodeTrace*>& traces, int
     }
     for (const auto& [tick, state] : trace->states) {
       if (tick >= steps) continue;
-      if (state.gripper_closed.at(0)) ++t.ticks_gripper_closed;
-      else ++t.ticks_gripper_open;
+      if (state.gripper_closed.at(0))
+        ++t.ticks_gripper_closed;
+      else
+        ++t.ticks_gripper_open;
     }
   }
   return t;

@@ -19,11 +19,11 @@ constexpr double kControlPeriodS = 0.05;  // one control tick (20 Hz, as LIBERO)
 struct EpisodeMetrics {
   int64_t episode_id = -1;
   std::string suite;
-  EpisodeRecord record;       // the runner's fields (results.json), recomputed
-  bool complete = false;      // ended in the log (END, or a stall the runner ended)
-  double wall_s = 0;          // START -> END logger receive times, any clock (0 if unknown)
-  int holds = 0;              // HOLD commands (no action to execute)
-  int rerequests = 0;         // boundaries the fuser had to re-publish
+  EpisodeRecord record;                                // the runner's fields (results.json), recomputed
+  bool complete = false;                               // ended in the log (END, or a stall the runner ended)
+  double wall_s = 0;                                   // START -> END logger receive times, any clock (0 if unknown)
+  int holds = 0;                                       // HOLD commands (no action to execute)
+  int rerequests = 0;                                  // boundaries the fuser had to re-publish
   long long executable_slow = 0, executable_fast = 0;  // executable actions the calls predicted
   std::vector<double> latency_ms_slow, latency_ms_fast;
   std::string failure_class;  // analysis/failure_class.h ("success" for a success); set by AnalyzeRun
@@ -49,15 +49,15 @@ struct GroupMetrics {
   double success_rate = 0;
   Interval wilson95;
   long long n_slow = 0, n_fast = 0, n_fused = 0, holds = 0;
-  std::optional<double> rho_sw;      // N_slow / N_fast; none without fast actions
-  double f_action_measured_hz = 0;   // lockstep: executed / inference s; realtime: executed / wall s
-  double f_action_chunk_hz = 0;      // N_chunk x f_infer: executable actions predicted / inference s
+  std::optional<double> rho_sw;     // N_slow / N_fast; none without fast actions
+  double f_action_measured_hz = 0;  // lockstep: executed / inference s; realtime: executed / wall s
+  double f_action_chunk_hz = 0;     // N_chunk x f_infer: executable actions predicted / inference s
   double f_action_chunk_slow_hz = 0, f_action_chunk_fast_hz = 0;  // the same per system
   double mean_steps = 0, mean_completion_s = 0, mean_wall_s = 0;
   double mean_wait_s = 0, total_wait_s = 0;
-  long long idle_ticks = 0;          // ticks held for a pending modelled inference (SOURCE_WAIT)
+  long long idle_ticks = 0;  // ticks held for a pending modelled inference (SOURCE_WAIT)
   double mean_idle_ticks = 0;
-  long long dropped_actions = 0;     // chunk actions dropped stale, superseded or blended away (DroppedActionTally)
+  long long dropped_actions = 0;  // chunk actions dropped stale, superseded or blended away (DroppedActionTally)
   double mean_dropped_actions = 0;
   double slow_calls_per_episode = 0, fast_calls_per_episode = 0;
   LatencyStats latency_slow, latency_fast;

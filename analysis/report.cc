@@ -22,11 +22,20 @@ std::string Escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -57,8 +66,10 @@ std::string ScriptJson(const nlohmann::json& json) {
   std::string text = json.dump();
   std::string out;
   for (size_t i = 0; i < text.size(); ++i) {
-    if (text[i] == '<' && i + 1 < text.size() && text[i + 1] == '/') out += "<\\";
-    else out += text[i];
+    if (text[i] == '<' && i + 1 < text.size() && text[i + 1] == '/')
+      out += "<\\";
+    else
+      out += text[i];
   }
   return out;
 }
@@ -176,7 +187,8 @@ void SystemsTable(std::ostringstream& html, const std::vector<RunAnalysis>& runs
   html << "<h2>Systems side by side</h2>\n<table><tr><th>system</th>";
   for (const std::string& suite : suites) html << "<th>" << Escape(suite) << " S.R. %</th>";
   html << "<th>Mean S.R. %</th><th>Mean &rho;<sub>sw</sub></th><th>f<sub>action</sub> measured (Hz)</th>"
-          "<th>f<sub>action</sub> N<sub>chunk</sub>&times;f<sub>infer</sub> (Hz)</th><th>episodes</th><th>clock</th></tr>\n";
+          "<th>f<sub>action</sub> N<sub>chunk</sub>&times;f<sub>infer</sub> "
+          "(Hz)</th><th>episodes</th><th>clock</th></tr>\n";
   for (const RunAnalysis& run : runs) {
     html << "<tr><td>" << Escape(run.label) << "</td>";
     double sr_sum = 0, rho_sum = 0;
@@ -211,11 +223,11 @@ void FrontierSection(std::ostringstream& html, const std::vector<RunAnalysis>& s
           "<th>Wilson 95 %</th><th>slow share</th><th>&rho;<sub>sw</sub></th><th>fixed every-k at this share "
           "%</th></tr>\n";
   for (const FrontierPoint& p : Frontier(systems)) {
-    html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>"
-         << Percent(p.success_rate) << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high)
-         << "]</td><td>" << Format("%.3f", p.slow_share) << "</td><td>"
-         << (p.rho_sw ? Format("%.3f", *p.rho_sw) : "&infin;") << "</td><td>"
-         << (p.fixed_frontier_success ? Percent(*p.fixed_frontier_success) : "&mdash;") << "</td></tr>\n";
+    html << "<tr><td>" << Escape(p.label) << "</td><td>" << Escape(p.family) << "</td><td>" << Percent(p.success_rate)
+         << "</td><td>[" << Percent(p.wilson95.low) << ", " << Percent(p.wilson95.high) << "]</td><td>"
+         << Format("%.3f", p.slow_share) << "</td><td>" << (p.rho_sw ? Format("%.3f", *p.rho_sw) : "&infin;")
+         << "</td><td>" << (p.fixed_frontier_success ? Percent(*p.fixed_frontier_success) : "&mdash;")
+         << "</td></tr>\n";
   }
   html << "</table>\n<p>Slow share = N<sub>slow</sub>/(N<sub>slow</sub>+N<sub>fast</sub>) = &rho;<sub>sw</sub>/(1+"
           "&rho;<sub>sw</sub>), finite for S2 only too. The last column is the fixed schedules' S.R. at the run's "
@@ -277,11 +289,18 @@ void MetricTables(std::ostringstream& html, const RunAnalysis& run) {
 // Where the slow calls fall, the switching timelines (or a sweep setting's runs) and the log's summary.
 void SlowCallsTimelinesAndLog(std::ostringstream& html, const RunAnalysis& run, size_t ri) {
   html << "<h3>When is the slow system called</h3>\n<div style=\"display:flex;gap:24px;flex-wrap:wrap\">"
-          "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-" << ri << "\"></div></div>"
-          "<div><b>slow share of executed actions</b><div id=\"slowshare-" << ri << "\"></div></div>"
-          "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-" << ri << "\"></div></div>"
+          "<div><b>slow calls by normalised episode time</b><div id=\"slowcalls-"
+       << ri
+       << "\"></div></div>"
+          "<div><b>slow share of executed actions</b><div id=\"slowshare-"
+       << ri
+       << "\"></div></div>"
+          "<div><b>slow calls per 100 ticks, by gripper state</b><div id=\"phase-"
+       << ri
+       << "\"></div></div>"
           "<div><b>slow calls per 100 ticks, by task phase</b> (from the gripper state: start = first 10 ticks, "
-          "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-" << ri << "\"></div></div></div>\n";
+          "grasp/release = 5 ticks either side of a close/open)<div id=\"taskphase-"
+       << ri << "\"></div></div></div>\n";
   if (run.combined_from > 0) {
     // A sweep setting: its episodes come from several runs, each with its own log.
     html << "<h3>Runs</h3>\n<p>The episodes of " << run.combined_from << " run folder(s): " << Escape(run.dir)
@@ -300,12 +319,12 @@ void SlowCallsTimelinesAndLog(std::ostringstream& html, const RunAnalysis& run, 
          << "; skipped: " << read.TotalUnknown() << " on unknown channels, " << read.TotalUndecodable()
          << " undecodable, " << read.TotalRejected() << " malformed.</p>\n";
   }
-
 }
 
 // The run's timelines for the report's script.
 nlohmann::json TimelineData(const RunAnalysis& run) {
-  nlohmann::json r = {{"label", run.label}, {"timing", ToJson(run.slow_timing)}, {"timelines", nlohmann::json::array()}};
+  nlohmann::json r = {
+      {"label", run.label}, {"timing", ToJson(run.slow_timing)}, {"timelines", nlohmann::json::array()}};
   std::map<int64_t, const EpisodeMetrics*> measured;
   for (const EpisodeMetrics& m : run.episodes) measured[m.episode_id] = &m;
   for (const EpisodeTrace& trace : run.log.episodes) {
@@ -350,15 +369,15 @@ std::string ReportHtml(const std::vector<RunAnalysis>& runs, const std::vector<R
   for (size_t ri = 0; ri < runs.size(); ++ri) {
     const RunAnalysis& run = runs[ri];
     html << "<h2>" << Escape(run.label) << " <small>(" << Escape(run.dir) << ")</small></h2>\n";
-    html << "<p>experiment " << Escape(run.experiment) << ", clock " << Escape(run.clock) << ", "
-         << run.episodes.size() << " episodes from the log.</p>\n";
+    html << "<p>experiment " << Escape(run.experiment) << ", clock " << Escape(run.clock) << ", " << run.episodes.size()
+         << " episodes from the log.</p>\n";
     CheckSection(html, run);
     MetricTables(html, run);
     SlowCallsTimelinesAndLog(html, run, ri);
     data["runs"].push_back(TimelineData(run));
   }
-  html << "<script>" << ReadText(EMS_D3_JS) << "</script>\n<script>var EMS=" << ScriptJson(data) << ";</script>\n<script>"
-       << kScript << "</script>\n</body></html>\n";
+  html << "<script>" << ReadText(EMS_D3_JS) << "</script>\n<script>var EMS=" << ScriptJson(data)
+       << ";</script>\n<script>" << kScript << "</script>\n</body></html>\n";
   return html.str();
 }
 
@@ -372,23 +391,62 @@ void WriteEpisodesCsv(const std::vector<RunAnalysis>& runs, const std::string& p
     }
     std::fputc('\n', file.get());
   };
-  row({"run", "episode_id", "suite", "task", "seed", "success", "reason", "steps", "completion_s", "wall_s", "wait_s",
-       "n_slow_actions", "n_fast_actions", "n_fused_actions", "holds", "rho_sw", "slow_calls", "fast_calls",
-       "inference_s_slow", "inference_s_fast", "slow_latency_p50_ms", "fast_latency_p50_ms", "rerequests",
-       "failure_class", "idle_ticks", "dropped_actions"});
+  row({"run",
+       "episode_id",
+       "suite",
+       "task",
+       "seed",
+       "success",
+       "reason",
+       "steps",
+       "completion_s",
+       "wall_s",
+       "wait_s",
+       "n_slow_actions",
+       "n_fast_actions",
+       "n_fused_actions",
+       "holds",
+       "rho_sw",
+       "slow_calls",
+       "fast_calls",
+       "inference_s_slow",
+       "inference_s_fast",
+       "slow_latency_p50_ms",
+       "fast_latency_p50_ms",
+       "rerequests",
+       "failure_class",
+       "idle_ticks",
+       "dropped_actions"});
   auto number = [](double value) { return Format("%.6g", value); };
   for (const RunAnalysis& run : runs) {
     for (const EpisodeMetrics& m : run.episodes) {
       const EpisodeRecord& r = m.record;
       const LatencyStats slow = Latency(m.latency_ms_slow), fast = Latency(m.latency_ms_fast);
-      row({run.label, std::to_string(m.episode_id), m.suite, r.task, std::to_string(r.seed), r.success ? "1" : "0",
-           r.reason, std::to_string(r.steps), number(r.completion_s), number(m.wall_s), number(r.wait_s),
-           std::to_string(r.n_slow_actions), std::to_string(r.n_fast_actions), std::to_string(r.n_fused_actions),
+      row({run.label,
+           std::to_string(m.episode_id),
+           m.suite,
+           r.task,
+           std::to_string(r.seed),
+           r.success ? "1" : "0",
+           r.reason,
+           std::to_string(r.steps),
+           number(r.completion_s),
+           number(m.wall_s),
+           number(r.wait_s),
+           std::to_string(r.n_slow_actions),
+           std::to_string(r.n_fast_actions),
+           std::to_string(r.n_fused_actions),
            std::to_string(m.holds),
            r.n_fast_actions > 0 ? number(static_cast<double>(r.n_slow_actions) / r.n_fast_actions) : "",
-           std::to_string(r.slow_calls), std::to_string(r.fast_calls), number(r.inference_s_slow),
-           number(r.inference_s_fast), slow.calls ? number(slow.p50_ms) : "", fast.calls ? number(fast.p50_ms) : "",
-           std::to_string(m.rerequests), m.failure_class, std::to_string(r.idle_ticks),
+           std::to_string(r.slow_calls),
+           std::to_string(r.fast_calls),
+           number(r.inference_s_slow),
+           number(r.inference_s_fast),
+           slow.calls ? number(slow.p50_ms) : "",
+           fast.calls ? number(fast.p50_ms) : "",
+           std::to_string(m.rerequests),
+           m.failure_class,
+           std::to_string(r.idle_ticks),
            std::to_string(r.dropped_actions)});
     }
   }

@@ -156,7 +156,7 @@ std::vector<RunAnalysis> AnalyzeSweep(const std::string& dir, std::vector<RunAna
       row.label = setting.at("label");
       row.dir = dir;
       row.clock = "lockstep";  // unknown without a run; nothing is timed
-      AggregateGroups(row);  // zero counts, every failure class present
+      AggregateGroups(row);    // zero counts, every failure class present
     }
     if (absent.count(id)) {
       std::string ids;
@@ -190,7 +190,8 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       for (const char* section : {"slow_policy", "fast_policy", "switcher"}) {
         if (!config[section] || !config[section].IsMap()) continue;
         for (const auto& item : config[section]) {
-          run.identity += std::string(section) + "." + item.first.as<std::string>() + "=" + YAML::Dump(item.second) + ";";
+          run.identity +=
+              std::string(section) + "." + item.first.as<std::string>() + "=" + YAML::Dump(item.second) + ";";
         }
       }
       if (const YAML::Node switcher = config["switcher"]; switcher && switcher["kind"]) {
@@ -233,8 +234,10 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       m.failure_class = "unknown";
       failure_errors.push_back("episode " + std::to_string(m.episode_id) + ": " + error.what());
     }
-    if (m.complete) run.episodes.push_back(std::move(m));
-    else run.lost_episodes.push_back(m.episode_id);
+    if (m.complete)
+      run.episodes.push_back(std::move(m));
+    else
+      run.lost_episodes.push_back(m.episode_id);
   }
   if (!failure_errors.empty()) {
     run.notes.push_back("failure class unknown for " + std::to_string(failure_errors.size()) +
@@ -249,8 +252,8 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       recorded.resize(run.episodes.size());
     }
     run.mismatches = CompareWithResults(run.episodes, recorded, run.clock);
-    static const std::set<std::string> kCounts = {"n_slow_actions", "n_fast_actions", "n_fused_actions",
-                                                  "slow_calls", "fast_calls"};
+    static const std::set<std::string> kCounts = {"n_slow_actions", "n_fast_actions", "n_fused_actions", "slow_calls",
+                                                  "fast_calls"};
     std::set<int64_t> short_episodes;
     for (const Mismatch& m : run.mismatches) {
       if (kCounts.count(m.field) && std::stoll(m.logged) < std::stoll(m.recorded)) short_episodes.insert(m.episode_id);
@@ -347,8 +350,11 @@ nlohmann::json SummaryJson(const std::vector<RunAnalysis>& runs) {
     }
     r["mismatches"] = nlohmann::json::array();
     for (const Mismatch& m : run.mismatches) {
-      r["mismatches"].push_back({{"episode_id", m.episode_id}, {"field", m.field}, {"log", m.logged},
-                                 {"results_json", m.recorded}, {"wall_clock", m.timing}});
+      r["mismatches"].push_back({{"episode_id", m.episode_id},
+                                 {"field", m.field},
+                                 {"log", m.logged},
+                                 {"results_json", m.recorded},
+                                 {"wall_clock", m.timing}});
     }
     out["runs"].push_back(r);
   }

@@ -15,16 +15,16 @@ namespace ems::analysis {
 // A run folder (ems launch: log.lcm, results.json, config.yaml) analysed from its log.
 struct RunAnalysis {
   std::string dir;
-  std::string label;        // results.json "system", else config.yaml "system", else the folder name
+  std::string label;  // results.json "system", else config.yaml "system", else the folder name
   std::string experiment;
-  std::string clock;        // lockstep / realtime
-  std::string switcher;     // config.yaml switcher.kind ("" when unknown)
+  std::string clock;     // lockstep / realtime
+  std::string switcher;  // config.yaml switcher.kind ("" when unknown)
   // What makes two runs the same system (CombineByLabel): config.yaml's experiment,
   // policies (kind, model, executable, latency), switcher, fusion and waiting settings;
   // not trials, seeds or ports.
   std::string identity;
   double switcher_parameter = 0;  // every-k: k; random: slow_probability
-  bool has_results = false; // results.json was found and read
+  bool has_results = false;       // results.json was found and read
   RunLog log;
   std::vector<EpisodeMetrics> episodes;  // complete episodes, in id order
   std::vector<int64_t> lost_episodes;    // in the log but cut off before their end
@@ -34,9 +34,9 @@ struct RunAnalysis {
   std::map<std::string, GroupMetrics> by_task, by_suite;
   std::map<std::string, std::string> suite_of_task;
   SlowCallTiming slow_timing;
-  std::vector<std::string> notes;        // what the reader should know (truncation, skipped events)
-  size_t combined_from = 0;              // > 0: the episodes of this many runs (no log of its own)
-  size_t sweep_problems = 0;             // a sweep setting's missing shards and repeated (task, seed) pairs
+  std::vector<std::string> notes;  // what the reader should know (truncation, skipped events)
+  size_t combined_from = 0;        // > 0: the episodes of this many runs (no log of its own)
+  size_t sweep_problems = 0;       // a sweep setting's missing shards and repeated (task, seed) pairs
 };
 
 // Reads run_dir/log.lcm (and results.json, config.yaml when present). Throws

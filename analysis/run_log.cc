@@ -16,9 +16,10 @@ namespace ems::analysis {
 
 const std::vector<std::string>& RigChannels() {
   static const std::vector<std::string> channels = {
-      channels::kSimState, channels::kArmJoints,   channels::kEpisode,         channels::kEpisodeControl, channels::kTask,           channels::kCameras,
-      channels::kRobotState, channels::kBoundary,   channels::kSwitchDecision, channels::kActionSlow,     channels::kActionFast,    channels::kArmCommand,
-      channels::kJointCommand, channels::kDriverStatus, channels::kProcessStatus};
+      channels::kSimState,       channels::kArmJoints,    channels::kEpisode,      channels::kEpisodeControl,
+      channels::kTask,           channels::kCameras,      channels::kRobotState,   channels::kBoundary,
+      channels::kSwitchDecision, channels::kActionSlow,   channels::kActionFast,   channels::kArmCommand,
+      channels::kJointCommand,   channels::kDriverStatus, channels::kProcessStatus};
   return channels;
 }
 
@@ -79,8 +80,8 @@ RunLog ReadRunLog(const std::string& log_path, const logger::LogDispatcher::Prog
     for (const ChunkRecord& known : e->chunks) {
       if (known.decision_id == m.decision_id && known.source == m.source) return;  // re-sent
     }
-    e->chunks.push_back({m.decision_id, m.source, m.observation_tick, m.num_executable, m.inference_us,
-                         event.timestamp});
+    e->chunks.push_back(
+        {m.decision_id, m.source, m.observation_tick, m.num_executable, m.inference_us, event.timestamp});
     (m.source == action_chunk_t::SOURCE_SLOW ? e->model_slow : e->model_fast) = m.model;
   };
   dispatcher.On<action_chunk_t>(channels::kActionSlow, on_chunk);

@@ -26,8 +26,8 @@ struct CommandRecord {
   int tick = 0;
   int8_t source = kSourceHold;
   int64_t decision_id = 0;
-  float gripper = 0;      // action[6]: -1 open, +1 closed
-  int64_t log_us = 0;     // logger receive time (wall, microseconds)
+  float gripper = 0;   // action[6]: -1 open, +1 closed
+  int64_t log_us = 0;  // logger receive time (wall, microseconds)
 };
 
 // One policy inference (the first chunk per decision and system: re-sends repeat it).
@@ -45,14 +45,14 @@ struct BoundaryRecord {
   int tick = 0;
   int64_t decision_id = 0;
   int8_t previous_system = -1;
-  int requests = 1;       // highest request_count seen
-  int64_t log_us = 0;     // receive time of the first request
+  int requests = 1;    // highest request_count seen
+  int64_t log_us = 0;  // receive time of the first request
 };
 
 struct DecisionRecord {
   int64_t decision_id = 0;
   int tick = 0;
-  int8_t system = 0;      // switch_decision_t::SYSTEM_*
+  int8_t system = 0;  // switch_decision_t::SYSTEM_*
   bool fast_fusion_step = false;
   std::vector<float> q_values;
   std::string algorithm;
@@ -69,20 +69,20 @@ struct EpisodeTrace {
   std::string suite, task, instruction;
   int64_t seed = 0;
   int max_steps = 0;
-  int task_index = -1;    // in its suite, from TASK
-  bool started = false;   // EPISODE START logged
-  bool ended = false;     // EPISODE END logged
+  int task_index = -1;   // in its suite, from TASK
+  bool started = false;  // EPISODE START logged
+  bool ended = false;    // EPISODE END logged
   bool success = false;
-  std::string reason;     // from EPISODE END
-  int steps = 0;          // from EPISODE END
+  std::string reason;  // from EPISODE END
+  int steps = 0;       // from EPISODE END
   int64_t start_log_us = -1, end_log_us = -1;
   std::string model_slow, model_fast;
-  std::map<int, CommandRecord> commands;          // by tick
-  std::vector<ChunkRecord> chunks;                // in log order
-  std::vector<BoundaryRecord> boundaries;         // in log order
-  std::map<int64_t, DecisionRecord> decisions;    // by decision id (first answer)
-  std::map<int, robot_state_t> states;            // ROBOT_STATE by tick (first one)
-  std::map<int, SimSnapshot> sim_states;          // SIM_STATE by tick (first one)
+  std::map<int, CommandRecord> commands;        // by tick
+  std::vector<ChunkRecord> chunks;              // in log order
+  std::vector<BoundaryRecord> boundaries;       // in log order
+  std::map<int64_t, DecisionRecord> decisions;  // by decision id (first answer)
+  std::map<int, robot_state_t> states;          // ROBOT_STATE by tick (first one)
+  std::map<int, SimSnapshot> sim_states;        // SIM_STATE by tick (first one)
 };
 
 struct RunLog {

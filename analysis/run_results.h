@@ -19,14 +19,15 @@ struct EpisodeRecord {
   long long n_slow_actions = 0;  // executed actions per producing system
   long long n_fast_actions = 0;
   long long n_fused_actions = 0;
-  long long slow_calls = 0;      // inferences per system
+  long long slow_calls = 0;  // inferences per system
   long long fast_calls = 0;
-  double inference_s_slow = 0;   // summed inference wall time per system
+  double inference_s_slow = 0;  // summed inference wall time per system
   double inference_s_fast = 0;
-  double completion_s = 0;       // lockstep: sim seconds; realtime: wall seconds
-  double wait_s = 0;             // time the arm had no action to execute
-  long long idle_ticks = 0;      // ticks the arm held while a modelled inference was pending (SOURCE_WAIT)
-  long long dropped_actions = 0; // executable chunk actions that never ran under their own decision (DroppedActionTally)
+  double completion_s = 0;   // lockstep: sim seconds; realtime: wall seconds
+  double wait_s = 0;         // time the arm had no action to execute
+  long long idle_ticks = 0;  // ticks the arm held while a modelled inference was pending (SOURCE_WAIT)
+  long long dropped_actions =
+      0;  // executable chunk actions that never ran under their own decision (DroppedActionTally)
 };
 
 // Executable chunk actions that never ran under their own decision id: the stale ones
@@ -54,7 +55,7 @@ class DroppedActionTally {
 
 struct RunSummary {
   double success_rate = 0;
-  double rho_sw = 0;             // N_slow / N_fast over executed actions (fused excluded)
+  double rho_sw = 0;  // N_slow / N_fast over executed actions (fused excluded)
   double f_action_hz = 0;
   double mean_completion_s = 0;
 };

@@ -42,7 +42,8 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems bench fuzz [--per-channel N] [--tasks A,B] [--trials T] [--pause-ms MS] [--out DIR]
+constexpr const char* kUsage =
+    R"(usage: ems bench fuzz [--per-channel N] [--tasks A,B] [--trials T] [--pause-ms MS] [--out DIR]
 
 Runs experiments/expert/fixed_switching.yaml (lockstep, the expert in both slots, no
 cameras logged) twice on the same seeds: clean, then while this program publishes at
@@ -194,12 +195,21 @@ nlohmann::json Episodes(const fs::path& run) {
   return episodes;
 }
 
-std::vector<std::string> LaunchArgs(const std::string& bin, const fs::path& run, const std::string& url, int camera_port,
-                                    const std::string& tasks, int trials) {
-  std::vector<std::string> args = {bin + "/ems_launch", "experiments/expert/fixed_switching.yaml", "--out", run.string(),
-                                   "--quiet", "--set", "lcm_url=" + url, "--set",
-                                   "lcm_bus_ports={CAMERAS: " + std::to_string(camera_port) + "}", "--set",
-                                   "log.cameras=false", "--set", "trials=" + std::to_string(trials)};
+std::vector<std::string> LaunchArgs(const std::string& bin, const fs::path& run, const std::string& url,
+                                    int camera_port, const std::string& tasks, int trials) {
+  std::vector<std::string> args = {bin + "/ems_launch",
+                                   "experiments/expert/fixed_switching.yaml",
+                                   "--out",
+                                   run.string(),
+                                   "--quiet",
+                                   "--set",
+                                   "lcm_url=" + url,
+                                   "--set",
+                                   "lcm_bus_ports={CAMERAS: " + std::to_string(camera_port) + "}",
+                                   "--set",
+                                   "log.cameras=false",
+                                   "--set",
+                                   "trials=" + std::to_string(trials)};
   if (!tasks.empty()) args.insert(args.end(), {"--set", "tasks=[" + tasks + "]"});
   return args;
 }
@@ -246,7 +256,8 @@ int main(int argc, char** argv) {
         sim_state_t m;
         const auto* data = static_cast<const uint8_t*>(buffer->data);
         if (lcmtypes::WireLengthsFit("sim_state_t", data, buffer->data_size) &&
-            m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0 && std::isfinite(m.qpos.empty() ? 0.0 : m.qpos[0])) {
+            m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0 &&
+            std::isfinite(m.qpos.empty() ? 0.0 : m.qpos[0])) {
           *episode = m.episode_id;
           *tick = m.tick;
         }
@@ -260,8 +271,8 @@ int main(int argc, char** argv) {
     std::printf("fuzzed run (at least %lld datagrams per channel) ...\n", per_channel);
     std::fflush(stdout);
     const auto fuzz_start = std::chrono::steady_clock::now();
-    const pid_t launcher_pid = launcher::SpawnCommand(
-        LaunchArgs(bin, out / "fuzzed", url, camera_port, tasks, trials), (out / "fuzzed.out").string());
+    const pid_t launcher_pid = launcher::SpawnCommand(LaunchArgs(bin, out / "fuzzed", url, camera_port, tasks, trials),
+                                                      (out / "fuzzed.out").string());
     const std::vector<ChannelSample> samples = Samples();
     std::map<std::string, Sent> sent;
     std::mt19937_64 rng(17);
@@ -314,7 +325,8 @@ int main(int argc, char** argv) {
     const double fuzz_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - fuzz_start).count();
     const int fuzz_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 
-    std::printf("\n| channel | random | wrong type | truncated | 0x10-filled | NaN | total |\n|---|---|---|---|---|---|---|\n");
+    std::printf(
+        "\n| channel | random | wrong type | truncated | 0x10-filled | NaN | total |\n|---|---|---|---|---|---|---|\n");
     long long least = -1;
     for (const auto& [channel, s] : sent) {
       std::printf("| %s | %lld | %lld | %lld | %lld | %lld | %lld |\n", channel.c_str(), s.random, s.wrong_type,
@@ -330,7 +342,8 @@ int main(int argc, char** argv) {
     }
     const std::string events = ReadText(out / "fuzzed" / "events.txt");
     long long respawns = 0;
-    for (size_t at = events.find("respawned"); at != std::string::npos; at = events.find("respawned", at + 1)) ++respawns;
+    for (size_t at = events.find("respawned"); at != std::string::npos; at = events.find("respawned", at + 1))
+      ++respawns;
     const nlohmann::json clean = Episodes(out / "clean"), fuzzed = Episodes(out / "fuzzed");
     size_t differ = 0;
     for (size_t i = 0; i < clean.size(); ++i) {
@@ -340,9 +353,10 @@ int main(int argc, char** argv) {
                     i < fuzzed.size() ? fuzzed[i].dump().c_str() : "(missing)");
       }
     }
-    std::printf("\nclean run %.1f s, fuzzed run %.1f s (launcher exit %d); least per channel %lld (asked %lld); "
-                "respawns %lld; %zu of %zu episodes equal the clean run's\n",
-                clean_s, fuzz_s, fuzz_code, least, per_channel, respawns, clean.size() - differ, clean.size());
+    std::printf(
+        "\nclean run %.1f s, fuzzed run %.1f s (launcher exit %d); least per channel %lld (asked %lld); "
+        "respawns %lld; %zu of %zu episodes equal the clean run's\n",
+        clean_s, fuzz_s, fuzz_code, least, per_channel, respawns, clean.size() - differ, clean.size());
     if (least < per_channel) std::printf("note: fewer than asked on some channel: raise --trials\n");
     return fuzz_code == 0 && respawns == 0 && differ == 0 ? 0 : 1;
   } catch (const std::exception& error) {

@@ -95,7 +95,8 @@ int BenchRemote(const std::string& s2_dir, int calls, const learning::Observatio
     overhead_ms.push_back(remote_ms.back() - remote_stats.last_server_infer_ms);
   }
   std::printf("| S2 %s, %d calls each | p50 ms | p99 ms |\n|---|---|---|\n", s2_dir.c_str(), calls);
-  std::printf("| in-process (ems-model, 1 thread) | %.2f | %.2f |\n", Percentile(local_ms, 0.5), Percentile(local_ms, 0.99));
+  std::printf("| in-process (ems-model, 1 thread) | %.2f | %.2f |\n", Percentile(local_ms, 0.5),
+              Percentile(local_ms, 0.99));
   std::printf("| websocket to ems serve on 127.0.0.1 (whole call) | %.2f | %.2f |\n", Percentile(remote_ms, 0.5),
               Percentile(remote_ms, 0.99));
   std::printf("| overhead per call (whole call - server infer_ms) | %.2f | %.2f |\n", Percentile(overhead_ms, 0.5),

@@ -140,8 +140,8 @@ Throughput InProcess(const Work& work, bool render) {
       const uint64_t seed = static_cast<uint64_t>(work.seed_base + trial);
       double start = 0;  // the clock starts after tick 0: per-task model loading is not throughput
       world.Reset(seed);
-      learning::EpisodeInfo info{trial + 1, world.task().suite, name, world.task().instruction, seed,
-                                 world.task().max_steps};
+      learning::EpisodeInfo info{trial + 1, world.task().suite,    name, world.task().instruction,
+                                 seed,      world.task().max_steps};
       slow->StartEpisode(info);
       fast->StartEpisode(info);
       switcher->StartEpisode();
@@ -163,8 +163,8 @@ Throughput InProcess(const Work& work, bool render) {
         }
         observation.episode_id = trial + 1;
         observation.tick = world.tick();
-        observation.robot = estimator.Update(world.ArmJoints(), world.ArmVelocities(), world.FingerOpening(),
-                                             world.FingerOpening());
+        observation.robot =
+            estimator.Update(world.ArmJoints(), world.ArmVelocities(), world.FingerOpening(), world.FingerOpening());
         observation.sim_qpos = qpos;
         observation.sim_qvel = qvel;
         if (!fuser.HasAction()) {
@@ -205,7 +205,7 @@ Throughput InProcess(const Work& work, bool render) {
 struct RigRun {
   Throughput throughput;
   std::map<std::string, std::vector<double>> hop_ms;
-  std::map<std::string, double> cpu_s;   // per process, whole lifetime (launcher's processes.json)
+  std::map<std::string, double> cpu_s;    // per process, whole lifetime (launcher's processes.json)
   std::map<std::string, long> preempted;  // involuntary context switches
 };
 
@@ -267,10 +267,11 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     run.throughput.seconds += (end_us[episode] - tick1->second) * 1e-6;
   }
   const std::vector<std::pair<std::string, std::string>> hops = {
-      {channels::kSimState, channels::kCameras},   {channels::kArmJoints, channels::kRobotState},  {channels::kRobotState, channels::kArmCommand},
-      {channels::kArmCommand, channels::kJointCommand}, {channels::kRobotState, channels::kBoundary}, {channels::kBoundary, channels::kSwitchDecision},
+      {channels::kSimState, channels::kCameras},          {channels::kArmJoints, channels::kRobotState},
+      {channels::kRobotState, channels::kArmCommand},     {channels::kArmCommand, channels::kJointCommand},
+      {channels::kRobotState, channels::kBoundary},       {channels::kBoundary, channels::kSwitchDecision},
       {channels::kSwitchDecision, channels::kActionFast}, {channels::kCameras, channels::kActionFast},
-      {channels::kActionFast, channels::kArmCommand}, {channels::kSwitchDecision, channels::kActionSlow},
+      {channels::kActionFast, channels::kArmCommand},     {channels::kSwitchDecision, channels::kActionSlow},
       {channels::kActionSlow, channels::kArmCommand}};
   for (const auto& [key, received] : first_seen) {
     const auto& [channel, episode, tick] = key;
@@ -281,7 +282,8 @@ RigRun Distributed(const std::string& bin_dir, const std::string& experiment, co
     }
     if (channel == channels::kSimState && tick > 0) {
       const auto command = first_seen.find({channels::kJointCommand, episode, tick - 1});
-      if (command != first_seen.end()) run.hop_ms["JOINT_COMMAND -> SIM_STATE (step)"].push_back((received - command->second) * 1e-3);
+      if (command != first_seen.end())
+        run.hop_ms["JOINT_COMMAND -> SIM_STATE (step)"].push_back((received - command->second) * 1e-3);
     }
   }
   return run;
@@ -322,12 +324,14 @@ int main(int argc, char** argv) {
     if (repeats < 1) throw std::invalid_argument("--repeat must be at least 1");
     const std::string tasks_flag = flags.Get("tasks", "red_cube_on_plate,bottle_in_basket,blue_cube_in_bowl");
     const int trials = flags.GetInt("trials", 3);
-    if (trials < 2) throw std::invalid_argument("--trials must be at least 2 (the CPU profile subtracts a 1-trial run)");
+    if (trials < 2)
+      throw std::invalid_argument("--trials must be at least 2 (the CPU profile subtracts a 1-trial run)");
     const std::string bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
     const char* root_env = std::getenv("EMS_ROOT");
     const std::string root = root_env ? root_env : ".";
     const std::string experiment = flags.Get("experiment", root + "/experiments/expert/fixed_switching.yaml");
-    const std::string base = (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
+    const std::string base =
+        (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
     std::vector<std::string> common = {"tasks=[" + tasks_flag + "]"};
     for (const std::string& set : flags.GetAll("set")) common.push_back(set);
 
@@ -344,9 +348,9 @@ int main(int argc, char** argv) {
       std::vector<std::string> all = common;
       all.insert(all.end(), overrides.begin(), overrides.end());
       all.push_back("trials=" + std::to_string(trials));
-      return ReadWork(launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe",
-                                               "udpm://239.255.76.67:7667?ttl=0", root)
-                          .resolved);
+      return ReadWork(
+          launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe", "udpm://239.255.76.67:7667?ttl=0", root)
+              .resolved);
     };
     std::vector<Variant> variants;
     variants.push_back({"experiment", {}, resolve({}), {}, {}, {}, {}, {}, {}, {}});
@@ -397,13 +401,15 @@ int main(int argc, char** argv) {
     const double control_period_s = sim::WorldConfig{}.control_period_s;
 
     const std::string size = std::to_string(work.render.width);
-    std::printf("lockstep throughput, %s: %zu tasks x %d trials, slow %s, fast %s, switcher %s, %zu views of %sx%s, "
-                "2 cores\n",
-                experiment.c_str(), work.tasks.size(), trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
-                work.switcher.kind.c_str(), work.render.cameras.size(), size.c_str(), size.c_str());
+    std::printf(
+        "lockstep throughput, %s: %zu tasks x %d trials, slow %s, fast %s, switcher %s, %zu views of %sx%s, "
+        "2 cores\n",
+        experiment.c_str(), work.tasks.size(), trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
+        work.switcher.kind.c_str(), work.render.cameras.size(), size.c_str(), size.c_str());
     for (const std::string& set : flags.GetAll("set")) std::printf("  --set %s\n", set.c_str());
     std::printf("%d repeat(s); medians (min-max) over the repeats, ticks 1..end of every episode\n", repeats);
-    std::printf("| configuration | ticks | ticks/s | x real time | process set / in-process |\n|---|---|---|---|---|\n");
+    std::printf(
+        "| configuration | ticks | ticks/s | x real time | process set / in-process |\n|---|---|---|---|---|\n");
     auto spread = [](const std::vector<double>& v) {
       char text[64];
       std::snprintf(text, sizeof(text), "%.0f (%.0f-%.0f)", Median(v), *std::min_element(v.begin(), v.end()),
@@ -420,8 +426,9 @@ int main(int argc, char** argv) {
                   *std::max_element(variant.ratios.begin(), variant.ratios.end()));
     }
 
-    std::printf("\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "
-                "start-up cancels; in brackets involuntary context switches per tick)\n| process |");
+    std::printf(
+        "\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "
+        "start-up cancels; in brackets involuntary context switches per tick)\n| process |");
     for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
     std::printf("\n|---|");
     for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");

@@ -90,10 +90,13 @@ int main(int argc, char** argv) {
   try {
     procs::Flags flags(argc, argv, kUsage, {"dqn", "iql", "decisions"}, {});
     const int n = flags.GetInt("decisions", 20000);
-    const std::string temporary = (std::filesystem::temp_directory_path() / ("ems_bench_switcher_" + std::to_string(::getpid()))).string();
+    const std::string temporary =
+        (std::filesystem::temp_directory_path() / ("ems_bench_switcher_" + std::to_string(::getpid()))).string();
     std::filesystem::remove_all(temporary);
-    const std::string dqn_dir = flags.Get("dqn", "").empty() ? DefaultModel("dqn", temporary + "/dqn") : flags.Get("dqn", "");
-    const std::string iql_dir = flags.Get("iql", "").empty() ? DefaultModel("iql", temporary + "/iql") : flags.Get("iql", "");
+    const std::string dqn_dir =
+        flags.Get("dqn", "").empty() ? DefaultModel("dqn", temporary + "/dqn") : flags.Get("dqn", "");
+    const std::string iql_dir =
+        flags.Get("iql", "").empty() ? DefaultModel("iql", temporary + "/iql") : flags.Get("iql", "");
     std::filesystem::create_directories(temporary + "/online");
     learning::rl::WriteJsonFile(temporary + "/online/train_config.json",
                                 learning::rl::ToJson(learning::rl::OnlineDqnSettings()));

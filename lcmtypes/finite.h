@@ -46,7 +46,9 @@ inline bool MessageFinite(const sim_state_t& m) { return AllFinite(m.qpos) && Al
 inline bool MessageFinite(const arm_joints_t& m) {
   return AllFinite(m.position_rad) && AllFinite(m.velocity_rad_s) && AllFinite(m.finger_position_m);
 }
-inline bool MessageFinite(const joint_command_t& m) { return AllFinite(m.joint_target_rad) && AllFinite(m.finger_target_m); }
+inline bool MessageFinite(const joint_command_t& m) {
+  return AllFinite(m.joint_target_rad) && AllFinite(m.finger_target_m);
+}
 inline bool MessageFinite(const arm_command_t& m) { return AllFinite(m.action); }
 inline bool MessageFinite(const action_chunk_t& m) { return AllFinite(m.actions); }
 

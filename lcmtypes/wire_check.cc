@@ -13,7 +13,7 @@ namespace ems::lcmtypes {
 namespace {
 
 struct Field {
-  std::string type;               // a primitive or a struct of the package
+  std::string type;  // a primitive or a struct of the package
   std::string name;
   std::vector<std::string> dims;  // a number, or a field of the same struct read before
 };
@@ -22,9 +22,9 @@ using Schemas = std::map<std::string, std::vector<Field>>;
 
 // Bytes of a primitive on the wire; 0 for string (length-prefixed) and -1 for a struct.
 int PrimitiveSize(const std::string& type) {
-  static const std::map<std::string, int> sizes = {{"int8_t", 1}, {"byte", 1},   {"boolean", 1}, {"int16_t", 2},
-                                                   {"int32_t", 4}, {"float", 4}, {"int64_t", 8}, {"double", 8},
-                                                   {"string", 0}};
+  static const std::map<std::string, int> sizes = {{"int8_t", 1},  {"byte", 1},    {"boolean", 1},
+                                                   {"int16_t", 2}, {"int32_t", 4}, {"float", 4},
+                                                   {"int64_t", 8}, {"double", 8},  {"string", 0}};
   const auto found = sizes.find(type);
   return found == sizes.end() ? -1 : found->second;
 }
@@ -70,7 +70,8 @@ Schemas Parse(const std::string& source) {
   while (i < tokens.size()) {
     const std::string word = next();
     if (word == "package") {
-      while (next() != ";") {}
+      while (next() != ";") {
+      }
       continue;
     }
     if (word != "struct") throw std::logic_error("lcm schemas: expected struct, got " + word);
@@ -79,7 +80,8 @@ Schemas Parse(const std::string& source) {
     std::vector<Field>& fields = schemas[name];
     for (std::string t = next(); t != "}"; t = next()) {
       if (t == "const") {
-        while (next() != ";") {}
+        while (next() != ";") {
+        }
         continue;
       }
       Field field;
@@ -136,8 +138,8 @@ class Walker {
           return Fail(type + "." + field.name + ": " + std::to_string(count) + " x " + std::to_string(size) +
                       " bytes do not fit in " + std::to_string(Left()));
         }
-        if (field.dims.empty() && (field.type == "int8_t" || field.type == "int16_t" || field.type == "int32_t" ||
-                                   field.type == "int64_t")) {
+        if (field.dims.empty() &&
+            (field.type == "int8_t" || field.type == "int16_t" || field.type == "int32_t" || field.type == "int64_t")) {
           integers[field.name] = ReadInteger(size);
         } else {
           position_ += static_cast<size_t>(count) * size;

@@ -33,9 +33,12 @@ std::vector<float> Fuse(const std::vector<float>& incoming, const std::vector<fl
 
 const char* OverlapMergeName(OverlapMerge merge) {
   switch (merge) {
-    case OverlapMerge::kIncoming: return "incoming";
-    case OverlapMerge::kLinear: return "linear";
-    case OverlapMerge::kExponential: return "exponential";
+    case OverlapMerge::kIncoming:
+      return "incoming";
+    case OverlapMerge::kLinear:
+      return "linear";
+    case OverlapMerge::kExponential:
+      return "exponential";
   }
   return "?";
 }
@@ -94,8 +97,8 @@ bool ActionFuser::OnDecision(int64_t decision_id, int8_t system) {
 
 std::string ActionFuser::OnChunk(int64_t decision_id, int8_t source, const ActionChunk& chunk) {
   if (!awaiting_chunks() || decision_id != open_decision_) {
-    return "chunk for decision " + std::to_string(decision_id) + " while decision " +
-           std::to_string(open_decision_) + " is open";
+    return "chunk for decision " + std::to_string(decision_id) + " while decision " + std::to_string(open_decision_) +
+           " is open";
   }
   const std::string invalid = ValidateChunk(chunk, config_.action_dim);
   if (!invalid.empty()) return invalid;
@@ -109,7 +112,7 @@ std::string ActionFuser::OnChunk(int64_t decision_id, int8_t source, const Actio
     return "unknown chunk source " + std::to_string(source);
   }
   const bool complete = *decision_ == kSystemFast ? fast_chunk_.has_value()
-                                                   : slow_chunk_.has_value() && (!needs_fast_step_ || fast_chunk_);
+                                                  : slow_chunk_.has_value() && (!needs_fast_step_ || fast_chunk_);
   if (complete) Complete();
   return "";
 }
@@ -163,7 +166,7 @@ DeliveryCounts ActionFuser::Deliver(int stale) {
     for (size_t j = 0; j < overlap; ++j) {
       // Weight of the incoming action at the j-th overlapping tick.
       const double w = config_.overlap == OverlapMerge::kLinear ? static_cast<double>(j + 1) / (overlap + 1)
-                                                               : k_weight / (1.0 + k_weight);
+                                                                : k_weight / (1.0 + k_weight);
       incoming_[j].action = Blend(incoming_[j].action, queue_[j].action, w);
       incoming_[j].source = kSourceFused;
       ++fused_count_;

@@ -11,7 +11,7 @@
 
 namespace ems::learning {
 
-constexpr int8_t kSourceFused = 2;  // arm_command_t::SOURCE_FUSED
+constexpr int8_t kSourceFused = 2;   // arm_command_t::SOURCE_FUSED
 constexpr size_t kArmActionDim = 7;  // per arm: dx dy dz droll dpitch dyaw gripper
 
 // How a delivered chunk's actions meet what the queue still holds for the same ticks
@@ -24,8 +24,8 @@ const char* OverlapMergeName(OverlapMerge merge);
 OverlapMerge ParseOverlapMerge(const std::string& name);
 
 struct FuserConfig {
-  bool fusion = true;   // average actions at handoffs (off for the ablation)
-  int action_dim = 7;   // 7 per arm
+  bool fusion = true;  // average actions at handoffs (off for the ablation)
+  int action_dim = 7;  // 7 per arm
   // Decision ids of an episode are first_decision_id, +1, ...: a restarted fuser starts
   // past every id its earlier incarnation used, so no answer cached for an old decision
   // (by the switcher or a policy) is taken for a new one.
@@ -40,9 +40,10 @@ struct FuserConfig {
 
 // What one Deliver() did with the actions of a decision and of the queue.
 struct DeliveryCounts {
-  int stale = 0;       // incoming actions for ticks already past, dropped
-  int superseded = 0;  // queued actions replaced by incoming ones (OverlapMerge::kIncoming) or past the incoming horizon
-  int merged = 0;      // ticks where an old and an incoming action were blended
+  int stale = 0;  // incoming actions for ticks already past, dropped
+  int superseded =
+      0;           // queued actions replaced by incoming ones (OverlapMerge::kIncoming) or past the incoming horizon
+  int merged = 0;  // ticks where an old and an incoming action were blended
 };
 
 // The first decision id of a fuser's incarnation k (0 = first start, k = k-th respawn).
@@ -106,8 +107,8 @@ class ActionFuser {
 
   FuserConfig config_;
   std::deque<ExecutableAction> queue_;
-  std::deque<ExecutableAction> incoming_;  // deferred delivery: the completed decision's actions
-  bool delivery_ready_ = false;            // a completed decision awaits Deliver() (incoming_ may be empty)
+  std::deque<ExecutableAction> incoming_;             // deferred delivery: the completed decision's actions
+  bool delivery_ready_ = false;                       // a completed decision awaits Deliver() (incoming_ may be empty)
   std::optional<std::vector<float>> redundant_slow_;  // the slow chunk's action past its horizon
   int8_t previous_system_ = kSystemNone;
   int64_t next_decision_id_ = 1;

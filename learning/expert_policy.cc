@@ -60,8 +60,8 @@ ActionChunk ExpertChunkPolicy::Infer(const Observation& observation) {
 }
 
 std::string ExpertChunkPolicy::description() const {
-  return "expert (rule-based planner on privileged state), chunk " + std::to_string(config_.executable_actions) +
-         "+" + std::to_string(config_.redundant_actions);
+  return "expert (rule-based planner on privileged state), chunk " + std::to_string(config_.executable_actions) + "+" +
+         std::to_string(config_.redundant_actions);
 }
 
 }  // namespace ems::learning

@@ -49,7 +49,8 @@ LatencyModel::LatencyModel(LatencyConfig config) : config_(std::move(config)) {
     Bad("kind", "expected none, fixed, normal, lognormal or trace, got '" + kind + "'");
   }
   for (const auto& [name, value] : {std::pair<const char*, double>{"mean_ms", config_.mean_ms},
-                                    {"std_ms", config_.std_ms}, {"min_ms", config_.min_ms}}) {
+                                    {"std_ms", config_.std_ms},
+                                    {"min_ms", config_.min_ms}}) {
     if (!std::isfinite(value) || value < 0) Bad(name, "must be finite and >= 0, got " + std::to_string(value));
   }
   if ((kind == "fixed" || kind == "normal" || kind == "lognormal") && config_.mean_ms <= 0) {
@@ -71,7 +72,8 @@ LatencyModel::LatencyModel(LatencyConfig config) : config_(std::move(config)) {
 double LatencyModel::SampleMs(int64_t episode_id, int64_t decision_id) {
   const std::string& kind = config_.kind;
   if (kind == "none") return 0.0;
-  sim::SplitMix64 draw(config_.seed * 0x9e3779b97f4a7c15ULL ^ static_cast<uint64_t>(episode_id) * 0xbf58476d1ce4e5b9ULL ^
+  sim::SplitMix64 draw(config_.seed * 0x9e3779b97f4a7c15ULL ^
+                       static_cast<uint64_t>(episode_id) * 0xbf58476d1ce4e5b9ULL ^
                        static_cast<uint64_t>(decision_id) * 0x94d049bb133111ebULL);
   draw.Next();
   double value = config_.mean_ms;

@@ -10,13 +10,13 @@ namespace ems::learning {
 // `fast_policy.latency`), so that a rig whose models answer in 2 ms can be run as if
 // they were the systems it stands in for (PI0 at ~100 ms per chunk, BC-ViLT at ~10 ms).
 struct LatencyConfig {
-  std::string kind = "none";          // none | fixed | normal | lognormal | trace
-  double mean_ms = 0.0;               // fixed: the latency; normal/lognormal: the mean of the latency
-  double std_ms = 0.0;                // normal/lognormal: its standard deviation
-  double min_ms = 0.0;                // every draw is at least this
-  std::string file;                   // trace: measured latencies in ms, one per line ('#' comments)
-  std::string order = "sequential";   // trace: sequential (in file order, wrapping) | random
-  uint64_t seed = 0;                  // with (episode, decision) fixes every draw
+  std::string kind = "none";         // none | fixed | normal | lognormal | trace
+  double mean_ms = 0.0;              // fixed: the latency; normal/lognormal: the mean of the latency
+  double std_ms = 0.0;               // normal/lognormal: its standard deviation
+  double min_ms = 0.0;               // every draw is at least this
+  std::string file;                  // trace: measured latencies in ms, one per line ('#' comments)
+  std::string order = "sequential";  // trace: sequential (in file order, wrapping) | random
+  uint64_t seed = 0;                 // with (episode, decision) fixes every draw
 };
 
 // Draws latencies deterministically: the same (seed, episode, decision) always gives

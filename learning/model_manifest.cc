@@ -9,13 +9,20 @@
 namespace ems::learning {
 
 void WriteManifest(const ModelManifest& m, const std::string& path) {
-  nlohmann::json json = {{"kind", m.kind},           {"system", m.system},
-                               {"weights", m.weights},     {"views", m.views},
-                               {"image_size", m.image_size}, {"proprio", m.proprio},
-                               {"proprio_mean", m.proprio_mean}, {"proprio_std", m.proprio_std},
-                               {"vocabulary", m.vocabulary}, {"max_tokens", m.max_tokens},
-                               {"chunk", m.chunk},         {"executable", m.executable},
-                               {"action_dim", m.action_dim}, {"model_config", m.model_config}};
+  nlohmann::json json = {{"kind", m.kind},
+                         {"system", m.system},
+                         {"weights", m.weights},
+                         {"views", m.views},
+                         {"image_size", m.image_size},
+                         {"proprio", m.proprio},
+                         {"proprio_mean", m.proprio_mean},
+                         {"proprio_std", m.proprio_std},
+                         {"vocabulary", m.vocabulary},
+                         {"max_tokens", m.max_tokens},
+                         {"chunk", m.chunk},
+                         {"executable", m.executable},
+                         {"action_dim", m.action_dim},
+                         {"model_config", m.model_config}};
   if (m.temporal_ensemble_decay >= 0) json["temporal_ensemble_decay"] = m.temporal_ensemble_decay;
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path);
@@ -69,12 +76,15 @@ ModelManifest ReadManifest(const std::string& model_dir) {
       throw std::invalid_argument(path + ": proprio_mean[" + std::to_string(i) + "] is not finite");
     }
   }
-  if (m.action_dim != 7) throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) + ", the arm takes 7");
-  if (m.executable < 1 || m.executable > m.chunk) throw std::invalid_argument(path + ": executable must be in 1..chunk");
+  if (m.action_dim != 7)
+    throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) + ", the arm takes 7");
+  if (m.executable < 1 || m.executable > m.chunk)
+    throw std::invalid_argument(path + ": executable must be in 1..chunk");
   if (m.kind == "ems-model" && m.system != "s1" && m.system != "s2") {
     throw std::invalid_argument(path + ": system must be s1 or s2, got '" + m.system + "'");
   }
-  if (m.kind != "ems-model" && m.kind != "torchscript") throw std::invalid_argument(path + ": unknown kind '" + m.kind + "'");
+  if (m.kind != "ems-model" && m.kind != "torchscript")
+    throw std::invalid_argument(path + ": unknown kind '" + m.kind + "'");
   if (!m.proprio_mean.empty() && (m.proprio_mean.size() != m.proprio_std.size())) {
     throw std::invalid_argument(path + ": proprio_mean and proprio_std differ in length");
   }

@@ -9,22 +9,22 @@ namespace ems::learning {
 
 // The manifest that travels with every model file (manifest.json in the model folder).
 struct ModelManifest {
-  std::string kind = "ems-model";   // ems-model (own LibTorch) or torchscript
-  std::string system;               // s2 or s1 (ems-model)
-  std::string weights = "model.pt"; // file in the folder
+  std::string kind = "ems-model";    // ems-model (own LibTorch) or torchscript
+  std::string system;                // s2 or s1 (ems-model)
+  std::string weights = "model.pt";  // file in the folder
   std::vector<std::string> views = {"agentview", "eye_in_hand"};
-  int image_size = 64;              // the policy resizes views to this
+  int image_size = 64;                                               // the policy resizes views to this
   std::string proprio = "ee_pos(3) rotation_columns(6) fingers(2)";  // learning/observation_features.h
   std::vector<float> proprio_mean, proprio_std;
   std::vector<std::string> vocabulary;
   int max_tokens = 16;
-  int chunk = 1;                    // predicted actions per inference
-  int executable = 1;               // of which executed
+  int chunk = 1;       // predicted actions per inference
+  int executable = 1;  // of which executed
   int action_dim = 7;
   // >= 0: the policy executes one action per tick, the temporal ensemble (decay d, as ACT)
   // of every stored chunk that covers the tick; < 0: the chunk's rows as predicted.
   double temporal_ensemble_decay = -1.0;
-  nlohmann::json model_config;      // architecture (ems-model)
+  nlohmann::json model_config;  // architecture (ems-model)
 };
 
 void WriteManifest(const ModelManifest& manifest, const std::string& path);

@@ -63,11 +63,11 @@ class Policy {
 constexpr uint64_t kFastSlotExpertSeedOffset = 7919;
 
 struct PolicyConfig {
-  std::string kind = "expert";   // a registered kind (PolicyKinds())
-  int executable_actions = 1;    // N executed per inference
-  int redundant_actions = 0;     // extra predicted actions past N (1 in the slow slot, for fusion)
+  std::string kind = "expert";     // a registered kind (PolicyKinds())
+  int executable_actions = 1;      // N executed per inference
+  int redundant_actions = 0;       // extra predicted actions past N (1 in the slow slot, for fusion)
   uint64_t noise_seed_offset = 0;  // separates the noise of two experts in one rig
-  std::string model_path;        // for model-file kinds
+  std::string model_path;          // for model-file kinds
   // Expert only: re-derive the planner's phase from the world at every inference, for a
   // teacher that labels states another policy produced (DAgger relabelling): its own
   // actions were never executed, so its phase timers must not run on as if they had been.

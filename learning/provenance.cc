@@ -10,14 +10,11 @@
 namespace ems::learning {
 
 nlohmann::json ToJson(const Provenance& p) {
-  nlohmann::json j = {{"command", p.command},
-                      {"commands", p.commands.empty() ? std::vector<std::string>{p.command} : p.commands},
-                      {"revision", p.revision},
-                      {"trainer", p.trainer},
-                      {"data", p.data},
-                      {"seed", p.seed},
-                      {"wall_s", p.wall_s},
-                      {"metrics", p.metrics}};
+  nlohmann::json j = {
+      {"command", p.command},   {"commands", p.commands.empty() ? std::vector<std::string>{p.command} : p.commands},
+      {"revision", p.revision}, {"trainer", p.trainer},
+      {"data", p.data},         {"seed", p.seed},
+      {"wall_s", p.wall_s},     {"metrics", p.metrics}};
   if (!p.initialised_from.is_null()) j["initialised_from"] = p.initialised_from;
   return j;
 }

@@ -22,7 +22,8 @@ Observation ObservationOfTick(const logger::EpisodeRecordLog& episode, const log
   }
   robot::ArmState& r = observation.robot;
   r.ee_position_m = Eigen::Vector3d(tick.ee_position_m[0], tick.ee_position_m[1], tick.ee_position_m[2]);
-  r.ee_axis_angle_rad = Eigen::Vector3d(tick.ee_axis_angle_rad[0], tick.ee_axis_angle_rad[1], tick.ee_axis_angle_rad[2]);
+  r.ee_axis_angle_rad =
+      Eigen::Vector3d(tick.ee_axis_angle_rad[0], tick.ee_axis_angle_rad[1], tick.ee_axis_angle_rad[2]);
   const double angle = r.ee_axis_angle_rad.norm();
   r.ee_orientation = angle > 1e-12 ? Eigen::Quaterniond(Eigen::AngleAxisd(angle, r.ee_axis_angle_rad / angle))
                                    : Eigen::Quaterniond::Identity();

@@ -15,8 +15,8 @@ EpisodeInfo EpisodeInfoOf(const logger::EpisodeRecordLog& episode);
 
 struct RelabelStats {
   long long ticks = 0;
-  long long changed = 0;           // ticks whose label moved by more than 1e-6 in any entry
-  double mean_abs_change = 0;      // mean |new - old| over every entry of every tick
+  long long changed = 0;       // ticks whose label moved by more than 1e-6 in any entry
+  double mean_abs_change = 0;  // mean |new - old| over every entry of every tick
 };
 
 // DAgger's relabelling: every tick of `episode` gets `teacher`'s action for that tick's
@@ -48,6 +48,7 @@ class GoalPositionLabeler {
 // a model folder (manifest.json; any registered model kind). `expert_seed_offset` seeds
 // the expert's per-episode waypoints as a policy slot does (the fast slot's 7919 by
 // default, so the expert's own fast-slot logs relabel to exactly their labels).
-std::unique_ptr<Policy> MakeTeacher(const std::string& teacher, uint64_t expert_seed_offset = kFastSlotExpertSeedOffset);
+std::unique_ptr<Policy> MakeTeacher(const std::string& teacher,
+                                    uint64_t expert_seed_offset = kFastSlotExpertSeedOffset);
 
 }  // namespace ems::learning

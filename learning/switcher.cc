@@ -112,12 +112,12 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
            throw std::invalid_argument("random switcher: slow_probability must be in [0, 1]");
          }
          for (const double p : config.slow_probabilities) {
-           if (!(p >= 0 && p <= 1)) throw std::invalid_argument("random switcher: every slow_probabilities entry must be in [0, 1]");
+           if (!(p >= 0 && p <= 1))
+             throw std::invalid_argument("random switcher: every slow_probabilities entry must be in [0, 1]");
          }
          return std::make_unique<RandomSwitcher>(config);
        }},
-      {"dqn", "enhanced DQN (learning/rl): a trained model folder, or learning online into train_dir",
-       MakeDqnSwitcher},
+      {"dqn", "enhanced DQN (learning/rl): a trained model folder, or learning online into train_dir", MakeDqnSwitcher},
       {"iql", "offline IQL (learning/rl): a trained model folder", MakeIqlSwitcher},
   };
   return kinds;

@@ -16,7 +16,7 @@ constexpr int8_t kSystemNone = -1;  // before the first action of an episode
 
 // What the switcher sees at a decision boundary: the robot state only (not images).
 struct SwitchInput {
-  int64_t decision_id = 0;  // restarts at 1 each episode
+  int64_t decision_id = 0;   // restarts at 1 each episode
   int64_t episode_seed = 0;  // the episode's world seed and task (task_t), which name the
   int task_index = 0;        // episode independently of the run it is in
   int tick = 0;
@@ -33,11 +33,11 @@ struct SwitchOutput {
 
 // How an episode ended (from the world's EPISODE END), for switchers that learn.
 struct SwitchEpisodeEnd {
-  int steps = 0;             // ticks executed
+  int steps = 0;  // ticks executed
   bool success = false;
-  std::string reason;        // success, timeout, fault
+  std::string reason;  // success, timeout, fault
   std::string task;
-  SwitchInput last;          // the newest robot state of the episode (tick, max_steps set)
+  SwitchInput last;             // the newest robot state of the episode (tick, max_steps set)
   std::vector<int> idle_ticks;  // ticks commanded WAIT (a modelled inference pending)
 };
 
@@ -62,9 +62,9 @@ struct SwitcherConfig {
   // random: if not empty, each episode draws its own chance from these (hash of seed,
   // episode seed, task), so behaviour data mixes nearly-fast and nearly-slow episodes.
   std::vector<double> slow_probabilities;
-  uint64_t seed = 0;                 // random: the draw hashes (seed, episode seed, task, decision)
-  std::string model_dir;             // dqn, iql: the trained model folder (manifest.json + weights)
-  std::string train_dir;             // dqn: learn online into this folder (train_config.json there)
+  uint64_t seed = 0;      // random: the draw hashes (seed, episode seed, task, decision)
+  std::string model_dir;  // dqn, iql: the trained model folder (manifest.json + weights)
+  std::string train_dir;  // dqn: learn online into this folder (train_config.json there)
 };
 
 using SwitcherFactory = std::function<std::unique_ptr<Switcher>(const SwitcherConfig&)>;

@@ -8,8 +8,8 @@ namespace ems::learning {
 
 std::vector<float> TemporalEnsemble::Add(int tick, const std::vector<float>& rows, int dim) {
   if (dim < 1 || rows.empty() || rows.size() % static_cast<size_t>(dim) != 0) {
-    throw std::invalid_argument("TemporalEnsemble: " + std::to_string(rows.size()) + " values is not a whole number of " +
-                                std::to_string(dim) + "-D actions");
+    throw std::invalid_argument("TemporalEnsemble: " + std::to_string(rows.size()) +
+                                " values is not a whole number of " + std::to_string(dim) + "-D actions");
   }
   if (!predictions_.empty() && tick < predictions_.back().tick) {
     throw std::invalid_argument("TemporalEnsemble: tick " + std::to_string(tick) + " after tick " +

@@ -42,10 +42,10 @@ struct EpisodeRecordLog {
   int64_t episode_id = -1;
   std::string suite, task, instruction, reason;
   int64_t seed = 0;
-  bool ended = false;     // EPISODE END is in the log
+  bool ended = false;  // EPISODE END is in the log
   bool success = false;
-  int steps = 0;          // from EPISODE END
-  int max_steps = 0;      // from TASK
+  int steps = 0;                         // from EPISODE END
+  int max_steps = 0;                     // from TASK
   std::string source_slow, source_fast;  // model descriptions from the action chunks
   std::vector<TickRecord> ticks;         // ticks 0..steps-1 with all parts, in order
   std::vector<int> incomplete_ticks;     // executed ticks missing an image, state or command
@@ -58,8 +58,8 @@ struct EpisodeLog {
 };
 
 struct ReadEpisodesOptions {
-  int64_t only_episode_id = -1;            // >= 0: assemble (and decode images of) this episode only
-  LogDispatcher::Progress progress;        // called after every event (may be empty)
+  int64_t only_episode_id = -1;      // >= 0: assemble (and decode images of) this episode only
+  LogDispatcher::Progress progress;  // called after every event (may be empty)
 };
 
 // Reads a run's log and assembles its episodes. JPEG views are decoded to RGB. A log

@@ -190,7 +190,8 @@ namespace {
 void RequireReadableFile(const std::string& path) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) {
-    throw std::runtime_error("HDF5 dataset " + path + (std::filesystem::exists(path, error) ? " is not a file" : " does not exist"));
+    throw std::runtime_error("HDF5 dataset " + path +
+                             (std::filesystem::exists(path, error) ? " is not a file" : " does not exist"));
   }
 }
 

@@ -56,14 +56,14 @@ namespace ems::logger {
 // resized to image_size (area interpolation), proprio = ee_pos, ee_ori, gripper_states.
 struct TrainingDemos {
   int image_size = 0;
-  std::vector<std::string> view_names;   // agentview_rgb, eye_in_hand_rgb
-  std::vector<uint8_t> images;           // N x V x S x S x 3
-  std::vector<float> proprio;            // N x 8
-  std::vector<float> actions;            // N x 7
-  std::vector<int> demo_start;           // first sample of each demo
+  std::vector<std::string> view_names;  // agentview_rgb, eye_in_hand_rgb
+  std::vector<uint8_t> images;          // N x V x S x S x 3
+  std::vector<float> proprio;           // N x 8
+  std::vector<float> actions;           // N x 7
+  std::vector<int> demo_start;          // first sample of each demo
   std::vector<int> demo_length;
-  std::vector<std::string> instructions; // per demo
-  std::vector<std::string> tasks;        // per demo
+  std::vector<std::string> instructions;  // per demo
+  std::vector<std::string> tasks;         // per demo
   // N x 6: the goal object's and the goal destination's world positions (obs/goal_object_pos,
   // obs/goal_destination_pos), when every demo has them; empty otherwise.
   std::vector<float> goal_positions;

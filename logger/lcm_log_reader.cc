@@ -184,7 +184,8 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
   const auto copy = [](const lcm::LogEvent& event) {
     OwnedEvent owned;
     owned.event = event;
-    owned.bytes.assign(static_cast<const uint8_t*>(event.data), static_cast<const uint8_t*>(event.data) + event.datalen);
+    owned.bytes.assign(static_cast<const uint8_t*>(event.data),
+                       static_cast<const uint8_t*>(event.data) + event.datalen);
     owned.event.data = owned.bytes.data();
     return owned;
   };
@@ -255,8 +256,8 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
     std::vector<std::pair<int, std::string>> parts = {{0, path}};
     std::vector<std::string> buses;
     std::error_code error;
-    for (const auto& entry : std::filesystem::directory_iterator(main.parent_path().empty() ? "." : main.parent_path(),
-                                                                 error)) {
+    for (const auto& entry :
+         std::filesystem::directory_iterator(main.parent_path().empty() ? "." : main.parent_path(), error)) {
       const std::string name = entry.path().filename().string();
       if (name.size() > 8 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0 &&
           name != "log.lcm") {
@@ -297,8 +298,7 @@ const lcm::LogEvent* LcmLogReader::Next() {
       best = heads_[i];
     }
   }
-  if (filled_next_ < filled_.size() &&
-      (best == nullptr || filled_[filled_next_].event.timestamp < best->timestamp)) {
+  if (filled_next_ < filled_.size() && (best == nullptr || filled_[filled_next_].event.timestamp < best->timestamp)) {
     returned_ = filled_source;
     best = &filled_[filled_next_].event;
   }

@@ -33,15 +33,15 @@ namespace ems::logger {
 class LcmLogReader {
  public:
   struct Summary {
-    int64_t events = 0;                      // complete events read
-    int64_t file_bytes = 0;                  // size of the file(s)
-    int64_t bytes_read = 0;                  // offset after the last complete event (summed over files)
-    bool complete = true;                    // false when anything was skipped or left after the last event
-    int64_t skipped_bytes = 0;               // bytes passed over to resynchronise after corruption
-    int64_t resyncs = 0;                     // corrupted stretches skipped
-    int64_t first_skip_offset = -1;          // where the first one started (-1: none), in the first damaged file
+    int64_t events = 0;              // complete events read
+    int64_t file_bytes = 0;          // size of the file(s)
+    int64_t bytes_read = 0;          // offset after the last complete event (summed over files)
+    bool complete = true;            // false when anything was skipped or left after the last event
+    int64_t skipped_bytes = 0;       // bytes passed over to resynchronise after corruption
+    int64_t resyncs = 0;             // corrupted stretches skipped
+    int64_t first_skip_offset = -1;  // where the first one started (-1: none), in the first damaged file
     std::map<std::string, int64_t> events_per_channel;
-    int64_t filled_from_mirror = 0;          // events of a respawn gap read from mirror/log.lcm
+    int64_t filled_from_mirror = 0;  // events of a respawn gap read from mirror/log.lcm
   };
 
   // Throws std::runtime_error naming the file when it (or a bus log beside it) cannot be opened.

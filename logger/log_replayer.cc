@@ -12,8 +12,8 @@ ReplayReport ReplayLog(LcmLogReader& reader, lcm::LCM& lcm, const ReplayOptions&
   const Clock::time_point wall_start = Clock::now();
   int64_t first_log_us = -1;
   while (const lcm::LogEvent* event = reader.Next()) {
-    const bool selected = options.channels.empty() ? event->channel != "LCM_SELF_TEST"
-                                                   : options.channels.count(event->channel) > 0;
+    const bool selected =
+        options.channels.empty() ? event->channel != "LCM_SELF_TEST" : options.channels.count(event->channel) > 0;
     if (selected) {
       if (first_log_us < 0) first_log_us = event->timestamp;
       if (options.speed > 0) {

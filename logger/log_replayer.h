@@ -18,9 +18,9 @@ struct ReplayOptions {
 };
 
 struct ReplayReport {
-  LcmLogReader::Summary summary;              // where reading stopped
-  std::map<std::string, int64_t> published;   // events re-published, by channel
-  int64_t failed = 0;                         // lcm publish() errors
+  LcmLogReader::Summary summary;             // where reading stopped
+  std::map<std::string, int64_t> published;  // events re-published, by channel
+  int64_t failed = 0;                        // lcm publish() errors
 };
 
 // Re-publishes a log's events on `lcm`, in log order, byte for byte, spaced by the

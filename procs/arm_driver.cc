@@ -19,7 +19,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--watchdog-s S]
+constexpr const char* kUsage =
+    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--watchdog-s S]
                       [--perturb-translation-std S] [--perturb-rotation-std S] [--perturb-seed N]
 
 Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
@@ -40,7 +41,8 @@ class ArmDriverProcess {
   }
 
   void Periodic() {
-    if (!lockstep_ && joints_ && last_commanded_tick_ < joints_->tick && MonotonicS() - joints_received_s_ > watchdog_s_) {
+    if (!lockstep_ && joints_ && last_commanded_tick_ < joints_->tick &&
+        MonotonicS() - joints_received_s_ > watchdog_s_) {
       driver_.CountWatchdogHold();
       PublishHold(joints_->tick);
     }
@@ -61,8 +63,8 @@ class ArmDriverProcess {
       last_error_ = "ARM_JOINTS refused: " + problem;
       return;
     }
-    if (joints_ && (m.episode_id < joints_->episode_id ||
-                    (m.episode_id == joints_->episode_id && m.tick < joints_->tick))) {
+    if (joints_ &&
+        (m.episode_id < joints_->episode_id || (m.episode_id == joints_->episode_id && m.tick < joints_->tick))) {
       ++node_.status().stale_messages;  // an older episode or tick: the world has moved on
       return;
     }
@@ -162,8 +164,8 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std", "perturb-rotation-std",
-                 "perturb-seed"},
+                {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std",
+                 "perturb-rotation-std", "perturb-seed"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));

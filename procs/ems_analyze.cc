@@ -32,19 +32,18 @@ are read one by one and their episodes put together (Wilson intervals over the w
 a setting with a shard missing or a task and seed twice is noted, and fails --strict.
 )";
 
-
 // Prints one run's (or sweep setting's) metrics and checks; returns the count of
 // problems --strict fails on.
 size_t PrintRun(const ems::analysis::RunAnalysis& run, const std::string& dir) {
   using namespace ems;
   size_t mismatches = run.sweep_problems;
   const analysis::GroupMetrics& g = run.overall;
-  std::printf("%s (%s, %s): %d episodes, S.R. %.1f %% [%.1f, %.1f], rho_sw %s, f_action %.1f Hz measured / %.1f Hz "
-              "N_chunk x f_infer, completion %.2f s, slow calls/episode %.2f\n",
-              run.label.c_str(), dir.c_str(), run.clock.c_str(), g.trials, 100 * g.success_rate,
-              100 * g.wilson95.low, 100 * g.wilson95.high,
-              g.rho_sw ? std::to_string(*g.rho_sw).substr(0, 5).c_str() : "none", g.f_action_measured_hz,
-              g.f_action_chunk_hz, g.mean_completion_s, g.slow_calls_per_episode);
+  std::printf(
+      "%s (%s, %s): %d episodes, S.R. %.1f %% [%.1f, %.1f], rho_sw %s, f_action %.1f Hz measured / %.1f Hz "
+      "N_chunk x f_infer, completion %.2f s, slow calls/episode %.2f\n",
+      run.label.c_str(), dir.c_str(), run.clock.c_str(), g.trials, 100 * g.success_rate, 100 * g.wilson95.low,
+      100 * g.wilson95.high, g.rho_sw ? std::to_string(*g.rho_sw).substr(0, 5).c_str() : "none", g.f_action_measured_hz,
+      g.f_action_chunk_hz, g.mean_completion_s, g.slow_calls_per_episode);
   std::string phases;
   for (const std::string& phase : analysis::TaskPhases()) {
     const auto found = run.slow_timing.ticks_by_phase.find(phase);  // none for a sweep setting (no log)
@@ -88,17 +87,16 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stderr);
       return 2;
     }
-    const std::string out = flags.Get("out", dirs.size() == 1 ? (std::filesystem::path(dirs[0]) / "analysis").string()
-                                                              : std::string("analysis"));
+    const std::string out = flags.Get(
+        "out", dirs.size() == 1 ? (std::filesystem::path(dirs[0]) / "analysis").string() : std::string("analysis"));
     std::vector<analysis::RunAnalysis> runs;
     size_t mismatches = 0;
     std::vector<std::string> run_dirs;  // one per entry of runs
     for (const std::string& dir : dirs) {
       if (analysis::IsSweepDir(dir)) {
         // A sweep: one row per setting, its shards' episodes together.
-        for (analysis::RunAnalysis& setting : analysis::AnalyzeSweep(dir, nullptr, [](const std::string& shard) {
-               std::fprintf(stderr, "reading %s\n", shard.c_str());
-             })) {
+        for (analysis::RunAnalysis& setting : analysis::AnalyzeSweep(
+                 dir, nullptr, [](const std::string& shard) { std::fprintf(stderr, "reading %s\n", shard.c_str()); })) {
           mismatches += PrintRun(setting, dir);
           run_dirs.push_back(dir + "#" + setting.label);
           runs.push_back(std::move(setting));

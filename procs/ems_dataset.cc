@@ -193,7 +193,9 @@ int main(int argc, char** argv) {
       if (n > 0) std::printf("  %-34s %4d episodes dropped: not in the reference\n", task.c_str(), n);
     }
     for (const auto& [key, n] : seen) {
-      if (n > 1) std::printf("  warning: %s seed %lld admitted %d times\n", key.first.c_str(), static_cast<long long>(key.second), n);
+      if (n > 1)
+        std::printf("  warning: %s seed %lld admitted %d times\n", key.first.c_str(),
+                    static_cast<long long>(key.second), n);
     }
     std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), picked.size(),
                 reference_total, tasks.size());

@@ -13,7 +13,8 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems expert --suite NAME [--trials N] [--seed-base S] [--json FILE] [--task NAME]
+constexpr const char* kUsage =
+    R"(usage: ems expert --suite NAME [--trials N] [--seed-base S] [--json FILE] [--task NAME]
 
 Runs the rule-based expert in-process (no LCM) on every task of a suite and prints
 per-task success, its 95 % Wilson interval and mean steps.

@@ -69,8 +69,8 @@ void PrintResults(const std::string& path) {
   std::printf("\n| system | S.R. | 95%% Wilson | rho_sw | f_action (Hz) | completion (s) | mean steps |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   std::printf("| %s | %.1f %% | [%.1f, %.1f] | %s | %.1f | %.2f | %.1f |\n",
-              results["system"].get<std::string>().c_str(), 100 * s["success_rate"].get<double>(),
-              100 * interval.low, 100 * interval.high,
+              results["system"].get<std::string>().c_str(), 100 * s["success_rate"].get<double>(), 100 * interval.low,
+              100 * interval.high,
               s["rho_sw"].is_null() ? "inf" : std::to_string(s["rho_sw"].get<double>()).substr(0, 5).c_str(),
               s["f_action_hz"].get<double>(), s["mean_completion_s"].get<double>(), total ? steps / total : 0.0);
 }
@@ -131,7 +131,8 @@ int main(int argc, char** argv) {
     std::ofstream(run_dir / "config.yaml") << experiment.resolved << '\n';
     const std::string git = "git -C '" + root.string() + "' ";
     std::ofstream(run_dir / "git.txt") << "revision: " << CommandOutput(git + "rev-parse HEAD 2>/dev/null")
-                                       << "status:\n" << CommandOutput(git + "status --short 2>/dev/null");
+                                       << "status:\n"
+                                       << CommandOutput(git + "status --short 2>/dev/null");
     std::ofstream(run_dir / "git.diff") << CommandOutput(git + "diff HEAD 2>/dev/null");
     std::ofstream commands(run_dir / "commands.txt");
     for (const ProcessSpec& spec : experiment.processes) {
@@ -164,8 +165,8 @@ int main(int argc, char** argv) {
       const ProcessSpec& spec = experiment.processes[i];
       supervisor.Start(spec);
       // The loggers (first in the list) must be listening before anything is published.
-      const bool last_logger = spec.is_logger && (i + 1 == experiment.processes.size() ||
-                                                  !experiment.processes[i + 1].is_logger);
+      const bool last_logger =
+          spec.is_logger && (i + 1 == experiment.processes.size() || !experiment.processes[i + 1].is_logger);
       if (last_logger) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
     size_t events_shown = 0;
@@ -177,8 +178,8 @@ int main(int argc, char** argv) {
       bool finished = false;
       for (const std::string& name : exited) {
         const auto& child = supervisor.child(name);
-        if (child.spec.is_runner && child.last_exit_code != 0 && child.next_start_s > 0 &&
-            child.last_exit_code != 2 && child.last_exit_code != 127) {
+        if (child.spec.is_runner && child.last_exit_code != 0 && child.next_start_s > 0 && child.last_exit_code != 2 &&
+            child.last_exit_code != 127) {
           continue;  // respawned: it resumes from runner_progress.json
         }
         if (child.spec.is_runner) {
@@ -192,14 +193,14 @@ int main(int argc, char** argv) {
           // A usage or configuration error: respawning cannot help.
           finished = true;
           exit_code = 2;
-          failure = name + " cannot run (exit " + std::to_string(child.last_exit_code) + "):\n" +
-                    supervisor.StderrTail(name);
+          failure =
+              name + " cannot run (exit " + std::to_string(child.last_exit_code) + "):\n" + supervisor.StderrTail(name);
         } else if (child.spec.is_logger && child.next_start_s == 0) {
           // A logger that will not be respawned (its restarts used up): nothing would record the run.
           finished = true;
           exit_code = 1;
-          failure = "lcm-logger stopped (exit " + std::to_string(child.last_exit_code) + "):\n" +
-                    supervisor.StderrTail(name);
+          failure =
+              "lcm-logger stopped (exit " + std::to_string(child.last_exit_code) + "):\n" + supervisor.StderrTail(name);
         }
       }
       if (finished) break;

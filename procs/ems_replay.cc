@@ -67,12 +67,13 @@ int Counterfactual(const std::string& log_path, const ems::procs::Flags& flags) 
                 static_cast<long long>(d.decision_id), d.tick, SystemName(d.logged_system),
                 SystemName(d.replayed_system), Values(d.q_values).c_str(), d.state_at_tick ? "" : " (earlier state)");
   }
-  std::printf("\n%s vs the log: %lld boundaries, %lld compared, %lld differ (%.1f %%); slow chosen: logged %lld, "
-              "replayed %lld%s\n",
-              report.algorithm.c_str(), report.boundaries, report.compared, report.differ,
-              report.compared ? 100.0 * report.differ / report.compared : 0.0, report.logged_slow, report.replayed_slow,
-              report.skipped_no_state ? (", " + std::to_string(report.skipped_no_state) + " without a state skipped").c_str()
-                                      : "");
+  std::printf(
+      "\n%s vs the log: %lld boundaries, %lld compared, %lld differ (%.1f %%); slow chosen: logged %lld, "
+      "replayed %lld%s\n",
+      report.algorithm.c_str(), report.boundaries, report.compared, report.differ,
+      report.compared ? 100.0 * report.differ / report.compared : 0.0, report.logged_slow, report.replayed_slow,
+      report.skipped_no_state ? (", " + std::to_string(report.skipped_no_state) + " without a state skipped").c_str()
+                              : "");
   if (!log.read.summary.complete) {
     std::printf("note: log stops at byte offset %lld of %lld\n", static_cast<long long>(log.read.summary.bytes_read),
                 static_cast<long long>(log.read.summary.file_bytes));
@@ -105,13 +106,15 @@ int Republish(const std::string& log_path, const ems::procs::Flags& flags) {
   if (!lcm.good()) throw std::runtime_error("cannot open LCM on '" + url + "' (multicast route? see ./ems)");
   logger::LcmLogReader reader(log_path);
   analysis::ProgressBar bar("replaying " + log_path);
-  const logger::ReplayReport report = logger::ReplayLog(reader, lcm, options, [&](int64_t d, int64_t t) { bar.Update(d, t); });
+  const logger::ReplayReport report =
+      logger::ReplayLog(reader, lcm, options, [&](int64_t d, int64_t t) { bar.Update(d, t); });
   bar.Finish();
   long long total = 0;
   for (const auto& [channel, count] : report.published) total += count;
   std::printf("published %lld events on %s (%zu channels), %lld failed\n", total, url.c_str(), report.published.size(),
               static_cast<long long>(report.failed));
-  for (const auto& [channel, count] : report.published) std::printf("  %-16s %lld\n", channel.c_str(), static_cast<long long>(count));
+  for (const auto& [channel, count] : report.published)
+    std::printf("  %-16s %lld\n", channel.c_str(), static_cast<long long>(count));
   if (!report.summary.complete) {
     std::printf("note: log stops at byte offset %lld of %lld; the rest was not replayed\n",
                 static_cast<long long>(report.summary.bytes_read), static_cast<long long>(report.summary.file_bytes));

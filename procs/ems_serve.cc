@@ -64,7 +64,8 @@ int main(int argc, char** argv) {
   }
   try {
     procs::Flags flags(argc, argv, kUsage,
-                       {"port", "image-keys", "state-key", "state-layout", "prompt-key", "executable", "redundant"}, {});
+                       {"port", "image-keys", "state-key", "state-layout", "prompt-key", "executable", "redundant"},
+                       {});
     if (flags.positional().size() != 1) throw std::invalid_argument("expected one MODEL_DIR or 'expert'");
     const std::string source = flags.positional().front();
     learning::PolicyServerConfig server;
@@ -82,7 +83,8 @@ int main(int argc, char** argv) {
     policy.redundant_actions = flags.GetInt("redundant", 1);
     if (source == "expert") {
       policy.kind = "expert";
-      server.metadata = {{"kind", "expert"}, {"action_dim", 7},
+      server.metadata = {{"kind", "expert"},
+                         {"action_dim", 7},
                          {"chunk", policy.executable_actions + policy.redundant_actions},
                          {"executable", policy.executable_actions}};
     } else {

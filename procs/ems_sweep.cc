@@ -84,7 +84,8 @@ void RunLocal(const SweepPlan& plan, const std::vector<int>& todo, int parallel,
       std::fflush(stdout);
       const std::string line = ems::launcher::ShellLine(ems::launcher::ShardCommand(plan, shard, bin));
       running.emplace_back(
-          ems::launcher::SpawnCommand({"/bin/bash", "-c", ems::launcher::WithMulticastRoute(line)}, output), todo[next]);
+          ems::launcher::SpawnCommand({"/bin/bash", "-c", ems::launcher::WithMulticastRoute(line)}, output),
+          todo[next]);
       ++next;
     }
     // Whichever shard ends first frees its slot (the shards are this process's only children).
@@ -152,8 +153,8 @@ int main(int argc, char** argv) {
     // Every setting must load as an experiment before any shard starts.
     for (const launcher::SweepSetting& setting : plan.settings) {
       try {
-        launcher::LoadExperiment(setting.experiment, setting.sets, bin, plan.dir + "/validate", "udpm://239.255.76.67:7667?ttl=0",
-                                 fs::current_path().string());
+        launcher::LoadExperiment(setting.experiment, setting.sets, bin, plan.dir + "/validate",
+                                 "udpm://239.255.76.67:7667?ttl=0", fs::current_path().string());
       } catch (const std::exception& error) {
         throw std::invalid_argument("setting " + setting.id + " (" + setting.label + "): " + error.what());
       }
@@ -202,7 +203,9 @@ int main(int argc, char** argv) {
       }
     }
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    nlohmann::json status = {{"backend", plan.backend}, {"wall_s", wall_s}, {"complete", nlohmann::json::array()},
+    nlohmann::json status = {{"backend", plan.backend},
+                             {"wall_s", wall_s},
+                             {"complete", nlohmann::json::array()},
                              {"failed", nlohmann::json::array()}};
     for (const SweepShard& shard : plan.shards) {
       status[launcher::ShardComplete(shard) ? "complete" : "failed"].push_back(shard.id);
@@ -212,7 +215,8 @@ int main(int argc, char** argv) {
                 wall_s, plan.backend.c_str());
     for (const std::string id : status["failed"]) {
       const fs::path output = fs::path(plan.dir) / plan.backend / (id + ".out");
-      std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(), ems::launcher::FileTail(output.string(), 8).c_str());
+      std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(),
+                  ems::launcher::FileTail(output.string(), 8).c_str());
     }
     if (!status["failed"].empty()) {
       std::printf("re-run the failed ones alone: ems sweep %s --out %s --only <ids>\n", flags.positional()[0].c_str(),

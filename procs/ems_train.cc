@@ -8,7 +8,8 @@
 #include "procs/flags.h"
 
 namespace {
-constexpr const char* kUsage = R"(usage: ems train s2|s1 --data FILE.h5[,FILE.h5...] --out DIR [--epochs N] [--batch B] [--lr X]
+constexpr const char* kUsage =
+    R"(usage: ems train s2|s1 --data FILE.h5[,FILE.h5...] --out DIR [--epochs N] [--batch B] [--lr X]
                  [--executable N] [--redundant R] [--image-size PX] [--max-demos N]
                  [--threads T] [--seed S] [--resume] [--init MODEL_DIR]
                  [--lr-schedule constant|cosine|warmup-cosine] [--warmup-steps N]
@@ -54,9 +55,9 @@ int main(int argc, char** argv) {
   using namespace ems;
   try {
     procs::Flags flags(argc, argv, kUsage,
-                       {"data", "out", "epochs", "batch", "lr", "executable", "redundant", "image-size", "max-demos",
-                        "threads", "seed", "init", "lr-schedule", "warmup-steps", "predicted", "augment", "patch", "keypoints",
-                        "aux-weight", "encoder", "channels"},
+                       {"data",       "out",       "epochs",  "batch",     "lr",         "executable",  "redundant",
+                        "image-size", "max-demos", "threads", "seed",      "init",       "lr-schedule", "warmup-steps",
+                        "predicted",  "augment",   "patch",   "keypoints", "aux-weight", "encoder",     "channels"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     learning::TrainConfig config;
@@ -64,7 +65,8 @@ int main(int argc, char** argv) {
     if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s2 or s1");
     config.data_path = flags.Get("data", "");
     config.out_dir = flags.Get("out", "");
-    if (config.data_path.empty() || config.out_dir.empty()) throw std::invalid_argument("--data and --out are required");
+    if (config.data_path.empty() || config.out_dir.empty())
+      throw std::invalid_argument("--data and --out are required");
     config.epochs = flags.GetInt("epochs", config.system == "s2" ? 20 : 30);
     config.batch_size = flags.GetInt("batch", 64);
     config.learning_rate = flags.GetDouble("lr", config.system == "s2" ? 3e-4 : 1e-3);

@@ -80,7 +80,8 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
   const IqlConfig config = IqlConfigFromJson(config_json);
   const long long total_steps = flags.GetInt64("steps", 20000);
   const long long checkpoint_every = flags.GetInt64("checkpoint-every", 2000);
-  if (total_steps < 1 || checkpoint_every < 1) throw std::invalid_argument("--steps and --checkpoint-every must be >= 1");
+  if (total_steps < 1 || checkpoint_every < 1)
+    throw std::invalid_argument("--steps and --checkpoint-every must be >= 1");
   const D4rlData data = ReadD4rlHdf5(data_path);
   if (data.transitions.empty()) throw std::invalid_argument(data_path + ": no transitions");
   size_t slow = 0;
@@ -165,10 +166,10 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
   provenance.wall_s = wall_s();
   provenance.metrics = metrics;
   ems::learning::WriteProvenance(out, provenance);
-  std::printf("wrote %s (manifest.json, weights.json, provenance.json): policy picks slow on %.1f %% of the data's "
-              "states, agrees with the logged action on %.1f %%; %.0f s\n",
-              out.c_str(), 100.0 * chose_slow / data.transitions.size(), 100.0 * agrees / data.transitions.size(),
-              wall_s());
+  std::printf(
+      "wrote %s (manifest.json, weights.json, provenance.json): policy picks slow on %.1f %% of the data's "
+      "states, agrees with the logged action on %.1f %%; %.0f s\n",
+      out.c_str(), 100.0 * chose_slow / data.transitions.size(), 100.0 * agrees / data.transitions.size(), wall_s());
   return 0;
 }
 
@@ -238,11 +239,11 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
   for (const std::string& set : flags.GetAll("set")) overrides.push_back(set);
   overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir, "switcher.model=\"\""});
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
-  const ems::launcher::Experiment experiment =
-      ems::launcher::LoadExperiment(experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
+  const ems::launcher::Experiment experiment = ems::launcher::LoadExperiment(
+      experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
   auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
-  const size_t num_tasks = tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size()
-                                         : tasks.size();
+  const size_t num_tasks =
+      tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size() : tasks.size();
   const int remaining = episodes - done;
   const auto started = Clock::now();
   int exit_code = 0;
@@ -255,8 +256,8 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
     std::filesystem::create_directories(run_dir);
     std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path};
     for (const std::string& set : overrides) argv.insert(argv.end(), {"--set", set});
-    argv.insert(argv.end(), {"--set", "trials=" + std::to_string(trials), "--set", "seed_base=" + std::to_string(seed_base),
-                             "--out", run_dir, "--quiet"});
+    argv.insert(argv.end(), {"--set", "trials=" + std::to_string(trials), "--set",
+                             "seed_base=" + std::to_string(seed_base), "--out", run_dir, "--quiet"});
     std::printf("training %d episodes (%d trials x %zu tasks, seeds from %lld) in %s\n",
                 trials * static_cast<int>(num_tasks), trials, num_tasks, seed_base, run_dir.c_str());
     const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");
@@ -279,8 +280,10 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
     std::printf("\n");
     exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     if (exit_code != 0) {
-      std::fprintf(stderr, "ems train switcher: the process set exited with %d; see %s/launch.out (resume with "
-                   "--resume)\n", exit_code, run_dir.c_str());
+      std::fprintf(stderr,
+                   "ems train switcher: the process set exited with %d; see %s/launch.out (resume with "
+                   "--resume)\n",
+                   exit_code, run_dir.c_str());
     }
   }
   if (!std::filesystem::exists(out_dir + "/manifest.json")) {
@@ -306,9 +309,10 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
                         {"last_50_success_rate", success},
                         {"last_50_slow_decision_fraction", slow}};
   ems::learning::WriteProvenance(out_dir, provenance);
-  std::printf("wrote %s (manifest.json, weights.json, provenance.json, learning_curve.csv): %d episodes, last-50 "
-              "success %.0f %%, slow decisions %.0f %%\n",
-              out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
+  std::printf(
+      "wrote %s (manifest.json, weights.json, provenance.json, learning_curve.csv): %d episodes, last-50 "
+      "success %.0f %%, slow decisions %.0f %%\n",
+      out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
   return exit_code;
 }
 
@@ -316,10 +320,10 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
 
 int main(int argc, char** argv) {
   try {
-    ems::procs::Flags flags(argc, argv, kUsage,
-                            {"algo", "data", "out", "steps", "config", "checkpoint-every", "seed", "episodes",
-                             "seed-base", "set"},
-                            {"resume"});
+    ems::procs::Flags flags(
+        argc, argv, kUsage,
+        {"algo", "data", "out", "steps", "config", "checkpoint-every", "seed", "episodes", "seed-base", "set"},
+        {"resume"});
     std::vector<std::string> positional = flags.positional();
     const std::string algo = flags.GetChoice("algo", "", {"iql", "dqn"});
     if (!flags.Has("out")) throw std::invalid_argument("--out DIR is required (see --help)");

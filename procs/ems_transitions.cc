@@ -30,7 +30,8 @@ slow calls so far come from the episode's logged decisions).
 int main(int argc, char** argv) {
   using namespace ems;
   try {
-    procs::Flags flags(argc, argv, kUsage, {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost", "state-features"}, {});
+    procs::Flags flags(argc, argv, kUsage,
+                       {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost", "state-features"}, {});
     std::vector<std::string> inputs = flags.positional();
     if (!inputs.empty() && inputs.front() == "transitions") inputs.erase(inputs.begin());
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
@@ -42,8 +43,8 @@ int main(int argc, char** argv) {
     std::vector<learning::rl::TransitionEpisode> episodes;
     size_t transitions = 0, slow = 0;
     for (const std::string& input : inputs) {
-      const std::filesystem::path path =
-          std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm" : std::filesystem::path(input);
+      const std::filesystem::path path = std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm"
+                                                                              : std::filesystem::path(input);
       const learning::rl::LogTransitions log = learning::rl::ReadLogTransitions(
           path.string(), std::filesystem::path(input).filename().string(),
           [](const robot_state_t& m) { return procs::FromMessage(m); }, reward, layout);

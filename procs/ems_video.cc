@@ -39,8 +39,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path log = std::filesystem::is_directory(input) ? input / "log.lcm" : input;
     const std::filesystem::path folder = std::filesystem::is_directory(input) ? input : input.parent_path();
     const int episode_id = flags.GetInt("episode", 1);
-    const std::string out =
-        flags.Get("out", (folder / ("episode_" + std::to_string(episode_id) + ".mp4")).string());
+    const std::string out = flags.Get("out", (folder / ("episode_" + std::to_string(episode_id) + ".mp4")).string());
     analysis::VideoOptions options;
     options.scale = flags.GetInt("scale", options.scale);
     options.fourcc = flags.Get("fourcc", options.fourcc);

@@ -6,8 +6,7 @@
 
 namespace ems::procs {
 
-Flags::Flags(int argc, char** argv, const char* usage, std::set<std::string> valued,
-             std::set<std::string> switches) {
+Flags::Flags(int argc, char** argv, const char* usage, std::set<std::string> valued, std::set<std::string> switches) {
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
@@ -71,9 +70,7 @@ long long Flags::GetInt64(const std::string& name, long long fallback) const {
   return value;
 }
 
-int Flags::GetInt(const std::string& name, int fallback) const {
-  return static_cast<int>(GetInt64(name, fallback));
-}
+int Flags::GetInt(const std::string& name, int fallback) const { return static_cast<int>(GetInt64(name, fallback)); }
 
 double Flags::GetDouble(const std::string& name, double fallback) const {
   const auto it = values_.find(name);

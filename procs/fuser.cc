@@ -24,7 +24,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--fusion true|false]
+constexpr const char* kUsage =
+    R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--fusion true|false]
                  [--rerequest-s S] [--hold-after N] [--latency-seed K]
                  [--slow-latency-kind none|fixed|normal|lognormal|trace] [--slow-latency-mean-ms M]
                  [--slow-latency-std-ms S] [--slow-latency-min-ms L] [--slow-latency-file F]
@@ -73,14 +74,22 @@ class FuserProcess {
  public:
   FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after,
                learning::LatencyModel slow_latency, learning::LatencyModel fast_latency, int prefetch_ticks)
-      : node_(node), lockstep_(lockstep), fusion_(config.fusion), continue_(config.deferred_delivery),
-        prefetch_ticks_(prefetch_ticks), fuser_(config), rerequest_s_(rerequest_s), hold_after_(hold_after),
-        slow_latency_(std::move(slow_latency)), fast_latency_(std::move(fast_latency)) {
+      : node_(node),
+        lockstep_(lockstep),
+        fusion_(config.fusion),
+        continue_(config.deferred_delivery),
+        prefetch_ticks_(prefetch_ticks),
+        fuser_(config),
+        rerequest_s_(rerequest_s),
+        hold_after_(hold_after),
+        slow_latency_(std::move(slow_latency)),
+        fast_latency_(std::move(fast_latency)) {
     if (!lockstep_ && continue_) {
       throw std::invalid_argument("--while-waiting continue is built for the lockstep clock only");
     }
     if (prefetch_ticks_ < 0) throw std::invalid_argument("--prefetch-ticks must be >= 0");
-    if (prefetch_ticks_ > 0 && !continue_) throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
+    if (prefetch_ticks_ > 0 && !continue_)
+      throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -245,7 +254,8 @@ class FuserProcess {
     // Realtime: the chunk waits out what is left of L since the boundary went out; a
     // real answer slower than L is not hidden but counted.
     deliver_time_s_ = 0.0;
-    const bool modelled = (slow ? slow_latency_ : fast_latency_).enabled() || (slow && fast_step && fast_latency_.enabled());
+    const bool modelled =
+        (slow ? slow_latency_ : fast_latency_).enabled() || (slow && fast_step && fast_latency_.enabled());
     if (!lockstep_ && modelled) {
       const double real_ms = 1000.0 * (MonotonicS() - boundary_opened_s_);
       if (real_ms >= latency_ms) {
@@ -292,13 +302,12 @@ class FuserProcess {
     last_command_ = command;
     last_commanded_tick_ = tick;
     if (action.size() >= 7) last_gripper_ = action[6];
-    node_.status().detail = "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" +
-                            std::to_string(rerequests_) + " holds=" + std::to_string(holds_) +
-                            " resent=" + std::to_string(resent_) + " idle=" + std::to_string(idle_ticks_) +
-                            " stale_dropped=" + std::to_string(stale_dropped_) +
-                            " superseded=" + std::to_string(superseded_) +
-                            " latency_overruns=" + std::to_string(latency_overruns_) +
-                            " late_chunks=" + std::to_string(late_chunks_);
+    node_.status().detail =
+        "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" + std::to_string(rerequests_) +
+        " holds=" + std::to_string(holds_) + " resent=" + std::to_string(resent_) +
+        " idle=" + std::to_string(idle_ticks_) + " stale_dropped=" + std::to_string(stale_dropped_) +
+        " superseded=" + std::to_string(superseded_) + " latency_overruns=" + std::to_string(latency_overruns_) +
+        " late_chunks=" + std::to_string(late_chunks_);
     if (latency_overruns_ > 0) {
       char last[48];
       std::snprintf(last, sizeof(last), " (last %.1f ms)", last_overrun_ms_);
@@ -328,7 +337,7 @@ class FuserProcess {
   int deliver_tick_ = -1;           // lockstep: the first tick the completed decision's actions may run
   double deliver_time_s_ = 0.0;     // realtime: the monotonic time they may run from
   double boundary_opened_s_ = 0.0;  // when the open decision's boundary was first published
-  int64_t late_chunks_ = 0;          // chunks for decisions already closed (duplicates, late answers)
+  int64_t late_chunks_ = 0;         // chunks for decisions already closed (duplicates, late answers)
   int64_t latency_overruns_ = 0;    // realtime: decisions whose real answer took longer than modelled
   double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;
@@ -336,15 +345,15 @@ class FuserProcess {
   static constexpr double kControlPeriodMs = 50.0;
 };
 
-
 }  // namespace
 }  // namespace ems::procs
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    std::set<std::string> known = {"lcm-url", "lcm-buses", "lcm-buses", "clock", "fusion", "rerequest-s", "hold-after", "name", "latency-seed",
-                                   "while-waiting", "prefetch-ticks", "overlap", "ensemble-k"};
+    std::set<std::string> known = {"lcm-url",        "lcm-buses",  "lcm-buses", "clock",        "fusion",
+                                   "rerequest-s",    "hold-after", "name",      "latency-seed", "while-waiting",
+                                   "prefetch-ticks", "overlap",    "ensemble-k"};
     for (const char* slot : {"slow", "fast"}) {
       for (const char* field : {"kind", "mean-ms", "std-ms", "min-ms", "file", "order"}) {
         known.insert(std::string(slot) + "-latency-" + field);
@@ -363,11 +372,10 @@ int main(int argc, char** argv) {
     const char* incarnation = std::getenv("EMS_INCARNATION");
     config.first_decision_id = ems::learning::FirstDecisionId(incarnation ? std::atoll(incarnation) : 0);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    FuserProcess process(node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0),
-                         flags.GetInt("hold-after", 10),
-                         ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),
-                         ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)),
-                         flags.GetInt("prefetch-ticks", 0));
+    FuserProcess process(
+        node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0), flags.GetInt("hold-after", 10),
+        ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),
+        ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)), flags.GetInt("prefetch-ticks", 0));
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
   } catch (const std::exception& error) {

@@ -27,7 +27,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
+constexpr const char* kUsage =
+    R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
                   [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
                   [--clock lockstep|realtime] [--websocket JSON]
 
@@ -46,7 +47,11 @@ re-request of the decision tries again.
 class PolicyProcess {
  public:
   PolicyProcess(LcmNode& node, int8_t slot, std::unique_ptr<learning::Policy> policy, bool lockstep)
-      : node_(node), slot_(slot), policy_(std::move(policy)), description_(policy_->description()), lockstep_(lockstep) {
+      : node_(node),
+        slot_(slot),
+        policy_(std::move(policy)),
+        description_(policy_->description()),
+        lockstep_(lockstep) {
     node_.Subscribe<task_t>(channels::kTask, [this](const task_t& m) { OnTask(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -142,7 +147,8 @@ class PolicyProcess {
     if (policy_->needs_images()) {
       for (int i = 0; i < cameras_->num_views; ++i) {
         const image_t& image = cameras_->images[i];
-        observation.images.push_back({cameras_->view_names[i], image.width, image.height, lcmtypes::DecodeImage(image)});
+        observation.images.push_back(
+            {cameras_->view_names[i], image.width, image.height, lcmtypes::DecodeImage(image)});
       }
     }
     const auto start = std::chrono::steady_clock::now();
@@ -198,7 +204,9 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model", "name", "clock", "websocket"}, {});
+                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model",
+                 "name", "clock", "websocket"},
+                {});
     const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
     const bool slow = slot == "slow";
     learning::PolicyConfig config;

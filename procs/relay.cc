@@ -24,7 +24,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_relay --lcm-url URL_A [--lcm-buses CH=PORT,...] --remote-url URL_B [--remote-buses CH=PORT,...]
+constexpr const char* kUsage =
+    R"(usage: ems_relay --lcm-url URL_A [--lcm-buses CH=PORT,...] --remote-url URL_B [--remote-buses CH=PORT,...]
                  --to-remote CH,CH,... --from-remote CH,CH,... [--delay-ms D] [--jitter-ms J] [--loss P]
                  [--duplicate P] [--reorder P] [--reorder-extra-ms R] [--seed S] [--stats FILE] [--name NAME]
 
@@ -109,7 +110,8 @@ class Relay {
     for (const double delay_ms : fate.delays_ms) {
       c.delay_ms_sum += delay_ms;
       ++c.in_flight;
-      queue_.push({now + delay_ms / 1000.0, next_order_++, to_remote, channel, std::vector<uint8_t>(data, data + size)});
+      queue_.push(
+          {now + delay_ms / 1000.0, next_order_++, to_remote, channel, std::vector<uint8_t>(data, data + size)});
     }
     Release(now);  // a zero delay goes out at once
   }
@@ -131,9 +133,12 @@ class Relay {
     for (const auto& [link, by_channel] : counters_) {
       for (const auto& [channel, c] : by_channel) {
         const long long copies = c.received - c.lost + c.duplicated;
-        stats[link][channel] = {{"received", c.received},   {"delivered", c.delivered},
-                                {"lost", c.lost},           {"duplicated", c.duplicated},
-                                {"reordered", c.reordered}, {"in_flight", c.in_flight},
+        stats[link][channel] = {{"received", c.received},
+                                {"delivered", c.delivered},
+                                {"lost", c.lost},
+                                {"duplicated", c.duplicated},
+                                {"reordered", c.reordered},
+                                {"in_flight", c.in_flight},
                                 {"mean_delay_ms", copies > 0 ? c.delay_ms_sum / copies : 0.0}};
         total.received += c.received;
         total.delivered += c.delivered;
@@ -142,10 +147,10 @@ class Relay {
         total.reordered += c.reordered;
       }
     }
-    near_.status().detail = "received=" + std::to_string(total.received) + " delivered=" +
-                            std::to_string(total.delivered) + " lost=" + std::to_string(total.lost) +
-                            " duplicated=" + std::to_string(total.duplicated) +
-                            " reordered=" + std::to_string(total.reordered) + " pending=" + std::to_string(queue_.size());
+    near_.status().detail =
+        "received=" + std::to_string(total.received) + " delivered=" + std::to_string(total.delivered) +
+        " lost=" + std::to_string(total.lost) + " duplicated=" + std::to_string(total.duplicated) +
+        " reordered=" + std::to_string(total.reordered) + " pending=" + std::to_string(queue_.size());
     near_.PublishStatus();
     if (stats_path_.empty()) return;
     const std::string temporary = stats_path_ + ".tmp";
@@ -183,13 +188,15 @@ int main(int argc, char** argv) {
     ValidateImpairment(impairment);
     const std::vector<std::string> to_remote = flags.GetList("to-remote", {});
     const std::vector<std::string> from_remote = flags.GetList("from-remote", {});
-    if (to_remote.empty() && from_remote.empty()) throw std::invalid_argument("name channels with --to-remote/--from-remote");
+    if (to_remote.empty() && from_remote.empty())
+      throw std::invalid_argument("name channels with --to-remote/--from-remote");
     for (const std::string& channel : to_remote) {
       if (std::find(from_remote.begin(), from_remote.end(), channel) != from_remote.end()) {
         throw std::invalid_argument("channel " + channel + " is in both --to-remote and --from-remote");
       }
     }
-    if (!flags.Has("lcm-url") || !flags.Has("remote-url")) throw std::invalid_argument("--lcm-url and --remote-url are required");
+    if (!flags.Has("lcm-url") || !flags.Has("remote-url"))
+      throw std::invalid_argument("--lcm-url and --remote-url are required");
     if (flags.Get("lcm-url", "") == flags.Get("remote-url", "")) {
       throw std::invalid_argument("--remote-url must differ from --lcm-url (the relay would hear its own output)");
     }

@@ -18,7 +18,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--size PX] [--cameras a,b] [--jpeg-quality Q]
+constexpr const char* kUsage =
+    R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--size PX] [--cameras a,b] [--jpeg-quality Q]
                     [--parallel-views] [--llvmpipe-threads N]
 
 Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
@@ -27,7 +28,6 @@ Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
 thread (the same pixels, sooner when a core is free). --llvmpipe-threads sets Mesa's
 rasteriser threads (default 1; 0 draws in the calling thread, the launcher's default).
 )";
-
 
 class RendererProcess {
  public:
@@ -91,7 +91,8 @@ class RendererProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"},
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "lcm-buses", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"},
                 {"parallel-views"});
     ems::sim::RenderConfig config;
     config.width = config.height = flags.GetInt("size", 128);

@@ -29,7 +29,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --out results.json [--experiment NAME] [--system LABEL]
+constexpr const char* kUsage =
+    R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --out results.json [--experiment NAME] [--system LABEL]
                   [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
                   [--order tasks|trials]
                   [--expect name,name] [--await-learner NAME] [--startup-timeout-s T] [--stall-timeout-s T]
@@ -50,7 +51,6 @@ finished episodes are kept, and the episode that was running is taken over where
 is, its counts so far recovered from the run's log (log.lcm and its parts); without a
 log it is stopped and run again.
 )";
-
 
 struct PlannedEpisode {
   const sim::TaskSpec* task;
@@ -146,8 +146,9 @@ class RunnerProcess {
     }
     if (learner_wait_s_ >= 0 && !done_) {
       if (!LearnerBehind() || now - learner_wait_s_ > stall_timeout_s_) {
-        if (LearnerBehind()) node_.Log(learner_ + " had not learnt from the last episode after " +
-                                       std::to_string(stall_timeout_s_) + " s; stopping anyway");
+        if (LearnerBehind())
+          node_.Log(learner_ + " had not learnt from the last episode after " + std::to_string(stall_timeout_s_) +
+                    " s; stopping anyway");
         learner_.clear();
         StartNext();
       }
@@ -274,8 +275,7 @@ class RunnerProcess {
   // a tick or a chunk they have seen) gives its counts, and the episode goes on where it
   // is. An episode that ended meanwhile is finished from the log.
   void Resume() {
-    node_.Log("respawned: " + std::to_string(index_) + " of " + std::to_string(plan_.size()) +
-              " episodes done before");
+    node_.Log("respawned: " + std::to_string(index_) + " of " + std::to_string(plan_.size()) + " episodes done before");
     if (index_ >= plan_.size()) {
       StartNext();
       return;
@@ -306,9 +306,12 @@ class RunnerProcess {
       // Realtime completion counts from when the episode really started.
       if (starts && started_episode_) episode_wall_start_s_ = MonotonicS() - (now_us - event.timestamp) * 1e-6;
     });
-    replay.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent&) { OnCommand(m); });
-    replay.On<action_chunk_t>(channels::kActionSlow, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
-    replay.On<action_chunk_t>(channels::kActionFast, [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
+    replay.On<arm_command_t>(channels::kArmCommand,
+                             [&](const arm_command_t& m, const lcm::LogEvent&) { OnCommand(m); });
+    replay.On<action_chunk_t>(channels::kActionSlow,
+                              [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
+    replay.On<action_chunk_t>(channels::kActionFast,
+                              [&](const action_chunk_t& m, const lcm::LogEvent&) { OnChunk(m); });
     replay.Run(log_path_);
     resume_pending_ = false;
     // An END that came live before the resume, while the log could not show it yet.
@@ -316,7 +319,8 @@ class RunnerProcess {
     early_end_.reset();
     progress_s_ = MonotonicS();
     if (index_ != resumed_index) {  // it ended while no runner watched; the next one is under way
-      node_.Log("episode " + std::to_string(resumed_index + 1) + " ended while no runner watched: recorded from the log");
+      node_.Log("episode " + std::to_string(resumed_index + 1) +
+                " ended while no runner watched: recorded from the log");
       return;
     }
     if (started_episode_) {
@@ -401,11 +405,21 @@ class RunnerProcess {
       dropped_.OnExecuted(m.decision_id);
     }
     switch (m.source) {
-      case arm_command_t::SOURCE_SLOW: ++current_.n_slow_actions; break;
-      case arm_command_t::SOURCE_FAST: ++current_.n_fast_actions; break;
-      case arm_command_t::SOURCE_FUSED: ++current_.n_fused_actions; break;
-      case arm_command_t::SOURCE_WAIT: ++current_.idle_ticks; break;
-      default: ++holds_; break;
+      case arm_command_t::SOURCE_SLOW:
+        ++current_.n_slow_actions;
+        break;
+      case arm_command_t::SOURCE_FAST:
+        ++current_.n_fast_actions;
+        break;
+      case arm_command_t::SOURCE_FUSED:
+        ++current_.n_fused_actions;
+        break;
+      case arm_command_t::SOURCE_WAIT:
+        ++current_.idle_ticks;
+        break;
+      default:
+        ++holds_;
+        break;
     }
     if (clock_ == "lockstep" && boundary_wall_s_ >= 0) {
       current_.wait_s += MonotonicS() - boundary_wall_s_;
@@ -464,8 +478,10 @@ class RunnerProcess {
       for (const auto& [pid, r] : by_pid) {
         total.bad += r.bad, total.stale += r.stale, total.rejected += r.rejected;
       }
-      processes[name] = {{"incarnations", by_pid.size()}, {"bad_messages", total.bad},
-                         {"stale_messages", total.stale}, {"rejected_actions", total.rejected}};
+      processes[name] = {{"incarnations", by_pid.size()},
+                         {"bad_messages", total.bad},
+                         {"stale_messages", total.stale},
+                         {"rejected_actions", total.rejected}};
       // The process's own counters ("key=value ..."), from its last heartbeat.
       const auto detail = details_.find(name);
       if (detail != details_.end() && !detail->second.empty()) processes[name]["detail"] = detail->second;
@@ -478,15 +494,15 @@ class RunnerProcess {
     int64_t bad = 0, stale = 0, rejected = 0;
   };
   std::map<std::string, std::map<int32_t, Refusals>> refusals_;  // PROCESS_STATUS counters by name and pid
-  std::map<std::string, std::string> details_;                    // the last PROCESS_STATUS detail by name
+  std::map<std::string, std::string> details_;                   // the last PROCESS_STATUS detail by name
 
   LcmNode& node_;
   std::string experiment_, system_, clock_, out_path_, progress_path_, log_path_;
-  bool resume_pending_ = false;          // respawned, Resume() not run yet
-  std::optional<episode_t> early_end_;   // the running episode's END, seen live before Resume()
+  bool resume_pending_ = false;         // respawned, Resume() not run yet
+  std::optional<episode_t> early_end_;  // the running episode's END, seen live before Resume()
   std::vector<std::string> expected_;
-  std::string learner_;                  // --await-learner: a process that learns from each episode
-  double learner_wait_s_ = -1;           // when the run's end began waiting for it, -1 before
+  std::string learner_;         // --await-learner: a process that learns from each episode
+  double learner_wait_s_ = -1;  // when the run's end began waiting for it, -1 before
   double startup_timeout_s_, stall_timeout_s_;
   std::vector<PlannedEpisode> plan_;
   size_t index_ = 0;
@@ -495,7 +511,8 @@ class RunnerProcess {
   static constexpr double kStopAnswerS = 2.0;  // how long a STOP waits for the world's EPISODE end
   double stop_sent_s_ = -1;                    // a stalled episode's STOP, -1 when none is pending
   int world_pid_ = -1;                         // the sim's pid from PROCESS_STATUS
-  double started_s_ = 0, reset_sent_s_ = 0, task_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0, boundary_wall_s_ = -1;
+  double started_s_ = 0, reset_sent_s_ = 0, task_sent_s_ = 0, progress_s_ = 0, episode_wall_start_s_ = 0,
+         boundary_wall_s_ = -1;
   int last_tick_ = 0;
   int64_t holds_ = 0, resets_resent_ = 0;
   analysis::EpisodeRecord current_;
@@ -514,8 +531,8 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials", "seed-base", "order", "expect",
-                 "await-learner", "startup-timeout-s", "stall-timeout-s", "name"},
+                {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials",
+                 "seed-base", "order", "expect", "await-learner", "startup-timeout-s", "stall-timeout-s", "name"},
                 {});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));

@@ -22,7 +22,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--republish-s S]
+constexpr const char* kUsage =
+    R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--republish-s S]
                [--wait-cameras] [--camera-lag N]
 
 The world process. Lockstep: advances one 50 ms control period when the
@@ -51,8 +52,7 @@ class SimProcess {
         if (running_ && pending_targets_ && CamerasCaughtUp()) StepPending();
       });
     }
-    node_.Subscribe<episode_control_t>(channels::kEpisodeControl,
-                                       [this](const episode_control_t& m) { OnControl(m); });
+    node_.Subscribe<episode_control_t>(channels::kEpisodeControl, [this](const episode_control_t& m) { OnControl(m); });
     node_.Subscribe<joint_command_t>(channels::kJointCommand, [this](const joint_command_t& m) { OnCommand(m); });
   }
 
@@ -70,8 +70,8 @@ class SimProcess {
       if (next_step_s_ < now) next_step_s_ = now;  // fell behind: do not try to catch up
       StepAndPublish(latest_targets_);
     }
-    node_.status().detail = "tick=" + std::to_string(world_ ? world_->tick() : -1) +
-                            " republished=" + std::to_string(republished_);
+    node_.status().detail =
+        "tick=" + std::to_string(world_ ? world_->tick() : -1) + " republished=" + std::to_string(republished_);
   }
 
  private:
@@ -244,7 +244,8 @@ class SimProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "clock", "republish-s", "camera-lag", "name"}, {"wait-cameras"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "clock", "republish-s", "camera-lag", "name"},
+                {"wait-cameras"});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
     LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0), flags.Has("wait-cameras"),

@@ -22,7 +22,8 @@
 namespace ems::procs {
 namespace {
 
-constexpr const char* kUsage = R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] --kind KIND [--every-k K] [--slow-chunk N]
+constexpr const char* kUsage =
+    R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] --kind KIND [--every-k K] [--slow-chunk N]
                     [--slow-probability P [--slow-probabilities P1,P2,...] --seed S]
                     [--model DIR | --train-dir DIR]
 
@@ -167,7 +168,8 @@ int main(int argc, char** argv) {
   using namespace ems::procs;
   try {
     Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "slow-probabilities", "seed", "model", "train-dir", "name"},
+                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "slow-probabilities",
+                 "seed", "model", "train-dir", "name"},
                 {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");

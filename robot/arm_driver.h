@@ -42,9 +42,9 @@ struct ArmDriverConfig {
   // TCP workspace box (world frame, m): targets are clamped into it.
   Eigen::Vector3d workspace_min_m = Eigen::Vector3d(-0.45, -0.5, 0.805);
   Eigen::Vector3d workspace_max_m = Eigen::Vector3d(0.35, 0.5, 1.4);
-  ActionPerturbation perturbation;       // off unless collecting DART demonstrations
-  bool binarise_gripper = true;          // execute the gripper entry through a GripperLatch
-  double gripper_threshold = 0.2;        // the latch's hysteresis half-width (action units)
+  ActionPerturbation perturbation;  // off unless collecting DART demonstrations
+  bool binarise_gripper = true;     // execute the gripper entry through a GripperLatch
+  double gripper_threshold = 0.2;   // the latch's hysteresis half-width (action units)
 };
 
 // `action` with the perturbation of (episode_id, tick) added to its motion entries and
@@ -67,8 +67,8 @@ class ArmDriver {
  public:
   struct Result {
     bool accepted = false;
-    std::string error;          // why the action was refused
-    ArmCommand command;         // valid when accepted
+    std::string error;   // why the action was refused
+    ArmCommand command;  // valid when accepted
   };
 
   ArmDriver(const Eigen::Isometry3d& base_in_world, ArmDriverConfig config = {});

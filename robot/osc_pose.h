@@ -13,20 +13,20 @@ using ArmAction = Eigen::Matrix<double, kSingleArmActionDim, 1>;
 // LIBERO / robosuite OSC_POSE action scaling and the damped-least-squares IK that
 // turns an end-effector delta into joint position targets.
 struct OscPoseConfig {
-  double max_translation_m = 0.05;   // per control step at |action| = 1
-  double max_rotation_rad = 0.5;     // per control step at |action| = 1
-  double damping = 0.02;             // DLS lambda (m or rad)
-  int max_iterations = 30;           // IK iterations per command
+  double max_translation_m = 0.05;  // per control step at |action| = 1
+  double max_rotation_rad = 0.5;    // per control step at |action| = 1
+  double damping = 0.02;            // DLS lambda (m or rad)
+  int max_iterations = 30;          // IK iterations per command
   double position_tolerance_m = 1e-5;
   double orientation_tolerance_rad = 1e-4;
-  double null_space_gain = 0.1;      // pull toward home per iteration (fraction)
-  double max_joint_step_rad = 0.2;   // per IK iteration
+  double null_space_gain = 0.1;     // pull toward home per iteration (fraction)
+  double max_joint_step_rad = 0.2;  // per IK iteration
   double joint_limit_margin_rad = 0.01;
 };
 
 struct IkResult {
-  JointVector q;                      // joint targets, inside the limits
-  double position_error_m = 0.0;      // residual at q
+  JointVector q;                  // joint targets, inside the limits
+  double position_error_m = 0.0;  // residual at q
   double orientation_error_rad = 0.0;
   int iterations = 0;
   bool hit_joint_limit = false;

@@ -48,8 +48,7 @@ Eigen::Isometry3d PandaJoint7ToTcp() {
   return t;
 }
 
-PandaKinematics::PandaKinematics(const Eigen::Isometry3d& base_in_world)
-    : base_in_world_(base_in_world) {}
+PandaKinematics::PandaKinematics(const Eigen::Isometry3d& base_in_world) : base_in_world_(base_in_world) {}
 
 std::array<Eigen::Isometry3d, kArmDof + 2> PandaKinematics::Frames(const JointVector& q) const {
   std::array<Eigen::Isometry3d, kArmDof + 2> frames;
@@ -65,9 +64,7 @@ std::array<Eigen::Isometry3d, kArmDof + 2> PandaKinematics::Frames(const JointVe
   return frames;
 }
 
-Eigen::Isometry3d PandaKinematics::TcpPose(const JointVector& q) const {
-  return Frames(q)[kArmDof + 1];
-}
+Eigen::Isometry3d PandaKinematics::TcpPose(const JointVector& q) const { return Frames(q)[kArmDof + 1]; }
 
 Jacobian6 PandaKinematics::TcpJacobian(const JointVector& q) const {
   const auto frames = Frames(q);

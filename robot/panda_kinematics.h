@@ -25,11 +25,11 @@ JointVector PandaUpperLimits();
 // The home pose robosuite/LIBERO start the Panda from: gripper down, above the table.
 JointVector PandaHomePose();
 
-constexpr double kPandaFlangeOffsetM = 0.107;   // joint 7 frame to flange along z
+constexpr double kPandaFlangeOffsetM = 0.107;                  // joint 7 frame to flange along z
 constexpr double kPandaHandYawRad = -0.785398163397448309616;  // hand mount about z
-constexpr double kPandaTcpOffsetM = 0.1034;     // flange to fingertip centre along z
-constexpr double kPandaFingerBaseM = 0.0584;    // flange to finger joints along z
-constexpr double kPandaMaxFingerOpeningM = 0.04;  // per finger
+constexpr double kPandaTcpOffsetM = 0.1034;                    // flange to fingertip centre along z
+constexpr double kPandaFingerBaseM = 0.0584;                   // flange to finger joints along z
+constexpr double kPandaMaxFingerOpeningM = 0.04;               // per finger
 
 // Forward kinematics and Jacobian of the Panda from the DH table, in the world frame
 // given the base pose. The tool centre point (TCP) is between the fingertips, z axis

@@ -7,7 +7,7 @@
 namespace ems::robot {
 
 struct StateEstimatorConfig {
-  double velocity_filter_alpha = 0.5;   // EMA weight of the newest EE velocity sample (1 = unfiltered)
+  double velocity_filter_alpha = 0.5;     // EMA weight of the newest EE velocity sample (1 = unfiltered)
   double gripper_closed_below_m = 0.035;  // finger opening under which the gripper counts as closed
 };
 

@@ -31,15 +31,24 @@ ExpertPolicy::ExpertPolicy(ExpertConfig config) : config_(config) {}
 
 const char* ExpertPolicy::PhaseName(Phase phase) {
   switch (phase) {
-    case Phase::kApproach: return "approach";
-    case Phase::kDescend: return "descend";
-    case Phase::kGrasp: return "grasp";
-    case Phase::kLift: return "lift";
-    case Phase::kCarry: return "carry";
-    case Phase::kLower: return "lower";
-    case Phase::kRelease: return "release";
-    case Phase::kRetreat: return "retreat";
-    case Phase::kDone: return "done";
+    case Phase::kApproach:
+      return "approach";
+    case Phase::kDescend:
+      return "descend";
+    case Phase::kGrasp:
+      return "grasp";
+    case Phase::kLift:
+      return "lift";
+    case Phase::kCarry:
+      return "carry";
+    case Phase::kLower:
+      return "lower";
+    case Phase::kRelease:
+      return "release";
+    case Phase::kRetreat:
+      return "retreat";
+    case Phase::kDone:
+      return "done";
   }
   return "unknown";
 }
@@ -113,8 +122,7 @@ bool ExpertPolicy::HoldingObject(const World& world) const {
   return (object - tcp).head<2>().norm() < 0.03 && world.FingerOpening() > 0.004;
 }
 
-robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d& target, double yaw,
-                                      double gripper) {
+robot::ArmAction ExpertPolicy::MoveTo(const World& world, const Eigen::Vector3d& target, double yaw, double gripper) {
   const Eigen::Isometry3d tcp = world.TcpPose();
   const double max_translation_m = robot::OscPoseConfig().max_translation_m;
   const double max_rotation_rad = robot::OscPoseConfig().max_rotation_rad;
@@ -220,8 +228,8 @@ robot::ArmAction ExpertPolicy::Act(const World& world) {
         return MoveTo(world, lifted, grasp_yaw_, kOpen);
       }
       if (std::abs(world.TcpPose().translation().z() - carry_z) < 0.02) enter(Phase::kCarry);
-      return MoveTo(world, Eigen::Vector3d(world.TcpPose().translation().x(), world.TcpPose().translation().y(),
-                                           carry_z),
+      return MoveTo(world,
+                    Eigen::Vector3d(world.TcpPose().translation().x(), world.TcpPose().translation().y(), carry_z),
                     grasp_yaw_, kClosed);
     }
     case Phase::kCarry: {

@@ -12,19 +12,19 @@
 namespace ems::sim {
 
 struct ExpertConfig {
-  double action_noise_std = 0.05;       // Gaussian noise on translation actions (action units)
-  double waypoint_noise_m = 0.004;      // per-episode offset of grasp and place points
-  double carry_height_m = 0.17;         // TCP above the table while carrying (+/- 0.02 per episode)
-  double max_speed = 0.5;               // largest translation action norm
-  double position_gain = 0.6;           // action per metre of error, in units of a full step
+  double action_noise_std = 0.05;   // Gaussian noise on translation actions (action units)
+  double waypoint_noise_m = 0.004;  // per-episode offset of grasp and place points
+  double carry_height_m = 0.17;     // TCP above the table while carrying (+/- 0.02 per episode)
+  double max_speed = 0.5;           // largest translation action norm
+  double position_gain = 0.6;       // action per metre of error, in units of a full step
   // Fraction of the orientation error corrected per tick: 1 turns in one step, which a
   // learned policy imitates as a one-tick impulse it mostly misses; 0.35 spreads a yaw
   // correction over about six ticks of the approach.
   double rotation_gain = 0.35;
-  double position_tolerance_m = 0.006;  // waypoint reached
+  double position_tolerance_m = 0.006;    // waypoint reached
   double grasp_yaw_tolerance_rad = 0.08;  // the hand's yaw off the grasp yaw under which it may close
-  int grasp_ticks = 5;                  // ticks to close the gripper
-  int release_ticks = 4;                // ticks to open it
+  int grasp_ticks = 5;                    // ticks to close the gripper
+  int release_ticks = 4;                  // ticks to open it
 };
 
 // A rule-based pick-and-place planner over privileged world state. Produces the same

@@ -41,7 +41,8 @@ ModelPtr LoadModelFromString(const std::string& mjcf, const std::string& what) {
 
 int RequireId(const mjModel& model, mjtObj type, const std::string& name) {
   const int id = mj_name2id(&model, type, name.c_str());
-  if (id < 0) throw std::invalid_argument("the model has no " + std::string(mju_type2Str(type)) + " named '" + name + "'");
+  if (id < 0)
+    throw std::invalid_argument("the model has no " + std::string(mju_type2Str(type)) + " named '" + name + "'");
   return id;
 }
 

@@ -106,8 +106,8 @@ std::vector<RgbImage> OffscreenRenderer::Render(const mjtNum* qpos) {
     RgbImage image{config_.width, config_.height, std::vector<uint8_t>(bottom_up_.size())};
     const size_t row_bytes = static_cast<size_t>(config_.width) * 3;
     for (int row = 0; row < config_.height; ++row) {
-      std::memcpy(image.pixels.data() + row * row_bytes,
-                  bottom_up_.data() + (config_.height - 1 - row) * row_bytes, row_bytes);
+      std::memcpy(image.pixels.data() + row * row_bytes, bottom_up_.data() + (config_.height - 1 - row) * row_bytes,
+                  row_bytes);
     }
     images.push_back(std::move(image));
   }

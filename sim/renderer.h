@@ -12,10 +12,10 @@
 namespace ems::sim {
 
 struct RenderConfig {
-  int width = 128;                     // pixels per view
+  int width = 128;  // pixels per view
   int height = 128;
   std::vector<std::string> cameras = {"agentview", "eye_in_hand"};  // named MJCF cameras
-  int llvmpipe_threads = 1;            // Mesa's software rasteriser threads (LP_NUM_THREADS)
+  int llvmpipe_threads = 1;  // Mesa's software rasteriser threads (LP_NUM_THREADS)
 };
 
 // An RGB8 image, rows top-down, 3 bytes a pixel, no padding.

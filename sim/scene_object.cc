@@ -46,11 +46,16 @@ ShapeGeometry GeometryOf(ObjectShape shape) {
 
 const char* ShapeName(ObjectShape shape) {
   switch (shape) {
-    case ObjectShape::kCube: return "cube";
-    case ObjectShape::kBottle: return "bottle";
-    case ObjectShape::kBowl: return "bowl";
-    case ObjectShape::kPlate: return "plate";
-    case ObjectShape::kBasket: return "basket";
+    case ObjectShape::kCube:
+      return "cube";
+    case ObjectShape::kBottle:
+      return "bottle";
+    case ObjectShape::kBowl:
+      return "bowl";
+    case ObjectShape::kPlate:
+      return "plate";
+    case ObjectShape::kBasket:
+      return "basket";
   }
   return "unknown";
 }
@@ -68,15 +73,14 @@ std::string ObjectMjcf(const ObjectSpec& object) {
           << "\" friction=\"1.5 0.05 0.001\" condim=\"4\"/>\n";
       break;
     case ObjectShape::kBottle:
-      out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << kBottleRadiusM << ' '
-          << kBottleHalfHeightM << "\" rgba=\"" << rgba << "\" mass=\"" << object.mass_kg
-          << "\" friction=\"1.5 0.05 0.001\" condim=\"4\"/>\n"
-          << "  <geom type=\"cylinder\" size=\"0.012 0.01\" pos=\"0 0 " << kBottleHalfHeightM + 0.01
-          << "\" rgba=\"" << rgba << "\" mass=\"0.005\"/>\n";
+      out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << kBottleRadiusM << ' ' << kBottleHalfHeightM
+          << "\" rgba=\"" << rgba << "\" mass=\"" << object.mass_kg << "\" friction=\"1.5 0.05 0.001\" condim=\"4\"/>\n"
+          << "  <geom type=\"cylinder\" size=\"0.012 0.01\" pos=\"0 0 " << kBottleHalfHeightM + 0.01 << "\" rgba=\""
+          << rgba << "\" mass=\"0.005\"/>\n";
       break;
     case ObjectShape::kPlate:
-      out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << kPlateRadiusM << ' '
-          << kPlateHalfThicknessM << "\" rgba=\"" << rgba << "\" mass=\"" << object.mass_kg << "\"/>\n";
+      out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << kPlateRadiusM << ' ' << kPlateHalfThicknessM
+          << "\" rgba=\"" << rgba << "\" mass=\"" << object.mass_kg << "\"/>\n";
       break;
     case ObjectShape::kBowl:
     case ObjectShape::kBasket: {
@@ -86,20 +90,20 @@ std::string ObjectMjcf(const ObjectSpec& object) {
       const double radius = bowl ? kBowlRadiusM : kBasketHalfM;
       const double per_geom_mass = object.mass_kg / (walls + 1);
       if (bowl) {
-        out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << radius << " 0.005\" rgba=\""
-            << rgba << "\" mass=\"" << per_geom_mass << "\"/>\n";
+        out << "  <geom name=\"" << name << "\" type=\"cylinder\" size=\"" << radius << " 0.005\" rgba=\"" << rgba
+            << "\" mass=\"" << per_geom_mass << "\"/>\n";
       } else {
-        out << "  <geom name=\"" << name << "\" type=\"box\" size=\"" << radius << ' ' << radius
-            << " 0.005\" rgba=\"" << rgba << "\" mass=\"" << per_geom_mass << "\"/>\n";
+        out << "  <geom name=\"" << name << "\" type=\"box\" size=\"" << radius << ' ' << radius << " 0.005\" rgba=\""
+            << rgba << "\" mass=\"" << per_geom_mass << "\"/>\n";
       }
       // A ring of wall segments (boxes), each tangent to the rim.
       const double half_length = bowl ? radius * std::tan(kPi / walls) + 0.002 : radius;
       for (int i = 0; i < walls; ++i) {
         const double angle = 2 * kPi * i / walls;
         const double cx = radius * std::cos(angle), cy = radius * std::sin(angle);
-        out << "  <geom type=\"box\" size=\"" << kWallHalfThicknessM << ' ' << half_length << ' '
-            << wall_height / 2 << "\" pos=\"" << cx << ' ' << cy << ' ' << 0.005 + wall_height / 2
-            << "\" euler=\"0 0 " << angle << "\" rgba=\"" << rgba << "\" mass=\"" << per_geom_mass << "\"/>\n";
+        out << "  <geom type=\"box\" size=\"" << kWallHalfThicknessM << ' ' << half_length << ' ' << wall_height / 2
+            << "\" pos=\"" << cx << ' ' << cy << ' ' << 0.005 + wall_height / 2 << "\" euler=\"0 0 " << angle
+            << "\" rgba=\"" << rgba << "\" mass=\"" << per_geom_mass << "\"/>\n";
       }
       break;
     }

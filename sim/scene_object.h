@@ -17,8 +17,8 @@ struct ShapeGeometry {
   double top_height_m;        // highest point above the table
   double footprint_radius_m;  // for non-overlapping layouts
   // As a destination: the region where a placed object counts as on/in it.
-  double place_radius_m;      // |xy offset| of the placed object's origin below this
-  double support_height_m;    // surface a placed object rests on, above this origin
+  double place_radius_m;    // |xy offset| of the placed object's origin below this
+  double support_height_m;  // surface a placed object rests on, above this origin
 };
 
 // One object of a scene: a free body named `name`.

@@ -31,7 +31,7 @@ struct TaskSpec {
   std::string suite;
   std::string name;
   std::string instruction;
-  int max_steps = 220;             // control steps (20 Hz) before a timeout
+  int max_steps = 220;  // control steps (20 Hz) before a timeout
   std::vector<ObjectSpec> objects;
   std::vector<Placement> placements;  // one per object, sampled in this order
   std::vector<Goal> goals;            // in execution order
@@ -39,9 +39,7 @@ struct TaskSpec {
 
 // The object of `task` named `name`; throws std::invalid_argument if there is none.
 const ObjectSpec& ObjectOf(const TaskSpec& task, const std::string& name);
-inline ObjectShape ObjectShapeOf(const TaskSpec& task, const std::string& name) {
-  return ObjectOf(task, name).shape;
-}
+inline ObjectShape ObjectShapeOf(const TaskSpec& task, const std::string& name) { return ObjectOf(task, name).shape; }
 
 // Every registered task, suite by suite. The one place to add a task.
 const std::vector<TaskSpec>& AllTasks();

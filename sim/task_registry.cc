@@ -42,8 +42,8 @@ std::vector<Placement> PlacementsFor(const Layout& layout, const std::string& re
   return placements;
 }
 
-TaskSpec Spatial(const std::string& name, const std::string& instruction, const Layout& layout,
-                 std::vector<Goal> goals, const std::string& red_cube_on = "") {
+TaskSpec Spatial(const std::string& name, const std::string& instruction, const Layout& layout, std::vector<Goal> goals,
+                 const std::string& red_cube_on = "") {
   TaskSpec task;
   task.suite = "spatial";
   task.name = name;

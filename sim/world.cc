@@ -19,7 +19,8 @@ std::string SceneHeader(const TaskSpec& task, const WorldConfig& config) {
   out << "<mujoco model=\"ems_" << task.name << "\">\n"
       << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
       << "<option timestep=\"" << config.timestep_s
-      << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\" iterations=\"20\" tolerance=\"1e-6\" jacobian=\"sparse\"/>\n"
+      << "\" integrator=\"Euler\" cone=\"elliptic\" impratio=\"10\" iterations=\"20\" tolerance=\"1e-6\" "
+         "jacobian=\"sparse\"/>\n"
       << "<visual>\n"
       << "  <global offwidth=\"" << config.image_width << "\" offheight=\"" << config.image_height << "\"/>\n"
       << "  <quality shadowsize=\"0\" offsamples=\"0\" numslices=\"12\" numstacks=\"6\"/>\n"
@@ -63,8 +64,9 @@ std::string SceneMjcf(const TaskSpec& task, const WorldConfig& config) {
   out << "  <camera name=\"agentview\" mode=\"fixed\" pos=\"0.95 0 1.5\" xyaxes=\"0 1 0 -0.526 0 0.85\" fovy=\"45\"/>\n"
       << arm.body;
   for (const ObjectSpec& object : task.objects) out << ObjectMjcf(object);
-  out << "</worldbody>\n<actuator>\n" << arm.actuators << "</actuator>\n<equality>\n" << arm.equality
-      << "</equality>\n</mujoco>\n";
+  out << "</worldbody>\n<actuator>\n"
+      << arm.actuators << "</actuator>\n<equality>\n"
+      << arm.equality << "</equality>\n</mujoco>\n";
   return out.str();
 }
 
@@ -139,8 +141,8 @@ void World::Reset(uint64_t seed) {
         position = Eigen::Vector3d(xy.x(), xy.y(), kTableTopZ_m + geometry.rest_height_m + 0.001);
       }
       if (!placed) {
-        throw std::runtime_error("task '" + task_.name + "': no free spot for '" + placement.object +
-                                 "' with seed " + std::to_string(seed));
+        throw std::runtime_error("task '" + task_.name + "': no free spot for '" + placement.object + "' with seed " +
+                                 std::to_string(seed));
       }
       occupied.emplace_back(position.head<2>(), geometry.footprint_radius_m);
     }
@@ -225,7 +227,8 @@ void World::ApplyServo(const robot::JointVector& q_desired, const robot::JointVe
   std::fill(full_acceleration_.begin(), full_acceleration_.end(), 0.0);
   for (int i = 0; i < robot::kArmDof; ++i) {
     const int dof = arm_dof_[i];
-    full_acceleration_[dof] = qdd_desired[i] + kp * (q_desired[i] - d.qpos[arm_qpos_[i]]) + kd * (qd_desired[i] - d.qvel[dof]);
+    full_acceleration_[dof] =
+        qdd_desired[i] + kp * (q_desired[i] - d.qpos[arm_qpos_[i]]) + kd * (qd_desired[i] - d.qvel[dof]);
   }
   // Computed torque: tau = M(q) qdd_des + bias - passive, on the arm's rows of M.
   mj_mulM(&m, &d, servo_force_.data(), full_acceleration_.data());
@@ -311,6 +314,5 @@ bool World::Succeeded() const {
   }
   return true;
 }
-
 
 }  // namespace ems::sim

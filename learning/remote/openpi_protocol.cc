@@ -171,14 +171,20 @@ std::vector<double> Float64sOf(const NdArray& array, const std::string& key) {
 nlohmann::json JsonOf(const msgpack::object& object, int depth) {
   if (depth > 16) return "...";
   switch (object.type) {
-    case msgpack::type::NIL: return nullptr;
-    case msgpack::type::BOOLEAN: return object.via.boolean;
-    case msgpack::type::POSITIVE_INTEGER: return object.via.u64;
-    case msgpack::type::NEGATIVE_INTEGER: return object.via.i64;
+    case msgpack::type::NIL:
+      return nullptr;
+    case msgpack::type::BOOLEAN:
+      return object.via.boolean;
+    case msgpack::type::POSITIVE_INTEGER:
+      return object.via.u64;
+    case msgpack::type::NEGATIVE_INTEGER:
+      return object.via.i64;
     case msgpack::type::FLOAT32:
-    case msgpack::type::FLOAT64: return object.via.f64;
+    case msgpack::type::FLOAT64:
+      return object.via.f64;
     case msgpack::type::STR:
-    case msgpack::type::BIN: return TextOf(object);
+    case msgpack::type::BIN:
+      return TextOf(object);
     case msgpack::type::ARRAY: {
       nlohmann::json list = nlohmann::json::array();
       for (uint32_t i = 0; i < object.via.array.size; ++i) list.push_back(JsonOf(object.via.array.ptr[i], depth + 1));
@@ -196,7 +202,8 @@ nlohmann::json JsonOf(const msgpack::object& object, int depth) {
       }
       return map;
     }
-    default: return "(unsupported msgpack type)";
+    default:
+      return "(unsupported msgpack type)";
   }
 }
 
@@ -275,7 +282,8 @@ std::vector<double> EncodeState(const std::vector<std::string>& layout, const ro
     if (part == "ee_pos") {
       state.insert(state.end(), {robot.ee_position_m.x(), robot.ee_position_m.y(), robot.ee_position_m.z()});
     } else if (part == "ee_axis_angle") {
-      state.insert(state.end(), {robot.ee_axis_angle_rad.x(), robot.ee_axis_angle_rad.y(), robot.ee_axis_angle_rad.z()});
+      state.insert(state.end(),
+                   {robot.ee_axis_angle_rad.x(), robot.ee_axis_angle_rad.y(), robot.ee_axis_angle_rad.z()});
     } else if (part == "fingers") {
       state.insert(state.end(), {robot.finger_left_m, robot.finger_right_m});
     } else if (part == "fingers_signed") {
@@ -327,7 +335,8 @@ std::string EncodeObservationRequest(const WebsocketPolicyConfig& config, const 
     for (const CameraImage& candidate : observation.images) {
       if (candidate.name == view) image = &candidate;
     }
-    if (image == nullptr) throw std::invalid_argument("the observation has no view '" + view + "' (websocket.image_keys)");
+    if (image == nullptr)
+      throw std::invalid_argument("the observation has no view '" + view + "' (websocket.image_keys)");
     PackString(packer, key);
     PackNdArray(packer, PrepareImage(config, *image));
   }
@@ -451,7 +460,8 @@ std::string EncodePolicyReply(const ActionChunk& chunk, double infer_ms, double 
   Packer packer(buffer);
   packer.pack_map(2);
   PackString(packer, "actions");
-  NdArray actions{"<f4", {chunk.num_actions(), chunk.action_dim}, std::string(chunk.values.size() * sizeof(float), '\0')};
+  NdArray actions{
+      "<f4", {chunk.num_actions(), chunk.action_dim}, std::string(chunk.values.size() * sizeof(float), '\0')};
   std::memcpy(actions.data.data(), chunk.values.data(), actions.data.size());
   PackNdArray(packer, actions);
   PackString(packer, "server_timing");

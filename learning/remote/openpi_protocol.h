@@ -60,8 +60,8 @@ nlohmann::json DecodeMetadata(const std::string& bytes);
 // --- the server's side (ems serve) ---
 struct DecodedRequest {
   Observation observation;
-  EpisodeInfo episode;            // instruction from the prompt; the rest from ems/ keys when sent
-  bool has_episode_id = false;    // ems/episode_id was sent
+  EpisodeInfo episode;          // instruction from the prompt; the rest from ems/ keys when sent
+  bool has_episode_id = false;  // ems/episode_id was sent
 };
 // The inverse of EncodeObservationRequest for `layout`'s keys and state layout; images
 // of any size; the state as float32 or float64. Throws ProtocolError naming the key.

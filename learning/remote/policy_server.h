@@ -12,8 +12,8 @@
 namespace ems::learning {
 
 struct PolicyServerConfig {
-  int port = 8000;                 // 0: any free port (reported to on_listening)
-  WebsocketPolicyConfig layout;    // the observation keys and state layout requests use
+  int port = 8000;                                     // 0: any free port (reported to on_listening)
+  WebsocketPolicyConfig layout;                        // the observation keys and state layout requests use
   nlohmann::json metadata = nlohmann::json::object();  // sent on every connect
 };
 

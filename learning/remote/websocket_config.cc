@@ -112,9 +112,9 @@ void ValidateWebsocketConfig(const WebsocketPolicyConfig& config) {
   if (config.state_layout.empty()) Fail("state_layout", "name at least one part");
   StateSize(config.state_layout);
   const std::pair<const char*, double> seconds[] = {{"request_timeout_s", config.request_timeout_s},
-                                                   {"connect_timeout_s", config.connect_timeout_s},
-                                                   {"reconnect_initial_s", config.reconnect_initial_s},
-                                                   {"reconnect_max_s", config.reconnect_max_s}};
+                                                    {"connect_timeout_s", config.connect_timeout_s},
+                                                    {"reconnect_initial_s", config.reconnect_initial_s},
+                                                    {"reconnect_max_s", config.reconnect_max_s}};
   for (const auto& [key, value] : seconds) {
     if (!(value > 0) || !std::isfinite(value)) Fail(key, "must be a finite number of seconds > 0");
   }

@@ -19,7 +19,7 @@ struct WebsocketPolicyConfig {
                                                    {"eye_in_hand", "observation/wrist_image"}};
   std::string state_key = "observation/state";  // float64 vector in state_layout order
   std::string prompt_key = "prompt";            // the task's instruction, a string
-  int image_size = 224;                          // square side of the images sent; 0: as rendered
+  int image_size = 224;                         // square side of the images sent; 0: as rendered
   std::string resize = "pad";  // pad: keep aspect, zero borders (openpi's resize_with_pad); stretch; none
   // Parts of the state vector, in order (StateLayoutParts() lists them with sizes).
   std::vector<std::string> state_layout = {"ee_pos", "ee_axis_angle", "fingers_signed"};

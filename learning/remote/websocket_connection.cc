@@ -18,11 +18,16 @@ using tcp = net::ip::tcp;
 
 const char* RemoteFailureName(RemoteFailure failure) {
   switch (failure) {
-    case RemoteFailure::kConnect: return "connect";
-    case RemoteFailure::kTimeout: return "timeout";
-    case RemoteFailure::kServerError: return "server_error";
-    case RemoteFailure::kClosed: return "closed";
-    case RemoteFailure::kMalformed: return "malformed";
+    case RemoteFailure::kConnect:
+      return "connect";
+    case RemoteFailure::kTimeout:
+      return "timeout";
+    case RemoteFailure::kServerError:
+      return "server_error";
+    case RemoteFailure::kClosed:
+      return "closed";
+    case RemoteFailure::kMalformed:
+      return "malformed";
   }
   return "unknown";
 }
@@ -64,10 +69,10 @@ struct WebsocketConnection::Impl {
       broken = true;
       if (result == websocket::error::closed) {
         const websocket::close_reason& reason = ws.reason();
-        throw RemoteError(reason.code == websocket::close_code::internal_error ? RemoteFailure::kServerError
-                                                                                : RemoteFailure::kClosed,
-                          what + ": the server closed the connection (code " + std::to_string(reason.code) +
-                              (reason.reason.empty() ? "" : ", " + std::string(reason.reason.c_str())) + ")");
+        throw RemoteError(
+            reason.code == websocket::close_code::internal_error ? RemoteFailure::kServerError : RemoteFailure::kClosed,
+            what + ": the server closed the connection (code " + std::to_string(reason.code) +
+                (reason.reason.empty() ? "" : ", " + std::string(reason.reason.c_str())) + ")");
       }
       throw RemoteError(on_error, what + ": " + result.message());
     }
@@ -77,8 +82,9 @@ struct WebsocketConnection::Impl {
   // traceback, then closes with 1011).
   std::string Read(const std::string& what, double timeout_s, RemoteFailure on_error) {
     beast::flat_buffer buffer;
-    Await(what, timeout_s, [&](auto done) { ws.async_read(buffer, [done](beast::error_code e, size_t) { done(e); }); },
-          on_error);
+    Await(
+        what, timeout_s, [&](auto done) { ws.async_read(buffer, [done](beast::error_code e, size_t) { done(e); }); },
+        on_error);
     std::string message = beast::buffers_to_string(buffer.data());
     if (ws.got_text()) {
       broken = true;
@@ -99,15 +105,22 @@ WebsocketConnection::WebsocketConnection(const WebsocketUrl& url, double timeout
   // Numeric hosts and /etc/hosts names resolve without the network.
   const tcp::resolver::results_type endpoints = resolver.resolve(url.host, url.port, error);
   if (error) throw RemoteError(RemoteFailure::kConnect, where + ": cannot resolve: " + error.message());
-  impl_->Await(where + " connect", remaining(), [&](auto done) {
-    beast::get_lowest_layer(impl_->ws).async_connect(endpoints, [done](beast::error_code e, const tcp::endpoint&) { done(e); });
-  }, RemoteFailure::kConnect);
+  impl_->Await(
+      where + " connect", remaining(),
+      [&](auto done) {
+        beast::get_lowest_layer(impl_->ws).async_connect(
+            endpoints, [done](beast::error_code e, const tcp::endpoint&) { done(e); });
+      },
+      RemoteFailure::kConnect);
   beast::get_lowest_layer(impl_->ws).socket().set_option(tcp::no_delay(true), error);
   impl_->ws.read_message_max(kMaxMessageBytes);
   impl_->ws.binary(true);
-  impl_->Await(where + " handshake", remaining(), [&](auto done) {
-    impl_->ws.async_handshake(url.host + ":" + url.port, url.path, [done](beast::error_code e) { done(e); });
-  }, RemoteFailure::kConnect);
+  impl_->Await(
+      where + " handshake", remaining(),
+      [&](auto done) {
+        impl_->ws.async_handshake(url.host + ":" + url.port, url.path, [done](beast::error_code e) { done(e); });
+      },
+      RemoteFailure::kConnect);
   metadata_ = impl_->Read(where + " metadata", remaining(), RemoteFailure::kConnect);
 }
 
@@ -115,9 +128,12 @@ WebsocketConnection::~WebsocketConnection() {
   if (!impl_->broken) {
     // A polite close, but never a wait: the server may be gone.
     try {
-      impl_->Await("close", 0.2, [&](auto done) {
-        impl_->ws.async_close(websocket::close_code::normal, [done](beast::error_code e) { done(e); });
-      }, RemoteFailure::kClosed);
+      impl_->Await(
+          "close", 0.2,
+          [&](auto done) {
+            impl_->ws.async_close(websocket::close_code::normal, [done](beast::error_code e) { done(e); });
+          },
+          RemoteFailure::kClosed);
     } catch (const RemoteError&) {
     }
   }
@@ -126,9 +142,10 @@ WebsocketConnection::~WebsocketConnection() {
 std::string WebsocketConnection::Call(const std::string& request, double timeout_s) {
   if (impl_->broken) throw RemoteError(RemoteFailure::kClosed, "the connection is broken");
   const auto start = std::chrono::steady_clock::now();
-  impl_->Await("request", timeout_s, [&](auto done) {
-    impl_->ws.async_write(net::buffer(request), [done](beast::error_code e, size_t) { done(e); });
-  }, RemoteFailure::kClosed);
+  impl_->Await(
+      "request", timeout_s,
+      [&](auto done) { impl_->ws.async_write(net::buffer(request), [done](beast::error_code e, size_t) { done(e); }); },
+      RemoteFailure::kClosed);
   const double left = timeout_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return impl_->Read("reply", std::max(1e-3, left), RemoteFailure::kClosed);
 }

@@ -38,8 +38,8 @@ void WebsocketPolicy::Connect() {
     connection_ = std::make_unique<Connection>(url_, config_.websocket.connect_timeout_s);
   } catch (const RemoteError&) {
     ++failed_connects_in_a_row_;
-    const double wait_s = std::min(config_.websocket.reconnect_max_s,
-                                   config_.websocket.reconnect_initial_s * std::pow(2.0, failed_connects_in_a_row_ - 1));
+    const double wait_s = std::min(config_.websocket.reconnect_max_s, config_.websocket.reconnect_initial_s *
+                                                                          std::pow(2.0, failed_connects_in_a_row_ - 1));
     next_connect_s_ = NowS() + wait_s;
     throw;
   }
@@ -76,10 +76,10 @@ ActionChunk WebsocketPolicy::Infer(const Observation& observation) {
     }
     const int wanted = config_.executable_actions + config_.redundant_actions;
     if (parsed.columns != 7 || parsed.rows < wanted) {
-      throw RemoteError(RemoteFailure::kMalformed,
-                        config_.websocket.url + ": 'actions' has shape [" + std::to_string(parsed.rows) + ", " +
-                            std::to_string(parsed.columns) + "], expected at least " + std::to_string(wanted) +
-                            " rows (executable + redundant) of 7");
+      throw RemoteError(RemoteFailure::kMalformed, config_.websocket.url + ": 'actions' has shape [" +
+                                                       std::to_string(parsed.rows) + ", " +
+                                                       std::to_string(parsed.columns) + "], expected at least " +
+                                                       std::to_string(wanted) + " rows (executable + redundant) of 7");
     }
     ActionChunk chunk;
     chunk.action_dim = 7;

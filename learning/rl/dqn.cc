@@ -153,8 +153,9 @@ UpdateStats DqnLearner::Update() {
   const Matrix next_q_target = config_.target_sync_every > 0 ? target_->Forward(next_states) : Matrix();
   online_->ResampleNoise(rng_);
   const Matrix next_q_online = online_->Forward(next_states);
-  const DoubleQTargets targets = ComputeTargets(
-      next_q_online, config_.target_sync_every > 0 ? next_q_target : next_q_online, rewards, discounts, config_.double_q);
+  const DoubleQTargets targets =
+      ComputeTargets(next_q_online, config_.target_sync_every > 0 ? next_q_target : next_q_online, rewards, discounts,
+                     config_.double_q);
 
   const Matrix q = online_->Forward(states);
   Matrix d_q = Matrix::Zero(q.rows(), q.cols());

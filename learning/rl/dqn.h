@@ -20,17 +20,17 @@ struct DqnConfig {
   bool dueling = true;
   bool noisy = true;
   double noisy_sigma0 = 0.5;
-  bool double_q = true;                // online net picks argmax, target net evaluates it
-  double gamma = 0.99;                 // per tick; a decision covering k ticks bootstraps with gamma^k
-  int n_step = 1;                      // online: decisions per return (NStepTransitions); 0: Monte-Carlo
+  bool double_q = true;  // online net picks argmax, target net evaluates it
+  double gamma = 0.99;   // per tick; a decision covering k ticks bootstraps with gamma^k
+  int n_step = 1;        // online: decisions per return (NStepTransitions); 0: Monte-Carlo
   double learning_rate = 2.5e-4;
   double max_grad_norm = 10.0;
   int batch_size = 128;
-  int target_sync_every = 500;         // updates between hard target syncs; <= 0: never sync (target = online)
-  double huber_delta = 1.0;            // Huber loss threshold; <= 0: squared error
-  int learning_starts = 256;           // transitions in replay before updates start
-  double updates_per_transition = 1.0; // online: updates run after each episode per new transition
-  double epsilon_start = 1.0;          // epsilon-greedy (noisy off only), linear decay ...
+  int target_sync_every = 500;          // updates between hard target syncs; <= 0: never sync (target = online)
+  double huber_delta = 1.0;             // Huber loss threshold; <= 0: squared error
+  int learning_starts = 256;            // transitions in replay before updates start
+  double updates_per_transition = 1.0;  // online: updates run after each episode per new transition
+  double epsilon_start = 1.0;           // epsilon-greedy (noisy off only), linear decay ...
   double epsilon_end = 0.05;
   long long epsilon_decay_decisions = 5000;  // ... over this many exploring decisions
   ReplayConfig replay;
@@ -41,7 +41,7 @@ nlohmann::json ToJson(const DqnConfig& config);
 DqnConfig DqnConfigFromJson(const nlohmann::json& j);
 
 struct DoubleQTargets {
-  Vector targets;              // r + discount * Q_target(s', a*)
+  Vector targets;                 // r + discount * Q_target(s', a*)
   std::vector<int> next_actions;  // a* per sample
 };
 // Bootstrapped targets for a batch. next_q_online, next_q_target: actions x B (Q of s');
@@ -51,7 +51,7 @@ DoubleQTargets ComputeTargets(const Matrix& next_q_online, const Matrix& next_q_
                               const Vector& discounts, bool double_q);
 
 struct UpdateStats {
-  double loss = 0;         // importance-weighted mean Huber loss
+  double loss = 0;  // importance-weighted mean Huber loss
   double mean_abs_td = 0;
   double mean_q = 0;
 };

@@ -28,11 +28,16 @@ std::unique_ptr<Adam> MakeAdam(Network& network, double learning_rate) {
 }  // namespace
 
 nlohmann::json ToJson(const IqlConfig& c) {
-  return {{"hidden", c.hidden},         {"expectile", c.expectile},
-          {"beta", c.beta},             {"advantage_clip", c.advantage_clip},
-          {"gamma", c.gamma},           {"polyak", c.polyak},
-          {"learning_rate", c.learning_rate}, {"batch_size", c.batch_size},
-          {"seed", c.seed},             {"normalise_advantages", c.normalise_advantages},
+  return {{"hidden", c.hidden},
+          {"expectile", c.expectile},
+          {"beta", c.beta},
+          {"advantage_clip", c.advantage_clip},
+          {"gamma", c.gamma},
+          {"polyak", c.polyak},
+          {"learning_rate", c.learning_rate},
+          {"batch_size", c.batch_size},
+          {"seed", c.seed},
+          {"normalise_advantages", c.normalise_advantages},
           {"extraction", c.extraction}};
 }
 
@@ -143,7 +148,8 @@ IqlStats IqlLearner::Update(const std::vector<Transition>& data) {
 
   // Q: regression to r + gamma^k V(s') with the updated V.
   const Matrix next_v = value_->Forward(next_states);
-  for (auto [critic, optimizer] : {std::pair{q1_.get(), q1_optimizer_.get()}, std::pair{q2_.get(), q2_optimizer_.get()}}) {
+  for (auto [critic, optimizer] :
+       {std::pair{q1_.get(), q1_optimizer_.get()}, std::pair{q2_.get(), q2_optimizer_.get()}}) {
     const Matrix q = critic->Forward(states);
     Matrix d_q = Matrix::Zero(2, batch);
     for (int i = 0; i < batch; ++i) {
@@ -227,17 +233,22 @@ void IqlLearner::LoadWeightsJson(const nlohmann::json& j) {
 void IqlLearner::SaveCheckpoint(const std::string& path) const {
   std::ostringstream generator;
   generator << rng_;
-  const nlohmann::json j = {
-      {"config", ToJson(config_)},
-      {"state_dim", state_dim_},
-      {"steps", steps_},
-      {"rng", generator.str()},
-      {"networks",
-       {{"q1", q1_->ToJson()}, {"q2", q2_->ToJson()}, {"q1_target", q1_target_->ToJson()},
-        {"q2_target", q2_target_->ToJson()}, {"value", value_->ToJson()}, {"policy", policy_->ToJson()}}},
-      {"optimizers",
-       {{"q1", q1_optimizer_->ToJson()}, {"q2", q2_optimizer_->ToJson()}, {"value", value_optimizer_->ToJson()},
-        {"policy", policy_optimizer_->ToJson()}}}};
+  const nlohmann::json j = {{"config", ToJson(config_)},
+                            {"state_dim", state_dim_},
+                            {"steps", steps_},
+                            {"rng", generator.str()},
+                            {"networks",
+                             {{"q1", q1_->ToJson()},
+                              {"q2", q2_->ToJson()},
+                              {"q1_target", q1_target_->ToJson()},
+                              {"q2_target", q2_target_->ToJson()},
+                              {"value", value_->ToJson()},
+                              {"policy", policy_->ToJson()}}},
+                            {"optimizers",
+                             {{"q1", q1_optimizer_->ToJson()},
+                              {"q2", q2_optimizer_->ToJson()},
+                              {"value", value_optimizer_->ToJson()},
+                              {"policy", policy_optimizer_->ToJson()}}}};
   const std::string temporary = path + ".tmp";
   {
     std::ofstream out(temporary);

@@ -20,11 +20,11 @@ namespace ems::learning::rl {
 // 28 features and two actions, and a decision must take at most 50 us.
 struct IqlConfig {
   std::vector<int> hidden = {64, 64};
-  double expectile = 0.7;      // tau
-  double beta = 3.0;           // inverse temperature of the advantage weights
+  double expectile = 0.7;         // tau
+  double beta = 3.0;              // inverse temperature of the advantage weights
   double advantage_clip = 100.0;  // exp(beta A) is clipped at this
-  double gamma = 0.99;         // per tick
-  double polyak = 0.005;       // target critic rate
+  double gamma = 0.99;            // per tick
+  double polyak = 0.005;          // target critic rate
   double learning_rate = 3e-4;
   int batch_size = 256;
   unsigned long long seed = 1;
@@ -56,8 +56,8 @@ class IqlLearner {
   IqlStats Update(const std::vector<Transition>& data);  // one step on a uniform batch of `data`
 
   int Act(const Vector& state, Vector* q_values = nullptr);  // argmax pi; q_values: min target Q
-  Vector Policy(const Vector& state);   // pi(. | s)
-  Vector QValues(const Vector& state);  // min(Q1', Q2')(s, .)
+  Vector Policy(const Vector& state);                        // pi(. | s)
+  Vector QValues(const Vector& state);                       // min(Q1', Q2')(s, .)
   double Value(const Vector& state);
 
   const IqlConfig& config() const { return config_; }

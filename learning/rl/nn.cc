@@ -51,8 +51,8 @@ void MatrixFromJson(const nlohmann::json& j, Matrix& m, const std::string& what)
   if (!j.is_object() || !j.contains("rows") || !j.contains("cols") || !j.contains("values") ||
       j["rows"].get<long>() != m.rows() || j["cols"].get<long>() != m.cols() ||
       static_cast<long>(j["values"].size()) != m.rows() * m.cols()) {
-    throw std::invalid_argument(what + ": expected a " + std::to_string(m.rows()) + " x " +
-                                std::to_string(m.cols()) + " matrix");
+    throw std::invalid_argument(what + ": expected a " + std::to_string(m.rows()) + " x " + std::to_string(m.cols()) +
+                                " matrix");
   }
   const auto& values = j["values"];
   for (int r = 0; r < m.rows(); ++r) {
@@ -276,8 +276,7 @@ void Network::LoadJson(const nlohmann::json& j) {
   for (size_t i = 0; i < layers_.size(); ++i) layers_[i].LoadJson(j["layers"][i]);
 }
 
-Adam::Adam(std::vector<Parameter> parameters, AdamConfig config)
-    : parameters_(std::move(parameters)), config_(config) {
+Adam::Adam(std::vector<Parameter> parameters, AdamConfig config) : parameters_(std::move(parameters)), config_(config) {
   for (const Parameter& p : parameters_) {
     first_.push_back(Matrix::Zero(p.value->rows(), p.value->cols()));
     second_.push_back(Matrix::Zero(p.value->rows(), p.value->cols()));

@@ -47,9 +47,9 @@ class DenseLayer {
 
   Matrix EffectiveWeight() const;  // what Forward multiplies by now
   Matrix EffectiveBias() const;
-  Matrix WeightNoise() const;      // eps_W = f(eps_out) f(eps_in)^T
-  const Vector& input_noise() const { return noise_in_; }   // f(eps_in)
-  const Vector& output_noise() const { return noise_out_; } // f(eps_out)
+  Matrix WeightNoise() const;                                // eps_W = f(eps_out) f(eps_in)^T
+  const Vector& input_noise() const { return noise_in_; }    // f(eps_in)
+  const Vector& output_noise() const { return noise_out_; }  // f(eps_out)
   const Matrix& weight_mu() const { return weight_mu_; }
   const Matrix& weight_sigma() const { return weight_sigma_; }
   const Matrix& bias_sigma() const { return bias_sigma_; }
@@ -70,12 +70,12 @@ class DenseLayer {
 };
 
 struct NetworkConfig {
-  int inputs = 28;                 // state dimension
+  int inputs = 28;                     // state dimension
   std::vector<int> hidden = {64, 64};  // ReLU layers
-  int outputs = 2;                 // one per action (1 for a value network)
-  bool dueling = false;            // Q = V + A - mean(A) from two heads on the last hidden layer
-  bool noisy = false;              // every layer after the first is a NoisyNet layer
-  double noisy_sigma0 = 0.5;       // NoisyNet sigma0 (sigma = sigma0 / sqrt(fan-in))
+  int outputs = 2;                     // one per action (1 for a value network)
+  bool dueling = false;                // Q = V + A - mean(A) from two heads on the last hidden layer
+  bool noisy = false;                  // every layer after the first is a NoisyNet layer
+  double noisy_sigma0 = 0.5;           // NoisyNet sigma0 (sigma = sigma0 / sqrt(fan-in))
 };
 nlohmann::json ToJson(const NetworkConfig& config);
 NetworkConfig NetworkConfigFromJson(const nlohmann::json& j);
@@ -88,7 +88,7 @@ class Network {
   Network(const Network&) = delete;
   Network& operator=(const Network&) = delete;
 
-  Matrix Forward(const Matrix& x);      // outputs x B
+  Matrix Forward(const Matrix& x);        // outputs x B
   void Backward(const Matrix& d_output);  // for the last Forward
   // Dueling heads of the last Forward: V (1 x B) and A (outputs x B).
   const Matrix& last_value() const { return last_value_; }
@@ -109,7 +109,7 @@ class Network {
 
  private:
   NetworkConfig config_;
-  std::vector<DenseLayer> layers_;  // hidden..., then head (or value head, advantage head)
+  std::vector<DenseLayer> layers_;   // hidden..., then head (or value head, advantage head)
   std::vector<Matrix> activations_;  // ReLU outputs of the hidden layers
   Matrix last_value_, last_advantage_;
 };

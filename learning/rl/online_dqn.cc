@@ -85,7 +85,8 @@ OnlineDqnTrainer::OnlineDqnTrainer(const std::string& dir)
   if (std::filesystem::exists(checkpoint + "/trainer.json")) {
     const nlohmann::json trainer = ReadJsonFile(checkpoint + "/trainer.json");
     if (!trainer.contains("replay_rewards") && settings_.reward.slow_call_cost != 0) {
-      throw std::invalid_argument(checkpoint + "/trainer.json: a checkpoint from before the slow call was priced "
+      throw std::invalid_argument(checkpoint +
+                                  "/trainer.json: a checkpoint from before the slow call was priced "
                                   "at sampling (its replay rewards include the cost); start a new training");
     }
     learner_.LoadCheckpoint(checkpoint + "/learner.json", checkpoint + "/replay.bin");
@@ -138,14 +139,13 @@ void OnlineDqnTrainer::EndEpisode(const EpisodeOutcome& outcome, const std::stri
   }
   ++episodes_;
   decisions_.clear();
-  const double wall_s =
-      wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  const double wall_s = wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   // One row per write, so a concurrent reader never sees a partial row with a newline.
   std::ostringstream row;
-  row << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ','
-        << outcome.steps << ',' << episode_return << ',' << transitions.size() << ',' << slow << ','
-        << learner_.replay().size() << ',' << learner_.updates() << ',' << mean.loss << ',' << mean.mean_abs_td
-        << ',' << mean.mean_q << ',' << wall_s << ',' << slow_share << ',' << price_.cost() << '\n';
+  row << episodes_ << ',' << task << ',' << (outcome.success ? 1 : 0) << ',' << outcome.reason << ',' << outcome.steps
+      << ',' << episode_return << ',' << transitions.size() << ',' << slow << ',' << learner_.replay().size() << ','
+      << learner_.updates() << ',' << mean.loss << ',' << mean.mean_abs_td << ',' << mean.mean_q << ',' << wall_s << ','
+      << slow_share << ',' << price_.cost() << '\n';
   std::ofstream curve(dir_ + "/learning_curve.csv", std::ios::app);
   curve << row.str() << std::flush;
   curve.close();
@@ -172,16 +172,14 @@ void OnlineDqnTrainer::Checkpoint() {
   const std::string checkpoint = dir_ + "/checkpoint";
   std::filesystem::create_directories(checkpoint);
   learner_.SaveCheckpoint(checkpoint + "/learner.json", checkpoint + "/replay.bin");
-  const double wall_s =
-      wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  WriteJsonFile(checkpoint + "/trainer.json",
-                {{"episodes", episodes_},
-                 {"wall_s", wall_s},
-                 {"updates", learner_.updates()},
-                 {"replay", learner_.replay().size()},
-                 {"replay_rewards", "without the slow call's cost"},
-                 {"slow_call_cost", price_.cost()},
-                 {"slow_share", price_.share()}});
+  const double wall_s = wall_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  WriteJsonFile(checkpoint + "/trainer.json", {{"episodes", episodes_},
+                                               {"wall_s", wall_s},
+                                               {"updates", learner_.updates()},
+                                               {"replay", learner_.replay().size()},
+                                               {"replay_rewards", "without the slow call's cost"},
+                                               {"slow_call_cost", price_.cost()},
+                                               {"slow_share", price_.share()}});
   WriteSwitcherModel(dir_, Manifest(), learner_.WeightsJson());
 }
 

@@ -15,9 +15,9 @@ namespace ems::learning::rl {
 struct OnlineDqnSettings {
   DqnConfig dqn;
   RewardConfig reward;
-  int checkpoint_every = 10;  // episodes between checkpoints (and model exports)
-  int snapshot_every = 0;     // > 0: also keep the model every this many episodes in
-                              // DIR/snapshots/episode_NNNNN (for choosing one on validation seeds)
+  int checkpoint_every = 10;                // episodes between checkpoints (and model exports)
+  int snapshot_every = 0;                   // > 0: also keep the model every this many episodes in
+                                            // DIR/snapshots/episode_NNNNN (for choosing one on validation seeds)
   std::vector<std::string> state_features;  // extra groups of the switcher state (SwitcherStateLayout)
 };
 nlohmann::json ToJson(const OnlineDqnSettings& settings);

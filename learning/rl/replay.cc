@@ -47,9 +47,8 @@ int SumTree::Find(double prefix) const {
 }
 
 nlohmann::json ToJson(const ReplayConfig& c) {
-  return {{"capacity", c.capacity},     {"prioritized", c.prioritized},
-          {"alpha", c.alpha},           {"beta_start", c.beta_start},
-          {"beta_end", c.beta_end},     {"beta_anneal_updates", c.beta_anneal_updates},
+  return {{"capacity", c.capacity},     {"prioritized", c.prioritized}, {"alpha", c.alpha},
+          {"beta_start", c.beta_start}, {"beta_end", c.beta_end},       {"beta_anneal_updates", c.beta_anneal_updates},
           {"epsilon", c.epsilon}};
 }
 

@@ -9,12 +9,12 @@ namespace ems::learning::rl {
 
 // One switcher transition between two decision boundaries (a semi-MDP step).
 struct Transition {
-  Vector state;        // normalised s_t (switcher_state.h)
-  int action = 0;      // 0 fast, 1 slow
-  double reward = 0;   // summed over the `steps` ticks the decision covered
-  Vector next_state;   // s at the next boundary (or the episode's last state)
-  bool done = false;   // no bootstrap from next_state
-  int steps = 1;       // ticks covered; the bootstrap discount is gamma^steps
+  Vector state;       // normalised s_t (switcher_state.h)
+  int action = 0;     // 0 fast, 1 slow
+  double reward = 0;  // summed over the `steps` ticks the decision covered
+  Vector next_state;  // s at the next boundary (or the episode's last state)
+  bool done = false;  // no bootstrap from next_state
+  int steps = 1;      // ticks covered; the bootstrap discount is gamma^steps
   // The slow calls the reward is priced for: an n-step transition spans several
   // decisions, and each slow one among them costs the price discounted to the first.
   // < 0 (the default): a one-step transition, its own action's call.
@@ -56,13 +56,13 @@ class SumTree {
 };
 
 struct ReplayConfig {
-  int capacity = 100000;            // transitions kept (FIFO)
-  bool prioritized = true;          // proportional PER; false: uniform sampling, weights 1
-  double alpha = 0.6;               // P(i) ~ p_i^alpha
-  double beta_start = 0.4;          // importance-weight exponent, annealed linearly ...
-  double beta_end = 1.0;            // ... to this ...
+  int capacity = 100000;                  // transitions kept (FIFO)
+  bool prioritized = true;                // proportional PER; false: uniform sampling, weights 1
+  double alpha = 0.6;                     // P(i) ~ p_i^alpha
+  double beta_start = 0.4;                // importance-weight exponent, annealed linearly ...
+  double beta_end = 1.0;                  // ... to this ...
   long long beta_anneal_updates = 20000;  // ... over this many updates
-  double epsilon = 1e-6;            // p_i = |delta_i| + epsilon
+  double epsilon = 1e-6;                  // p_i = |delta_i| + epsilon
 };
 nlohmann::json ToJson(const ReplayConfig& config);
 ReplayConfig ReplayConfigFromJson(const nlohmann::json& j);

@@ -6,9 +6,12 @@
 namespace ems::learning::rl {
 
 nlohmann::json ToJson(const RewardConfig& c) {
-  return {{"outcome_reward", c.outcome_reward},     {"slow_call_cost", c.slow_call_cost},
-          {"idle_tick_cost", c.idle_tick_cost},     {"target_slow_share", c.target_slow_share},
-          {"cost_step", c.cost_step},               {"share_smoothing", c.share_smoothing},
+  return {{"outcome_reward", c.outcome_reward},
+          {"slow_call_cost", c.slow_call_cost},
+          {"idle_tick_cost", c.idle_tick_cost},
+          {"target_slow_share", c.target_slow_share},
+          {"cost_step", c.cost_step},
+          {"share_smoothing", c.share_smoothing},
           {"max_cost", c.max_cost}};
 }
 
@@ -42,8 +45,8 @@ void SlowCallPrice::Observe(double episode_slow_share) {
   if (!active()) return;
   share_ = share_ < 0 ? episode_slow_share
                       : (1 - config_.share_smoothing) * share_ + config_.share_smoothing * episode_slow_share;
-  cost_ = std::clamp(cost_ + config_.cost_step * (episode_slow_share - config_.target_slow_share), 0.0,
-                     config_.max_cost);
+  cost_ =
+      std::clamp(cost_ + config_.cost_step * (episode_slow_share - config_.target_slow_share), 0.0, config_.max_cost);
 }
 
 double SlowShare(const std::vector<Transition>& transitions) {
@@ -55,8 +58,8 @@ double SlowShare(const std::vector<Transition>& transitions) {
   return all > 0 ? static_cast<double>(slow) / all : 0.0;
 }
 
-std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions,
-                                           const EpisodeOutcome& outcome, const RewardConfig& config) {
+std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions, const EpisodeOutcome& outcome,
+                                           const RewardConfig& config) {
   if (outcome.steps < 1) throw std::invalid_argument("episode transitions: the episode has no executed ticks");
   std::vector<const DecisionRecord*> executed;
   for (const DecisionRecord& decision : decisions) {

@@ -21,13 +21,13 @@ namespace ems::learning::rl {
 // With target_slow_share in [0, 1] the slow call's cost is not fixed but a price that
 // online training sets (SlowCallPrice): slow_call_cost is then only its starting value.
 struct RewardConfig {
-  double outcome_reward = 1.0;   // r: +r on success, -r on failure
-  double slow_call_cost = 0.0;   // subtracted from every decision that calls the slow system
-  double idle_tick_cost = 0.0;   // subtracted per idle (SOURCE_WAIT) tick within the decision
-  double target_slow_share = -1; // < 0: fixed cost; else the share of executed ticks the slow system should run
-  double cost_step = 0.5;        // dual-ascent step of the price per unit of share error, per episode
-  double share_smoothing = 0.05; // weight of each episode in the running slow share the price follows
-  double max_cost = 10.0;        // the price stays in [0, max_cost]
+  double outcome_reward = 1.0;    // r: +r on success, -r on failure
+  double slow_call_cost = 0.0;    // subtracted from every decision that calls the slow system
+  double idle_tick_cost = 0.0;    // subtracted per idle (SOURCE_WAIT) tick within the decision
+  double target_slow_share = -1;  // < 0: fixed cost; else the share of executed ticks the slow system should run
+  double cost_step = 0.5;         // dual-ascent step of the price per unit of share error, per episode
+  double share_smoothing = 0.05;  // weight of each episode in the running slow share the price follows
+  double max_cost = 10.0;         // the price stays in [0, max_cost]
 };
 nlohmann::json ToJson(const RewardConfig& config);
 RewardConfig RewardConfigFromJson(const nlohmann::json& j);
@@ -45,7 +45,7 @@ class SlowCallPrice {
   explicit SlowCallPrice(const RewardConfig& config);  // throws std::invalid_argument on bad settings
   bool active() const { return config_.target_slow_share >= 0; }
   double cost() const { return cost_; }
-  double share() const { return share_; }  // running slow share (< 0 before the first episode)
+  double share() const { return share_; }   // running slow share (< 0 before the first episode)
   void Observe(double episode_slow_share);  // a no-op when not active
   void Restore(double cost, double share) { cost_ = cost, share_ = share; }
 
@@ -66,10 +66,10 @@ struct DecisionRecord {
 };
 
 struct EpisodeOutcome {
-  int steps = 0;             // T: ticks executed
+  int steps = 0;  // T: ticks executed
   bool success = false;
-  std::string reason;        // success, timeout, fault, ...
-  Vector final_state;        // s after the last tick (next_state of the last decision)
+  std::string reason;           // success, timeout, fault, ...
+  Vector final_state;           // s after the last tick (next_state of the last decision)
   std::vector<int> idle_ticks;  // ticks the arm idled waiting for a modelled inference (any order)
 };
 
@@ -77,7 +77,7 @@ struct EpisodeOutcome {
 // executed) are dropped. Every episode end is terminal (done): the progress feature
 // makes the step limit part of the state. Throws std::invalid_argument if the
 // decisions' ticks are not increasing or T < 1.
-std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions,
-                                           const EpisodeOutcome& outcome, const RewardConfig& config);
+std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& decisions, const EpisodeOutcome& outcome,
+                                           const RewardConfig& config);
 
 }  // namespace ems::learning::rl

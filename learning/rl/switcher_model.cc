@@ -44,7 +44,8 @@ void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& m, const
 }
 
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm) {
-  if (dir.empty()) throw std::invalid_argument("switcher kind '" + expected_algorithm + "' needs a model folder (model: DIR)");
+  if (dir.empty())
+    throw std::invalid_argument("switcher kind '" + expected_algorithm + "' needs a model folder (model: DIR)");
   const std::string path = dir + "/manifest.json";
   if (!std::filesystem::exists(path)) throw std::invalid_argument("switcher model: no " + path);
   const nlohmann::json j = ReadJsonFile(path);
@@ -75,8 +76,9 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
   try {
     SwitcherStateLayout::FromFeatureNames(m.features);
   } catch (const std::invalid_argument& error) {
-    throw std::invalid_argument(path + ": state.features " + nlohmann::json(m.features).dump() +
-                                " are not a switcher state of this build (learning/rl/switcher_state.h): " + error.what());
+    throw std::invalid_argument(
+        path + ": state.features " + nlohmann::json(m.features).dump() +
+        " are not a switcher state of this build (learning/rl/switcher_state.h): " + error.what());
   }
   if (!std::filesystem::exists(dir + "/" + m.weights)) {
     throw std::invalid_argument(path + ": weights file " + dir + "/" + m.weights + " is missing");

@@ -56,7 +56,7 @@ class SwitcherModel {
   std::unique_ptr<IqlLearner> iql_;
 };
 
-nlohmann::json ReadJsonFile(const std::string& path);  // throws std::invalid_argument naming the file
+nlohmann::json ReadJsonFile(const std::string& path);                  // throws std::invalid_argument naming the file
 void WriteJsonFile(const std::string& path, const nlohmann::json& j);  // atomic (temporary + rename)
 
 }  // namespace ems::learning::rl

@@ -9,10 +9,10 @@ namespace ems::learning::rl {
 
 const std::vector<std::string>& SwitcherStateNames() {
   static const std::vector<std::string> names = {
-      "ee_x",     "ee_y",     "ee_z",     "rot_c0_x",    "rot_c0_y",     "rot_c0_z",       "rot_c1_x",
-      "rot_c1_y", "rot_c1_z", "vel_x",    "vel_y",       "vel_z",        "angvel_x",       "angvel_y",
-      "angvel_z", "finger_left", "finger_right", "gripper_closed", "q1", "q2", "q3",
-      "q4",       "q5",       "q6",       "q7",          "progress",     "prev_fast",      "prev_slow"};
+      "ee_x",         "ee_y",           "ee_z",      "rot_c0_x", "rot_c0_y", "rot_c0_z", "rot_c1_x", "rot_c1_y",
+      "rot_c1_z",     "vel_x",          "vel_y",     "vel_z",    "angvel_x", "angvel_y", "angvel_z", "finger_left",
+      "finger_right", "gripper_closed", "q1",        "q2",       "q3",       "q4",       "q5",       "q6",
+      "q7",           "progress",       "prev_fast", "prev_slow"};
   return names;
 }
 
@@ -22,8 +22,8 @@ StateNormalization DefaultStateNormalization() {
   n.offset.segment<3>(0) << 0.0, 0.0, 0.95;
   n.scale.segment<3>(0) << 0.3, 0.3, 0.15;
   // Rotation columns are unit vectors: as they are.
-  n.scale.segment<3>(9).setConstant(0.5);   // m/s (a full action is 1 m/s)
-  n.scale.segment<3>(12).setConstant(2.0);  // rad/s
+  n.scale.segment<3>(9).setConstant(0.5);     // m/s (a full action is 1 m/s)
+  n.scale.segment<3>(12).setConstant(2.0);    // rad/s
   n.offset.segment<2>(15).setConstant(0.02);  // finger slide 0..0.04 m -> -1..1
   n.scale.segment<2>(15).setConstant(0.02);
   n.offset[17] = 0.5;
@@ -47,15 +47,15 @@ StateNormalization StateNormalizationFromJson(const nlohmann::json& j, int dim) 
   const auto offset = j.at("offset").get<std::vector<double>>();
   const auto scale = j.at("scale").get<std::vector<double>>();
   if (static_cast<int>(offset.size()) != dim || static_cast<int>(scale.size()) != dim) {
-    throw std::invalid_argument("state normalisation: expected " + std::to_string(dim) +
-                                " offsets and scales, got " + std::to_string(offset.size()) + " and " +
-                                std::to_string(scale.size()));
+    throw std::invalid_argument("state normalisation: expected " + std::to_string(dim) + " offsets and scales, got " +
+                                std::to_string(offset.size()) + " and " + std::to_string(scale.size()));
   }
   StateNormalization n;
   n.offset.resize(dim);
   n.scale.resize(dim);
   for (int i = 0; i < dim; ++i) {
-    if (!(scale[i] > 0)) throw std::invalid_argument("state normalisation: scale of feature " + std::to_string(i) + " is not positive");
+    if (!(scale[i] > 0))
+      throw std::invalid_argument("state normalisation: scale of feature " + std::to_string(i) + " is not positive");
     n.offset[i] = offset[i];
     n.scale[i] = scale[i];
   }

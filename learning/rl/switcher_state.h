@@ -36,7 +36,7 @@ namespace ems::learning::rl {
 //   slow_calls           slow calls so far in the episode / 20, at most 1
 //   task_0..task_9       (group "task") one-hot task index in its suite. A deviation
 //                        from the paper, whose switcher sees the robot state only.
-constexpr int kSwitcherStateDim = 28;  // the base features, every layout's first ones
+constexpr int kSwitcherStateDim = 28;                  // the base features, every layout's first ones
 const std::vector<std::string>& SwitcherStateNames();  // the base features' names
 constexpr double kHeldOpeningM = 0.01;
 constexpr int kSinceSlowTicks = 100, kSlowCallsScale = 20, kTaskSlots = 10;

@@ -54,7 +54,10 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
     const std::string& channel = event->channel;
     if (channel == channels::kTask) {
       task_t m;
-      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (!Decode(*event, m)) {
+        ++undecodable;
+        continue;
+      }
       LoggedEpisode& e = episodes[m.episode_id];
       e.task = m.task_name;
       e.seed = m.seed;
@@ -62,21 +65,33 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
       e.task_index = m.task_index;
     } else if (channel == channels::kEpisode) {
       episode_t m;
-      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (!Decode(*event, m)) {
+        ++undecodable;
+        continue;
+      }
       if (m.event != episode_t::EVENT_END || episodes[m.episode_id].ended) continue;
       episodes[m.episode_id].ended = true;
       episodes[m.episode_id].end = m;
     } else if (channel == channels::kSwitchDecision) {
       switch_decision_t m;
-      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (!Decode(*event, m)) {
+        ++undecodable;
+        continue;
+      }
       episodes[m.episode_id].decisions.emplace(m.decision_id, m);
     } else if (channel == channels::kArmCommand) {
       arm_command_t m;
-      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (!Decode(*event, m)) {
+        ++undecodable;
+        continue;
+      }
       if (m.source == arm_command_t::SOURCE_WAIT) episodes[m.episode_id].idle_ticks.insert(m.tick);
     } else if (channel == channels::kRobotState) {
       robot_state_t m;
-      if (!Decode(*event, m)) { ++undecodable; continue; }
+      if (!Decode(*event, m)) {
+        ++undecodable;
+        continue;
+      }
       episodes[m.episode_id].states.emplace(m.tick, m);
     }
   }
@@ -185,8 +200,8 @@ std::vector<T> ReadDataset(const H5::H5File& file, const std::string& path, cons
 
 }  // namespace
 
-void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes,
-                   const RewardConfig& reward, const SwitcherStateLayout& layout) {
+void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes, const RewardConfig& reward,
+                   const SwitcherStateLayout& layout) {
   const int dim = layout.dim();
   std::vector<float> observations, next_observations, rewards;
   std::vector<int32_t> actions, steps, ticks, episode_index;
@@ -194,9 +209,12 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
   nlohmann::json episode_info = nlohmann::json::array();
   for (size_t e = 0; e < episodes.size(); ++e) {
     const TransitionEpisode& episode = episodes[e];
-    episode_info.push_back({{"run", episode.run},         {"episode_id", episode.episode_id},
-                            {"task", episode.task},       {"seed", episode.seed},
-                            {"success", episode.success}, {"reason", episode.reason},
+    episode_info.push_back({{"run", episode.run},
+                            {"episode_id", episode.episode_id},
+                            {"task", episode.task},
+                            {"seed", episode.seed},
+                            {"success", episode.success},
+                            {"reason", episode.reason},
                             {"steps", episode.steps}});
     for (size_t k = 0; k < episode.transitions.size(); ++k) {
       const Transition& t = episode.transitions[k];
@@ -252,7 +270,8 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
 
 D4rlData ReadD4rlHdf5(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
-    throw std::runtime_error("transitions file " + path + (std::filesystem::exists(path) ? " is not a file" : " does not exist"));
+    throw std::runtime_error("transitions file " + path +
+                             (std::filesystem::exists(path) ? " is not a file" : " does not exist"));
   }
   D4rlData data;
   try {

@@ -18,14 +18,14 @@ namespace ems::learning::rl {
 // rewards from EPISODE END (reward.h), s_{t+1} at the next boundary. Logs of any
 // switcher (S1 only, S2 only, fixed schedules, learned) give the same layout.
 struct TransitionEpisode {
-  std::string run;          // source label (the run folder)
+  std::string run;  // source label (the run folder)
   int64_t episode_id = 0;
   std::string task;
   int64_t seed = 0;
   bool success = false;
-  std::string reason;       // success, timeout, ...
-  int steps = 0;            // T
-  std::vector<int> ticks;   // boundary tick per transition
+  std::string reason;      // success, timeout, ...
+  int steps = 0;           // T
+  std::vector<int> ticks;  // boundary tick per transition
   std::vector<Transition> transitions;
 };
 
@@ -60,14 +60,14 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
 // Root attributes: format "ems-switcher-transitions-1", feature_names, state_offset,
 // state_scale, reward (JSON), episodes (JSON: run, episode_id, task, seed, success,
 // reason, steps). Throws std::runtime_error naming the file on I/O errors.
-void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes,
-                   const RewardConfig& reward, const SwitcherStateLayout& layout = SwitcherStateLayout());
+void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>& episodes, const RewardConfig& reward,
+                   const SwitcherStateLayout& layout = SwitcherStateLayout());
 
 struct D4rlData {
   SwitcherStateLayout layout;  // from feature_names
   std::vector<Transition> transitions;
-  nlohmann::json episodes;   // the episodes attribute
-  nlohmann::json reward;     // the reward attribute
+  nlohmann::json episodes;  // the episodes attribute
+  nlohmann::json reward;    // the reward attribute
 };
 // Reads a file written by WriteD4rlHdf5; a missing dataset, a wrong shape or a feature
 // list that is no layout of this build is a std::runtime_error naming the file and dataset.

@@ -15,7 +15,7 @@ namespace ems::learning {
 namespace {
 
 nlohmann::json InputsJson(const ModelInputs& i) {
-  return {{"image_size", i.image_size}, {"num_views", i.num_views},   {"proprio_dim", i.proprio_dim},
+  return {{"image_size", i.image_size},           {"num_views", i.num_views},   {"proprio_dim", i.proprio_dim},
           {"vocabulary_size", i.vocabulary_size}, {"max_tokens", i.max_tokens}, {"action_dim", i.action_dim}};
 }
 
@@ -171,8 +171,7 @@ void S2TransformerImpl::InitPatchEncoder() {
     // The stride-4 map is the output of the stem's second conv (and its ReLU).
     const int stride4_channels = patchify_[2]->as<torch::nn::Conv2d>()->options.out_channels();
     keypoint_maps_ = register_module(
-        "keypoint_maps",
-        torch::nn::Conv2d(torch::nn::Conv2dOptions(stride4_channels, config.keypoints, 3).padding(1)));
+        "keypoint_maps", torch::nn::Conv2d(torch::nn::Conv2dOptions(stride4_channels, config.keypoints, 3).padding(1)));
     keypoint_token_ = register_module("keypoint_token", torch::nn::Linear(2 * config.keypoints, config.width));
     // Starts as a constant token per view, so a fine-tune that adds the branch starts
     // close to its initial model.
@@ -236,7 +235,8 @@ torch::Tensor S2TransformerImpl::KeypointCnnTokens(const torch::Tensor& images, 
   const torch::Tensor maps = RunCnn(cnn_, config_.film ? &film_ : nullptr,
                                     images.reshape({batch * views, 3, size, size}) - 0.5, language, batch, views);
   const torch::Tensor points = SpatialSoftmax(maps);  // (B*V, 2K): K x's, then K y's
-  const torch::Tensor coords = points.reshape({batch, views, 2, k}).permute({0, 1, 3, 2}).reshape({batch, views * k, 2});
+  const torch::Tensor coords =
+      points.reshape({batch, views, 2, k}).permute({0, 1, 3, 2}).reshape({batch, views * k, 2});
   const torch::Tensor per_point = (coords.unsqueeze(-1) * point_projection_).sum(2) + point_identity_;
   const torch::Tensor per_view = keypoint_token_->forward(points.reshape({batch, views, 2 * k})) + keypoint_position_;
   return torch::cat({per_point, per_view}, 1);
@@ -283,15 +283,13 @@ S1CnnImpl::S1CnnImpl(const S1Config& config) : config_(config) {
   word_ = register_module("word", nn::Embedding(in.vocabulary_size, 32));
   if (config.film) film_ = register_module("film", FilmFor(encoder_, 32));
   const int features = in.num_views * 2 * config.keypoints + 32 + in.proprio_dim;
-  head_ = register_module("head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(),
-                                                 nn::Linear(config.hidden, config.hidden), nn::ReLU(),
-                                                 nn::Linear(config.hidden, config.chunk * in.action_dim)));
+  head_ = register_module(
+      "head", nn::Sequential(nn::Linear(features, config.hidden), nn::ReLU(), nn::Linear(config.hidden, config.hidden),
+                             nn::ReLU(), nn::Linear(config.hidden, config.chunk * in.action_dim)));
   if (config.aux_dim > 0) aux_head_ = register_module("aux_head", nn::Linear(features, config.aux_dim));
 }
 
-
-torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio,
-                             const torch::Tensor& tokens) {
+torch::Tensor S1CnnImpl::raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) {
   return RawWithAux(images, proprio, tokens, nullptr);
 }
 
@@ -312,15 +310,29 @@ torch::Tensor S1CnnImpl::RawWithAux(const torch::Tensor& images, const torch::Te
 }
 
 nlohmann::json ToJson(const S2Config& c) {
-  return {{"inputs", InputsJson(c.inputs)}, {"patch", c.patch},     {"width", c.width},
-          {"heads", c.heads},               {"layers", c.layers},   {"feedforward", c.feedforward},
-          {"dropout", c.dropout},           {"chunk", c.chunk},     {"film", c.film}, {"aux_dim", c.aux_dim},
-          {"keypoints", c.keypoints}, {"encoder", c.encoder}, {"cnn_channels", c.cnn_channels}};
+  return {{"inputs", InputsJson(c.inputs)},
+          {"patch", c.patch},
+          {"width", c.width},
+          {"heads", c.heads},
+          {"layers", c.layers},
+          {"feedforward", c.feedforward},
+          {"dropout", c.dropout},
+          {"chunk", c.chunk},
+          {"film", c.film},
+          {"aux_dim", c.aux_dim},
+          {"keypoints", c.keypoints},
+          {"encoder", c.encoder},
+          {"cnn_channels", c.cnn_channels}};
 }
 
 nlohmann::json ToJson(const S1Config& c) {
-  return {{"inputs", InputsJson(c.inputs)}, {"channels", c.channels}, {"keypoints", c.keypoints},
-          {"hidden", c.hidden},             {"chunk", c.chunk},       {"film", c.film}, {"aux_dim", c.aux_dim}};
+  return {{"inputs", InputsJson(c.inputs)},
+          {"channels", c.channels},
+          {"keypoints", c.keypoints},
+          {"hidden", c.hidden},
+          {"chunk", c.chunk},
+          {"film", c.film},
+          {"aux_dim", c.aux_dim}};
 }
 
 S2Config S2ConfigFromJson(const nlohmann::json& j) {
@@ -335,7 +347,7 @@ S2Config S2ConfigFromJson(const nlohmann::json& j) {
   c.chunk = j.at("chunk");
   c.film = j.value("film", false);  // models from before FiLM have no such key
   c.aux_dim = j.value("aux_dim", 0);
-  c.keypoints = j.value("keypoints", 0);  // models from before keypoint tokens have none
+  c.keypoints = j.value("keypoints", 0);      // models from before keypoint tokens have none
   c.encoder = j.value("encoder", "patches");  // and from before the keypoint-CNN encoder
   c.cnn_channels = j.value("cnn_channels", 32);
   return c;
@@ -359,7 +371,8 @@ template <typename Holder>
 class HeldModel : public ChunkModel {
  public:
   HeldModel(Holder model, int chunk) : model_(std::move(model)), chunk_(chunk) {}
-  torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
+  torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio,
+                        const torch::Tensor& tokens) override {
     return model_->forward(images, proprio, tokens);
   }
   torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) override {
@@ -393,9 +406,9 @@ std::unique_ptr<ChunkModel> MakeChunkModel(const std::string& system, const nloh
 
 void KeepTensorMemoryInHeap() {
   static const bool done = [] {
-    mallopt(M_MMAP_MAX, 0);               // large blocks come from the heap too
-    mallopt(M_TRIM_THRESHOLD, INT_MAX);   // and freed ones stay there for the next step
-    mallopt(M_TOP_PAD, 256 << 20);        // the heap grows in 256 MB steps (address space; touched pages only)
+    mallopt(M_MMAP_MAX, 0);              // large blocks come from the heap too
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);  // and freed ones stay there for the next step
+    mallopt(M_TOP_PAD, 256 << 20);       // the heap grows in 256 MB steps (address space; touched pages only)
     return true;
   }();
   (void)done;

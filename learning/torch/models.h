@@ -25,15 +25,15 @@ struct ModelInputs {
 // (L1-regression chunk head, as ACT).
 struct S2Config {
   ModelInputs inputs;
-  int patch = 8;        // patch side in pixels (a power of two: the conv stem's total stride)
-  int width = 128;      // token width
+  int patch = 8;    // patch side in pixels (a power of two: the conv stem's total stride)
+  int width = 128;  // token width
   int heads = 4;
   int layers = 3;
   int feedforward = 256;
   double dropout = 0.1;
-  int chunk = 6;        // predicted actions (executed + redundant, and any further ones trained as targets only)
-  bool film = false;    // the instruction scales and shifts every conv-stem feature map (FiLM)
-  int aux_dim = 0;      // > 0: an auxiliary head on the proprio token's output (training targets only)
+  int chunk = 6;      // predicted actions (executed + redundant, and any further ones trained as targets only)
+  bool film = false;  // the instruction scales and shifts every conv-stem feature map (FiLM)
+  int aux_dim = 0;    // > 0: an auxiliary head on the proprio token's output (training targets only)
   // > 0: one more token per view from K keypoints (spatial softmax) of the stem's
   // stride-4 feature map: where things are, finer than the patch grid.
   int keypoints = 0;
@@ -70,13 +70,13 @@ class S2TransformerImpl : public torch::nn::Module {
   torch::nn::ModuleList film_{nullptr};      // per stem conv: pooled words -> (gamma, beta)
   torch::nn::Embedding word_{nullptr};
   torch::nn::Linear proprio_{nullptr}, head_{nullptr}, aux_head_{nullptr};
-  torch::nn::Conv2d keypoint_maps_{nullptr};  // stride-4 stem features -> K maps (keypoints > 0)
+  torch::nn::Conv2d keypoint_maps_{nullptr};   // stride-4 stem features -> K maps (keypoints > 0)
   torch::nn::Linear keypoint_token_{nullptr};  // a view's 2K keypoint coordinates -> one token
-  torch::Tensor keypoint_position_;           // (V, W): which view a keypoint token is
-  torch::nn::Sequential cnn_{nullptr};        // encoder "keypoint-cnn": System 1's keypoint CNN
-  torch::Tensor point_projection_;            // (V * K, 2, W): each keypoint's (x, y) -> its token
-  torch::Tensor point_identity_;              // (V * K, W): which keypoint of which view
-  torch::nn::LayerNorm norm_{nullptr};  // before the head: keeps tanh out of saturation
+  torch::Tensor keypoint_position_;            // (V, W): which view a keypoint token is
+  torch::nn::Sequential cnn_{nullptr};         // encoder "keypoint-cnn": System 1's keypoint CNN
+  torch::Tensor point_projection_;             // (V * K, 2, W): each keypoint's (x, y) -> its token
+  torch::Tensor point_identity_;               // (V * K, W): which keypoint of which view
+  torch::nn::LayerNorm norm_{nullptr};         // before the head: keeps tanh out of saturation
   torch::Tensor image_position_, word_position_, queries_, type_;
   torch::nn::TransformerEncoder encoder_{nullptr};
 };
@@ -90,8 +90,8 @@ struct S1Config {
   int keypoints = 32;  // channels of the last conv, each reduced to an expected (x, y) by a spatial softmax
   int hidden = 256;
   int chunk = 1;
-  bool film = false;   // the instruction scales and shifts every conv's feature maps (FiLM)
-  int aux_dim = 0;     // > 0: an auxiliary linear head on the keypoint features (training targets only)
+  bool film = false;  // the instruction scales and shifts every conv's feature maps (FiLM)
+  int aux_dim = 0;    // > 0: an auxiliary linear head on the keypoint features (training targets only)
 };
 
 class S1CnnImpl : public torch::nn::Module {
@@ -135,8 +135,7 @@ class ChunkModel {
   virtual ~ChunkModel() = default;
   virtual torch::Tensor Forward(const torch::Tensor& images, const torch::Tensor& proprio,
                                 const torch::Tensor& tokens) = 0;
-  virtual torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio,
-                            const torch::Tensor& tokens) = 0;
+  virtual torch::Tensor Raw(const torch::Tensor& images, const torch::Tensor& proprio, const torch::Tensor& tokens) = 0;
   // Raw(), and the auxiliary head's output in *aux (the model must have aux_dim > 0).
   virtual torch::Tensor RawWithAux(const torch::Tensor& images, const torch::Tensor& proprio,
                                    const torch::Tensor& tokens, torch::Tensor* aux) = 0;

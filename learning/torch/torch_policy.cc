@@ -40,8 +40,8 @@ class TorchPolicy : public Policy {
     if (model_ && model_->chunk() != manifest_.chunk) {
       throw std::invalid_argument(weights + ": chunk differs from the manifest");
     }
-    executable_ = config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk)
-                                                 : manifest_.executable;
+    executable_ =
+        config_.executable_actions > 0 ? std::min(config_.executable_actions, manifest_.chunk) : manifest_.executable;
     // A slot's chunk carries the executed actions and the redundant ones its fuser blends
     // at a handoff, as a remote policy's does; the rest of a longer prediction stays here.
     // Without a slot's setting (ems serve) the whole predicted chunk goes out.
@@ -70,7 +70,8 @@ class TorchPolicy : public Policy {
       const cv::Mat source(image->height, image->width, CV_8UC3, const_cast<uint8_t*>(image->rgb.data()));
       cv::Mat resized;
       cv::resize(source, resized, cv::Size(s, s), 0, 0, cv::INTER_AREA);
-      images[0][v] = torch::from_blob(resized.data, {s, s, 3}, torch::kUInt8).permute({2, 0, 1}).to(torch::kFloat) / 255.0;
+      images[0][v] =
+          torch::from_blob(resized.data, {s, s, 3}, torch::kUInt8).permute({2, 0, 1}).to(torch::kFloat) / 255.0;
     }
     const robot::ArmState& r = observation.robot;
     const double pos[3] = {r.ee_position_m.x(), r.ee_position_m.y(), r.ee_position_m.z()};

@@ -32,21 +32,22 @@ std::string Duration(double seconds) {
 
 // Everything of the dataset as tensors.
 struct Tensors {
-  torch::Tensor images;    // (N, V, S, S, 3) uint8
-  torch::Tensor proprio;   // (N, P) float, normalised
-  torch::Tensor tokens;    // (N, L) int64
-  torch::Tensor targets;   // (N, C) int64: sample index of each chunk action (clamped to the demo)
-  torch::Tensor mask;      // (N, C) float: 1 inside the demo
-  torch::Tensor actions;   // (N, 7) float
-  torch::Tensor aux;       // (N, 6) float, normalised: goal object and destination minus the gripper (aux loss)
+  torch::Tensor images;   // (N, V, S, S, 3) uint8
+  torch::Tensor proprio;  // (N, P) float, normalised
+  torch::Tensor tokens;   // (N, L) int64
+  torch::Tensor targets;  // (N, C) int64: sample index of each chunk action (clamped to the demo)
+  torch::Tensor mask;     // (N, C) float: 1 inside the demo
+  torch::Tensor actions;  // (N, 7) float
+  torch::Tensor aux;      // (N, 6) float, normalised: goal object and destination minus the gripper (aux loss)
 };
 
 // Every view of every sample shifted on its own by up to `pad` px (replicate padding, then
 // a crop): each sample of a batch sees a different framing, as robomimic's crops do.
 torch::Tensor ShiftEachView(const torch::Tensor& images, int64_t pad) {
   const int64_t b = images.size(0), v = images.size(1), s = images.size(3);
-  const torch::Tensor flat = torch::nn::functional::pad(
-      images.reshape({b * v, 3, s, s}), torch::nn::functional::PadFuncOptions({pad, pad, pad, pad}).mode(torch::kReplicate));
+  const torch::Tensor flat =
+      torch::nn::functional::pad(images.reshape({b * v, 3, s, s}),
+                                 torch::nn::functional::PadFuncOptions({pad, pad, pad, pad}).mode(torch::kReplicate));
   const torch::Tensor shifts = torch::randint(0, 2 * pad + 1, {b * v, 2}, torch::kLong);
   const auto shift = shifts.accessor<int64_t, 2>();
   std::vector<torch::Tensor> crops;
@@ -68,7 +69,8 @@ torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augmen
     // per-sample crops cost more than the model on 2 cores.
     const int64_t b = images.size(0), v = images.size(1), s = images.size(3);
     torch::Tensor flat = images.reshape({b * v, 3, s, s});
-    flat = torch::nn::functional::pad(flat, torch::nn::functional::PadFuncOptions({4, 4, 4, 4}).mode(torch::kReplicate));
+    flat =
+        torch::nn::functional::pad(flat, torch::nn::functional::PadFuncOptions({4, 4, 4, 4}).mode(torch::kReplicate));
     const torch::Tensor shift = torch::randint(0, 9, {2}, torch::kLong);
     const int64_t dy = shift[0].item<int64_t>(), dx = shift[1].item<int64_t>();
     images = flat.slice(2, dy, dy + s).slice(3, dx, dx + s).reshape({b, v, 3, s, s});
@@ -105,10 +107,11 @@ torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& targ
 // `motion_weight` (6) weights each motion entry's L1 (ones: the plain mean).
 torch::Tensor TrainingLoss(const torch::Tensor& raw, const torch::Tensor& target, const torch::Tensor& mask,
                            const torch::Tensor& motion_weight) {
-  const torch::Tensor motion = ((torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs() * motion_weight).mean(2);
+  const torch::Tensor motion =
+      ((torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs() * motion_weight).mean(2);
   const torch::Tensor closed = (target.select(2, 6) > 0).to(torch::kFloat);
-  const torch::Tensor gripper = torch::binary_cross_entropy_with_logits(
-      raw.select(2, 6), closed, {}, {}, at::Reduction::None);  // (B, C)
+  const torch::Tensor gripper =
+      torch::binary_cross_entropy_with_logits(raw.select(2, 6), closed, {}, {}, at::Reduction::None);  // (B, C)
   return ((motion + gripper / 7.0) * mask).sum() / mask.sum().clamp_min(1.0);
 }
 
@@ -242,8 +245,9 @@ TrainResult Train(const TrainConfig& config) {
   const int64_t n = static_cast<int64_t>(demos.samples());
   if (config.aux_weight < 0) throw std::invalid_argument("aux_weight must be >= 0");
   if (config.aux_weight > 0 && demos.goal_positions.size() != static_cast<size_t>(n) * 6) {
-    throw std::invalid_argument("--aux-weight needs obs/goal_object_pos and obs/goal_destination_pos in every demo of " +
-                                config.data_path + " (ems dataset build writes them from logs with SIM_STATE)");
+    throw std::invalid_argument(
+        "--aux-weight needs obs/goal_object_pos and obs/goal_destination_pos in every demo of " + config.data_path +
+        " (ems dataset build writes them from logs with SIM_STATE)");
   }
   if (config.augmentation != "batch" && config.augmentation != "sample") {
     throw std::invalid_argument("augmentation must be batch or sample, not " + config.augmentation);
@@ -255,7 +259,7 @@ TrainResult Train(const TrainConfig& config) {
   }
   // S1 executes one action per tick; with --predicted k it learns k and its policy
   // executes the temporal ensemble of the overlapping predictions.
-  const int chunk = config.system != "s2" ? std::max(1, config.predicted)
+  const int chunk = config.system != "s2"  ? std::max(1, config.predicted)
                     : config.predicted > 0 ? config.predicted
                                            : config.executable + config.redundant;
   const std::vector<std::string> vocabulary = SuiteVocabulary();
@@ -298,14 +302,16 @@ TrainResult Train(const TrainConfig& config) {
   manifest.model_config = model_config;
   const std::string progress_file = config.out_dir + "/progress.json";
   const bool resuming = config.resume && std::filesystem::exists(progress_file);
-  const nlohmann::json progress = resuming ? nlohmann::json::parse(std::ifstream(progress_file)) : nlohmann::json::object();
+  const nlohmann::json progress =
+      resuming ? nlohmann::json::parse(std::ifstream(progress_file)) : nlohmann::json::object();
   // A resumed run continues from its checkpoint, so --init only matters at the start.
   const bool fine_tuning = !config.init_dir.empty() && !resuming;
   nlohmann::json initialised_from = progress.value("initialised_from", nlohmann::json{});
   ModelManifest init;
   if (fine_tuning) {
     init = InitialModel(config.init_dir, manifest);
-    initialised_from = {{"model", config.init_dir}, {"weights_fnv1a64", FileHash(config.init_dir + "/" + init.weights)}};
+    initialised_from = {{"model", config.init_dir},
+                        {"weights_fnv1a64", FileHash(config.init_dir + "/" + init.weights)}};
   }
 
   // Proprio features, normalised with the training set's statistics.
@@ -340,7 +346,8 @@ TrainResult Train(const TrainConfig& config) {
   data.targets = torch::zeros({n, chunk}, torch::kLong);
   data.mask = torch::zeros({n, chunk}, torch::kFloat);
   std::vector<int64_t> train_index, validation_index;
-  const int holdout_every = config.validation_fraction > 0 ? std::max(2, static_cast<int>(std::lround(1.0 / config.validation_fraction))) : 0;
+  const int holdout_every =
+      config.validation_fraction > 0 ? std::max(2, static_cast<int>(std::lround(1.0 / config.validation_fraction))) : 0;
   for (size_t d = 0; d < demos.demo_start.size(); ++d) {
     const std::vector<int64_t> tokens = Tokenize(demos.instructions[d], vocabulary, manifest.max_tokens);
     const int begin = demos.demo_start[d], length = demos.demo_length[d];
@@ -369,10 +376,10 @@ TrainResult Train(const TrainConfig& config) {
   // gripper, in units of their spread over the training samples.
   torch::Tensor aux_mean, aux_std;
   if (config.aux_weight > 0) {
-    const torch::Tensor goals = torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
-    const torch::Tensor gripper = torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat)
-                                      .slice(1, 0, 3)
-                                      .repeat({1, 2});
+    const torch::Tensor goals =
+        torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
+    const torch::Tensor gripper =
+        torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat).slice(1, 0, 3).repeat({1, 2});
     const torch::Tensor offsets = goals - gripper;
     aux_mean = offsets.index_select(0, train_rows).mean(0);
     aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
@@ -455,8 +462,8 @@ TrainResult Train(const TrainConfig& config) {
         const double rate = samples_seen / std::max(1e-9, now - train_start);
         const double remaining = ((config.epochs - epoch) * static_cast<double>(train_index.size()) - end) / rate;
         const int filled = static_cast<int>(30.0 * end / train_index.size());
-        std::fprintf(stderr, "\repoch %d/%d [%s%s] %3d%% loss %.4f %5.0f samples/s ETA %s   ", epoch + 1,
-                     config.epochs, std::string(filled, '#').c_str(), std::string(30 - filled, ' ').c_str(),
+        std::fprintf(stderr, "\repoch %d/%d [%s%s] %3d%% loss %.4f %5.0f samples/s ETA %s   ", epoch + 1, config.epochs,
+                     std::string(filled, '#').c_str(), std::string(30 - filled, ' ').c_str(),
                      static_cast<int>(100.0 * end / train_index.size()), loss_sum / batches, rate,
                      Duration(remaining).c_str());
       }
@@ -466,7 +473,7 @@ TrainResult Train(const TrainConfig& config) {
     double validation_sum = 0;
     int validation_batches = 0;
     torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
-    double goal_error_sum = 0;                         // aux: metres between predicted and true goal object
+    double goal_error_sum = 0;                        // aux: metres between predicted and true goal object
     {
       torch::NoGradGuard no_grad;
       for (size_t b = 0; b < validation_index.size(); b += 256) {
@@ -478,7 +485,8 @@ TrainResult Train(const TrainConfig& config) {
         torch::Tensor aux;
         const torch::Tensor predicted =
             SquashActions(model->RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr));
-        if (aux.defined()) goal_error_sum += ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
+        if (aux.defined())
+          goal_error_sum += ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
         validation_sum += MaskedL1(predicted, target, mask).item<double>();
         per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
         ++validation_batches;
@@ -493,7 +501,8 @@ TrainResult Train(const TrainConfig& config) {
                  result.train_loss, result.validation_loss);
     for (int k = 0; k < 7; ++k) std::fprintf(stderr, " %.3f", per_dimension[k].item<double>());
     std::fprintf(stderr, ")");
-    if (result.goal_object_error_m >= 0) std::fprintf(stderr, " goal object error %.1f cm", 100 * result.goal_object_error_m);
+    if (result.goal_object_error_m >= 0)
+      std::fprintf(stderr, " goal object error %.1f cm", 100 * result.goal_object_error_m);
     std::fprintf(stderr, "%s\n", std::string(20, ' ').c_str());
     if (result.validation_loss < best_validation) {
       best_validation = result.validation_loss;
@@ -503,21 +512,22 @@ TrainResult Train(const TrainConfig& config) {
     torch::serialize::OutputArchive optimizer_archive;
     optimizer.save(optimizer_archive);
     optimizer_archive.save_to(optimizer_file);
-    std::ofstream(progress_file) << nlohmann::json{{"epochs_done", epoch + 1},
-                                                   {"wall_s", earlier_wall_s + Now() - start},
-                                                   {"samples_seen", earlier_samples + samples_seen},
-                                                   {"commands", commands},
-                                                   {"best_validation_loss", best_validation},
-                                                   {"initialised_from", initialised_from},
-                                                   {"proprio_mean", manifest.proprio_mean},
-                                                   {"proprio_std", manifest.proprio_std},
-                                                   {"train_loss", result.train_loss},
-                                                   {"validation_loss", result.validation_loss},
-                                                   {"validation_goal_object_error_m", result.goal_object_error_m},
-                                                   {"validation_l1_per_entry",
-                                                    std::vector<double>(per_dimension.data_ptr<float>(),
-                                                                        per_dimension.data_ptr<float>() + 7)}}
-                                        .dump(2);
+    std::ofstream(progress_file) << nlohmann::json{
+        {"epochs_done", epoch + 1},
+        {"wall_s", earlier_wall_s + Now() - start},
+        {"samples_seen", earlier_samples + samples_seen},
+        {"commands", commands},
+        {"best_validation_loss", best_validation},
+        {"initialised_from", initialised_from},
+        {"proprio_mean", manifest.proprio_mean},
+        {"proprio_std", manifest.proprio_std},
+        {"train_loss", result.train_loss},
+        {"validation_loss", result.validation_loss},
+        {"validation_goal_object_error_m", result.goal_object_error_m},
+        {"validation_l1_per_entry",
+         std::vector<double>(per_dimension.data_ptr<float>(),
+                             per_dimension.data_ptr<float>() +
+                                 7)}}.dump(2);
   }
   result.validation_loss = best_validation;
   result.wall_s = earlier_wall_s + Now() - start;
@@ -534,19 +544,28 @@ TrainResult Train(const TrainConfig& config) {
   provenance.data = DataProvenance(data_files, demos);
   provenance.seed = config.seed;
   provenance.wall_s = result.wall_s;
-  provenance.metrics = {{"best_validation_l1", best_validation}, {"final_train_l1", result.train_loss},
-                        {"epochs", result.epochs_done}, {"samples_per_s", result.samples_per_s},
-                        {"wall_s", result.wall_s}, {"validation_goal_object_error_m", result.goal_object_error_m}};
+  provenance.metrics = {{"best_validation_l1", best_validation},
+                        {"final_train_l1", result.train_loss},
+                        {"epochs", result.epochs_done},
+                        {"samples_per_s", result.samples_per_s},
+                        {"wall_s", result.wall_s},
+                        {"validation_goal_object_error_m", result.goal_object_error_m}};
   provenance.initialised_from = initialised_from;
-  provenance.trainer = {{"kind", config.system}, {"system", config.system}, {"batch_size", config.batch_size}, {"learning_rate", config.learning_rate},
-                   {"lr_schedule", config.lr_schedule}, {"warmup_steps", config.warmup_steps},
-                   {"image_size", config.image_size}, {"film", config.film}, {"predicted", chunk},
-                   {"normalise_loss", config.normalise_loss}, {"aux_weight", config.aux_weight},
-                   {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(),
-                                                             motion_weight.data_ptr<float>() + 6)},
-                   {"augmentation", config.augmentation == "sample"
-                                        ? "random shift up to image_size/12 px per sample and view"
-                                        : "random shift up to 4 px per batch"}};
+  provenance.trainer = {
+      {"kind", config.system},
+      {"system", config.system},
+      {"batch_size", config.batch_size},
+      {"learning_rate", config.learning_rate},
+      {"lr_schedule", config.lr_schedule},
+      {"warmup_steps", config.warmup_steps},
+      {"image_size", config.image_size},
+      {"film", config.film},
+      {"predicted", chunk},
+      {"normalise_loss", config.normalise_loss},
+      {"aux_weight", config.aux_weight},
+      {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(), motion_weight.data_ptr<float>() + 6)},
+      {"augmentation", config.augmentation == "sample" ? "random shift up to image_size/12 px per sample and view"
+                                                       : "random shift up to 4 px per batch"}};
   WriteProvenance(config.out_dir, provenance);
   return result;
 }

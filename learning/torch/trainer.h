@@ -5,39 +5,39 @@
 namespace ems::learning {
 
 struct TrainConfig {
-  std::string system = "s2";     // s2 (chunked transformer) or s1 (single-step CNN)
-  std::string data_path;         // robomimic-layout HDF5 (ems dataset build)
-  std::string out_dir;           // checkpoints, model.pt, manifest.json, provenance.json
+  std::string system = "s2";  // s2 (chunked transformer) or s1 (single-step CNN)
+  std::string data_path;      // robomimic-layout HDF5 (ems dataset build)
+  std::string out_dir;        // checkpoints, model.pt, manifest.json, provenance.json
   int epochs = 20;
   int batch_size = 64;
   double learning_rate = 3e-4;
   double weight_decay = 1e-4;
-  int image_size = 48;           // views are resized to this for the models
-  int executable = 5;            // S2: actions executed per chunk (chunk = executable + redundant)
+  int image_size = 48;  // views are resized to this for the models
+  int executable = 5;   // S2: actions executed per chunk (chunk = executable + redundant)
   int redundant = 1;
-  int max_demos = -1;            // -1: all
+  int max_demos = -1;                // -1: all
   double validation_fraction = 0.1;  // every k-th demo is held out
-  int threads = 2;               // torch intra-op threads
+  int threads = 2;                   // torch intra-op threads
   unsigned long seed = 1;
   bool resume = false;
-  std::string init_dir;          // fine-tuning: start from this model folder's weights and normalisation
+  std::string init_dir;                  // fine-tuning: start from this model folder's weights and normalisation
   std::string lr_schedule = "constant";  // constant, cosine (per epoch, over this run's `epochs`), or
                                          // warmup-cosine (per step: linear warm-up, then cosine to 0)
-  int warmup_steps = 500;        // warmup-cosine: optimiser steps of the linear warm-up
-  int predicted = 0;             // S2: actions predicted per chunk (0: executable + redundant); the
-                                 // ones past executable + redundant are training targets only
-  bool film = false;             // S2: the instruction modulates the conv stem (FiLM)
-  int patch = 8;                 // S2: image patch side in px (tokens per view: (image_size / patch)^2)
-  int keypoints = 0;             // S2: > 0 adds a keypoint token per view (S2Config::keypoints);
-                                 // S1 and S2's keypoint-cnn encoder: the CNN's keypoints (0: 32)
-  std::string encoder = "patches";  // S2: patches or keypoint-cnn (S2Config::encoder)
-  int channels = 32;             // S1, and S2's keypoint-cnn encoder: the CNN's first conv width
-  std::string augmentation = "batch";  // batch: one random shift per batch; sample: one per sample and view
-  bool normalise_loss = false;   // weight each motion entry's L1 by 1 / its std in the training actions
-  double aux_weight = 0;         // > 0: also predict the goal object's and destination's offsets from the
-                                 // gripper (obs/goal_*_pos, privileged, training only), L1 in std units
-  std::string command_line;      // recorded in provenance.json
-  std::string revision;          // git revision, recorded in provenance.json
+  int warmup_steps = 500;                // warmup-cosine: optimiser steps of the linear warm-up
+  int predicted = 0;                     // S2: actions predicted per chunk (0: executable + redundant); the
+                                         // ones past executable + redundant are training targets only
+  bool film = false;                     // S2: the instruction modulates the conv stem (FiLM)
+  int patch = 8;                         // S2: image patch side in px (tokens per view: (image_size / patch)^2)
+  int keypoints = 0;                     // S2: > 0 adds a keypoint token per view (S2Config::keypoints);
+                                         // S1 and S2's keypoint-cnn encoder: the CNN's keypoints (0: 32)
+  std::string encoder = "patches";       // S2: patches or keypoint-cnn (S2Config::encoder)
+  int channels = 32;                     // S1, and S2's keypoint-cnn encoder: the CNN's first conv width
+  std::string augmentation = "batch";    // batch: one random shift per batch; sample: one per sample and view
+  bool normalise_loss = false;           // weight each motion entry's L1 by 1 / its std in the training actions
+  double aux_weight = 0;                 // > 0: also predict the goal object's and destination's offsets from the
+                                         // gripper (obs/goal_*_pos, privileged, training only), L1 in std units
+  std::string command_line;              // recorded in provenance.json
+  std::string revision;                  // git revision, recorded in provenance.json
 };
 
 struct TrainResult {

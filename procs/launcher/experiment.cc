@@ -29,9 +29,8 @@ namespace {
 
 // Every process of the set, in start order (the runner last).
 const std::vector<std::string>& ProcessNames() {
-  static const std::vector<std::string> names = {"sim",         "renderer",    "state_estimator", "arm_driver",
-                                                 "fuser",       "switcher",    "slow_policy",     "fast_policy",
-                                                 "runner"};
+  static const std::vector<std::string> names = {"sim",      "renderer",    "state_estimator", "arm_driver", "fuser",
+                                                 "switcher", "slow_policy", "fast_policy",     "runner"};
   return names;
 }
 
@@ -95,8 +94,7 @@ stop_grace_s: 3.0
 
 // Merges `overlay` into `base` key by key; keys absent from `base` are errors, except
 // under `open` maps (processes, lcm_bus_ports).
-void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& prefix,
-           bool open) {
+void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& prefix, bool open) {
   if (!overlay.IsMap()) Fail(path, prefix.empty() ? "(top)" : prefix, "expected a mapping");
   for (const auto& item : overlay) {
     const std::string key = item.first.as<std::string>();
@@ -138,7 +136,8 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
     const std::string name = field.first.as<std::string>();
     if (name != "when" && name != "backoff_initial_s" && name != "backoff_max_s" && name != "max_restarts" &&
         name != "standby") {
-      Fail(path, key + "." + name, "unknown key (known: when, backoff_initial_s, backoff_max_s, max_restarts, standby)");
+      Fail(path, key + "." + name,
+           "unknown key (known: when, backoff_initial_s, backoff_max_s, max_restarts, standby)");
     }
   }
   if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
@@ -161,7 +160,8 @@ std::map<std::string, std::string> ReadHosts(const YAML::Node& node, const std::
     if (!item.second.IsMap()) Fail(path, key, "expected a mapping {netns: NS}");
     for (const auto& field : item.second) {
       const std::string field_name = field.first.as<std::string>();
-      if (field_name == "ssh") Fail(path, key + ".ssh", "ssh targets are not built; a host is a network namespace (netns)");
+      if (field_name == "ssh")
+        Fail(path, key + ".ssh", "ssh targets are not built; a host is a network namespace (netns)");
       if (field_name != "netns") Fail(path, key + "." + field_name, "unknown key (known: netns)");
     }
     if (!item.second["netns"]) Fail(path, key, "needs netns: NS");
@@ -177,19 +177,28 @@ std::map<std::string, std::string> ReadHosts(const YAML::Node& node, const std::
 
 // processes.<policy>.network: the link between the rig and a policy on another host.
 procs::ImpairmentConfig ReadNetwork(const YAML::Node& node, const std::string& path, const std::string& key) {
-  if (!node.IsMap()) Fail(path, key, "expected a mapping {delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed}");
+  if (!node.IsMap())
+    Fail(path, key, "expected a mapping {delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed}");
   procs::ImpairmentConfig link;
   for (const auto& field : node) {
     const std::string name = field.first.as<std::string>();
     const std::string where = key + "." + name;
-    if (name == "delay_ms") link.delay_ms = Get<double>(field.second, path, where);
-    else if (name == "jitter_ms") link.jitter_ms = Get<double>(field.second, path, where);
-    else if (name == "loss") link.loss = Get<double>(field.second, path, where);
-    else if (name == "duplicate") link.duplicate = Get<double>(field.second, path, where);
-    else if (name == "reorder") link.reorder = Get<double>(field.second, path, where);
-    else if (name == "reorder_extra_ms") link.reorder_extra_ms = Get<double>(field.second, path, where);
-    else if (name == "seed") link.seed = Get<uint64_t>(field.second, path, where);
-    else Fail(path, where, "unknown key (known: delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed)");
+    if (name == "delay_ms")
+      link.delay_ms = Get<double>(field.second, path, where);
+    else if (name == "jitter_ms")
+      link.jitter_ms = Get<double>(field.second, path, where);
+    else if (name == "loss")
+      link.loss = Get<double>(field.second, path, where);
+    else if (name == "duplicate")
+      link.duplicate = Get<double>(field.second, path, where);
+    else if (name == "reorder")
+      link.reorder = Get<double>(field.second, path, where);
+    else if (name == "reorder_extra_ms")
+      link.reorder_extra_ms = Get<double>(field.second, path, where);
+    else if (name == "seed")
+      link.seed = Get<uint64_t>(field.second, path, where);
+    else
+      Fail(path, where, "unknown key (known: delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed)");
   }
   try {
     procs::ValidateImpairment(link);
@@ -401,7 +410,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     if (!latency.IsMap()) Fail(path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
     for (const auto& item : latency) {
       static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
-      if (!kFields.count(item.first.as<std::string>())) Fail(path, key + "." + item.first.as<std::string>(), "unknown key");
+      if (!kFields.count(item.first.as<std::string>()))
+        Fail(path, key + "." + item.first.as<std::string>(), "unknown key");
     }
     learning::LatencyConfig model;
     auto field = [&](const char* name, auto fallback) {
@@ -428,8 +438,10 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   }
   const std::string while_waiting = Get<std::string>(config["while_waiting"], path, "while_waiting");
   if (while_waiting != "hold" && while_waiting != "continue") {
-    Fail(path, "while_waiting", "expected hold (the arm stands still while a modelled inference is pending) or "
-                                "continue (it executes what the queue still holds), got '" + while_waiting + "'");
+    Fail(path, "while_waiting",
+         "expected hold (the arm stands still while a modelled inference is pending) or "
+         "continue (it executes what the queue still holds), got '" +
+             while_waiting + "'");
   }
   if (while_waiting == "continue" && experiment.clock != "lockstep") {
     Fail(path, "while_waiting", "continue is built for the lockstep clock only so far");
@@ -494,7 +506,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
         const std::string host = Get<std::string>(field.second, path, "processes." + name + ".host");
         if (!host_netns.count(host)) Fail(path, "processes." + name + ".host", "no host '" + host + "' under hosts");
         if (name == "runner") Fail(path, "processes.runner.host", "the runner stays with the launcher");
-        if (experiment.lcm_url.find("ttl=0") != std::string::npos || experiment.lcm_url.find("ttl=") == std::string::npos) {
+        if (experiment.lcm_url.find("ttl=0") != std::string::npos ||
+            experiment.lcm_url.find("ttl=") == std::string::npos) {
           Fail(path, "processes." + name + ".host",
                "a process on another host needs lcm_ttl: 1, or ttl=1 in an explicit lcm_url (with TTL 0 no packet "
                "leaves this namespace)");
@@ -503,7 +516,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     }
     if (policy && item.second["network"]) ReadNetwork(item.second["network"], path, "processes." + name + ".network");
     // Without these the rig cannot run an episode: the runner would re-send RESET forever.
-    static const std::set<std::string> kRequired = {"sim", "state_estimator", "arm_driver", "fuser", "switcher", "runner"};
+    static const std::set<std::string> kRequired = {"sim",   "state_estimator", "arm_driver",
+                                                    "fuser", "switcher",        "runner"};
     if (kRequired.count(name) && item.second["enabled"] &&
         !Get<bool>(item.second["enabled"], path, "processes." + name + ".enabled")) {
       Fail(path, "processes." + name + ".enabled", "the rig cannot run without its " + name);
@@ -570,8 +584,12 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       // Lockstep with rendering: a tick advances only once its images are out.
       if (render_enabled && experiment.clock == "lockstep") a.push_back("--wait-cameras");
     } else if (name == "renderer") {
-      a = {bin_dir + "/ems_renderer", "--size", render["size"].as<std::string>(), "--cameras",
-           Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")), "--jpeg-quality",
+      a = {bin_dir + "/ems_renderer",
+           "--size",
+           render["size"].as<std::string>(),
+           "--cameras",
+           Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")),
+           "--jpeg-quality",
            render["jpeg_quality"].as<std::string>()};
       if (Get<bool>(render["parallel_views"], path, "render.parallel_views")) a.push_back("--parallel-views");
       a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
@@ -580,8 +598,15 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } else if (name == "arm_driver") {
       a = {bin_dir + "/ems_arm_driver", "--clock", experiment.clock};
     } else if (name == "fuser") {
-      a = {bin_dir + "/ems_fuser", "--clock", experiment.clock, "--fusion", fusion, "--rerequest-s",
-           t["rerequest_s"].as<std::string>(), "--hold-after", t["hold_after"].as<std::string>()};
+      a = {bin_dir + "/ems_fuser",
+           "--clock",
+           experiment.clock,
+           "--fusion",
+           fusion,
+           "--rerequest-s",
+           t["rerequest_s"].as<std::string>(),
+           "--hold-after",
+           t["hold_after"].as<std::string>()};
       for (const char* slot : {"slow", "fast"}) {
         const YAML::Node& latency = config[std::string(slot) + "_policy"]["latency"];
         if (latency["kind"].as<std::string>() == "none") continue;
@@ -590,7 +615,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
                            latency["mean_ms"].as<std::string>(), flag + "std-ms", latency["std_ms"].as<std::string>(),
                            flag + "min-ms", latency["min_ms"].as<std::string>(), flag + "order",
                            latency["order"].as<std::string>()});
-        if (!latency["file"].as<std::string>().empty()) a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
+        if (!latency["file"].as<std::string>().empty())
+          a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
       }
       if (latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(latency_seed)});
       if (while_waiting == "continue") {
@@ -598,8 +624,13 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
                            "--overlap", overlap, "--ensemble-k", config["overlap_k"].as<std::string>()});
       }
     } else if (name == "switcher") {
-      a = {bin_dir + "/ems_switcher", "--kind", switcher.kind, "--every-k", std::to_string(switcher.every_k),
-           "--slow-chunk", std::to_string(switcher.slow_chunk_length)};
+      a = {bin_dir + "/ems_switcher",
+           "--kind",
+           switcher.kind,
+           "--every-k",
+           std::to_string(switcher.every_k),
+           "--slow-chunk",
+           std::to_string(switcher.slow_chunk_length)};
       if (switcher.kind == "random") {
         char probability[32];
         std::snprintf(probability, sizeof(probability), "%.17g", switcher.slow_probability);
@@ -617,8 +648,16 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
     } else if (name == "slow_policy" || name == "fast_policy") {
       const YAML::Node& p = config[name];
-      a = {bin_dir + "/ems_policy", "--clock", experiment.clock, "--slot", name == "slow_policy" ? "slow" : "fast", "--kind",
-           p["kind"].as<std::string>(), "--executable", p["executable"].as<std::string>(), "--redundant",
+      a = {bin_dir + "/ems_policy",
+           "--clock",
+           experiment.clock,
+           "--slot",
+           name == "slow_policy" ? "slow" : "fast",
+           "--kind",
+           p["kind"].as<std::string>(),
+           "--executable",
+           p["executable"].as<std::string>(),
+           "--redundant",
            p["redundant"].as<std::string>()};
       if (!p["model"].as<std::string>().empty()) {
         a.push_back("--model");
@@ -626,16 +665,36 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       }
       if (p["kind"].as<std::string>() == "websocket") {
         const std::string key = name + ".websocket";
-        a.insert(a.end(), {"--websocket", learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], path, key)).dump()});
+        a.insert(a.end(),
+                 {"--websocket", learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], path, key)).dump()});
       }
     } else if (name == "runner") {
       spec.is_runner = true;
-      a = {bin_dir + "/ems_runner", "--experiment", experiment.name, "--system",
-           config["system"].as<std::string>(), "--clock", experiment.clock, "--suite", suite, "--tasks",
-           Join(tasks), "--trials", std::to_string(trials), "--seed-base", std::to_string(seed_base), "--order",
-           order, "--out",
-           run_dir + "/results.json", "--expect", Join(expected), "--startup-timeout-s",
-           t["startup_s"].as<std::string>(), "--stall-timeout-s", t["stall_s"].as<std::string>()};
+      a = {bin_dir + "/ems_runner",
+           "--experiment",
+           experiment.name,
+           "--system",
+           config["system"].as<std::string>(),
+           "--clock",
+           experiment.clock,
+           "--suite",
+           suite,
+           "--tasks",
+           Join(tasks),
+           "--trials",
+           std::to_string(trials),
+           "--seed-base",
+           std::to_string(seed_base),
+           "--order",
+           order,
+           "--out",
+           run_dir + "/results.json",
+           "--expect",
+           Join(expected),
+           "--startup-timeout-s",
+           t["startup_s"].as<std::string>(),
+           "--stall-timeout-s",
+           t["stall_s"].as<std::string>()};
       if (!switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
     }
     std::string process_url = u;
@@ -643,7 +702,8 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     if (overrides_node && overrides_node["network"]) {
       // A policy on a host of its own: its own port (and bus ports) of the group, and a
       // relay between it and the rig that impairs every datagram (procs/relay.cc).
-      const procs::ImpairmentConfig link = ReadNetwork(overrides_node["network"], path, "processes." + name + ".network");
+      const procs::ImpairmentConfig link =
+          ReadNetwork(overrides_node["network"], path, "processes." + name + ".network");
       const auto free_port = [&taken] {
         int port = 0;
         while (port == 0 || taken.count(port)) port = PickFreeUdpPort();
@@ -662,16 +722,35 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
         std::snprintf(text, sizeof(text), "%.17g", value);
         return std::string(text);
       };
-      relay.argv = {bin_dir + "/ems_relay", "--lcm-url", u, "--remote-url", process_url, "--to-remote",
+      relay.argv = {bin_dir + "/ems_relay",
+                    "--lcm-url",
+                    u,
+                    "--remote-url",
+                    process_url,
+                    "--to-remote",
                     Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
                           procs::channels::kSimState, procs::channels::kCameras}),
                     "--from-remote",
                     Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
                           procs::channels::kProcessStatus}),
-                    "--delay-ms", number(link.delay_ms), "--jitter-ms", number(link.jitter_ms), "--loss",
-                    number(link.loss), "--duplicate", number(link.duplicate), "--reorder", number(link.reorder),
-                    "--reorder-extra-ms", number(link.reorder_extra_ms), "--seed", std::to_string(link.seed),
-                    "--stats", run_dir + "/" + relay.name + ".json", "--name", relay.name};
+                    "--delay-ms",
+                    number(link.delay_ms),
+                    "--jitter-ms",
+                    number(link.jitter_ms),
+                    "--loss",
+                    number(link.loss),
+                    "--duplicate",
+                    number(link.duplicate),
+                    "--reorder",
+                    number(link.reorder),
+                    "--reorder-extra-ms",
+                    number(link.reorder_extra_ms),
+                    "--seed",
+                    std::to_string(link.seed),
+                    "--stats",
+                    run_dir + "/" + relay.name + ".json",
+                    "--name",
+                    relay.name};
       if (!experiment.bus_ports.empty()) {
         relay.argv.insert(relay.argv.end(), {"--lcm-buses", buses::Format(experiment.bus_ports), "--remote-buses",
                                              buses::Format(process_buses)});
@@ -719,7 +798,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       if (channel == procs::channels::kCameras && !cameras) continue;
       ProcessSpec bus_logger = logger;
       bus_logger.name = "lcm-logger-" + channel;
-      bus_logger.argv = {"lcm-logger", "--lcm-url=" + buses::WithPort(u, port), "--force", "--quiet",
+      bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(u, port), "--force", "--quiet",
                          "--flush-interval=20", run_dir + "/log." + channel + ".lcm"};
       loggers.push_back(bus_logger);
     }

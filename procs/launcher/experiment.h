@@ -21,11 +21,11 @@ struct RestartPolicy {
 
 // One process of the set, ready to exec.
 struct ProcessSpec {
-  std::string name;                // e.g. "slow_policy"
-  std::vector<std::string> argv;   // argv[0] is the executable path
+  std::string name;               // e.g. "slow_policy"
+  std::vector<std::string> argv;  // argv[0] is the executable path
   RestartPolicy restart;
-  bool is_runner = false;          // the set stops when the runner exits
-  bool is_logger = false;          // started first, stopped last
+  bool is_runner = false;  // the set stops when the runner exits
+  bool is_logger = false;  // started first, stopped last
   // A second instance starts with the process and waits, loaded but unheard, to take
   // over the moment the active one dies (AwaitPromotionIfStandby); a new standby then
   // starts behind it. Costs a second model in memory; buys a respawn without LibTorch's
@@ -39,11 +39,11 @@ struct ProcessSpec {
 // An experiment file resolved against defaults, overrides and the run folder.
 struct Experiment {
   std::string name;
-  std::string clock;               // lockstep | realtime
+  std::string clock;  // lockstep | realtime
   std::string lcm_url;
   std::map<std::string, int> bus_ports;  // channels on a port of their own (lcm_buses), by channel
-  double stop_grace_s = 3.0;       // SIGINT, then SIGKILL after this
-  YAML::Node resolved;             // the full config as run (written to the run folder)
+  double stop_grace_s = 3.0;             // SIGINT, then SIGKILL after this
+  YAML::Node resolved;                   // the full config as run (written to the run folder)
   std::vector<ProcessSpec> processes;
 };
 

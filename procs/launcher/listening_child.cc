@@ -10,7 +10,6 @@
 #include <stdexcept>
 #include <thread>
 
-
 namespace ems::launcher {
 
 ListeningChild::ListeningChild(const std::vector<std::string>& argv, double timeout_s) {

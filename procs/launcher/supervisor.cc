@@ -77,9 +77,10 @@ Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)), star
 
 std::string LogPartPath(const std::string& path, int part) {
   const std::string suffix = ".lcm";
-  const std::string stem = path.size() > suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0
-                               ? path.substr(0, path.size() - suffix.size())
-                               : path;
+  const std::string stem =
+      path.size() > suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0
+          ? path.substr(0, path.size() - suffix.size())
+          : path;
   return stem + ".part" + std::to_string(part) + suffix;
 }
 

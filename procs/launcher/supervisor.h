@@ -28,12 +28,12 @@ class Supervisor {
     pid_t pid = -1;
     bool running = false;
     int starts = 0;
-    int last_exit_code = 0;        // exit status, or 128 + signal
-    double next_start_s = 0.0;     // pending respawn time (monotonic), 0 if none
+    int last_exit_code = 0;     // exit status, or 128 + signal
+    double next_start_s = 0.0;  // pending respawn time (monotonic), 0 if none
     double backoff_s = 0.0;
-    pid_t standby_pid = -1;        // the loaded standby waiting to take over (spec.standby), or -1
-    int standbys = 0;              // standbys started
-    int promotions = 0;            // respawns served by promoting the standby
+    pid_t standby_pid = -1;  // the loaded standby waiting to take over (spec.standby), or -1
+    int standbys = 0;        // standbys started
+    int promotions = 0;      // respawns served by promoting the standby
     // Resources used, summed over every incarnation that has exited (getrusage of the
     // reaped child: its own threads, not the children it may spawn itself).
     double cpu_user_s = 0.0;

@@ -73,7 +73,7 @@ SlurmOptions ReadSlurm(const YAML::Node& node, const std::string& path) {
 // Every combination of the grid's axes, the first axis varying slowest: each as the
 // list of key=value overrides and its label.
 std::vector<std::pair<std::vector<std::string>, std::string>> GridPoints(const YAML::Node& grid,
-                                                                        const std::string& path) {
+                                                                         const std::string& path) {
   std::vector<std::pair<std::vector<std::string>, std::string>> points = {{{}, ""}};
   if (!grid) return points;
   if (!grid.IsMap()) Refuse(path, "grid", "expected a mapping of override keys to lists of values");
@@ -111,8 +111,9 @@ SweepPlan LoadSweep(const std::string& path, const std::string& out_dir) {
   } catch (const YAML::Exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
   }
-  CheckKeys(root, {"sweep", "experiment", "experiments", "trials", "seed_base", "shards", "set", "grid", "backend",
-                   "local", "slurm"},
+  CheckKeys(root,
+            {"sweep", "experiment", "experiments", "trials", "seed_base", "shards", "set", "grid", "backend", "local",
+             "slurm"},
             path, "");
   SweepPlan plan;
   plan.dir = fs::absolute(out_dir).lexically_normal().string();
@@ -135,7 +136,8 @@ SweepPlan LoadSweep(const std::string& path, const std::string& out_dir) {
   plan.slurm = ReadSlurm(root["slurm"], path);
 
   std::vector<std::string> experiments;
-  if (root["experiment"] && root["experiments"]) Refuse(path, "experiments", "give experiment or experiments, not both");
+  if (root["experiment"] && root["experiments"])
+    Refuse(path, "experiments", "give experiment or experiments, not both");
   if (root["experiment"]) experiments = {StringAt(root["experiment"], path, "experiment")};
   if (root["experiments"]) experiments = StringsAt(root["experiments"], path, "experiments");
   if (experiments.empty()) Refuse(path, "experiment", "is required");
@@ -143,7 +145,8 @@ SweepPlan LoadSweep(const std::string& path, const std::string& out_dir) {
     if (!fs::exists(experiment)) Refuse(path, "experiment", experiment + " does not exist");
     experiment = fs::absolute(experiment).lexically_normal().string();
   }
-  const std::vector<std::string> common = root["set"] ? StringsAt(root["set"], path, "set") : std::vector<std::string>{};
+  const std::vector<std::string> common =
+      root["set"] ? StringsAt(root["set"], path, "set") : std::vector<std::string>{};
   for (const std::string& assignment : common) {
     if (assignment.find('=') == std::string::npos) Refuse(path, "set", "'" + assignment + "' is not key=value");
   }
@@ -184,9 +187,9 @@ std::vector<std::string> ShardCommand(const SweepPlan& plan, const SweepShard& s
 }
 
 std::string WithMulticastRoute(const std::string& command) {
-  return "if ip route get 239.255.76.67 >/dev/null 2>&1; then " + command +
-         "; else unshare -n bash -c " +
-         ShellQuote("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && " + command) +
+  return "if ip route get 239.255.76.67 >/dev/null 2>&1; then " + command + "; else unshare -n bash -c " +
+         ShellQuote("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && " +
+                    command) +
          "; fi";
 }
 
@@ -216,13 +219,15 @@ nlohmann::json SweepJson(const SweepPlan& plan, const std::string& bin_dir) {
                       {"run_dir", s.run_dir},
                       {"command", ShardCommand(plan, s, bin_dir)}});
   }
-  return {{"sweep", plan.name},       {"trials", plan.trials},   {"seed_base", plan.seed_base},
-          {"shards_per_setting", plan.shards_per_setting},   {"settings", settings}, {"shards", shards}};
+  return {{"sweep", plan.name},          {"trials", plan.trials},
+          {"seed_base", plan.seed_base}, {"shards_per_setting", plan.shards_per_setting},
+          {"settings", settings},        {"shards", shards}};
 }
 
 std::string ShellQuote(const std::string& word) {
-  const bool plain = !word.empty() && word.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                                             "0123456789_/.=:,+-@%") == std::string::npos;
+  const bool plain = !word.empty() && word.find_first_not_of(
+                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                          "0123456789_/.=:,+-@%") == std::string::npos;
   if (plain) return word;
   std::string out = "'";
   for (const char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
@@ -237,8 +242,10 @@ std::string ShellLine(const std::vector<std::string>& argv) {
 
 std::string SlurmArrayScript(const SweepPlan& plan, const std::vector<int>& shards, const std::string& bin_dir) {
   std::string script = "#!/bin/bash\n# ems sweep " + plan.name + ": array task i runs the i-th shard below (" +
-                       plan.dir + "/sweep.json has the plan). Generated; re-running ems sweep rewrites it.\n"
-                       "set -euo pipefail\ncd " + ShellQuote(fs::current_path().string()) + "\nshards=(";
+                       plan.dir +
+                       "/sweep.json has the plan). Generated; re-running ems sweep rewrites it.\n"
+                       "set -euo pipefail\ncd " +
+                       ShellQuote(fs::current_path().string()) + "\nshards=(";
   std::string commands = "commands=(\n";
   for (const int index : shards) {
     const SweepShard& shard = plan.shards.at(index);
@@ -246,10 +253,13 @@ std::string SlurmArrayScript(const SweepPlan& plan, const std::vector<int>& shar
     commands += "  " + ShellQuote(WithMulticastRoute(ShellLine(ShardCommand(plan, shard, bin_dir)))) + "\n";
   }
   script += ")\n" + commands + ")\n";
-  script += "shard=${shards[$SLURM_ARRAY_TASK_ID]}\n"
-            "exec > " + ShellQuote(plan.dir + "/slurm/") + "\"$shard.out\" 2>&1\n"
-            "echo \"shard $shard on $(hostname) (job ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID})\"\n"
-            "eval \"${commands[$SLURM_ARRAY_TASK_ID]}\"\n";
+  script +=
+      "shard=${shards[$SLURM_ARRAY_TASK_ID]}\n"
+      "exec > " +
+      ShellQuote(plan.dir + "/slurm/") +
+      "\"$shard.out\" 2>&1\n"
+      "echo \"shard $shard on $(hostname) (job ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID})\"\n"
+      "eval \"${commands[$SLURM_ARRAY_TASK_ID]}\"\n";
   return script;
 }
 

@@ -12,39 +12,39 @@ namespace ems::launcher {
 
 // One point of the sweep: an experiment file and the overrides that make it.
 struct SweepSetting {
-  std::string id;                  // "s00", "s01", ... in grid order
-  std::string label;               // "fixed_switching switcher.every_k=2"
-  std::string experiment;          // path of the experiment file
-  std::vector<std::string> sets;   // key=value overrides: the sweep's own, then the grid's
+  std::string id;                 // "s00", "s01", ... in grid order
+  std::string label;              // "fixed_switching switcher.every_k=2"
+  std::string experiment;         // path of the experiment file
+  std::vector<std::string> sets;  // key=value overrides: the sweep's own, then the grid's
 };
 
 // A contiguous range of trials of one setting (every task of it), seeds from seed_base.
 struct SweepShard {
-  std::string id;                  // "s00_0"
-  int setting = 0;                 // index into SweepPlan::settings
-  int first_trial = 0;             // of the setting's trials
-  int trials = 0;                  // per task
-  long long seed_base = 0;         // = the sweep's seed_base + first_trial
-  std::string run_dir;             // OUT/<setting id>/shard<j>
+  std::string id;           // "s00_0"
+  int setting = 0;          // index into SweepPlan::settings
+  int first_trial = 0;      // of the setting's trials
+  int trials = 0;           // per task
+  long long seed_base = 0;  // = the sweep's seed_base + first_trial
+  std::string run_dir;      // OUT/<setting id>/shard<j>
 };
 
 struct SlurmOptions {
-  std::string partition;           // empty: the cluster's default
+  std::string partition;  // empty: the cluster's default
   int cpus_per_task = 2;
   std::string mem = "4G";
   std::string time = "01:00:00";
-  int max_parallel = 0;            // array throttle (%N); 0: no limit
+  int max_parallel = 0;                  // array throttle (%N); 0: no limit
   std::vector<std::string> sbatch_args;  // passed to sbatch as they are
 };
 
 struct SweepPlan {
   std::string name;
-  std::string dir;                 // the sweep's output folder
-  int trials = 0;                  // per task and setting
-  long long seed_base = 100000;    // the evaluation seeds by default
+  std::string dir;               // the sweep's output folder
+  int trials = 0;                // per task and setting
+  long long seed_base = 100000;  // the evaluation seeds by default
   int shards_per_setting = 1;
-  std::string backend = "local";   // local | slurm
-  int parallel = 1;                // local: shards at a time
+  std::string backend = "local";  // local | slurm
+  int parallel = 1;               // local: shards at a time
   SlurmOptions slurm;
   std::vector<SweepSetting> settings;
   std::vector<SweepShard> shards;

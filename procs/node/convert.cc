@@ -37,9 +37,10 @@ robot::ArmState FromMessage(const robot_state_t& m) {
   const auto& q = m.ee_quaternion_wxyz[0];
   s.ee_position_m = Eigen::Vector3d(p[0], p[1], p[2]);
   s.ee_orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-  s.ee_axis_angle_rad = Eigen::Vector3d(m.ee_axis_angle_rad[0][0], m.ee_axis_angle_rad[0][1], m.ee_axis_angle_rad[0][2]);
-  s.ee_linear_velocity_m_s = Eigen::Vector3d(m.ee_linear_velocity_m_s[0][0], m.ee_linear_velocity_m_s[0][1],
-                                             m.ee_linear_velocity_m_s[0][2]);
+  s.ee_axis_angle_rad =
+      Eigen::Vector3d(m.ee_axis_angle_rad[0][0], m.ee_axis_angle_rad[0][1], m.ee_axis_angle_rad[0][2]);
+  s.ee_linear_velocity_m_s =
+      Eigen::Vector3d(m.ee_linear_velocity_m_s[0][0], m.ee_linear_velocity_m_s[0][1], m.ee_linear_velocity_m_s[0][2]);
   s.ee_angular_velocity_rad_s = Eigen::Vector3d(m.ee_angular_velocity_rad_s[0][0], m.ee_angular_velocity_rad_s[0][1],
                                                 m.ee_angular_velocity_rad_s[0][2]);
   s.finger_left_m = m.gripper_fingers_m[0][0];

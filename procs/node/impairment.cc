@@ -32,8 +32,8 @@ void ValidateImpairment(const ImpairmentConfig& c) {
   check(c.delay_ms, std::isfinite(c.delay_ms) && c.delay_ms >= 0, "delay_ms", ">= 0");
   check(c.jitter_ms, std::isfinite(c.jitter_ms) && c.jitter_ms >= 0, "jitter_ms", ">= 0");
   check(c.reorder_extra_ms, std::isfinite(c.reorder_extra_ms) && c.reorder_extra_ms >= 0, "reorder_extra_ms", ">= 0");
-  for (const auto& [value, field] : {std::pair{c.loss, "loss"}, std::pair{c.duplicate, "duplicate"},
-                                     std::pair{c.reorder, "reorder"}}) {
+  for (const auto& [value, field] :
+       {std::pair{c.loss, "loss"}, std::pair{c.duplicate, "duplicate"}, std::pair{c.reorder, "reorder"}}) {
     check(value, value >= 0 && value <= 1, field, "in [0, 1]");
   }
 }

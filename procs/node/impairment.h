@@ -9,11 +9,11 @@ namespace ems::procs {
 // A bad network link, modelled in user space (the kernel here has no netem): each
 // datagram is lost, delivered once or delivered twice, each copy after its own delay.
 struct ImpairmentConfig {
-  double delay_ms = 0;         // mean one-way delay
-  double jitter_ms = 0;        // std of a normal added to it (a copy never arrives before it was sent)
-  double loss = 0;             // probability that a datagram is dropped
-  double duplicate = 0;        // probability that a delivered datagram arrives a second time
-  double reorder = 0;          // probability that a copy is held back reorder_extra_ms more, so later ones overtake it
+  double delay_ms = 0;   // mean one-way delay
+  double jitter_ms = 0;  // std of a normal added to it (a copy never arrives before it was sent)
+  double loss = 0;       // probability that a datagram is dropped
+  double duplicate = 0;  // probability that a delivered datagram arrives a second time
+  double reorder = 0;    // probability that a copy is held back reorder_extra_ms more, so later ones overtake it
   double reorder_extra_ms = 20;
   uint64_t seed = 1;
 };

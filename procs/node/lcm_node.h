@@ -39,8 +39,8 @@ void BlockStandbySignals();
 // SIGINT/SIGTERM.
 // Buses (lcmtypes/buses.h): a channel named in `bus_spec` ("CH=PORT,...", the --lcm-buses
 // flag every rig process takes) travels on its own port of the run's multicast group,
-// so only its subscribers (and its logger) receive it; every other channel on `lcm_url`. An lcm::LCM is opened for a bus when the process first subscribes or
-// publishes there, and only subscribed ones get a receive thread.
+// so only its subscribers (and its logger) receive it; every other channel on `lcm_url`. An lcm::LCM is opened for a
+// bus when the process first subscribes or publishes there, and only subscribed ones get a receive thread.
 class LcmNode {
  public:
   // Throws std::runtime_error when a URL cannot be opened (e.g. no multicast route),
@@ -111,9 +111,9 @@ class LcmNode {
   struct Trampoline;
   std::string name_;
   std::string default_url_;
-  std::map<std::string, int> bus_ports_;               // channel -> port, from --lcm-buses
+  std::map<std::string, int> bus_ports_;                   // channel -> port, from --lcm-buses
   std::map<std::string, std::unique_ptr<lcm::LCM>> lcms_;  // by URL
-  std::vector<lcm::LCM*> receiving_;                   // the ones with subscriptions
+  std::vector<lcm::LCM*> receiving_;                       // the ones with subscriptions
   std::vector<std::unique_ptr<Trampoline>> trampolines_;
   process_status_t status_{};
   bool stop_ = false;

@@ -22,7 +22,8 @@ CounterfactualReport Replay(const std::string& kind, int every_k = 4, int slow_c
   base.every_k = every_k;
   base.slow_chunk_length = slow_chunk;
   auto switcher = learning::MakeSwitcher(ResolveSwitcherSpec(kind, base));
-  return ReplaySwitcher(ReadRunLog(kFixtureLog), *switcher, [](const robot_state_t& m) { return procs::FromMessage(m); });
+  return ReplaySwitcher(ReadRunLog(kFixtureLog), *switcher,
+                        [](const robot_state_t& m) { return procs::FromMessage(m); });
 }
 
 TEST(ReplaySwitcher, AlwaysSlowDiffersWhereTheLogWentFast) {

@@ -13,7 +13,7 @@ namespace ems::analysis {
 namespace {
 
 RunAnalysis RunOf(const std::string& label, const std::string& switcher, double parameter, int successes,
-                long long n_slow, long long n_fast) {
+                  long long n_slow, long long n_fast) {
   RunAnalysis run;
   run.label = label;
   run.clock = "lockstep";
@@ -31,9 +31,9 @@ RunAnalysis RunOf(const std::string& label, const std::string& switcher, double 
 
 TEST(Frontier, PlacesEachRunAndReadsTheFixedSchedulesAtALearnedSwitchersShare) {
   const std::vector<RunAnalysis> runs = {
-      RunOf("S1", "always-fast", 0, 20, 0, 1000),         RunOf("every-4", "every-k", 4, 60, 250, 750),
-      RunOf("every-2", "every-k", 2, 80, 500, 500),       RunOf("S2", "always-slow", 0, 90, 1000, 0),
-      RunOf("EMS-DQN", "dqn", 0, 85, 375, 625),           RunOf("random", "random", 0.1, 30, 100, 900)};
+      RunOf("S1", "always-fast", 0, 20, 0, 1000),   RunOf("every-4", "every-k", 4, 60, 250, 750),
+      RunOf("every-2", "every-k", 2, 80, 500, 500), RunOf("S2", "always-slow", 0, 90, 1000, 0),
+      RunOf("EMS-DQN", "dqn", 0, 85, 375, 625),     RunOf("random", "random", 0.1, 30, 100, 900)};
   const std::vector<FrontierPoint> points = Frontier(runs);
   ASSERT_EQ(points.size(), 6u);
   EXPECT_EQ(points[0].family, "S1 only");

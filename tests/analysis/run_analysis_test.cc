@@ -29,7 +29,8 @@ std::string TempCopy(const std::string& name) {
   const fs::path dir = fs::path(ems::testing::TempPath("analysis_" + name));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  for (const char* file : {"log.lcm", "results.json", "config.yaml"}) fs::copy_file(fs::path(kFixture) / file, dir / file);
+  for (const char* file : {"log.lcm", "results.json", "config.yaml"})
+    fs::copy_file(fs::path(kFixture) / file, dir / file);
   return dir.string();
 }
 
@@ -44,10 +45,10 @@ TEST(SyntheticRun, CommittedFixtureIsWhatTheGeneratorWrites) {
 
 TEST(RigChannels, AreTheChannelsOfTheProcessSet) {
   namespace c = procs::channels;
-  const std::vector<std::string> expected = {c::kSimState,     c::kArmJoints,     c::kEpisode,    c::kEpisodeControl,
-                                             c::kTask,         c::kCameras,       c::kRobotState, c::kBoundary,
-                                             c::kSwitchDecision, c::kActionSlow,  c::kActionFast, c::kArmCommand,
-                                             c::kJointCommand, c::kDriverStatus,  c::kProcessStatus};
+  const std::vector<std::string> expected = {c::kSimState,       c::kArmJoints,    c::kEpisode,      c::kEpisodeControl,
+                                             c::kTask,           c::kCameras,      c::kRobotState,   c::kBoundary,
+                                             c::kSwitchDecision, c::kActionSlow,   c::kActionFast,   c::kArmCommand,
+                                             c::kJointCommand,   c::kDriverStatus, c::kProcessStatus};
   EXPECT_EQ(RigChannels(), expected);
 }
 
@@ -80,7 +81,8 @@ TEST(RunAnalysis, RecomputesTheKnownMetricsOfTheFixture) {
   EXPECT_EQ(run.label, "scripted");
   EXPECT_EQ(run.clock, "lockstep");
   ASSERT_TRUE(run.has_results);
-  for (const Mismatch& m : run.mismatches) ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
+  for (const Mismatch& m : run.mismatches)
+    ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
   ASSERT_EQ(run.episodes.size(), 3u);
   EXPECT_TRUE(run.lost_episodes.empty());
 
@@ -178,7 +180,7 @@ TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
     int episode_ends = 0;
     while (const lcm::LogEvent* event = reader.Next()) {
       if (std::string(event->channel) == "EPISODE") episode_ends += 1;
-      if (episode_ends == 5) {  // START 1, END 1, START 2, END 2, START 3
+      if (episode_ends == 5) {                   // START 1, END 1, START 2, END 2, START 3
         cut = reader.summary().bytes_read + 30;  // 30 bytes into the next event
         break;
       }
@@ -192,7 +194,7 @@ TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
   ASSERT_EQ(run.episodes.size(), 2u);
   EXPECT_EQ(run.lost_episodes, std::vector<int64_t>{3});
   EXPECT_TRUE(run.mismatches.empty());  // the two complete episodes still match results.json
-  EXPECT_EQ(run.missing_from_log, 1u);    // and --strict fails on the third one, which is not there
+  EXPECT_EQ(run.missing_from_log, 1u);  // and --strict fails on the third one, which is not there
   bool named = false;
   for (const std::string& note : run.notes) {
     named = named || note.find("byte offset " + std::to_string(cut - 30)) != std::string::npos;
@@ -229,7 +231,8 @@ TEST(RunAnalysis, RealRealtimeRunMatchesItsResultsJson) {
   const RunAnalysis run = AnalyzeRun(std::string(EMS_SOURCE_DIR) + "/tests/fixtures/expert_fixed_realtime");
   EXPECT_EQ(run.clock, "realtime");
   ASSERT_EQ(run.episodes.size(), 10u);
-  for (const Mismatch& m : run.mismatches) ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
+  for (const Mismatch& m : run.mismatches)
+    ADD_FAILURE() << "episode " << m.episode_id << " " << m.field << ": " << m.logged << " vs " << m.recorded;
   EXPECT_EQ(run.overall.n_slow + run.overall.n_fast + run.overall.n_fused, 530);
   EXPECT_DOUBLE_EQ(run.overall.mean_steps, 54.1);
   // Realtime f_action: executed actions over the episodes' wall time, near the 20 Hz control rate.
@@ -291,8 +294,9 @@ TEST(Report, WritesOneSelfContainedPageACsvAndASummary) {
   EXPECT_NE(html.find("d3={version:\"3."), std::string::npos);  // d3 inlined
   EXPECT_EQ(html.find("<script src"), std::string::npos);       // nothing fetched
   EXPECT_NE(html.find("SSSSSUFFFUSSSS"), std::string::npos);    // episode 1's timeline
-  EXPECT_NE(html.find("\"phases\":[\"start\",\"approach\",\"grasp\",\"transport\",\"release\",\"regrasp\",\"retreat\"]"),
-            std::string::npos);                                   // the task-phase plot's order
+  EXPECT_NE(
+      html.find("\"phases\":[\"start\",\"approach\",\"grasp\",\"transport\",\"release\",\"regrasp\",\"retreat\"]"),
+      std::string::npos);  // the task-phase plot's order
   EXPECT_NE(html.find("id=\"taskphase-0\""), std::string::npos);
   EXPECT_NE(html.find("every recomputed field matches"), std::string::npos);
   EXPECT_NE(html.find("<td>scripted</td><td>50.0</td><td>100.0</td><td>75.0</td><td>1.125</td>"), std::string::npos)
@@ -378,7 +382,9 @@ TEST(AnalyzeSweep, ShardsOfASettingBecomeOneRowAndGapsAreNoted) {
   const nlohmann::json plan = {
       {"sweep", "demo"},
       {"settings",
-       {{{"id", "s00"}, {"label", "exp k=2"}}, {{"id", "s01"}, {"label", "exp k=4"}}, {{"id", "s02"}, {"label", "exp k=8"}}}},
+       {{{"id", "s00"}, {"label", "exp k=2"}},
+        {{"id", "s01"}, {"label", "exp k=4"}},
+        {{"id", "s02"}, {"label", "exp k=8"}}}},
       {"shards",
        {{{"id", "s00_0"}, {"setting", "s00"}, {"run_dir", a0}},
         {{"id", "s00_1"}, {"setting", "s00"}, {"run_dir", a1}},

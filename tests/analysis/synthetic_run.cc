@@ -36,10 +36,10 @@ Event Encode(int64_t log_us, const std::string& channel, const Message& message)
 }
 
 struct Decision {
-  int8_t system;         // 0 fast, 1 slow
-  int executable;        // actions executed from it
+  int8_t system;   // 0 fast, 1 slow
+  int executable;  // actions executed from it
   int64_t latency_us;
-  bool fused_first;      // the first executed action is fused
+  bool fused_first;                // the first executed action is fused
   int64_t answered_after_us = -1;  // >= 0: no chunk in time, HOLD this long after the boundary
 };
 
@@ -132,7 +132,8 @@ void AddEpisode(const EpisodeSpec& spec, int64_t start_us, std::vector<Event>& e
     m.decision_id = decision;
     m.source = source;
     m.action_dim = 7;
-    m.action = {0.1f, 0, 0, 0, 0, 0, at_tick >= spec.gripper_closed_from && at_tick < spec.gripper_closed_to ? 1.f : -1.f};
+    m.action = {
+        0.1f, 0, 0, 0, 0, 0, at_tick >= spec.gripper_closed_from && at_tick < spec.gripper_closed_to ? 1.f : -1.f};
     events.push_back(Encode(at_us, "ARM_COMMAND", m));
   };
   auto chunk = [&](int64_t at_us, int8_t source, int64_t decision, int observation_tick, int executable,
@@ -239,14 +240,33 @@ analysis::EpisodeRecord Record(const std::string& task, long long seed, bool suc
 void WriteSyntheticRun(const std::string& dir) {
   std::filesystem::create_directories(dir);
   const std::vector<EpisodeSpec> episodes = {
-      {1, "spatial", "red_cube_on_plate", 100000, true, "success",
-       {{1, 5, 20000, false}, {0, 1, 2000, true}, {0, 1, 2000, false}, {0, 1, 3000, false}, {0, 1, 2000, false},
+      {1,
+       "spatial",
+       "red_cube_on_plate",
+       100000,
+       true,
+       "success",
+       {{1, 5, 20000, false},
+        {0, 1, 2000, true},
+        {0, 1, 2000, false},
+        {0, 1, 3000, false},
+        {0, 1, 2000, false},
         {1, 5, 30000, true}},
-       3, 10},
-      {2, "spatial", "bottle_in_basket", 100001, false, "timeout",
-       {{0, 1, 1000, false}, {0, 1, 1000, false}, {0, 1, 1000, false}, {0, 1, 1000, false},
+       3,
+       10},
+      {2,
+       "spatial",
+       "bottle_in_basket",
+       100001,
+       false,
+       "timeout",
+       {{0, 1, 1000, false},
+        {0, 1, 1000, false},
+        {0, 1, 1000, false},
+        {0, 1, 1000, false},
         {0, 1, 1000, false, 1000000}},
-       99, 99},
+       99,
+       99},
       {3, "goal", "put_bowl_on_plate", 100000, true, "success", {{1, 5, 25000, false}, {1, 5, 25000, false}}, 2, 8},
   };
   std::vector<Event> events;

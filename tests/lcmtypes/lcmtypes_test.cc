@@ -72,8 +72,8 @@ TEST(Buses, PlanRoundTripsAndUrlsKeepTheGroupAndOptions) {
   EXPECT_EQ(plan, (std::map<std::string, int>{{"CAMERAS", 7700}, {"SIM_STATE", 7701}}));
   EXPECT_EQ(buses::Format(plan), "CAMERAS=7700,SIM_STATE=7701");
   EXPECT_TRUE(buses::Parse("").empty());
-  for (const char* bad : {"CAMERAS", "CAMERAS=", "=7700", "CAMERAS=77x", "CAMERAS=0", "CAMERAS=65536", "CAMERAS=-3",
-                          "CAMERAS=999999"}) {
+  for (const char* bad :
+       {"CAMERAS", "CAMERAS=", "=7700", "CAMERAS=77x", "CAMERAS=0", "CAMERAS=65536", "CAMERAS=-3", "CAMERAS=999999"}) {
     EXPECT_THROW(buses::Parse(bad), std::invalid_argument) << bad;
   }
 }

@@ -13,7 +13,7 @@ namespace {
 
 TEST(LatencyTicks, HoldsTheArmOnlyPastOneControlPeriod) {
   EXPECT_EQ(LatencyTicks(0.0, 50.0), 0);
-  EXPECT_EQ(LatencyTicks(10.0, 50.0), 0);   // System 1 at ~100 Hz: within its tick
+  EXPECT_EQ(LatencyTicks(10.0, 50.0), 0);  // System 1 at ~100 Hz: within its tick
   EXPECT_EQ(LatencyTicks(50.0, 50.0), 0);
   EXPECT_EQ(LatencyTicks(50.1, 50.0), 2);
   EXPECT_EQ(LatencyTicks(100.0, 50.0), 2);  // PI0 at 10 Hz

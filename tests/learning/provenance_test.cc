@@ -28,14 +28,15 @@ TEST(Provenance, EveryTrainerWritesTheSameKeys) {
   WriteProvenance(dir, p);
   std::ifstream in(dir + "/provenance.json");
   const nlohmann::json j = nlohmann::json::parse(in);
-  EXPECT_EQ(j, (nlohmann::json{{"command", "ems train switcher --algo iql"},
-                               {"commands", {"ems train switcher --algo iql"}},
-                               {"revision", "0123abc"},
-                               {"trainer", {{"kind", "iql"}}},
-                               {"data", {{"path", dir + "/data.bin"}, {"fnv1a64", FileHash(dir + "/data.bin")}, {"bytes", 3}}},
-                               {"seed", 7},
-                               {"wall_s", 1.5},
-                               {"metrics", {{"steps", 10}}}}));
+  EXPECT_EQ(j, (nlohmann::json{
+                   {"command", "ems train switcher --algo iql"},
+                   {"commands", {"ems train switcher --algo iql"}},
+                   {"revision", "0123abc"},
+                   {"trainer", {{"kind", "iql"}}},
+                   {"data", {{"path", dir + "/data.bin"}, {"fnv1a64", FileHash(dir + "/data.bin")}, {"bytes", 3}}},
+                   {"seed", 7},
+                   {"wall_s", 1.5},
+                   {"metrics", {{"steps", 10}}}}));
   EXPECT_FALSE(std::filesystem::exists(dir + "/provenance.json.tmp"));
   // Fine-tuned: where it started from; several commands (a resumed run): all of them.
   p.initialised_from = {{"model", "models/s1_v4"}, {"weights_fnv1a64", "00ff"}};

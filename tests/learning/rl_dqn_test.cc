@@ -15,10 +15,8 @@ namespace {
 TEST(DoubleQ, PicksTheOnlineArgmaxWhichDiffersFromThePlainMax) {
   // Sample 0: online prefers action 0, target prefers action 1.
   Matrix online(2, 2), target(2, 2);
-  online << 5.0, 0.0,
-            1.0, 2.0;
-  target << 1.0, 4.0,
-            3.0, 6.0;
+  online << 5.0, 0.0, 1.0, 2.0;
+  target << 1.0, 4.0, 3.0, 6.0;
   const Vector rewards = Vector::Constant(2, 0.5), discounts = Vector::Constant(2, 0.9);
   const DoubleQTargets dbl = ComputeTargets(online, target, rewards, discounts, true);
   const DoubleQTargets plain = ComputeTargets(online, target, rewards, discounts, false);
@@ -26,7 +24,7 @@ TEST(DoubleQ, PicksTheOnlineArgmaxWhichDiffersFromThePlainMax) {
   EXPECT_EQ(plain.next_actions[0], 1);
   EXPECT_DOUBLE_EQ(dbl.targets[0], 0.5 + 0.9 * 1.0);    // target's Q of the online argmax
   EXPECT_DOUBLE_EQ(plain.targets[0], 0.5 + 0.9 * 3.0);  // max of the target's Q
-  EXPECT_EQ(dbl.next_actions[1], 1);  // sample 1: both agree
+  EXPECT_EQ(dbl.next_actions[1], 1);                    // sample 1: both agree
   EXPECT_DOUBLE_EQ(dbl.targets[1], plain.targets[1]);
 }
 

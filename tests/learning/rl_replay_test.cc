@@ -35,7 +35,7 @@ TEST(SumTree, NonPowerOfTwoCapacityNeverReturnsAnEmptyLeaf) {
   for (int i = 0; i < 3; ++i) tree.Set(i, 1.0);
   EXPECT_DOUBLE_EQ(tree.Total(), 3.0);
   EXPECT_EQ(tree.Find(2.999999), 2);
-  EXPECT_EQ(tree.Find(3.0), 2);   // at the total: the last positive leaf
+  EXPECT_EQ(tree.Find(3.0), 2);  // at the total: the last positive leaf
   EXPECT_EQ(tree.Find(10.0), 2);
 }
 
@@ -126,7 +126,6 @@ TEST(PrioritizedReplay, UniformModeHasUnitWeights) {
   EXPECT_EQ(sample.weights, Vector::Ones(32));
   EXPECT_DOUBLE_EQ(buffer.Probability(4), 0.1);
 }
-
 
 // An episode of three decisions covering 2, 3 and 1 ticks, slow-fast-slow, the last done.
 std::vector<Transition> ThreeDecisions() {

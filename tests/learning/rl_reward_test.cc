@@ -12,7 +12,8 @@ namespace {
 std::vector<DecisionRecord> Decisions(const std::vector<int>& ticks, int max_steps) {
   std::vector<DecisionRecord> decisions;
   for (size_t k = 0; k < ticks.size(); ++k) {
-    decisions.push_back({Vector::Constant(1, static_cast<double>(ticks[k]) / max_steps), static_cast<int>(k % 2), ticks[k]});
+    decisions.push_back(
+        {Vector::Constant(1, static_cast<double>(ticks[k]) / max_steps), static_cast<int>(k % 2), ticks[k]});
   }
   return decisions;
 }
@@ -46,8 +47,8 @@ TEST(SpreadReward, SlowCallCostAndUnexecutedDecisions) {
   const std::vector<Transition> t =
       EpisodeTransitions(Decisions({0, 4, 10}, 10), {10, true, "success", Vector::Ones(1)}, config);
   ASSERT_EQ(t.size(), 2u);
-  EXPECT_NEAR(t[0].reward, 0.4, 1e-12);          // fast: 4 ticks of 1/10
-  EXPECT_NEAR(t[1].reward, 0.6 - 0.05, 1e-12);   // slow: 6 ticks, minus the cost
+  EXPECT_NEAR(t[0].reward, 0.4, 1e-12);         // fast: 4 ticks of 1/10
+  EXPECT_NEAR(t[1].reward, 0.6 - 0.05, 1e-12);  // slow: 6 ticks, minus the cost
   EXPECT_TRUE(t[1].done);
   EXPECT_THROW(EpisodeTransitions(Decisions({3, 3}, 10), {10, true, "", Vector()}, config), std::invalid_argument);
 }

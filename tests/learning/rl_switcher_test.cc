@@ -229,9 +229,9 @@ TEST(OnlineDqnSwitcher, PricesSlowCallsTowardsATargetShareAndResumesThePrice) {
   EXPECT_NEAR(trainer["slow_call_cost"].get<double>(), price, 1e-4);  // the curve rounds to 6 digits
   EXPECT_EQ(trainer["replay_rewards"], "without the slow call's cost");
   // The exported model records the price its Q-values were learnt at.
-  EXPECT_NEAR(rl::ReadJsonFile(dir + "/manifest.json")["reward"]["slow_call_cost"].get<double>(), trainer["slow_call_cost"].get<double>(), 1e-12);
+  EXPECT_NEAR(rl::ReadJsonFile(dir + "/manifest.json")["reward"]["slow_call_cost"].get<double>(),
+              trainer["slow_call_cost"].get<double>(), 1e-12);
 }
-
 
 TEST(OnlineDqnSwitcher, MonteCarloReturnsGoIntoTheReplay) {
   const std::string dir = FreshDir("monte_carlo");

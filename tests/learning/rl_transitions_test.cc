@@ -42,8 +42,8 @@ switch_decision_t Decision(int64_t episode, int tick, int64_t id, int8_t system,
   return d;
 }
 
-void WriteEpisode(LogWriter& log, int64_t id, int steps, const std::vector<switch_decision_t>& decisions,
-                  bool success, const std::string& reason) {
+void WriteEpisode(LogWriter& log, int64_t id, int steps, const std::vector<switch_decision_t>& decisions, bool success,
+                  const std::string& reason) {
   task_t task{};
   task.episode_id = id;
   task.task_name = "red_cube_on_plate";
@@ -85,14 +85,14 @@ TEST(LogTransitions, D4rlFileHoldsExactlyTheLoggedBoundaries) {
                  {Decision(1, 0, 1, 1, -1), Decision(1, 5, 2, 0, 1), Decision(1, 5, 2, 0, 1), Decision(1, 6, 3, 0, 0),
                   Decision(1, 7, 4, 1, 0)},
                  true, "success");
-    WriteEpisode(log, 2, 4, {Decision(2, 0, 5, 0, -1)}, false, "fault");      // skipped
+    WriteEpisode(log, 2, 4, {Decision(2, 0, 5, 0, -1)}, false, "fault");     // skipped
     WriteEpisode(log, 3, 20, {Decision(3, 0, 6, 0, -1)}, false, "timeout");  // one decision, timeout
   }
   RewardConfig reward;
   reward.outcome_reward = 1.0;
   reward.slow_call_cost = 0.05;
-  const LogTransitions read =
-      ReadLogTransitions(log_path, "run_a", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+  const LogTransitions read = ReadLogTransitions(
+      log_path, "run_a", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
   ASSERT_EQ(read.episodes.size(), 2u);
   ASSERT_EQ(read.skipped.size(), 1u);
   EXPECT_NE(read.skipped[0].find("episode 2: ended as a fault"), std::string::npos) << read.skipped[0];
@@ -161,8 +161,8 @@ TEST(LogTransitions, IdleTicksInTheLogAreChargedToTheirDecision) {
   RewardConfig reward;
   reward.slow_call_cost = 0.05;
   reward.idle_tick_cost = 0.02;
-  const LogTransitions read =
-      ReadLogTransitions(log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+  const LogTransitions read = ReadLogTransitions(
+      log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
   ASSERT_EQ(read.episodes.size(), 1u);
   const std::vector<Transition>& t = read.episodes[0].transitions;
   ASSERT_EQ(t.size(), 3u);

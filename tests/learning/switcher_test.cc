@@ -61,10 +61,9 @@ TEST(EveryKSwitcher, OneSlowChunkThenThreeChunkSlotsOfFastSteps) {
   // Fast chunks of 4: slow at 0, fast at 5, 9, 13, 17, slow again at 21 (the cycle's
   // 20 ticks are over), and the same from a new episode's start.
   const auto four = Schedule(*switcher, 42, 4);
-  const std::vector<std::pair<int, int8_t>> expected = {{0, kSystemSlow},  {5, kSystemFast},  {9, kSystemFast},
-                                                        {13, kSystemFast}, {17, kSystemFast}, {21, kSystemSlow},
-                                                        {26, kSystemFast}, {30, kSystemFast}, {34, kSystemFast},
-                                                        {38, kSystemFast}};
+  const std::vector<std::pair<int, int8_t>> expected = {
+      {0, kSystemSlow},  {5, kSystemFast},  {9, kSystemFast},  {13, kSystemFast}, {17, kSystemFast},
+      {21, kSystemSlow}, {26, kSystemFast}, {30, kSystemFast}, {34, kSystemFast}, {38, kSystemFast}};
   EXPECT_EQ(four, expected);
   EXPECT_EQ(switcher->algorithm(), "every-4");
 }
@@ -77,7 +76,7 @@ TEST(RandomSwitcher, SlowAtTheConfiguredRateRepeatablyPerSeed) {
   EXPECT_EQ(first, Decisions(*b, 20000));  // same seed and ids: the same decisions
   int slow = 0;
   for (int8_t s : first) slow += s == kSystemSlow;
-  EXPECT_NEAR(slow / 20000.0, 0.2, 0.01);  // binomial sd 0.0028
+  EXPECT_NEAR(slow / 20000.0, 0.2, 0.01);     // binomial sd 0.0028
   EXPECT_NE(first, Decisions(*a, 20000, 1));  // another episode: other decisions
   config.seed = 8;
   EXPECT_NE(first, Decisions(*MakeSwitcher(config), 20000));

@@ -20,9 +20,7 @@
 namespace ems::logger {
 namespace {
 
-std::string Temp(const std::string& name) {
-  return ems::testing::TempPath("dataset_" + name);
-}
+std::string Temp(const std::string& name) { return ems::testing::TempPath("dataset_" + name); }
 
 using LogWriter = ems::testing::TestLogWriter;
 
@@ -134,8 +132,8 @@ TEST(EpisodeDataset, ALoggedRunConvertsToExactlyTheLoggedTicksAndValues) {
   const TrainingDemos demos = ReadRobomimicHdf5(h5_path, 4);
   ASSERT_EQ(demos.samples(), 5u);
   EXPECT_EQ(demos.instructions[0], "put the red cube on the plate");
-  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 0], 0.2f);   // ee_pos x of tick 2
-  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 5], 0.02f);  // ee_ori z of tick 2
+  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 0], 0.2f);                // ee_pos x of tick 2
+  EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 5], 0.02f);               // ee_ori z of tick 2
   EXPECT_EQ(demos.images[(2 * 2 + 0) * 48 + 7], Pixel(2, 0, 7));  // 4 px views are not resized
 }
 
@@ -238,8 +236,8 @@ TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
   const std::map<std::string, int> counts = DemoCountsPerTask(h5_path);
   EXPECT_EQ(counts, (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 2}}));
 
-  const std::vector<std::string> tasks = {"red_cube_on_plate", "red_cube_in_bowl", "red_cube_on_plate",
-                                          "stack",             "red_cube_in_bowl", "red_cube_on_plate"};
+  const std::vector<std::string> tasks = {"red_cube_on_plate", "red_cube_in_bowl", "red_cube_on_plate", "stack",
+                                          "red_cube_in_bowl",  "red_cube_on_plate"};
   EXPECT_EQ(MatchCounts(tasks, counts), (std::vector<size_t>{0, 1, 2}));
   // stack is 2 short of 3: the fill takes one spare of each other task in turn.
   EXPECT_EQ(MatchCounts(tasks, {{"stack", 3}, {"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}),
@@ -256,7 +254,8 @@ TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
   EXPECT_EQ(stats.demos, 2);
   EXPECT_EQ(stats.samples, 10);
   EXPECT_THROW(writer.Add(bowl, "b"), std::logic_error);
-  EXPECT_EQ(DemoCountsPerTask(h5_path), (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}));
+  EXPECT_EQ(DemoCountsPerTask(h5_path),
+            (std::map<std::string, int>{{"red_cube_in_bowl", 1}, {"red_cube_on_plate", 1}}));
   EXPECT_EQ(ReadRobomimicHdf5(h5_path, 4).tasks, (std::vector<std::string>{"red_cube_in_bowl", "red_cube_on_plate"}));
   EXPECT_FALSE(std::filesystem::exists(h5_path + ".partial"));
 
@@ -280,8 +279,7 @@ TEST(EpisodeDataset, AnotherDatasetsCountsAreMatchedPerTaskThenFilled) {
 TEST(EpisodeDataset, PicksAreSplitIntoEachInputsOwnPositions) {
   // Inputs 0 and 2 have episodes, input 1 none, input 3 two; picks in inputs 0 and 3 only.
   const std::vector<size_t> input_of = {0, 0, 0, 2, 3, 3};
-  EXPECT_EQ(SplitByInput({0, 2, 5}, input_of, 4),
-            (std::vector<std::vector<size_t>>{{0, 2}, {}, {}, {1}}));
+  EXPECT_EQ(SplitByInput({0, 2, 5}, input_of, 4), (std::vector<std::vector<size_t>>{{0, 2}, {}, {}, {1}}));
   EXPECT_EQ(SplitByInput({3}, input_of, 4), (std::vector<std::vector<size_t>>{{}, {}, {0}, {}}));
   EXPECT_EQ(SplitByInput({}, input_of, 4), (std::vector<std::vector<size_t>>(4)));
   EXPECT_THROW(SplitByInput({6}, input_of, 4), std::invalid_argument);

@@ -11,9 +11,7 @@
 namespace ems::logger {
 namespace {
 
-std::string TempPath(const std::string& name) {
-  return ems::testing::TempPath(name);
-}
+std::string TempPath(const std::string& name) { return ems::testing::TempPath(name); }
 
 // Writes `count` events of 100 bytes on channels A and B alternately.
 void WriteLog(const std::string& path, int count) {
@@ -197,7 +195,6 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
   EXPECT_EQ(alone.files().size(), 1u);
   std::filesystem::remove_all(dir);
 }
-
 
 // Events of the rig's stream by index: SIM_STATE, the payload says which.
 void WriteStream(const std::filesystem::path& path, const std::vector<int>& indices, int64_t stamp_offset) {

@@ -49,15 +49,15 @@ constexpr const char* kRandom =
 
 TEST(Experiment, RandomSwitcherSettingsReachTheSwitcherCommand) {
   const std::string path = WriteExperiment("random", kRandom);
-  const Experiment experiment = LoadExperiment(path, {}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const Experiment experiment =
+      LoadExperiment(path, {}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   const std::vector<std::string>& argv = Process(experiment, "switcher").argv;
   EXPECT_EQ(FlagValue(argv, "--kind"), "random");
   EXPECT_EQ(std::stod(FlagValue(argv, "--slow-probability")), 0.25);
   EXPECT_EQ(FlagValue(argv, "--seed"), "11");
   EXPECT_EQ(FlagValue(argv, "--slow-probabilities"), "");  // no mixture unless asked
-  const Experiment mixture =
-      LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin", ems::testing::TempDir(),
-                     "udpm://239.255.76.67:7667?ttl=0");
+  const Experiment mixture = LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin",
+                                            ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   EXPECT_EQ(FlagValue(Process(mixture, "switcher").argv, "--slow-probabilities"), "0,0.10000000000000001,0.5,1");
   // Other kinds do not get the random switcher's flags.
   const Experiment fixed = LoadExperiment(path, {"switcher.kind=every-k"}, "/bin", ems::testing::TempDir(),
@@ -91,7 +91,8 @@ TEST(Experiment, WebsocketSettingsReachThePolicyCommandAndBadOnesNameTheKey) {
   const std::string path = WriteExperiment("remote", kRemote);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const Experiment experiment = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
-  const nlohmann::json settings = nlohmann::json::parse(FlagValue(Process(experiment, "slow_policy").argv, "--websocket"));
+  const nlohmann::json settings =
+      nlohmann::json::parse(FlagValue(Process(experiment, "slow_policy").argv, "--websocket"));
   EXPECT_EQ(settings.at("url"), "ws://127.0.0.1:8123");
   EXPECT_EQ(settings.at("image_size"), 96);
   EXPECT_EQ(settings.at("resize"), "pad");  // the default
@@ -121,9 +122,9 @@ TEST(Experiment, EpisodeOrderReachesTheRunnerAndIsChecked) {
   const std::string path = WriteExperiment("order", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   EXPECT_EQ(FlagValue(Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "runner").argv, "--order"), "tasks");
-  EXPECT_EQ(FlagValue(Process(LoadExperiment(path, {"order=trials"}, "/bin", "/tmp/run", url), "runner").argv,
-                      "--order"),
-            "trials");
+  EXPECT_EQ(
+      FlagValue(Process(LoadExperiment(path, {"order=trials"}, "/bin", "/tmp/run", url), "runner").argv, "--order"),
+      "trials");
   EXPECT_THROW(LoadExperiment(path, {"order=random"}, "/bin", "/tmp/run", url), std::exception);
 }
 
@@ -132,12 +133,14 @@ TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const std::vector<std::string> all =
       Process(LoadExperiment(path, {"lcm_buses=shared"}, "/bin", "/tmp/run", url), "lcm-logger").argv;
-  EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", "/tmp/run/log.lcm"}));
+  EXPECT_EQ(all, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet",
+                                           "--flush-interval=20", "/tmp/run/log.lcm"}));
   const std::vector<std::string> no_cameras =
       Process(LoadExperiment(path, {"lcm_buses=shared", "log.cameras=false"}, "/bin", "/tmp/run", url), "lcm-logger")
           .argv;
-  EXPECT_EQ(no_cameras, (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet",
-                                                  "--flush-interval=20", "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+  EXPECT_EQ(no_cameras,
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
+                                      "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
 }
 
 // A respawned logger's file: a part beside the first, which LcmLogReader merges with log.lcm.
@@ -158,7 +161,8 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
     EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-url"), url) << name;
   }
   EXPECT_EQ(Process(e, "lcm-logger").argv,
-            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", "/tmp/run/log.lcm"}));
+            (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
+                                      "/tmp/run/log.lcm"}));
   EXPECT_EQ(Process(e, "lcm-logger-CAMERAS").argv,
             (std::vector<std::string>{"lcm-logger", "--lcm-url=udpm://239.255.76.67:7700?ttl=0", "--force", "--quiet",
                                       "--flush-interval=20", "/tmp/run/log.CAMERAS.lcm"}));
@@ -240,8 +244,9 @@ TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
   const std::string path = WriteExperiment("network", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const Experiment e = LoadExperiment(
-      path, {"lcm_bus_ports={CAMERAS: 7700}",
-             "processes.slow_policy.network={delay_ms: 50, jitter_ms: 10, loss: 0.05, duplicate: 0.01, seed: 4}"},
+      path,
+      {"lcm_bus_ports={CAMERAS: 7700}",
+       "processes.slow_policy.network={delay_ms: 50, jitter_ms: 10, loss: 0.05, duplicate: 0.01, seed: 4}"},
       "/bin", "/tmp/run", url);
   const ProcessSpec& policy = Process(e, "slow_policy");
   const ProcessSpec& relay = Process(e, "slow_policy_link");
@@ -290,9 +295,8 @@ TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
   EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
                               "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
-  const Experiment prefetch =
-      LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear"}, "/bin",
-                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const Experiment prefetch = LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear"},
+                                             "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   const std::vector<std::string>& fuser = Process(prefetch, "fuser").argv;
   EXPECT_EQ(FlagValue(fuser, "--while-waiting"), "continue");
   EXPECT_EQ(FlagValue(fuser, "--prefetch-ticks"), "3");
@@ -333,7 +337,6 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
     EXPECT_LE(logger_nice, own);
   }
 }
-
 
 // The files the probe's active instances wrote: pid -> the incarnation it was given.
 std::map<int, std::string> ActiveProbes(const std::string& dir) {
@@ -390,7 +393,7 @@ TEST(Supervisor, AStandbyTakesOverWhenTheActiveProcessDies) {
   EXPECT_NE(next_standby, standby);
   supervisor.StopAll(3.0);
   EXPECT_EQ(supervisor.child("slow_policy").standby_pid, -1);
-  EXPECT_EQ(kill(next_standby, 0), -1);  // reaped
+  EXPECT_EQ(kill(next_standby, 0), -1);     // reaped
   EXPECT_EQ(ActiveProbes(dir).size(), 2u);  // the last standby never joined
   EXPECT_EQ(supervisor.child("slow_policy").last_exit_code, 0);
   const nlohmann::json resources = nlohmann::json::parse(supervisor.ResourcesJson());

@@ -142,10 +142,15 @@ slurm: {partition: short, cpus_per_task: 1, mem: 2G, time: "00:10:00", max_paral
   EXPECT_EQ(script.find("switcher.every_k=4"), std::string::npos);  // s01 is not listed
   EXPECT_NE(script.find("eval \"${commands[$SLURM_ARRAY_TASK_ID]}\""), std::string::npos);
   const std::vector<std::string> args = SbatchArguments(plan, 2);
-  const std::vector<std::string> expected = {"--parsable",      "--job-name=ems-k",  "--array=0-1%2",
-                                             "--cpus-per-task=1", "--mem=2G",         "--time=00:10:00",
+  const std::vector<std::string> expected = {"--parsable",
+                                             "--job-name=ems-k",
+                                             "--array=0-1%2",
+                                             "--cpus-per-task=1",
+                                             "--mem=2G",
+                                             "--time=00:10:00",
                                              "--output=" + plan.dir + "/slurm/array_%A_%a.out",
-                                             "--partition=short", "--qos=low"};
+                                             "--partition=short",
+                                             "--qos=low"};
   EXPECT_EQ(args, expected);
 }
 

@@ -310,7 +310,8 @@ TEST(WebsocketPolicy, BadSettingsAreErrorsNamingTheKey) {
       },
       std::invalid_argument);
   const std::pair<nlohmann::json, std::string> cases[] = {
-      {{{"url", "http://127.0.0.1:8000"}}, "websocket.url: expected ws://HOST:PORT[/PATH], got 'http://127.0.0.1:8000'"},
+      {{{"url", "http://127.0.0.1:8000"}},
+       "websocket.url: expected ws://HOST:PORT[/PATH], got 'http://127.0.0.1:8000'"},
       {{{"bogus", 1}}, "websocket.bogus: unknown key"},
       {{{"image_size", "big"}}, "websocket.image_size: cannot read \"big\" as the expected type"},
       {{{"state_layout", {"ee_pos", "elbow"}}}, "websocket.state_layout: unknown part 'elbow'"},

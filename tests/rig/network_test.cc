@@ -50,13 +50,14 @@ long long DetailCounter(const std::string& detail, const std::string& key) {
 TEST(Network, ImpairedLinkToTheSlowPolicyCostsTimeNotResults) {
   ASSERT_TRUE(InPrivateNetwork()) << "needs a private network namespace (./ems test)";
   const std::vector<std::string> common = {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2",
-                                           "--set", "log.cameras=false", "--set", "timeouts.rerequest_s=0.3",
+                                           "--set", "log.cameras=false",         "--set", "timeouts.rerequest_s=0.3",
                                            "--set", "timeouts.republish_s=0.3"};
   const std::string clean = FreshRunDir("network_clean"), impaired = FreshRunDir("network_impaired");
   ASSERT_EQ(Launch("expert/s2_only", common, clean).exit_code, 0) << ReadFile(clean + "/launch.out");
   std::vector<std::string> args = common;
-  args.insert(args.end(), {"--set", "processes.slow_policy.network={delay_ms: 50, jitter_ms: 10, loss: 0.2, "
-                                    "duplicate: 0.05, reorder: 0.05, seed: 3}"});
+  args.insert(args.end(), {"--set",
+                           "processes.slow_policy.network={delay_ms: 50, jitter_ms: 10, loss: 0.2, "
+                           "duplicate: 0.05, reorder: 0.05, seed: 3}"});
   const LaunchResult run = Launch("expert/s2_only", args, impaired);
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
@@ -100,7 +101,6 @@ TEST(Network, ImpairedLinkToTheSlowPolicyCostsTimeNotResults) {
               duplicated, chunks_lost, fuser.c_str());
 }
 
-
 // Runs a shell command; its exit status.
 int Shell(const std::string& command) {
   const int status = std::system(command.c_str());
@@ -129,16 +129,19 @@ TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
     std::string name;
     ~RemoveHost() { Shell("ip netns del " + name + " 2>/dev/null"); }
   } remove_host{host};  // also when the set-up below fails half-way
-  ASSERT_EQ(Shell("ip link set lo up && ip netns add " + host + " && " + in_host + "ip link set lo up && "
-                  "ip link add ems_rig0 type veth peer name ems_gpu0 netns " + host + " && "
+  ASSERT_EQ(Shell("ip link set lo up && ip netns add " + host + " && " + in_host +
+                  "ip link set lo up && "
+                  "ip link add ems_rig0 type veth peer name ems_gpu0 netns " +
+                  host +
+                  " && "
                   "ip addr add 10.231.0.1/24 dev ems_rig0 && ip link set ems_rig0 up && "
                   "ip route add 224.0.0.0/4 dev ems_rig0 && " +
                   in_host + "ip addr add 10.231.0.2/24 dev ems_gpu0 && " + in_host + "ip link set ems_gpu0 up && " +
                   in_host + "ip route add 224.0.0.0/4 dev ems_gpu0"),
             0);
-  const std::vector<std::string> common = {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2",
-                                           "--set", "log.cameras=false", "--set", "render.enabled=false",
-                                           "--set", "lcm_ttl=1"};
+  const std::vector<std::string> common = {
+      "--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "log.cameras=false",
+      "--set", "render.enabled=false",      "--set", "lcm_ttl=1"};
   const std::string one = FreshRunDir("hosts_one"), two = FreshRunDir("hosts_two");
   ASSERT_EQ(Launch("expert/s2_only", common, one).exit_code, 0) << ReadFile(one + "/launch.out");
   std::vector<std::string> args = common;

@@ -76,17 +76,16 @@ std::map<int64_t, episode_t> EpisodeEnds(const std::vector<LoggedEvent>& log) {
 
 TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
   const std::string run = FreshRunDir("e2e");
-  const LaunchResult result =
-      Launch("expert/fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
+  const LaunchResult result = Launch(
+      "expert/fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
 
   std::set<std::string> channels;
   for (const LoggedEvent& event : log) channels.insert(event.channel);
-  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask,
-                              ch::kCameras, ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow,
-                              ch::kActionFast, ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus,
-                              ch::kProcessStatus}) {
+  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras,
+                              ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast,
+                              ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus, ch::kProcessStatus}) {
     EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
   }
   // Issue 19: CAMERAS travels on its own bus, recorded by its own stock lcm-logger.
@@ -111,7 +110,8 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     imaged.insert({m.episode_id, m.tick});
   }
   for (const sim_state_t& m : DecodeAll<sim_state_t>(log, ch::kSimState)) {
-    EXPECT_TRUE(imaged.count({m.episode_id, m.tick})) << "no CAMERAS for episode " << m.episode_id << " tick " << m.tick;
+    EXPECT_TRUE(imaged.count({m.episode_id, m.tick}))
+        << "no CAMERAS for episode " << m.episode_id << " tick " << m.tick;
   }
 
   const nlohmann::json results = Results(run);
@@ -165,7 +165,8 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
   // gripper is the incoming system's (slow for fast -> slow, fast for slow -> fast).
   std::map<std::pair<int64_t, int64_t>, std::map<int8_t, action_chunk_t>> chunks;
   for (const char* channel : {ch::kActionSlow, ch::kActionFast}) {
-    for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel)) chunks[{m.episode_id, m.decision_id}][m.source] = m;
+    for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel))
+      chunks[{m.episode_id, m.decision_id}][m.source] = m;
   }
   int checked = 0;
   int64_t last_slow_decision = 0, last_episode = 0;
@@ -178,7 +179,8 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     if (m.source == kFused) {
       const bool fast_to_slow = here.count(kChunkSlow) > 0;
       const std::vector<float>& slow_action =
-          fast_to_slow ? here.at(kChunkSlow).actions[0] : chunks[{m.episode_id, last_slow_decision}].at(kChunkSlow).actions[5];
+          fast_to_slow ? here.at(kChunkSlow).actions[0]
+                       : chunks[{m.episode_id, last_slow_decision}].at(kChunkSlow).actions[5];
       const std::vector<float>& fast_action = here.at(kChunkFast).actions[0];
       for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(m.action[i], 0.5f * (slow_action[i] + fast_action[i]));
       EXPECT_FLOAT_EQ(m.action[6], fast_to_slow ? slow_action[6] : fast_action[6]);
@@ -227,9 +229,9 @@ struct LatencyRun {
 };
 
 LatencyRun RunTwiceWithLatency(const std::string& name, const std::vector<std::string>& extra) {
-  std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
-                                   "--set", "render.enabled=false",
-                                   "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"};
+  std::vector<std::string> args = {
+      "--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
+      "--set", "render.enabled=false",      "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"};
   args.insert(args.end(), extra.begin(), extra.end());
   const std::string first = FreshRunDir(name + "_a"), second = FreshRunDir(name + "_b");
   LatencyRun run;
@@ -275,7 +277,7 @@ TEST_F(ProcessSet, ModelledSlowLatencyHoldsTheArmThreeTicksPerChunk) {
 // decision runs 5 actions; the same seeds give the same log twice.
 TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
   const LatencyRun run = RunTwiceWithLatency("prefetch", {"--set", "slow_policy.executable=8", "--set",
-                                                                 "while_waiting=continue", "--set", "prefetch_ticks=3"});
+                                                          "while_waiting=continue", "--set", "prefetch_ticks=3"});
   ASSERT_GT(run.steps, 0);
   std::map<int64_t, int> actions_per_decision;
   for (const auto& [tick, sent] : run.ticks) {
@@ -344,19 +346,17 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   int camera_port = FreePort();
   while (camera_port == port) camera_port = FreePort();
   const std::string run = FreshRunDir("garbage");
-  const pid_t launcher = LaunchInBackground(
-      "expert/fixed_switching",
-      {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url, "--set",
-       "lcm_bus_ports={CAMERAS: " + std::to_string(camera_port) + "}"},
-      run);
+  const pid_t launcher =
+      LaunchInBackground("expert/fixed_switching",
+                         {"--set", "tasks=[red_cube_in_basket]", "--set", "trials=1", "--set", "lcm_url=" + url,
+                          "--set", "lcm_bus_ports={CAMERAS: " + std::to_string(camera_port) + "}"},
+                         run);
   lcm::LCM lcm(url);
   ASSERT_TRUE(lcm.good());
   // CAMERAS travels on its own bus (issue 19): its garbage goes there.
   lcm::LCM camera_bus(LocalUrl(camera_port));
   ASSERT_TRUE(camera_bus.good());
-  auto bus = [&](const char* channel) -> lcm::LCM& {
-    return std::string(channel) == ch::kCameras ? camera_bus : lcm;
-  };
+  auto bus = [&](const char* channel) -> lcm::LCM& { return std::string(channel) == ch::kCameras ? camera_bus : lcm; };
   std::atomic<int> latest_tick{-1};
   std::atomic<bool> done{false};
   // A raw handler: the garbage we publish ourselves must not trip a typed decoder here.
@@ -389,18 +389,23 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
     return bytes;
   };
   const std::vector<std::pair<const char*, std::vector<uint8_t>>> forgeries = {
-      {ch::kJointCommand, forged(joint_command_t{})}, {ch::kSimState, forged(sim_state_t{})},
-      {ch::kArmJoints, forged(arm_joints_t{})},       {ch::kRobotState, forged(robot_state_t{})},
-      {ch::kCameras, forged(camera_frame_t{})},       {ch::kArmCommand, forged(arm_command_t{})},
-      {ch::kActionSlow, forged(action_chunk_t{})},    {ch::kActionFast, forged(action_chunk_t{})},
-      {ch::kSwitchDecision, forged(switch_decision_t{})}, {ch::kTask, forged(task_t{})},
+      {ch::kJointCommand, forged(joint_command_t{})},
+      {ch::kSimState, forged(sim_state_t{})},
+      {ch::kArmJoints, forged(arm_joints_t{})},
+      {ch::kRobotState, forged(robot_state_t{})},
+      {ch::kCameras, forged(camera_frame_t{})},
+      {ch::kArmCommand, forged(arm_command_t{})},
+      {ch::kActionSlow, forged(action_chunk_t{})},
+      {ch::kActionFast, forged(action_chunk_t{})},
+      {ch::kSwitchDecision, forged(switch_decision_t{})},
+      {ch::kTask, forged(task_t{})},
       {ch::kEpisode, forged(episode_t{})}};
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (waitpid(launcher, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline) {
     if (latest_tick >= 0) {
-      for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask,
-                                  ch::kCameras, ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow,
-                                  ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
+      for (const char* channel :
+           {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras, ch::kRobotState,
+            ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
         bus(channel).publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
         bus(channel).publish(channel, &wrong_type);
       }
@@ -459,7 +464,8 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   const nlohmann::json results = Results(run);
   EXPECT_EQ(results["episodes"].size(), 1u);
   std::printf("garbage test: %d NaN commands sent, %lld refused; bad messages:", nan_sent, refused);
-  for (const auto& [name, status] : last_status) std::printf(" %s=%lld", name.c_str(), static_cast<long long>(status.bad_messages));
+  for (const auto& [name, status] : last_status)
+    std::printf(" %s=%lld", name.c_str(), static_cast<long long>(status.bad_messages));
   std::printf("\n");
 }
 
@@ -561,17 +567,18 @@ TEST_F(ProcessSet, KilledFuserIsRespawnedAndNeverExecutesAStaleChunk) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill_fuser");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false"},
-      run);
+  const pid_t launcher = LaunchInBackground("expert/s2_only",
+                                            {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set",
+                                             "lcm_url=" + url, "--set", "render.enabled=false"},
+                                            run);
   const int killed_pid = KillOnceSlowPolicyActs(url, launcher, "fuser");
   ASSERT_GT(killed_pid, 0) << "never saw the fuser at work";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
   EXPECT_NE(ReadFile(run + "/events.txt").find("fuser: exit 137 (signal 9), respawn"), std::string::npos);
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
   std::map<int64_t, int> observed;  // slow decision id -> observation tick of its chunk
-  for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, ch::kActionSlow)) observed.emplace(m.decision_id, m.observation_tick);
+  for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, ch::kActionSlow))
+    observed.emplace(m.decision_id, m.observation_tick);
   int slow_commands = 0;
   bool restarted_ids = false;
   for (const arm_command_t& m : DecodeAll<arm_command_t>(log, ch::kArmCommand)) {
@@ -596,11 +603,12 @@ TEST_F(ProcessSet, StalledEpisodeIsAFaultWithTheWorldsStepsInResultsAndLog) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("stall");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url,
-                         "--set", "clock=realtime", "--set", "render.enabled=false", "--set", "timeouts.stall_s=2",
-                         "--set", "processes.fuser.restart={when: never}"},
-      run);
+  const pid_t launcher =
+      LaunchInBackground("expert/s2_only",
+                         {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=1", "--set", "lcm_url=" + url, "--set",
+                          "clock=realtime", "--set", "render.enabled=false", "--set", "timeouts.stall_s=2", "--set",
+                          "processes.fuser.restart={when: never}"},
+                         run);
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "fuser"), 0) << "never saw the fuser at work";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
   const nlohmann::json episode = Results(run).at("episodes").at(0);
@@ -618,10 +626,10 @@ TEST_F(ProcessSet, KilledSimFaultsItsEpisodeAtOnceAndTheNextOneRuns) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill_sim");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false"},
-      run);
+  const pid_t launcher = LaunchInBackground("expert/s2_only",
+                                            {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set",
+                                             "lcm_url=" + url, "--set", "render.enabled=false"},
+                                            run);
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "sim"), 0) << "never saw the sim at work";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
   const nlohmann::json episodes = Results(run).at("episodes");
@@ -643,10 +651,11 @@ TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill_logger");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false", "--set", "log.mirror=false"},
-      run);
+  const pid_t launcher =
+      LaunchInBackground("expert/s2_only",
+                         {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url, "--set",
+                          "render.enabled=false", "--set", "log.mirror=false"},
+                         run);
   const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
@@ -680,10 +689,11 @@ TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill_logger_mirror");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false", "--set", "log.mirror=true"},
-      run);
+  const pid_t launcher =
+      LaunchInBackground("expert/s2_only",
+                         {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url, "--set",
+                          "render.enabled=false", "--set", "log.mirror=true"},
+                         run);
   const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
@@ -717,10 +727,11 @@ TEST_F(ProcessSet, KilledRunnerResumesTheRunningEpisodeFromItsProgressAndTheLog)
   const int port = FreePort();
   const std::string url = LocalUrl(port);
   const std::string run = FreshRunDir("kill_runner");
-  const pid_t launcher = LaunchInBackground(
-      "expert/s2_only", {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url,
-                         "--set", "render.enabled=false", "--set", "clock=realtime"},
-      run);
+  const pid_t launcher =
+      LaunchInBackground("expert/s2_only",
+                         {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url, "--set",
+                          "render.enabled=false", "--set", "clock=realtime"},
+                         run);
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "runner"), 0) << "never saw the runner";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
   EXPECT_NE(ReadFile(run + "/events.txt").find("runner: exit 137 (signal 9), respawn"), std::string::npos)
@@ -760,7 +771,8 @@ TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
   EXPECT_EQ(kind.exit_code, 2);
   EXPECT_NE(kind.output.find("unknown switcher kind 'coin-flip'"), std::string::npos) << kind.output;
   // A process that cannot start stops the run with that process's own message.
-  const LaunchResult broken = Launch("expert/s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
+  const LaunchResult broken =
+      Launch("expert/s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
   EXPECT_EQ(broken.exit_code, 2);
   EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
 }
@@ -779,8 +791,7 @@ TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
   // Both are keypoint CNNs (System 2 the larger, predicting 10 actions and sending the 5
   // it executes and 1 for fusion); System 1 executes its 4-action chunks.
   EXPECT_EQ(slow.front().model.rfind("ems-model keypoint-cnn /", 0), 0u) << slow.front().model;
-  EXPECT_NE(slow.front().model.find("/models/s2, chunk 5+1 of 10 predicted"), std::string::npos)
-      << slow.front().model;
+  EXPECT_NE(slow.front().model.find("/models/s2, chunk 5+1 of 10 predicted"), std::string::npos) << slow.front().model;
   EXPECT_EQ(fast.front().model.rfind("ems-model keypoint-cnn /", 0), 0u) << fast.front().model;
   EXPECT_NE(fast.front().model.find("/models/s1, chunk 4+0"), std::string::npos) << fast.front().model;
   for (const action_chunk_t& chunk : slow) EXPECT_EQ(chunk.num_actions, 6);  // 5 executed + 1 for fusion

@@ -24,7 +24,8 @@ namespace {
 namespace ch = procs::channels;
 
 // Each episode's first chunk per decision (re-sent answers dropped), episodes in log order.
-std::vector<std::vector<action_chunk_t>> ChunksByEpisode(const std::vector<LoggedEvent>& log, const std::string& channel) {
+std::vector<std::vector<action_chunk_t>> ChunksByEpisode(const std::vector<LoggedEvent>& log,
+                                                         const std::string& channel) {
   std::vector<std::vector<action_chunk_t>> episodes;
   std::map<int64_t, size_t> index_of_episode;
   std::map<std::pair<int64_t, int64_t>, bool> seen;
@@ -136,8 +137,8 @@ TEST(RemotePolicy, RigRunsOnWhileTheServerIsDownAndUsesItOnceItIsUp) {
     if (!failed_first) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_TRUE(failed_first) << ReadFile(run + "/slow_policy.stderr");
-  launcher::ListeningChild server({BinDir() + "/ems_serve", EMS_SOURCE_DIR "/models/s2", "--port",
-                                   std::to_string(port)}, 60.0);
+  launcher::ListeningChild server(
+      {BinDir() + "/ems_serve", EMS_SOURCE_DIR "/models/s2", "--port", std::to_string(port)}, 60.0);
   ASSERT_EQ(WaitLauncher(launcher, 240), 0) << ReadFile(run + "/launch.out");
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
   const nlohmann::json results = nlohmann::json::parse(ReadFile(run + "/results.json"));

@@ -91,9 +91,7 @@ std::string ReadFile(const std::string& path) {
   return text.str();
 }
 
-std::string FreshRunDir(const std::string& name) {
-  return ems::testing::TempPath("rig_" + name);
-}
+std::string FreshRunDir(const std::string& name) { return ems::testing::TempPath("rig_" + name); }
 
 std::string LocalUrl(int port) { return launcher::LocalLcmUrl(port); }
 int FreePort() { return launcher::PickFreeUdpPort(); }

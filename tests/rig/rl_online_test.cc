@@ -25,8 +25,14 @@ int CurveRows(const std::string& path) {
 }
 
 int Train(const std::string& experiment, const std::string& out, int episodes, bool resume) {
-  std::vector<std::string> argv = {std::string(EMS_BIN_DIR) + "/ems_train_switcher", "--algo", "dqn", experiment,
-                                   "--episodes", std::to_string(episodes), "--out", out};
+  std::vector<std::string> argv = {std::string(EMS_BIN_DIR) + "/ems_train_switcher",
+                                   "--algo",
+                                   "dqn",
+                                   experiment,
+                                   "--episodes",
+                                   std::to_string(episodes),
+                                   "--out",
+                                   out};
   if (resume) argv.push_back("--resume");
   setenv("EMS_ROOT", EMS_SOURCE_DIR, 1);
   return launcher::WaitForExit(launcher::SpawnCommand(argv, out + ".out"));
@@ -45,10 +51,19 @@ TEST(OnlineDqnRun, SwitcherLearnsAsItActsAndResumes) {
   const std::string config = dir + "/dqn.json";
   std::ofstream(config) << R"({"dqn": {"learning_starts": 4, "batch_size": 16}, "checkpoint_every": 1})";
   const std::string out = dir + "/switcher";
-  std::vector<std::string> argv = {std::string(EMS_BIN_DIR) + "/ems_train_switcher", "--algo", "dqn", experiment,
-                                   "--episodes", "2", "--out", out, "--config", config};
+  std::vector<std::string> argv = {std::string(EMS_BIN_DIR) + "/ems_train_switcher",
+                                   "--algo",
+                                   "dqn",
+                                   experiment,
+                                   "--episodes",
+                                   "2",
+                                   "--out",
+                                   out,
+                                   "--config",
+                                   config};
   setenv("EMS_ROOT", EMS_SOURCE_DIR, 1);
-  ASSERT_EQ(launcher::WaitForExit(launcher::SpawnCommand(argv, dir + "/train1.out")), 0) << ReadFile(dir + "/train1.out");
+  ASSERT_EQ(launcher::WaitForExit(launcher::SpawnCommand(argv, dir + "/train1.out")), 0)
+      << ReadFile(dir + "/train1.out");
   EXPECT_EQ(CurveRows(out + "/learning_curve.csv"), 2) << ReadFile(out + "/learning_curve.csv");
   EXPECT_TRUE(std::filesystem::exists(out + "/provenance.json"));
 

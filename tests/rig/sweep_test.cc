@@ -123,7 +123,8 @@ TEST(Sweep, LocalAndSlurmBackendsGiveTheSameEpisodesAndRows) {
   ASSERT_EQ(local_episodes.size(), 4u);  // 2 settings x 2 shards x 1 trial x 1 task
   EXPECT_EQ(local_episodes, slurm_episodes);
   for (const std::string& sweep_dir : {local, slurm}) {
-    ASSERT_EQ(Shell(BinDir() + "/ems_analyze '" + sweep_dir + "' --strict --out '" + sweep_dir + "/analysis'", &output), 0)
+    ASSERT_EQ(Shell(BinDir() + "/ems_analyze '" + sweep_dir + "' --strict --out '" + sweep_dir + "/analysis'", &output),
+              0)
         << output;
   }
   const nlohmann::json rows = RowsOf(local + "/analysis");

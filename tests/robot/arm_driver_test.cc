@@ -87,7 +87,7 @@ TEST(GripperLatch, ClosesAndOpensOnlyPastItsThresholds) {
   EXPECT_EQ(latch.Update(-0.19), 1.0);  // inside the band: stays closed
   EXPECT_EQ(latch.Update(0.0), 1.0);
   EXPECT_EQ(latch.Update(std::nan("")), 1.0);  // no decision
-  EXPECT_EQ(latch.Update(-0.21), -1.0); // past -0.2: open
+  EXPECT_EQ(latch.Update(-0.21), -1.0);        // past -0.2: open
   EXPECT_EQ(latch.Update(0.15), -1.0);
   latch.Update(1.0);
   latch.Reset();

@@ -47,8 +47,7 @@ TEST(OscPose, TracksCommandedDeltasInFreeSpace) {
     // Amplitudes and rates keep the whole path inside the reachable space above the table.
     action << 0.3 * std::sin(phase), 0.6 * std::cos(0.7 * phase), 0.2 * std::sin(0.67 * phase),
         0.1 * std::sin(2.0 * phase), 0.1 * std::cos(2.7 * phase), 0.2 * std::sin(1.33 * phase), 1.0;
-    const Eigen::Isometry3d target =
-        ActionToTargetPose(world.TcpPose(), action, controller.ik().config());
+    const Eigen::Isometry3d target = ActionToTargetPose(world.TcpPose(), action, controller.ik().config());
     const ArmCommand command = controller.Command(world.ArmJoints(), action);
     world.Step({command.joints_rad, command.finger_opening_m});
     const Eigen::Isometry3d reached = world.TcpPose();

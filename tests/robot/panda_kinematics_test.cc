@@ -30,11 +30,13 @@ TEST(PandaKinematics, MatchesMujocoTcpSiteOverRandomConfigurations) {
   double worst_position_m = 0, worst_rotation = 0;
   for (int trial = 0; trial < 200; ++trial) {
     const JointVector q = RandomConfiguration(rng);
-    for (int i = 0; i < kArmDof; ++i) d->qpos[m.jnt_qposadr[sim::RequireId(m, mjOBJ_JOINT, "joint" + std::to_string(i + 1))]] = q[i];
+    for (int i = 0; i < kArmDof; ++i)
+      d->qpos[m.jnt_qposadr[sim::RequireId(m, mjOBJ_JOINT, "joint" + std::to_string(i + 1))]] = q[i];
     mj_kinematics(&m, d);
     const Eigen::Isometry3d fk = kinematics.TcpPose(q);
     const Eigen::Vector3d mj_position(d->site_xpos[3 * site], d->site_xpos[3 * site + 1], d->site_xpos[3 * site + 2]);
-    const Eigen::Matrix3d mj_rotation = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * site);
+    const Eigen::Matrix3d mj_rotation =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * site);
     worst_position_m = std::max(worst_position_m, (fk.translation() - mj_position).norm());
     worst_rotation = std::max(worst_rotation, (fk.linear() - mj_rotation).cwiseAbs().maxCoeff());
   }

@@ -48,11 +48,11 @@ TEST(OffscreenRenderer, ObjectAppearsWhereTheCameraModelProjectsIt) {
     const uint8_t* rgb = image.At(pixel.row, pixel.col);
     const int r = rgb[0], g = rgb[1], b = rgb[2];
     if (std::string(name) == "red_cube") {
-      EXPECT_TRUE(r > 90 && r > 2 * g && r > 2 * b) << "pixel " << pixel.row << "," << pixel.col << " = " << r
-                                                   << " " << g << " " << b;
+      EXPECT_TRUE(r > 90 && r > 2 * g && r > 2 * b)
+          << "pixel " << pixel.row << "," << pixel.col << " = " << r << " " << g << " " << b;
     } else {
-      EXPECT_TRUE(b > 90 && b > 1.5 * r && b > 1.5 * g) << "pixel " << pixel.row << "," << pixel.col << " = " << r
-                                                       << " " << g << " " << b;
+      EXPECT_TRUE(b > 90 && b > 1.5 * r && b > 1.5 * g)
+          << "pixel " << pixel.row << "," << pixel.col << " = " << r << " " << g << " " << b;
     }
   }
 }
