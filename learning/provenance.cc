@@ -34,6 +34,21 @@ nlohmann::json FileProvenance(const std::string& path) {
   return {{"path", path}, {"fnv1a64", FileHash(path)}, {"bytes", std::filesystem::file_size(path)}};
 }
 
+std::vector<std::string> CommandsSoFar(const std::string& dir, const std::string& command) {
+  std::vector<std::string> commands;
+  std::ifstream in(dir + "/provenance.json");
+  if (in) {
+    const nlohmann::json earlier = nlohmann::json::parse(in, nullptr, false);
+    if (!earlier.is_discarded() && earlier.contains("commands") && earlier["commands"].is_array()) {
+      for (const auto& c : earlier["commands"]) {
+        if (c.is_string()) commands.push_back(c.get<std::string>());
+      }
+    }
+  }
+  commands.push_back(command);
+  return commands;
+}
+
 std::string SourceRevision() {
   const char* revision = std::getenv("EMS_REVISION");
   return revision != nullptr ? revision : "unknown";

@@ -33,6 +33,10 @@ nlohmann::json ToJson(const Provenance& provenance);
 void WriteProvenance(const std::string& dir, const Provenance& provenance);
 // {"path", "fnv1a64", "bytes"} of a file (FileHash in model_manifest.h).
 nlohmann::json FileProvenance(const std::string& path);
+// The commands of DIR/provenance.json (a model a resumed run continues), then `command`:
+// a resumed training's provenance lists every command that trained it. Just `command`
+// when there is no earlier provenance or it cannot be read.
+std::vector<std::string> CommandsSoFar(const std::string& dir, const std::string& command);
 // $EMS_REVISION, or "unknown".
 std::string SourceRevision();
 // The command line of a trainer's main, its arguments joined by spaces.

@@ -157,6 +157,7 @@ int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::
       {"steps", learner.steps()}};
   ems::learning::Provenance provenance;
   provenance.command = command;
+  if (flags.GetBool("resume", false)) provenance.commands = ems::learning::CommandsSoFar(out, command);
   provenance.revision = ems::learning::SourceRevision();
   provenance.trainer = {{"kind", "iql"}, {"config", ToJson(config)}};
   provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(data_path).string());
@@ -295,6 +296,7 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
   const nlohmann::json settings = ReadJsonFile(out_dir + "/train_config.json");
   ems::learning::Provenance provenance;
   provenance.command = command;
+  if (flags.GetBool("resume", false)) provenance.commands = ems::learning::CommandsSoFar(out_dir, command);
   provenance.revision = ems::learning::SourceRevision();
   provenance.trainer = {{"kind", "dqn"}, {"config", settings}};
   // Online: it learnt from the episodes of this experiment on training seeds.

@@ -46,6 +46,20 @@ TEST(Provenance, EveryTrainerWritesTheSameKeys) {
   EXPECT_EQ(tuned["commands"].size(), 2u);
 }
 
+// A resumed training lists every command that trained the model.
+TEST(Provenance, AResumedRunKeepsTheEarlierCommands) {
+  const std::string dir = ems::testing::TempPath("provenance_resumed");
+  std::filesystem::create_directories(dir);
+  EXPECT_EQ(CommandsSoFar(dir, "ems train switcher --resume"), std::vector<std::string>{"ems train switcher --resume"});
+  Provenance first;
+  first.command = "ems train switcher --episodes 100";
+  WriteProvenance(dir, first);
+  EXPECT_EQ(CommandsSoFar(dir, "ems train switcher --resume"),
+            (std::vector<std::string>{"ems train switcher --episodes 100", "ems train switcher --resume"}));
+  std::ofstream(dir + "/provenance.json") << "{ not json";
+  EXPECT_EQ(CommandsSoFar(dir, "x"), std::vector<std::string>{"x"});
+}
+
 TEST(Provenance, RevisionAndCommandLine) {
   setenv("EMS_REVISION", "feedbeef", 1);
   EXPECT_EQ(SourceRevision(), "feedbeef");
