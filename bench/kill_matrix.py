@@ -8,8 +8,8 @@ frames in the log) is launched; once episode 1 has run for --after-s seconds its
 (from PROCESS_STATUS in the run's log; the logger's from /proc) gets SIGKILL. The table
 says whether the run completed with results.json, how many episodes it holds, whether
 `ems analyze --strict` agrees with it, how many SIM_STATE ticks of the episodes are
-missing from the log (from every part of it, and the mirror logger's when the run has
-one: --set log.mirror=true), and the time from the kill to the respawned process's first
+missing from the log (from every part of it, and the mirror logger's, log.mirror, on
+by default), and the time from the kill to the respawned process's first
 heartbeat (for the logger: to the first event of log.part1.lcm).
 
   bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S] [--set K=V ...]

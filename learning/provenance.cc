@@ -3,9 +3,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <stdexcept>
 
 #include "learning/model_manifest.h"
+#include "learning/rl/switcher_model.h"
 
 namespace ems::learning {
 
@@ -20,14 +20,7 @@ nlohmann::json ToJson(const Provenance& p) {
 }
 
 void WriteProvenance(const std::string& dir, const Provenance& provenance) {
-  const std::string path = dir + "/provenance.json", temporary = path + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + temporary);
-    out << ToJson(provenance).dump(2) << '\n';
-    if (!out) throw std::runtime_error("write failed: " + temporary);
-  }
-  std::filesystem::rename(temporary, path);
+  rl::WriteJsonFile(dir + "/provenance.json", ToJson(provenance));
 }
 
 nlohmann::json FileProvenance(const std::string& path) {

@@ -181,22 +181,14 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
   struct Gap {
     OwnedEvent last, first;
   };
-  const auto copy = [](const lcm::LogEvent& event) {
-    OwnedEvent owned;
-    owned.event = event;
-    owned.bytes.assign(static_cast<const uint8_t*>(event.data),
-                       static_cast<const uint8_t*>(event.data) + event.datalen);
-    owned.event.data = owned.bytes.data();
-    return owned;
-  };
   std::vector<Gap> gaps;
   std::optional<OwnedEvent> previous_last;
   for (const std::string& part : parts) {
     File file(part);
     std::optional<OwnedEvent> first, last;
     for (const lcm::LogEvent* event = file.Next(); event != nullptr; event = file.Next()) {
-      if (!first) first = copy(*event);
-      last = copy(*event);
+      if (!first) first.emplace(*event);
+      last.emplace(*event);
     }
     if (previous_last && first) gaps.push_back({std::move(*previous_last), std::move(*first)});
     if (last) previous_last = std::move(last);
@@ -243,10 +235,9 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
     while (!window.empty() && window.front().event.timestamp < gaps[g].last.event.timestamp - kWindowUs) {
       window.pop_front();
     }
-    if (event->timestamp >= gaps[g].last.event.timestamp - kWindowUs) window.push_back(copy(*event));
+    if (event->timestamp >= gaps[g].last.event.timestamp - kWindowUs) window.emplace_back(*event);
   }
   while (g < gaps.size()) resolve();
-  for (OwnedEvent& event : filled_) event.event.data = event.bytes.data();
 }
 
 LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {

@@ -65,6 +65,11 @@ class LcmLogReader {
     lcm::LogEvent event{};
     std::vector<uint8_t> bytes;
     OwnedEvent() = default;
+    explicit OwnedEvent(const lcm::LogEvent& source)
+        : event(source),
+          bytes(static_cast<const uint8_t*>(source.data), static_cast<const uint8_t*>(source.data) + source.datalen) {
+      event.data = bytes.data();
+    }
     OwnedEvent(const OwnedEvent& other) : event(other.event), bytes(other.bytes) { event.data = bytes.data(); }
     OwnedEvent(OwnedEvent&& other) noexcept : event(other.event), bytes(std::move(other.bytes)) {
       event.data = bytes.data();

@@ -32,8 +32,8 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknow
 //   snapshots/episode_NNNNN/   the model after episode N (snapshot_every > 0), each a
 //                              `dqn` model folder
 // The replay holds the episode's n-step transitions (dqn.n_step; 1: one per decision,
-// 0: Monte-Carlo returns to the episode's end), with rewards without the slow call's cost; the learner subtracts the
-// current price when it samples them (a fixed cost, or a price that dual ascent moves
+// 0: Monte-Carlo returns to the episode's end), their rewards without the slow call's
+// cost; the learner subtracts the current price when it samples them (a fixed cost, or a price that dual ascent moves
 // towards reward.target_slow_share, SlowCallPrice).
 // A new trainer resumes from DIR/checkpoint when it exists (a respawned switcher
 // process or `--resume`) and drops curve rows past the checkpoint.

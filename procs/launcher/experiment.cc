@@ -4,6 +4,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -121,6 +122,8 @@ T Get(const YAML::Node& node, const std::string& path, const std::string& key) {
   }
 }
 
+bool IsPolicy(const std::string& process) { return process == "slow_policy" || process == "fast_policy"; }
+
 RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const std::string& key,
                           RestartPolicy policy) {
   if (!node) return policy;
@@ -132,12 +135,14 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
   if (policy.standby != "auto" && policy.standby != "true" && policy.standby != "false") {
     Fail(path, key + ".standby", "expected auto, true or false, got '" + policy.standby + "'");
   }
+  static const std::vector<std::string> kKeys = {"when", "backoff_initial_s", "backoff_max_s", "max_restarts",
+                                                 "standby"};
   for (const auto& field : node) {
     const std::string name = field.first.as<std::string>();
-    if (name != "when" && name != "backoff_initial_s" && name != "backoff_max_s" && name != "max_restarts" &&
-        name != "standby") {
-      Fail(path, key + "." + name,
-           "unknown key (known: when, backoff_initial_s, backoff_max_s, max_restarts, standby)");
+    if (std::find(kKeys.begin(), kKeys.end(), name) == kKeys.end()) {
+      std::string known;
+      for (const std::string& k : kKeys) known += (known.empty() ? "" : ", ") + k;
+      Fail(path, key + "." + name, "unknown key (known: " + known + ")");
     }
   }
   if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
@@ -492,7 +497,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     for (const std::string& process : ProcessNames()) known = known || process == name;
     if (!known) Fail(path, "processes." + name, "unknown process (known: " + Join(ProcessNames()) + ")");
     if (!item.second.IsMap()) Fail(path, "processes." + name, "expected a mapping {enabled, restart, flags}");
-    const bool policy = name == "slow_policy" || name == "fast_policy";
+    const bool policy = IsPolicy(name);
     for (const auto& field : item.second) {
       const std::string key = field.first.as<std::string>();
       if (key == "network" && !policy) {
@@ -571,7 +576,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     if (overrides_node && overrides_node["host"]) spec.netns = host_netns.at(overrides_node["host"].as<std::string>());
     spec.restart = ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), path,
                                "processes." + name + ".restart", restart);
-    const bool is_policy = name == "slow_policy" || name == "fast_policy";
+    const bool is_policy = IsPolicy(name);
     if (!is_policy && overrides_node && overrides_node["restart"] && overrides_node["restart"]["standby"] &&
         spec.restart.standby == "true") {
       Fail(path, "processes." + name + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
@@ -646,7 +651,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
       }
       if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
       if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
-    } else if (name == "slow_policy" || name == "fast_policy") {
+    } else if (IsPolicy(name)) {
       const YAML::Node& p = config[name];
       a = {bin_dir + "/ems_policy",
            "--clock",

@@ -173,11 +173,7 @@ void Supervisor::Spawn(Child& child) {
     // A standby that died since the last Poll is reaped here and replaced by a cold start.
     int status = 0;
     struct rusage usage {};
-    if (wait4(child.standby_pid, &status, WNOHANG, &usage) == child.standby_pid) {
-      Account(child, usage);
-      Event(child.spec.name + ": standby exited " + std::to_string(ExitCode(status)) + ", not replaced");
-      child.standby_pid = -1;
-    }
+    if (wait4(child.standby_pid, &status, WNOHANG, &usage) == child.standby_pid) StandbyExited(child, status, usage);
   }
   if (child.standby_pid > 0) {
     // The standby has LibTorch and its model loaded: it joins the rig at once.
@@ -205,6 +201,12 @@ void Supervisor::SpawnStandby(Child& child) {
   ++child.standbys;
 }
 
+void Supervisor::StandbyExited(Child& child, int status, const struct rusage& usage) {
+  Account(child, usage);
+  child.standby_pid = -1;
+  if (!stopping_) Event(child.spec.name + ": standby exited " + std::to_string(ExitCode(status)) + ", not replaced");
+}
+
 void Supervisor::Account(Child& child, const struct rusage& usage) {
   child.cpu_user_s += usage.ru_utime.tv_sec + usage.ru_utime.tv_usec * 1e-6;
   child.cpu_system_s += usage.ru_stime.tv_sec + usage.ru_stime.tv_usec * 1e-6;
@@ -221,9 +223,7 @@ std::vector<std::string> Supervisor::Poll() {
   while ((pid = wait4(-1, &status, WNOHANG, &usage)) > 0) {
     for (auto& [name, child] : children_) {
       if (child.standby_pid == pid) {
-        Account(child, usage);
-        child.standby_pid = -1;
-        if (!stopping_) Event(name + ": standby exited " + std::to_string(ExitCode(status)) + ", not replaced");
+        StandbyExited(child, status, usage);
         continue;
       }
       if (child.pid != pid || !child.running) continue;
@@ -277,7 +277,6 @@ void Supervisor::StopGroup(bool loggers, double grace_s) {
       kill(-child.pid, SIGKILL);
       Event(name + ": did not stop within " + std::to_string(grace_s) + " s, killed");
     }
-    if (child.standby_pid > 0) kill(-child.standby_pid, SIGKILL);
   }
   while (any_running()) {
     Poll();

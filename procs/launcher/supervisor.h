@@ -75,6 +75,8 @@ class Supervisor {
   pid_t Fork(const Child& child, bool standby, int incarnation);
   void SpawnStandby(Child& child);
   void Account(Child& child, const struct rusage& usage);
+  // A reaped standby: its resources counted, no standby left (the next respawn is cold).
+  void StandbyExited(Child& child, int status, const struct rusage& usage);
   void StopGroup(bool loggers, double grace_s);
 
   void Event(const std::string& text);

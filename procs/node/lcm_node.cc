@@ -5,10 +5,10 @@
 
 #include <algorithm>
 #include <csignal>
-#include <cstdlib>
-#include <string>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 #include "lcmtypes/buses.h"
@@ -33,9 +33,7 @@ void InstallSignalHandlers() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
-}  // namespace
-
-namespace {
+// The signals a standby waits for: SIGUSR1 (promoted), SIGINT and SIGTERM (stop).
 sigset_t StandbySignals() {
   sigset_t signals;
   sigemptyset(&signals);
@@ -44,6 +42,7 @@ sigset_t StandbySignals() {
   sigaddset(&signals, SIGTERM);
   return signals;
 }
+
 }  // namespace
 
 void BlockStandbySignals() {
@@ -57,8 +56,8 @@ bool AwaitPromotionIfStandby() {
   // Blocked before the wait, so a promotion sent at any moment is kept pending, not lost.
   // The supervisor blocks them in the child before exec as well (the mask is inherited),
   // for a promotion that arrives while the process is still loading.
-  BlockStandbySignals();
-  sigset_t signals = StandbySignals();
+  const sigset_t signals = StandbySignals();
+  sigprocmask(SIG_BLOCK, &signals, nullptr);
   int received = 0;
   while (sigwait(&signals, &received) != 0) {
   }
