@@ -2,9 +2,16 @@
 
 #include <algorithm>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 namespace ems::analysis {
 
@@ -101,6 +108,72 @@ nlohmann::json ResultsJson(const std::string& experiment, const std::string& clo
                         {"f_action_hz", s.f_action_hz},
                         {"mean_completion_s", s.mean_completion_s}};
   return results;
+}
+
+RunnerProgress ReadRunnerProgress(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  RunnerProgress progress;
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (in.eof()) break;  // no newline after it: cut off mid-write
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    try {
+      if (first) {
+        if (j.is_discarded() || !j.is_object() || !j.contains("plan") || !j.at("plan").is_array()) {
+          throw std::runtime_error("its first line is not a plan");
+        }
+        progress.plan = j.at("plan");
+      } else {
+        if (j.is_discarded())
+          throw std::runtime_error("line " + std::to_string(progress.episodes.size() + 2) + " is not JSON");
+        progress.episodes.push_back(EpisodeFromJson(j));
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw std::runtime_error(path + " is not a runner progress file: line " +
+                               std::to_string(progress.episodes.size() + 2) + ": " + e.what());
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(path + " is not a runner progress file: " + e.what());
+    }
+    first = false;
+    progress.complete_bytes += line.size() + 1;
+  }
+  if (first) throw std::runtime_error(path + " is not a runner progress file: it has no plan");
+  return progress;
+}
+
+RunnerProgressWriter::RunnerProgressWriter(const std::string& path, const nlohmann::json& plan) : path_(path) {
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  WriteLine(nlohmann::json{{"plan", plan}}.dump());
+}
+
+RunnerProgressWriter::RunnerProgressWriter(const std::string& path, std::uintmax_t complete_bytes) : path_(path) {
+  std::error_code error;
+  std::filesystem::resize_file(path, complete_bytes, error);
+  if (error) throw std::runtime_error("cannot cut " + path + " back to its whole lines: " + error.message());
+  fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+}
+
+RunnerProgressWriter::~RunnerProgressWriter() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void RunnerProgressWriter::Append(const EpisodeRecord& episode) { WriteLine(ToJson(episode).dump()); }
+
+// One write(2) of the whole line (O_APPEND): a kill leaves the file with whole lines and
+// at most one cut-off last line, which ReadRunnerProgress drops.
+void RunnerProgressWriter::WriteLine(const std::string& line) {
+  const std::string text = line + "\n";
+  size_t written = 0;
+  while (written < text.size()) {
+    const ssize_t n = ::write(fd_, text.data() + written, text.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) throw std::runtime_error("cannot write " + path_ + ": " + std::strerror(errno));
+    written += static_cast<size_t>(n);
+  }
 }
 
 }  // namespace ems::analysis

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -69,5 +70,41 @@ nlohmann::json ToJson(const EpisodeRecord& episode);
 EpisodeRecord EpisodeFromJson(const nlohmann::json& json);
 nlohmann::json ResultsJson(const std::string& experiment, const std::string& clock, const std::string& system,
                            const std::vector<EpisodeRecord>& episodes);
+
+// runner_progress.jsonl, the runner's record of a run so far (for a respawned runner and
+// for sweeps), so that the runner keeps no finished episode in memory: the first line is
+// {"plan": [[task, seed], ...]}, then one line per finished episode (ToJson), each
+// appended whole and flushed. A last line without its newline was cut off mid-write and
+// is not read.
+inline constexpr const char* kRunnerProgressFile = "runner_progress.jsonl";
+
+struct RunnerProgress {
+  nlohmann::json plan = nlohmann::json::array();
+  std::vector<EpisodeRecord> episodes;
+  std::uintmax_t complete_bytes = 0;  // the file's length up to its last whole line
+};
+
+// Throws std::runtime_error naming the file when it cannot be read, its first line is not
+// a plan, or a whole line is not an episode.
+RunnerProgress ReadRunnerProgress(const std::string& path);
+
+// Appends to runner_progress.jsonl, one whole line per call.
+class RunnerProgressWriter {
+ public:
+  // A new file holding the plan.
+  RunnerProgressWriter(const std::string& path, const nlohmann::json& plan);
+  // An existing file, cut back to complete_bytes (a line cut off mid-write goes).
+  RunnerProgressWriter(const std::string& path, std::uintmax_t complete_bytes);
+  ~RunnerProgressWriter();
+  RunnerProgressWriter(const RunnerProgressWriter&) = delete;
+  RunnerProgressWriter& operator=(const RunnerProgressWriter&) = delete;
+
+  void Append(const EpisodeRecord& episode);
+
+ private:
+  void WriteLine(const std::string& line);
+  std::string path_;
+  int fd_ = -1;
+};
 
 }  // namespace ems::analysis

@@ -49,22 +49,28 @@ def processes(port):
 
 
 def rss_kb(pid):
+    """(VmRSS, RssAnon) in KB: the whole resident set, and its anonymous part (heap and
+    stacks; the rest is file-backed pages of the binary and its libraries)."""
+    values = {}
     try:
         with open(f"/proc/{pid}/status") as f:
             for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
+                key = line.split(":")[0]
+                if key in ("VmRSS", "RssAnon"):
+                    values[key] = int(line.split()[1])
     except OSError:
         pass
-    return None
+    return (values["VmRSS"], values["RssAnon"]) if len(values) == 2 else None
 
 
 def finished(progress_path):
+    """(finished episodes, planned episodes) from runner_progress.jsonl: a plan line, then a
+    line per finished episode (a last line without its newline is still being written)."""
     try:
         with open(progress_path) as f:
-            progress = json.load(f)
-        return len(progress["episodes"]), len(progress["plan"])
-    except (OSError, ValueError, KeyError):
+            lines = f.read().split("\n")[:-1]
+        return len(lines) - 1, len(json.loads(lines[0])["plan"])
+    except (OSError, ValueError, KeyError, IndexError):
         return 0, 0
 
 
@@ -89,7 +95,7 @@ def main():
                "--set", f"trials={args.trials}", "--set", "log.cameras=false", "--set", f"lcm_url={url}", "--set", f"order={args.order}"]
     start = time.monotonic()
     launch = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
-    progress_path = os.path.join(args.out, "runner_progress.json")
+    progress_path = os.path.join(args.out, "runner_progress.jsonl")
     marks, samples = [10, 500, None], {}
     while launch.poll() is None:
         done, planned = finished(progress_path)
@@ -110,15 +116,17 @@ def main():
     faults = sum(1 for e in episodes if e["reason"] == "fault")
     points = [m for m in marks if m in samples]
     names = sorted(set().union(*(samples[m][0] for m in points)))
-    print("| process | " + " | ".join(f"RSS at episode {samples[m][1]} (MB)" for m in points) + " | growth 500 -> end |")
-    print("|---|" + "---|" * (len(points) + 1))
+    print("| process | " + " | ".join(f"RSS at episode {samples[m][1]} (MB)" for m in points) +
+          " | growth 500 -> end | anonymous (heap) at 500 -> end (MB) |")
+    print("|---|" + "---|" * (len(points) + 2))
     for name in names:
         values = [samples[m][0].get(name) for m in points]
-        cells = [f"{v / 1024:.1f}" if v else "-" for v in values]
-        growth = "-"
+        cells = [f"{v[0] / 1024:.1f}" if v else "-" for v in values]
+        growth = anon = "-"
         if len(points) == 3 and values[1] and values[2]:
-            growth = f"{100.0 * (values[2] - values[1]) / values[1]:+.1f} %"
-        print(f"| {name} | " + " | ".join(cells) + f" | {growth} |")
+            growth = f"{100.0 * (values[2][0] - values[1][0]) / values[1][0]:+.1f} %"
+            anon = f"{values[1][1] / 1024:.2f} -> {values[2][1] / 1024:.2f}"
+        print(f"| {name} | " + " | ".join(cells) + f" | {growth} | {anon} |")
     print(f"\n{len(episodes)} episodes in {wall:.1f} s wall ({len(episodes) / wall:.2f} episodes/s, start-up included); "
           f"{faults} faults; {respawns} respawns; success {sum(e['success'] for e in episodes)}/{len(episodes)}")
     return 0 if faults == 0 and respawns == 0 else 1

@@ -29,7 +29,7 @@ target_link_libraries(ems_policy PRIVATE policy_registry lcmtypes_image)
 find_package(yaml-cpp REQUIRED)
 add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc launcher/sweep.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim procs_node)
+target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim procs_node analysis)
 
 add_executable(ems_launch ems_launch.cc)
 target_link_libraries(ems_launch PRIVATE launcher analysis nlohmann_json::nlohmann_json)

@@ -180,7 +180,7 @@ int main(int argc, char** argv) {
         const auto& child = supervisor.child(name);
         if (child.spec.is_runner && child.last_exit_code != 0 && child.next_start_s > 0 && child.last_exit_code != 2 &&
             child.last_exit_code != 127) {
-          continue;  // respawned: it resumes from runner_progress.json
+          continue;  // respawned: it resumes from runner_progress.jsonl
         }
         if (child.spec.is_runner) {
           finished = true;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <thread>
@@ -45,8 +46,9 @@ ended as a fault: the runner STOPs it and records the ticks the world reports ha
 executed (the log's count), or the last commanded tick + 1 when the world does not
 answer within 2 s. An episode whose world restarts (a new sim pid in PROCESS_STATUS)
 is recorded as a fault at once at its last commanded tick; the next episode goes on.
-After every episode the runner writes runner_progress.json beside --out (the plan and
-the finished episodes). A respawned runner (EMS_INCARNATION > 0) resumes from it: the
+After every episode the runner appends it to runner_progress.jsonl beside --out (a
+line with the plan, then a line per finished episode); results.json is built from that
+file at the end. A respawned runner (EMS_INCARNATION > 0) resumes from it: the
 finished episodes are kept, and the episode that was running is taken over where it
 is, its counts so far recovered from the run's log (log.lcm and its parts); without a
 log it is stopped and run again.
@@ -107,7 +109,7 @@ class RunnerProcess {
     });
     started_s_ = MonotonicS();
     const std::filesystem::path run_dir = std::filesystem::path(out_path_).parent_path();
-    progress_path_ = (run_dir / "runner_progress.json").string();
+    progress_path_ = (run_dir / analysis::kRunnerProgressFile).string();
     log_path_ = (run_dir / "log.lcm").string();
     const char* incarnation = std::getenv("EMS_INCARNATION");
     resume_pending_ = incarnation != nullptr && std::atoi(incarnation) > 0 && std::filesystem::exists(progress_path_);
@@ -117,7 +119,8 @@ class RunnerProcess {
       // of them are ignored at the resume); only what came before is taken from the log.
       if (index_ < plan_.size()) BeginRecord();
     } else {
-      WriteProgress();  // a runner killed in its first episode resumes too
+      // Written before the first episode: a runner killed in it resumes too.
+      progress_ = std::make_unique<analysis::RunnerProgressWriter>(progress_path_, PlanJson());
     }
   }
 
@@ -239,35 +242,17 @@ class RunnerProcess {
     return plan;
   }
 
-  // After every episode: the plan and the finished episodes, for a respawned runner.
-  // The whole file again after every episode, from text kept as it grows: the plan
-  // serialised once and each finished episode once (rebuilding the JSON of every episode
-  // each time kept ~4.4 KB of heap per episode run: +28 % RSS from episode 500 to 1000).
-  void WriteProgress() {
-    if (plan_text_.empty()) plan_text_ = PlanJson().dump();
-    for (; progress_episodes_ < episodes_.size(); ++progress_episodes_) {
-      episodes_text_ += (progress_episodes_ == 0 ? "" : ",") + analysis::ToJson(episodes_[progress_episodes_]).dump();
-    }
-    const std::string partial = progress_path_ + ".partial";
-    {
-      std::ofstream out(partial);
-      out << "{\"plan\":" << plan_text_ << ",\"episodes\":[" << episodes_text_ << "]}\n";
-      if (!out) throw std::runtime_error("cannot write " + partial);
-    }
-    std::filesystem::rename(partial, progress_path_);
-  }
-
+  // runner_progress.jsonl: the plan, then a line per finished episode, appended as each
+  // ends, so the runner holds no finished episode in memory (results.json is built from
+  // the file at the end). Keeping them, and the file's text, grew its RSS by 0.8 KB per
+  // episode: +7.8 % from episode 500 to 1000 of the soak.
   void LoadProgress() {
-    std::ifstream in(progress_path_);
-    const nlohmann::json progress = nlohmann::json::parse(in, nullptr, false);
-    if (progress.is_discarded() || !progress.contains("plan") || !progress.contains("episodes")) {
-      throw std::runtime_error(progress_path_ + " is not a runner progress file");
-    }
-    if (progress.at("plan") != PlanJson()) {
+    analysis::RunnerProgress progress = analysis::ReadRunnerProgress(progress_path_);
+    if (progress.plan != PlanJson()) {
       throw std::runtime_error(progress_path_ + " was written for another plan of episodes");
     }
-    for (const nlohmann::json& e : progress.at("episodes")) episodes_.push_back(analysis::EpisodeFromJson(e));
-    index_ = episodes_.size();
+    index_ = progress.episodes.size();
+    progress_ = std::make_unique<analysis::RunnerProgressWriter>(progress_path_, progress.complete_bytes);
   }
 
   // A respawned runner: the world may be in the middle of episode index_. Its messages so
@@ -457,17 +442,17 @@ class RunnerProcess {
     node_.Log(current_.task + " seed " + std::to_string(current_.seed) + ": " + reason + " in " +
               std::to_string(steps) + " steps (slow " + std::to_string(current_.n_slow_actions) + ", fast " +
               std::to_string(current_.n_fast_actions) + ", fused " + std::to_string(current_.n_fused_actions) + ")");
-    episodes_.push_back(current_);
+    progress_->Append(current_);
     in_episode_ = false;
     ++index_;
-    WriteProgress();
     StartNext();
   }
 
   void WriteResults() {
     std::ofstream out(out_path_);
     if (!out) throw std::runtime_error("cannot write " + out_path_);
-    nlohmann::json results = analysis::ResultsJson(experiment_, clock_, system_, episodes_);
+    nlohmann::json results =
+        analysis::ResultsJson(experiment_, clock_, system_, analysis::ReadRunnerProgress(progress_path_).episodes);
     // What every process refused, from its last heartbeat (summed over its incarnations;
     // the runner's own counts as of now).
     const process_status_t& own = node_.status();
@@ -519,9 +504,7 @@ class RunnerProcess {
   std::set<int> commanded_ticks_;
   std::set<std::pair<int64_t, int8_t>> chunks_seen_;
   analysis::DroppedActionTally dropped_;
-  std::vector<analysis::EpisodeRecord> episodes_;
-  std::string plan_text_, episodes_text_;  // runner_progress.json's parts, serialised once each
-  size_t progress_episodes_ = 0;           // episodes_ already in episodes_text_
+  std::unique_ptr<analysis::RunnerProgressWriter> progress_;  // runner_progress.jsonl
 };
 
 }  // namespace

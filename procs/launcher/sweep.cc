@@ -8,6 +8,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "analysis/run_results.h"
+
 namespace ems::launcher {
 
 namespace {
@@ -195,13 +197,13 @@ std::string WithMulticastRoute(const std::string& command) {
 
 bool ShardComplete(const SweepShard& shard) {
   const fs::path dir(shard.run_dir);
-  std::ifstream progress_file(dir / "runner_progress.json");
-  if (!fs::exists(dir / "results.json") || !progress_file) return false;
+  const fs::path progress_path = dir / analysis::kRunnerProgressFile;
+  if (!fs::exists(dir / "results.json") || !fs::exists(progress_path)) return false;
   try {
-    const nlohmann::json progress = nlohmann::json::parse(progress_file);
-    return progress.at("episodes").size() == progress.at("plan").size() && !progress.at("plan").empty();
-  } catch (const nlohmann::json::exception&) {
-    return false;  // a progress file cut off mid-write: not done
+    const analysis::RunnerProgress progress = analysis::ReadRunnerProgress(progress_path.string());
+    return progress.episodes.size() == progress.plan.size() && !progress.plan.empty();
+  } catch (const std::runtime_error&) {
+    return false;  // not a progress file: not done
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "analysis/run_results.h"
 #include "tests/test_temp.h"
 
 namespace ems::launcher {
@@ -116,15 +117,20 @@ TEST(Sweep, AShardIsCompleteWhenItsRunnerFinishedEveryPlannedEpisode) {
   SweepShard shard;
   shard.run_dir = dir.string();
   EXPECT_FALSE(ShardComplete(shard));  // nothing there
-  std::ofstream(dir / "runner_progress.json") << R"({"plan": [["a", 1], ["a", 2]], "episodes": [{}]})";
-  std::ofstream(dir / "results.json") << "{}";
-  EXPECT_FALSE(ShardComplete(shard));  // one of two episodes
-  std::ofstream(dir / "runner_progress.json") << R"({"plan": [["a", 1], ["a", 2]], "episodes": [{}, {}]})";
+  const std::string progress = (dir / analysis::kRunnerProgressFile).string();
+  const nlohmann::json plan = nlohmann::json::array({{"a", 1}, {"a", 2}});
+  {
+    analysis::RunnerProgressWriter writer(progress, plan);
+    writer.Append(analysis::EpisodeRecord{});
+    std::ofstream(dir / "results.json") << "{}";
+    EXPECT_FALSE(ShardComplete(shard));  // one of two episodes
+    writer.Append(analysis::EpisodeRecord{});
+  }
   EXPECT_TRUE(ShardComplete(shard));
-  std::ofstream(dir / "runner_progress.json") << R"({"plan": [["a", 1]], "epis)";
+  std::ofstream(progress, std::ios::trunc) << R"({"plan": [["a", 1]], "epis)";
   EXPECT_FALSE(ShardComplete(shard));  // cut off mid-write
   fs::remove(dir / "results.json");
-  std::ofstream(dir / "runner_progress.json") << R"({"plan": [["a", 1]], "episodes": [{}]})";
+  analysis::RunnerProgressWriter(progress, nlohmann::json::array({{"a", 1}})).Append(analysis::EpisodeRecord{});
   EXPECT_FALSE(ShardComplete(shard));  // the launcher did not finish
 }
 
