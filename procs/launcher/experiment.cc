@@ -310,9 +310,45 @@ std::string LocalLcmUrl(int port) {
   return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=8388608";
 }
 
-Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
-                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
-                          const std::string& repo_root) {
+namespace {
+
+// What LoadExperiment's steps share. `config` (defaults <- file <- overrides) is completed
+// as it is resolved (absolute model paths, the URL and ports used) and is written to the
+// run folder as run.
+struct Resolution {
+  std::string path;  // the experiment file, for messages
+  YAML::Node config;
+  std::string bin_dir, run_dir, repo_root;
+  std::set<int> taken_ports = {0};  // no second bus or link may use these
+  std::map<std::string, std::string> host_netns;
+};
+
+// The episodes the runner plays.
+struct RunPlan {
+  std::string suite, order;
+  std::vector<std::string> tasks;
+  int trials = 0;
+  long long seed_base = 0;
+};
+
+// The fuser's handling of modelled inference delays.
+struct FuserSettings {
+  std::string while_waiting, overlap;
+  int prefetch_ticks = 0;
+  long long latency_seed = 0;
+};
+
+std::string Number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.17g", value);
+  return text;
+}
+
+std::string RepoPath(const Resolution& r, const std::string& relative) {
+  return !relative.empty() && relative.front() != '/' ? r.repo_root + "/" + relative : relative;
+}
+
+YAML::Node ReadConfig(const std::string& path, const std::vector<std::string>& overrides) {
   YAML::Node file;
   try {
     file = YAML::LoadFile(path);
@@ -323,24 +359,26 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   for (const std::string& assignment : overrides) ApplyOverride(file, assignment);
   YAML::Node config = Defaults();
   Merge(config, file, path, "", false);
+  return config;
+}
 
-  Experiment experiment;
-  experiment.name = Get<std::string>(config["experiment"], path, "experiment");
-  experiment.clock = Get<std::string>(config["clock"], path, "clock");
-  if (experiment.clock != "lockstep" && experiment.clock != "realtime") {
-    Fail(path, "clock", "expected lockstep or realtime, got '" + experiment.clock + "'");
-  }
-  const std::string url = Get<std::string>(config["lcm_url"], path, "lcm_url");
-  experiment.lcm_url = url == "auto" ? lcm_url : url;
-  const int ttl = Get<int>(config["lcm_ttl"], path, "lcm_ttl");
-  if (ttl != 0 && ttl != 1) Fail(path, "lcm_ttl", "must be 0 (this host only) or 1 (one hop to another host)");
+// lcm_url and lcm_ttl: the run's URL ("auto": the launcher's free port).
+std::string ResolveUrl(Resolution& r, const std::string& lcm_url) {
+  const std::string url = Get<std::string>(r.config["lcm_url"], r.path, "lcm_url");
+  std::string resolved = url == "auto" ? lcm_url : url;
+  const int ttl = Get<int>(r.config["lcm_ttl"], r.path, "lcm_ttl");
+  if (ttl != 0 && ttl != 1) Fail(r.path, "lcm_ttl", "must be 0 (this host only) or 1 (one hop to another host)");
   if (url == "auto" && ttl == 1) {
-    const size_t at = experiment.lcm_url.find("ttl=0");
-    if (at != std::string::npos) experiment.lcm_url.replace(at, 5, "ttl=1");
+    const size_t at = resolved.find("ttl=0");
+    if (at != std::string::npos) resolved.replace(at, 5, "ttl=1");
   }
-  config["lcm_url"] = experiment.lcm_url;
-  const std::map<std::string, std::string> host_netns = ReadHosts(config["hosts"], path);
-  const std::string bus_mode = Get<std::string>(config["lcm_buses"], path, "lcm_buses");
+  r.config["lcm_url"] = resolved;
+  return resolved;
+}
+
+// lcm_buses and lcm_bus_ports: the channels on a port of their own.
+std::map<std::string, int> ResolveBuses(Resolution& r, const std::string& url) {
+  const std::string bus_mode = Get<std::string>(r.config["lcm_buses"], r.path, "lcm_buses");
   std::vector<std::string> own_bus;
   // Only CAMERAS may leave the shared bus: its readers match frames to ticks by the tick
   // field, while the other channels' readers rely on the order messages are published in,
@@ -349,467 +387,581 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   if (bus_mode == "cameras") {
     own_bus = {procs::channels::kCameras};
   } else if (bus_mode != "shared") {
-    Fail(path, "lcm_buses", "expected cameras or shared, got '" + bus_mode + "'");
+    Fail(r.path, "lcm_buses", "expected cameras or shared, got '" + bus_mode + "'");
   }
-  const auto given_ports = Get<std::map<std::string, int>>(config["lcm_bus_ports"], path, "lcm_bus_ports");
+  const auto given_ports = Get<std::map<std::string, int>>(r.config["lcm_bus_ports"], r.path, "lcm_bus_ports");
   // Never the run's own port: a bus must be a group of its own.
-  std::set<int> taken = {0};
-  if (!own_bus.empty()) taken.insert(buses::PortOf(experiment.lcm_url));
+  if (!own_bus.empty()) r.taken_ports.insert(buses::PortOf(url));
+  std::map<std::string, int> bus_ports;
   for (const std::string& channel : own_bus) {
     const auto given = given_ports.find(channel);
     int port = given != given_ports.end() ? given->second : 0;
     if (given != given_ports.end() && (port < 1 || port > 65535)) {
-      Fail(path, "lcm_bus_ports." + channel, "must be a port 1..65535");
+      Fail(r.path, "lcm_bus_ports." + channel, "must be a port 1..65535");
     }
-    while (port == 0 || (given == given_ports.end() && taken.count(port))) port = PickFreeUdpPort();
-    taken.insert(port);
-    experiment.bus_ports[channel] = port;
+    while (port == 0 || (given == given_ports.end() && r.taken_ports.count(port))) port = PickFreeUdpPort();
+    r.taken_ports.insert(port);
+    bus_ports[channel] = port;
   }
   for (const auto& [channel, port] : given_ports) {
-    if (!experiment.bus_ports.count(channel)) {
-      Fail(path, "lcm_bus_ports." + channel, "is not on a bus of its own under lcm_buses: " + bus_mode);
+    if (!bus_ports.count(channel)) {
+      Fail(r.path, "lcm_bus_ports." + channel, "is not on a bus of its own under lcm_buses: " + bus_mode);
     }
   }
   YAML::Node recorded_ports(YAML::NodeType::Map);
-  for (const auto& [channel, port] : experiment.bus_ports) recorded_ports[channel] = port;
-  config["lcm_bus_ports"] = recorded_ports;
-  experiment.stop_grace_s = Get<double>(config["stop_grace_s"], path, "stop_grace_s");
+  for (const auto& [channel, port] : bus_ports) recorded_ports[channel] = port;
+  r.config["lcm_bus_ports"] = recorded_ports;
+  return bus_ports;
+}
 
-  // Validate what the processes would otherwise only reject after start-up.
-  const std::string suite = Get<std::string>(config["suite"], path, "suite");
-  const auto tasks = Get<std::vector<std::string>>(config["tasks"], path, "tasks");
-  if (tasks.empty() && sim::TasksInSuite(suite).empty()) Fail(path, "suite", "no tasks in suite '" + suite + "'");
-  for (const std::string& task : tasks) {
+RunPlan ReadRunPlan(const Resolution& r) {
+  RunPlan plan;
+  plan.suite = Get<std::string>(r.config["suite"], r.path, "suite");
+  plan.tasks = Get<std::vector<std::string>>(r.config["tasks"], r.path, "tasks");
+  if (plan.tasks.empty() && sim::TasksInSuite(plan.suite).empty()) {
+    Fail(r.path, "suite", "no tasks in suite '" + plan.suite + "'");
+  }
+  for (const std::string& task : plan.tasks) {
     try {
       sim::FindTask(task);
     } catch (const std::invalid_argument& error) {
-      Fail(path, "tasks", error.what());
+      Fail(r.path, "tasks", error.what());
     }
   }
-  const int trials = Get<int>(config["trials"], path, "trials");
-  if (trials < 1) Fail(path, "trials", "must be at least 1");
-  const long long seed_base = Get<long long>(config["seed_base"], path, "seed_base");
-  const std::string order = Get<std::string>(config["order"], path, "order");
-  if (order != "tasks" && order != "trials") Fail(path, "order", "must be tasks or trials, got '" + order + "'");
-  for (const char* slot : {"slow_policy", "fast_policy"}) {
-    learning::PolicyConfig policy;
-    policy.kind = Get<std::string>(config[slot]["kind"], path, std::string(slot) + ".kind");
-    policy.executable_actions = Get<int>(config[slot]["executable"], path, std::string(slot) + ".executable");
-    policy.redundant_actions = Get<int>(config[slot]["redundant"], path, std::string(slot) + ".redundant");
-    policy.model_path = Get<std::string>(config[slot]["model"], path, std::string(slot) + ".model");
-    if (!policy.model_path.empty() && policy.model_path.front() != '/') {
-      policy.model_path = repo_root + "/" + policy.model_path;
-      config[slot]["model"] = policy.model_path;
-    }
-    policy.websocket = ReadWebsocket(config[slot]["websocket"], path, std::string(slot) + ".websocket");
-    config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
-    try {
-      learning::MakePolicy(policy);
-    } catch (const std::exception& error) {
-      Fail(path, slot, error.what());
-    }
-    // A --set of the whole map (slow_policy.latency={kind: fixed, mean_ms: 120}) may leave
-    // fields out: they keep their defaults, and the map is written back complete.
-    YAML::Node latency = config[slot]["latency"];
-    const std::string key = std::string(slot) + ".latency";
-    if (!latency.IsMap()) Fail(path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
-    for (const auto& item : latency) {
-      static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
-      if (!kFields.count(item.first.as<std::string>()))
-        Fail(path, key + "." + item.first.as<std::string>(), "unknown key");
-    }
-    learning::LatencyConfig model;
-    auto field = [&](const char* name, auto fallback) {
-      return latency[name] ? Get<decltype(fallback)>(latency[name], path, key + "." + name) : fallback;
-    };
-    model.kind = field("kind", std::string("none"));
-    model.mean_ms = field("mean_ms", 0.0);
-    model.std_ms = field("std_ms", 0.0);
-    model.min_ms = field("min_ms", 0.0);
-    model.file = field("file", std::string());
-    model.order = field("order", std::string("sequential"));
-    if (!model.file.empty() && model.file.front() != '/') model.file = repo_root + "/" + model.file;
-    latency["kind"] = model.kind;
-    latency["mean_ms"] = model.mean_ms;
-    latency["std_ms"] = model.std_ms;
-    latency["min_ms"] = model.min_ms;
-    latency["file"] = model.file;
-    latency["order"] = model.order;
-    try {
-      learning::LatencyModel check(model);
-    } catch (const std::invalid_argument& error) {
-      Fail(path, std::string(slot), error.what());
-    }
+  plan.trials = Get<int>(r.config["trials"], r.path, "trials");
+  if (plan.trials < 1) Fail(r.path, "trials", "must be at least 1");
+  plan.seed_base = Get<long long>(r.config["seed_base"], r.path, "seed_base");
+  plan.order = Get<std::string>(r.config["order"], r.path, "order");
+  if (plan.order != "tasks" && plan.order != "trials") {
+    Fail(r.path, "order", "must be tasks or trials, got '" + plan.order + "'");
   }
-  const std::string while_waiting = Get<std::string>(config["while_waiting"], path, "while_waiting");
-  if (while_waiting != "hold" && while_waiting != "continue") {
-    Fail(path, "while_waiting",
+  return plan;
+}
+
+// <slot>.latency: a --set of the whole map (slow_policy.latency={kind: fixed, mean_ms:
+// 120}) may leave fields out: they keep their defaults, and the map is written back complete.
+void ResolveLatency(Resolution& r, const char* slot) {
+  YAML::Node latency = r.config[slot]["latency"];
+  const std::string key = std::string(slot) + ".latency";
+  if (!latency.IsMap()) Fail(r.path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
+  for (const auto& item : latency) {
+    static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
+    if (!kFields.count(item.first.as<std::string>()))
+      Fail(r.path, key + "." + item.first.as<std::string>(), "unknown key");
+  }
+  learning::LatencyConfig model;
+  auto field = [&](const char* name, auto fallback) {
+    return latency[name] ? Get<decltype(fallback)>(latency[name], r.path, key + "." + name) : fallback;
+  };
+  model.kind = field("kind", std::string("none"));
+  model.mean_ms = field("mean_ms", 0.0);
+  model.std_ms = field("std_ms", 0.0);
+  model.min_ms = field("min_ms", 0.0);
+  model.file = RepoPath(r, field("file", std::string()));
+  model.order = field("order", std::string("sequential"));
+  latency["kind"] = model.kind;
+  latency["mean_ms"] = model.mean_ms;
+  latency["std_ms"] = model.std_ms;
+  latency["min_ms"] = model.min_ms;
+  latency["file"] = model.file;
+  latency["order"] = model.order;
+  try {
+    learning::LatencyModel check(model);
+  } catch (const std::invalid_argument& error) {
+    Fail(r.path, std::string(slot), error.what());
+  }
+}
+
+// slow_policy or fast_policy: the policy must load here (a missing or mismatched model
+// is an error before anything starts), and its latency model be valid.
+void ResolvePolicySlot(Resolution& r, const char* slot) {
+  learning::PolicyConfig policy;
+  policy.kind = Get<std::string>(r.config[slot]["kind"], r.path, std::string(slot) + ".kind");
+  policy.executable_actions = Get<int>(r.config[slot]["executable"], r.path, std::string(slot) + ".executable");
+  policy.redundant_actions = Get<int>(r.config[slot]["redundant"], r.path, std::string(slot) + ".redundant");
+  policy.model_path = Get<std::string>(r.config[slot]["model"], r.path, std::string(slot) + ".model");
+  if (!policy.model_path.empty() && policy.model_path.front() != '/') {
+    policy.model_path = RepoPath(r, policy.model_path);
+    r.config[slot]["model"] = policy.model_path;
+  }
+  policy.websocket = ReadWebsocket(r.config[slot]["websocket"], r.path, std::string(slot) + ".websocket");
+  r.config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
+  try {
+    learning::MakePolicy(policy);
+  } catch (const std::exception& error) {
+    Fail(r.path, slot, error.what());
+  }
+  ResolveLatency(r, slot);
+}
+
+FuserSettings ReadFuserSettings(const Resolution& r, const std::string& clock) {
+  FuserSettings f;
+  f.while_waiting = Get<std::string>(r.config["while_waiting"], r.path, "while_waiting");
+  if (f.while_waiting != "hold" && f.while_waiting != "continue") {
+    Fail(r.path, "while_waiting",
          "expected hold (the arm stands still while a modelled inference is pending) or "
          "continue (it executes what the queue still holds), got '" +
-             while_waiting + "'");
+             f.while_waiting + "'");
   }
-  if (while_waiting == "continue" && experiment.clock != "lockstep") {
-    Fail(path, "while_waiting", "continue is built for the lockstep clock only so far");
+  if (f.while_waiting == "continue" && clock != "lockstep") {
+    Fail(r.path, "while_waiting", "continue is built for the lockstep clock only so far");
   }
-  const int prefetch_ticks = Get<int>(config["prefetch_ticks"], path, "prefetch_ticks");
-  if (prefetch_ticks < 0) Fail(path, "prefetch_ticks", "must be >= 0");
-  if (prefetch_ticks > 0 && while_waiting != "continue") {
-    Fail(path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+  f.prefetch_ticks = Get<int>(r.config["prefetch_ticks"], r.path, "prefetch_ticks");
+  if (f.prefetch_ticks < 0) Fail(r.path, "prefetch_ticks", "must be >= 0");
+  if (f.prefetch_ticks > 0 && f.while_waiting != "continue") {
+    Fail(r.path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
   }
-  const std::string overlap = Get<std::string>(config["overlap"], path, "overlap");
+  f.overlap = Get<std::string>(r.config["overlap"], r.path, "overlap");
   try {
-    learning::ParseOverlapMerge(overlap);
+    learning::ParseOverlapMerge(f.overlap);
   } catch (const std::invalid_argument& error) {
-    Fail(path, "overlap", error.what());
+    Fail(r.path, "overlap", error.what());
   }
-  const double overlap_k = Get<double>(config["overlap_k"], path, "overlap_k");
-  if (!(overlap_k >= 0.0) || !std::isfinite(overlap_k)) Fail(path, "overlap_k", "must be a finite number >= 0");
-  const long long latency_seed = Get<long long>(config["latency_seed"], path, "latency_seed");
-  if (latency_seed < 0) Fail(path, "latency_seed", "must be >= 0");
+  const double overlap_k = Get<double>(r.config["overlap_k"], r.path, "overlap_k");
+  if (!(overlap_k >= 0.0) || !std::isfinite(overlap_k)) Fail(r.path, "overlap_k", "must be a finite number >= 0");
+  f.latency_seed = Get<long long>(r.config["latency_seed"], r.path, "latency_seed");
+  if (f.latency_seed < 0) Fail(r.path, "latency_seed", "must be >= 0");
+  return f;
+}
+
+// switcher: it must be constructible here (a missing model is an error before start-up).
+learning::SwitcherConfig ResolveSwitcher(Resolution& r) {
+  YAML::Node node = r.config["switcher"];
   learning::SwitcherConfig switcher;
-  switcher.kind = Get<std::string>(config["switcher"]["kind"], path, "switcher.kind");
-  switcher.every_k = Get<int>(config["switcher"]["every_k"], path, "switcher.every_k");
-  switcher.slow_probability = Get<double>(config["switcher"]["slow_probability"], path, "switcher.slow_probability");
+  switcher.kind = Get<std::string>(node["kind"], r.path, "switcher.kind");
+  switcher.every_k = Get<int>(node["every_k"], r.path, "switcher.every_k");
+  switcher.slow_probability = Get<double>(node["slow_probability"], r.path, "switcher.slow_probability");
   switcher.slow_probabilities =
-      Get<std::vector<double>>(config["switcher"]["slow_probabilities"], path, "switcher.slow_probabilities");
-  const long long switcher_seed = Get<long long>(config["switcher"]["seed"], path, "switcher.seed");
-  if (switcher_seed < 0) Fail(path, "switcher.seed", "must be >= 0");
-  switcher.seed = static_cast<uint64_t>(switcher_seed);
-  switcher.slow_chunk_length = Get<int>(config["slow_policy"]["executable"], path, "slow_policy.executable");
+      Get<std::vector<double>>(node["slow_probabilities"], r.path, "switcher.slow_probabilities");
+  const long long seed = Get<long long>(node["seed"], r.path, "switcher.seed");
+  if (seed < 0) Fail(r.path, "switcher.seed", "must be >= 0");
+  switcher.seed = static_cast<uint64_t>(seed);
+  switcher.slow_chunk_length = Get<int>(r.config["slow_policy"]["executable"], r.path, "slow_policy.executable");
   for (const char* key : {"model", "train_dir"}) {
-    std::string dir = Get<std::string>(config["switcher"][key], path, std::string("switcher.") + key);
+    std::string dir = Get<std::string>(node[key], r.path, std::string("switcher.") + key);
     if (!dir.empty() && dir.front() != '/') {
-      dir = repo_root + "/" + dir;
-      config["switcher"][key] = dir;
+      dir = RepoPath(r, dir);
+      node[key] = dir;
     }
     (std::string(key) == "model" ? switcher.model_dir : switcher.train_dir) = dir;
   }
   try {
     learning::MakeSwitcher(switcher);
   } catch (const std::exception& error) {
-    Fail(path, "switcher", error.what());
+    Fail(r.path, "switcher", error.what());
   }
-  const RestartPolicy restart = ReadRestart(config["restart"], path, "restart", RestartPolicy());
-  const YAML::Node processes = config["processes"];
-  for (const auto& item : processes) {
+  return switcher;
+}
+
+// processes.<name>: known processes, known keys, hosts that exist, the ones the rig needs.
+void ValidateProcesses(const Resolution& r, const std::string& url) {
+  for (const auto& item : r.config["processes"]) {
     const std::string name = item.first.as<std::string>();
+    const std::string where = "processes." + name;
     bool known = false;
     for (const std::string& process : ProcessNames()) known = known || process == name;
-    if (!known) Fail(path, "processes." + name, "unknown process (known: " + Join(ProcessNames()) + ")");
-    if (!item.second.IsMap()) Fail(path, "processes." + name, "expected a mapping {enabled, restart, flags}");
+    if (!known) Fail(r.path, where, "unknown process (known: " + Join(ProcessNames()) + ")");
+    if (!item.second.IsMap()) Fail(r.path, where, "expected a mapping {enabled, restart, flags}");
     const bool policy = IsPolicy(name);
     for (const auto& field : item.second) {
       const std::string key = field.first.as<std::string>();
       if (key == "network" && !policy) {
-        Fail(path, "processes." + name + ".network", "only a policy (slow_policy, fast_policy) can sit behind a link");
+        Fail(r.path, where + ".network", "only a policy (slow_policy, fast_policy) can sit behind a link");
       }
       if (key != "enabled" && key != "restart" && key != "flags" && key != "network" && key != "host") {
-        Fail(path, "processes." + name + "." + key,
+        Fail(r.path, where + "." + key,
              std::string("unknown key (known: enabled, restart, flags, host") + (policy ? ", network)" : ")"));
       }
       if (key == "host") {
-        const std::string host = Get<std::string>(field.second, path, "processes." + name + ".host");
-        if (!host_netns.count(host)) Fail(path, "processes." + name + ".host", "no host '" + host + "' under hosts");
-        if (name == "runner") Fail(path, "processes.runner.host", "the runner stays with the launcher");
-        if (experiment.lcm_url.find("ttl=0") != std::string::npos ||
-            experiment.lcm_url.find("ttl=") == std::string::npos) {
-          Fail(path, "processes." + name + ".host",
+        const std::string host = Get<std::string>(field.second, r.path, where + ".host");
+        if (!r.host_netns.count(host)) Fail(r.path, where + ".host", "no host '" + host + "' under hosts");
+        if (name == "runner") Fail(r.path, "processes.runner.host", "the runner stays with the launcher");
+        if (url.find("ttl=0") != std::string::npos || url.find("ttl=") == std::string::npos) {
+          Fail(r.path, where + ".host",
                "a process on another host needs lcm_ttl: 1, or ttl=1 in an explicit lcm_url (with TTL 0 no packet "
                "leaves this namespace)");
         }
       }
     }
-    if (policy && item.second["network"]) ReadNetwork(item.second["network"], path, "processes." + name + ".network");
+    if (policy && item.second["network"]) ReadNetwork(item.second["network"], r.path, where + ".network");
     // Without these the rig cannot run an episode: the runner would re-send RESET forever.
     static const std::set<std::string> kRequired = {"sim",   "state_estimator", "arm_driver",
                                                     "fuser", "switcher",        "runner"};
     if (kRequired.count(name) && item.second["enabled"] &&
-        !Get<bool>(item.second["enabled"], path, "processes." + name + ".enabled")) {
-      Fail(path, "processes." + name + ".enabled", "the rig cannot run without its " + name);
+        !Get<bool>(item.second["enabled"], r.path, where + ".enabled")) {
+      Fail(r.path, where + ".enabled", "the rig cannot run without its " + name);
     }
   }
-  const YAML::Node& checked_timeouts = config["timeouts"];
-  for (const char* key : {"rerequest_s", "stall_s", "startup_s", "republish_s"}) {
-    const double seconds = Get<double>(checked_timeouts[key], path, std::string("timeouts.") + key);
-    if (!(seconds > 0)) Fail(path, std::string("timeouts.") + key, "must be > 0 s, got " + std::to_string(seconds));
-  }
-  if (Get<int>(checked_timeouts["hold_after"], path, "timeouts.hold_after") < 1) {
-    Fail(path, "timeouts.hold_after", "must be at least 1 re-request");
-  }
-  {
-    const YAML::Node& r = config["render"];
-    const int size = Get<int>(r["size"], path, "render.size");
-    if (size < 16 || size > 1024) Fail(path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
-    const int llvmpipe = Get<int>(r["llvmpipe_threads"], path, "render.llvmpipe_threads");
-    if (llvmpipe < 0 || llvmpipe > 16) Fail(path, "render.llvmpipe_threads", "must be 0..16");
-    const int quality = Get<int>(r["jpeg_quality"], path, "render.jpeg_quality");
-    if (quality < 0 || quality > 100) Fail(path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
-    const auto cameras = Get<std::vector<std::string>>(r["cameras"], path, "render.cameras");
-    if (cameras.empty()) Fail(path, "render.cameras", "name at least one camera");
-    const sim::World scene(tasks.empty() ? *sim::TasksInSuite(suite).front() : sim::FindTask(tasks.front()));
-    std::vector<std::string> known_cameras;
-    for (int i = 0; i < scene.model().ncam; ++i) known_cameras.push_back(mj_id2name(&scene.model(), mjOBJ_CAMERA, i));
-    for (const std::string& camera : cameras) {
-      if (mj_name2id(&scene.model(), mjOBJ_CAMERA, camera.c_str()) < 0) {
-        Fail(path, "render.cameras", "no camera '" + camera + "' in the scene (known: " + Join(known_cameras) + ")");
-      }
-    }
-  }
+}
 
-  const std::string& u = experiment.lcm_url;
-  const YAML::Node& t = config["timeouts"];
-  const YAML::Node& render = config["render"];
-  bool render_enabled = Get<bool>(render["enabled"], path, "render.enabled");
-  if (processes["renderer"] && processes["renderer"]["enabled"]) {
-    render_enabled = Get<bool>(processes["renderer"]["enabled"], path, "processes.renderer.enabled");
+void ValidateTimeouts(const Resolution& r) {
+  const YAML::Node& timeouts = r.config["timeouts"];
+  for (const char* key : {"rerequest_s", "stall_s", "startup_s", "republish_s"}) {
+    const double seconds = Get<double>(timeouts[key], r.path, std::string("timeouts.") + key);
+    if (!(seconds > 0)) Fail(r.path, std::string("timeouts.") + key, "must be > 0 s, got " + std::to_string(seconds));
   }
-  const std::string fusion = Get<bool>(config["fusion"], path, "fusion") ? "true" : "false";
-  std::vector<std::string> expected;
+  if (Get<int>(timeouts["hold_after"], r.path, "timeouts.hold_after") < 1) {
+    Fail(r.path, "timeouts.hold_after", "must be at least 1 re-request");
+  }
+}
+
+// render: sizes in range and cameras the scene has.
+void ValidateRender(const Resolution& r, const RunPlan& plan) {
+  const YAML::Node& render = r.config["render"];
+  const int size = Get<int>(render["size"], r.path, "render.size");
+  if (size < 16 || size > 1024) Fail(r.path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
+  const int llvmpipe = Get<int>(render["llvmpipe_threads"], r.path, "render.llvmpipe_threads");
+  if (llvmpipe < 0 || llvmpipe > 16) Fail(r.path, "render.llvmpipe_threads", "must be 0..16");
+  const int quality = Get<int>(render["jpeg_quality"], r.path, "render.jpeg_quality");
+  if (quality < 0 || quality > 100) Fail(r.path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
+  const auto cameras = Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras");
+  if (cameras.empty()) Fail(r.path, "render.cameras", "name at least one camera");
+  const sim::World scene(plan.tasks.empty() ? *sim::TasksInSuite(plan.suite).front()
+                                            : sim::FindTask(plan.tasks.front()));
+  std::vector<std::string> known_cameras;
+  for (int i = 0; i < scene.model().ncam; ++i) known_cameras.push_back(mj_id2name(&scene.model(), mjOBJ_CAMERA, i));
+  for (const std::string& camera : cameras) {
+    if (mj_name2id(&scene.model(), mjOBJ_CAMERA, camera.c_str()) < 0) {
+      Fail(r.path, "render.cameras", "no camera '" + camera + "' in the scene (known: " + Join(known_cameras) + ")");
+    }
+  }
+}
+
+// What LoadExperiment's command builders need beyond the Resolution.
+struct Resolved {
+  std::string clock;
+  bool render_enabled = false;
+  RunPlan plan;
+  FuserSettings fuser;
+  learning::SwitcherConfig switcher;
+};
+
+std::vector<std::string> RendererArgv(const Resolution& r) {
+  const YAML::Node& render = r.config["render"];
+  std::vector<std::string> a = {r.bin_dir + "/ems_renderer",
+                                "--size",
+                                render["size"].as<std::string>(),
+                                "--cameras",
+                                Join(Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras")),
+                                "--jpeg-quality",
+                                render["jpeg_quality"].as<std::string>()};
+  if (Get<bool>(render["parallel_views"], r.path, "render.parallel_views")) a.push_back("--parallel-views");
+  a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
+  return a;
+}
+
+std::vector<std::string> FuserArgv(const Resolution& r, const Resolved& s) {
+  const YAML::Node& t = r.config["timeouts"];
+  const std::string fusion = Get<bool>(r.config["fusion"], r.path, "fusion") ? "true" : "false";
+  std::vector<std::string> a = {r.bin_dir + "/ems_fuser",
+                                "--clock",
+                                s.clock,
+                                "--fusion",
+                                fusion,
+                                "--rerequest-s",
+                                t["rerequest_s"].as<std::string>(),
+                                "--hold-after",
+                                t["hold_after"].as<std::string>()};
+  for (const char* slot : {"slow", "fast"}) {
+    const YAML::Node& latency = r.config[std::string(slot) + "_policy"]["latency"];
+    if (latency["kind"].as<std::string>() == "none") continue;
+    const std::string flag = std::string("--") + slot + "-latency-";
+    a.insert(a.end(),
+             {flag + "kind", latency["kind"].as<std::string>(), flag + "mean-ms", latency["mean_ms"].as<std::string>(),
+              flag + "std-ms", latency["std_ms"].as<std::string>(), flag + "min-ms",
+              latency["min_ms"].as<std::string>(), flag + "order", latency["order"].as<std::string>()});
+    if (!latency["file"].as<std::string>().empty())
+      a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
+  }
+  if (s.fuser.latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(s.fuser.latency_seed)});
+  if (s.fuser.while_waiting == "continue") {
+    a.insert(a.end(), {"--while-waiting", "continue", "--prefetch-ticks", std::to_string(s.fuser.prefetch_ticks),
+                       "--overlap", s.fuser.overlap, "--ensemble-k", r.config["overlap_k"].as<std::string>()});
+  }
+  return a;
+}
+
+std::vector<std::string> SwitcherArgv(const Resolution& r, const learning::SwitcherConfig& switcher) {
+  std::vector<std::string> a = {r.bin_dir + "/ems_switcher",
+                                "--kind",
+                                switcher.kind,
+                                "--every-k",
+                                std::to_string(switcher.every_k),
+                                "--slow-chunk",
+                                std::to_string(switcher.slow_chunk_length)};
+  if (switcher.kind == "random") {
+    a.insert(a.end(),
+             {"--slow-probability", Number(switcher.slow_probability), "--seed", std::to_string(switcher.seed)});
+    if (!switcher.slow_probabilities.empty()) {
+      std::string list;
+      for (const double p : switcher.slow_probabilities) list += (list.empty() ? "" : ",") + Number(p);
+      a.insert(a.end(), {"--slow-probabilities", list});
+    }
+  }
+  if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
+  if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
+  return a;
+}
+
+std::vector<std::string> PolicyArgv(const Resolution& r, const std::string& name, const std::string& clock) {
+  const YAML::Node& p = r.config[name];
+  std::vector<std::string> a = {r.bin_dir + "/ems_policy",
+                                "--clock",
+                                clock,
+                                "--slot",
+                                name == "slow_policy" ? "slow" : "fast",
+                                "--kind",
+                                p["kind"].as<std::string>(),
+                                "--executable",
+                                p["executable"].as<std::string>(),
+                                "--redundant",
+                                p["redundant"].as<std::string>()};
+  if (!p["model"].as<std::string>().empty()) a.insert(a.end(), {"--model", p["model"].as<std::string>()});
+  if (p["kind"].as<std::string>() == "websocket") {
+    a.insert(a.end(),
+             {"--websocket",
+              learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], r.path, name + ".websocket")).dump()});
+  }
+  return a;
+}
+
+std::vector<std::string> RunnerArgv(const Resolution& r, const Resolved& s, const std::string& experiment,
+                                    const std::vector<std::string>& expected) {
+  const YAML::Node& t = r.config["timeouts"];
+  std::vector<std::string> a = {r.bin_dir + "/ems_runner",
+                                "--experiment",
+                                experiment,
+                                "--system",
+                                r.config["system"].as<std::string>(),
+                                "--clock",
+                                s.clock,
+                                "--suite",
+                                s.plan.suite,
+                                "--tasks",
+                                Join(s.plan.tasks),
+                                "--trials",
+                                std::to_string(s.plan.trials),
+                                "--seed-base",
+                                std::to_string(s.plan.seed_base),
+                                "--order",
+                                s.plan.order,
+                                "--out",
+                                r.run_dir + "/results.json",
+                                "--expect",
+                                Join(expected),
+                                "--startup-timeout-s",
+                                t["startup_s"].as<std::string>(),
+                                "--stall-timeout-s",
+                                t["stall_s"].as<std::string>()};
+  if (!s.switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
+  return a;
+}
+
+// The command of one rig process, without its transport flags.
+std::vector<std::string> ProcessArgv(const Resolution& r, const Resolved& s, const std::string& name,
+                                     const std::string& experiment, const std::vector<std::string>& expected) {
+  if (name == "sim") {
+    std::vector<std::string> a = {r.bin_dir + "/ems_sim", "--clock", s.clock, "--republish-s",
+                                  r.config["timeouts"]["republish_s"].as<std::string>()};
+    // Lockstep with rendering: a tick advances only once its images are out.
+    if (s.render_enabled && s.clock == "lockstep") a.push_back("--wait-cameras");
+    return a;
+  }
+  if (name == "renderer") return RendererArgv(r);
+  if (name == "state_estimator") return {r.bin_dir + "/ems_state_estimator"};
+  if (name == "arm_driver") return {r.bin_dir + "/ems_arm_driver", "--clock", s.clock};
+  if (name == "fuser") return FuserArgv(r, s);
+  if (name == "switcher") return SwitcherArgv(r, s.switcher);
+  if (IsPolicy(name)) return PolicyArgv(r, name, s.clock);
+  if (name == "runner") return RunnerArgv(r, s, experiment, expected);
+  throw std::logic_error("no command for process " + name);
+}
+
+// A policy on a host of its own: its own port (and bus ports) of the group, and a relay
+// between it and the rig that impairs every datagram (procs/relay.cc). Sets the
+// policy's *url and *buses.
+ProcessSpec LinkRelay(Resolution& r, const std::string& name, const procs::ImpairmentConfig& link,
+                      const std::string& rig_url, const std::map<std::string, int>& rig_buses,
+                      const RestartPolicy& restart, std::string* url, std::map<std::string, int>* buses) {
+  const auto free_port = [&r] {
+    int port = 0;
+    while (port == 0 || r.taken_ports.count(port)) port = PickFreeUdpPort();
+    r.taken_ports.insert(port);
+    return port;
+  };
+  r.taken_ports.insert(buses::PortOf(rig_url));
+  for (const auto& [channel, port] : rig_buses) r.taken_ports.insert(port);
+  *url = buses::WithPort(rig_url, free_port());
+  for (auto& [channel, port] : *buses) port = free_port();
+  ProcessSpec relay;
+  relay.name = name + "_link";
+  relay.restart = restart;
+  relay.argv = {r.bin_dir + "/ems_relay",
+                "--lcm-url",
+                rig_url,
+                "--remote-url",
+                *url,
+                "--to-remote",
+                Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
+                      procs::channels::kSimState, procs::channels::kCameras}),
+                "--from-remote",
+                Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
+                      procs::channels::kProcessStatus}),
+                "--delay-ms",
+                Number(link.delay_ms),
+                "--jitter-ms",
+                Number(link.jitter_ms),
+                "--loss",
+                Number(link.loss),
+                "--duplicate",
+                Number(link.duplicate),
+                "--reorder",
+                Number(link.reorder),
+                "--reorder-extra-ms",
+                Number(link.reorder_extra_ms),
+                "--seed",
+                std::to_string(link.seed),
+                "--stats",
+                r.run_dir + "/" + relay.name + ".json",
+                "--name",
+                relay.name};
+  if (!rig_buses.empty()) {
+    relay.argv.insert(relay.argv.end(),
+                      {"--lcm-buses", buses::Format(rig_buses), "--remote-buses", buses::Format(*buses)});
+  }
+  return relay;
+}
+
+// The stock lcm-logger of the main URL, its mirror, and one per bus of its own.
+std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experiment, const RestartPolicy& restart) {
+  const std::string& url = experiment.lcm_url;
+  ProcessSpec logger;
+  logger.name = "lcm-logger";
+  logger.is_logger = true;
+  // A killed logger is respawned like any process; the supervisor points the new one at
+  // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
+  // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
+  logger.restart = restart;
+  logger.argv = {"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", r.run_dir + "/log.lcm"};
+  const bool cameras = Get<bool>(r.config["log"]["cameras"], r.path, "log.cameras");
+  if (!cameras && !experiment.bus_ports.count(procs::channels::kCameras)) {
+    // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
+    logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
+  }
+  std::vector<ProcessSpec> loggers = {logger};
+  // A redundant logger of the main URL: a killed logger's gap (unflushed events and the
+  // respawn) is in the mirror, and LcmLogReader fills it from there. The buses (the
+  // camera frames) are not mirrored.
+  if (Get<bool>(r.config["log"]["mirror"], r.path, "log.mirror")) {
+    ProcessSpec mirror = logger;
+    mirror.name = "lcm-logger-mirror";
+    mirror.argv.back() = r.run_dir + "/mirror/log.lcm";
+    loggers.push_back(mirror);
+  }
+  // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
+  for (const auto& [channel, port] : experiment.bus_ports) {
+    if (channel == procs::channels::kCameras && !cameras) continue;
+    ProcessSpec bus_logger = logger;
+    bus_logger.name = "lcm-logger-" + channel;
+    bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(url, port), "--force", "--quiet",
+                       "--flush-interval=20", r.run_dir + "/log." + channel + ".lcm"};
+    loggers.push_back(bus_logger);
+  }
+  return loggers;
+}
+
+// Every enabled rig process (and the relay of a policy behind a link), in start order.
+void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart, Experiment& experiment) {
+  const YAML::Node processes = r.config["processes"];
+  std::vector<std::string> expected;  // the heartbeats the runner waits for
   for (const std::string& name : ProcessNames()) {
     const YAML::Node overrides_node = processes[name];
+    const std::string where = "processes." + name;
     const bool enabled = overrides_node && overrides_node["enabled"]
-                             ? Get<bool>(overrides_node["enabled"], path, "processes." + name + ".enabled")
-                             : (name != "renderer" || render_enabled);
+                             ? Get<bool>(overrides_node["enabled"], r.path, where + ".enabled")
+                             : (name != "renderer" || s.render_enabled);
     if (!enabled) continue;
     ProcessSpec spec;
     spec.name = name;
-    if (overrides_node && overrides_node["host"]) spec.netns = host_netns.at(overrides_node["host"].as<std::string>());
-    spec.restart = ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), path,
-                               "processes." + name + ".restart", restart);
+    spec.is_runner = name == "runner";
+    if (overrides_node && overrides_node["host"])
+      spec.netns = r.host_netns.at(overrides_node["host"].as<std::string>());
+    spec.restart =
+        ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), r.path, where + ".restart", restart);
     const bool is_policy = IsPolicy(name);
     if (!is_policy && overrides_node && overrides_node["restart"] && overrides_node["restart"]["standby"] &&
         spec.restart.standby == "true") {
-      Fail(path, "processes." + name + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
+      Fail(r.path, where + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
     }
-    spec.standby = is_policy && (spec.restart.standby == "true" ||
-                                 (spec.restart.standby == "auto" && experiment.clock == "realtime"));
-    auto& a = spec.argv;
-    if (name == "sim") {
-      a = {bin_dir + "/ems_sim", "--clock", experiment.clock, "--republish-s", t["republish_s"].as<std::string>()};
-      // Lockstep with rendering: a tick advances only once its images are out.
-      if (render_enabled && experiment.clock == "lockstep") a.push_back("--wait-cameras");
-    } else if (name == "renderer") {
-      a = {bin_dir + "/ems_renderer",
-           "--size",
-           render["size"].as<std::string>(),
-           "--cameras",
-           Join(Get<std::vector<std::string>>(render["cameras"], path, "render.cameras")),
-           "--jpeg-quality",
-           render["jpeg_quality"].as<std::string>()};
-      if (Get<bool>(render["parallel_views"], path, "render.parallel_views")) a.push_back("--parallel-views");
-      a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
-    } else if (name == "state_estimator") {
-      a = {bin_dir + "/ems_state_estimator"};
-    } else if (name == "arm_driver") {
-      a = {bin_dir + "/ems_arm_driver", "--clock", experiment.clock};
-    } else if (name == "fuser") {
-      a = {bin_dir + "/ems_fuser",
-           "--clock",
-           experiment.clock,
-           "--fusion",
-           fusion,
-           "--rerequest-s",
-           t["rerequest_s"].as<std::string>(),
-           "--hold-after",
-           t["hold_after"].as<std::string>()};
-      for (const char* slot : {"slow", "fast"}) {
-        const YAML::Node& latency = config[std::string(slot) + "_policy"]["latency"];
-        if (latency["kind"].as<std::string>() == "none") continue;
-        const std::string flag = std::string("--") + slot + "-latency-";
-        a.insert(a.end(), {flag + "kind", latency["kind"].as<std::string>(), flag + "mean-ms",
-                           latency["mean_ms"].as<std::string>(), flag + "std-ms", latency["std_ms"].as<std::string>(),
-                           flag + "min-ms", latency["min_ms"].as<std::string>(), flag + "order",
-                           latency["order"].as<std::string>()});
-        if (!latency["file"].as<std::string>().empty())
-          a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
-      }
-      if (latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(latency_seed)});
-      if (while_waiting == "continue") {
-        a.insert(a.end(), {"--while-waiting", "continue", "--prefetch-ticks", std::to_string(prefetch_ticks),
-                           "--overlap", overlap, "--ensemble-k", config["overlap_k"].as<std::string>()});
-      }
-    } else if (name == "switcher") {
-      a = {bin_dir + "/ems_switcher",
-           "--kind",
-           switcher.kind,
-           "--every-k",
-           std::to_string(switcher.every_k),
-           "--slow-chunk",
-           std::to_string(switcher.slow_chunk_length)};
-      if (switcher.kind == "random") {
-        char probability[32];
-        std::snprintf(probability, sizeof(probability), "%.17g", switcher.slow_probability);
-        a.insert(a.end(), {"--slow-probability", probability, "--seed", std::to_string(switcher.seed)});
-        if (!switcher.slow_probabilities.empty()) {
-          std::string list;
-          for (const double p : switcher.slow_probabilities) {
-            std::snprintf(probability, sizeof(probability), "%.17g", p);
-            list += (list.empty() ? "" : ",") + std::string(probability);
-          }
-          a.insert(a.end(), {"--slow-probabilities", list});
-        }
-      }
-      if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
-      if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
-    } else if (IsPolicy(name)) {
-      const YAML::Node& p = config[name];
-      a = {bin_dir + "/ems_policy",
-           "--clock",
-           experiment.clock,
-           "--slot",
-           name == "slow_policy" ? "slow" : "fast",
-           "--kind",
-           p["kind"].as<std::string>(),
-           "--executable",
-           p["executable"].as<std::string>(),
-           "--redundant",
-           p["redundant"].as<std::string>()};
-      if (!p["model"].as<std::string>().empty()) {
-        a.push_back("--model");
-        a.push_back(p["model"].as<std::string>());
-      }
-      if (p["kind"].as<std::string>() == "websocket") {
-        const std::string key = name + ".websocket";
-        a.insert(a.end(),
-                 {"--websocket", learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], path, key)).dump()});
-      }
-    } else if (name == "runner") {
-      spec.is_runner = true;
-      a = {bin_dir + "/ems_runner",
-           "--experiment",
-           experiment.name,
-           "--system",
-           config["system"].as<std::string>(),
-           "--clock",
-           experiment.clock,
-           "--suite",
-           suite,
-           "--tasks",
-           Join(tasks),
-           "--trials",
-           std::to_string(trials),
-           "--seed-base",
-           std::to_string(seed_base),
-           "--order",
-           order,
-           "--out",
-           run_dir + "/results.json",
-           "--expect",
-           Join(expected),
-           "--startup-timeout-s",
-           t["startup_s"].as<std::string>(),
-           "--stall-timeout-s",
-           t["stall_s"].as<std::string>()};
-      if (!switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
-    }
-    std::string process_url = u;
+    spec.standby =
+        is_policy && (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
+    spec.argv = ProcessArgv(r, s, name, experiment.name, expected);
+    std::string url = experiment.lcm_url;
     std::map<std::string, int> process_buses = experiment.bus_ports;
     if (overrides_node && overrides_node["network"]) {
-      // A policy on a host of its own: its own port (and bus ports) of the group, and a
-      // relay between it and the rig that impairs every datagram (procs/relay.cc).
-      const procs::ImpairmentConfig link =
-          ReadNetwork(overrides_node["network"], path, "processes." + name + ".network");
-      const auto free_port = [&taken] {
-        int port = 0;
-        while (port == 0 || taken.count(port)) port = PickFreeUdpPort();
-        taken.insert(port);
-        return port;
-      };
-      taken.insert(buses::PortOf(u));
-      for (const auto& [channel, port] : experiment.bus_ports) taken.insert(port);
-      process_url = buses::WithPort(u, free_port());
-      for (auto& [channel, port] : process_buses) port = free_port();
-      ProcessSpec relay;
-      relay.name = name + "_link";
-      relay.restart = spec.restart;
-      const auto number = [](double value) {
-        char text[32];
-        std::snprintf(text, sizeof(text), "%.17g", value);
-        return std::string(text);
-      };
-      relay.argv = {bin_dir + "/ems_relay",
-                    "--lcm-url",
-                    u,
-                    "--remote-url",
-                    process_url,
-                    "--to-remote",
-                    Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
-                          procs::channels::kSimState, procs::channels::kCameras}),
-                    "--from-remote",
-                    Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
-                          procs::channels::kProcessStatus}),
-                    "--delay-ms",
-                    number(link.delay_ms),
-                    "--jitter-ms",
-                    number(link.jitter_ms),
-                    "--loss",
-                    number(link.loss),
-                    "--duplicate",
-                    number(link.duplicate),
-                    "--reorder",
-                    number(link.reorder),
-                    "--reorder-extra-ms",
-                    number(link.reorder_extra_ms),
-                    "--seed",
-                    std::to_string(link.seed),
-                    "--stats",
-                    run_dir + "/" + relay.name + ".json",
-                    "--name",
-                    relay.name};
-      if (!experiment.bus_ports.empty()) {
-        relay.argv.insert(relay.argv.end(), {"--lcm-buses", buses::Format(experiment.bus_ports), "--remote-buses",
-                                             buses::Format(process_buses)});
-      }
+      const procs::ImpairmentConfig link = ReadNetwork(overrides_node["network"], r.path, where + ".network");
+      ProcessSpec relay =
+          LinkRelay(r, name, link, experiment.lcm_url, experiment.bus_ports, spec.restart, &url, &process_buses);
       expected.push_back(relay.name);
       experiment.processes.push_back(relay);
     }
-    a.insert(a.end(), {"--lcm-url", process_url, "--name", name});
-    if (!process_buses.empty()) a.insert(a.end(), {"--lcm-buses", buses::Format(process_buses)});
+    spec.argv.insert(spec.argv.end(), {"--lcm-url", url, "--name", name});
+    if (!process_buses.empty()) spec.argv.insert(spec.argv.end(), {"--lcm-buses", buses::Format(process_buses)});
     if (overrides_node && overrides_node["flags"]) {
-      for (const std::string& flag :
-           Get<std::vector<std::string>>(overrides_node["flags"], path, "processes." + name + ".flags")) {
-        a.push_back(flag);
+      for (const std::string& flag : Get<std::vector<std::string>>(overrides_node["flags"], r.path, where + ".flags")) {
+        spec.argv.push_back(flag);
       }
     }
     if (!spec.is_runner) expected.push_back(name);
     experiment.processes.push_back(spec);
   }
-  if (Get<bool>(config["log"]["enabled"], path, "log.enabled")) {
-    ProcessSpec logger;
-    logger.name = "lcm-logger";
-    logger.is_logger = true;
-    // A killed logger is respawned like any process; the supervisor points the new one at
-    // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
-    // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
-    logger.restart = restart;
-    logger.argv = {"lcm-logger", "--lcm-url=" + u, "--force", "--quiet", "--flush-interval=20", run_dir + "/log.lcm"};
-    const bool cameras = Get<bool>(config["log"]["cameras"], path, "log.cameras");
-    if (!cameras && !experiment.bus_ports.count(procs::channels::kCameras)) {
-      // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
-      logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
-    }
-    std::vector<ProcessSpec> loggers = {logger};
-    // A redundant logger of the main URL: a killed logger's gap (unflushed events and the
-    // respawn) is in the mirror, and LcmLogReader fills it from there. The buses (the
-    // camera frames) are not mirrored.
-    if (Get<bool>(config["log"]["mirror"], path, "log.mirror")) {
-      ProcessSpec mirror = logger;
-      mirror.name = "lcm-logger-mirror";
-      mirror.argv.back() = run_dir + "/mirror/log.lcm";
-      loggers.push_back(mirror);
-    }
-    // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
-    for (const auto& [channel, port] : experiment.bus_ports) {
-      if (channel == procs::channels::kCameras && !cameras) continue;
-      ProcessSpec bus_logger = logger;
-      bus_logger.name = "lcm-logger-" + channel;
-      bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(u, port), "--force", "--quiet",
-                         "--flush-interval=20", run_dir + "/log." + channel + ".lcm"};
-      loggers.push_back(bus_logger);
-    }
+}
+
+}  // namespace
+
+Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
+                          const std::string& repo_root) {
+  Resolution r;
+  r.path = path;
+  r.config = ReadConfig(path, overrides);
+  r.bin_dir = bin_dir;
+  r.run_dir = run_dir;
+  r.repo_root = repo_root;
+  Experiment experiment;
+  experiment.name = Get<std::string>(r.config["experiment"], path, "experiment");
+  experiment.clock = Get<std::string>(r.config["clock"], path, "clock");
+  if (experiment.clock != "lockstep" && experiment.clock != "realtime") {
+    Fail(path, "clock", "expected lockstep or realtime, got '" + experiment.clock + "'");
+  }
+  experiment.lcm_url = ResolveUrl(r, lcm_url);
+  r.host_netns = ReadHosts(r.config["hosts"], path);
+  experiment.bus_ports = ResolveBuses(r, experiment.lcm_url);
+  experiment.stop_grace_s = Get<double>(r.config["stop_grace_s"], path, "stop_grace_s");
+
+  // Validate what the processes would otherwise only reject after start-up.
+  Resolved s;
+  s.clock = experiment.clock;
+  s.plan = ReadRunPlan(r);
+  for (const char* slot : {"slow_policy", "fast_policy"}) ResolvePolicySlot(r, slot);
+  s.fuser = ReadFuserSettings(r, experiment.clock);
+  s.switcher = ResolveSwitcher(r);
+  const RestartPolicy restart = ReadRestart(r.config["restart"], path, "restart", RestartPolicy());
+  ValidateProcesses(r, experiment.lcm_url);
+  ValidateTimeouts(r);
+  ValidateRender(r, s.plan);
+
+  s.render_enabled = Get<bool>(r.config["render"]["enabled"], path, "render.enabled");
+  const YAML::Node processes = r.config["processes"];
+  if (processes["renderer"] && processes["renderer"]["enabled"]) {
+    s.render_enabled = Get<bool>(processes["renderer"]["enabled"], path, "processes.renderer.enabled");
+  }
+  AddProcesses(r, s, restart, experiment);
+  if (Get<bool>(r.config["log"]["enabled"], path, "log.enabled")) {
+    const std::vector<ProcessSpec> loggers = Loggers(r, experiment, restart);
     experiment.processes.insert(experiment.processes.begin(), loggers.begin(), loggers.end());
   }
-  experiment.resolved = config;
+  experiment.resolved = r.config;
   return experiment;
 }
 
