@@ -47,6 +47,8 @@ class RendererProcess {
       renderer->Render(world.data().qpos);
     }
     episode_tasks_[m.episode_id] = renderer.get();
+    // The episode before stays known (its last frames may still be asked for); older go.
+    episode_tasks_.erase(episode_tasks_.begin(), episode_tasks_.lower_bound(m.episode_id - 1));
   }
 
   void OnState(const sim_state_t& m) {

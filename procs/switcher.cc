@@ -59,6 +59,9 @@ class SwitcherProcess {
     episode_id_ = episode_id;
     node_.status().episode_id = episode_id;
     switcher_->StartEpisode();
+    // Older episodes' messages are refused from now on (Admit): what was kept for them goes.
+    tasks_.erase(tasks_.begin(), tasks_.lower_bound(episode_id));
+    ended_.erase(ended_.begin(), ended_.lower_bound(episode_id));
     decisions_.clear();
     idle_ticks_.clear();
     pending_.reset();
@@ -152,9 +155,9 @@ class SwitcherProcess {
   LcmNode& node_;
   std::unique_ptr<learning::Switcher> switcher_;
   int64_t episode_id_ = -1;
-  std::map<int64_t, task_t> tasks_;  // per episode id, from the task channel
+  std::map<int64_t, task_t> tasks_;  // per episode id from the running one on, from the task channel
   std::map<int64_t, switch_decision_t> decisions_;
-  std::set<int64_t> ended_;
+  std::set<int64_t> ended_;  // episodes from the running one on whose end was learnt from
   std::set<int> idle_ticks_;  // this episode's WAIT ticks
   std::optional<boundary_t> pending_;
   double pending_since_s_ = 0.0;
