@@ -170,64 +170,67 @@ std::vector<RunAnalysis> AnalyzeSweep(const std::string& dir, std::vector<RunAna
   return settings;
 }
 
-RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress) {
-  namespace fs = std::filesystem;
-  RunAnalysis run;
-  run.dir = run_dir;
-  run.label = fs::path(run_dir).lexically_normal().filename().string();
-  if (run.label.empty()) run.label = fs::path(run_dir).lexically_normal().parent_path().filename().string();
-  run.clock = "lockstep";
-  const fs::path config_path = fs::path(run_dir) / "config.yaml";
-  if (fs::exists(config_path)) {
-    try {
-      const YAML::Node config = YAML::LoadFile(config_path.string());
-      if (config["system"]) run.label = config["system"].as<std::string>();
-      if (config["experiment"]) run.experiment = config["experiment"].as<std::string>();
-      if (config["clock"]) run.clock = config["clock"].as<std::string>();
-      for (const char* key : {"experiment", "suite", "fusion", "while_waiting", "prefetch_ticks", "overlap"}) {
-        if (config[key]) run.identity += std::string(key) + "=" + YAML::Dump(config[key]) + ";";
-      }
-      for (const char* section : {"slow_policy", "fast_policy", "switcher"}) {
-        if (!config[section] || !config[section].IsMap()) continue;
-        for (const auto& item : config[section]) {
-          run.identity +=
-              std::string(section) + "." + item.first.as<std::string>() + "=" + YAML::Dump(item.second) + ";";
-        }
-      }
-      if (const YAML::Node switcher = config["switcher"]; switcher && switcher["kind"]) {
-        run.switcher = switcher["kind"].as<std::string>();
-        if (run.switcher == "every-k" && switcher["every_k"]) run.switcher_parameter = switcher["every_k"].as<double>();
-        if (run.switcher == "random" && switcher["slow_probability"]) {
-          run.switcher_parameter = switcher["slow_probability"].as<double>();
-        }
-      }
-    } catch (const YAML::Exception& error) {
-      run.notes.push_back("config.yaml not read: " + std::string(error.what()));
+namespace {
+
+// config.yaml: the run's label, experiment, clock, identity (what makes two runs the
+// same setting) and switcher.
+void ReadRunConfig(const std::filesystem::path& config_path, RunAnalysis* run) {
+  if (!std::filesystem::exists(config_path)) return;
+  try {
+    const YAML::Node config = YAML::LoadFile(config_path.string());
+    if (config["system"]) run->label = config["system"].as<std::string>();
+    if (config["experiment"]) run->experiment = config["experiment"].as<std::string>();
+    if (config["clock"]) run->clock = config["clock"].as<std::string>();
+    for (const char* key : {"experiment", "suite", "fusion", "while_waiting", "prefetch_ticks", "overlap"}) {
+      if (config[key]) run->identity += std::string(key) + "=" + YAML::Dump(config[key]) + ";";
     }
+    for (const char* section : {"slow_policy", "fast_policy", "switcher"}) {
+      if (!config[section] || !config[section].IsMap()) continue;
+      for (const auto& item : config[section]) {
+        run->identity +=
+            std::string(section) + "." + item.first.as<std::string>() + "=" + YAML::Dump(item.second) + ";";
+      }
+    }
+    if (const YAML::Node switcher = config["switcher"]; switcher && switcher["kind"]) {
+      run->switcher = switcher["kind"].as<std::string>();
+      if (run->switcher == "every-k" && switcher["every_k"]) run->switcher_parameter = switcher["every_k"].as<double>();
+      if (run->switcher == "random" && switcher["slow_probability"]) {
+        run->switcher_parameter = switcher["slow_probability"].as<double>();
+      }
+    }
+  } catch (const YAML::Exception& error) {
+    run->notes.push_back("config.yaml not read: " + std::string(error.what()));
   }
-  const fs::path results_path = fs::path(run_dir) / "results.json";
+}
+
+// results.json: the runner's episodes (empty without the file).
+std::vector<EpisodeRecord> ReadRecordedEpisodes(const std::filesystem::path& results_path, RunAnalysis* run) {
   std::vector<EpisodeRecord> recorded;
-  if (fs::exists(results_path)) {
-    try {
-      std::ifstream in(results_path);
-      const nlohmann::json results = nlohmann::json::parse(in);
-      run.clock = results.value("clock", run.clock);
-      if (!results.value("system", std::string()).empty()) run.label = results["system"];
-      run.experiment = results.value("experiment", run.experiment);
-      for (const nlohmann::json& e : results.at("episodes")) recorded.push_back(EpisodeFromJson(e));
-      run.has_results = true;
-    } catch (const nlohmann::json::exception& error) {
-      throw std::runtime_error("cannot read " + results_path.string() + ": " + error.what());
-    }
-  } else {
-    run.notes.push_back("no results.json: metrics come from the log alone");
+  if (!std::filesystem::exists(results_path)) {
+    run->notes.push_back("no results.json: metrics come from the log alone");
+    return recorded;
   }
-  run.log = ReadRunLog((fs::path(run_dir) / "log.lcm").string(), progress);
-  const auto& traces = run.log.episodes;
+  try {
+    std::ifstream in(results_path);
+    const nlohmann::json results = nlohmann::json::parse(in);
+    run->clock = results.value("clock", run->clock);
+    if (!results.value("system", std::string()).empty()) run->label = results["system"];
+    run->experiment = results.value("experiment", run->experiment);
+    for (const nlohmann::json& e : results.at("episodes")) recorded.push_back(EpisodeFromJson(e));
+    run->has_results = true;
+  } catch (const nlohmann::json::exception& error) {
+    throw std::runtime_error("cannot read " + results_path.string() + ": " + error.what());
+  }
+  return recorded;
+}
+
+// Every episode of the log measured and classified; the ones cut off are listed as lost.
+void MeasureLoggedEpisodes(RunAnalysis* run) {
+  const auto& traces = run->log.episodes;
   std::vector<std::string> failure_errors;
   for (size_t i = 0; i < traces.size(); ++i) {
     const bool stalled = !traces[i].ended && i + 1 < traces.size();
-    EpisodeMetrics m = MeasureEpisode(traces[i], run.clock, stalled);
+    EpisodeMetrics m = MeasureEpisode(traces[i], run->clock, stalled);
     try {
       m.failure_class = ClassifyEpisode(traces[i], m.record.success, m.record.reason);
     } catch (const std::exception& error) {
@@ -235,69 +238,97 @@ RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::
       failure_errors.push_back("episode " + std::to_string(m.episode_id) + ": " + error.what());
     }
     if (m.complete)
-      run.episodes.push_back(std::move(m));
+      run->episodes.push_back(std::move(m));
     else
-      run.lost_episodes.push_back(m.episode_id);
+      run->lost_episodes.push_back(m.episode_id);
   }
   if (!failure_errors.empty()) {
-    run.notes.push_back("failure class unknown for " + std::to_string(failure_errors.size()) +
-                        " episode(s), first: " + failure_errors.front());
+    run->notes.push_back("failure class unknown for " + std::to_string(failure_errors.size()) +
+                         " episode(s), first: " + failure_errors.front());
   }
-  if (run.has_results) {
-    // A cut-off log cannot hold the last episodes: compare what it has.
-    if (recorded.size() > run.episodes.size()) run.missing_from_log = recorded.size() - run.episodes.size();
-    if (!run.log.read.summary.complete && recorded.size() > run.episodes.size()) {
-      run.notes.push_back("results.json episodes " + std::to_string(run.episodes.size() + 1) + ".." +
-                          std::to_string(recorded.size()) + " are not in the readable part of the log");
-      recorded.resize(run.episodes.size());
-    }
-    run.mismatches = CompareWithResults(run.episodes, recorded, run.clock);
-    static const std::set<std::string> kCounts = {"n_slow_actions", "n_fast_actions", "n_fused_actions", "slow_calls",
-                                                  "fast_calls"};
-    std::set<int64_t> short_episodes;
-    for (const Mismatch& m : run.mismatches) {
-      if (kCounts.count(m.field) && std::stoll(m.logged) < std::stoll(m.recorded)) short_episodes.insert(m.episode_id);
-    }
-    if (!short_episodes.empty()) {
-      run.notes.push_back("the log holds fewer commands or chunks than the runner counted in " +
-                          std::to_string(short_episodes.size()) +
-                          " episode(s): lcm-logger did not receive every datagram");
-    }
+}
+
+// The log's episodes against results.json's: mismatches, and those the log cannot hold.
+void CheckAgainstResults(std::vector<EpisodeRecord> recorded, RunAnalysis* run) {
+  // A cut-off log cannot hold the last episodes: compare what it has.
+  if (recorded.size() > run->episodes.size()) run->missing_from_log = recorded.size() - run->episodes.size();
+  if (!run->log.read.summary.complete && recorded.size() > run->episodes.size()) {
+    run->notes.push_back("results.json episodes " + std::to_string(run->episodes.size() + 1) + ".." +
+                         std::to_string(recorded.size()) + " are not in the readable part of the log");
+    recorded.resize(run->episodes.size());
   }
-  const logger::DispatchReport& read = run.log.read;
+  run->mismatches = CompareWithResults(run->episodes, recorded, run->clock);
+  static const std::set<std::string> kCounts = {"n_slow_actions", "n_fast_actions", "n_fused_actions", "slow_calls",
+                                                "fast_calls"};
+  std::set<int64_t> short_episodes;
+  for (const Mismatch& m : run->mismatches) {
+    if (kCounts.count(m.field) && std::stoll(m.logged) < std::stoll(m.recorded)) short_episodes.insert(m.episode_id);
+  }
+  if (!short_episodes.empty()) {
+    run->notes.push_back("the log holds fewer commands or chunks than the runner counted in " +
+                         std::to_string(short_episodes.size()) +
+                         " episode(s): lcm-logger did not receive every datagram");
+  }
+}
+
+// What reading the log skipped, filled or could not read.
+void NoteLogReading(RunAnalysis* run) {
+  const logger::DispatchReport& read = run->log.read;
   if (read.summary.skipped_bytes > 0) {
-    run.notes.push_back("log corrupted: " + Bytes(read.summary.skipped_bytes) + " skipped in " +
-                        std::to_string(read.summary.resyncs) + " stretch(es) to resynchronise on the next event, " +
-                        "the first at byte offset " + std::to_string(read.summary.first_skip_offset));
+    run->notes.push_back("log corrupted: " + Bytes(read.summary.skipped_bytes) + " skipped in " +
+                         std::to_string(read.summary.resyncs) + " stretch(es) to resynchronise on the next event, " +
+                         "the first at byte offset " + std::to_string(read.summary.first_skip_offset));
   }
   if (read.summary.filled_from_mirror > 0) {
-    run.notes.push_back(std::to_string(read.summary.filled_from_mirror) +
-                        " event(s) of a logger's respawn gap read from the mirror log (mirror/log.lcm)");
+    run->notes.push_back(std::to_string(read.summary.filled_from_mirror) +
+                         " event(s) of a logger's respawn gap read from the mirror log (mirror/log.lcm)");
   }
   if (!read.summary.complete) {
-    run.notes.push_back("log truncated or corrupted: last complete event ends at byte offset " +
-                        std::to_string(read.summary.bytes_read) + " of " + Bytes(read.summary.file_bytes) + "; " +
-                        Bytes(read.summary.file_bytes - read.summary.bytes_read) + " not read; " +
-                        std::to_string(run.lost_episodes.size()) + " episode(s) cut off");
+    run->notes.push_back("log truncated or corrupted: last complete event ends at byte offset " +
+                         std::to_string(read.summary.bytes_read) + " of " + Bytes(read.summary.file_bytes) + "; " +
+                         Bytes(read.summary.file_bytes - read.summary.bytes_read) + " not read; " +
+                         std::to_string(run->lost_episodes.size()) + " episode(s) cut off");
   }
   for (const auto& [channel, count] : read.unknown_channels) {
-    run.notes.push_back("skipped " + std::to_string(count) + " event(s) on unknown channel " + channel);
+    run->notes.push_back("skipped " + std::to_string(count) + " event(s) on unknown channel " + channel);
   }
   for (const auto& [channel, count] : read.undecodable) {
-    run.notes.push_back("skipped " + std::to_string(count) + " undecodable event(s) on " + channel +
-                        " (another message version, or corrupt)");
+    run->notes.push_back("skipped " + std::to_string(count) + " undecodable event(s) on " + channel +
+                         " (another message version, or corrupt)");
   }
   for (const auto& [channel, count] : read.rejected) {
-    run.notes.push_back("skipped " + std::to_string(count) + " malformed message(s) on " + channel);
+    run->notes.push_back("skipped " + std::to_string(count) + " malformed message(s) on " + channel);
   }
-  AggregateGroups(run);
+}
+
+// The slow calls' timing over the complete episodes.
+SlowCallTiming TimeCompleteEpisodes(const RunAnalysis& run) {
   std::vector<const EpisodeTrace*> complete_traces;
   std::set<int64_t> complete_ids;
   for (const EpisodeMetrics& m : run.episodes) complete_ids.insert(m.episode_id);
   for (const EpisodeTrace& trace : run.log.episodes) {
     if (complete_ids.count(trace.episode_id)) complete_traces.push_back(&trace);
   }
-  run.slow_timing = TimeSlowCalls(complete_traces);
+  return TimeSlowCalls(complete_traces);
+}
+
+}  // namespace
+
+RunAnalysis AnalyzeRun(const std::string& run_dir, const logger::LogDispatcher::Progress& progress) {
+  namespace fs = std::filesystem;
+  RunAnalysis run;
+  run.dir = run_dir;
+  run.label = fs::path(run_dir).lexically_normal().filename().string();
+  if (run.label.empty()) run.label = fs::path(run_dir).lexically_normal().parent_path().filename().string();
+  run.clock = "lockstep";
+  ReadRunConfig(fs::path(run_dir) / "config.yaml", &run);
+  const std::vector<EpisodeRecord> recorded = ReadRecordedEpisodes(fs::path(run_dir) / "results.json", &run);
+  run.log = ReadRunLog((fs::path(run_dir) / "log.lcm").string(), progress);
+  MeasureLoggedEpisodes(&run);
+  if (run.has_results) CheckAgainstResults(recorded, &run);
+  NoteLogReading(&run);
+  AggregateGroups(run);
+  run.slow_timing = TimeCompleteEpisodes(run);
   return run;
 }
 
