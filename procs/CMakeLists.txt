@@ -27,7 +27,8 @@ target_link_libraries(ems_policy PRIVATE policy_registry lcmtypes_image)
 
 # The launcher: experiment files (yaml-cpp), process supervision.
 find_package(yaml-cpp REQUIRED)
-add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc launcher/sweep.cc)
+add_library(launcher STATIC launcher/experiment.cc launcher/supervisor.cc launcher/listening_child.cc launcher/sweep.cc
+            launcher/shell.cc)
 target_include_directories(launcher PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(launcher PUBLIC yaml-cpp policy_registry sim procs_node analysis)
 

@@ -141,15 +141,14 @@ void RecordRun(const ems::launcher::Experiment& experiment, const std::filesyste
   using namespace ems::launcher;
   std::ofstream(run_dir / "config.yaml") << experiment.resolved << '\n';
   const std::string git = "git -C '" + root.string() + "' ";
-  std::ofstream(run_dir / "git.txt") << "revision: " << CommandOutput(git + "rev-parse HEAD 2>/dev/null")
-                                     << "status:\n"
+  std::ofstream(run_dir / "git.txt") << "revision: " << CommandOutput(git + "rev-parse HEAD 2>/dev/null") << "status:\n"
                                      << CommandOutput(git + "status --short 2>/dev/null");
   std::ofstream(run_dir / "git.diff") << CommandOutput(git + "diff HEAD 2>/dev/null");
   std::ofstream commands(run_dir / "commands.txt");
   for (const ProcessSpec& spec : experiment.processes) {
     // A logger's file may sit in a folder of its own (the mirror's mirror/log.lcm).
     if (spec.is_logger) std::filesystem::create_directories(std::filesystem::path(spec.argv.back()).parent_path());
-    commands << spec.name << (spec.netns.empty() ? "" : " (network namespace " + spec.netns + ")") << ":";
+    commands << spec.name << (spec.Placement().empty() ? "" : " (" + spec.Placement() + ")") << ":";
     for (const std::string& arg : spec.argv) commands << " " << arg;
     commands << "\n";
   }

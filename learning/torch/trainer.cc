@@ -222,29 +222,22 @@ double StepLearningRate(const TrainConfig& config, long long step, long long tot
   return config.learning_rate * warmup * 0.5 * (1.0 + std::cos(M_PI * progress));
 }
 
-TrainResult Train(const TrainConfig& config) {
-  if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s1 or s2");
-  if (config.epochs < 1 || config.batch_size < 1) throw std::invalid_argument("epochs and batch_size must be >= 1");
-  ScheduledLearningRate(config, 0);  // an unknown schedule fails before the data is read
-  torch::set_num_threads(config.threads);
-  KeepTensorMemoryInHeap();
-  torch::manual_seed(config.seed);
-  std::mt19937_64 rng(config.seed);
-  std::filesystem::create_directories(config.out_dir);
-  const double start = Now();
+namespace {
 
-  std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
-  std::vector<std::string> data_files;  // --data A.h5,B.h5: several files as one dataset
-  {
-    std::stringstream list(config.data_path);
-    for (std::string file; std::getline(list, file, ',');) {
-      if (!file.empty()) data_files.push_back(file);
-    }
+// --data A.h5,B.h5: several files as one dataset.
+std::vector<std::string> DataFiles(const std::string& data_path) {
+  std::vector<std::string> files;
+  std::stringstream list(data_path);
+  for (std::string file; std::getline(list, file, ',');) {
+    if (!file.empty()) files.push_back(file);
   }
-  const logger::TrainingDemos demos = logger::ReadRobomimicHdf5Files(data_files, config.image_size, config.max_demos);
-  const int64_t n = static_cast<int64_t>(demos.samples());
+  return files;
+}
+
+// The settings that can only be checked against the data, and those that need no data.
+void CheckSettings(const TrainConfig& config, const logger::TrainingDemos& demos) {
   if (config.aux_weight < 0) throw std::invalid_argument("aux_weight must be >= 0");
-  if (config.aux_weight > 0 && demos.goal_positions.size() != static_cast<size_t>(n) * 6) {
+  if (config.aux_weight > 0 && demos.goal_positions.size() != demos.samples() * 6) {
     throw std::invalid_argument(
         "--aux-weight needs obs/goal_object_pos and obs/goal_destination_pos in every demo of " + config.data_path +
         " (ems dataset build writes them from logs with SIM_STATE)");
@@ -257,20 +250,25 @@ TrainResult Train(const TrainConfig& config) {
                                 ") must be at least executable + redundant (" +
                                 std::to_string(config.executable + config.redundant) + ")");
   }
-  // S1 executes one action per tick; with --predicted k it learns k and its policy
-  // executes the temporal ensemble of the overlapping predictions.
-  const int chunk = config.system != "s2"  ? std::max(1, config.predicted)
-                    : config.predicted > 0 ? config.predicted
-                                           : config.executable + config.redundant;
-  const std::vector<std::string> vocabulary = SuiteVocabulary();
+}
 
+// The actions the model predicts per sample. S1 executes one action per tick; with
+// --predicted k it learns k and its policy executes the temporal ensemble of the
+// overlapping predictions.
+int PredictedChunk(const TrainConfig& config) {
+  if (config.system != "s2") return std::max(1, config.predicted);
+  return config.predicted > 0 ? config.predicted : config.executable + config.redundant;
+}
+
+// The model's manifest and architecture (model_config), before any normalisation.
+ModelManifest NewManifest(const TrainConfig& config, int chunk) {
+  const std::vector<std::string> vocabulary = SuiteVocabulary();
   ModelManifest manifest;
   manifest.system = config.system;
   manifest.image_size = config.image_size;
   manifest.chunk = chunk;
   manifest.executable = config.system == "s2" ? config.executable : 1;
   manifest.vocabulary = vocabulary;
-  nlohmann::json model_config;
   ModelInputs inputs;
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
@@ -287,7 +285,7 @@ TrainResult Train(const TrainConfig& config) {
     s2.encoder = config.encoder;
     s2.cnn_channels = config.channels;
     if (s2.encoder == "keypoint-cnn" && s2.keypoints == 0) s2.keypoints = 32;
-    model_config = ToJson(s2);
+    manifest.model_config = ToJson(s2);
   } else {
     S1Config s1;
     s1.inputs = inputs;
@@ -296,26 +294,42 @@ TrainResult Train(const TrainConfig& config) {
     s1.aux_dim = aux_dim;
     s1.channels = config.channels;
     if (config.keypoints > 0) s1.keypoints = config.keypoints;
-    model_config = ToJson(s1);
+    manifest.model_config = ToJson(s1);
     if (chunk > 1) manifest.temporal_ensemble_decay = 0.01;  // ACT's exp(-0.01 i)
   }
-  manifest.model_config = model_config;
-  const std::string progress_file = config.out_dir + "/progress.json";
-  const bool resuming = config.resume && std::filesystem::exists(progress_file);
-  const nlohmann::json progress =
-      resuming ? nlohmann::json::parse(std::ifstream(progress_file)) : nlohmann::json::object();
-  // A resumed run continues from its checkpoint, so --init only matters at the start.
-  const bool fine_tuning = !config.init_dir.empty() && !resuming;
-  nlohmann::json initialised_from = progress.value("initialised_from", nlohmann::json{});
-  ModelManifest init;
-  if (fine_tuning) {
-    init = InitialModel(config.init_dir, manifest);
-    initialised_from = {{"model", config.init_dir},
-                        {"weights_fnv1a64", FileHash(config.init_dir + "/" + init.weights)}};
-  }
+  return manifest;
+}
 
-  // Proprio features, normalised with the training set's statistics.
-  Tensors data;
+// Where a training starts: afresh, from its own checkpoint (--resume with progress.json),
+// or from another model's weights (--init, at the start only).
+struct StartPoint {
+  bool resuming = false, fine_tuning = false;
+  nlohmann::json progress = nlohmann::json::object();  // progress.json of a resumed run
+  nlohmann::json initialised_from;                     // {model, weights_fnv1a64} of --init
+  ModelManifest init;                                  // --init's manifest
+};
+
+StartPoint FindStartPoint(const TrainConfig& config, const ModelManifest& manifest) {
+  StartPoint start;
+  const std::string progress_file = config.out_dir + "/progress.json";
+  start.resuming = config.resume && std::filesystem::exists(progress_file);
+  if (start.resuming) start.progress = nlohmann::json::parse(std::ifstream(progress_file));
+  // A resumed run continues from its checkpoint, so --init only matters at the start.
+  start.fine_tuning = !config.init_dir.empty() && !start.resuming;
+  start.initialised_from = start.progress.value("initialised_from", nlohmann::json{});
+  if (start.fine_tuning) {
+    start.init = InitialModel(config.init_dir, manifest);
+    start.initialised_from = {{"model", config.init_dir},
+                              {"weights_fnv1a64", FileHash(config.init_dir + "/" + start.init.weights)}};
+  }
+  return start;
+}
+
+// Proprio features, normalised. The normalisation is fixed when a training starts: from
+// the data, or from the model a fine-tuning starts from (its weights were learnt on it);
+// a resumed run keeps it. Sets the manifest's statistics.
+torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartPoint& start, ModelManifest* manifest) {
+  const int64_t n = static_cast<int64_t>(demos.samples());
   std::vector<float> features(static_cast<size_t>(n) * kProprioDim);
   for (int64_t i = 0; i < n; ++i) {
     double pos[3], ori[3], fingers[2];
@@ -325,31 +339,44 @@ TrainResult Train(const TrainConfig& config) {
     const auto f = ProprioFeatures(pos, ori, fingers);
     std::copy(f.begin(), f.end(), features.begin() + i * kProprioDim);
   }
-  torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
-  // The normalisation is fixed when a training starts: from the data, or from the model a
-  // fine-tuning starts from (its weights were learnt on it); a resumed run keeps it.
+  const torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
   torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
-  if (progress.contains("proprio_mean")) {
-    mean = torch::tensor(progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
-    std = torch::tensor(progress.at("proprio_std").get<std::vector<float>>(), torch::kFloat);
-  } else if (fine_tuning) {
-    mean = torch::tensor(init.proprio_mean, torch::kFloat);
-    std = torch::tensor(init.proprio_std, torch::kFloat);
+  if (start.progress.contains("proprio_mean")) {
+    mean = torch::tensor(start.progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
+    std = torch::tensor(start.progress.at("proprio_std").get<std::vector<float>>(), torch::kFloat);
+  } else if (start.fine_tuning) {
+    mean = torch::tensor(start.init.proprio_mean, torch::kFloat);
+    std = torch::tensor(start.init.proprio_std, torch::kFloat);
   }
-  manifest.proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + kProprioDim);
-  manifest.proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + kProprioDim);
-  data.proprio = (proprio - mean) / std;
+  manifest->proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + kProprioDim);
+  manifest->proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + kProprioDim);
+  return (proprio - mean) / std;
+}
+
+// The dataset as tensors (images and actions viewed in `demos`, which must outlive them),
+// each sample's instruction tokens and chunk targets, and the demos split into training
+// and validation samples (every holdout-th demo held out).
+struct Samples {
+  Tensors data;
+  std::vector<int64_t> train, validation;
+  torch::Tensor aux_mean, aux_std;  // aux_weight > 0: the offsets' statistics
+};
+
+Samples IndexSamples(const TrainConfig& config, const logger::TrainingDemos& demos, const ModelManifest& manifest) {
+  const int64_t n = static_cast<int64_t>(demos.samples());
+  const int chunk = manifest.chunk;
+  Samples samples;
+  Tensors& data = samples.data;
   data.images = torch::from_blob(const_cast<uint8_t*>(demos.images.data()),
                                  {n, 2, config.image_size, config.image_size, 3}, torch::kUInt8);
   data.actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, 7}, torch::kFloat);
   data.tokens = torch::zeros({n, manifest.max_tokens}, torch::kLong);
   data.targets = torch::zeros({n, chunk}, torch::kLong);
   data.mask = torch::zeros({n, chunk}, torch::kFloat);
-  std::vector<int64_t> train_index, validation_index;
   const int holdout_every =
       config.validation_fraction > 0 ? std::max(2, static_cast<int>(std::lround(1.0 / config.validation_fraction))) : 0;
   for (size_t d = 0; d < demos.demo_start.size(); ++d) {
-    const std::vector<int64_t> tokens = Tokenize(demos.instructions[d], vocabulary, manifest.max_tokens);
+    const std::vector<int64_t> tokens = Tokenize(demos.instructions[d], manifest.vocabulary, manifest.max_tokens);
     const int begin = demos.demo_start[d], length = demos.demo_length[d];
     const bool held_out = holdout_every > 0 && static_cast<int>(d % holdout_every) == holdout_every - 1;
     for (int t = 0; t < length; ++t) {
@@ -359,198 +386,228 @@ TrainResult Train(const TrainConfig& config) {
         data.targets[i][c] = begin + std::min(t + c, length - 1);
         data.mask[i][c] = t + c < length ? 1.0f : 0.0f;
       }
-      (held_out ? validation_index : train_index).push_back(i);
+      (held_out ? samples.validation : samples.train).push_back(i);
     }
   }
-  // Per-entry loss weights: rotations are small next to translations, so a plain mean
-  // lets the model learn them last (the expert's yaw corrections were a third learnt).
-  const torch::Tensor train_rows =
-      torch::from_blob(train_index.data(), {static_cast<int64_t>(train_index.size())}, torch::kLong).clone();
-  torch::Tensor motion_weight = torch::ones({6});
-  if (config.normalise_loss) {
-    const torch::Tensor spread = data.actions.index_select(0, train_rows).slice(1, 0, 6).std(0).clamp_min(0.05);
-    motion_weight = 1.0 / spread;
-    motion_weight = motion_weight / motion_weight.mean();
-  }
-  // Auxiliary targets: where the goal object and its destination are, seen from the
-  // gripper, in units of their spread over the training samples.
-  torch::Tensor aux_mean, aux_std;
-  if (config.aux_weight > 0) {
-    const torch::Tensor goals =
-        torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
-    const torch::Tensor gripper =
-        torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat).slice(1, 0, 3).repeat({1, 2});
-    const torch::Tensor offsets = goals - gripper;
-    aux_mean = offsets.index_select(0, train_rows).mean(0);
-    aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
-    data.aux = (offsets - aux_mean) / aux_std;
-  }
-  std::fprintf(stderr, "%zu demos, %lld samples (%zu train, %zu validation), chunk %d\n", demos.demo_start.size(),
-               static_cast<long long>(n), train_index.size(), validation_index.size(), chunk);
+  return samples;
+}
 
-  std::unique_ptr<ChunkModel> model = MakeChunkModel(config.system, model_config);
-  torch::optim::AdamW optimizer(model->module().parameters(),
-                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
-  const std::string checkpoint = config.out_dir + "/checkpoint.pt", optimizer_file = config.out_dir + "/optimizer.pt";
+torch::Tensor TrainRows(const Samples& samples) {
+  std::vector<int64_t> rows = samples.train;
+  return torch::from_blob(rows.data(), {static_cast<int64_t>(rows.size())}, torch::kLong).clone();
+}
+
+// Per-entry loss weights: rotations are small next to translations, so a plain mean lets
+// the model learn them last (the expert's yaw corrections were a third learnt).
+torch::Tensor MotionWeight(const TrainConfig& config, const Samples& samples) {
+  torch::Tensor weight = torch::ones({6});
+  if (!config.normalise_loss) return weight;
+  const torch::Tensor spread =
+      samples.data.actions.index_select(0, TrainRows(samples)).slice(1, 0, 6).std(0).clamp_min(0.05);
+  weight = 1.0 / spread;
+  return weight / weight.mean();
+}
+
+// Auxiliary targets: where the goal object and its destination are, seen from the
+// gripper, in units of their spread over the training samples.
+void AddAuxTargets(const logger::TrainingDemos& demos, Samples* samples) {
+  const int64_t n = static_cast<int64_t>(demos.samples());
+  const torch::Tensor train_rows = TrainRows(*samples);
+  const torch::Tensor goals = torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
+  const torch::Tensor gripper =
+      torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat).slice(1, 0, 3).repeat({1, 2});
+  const torch::Tensor offsets = goals - gripper;
+  samples->aux_mean = offsets.index_select(0, train_rows).mean(0);
+  samples->aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
+  samples->data.aux = (offsets - samples->aux_mean) / samples->aux_std;
+}
+
+// The training so far, as progress.json keeps it between runs.
+struct Progress {
   int first_epoch = 0;
   double best_validation = 1e30;
   double earlier_wall_s = 0.0;
   long long earlier_samples = 0;
   std::vector<std::string> commands;  // every run of this training, resumes included
-  TrainResult result;
-  if (resuming) {
-    first_epoch = progress.at("epochs_done");
-    best_validation = progress.at("best_validation_loss");
-    // A resumed run reports the whole training, not only its own part.
-    result.epochs_done = first_epoch;
-    result.train_loss = progress.at("train_loss");
-    result.validation_loss = progress.at("validation_loss");
-    earlier_wall_s = progress.value("wall_s", 0.0);
-    earlier_samples = progress.value("samples_seen", 0LL);
-    if (progress.contains("commands")) commands = progress.at("commands").get<std::vector<std::string>>();
-    torch::serialize::InputArchive model_archive, optimizer_archive;
-    model_archive.load_from(checkpoint);
-    model->module().load(model_archive);
-    optimizer_archive.load_from(optimizer_file);
-    optimizer.load(optimizer_archive);
-    std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", first_epoch, best_validation);
-  } else if (fine_tuning) {
-    LoadMatching(*model, config.system, init.model_config, config.init_dir + "/" + init.weights, chunk);
-    std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
-                 initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
-  }
+};
 
-  commands.push_back(config.command_line);
-  const long long steps_per_epoch =
-      (static_cast<long long>(train_index.size()) + config.batch_size - 1) / config.batch_size;
-  const long long total_steps = steps_per_epoch * config.epochs;
+// A resumed run loads its checkpoint and reports the whole training, not only its own
+// part; a fine-tuning loads --init's matching weights.
+Progress Restore(const TrainConfig& config, const StartPoint& start, ChunkModel& model, torch::optim::AdamW& optimizer,
+                 TrainResult* result) {
+  Progress restored;
+  if (start.resuming) {
+    const nlohmann::json& progress = start.progress;
+    restored.first_epoch = progress.at("epochs_done");
+    restored.best_validation = progress.at("best_validation_loss");
+    result->epochs_done = restored.first_epoch;
+    result->train_loss = progress.at("train_loss");
+    result->validation_loss = progress.at("validation_loss");
+    restored.earlier_wall_s = progress.value("wall_s", 0.0);
+    restored.earlier_samples = progress.value("samples_seen", 0LL);
+    if (progress.contains("commands")) restored.commands = progress.at("commands").get<std::vector<std::string>>();
+    torch::serialize::InputArchive model_archive, optimizer_archive;
+    model_archive.load_from(config.out_dir + "/checkpoint.pt");
+    model.module().load(model_archive);
+    optimizer_archive.load_from(config.out_dir + "/optimizer.pt");
+    optimizer.load(optimizer_archive);
+    std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", restored.first_epoch,
+                 restored.best_validation);
+  } else if (start.fine_tuning) {
+    LoadMatching(model, config.system, start.init.model_config, config.init_dir + "/" + start.init.weights,
+                 PredictedChunk(config));
+    std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
+                 start.initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
+  }
+  restored.commands.push_back(config.command_line);
+  return restored;
+}
+
+// What one epoch's training and validation give.
+struct EpochLosses {
+  double train = 0, validation = 0;
+  int batches = 0, validation_batches = 0;
+  torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
+  double goal_error_sum = 0;                        // aux: metres between predicted and true goal object
+};
+
+// The model and what trains it, with the run's rates and counts.
+struct Learner {
+  const TrainConfig& config;
+  ChunkModel& model;
+  torch::optim::AdamW& optimizer;
+  const Samples& samples;
+  torch::Tensor motion_weight;
+  long long steps_per_epoch = 0, total_steps = 0;
   long long samples_seen = 0;
-  const double train_start = Now();
-  for (int epoch = first_epoch; epoch < config.epochs; ++epoch) {
-    model->module().train();
-    std::shuffle(train_index.begin(), train_index.end(), rng);
-    double loss_sum = 0;
-    int batches = 0;
-    double last_print = 0;
-    for (size_t b = 0; b < train_index.size(); b += config.batch_size) {
-      const size_t end = std::min(train_index.size(), b + config.batch_size);
-      const torch::Tensor index =
-          torch::from_blob(train_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
-      torch::Tensor p, tokens, target, mask;
-      const long long step = epoch * steps_per_epoch + static_cast<long long>(b / config.batch_size);
-      const double learning_rate = StepLearningRate(config, step, total_steps, epoch);
-      for (auto& group : optimizer.param_groups()) {
-        static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
-      }
-      torch::Tensor aux_target;
-      const torch::Tensor images =
-          Batch(data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample", &aux_target);
-      torch::Tensor aux;
-      const torch::Tensor raw = model->RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr);
-      torch::Tensor loss = TrainingLoss(raw, target, mask, motion_weight);
-      if (aux.defined()) loss = loss + config.aux_weight * (aux - aux_target).abs().mean();
-      optimizer.zero_grad();
-      loss.backward();
-      torch::nn::utils::clip_grad_norm_(model->module().parameters(), 1.0);
-      optimizer.step();
-      loss_sum += loss.item<double>();
-      ++batches;
-      samples_seen += static_cast<long long>(end - b);
-      const double now = Now();
-      if (now - last_print > 0.5 || end == train_index.size()) {
-        last_print = now;
-        const double rate = samples_seen / std::max(1e-9, now - train_start);
-        const double remaining = ((config.epochs - epoch) * static_cast<double>(train_index.size()) - end) / rate;
-        const int filled = static_cast<int>(30.0 * end / train_index.size());
-        std::fprintf(stderr, "\repoch %d/%d [%s%s] %3d%% loss %.4f %5.0f samples/s ETA %s   ", epoch + 1, config.epochs,
-                     std::string(filled, '#').c_str(), std::string(30 - filled, ' ').c_str(),
-                     static_cast<int>(100.0 * end / train_index.size()), loss_sum / batches, rate,
-                     Duration(remaining).c_str());
-      }
+  double train_start = 0;
+};
+
+void TrainEpoch(Learner& l, int epoch, std::vector<int64_t>& train_index, EpochLosses* losses) {
+  const TrainConfig& config = l.config;
+  l.model.module().train();
+  double loss_sum = 0;
+  double last_print = 0;
+  for (size_t b = 0; b < train_index.size(); b += config.batch_size) {
+    const size_t end = std::min(train_index.size(), b + config.batch_size);
+    const torch::Tensor index =
+        torch::from_blob(train_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
+    torch::Tensor p, tokens, target, mask;
+    const long long step = epoch * l.steps_per_epoch + static_cast<long long>(b / config.batch_size);
+    const double learning_rate = StepLearningRate(config, step, l.total_steps, epoch);
+    for (auto& group : l.optimizer.param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate);
     }
-    // Validation: no augmentation, no dropout.
-    model->module().eval();
-    double validation_sum = 0;
-    int validation_batches = 0;
-    torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
-    double goal_error_sum = 0;                        // aux: metres between predicted and true goal object
-    {
-      torch::NoGradGuard no_grad;
-      for (size_t b = 0; b < validation_index.size(); b += 256) {
-        const size_t end = std::min(validation_index.size(), b + 256);
-        const torch::Tensor index =
-            torch::from_blob(validation_index.data() + b, {static_cast<int64_t>(end - b)}, torch::kLong).clone();
-        torch::Tensor p, tokens, target, mask, aux_target;
-        const torch::Tensor images = Batch(data, index, false, &p, &tokens, &target, &mask, false, &aux_target);
-        torch::Tensor aux;
-        const torch::Tensor predicted =
-            SquashActions(model->RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr));
-        if (aux.defined())
-          goal_error_sum += ((aux - aux_target) * aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
-        validation_sum += MaskedL1(predicted, target, mask).item<double>();
-        per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
-        ++validation_batches;
-      }
+    torch::Tensor aux_target;
+    const torch::Tensor images =
+        Batch(l.samples.data, index, true, &p, &tokens, &target, &mask, config.augmentation == "sample", &aux_target);
+    torch::Tensor aux;
+    const torch::Tensor raw = l.model.RawWithAux(images, p, tokens, config.aux_weight > 0 ? &aux : nullptr);
+    torch::Tensor loss = TrainingLoss(raw, target, mask, l.motion_weight);
+    if (aux.defined()) loss = loss + config.aux_weight * (aux - aux_target).abs().mean();
+    l.optimizer.zero_grad();
+    loss.backward();
+    torch::nn::utils::clip_grad_norm_(l.model.module().parameters(), 1.0);
+    l.optimizer.step();
+    loss_sum += loss.item<double>();
+    ++losses->batches;
+    l.samples_seen += static_cast<long long>(end - b);
+    const double now = Now();
+    if (now - last_print > 0.5 || end == train_index.size()) {
+      last_print = now;
+      const double rate = l.samples_seen / std::max(1e-9, now - l.train_start);
+      const double remaining = ((config.epochs - epoch) * static_cast<double>(train_index.size()) - end) / rate;
+      const int filled = static_cast<int>(30.0 * end / train_index.size());
+      std::fprintf(stderr, "\repoch %d/%d [%s%s] %3d%% loss %.4f %5.0f samples/s ETA %s   ", epoch + 1, config.epochs,
+                   std::string(filled, '#').c_str(), std::string(30 - filled, ' ').c_str(),
+                   static_cast<int>(100.0 * end / train_index.size()), loss_sum / losses->batches, rate,
+                   Duration(remaining).c_str());
     }
-    result.train_loss = loss_sum / std::max(1, batches);
-    result.validation_loss = validation_batches ? validation_sum / validation_batches : result.train_loss;
-    result.epochs_done = epoch + 1;
-    if (validation_batches) per_dimension /= validation_batches;
-    if (config.aux_weight > 0 && validation_batches) result.goal_object_error_m = goal_error_sum / validation_batches;
-    std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f (per entry:", epoch + 1, config.epochs,
-                 result.train_loss, result.validation_loss);
-    for (int k = 0; k < 7; ++k) std::fprintf(stderr, " %.3f", per_dimension[k].item<double>());
-    std::fprintf(stderr, ")");
-    if (result.goal_object_error_m >= 0)
-      std::fprintf(stderr, " goal object error %.1f cm", 100 * result.goal_object_error_m);
-    std::fprintf(stderr, "%s\n", std::string(20, ' ').c_str());
-    if (result.validation_loss < best_validation) {
-      best_validation = result.validation_loss;
-      SaveModule(model->module(), config.out_dir + "/model.pt");
-    }
-    SaveModule(model->module(), checkpoint);
-    torch::serialize::OutputArchive optimizer_archive;
-    optimizer.save(optimizer_archive);
-    optimizer_archive.save_to(optimizer_file);
-    std::ofstream(progress_file) << nlohmann::json{
-        {"epochs_done", epoch + 1},
-        {"wall_s", earlier_wall_s + Now() - start},
-        {"samples_seen", earlier_samples + samples_seen},
-        {"commands", commands},
-        {"best_validation_loss", best_validation},
-        {"initialised_from", initialised_from},
-        {"proprio_mean", manifest.proprio_mean},
-        {"proprio_std", manifest.proprio_std},
-        {"train_loss", result.train_loss},
-        {"validation_loss", result.validation_loss},
-        {"validation_goal_object_error_m", result.goal_object_error_m},
-        {"validation_l1_per_entry",
-         std::vector<double>(per_dimension.data_ptr<float>(),
-                             per_dimension.data_ptr<float>() +
-                                 7)}}.dump(2);
   }
-  result.validation_loss = best_validation;
-  result.wall_s = earlier_wall_s + Now() - start;
-  if (samples_seen > 0) {
-    result.samples_per_s = samples_seen / std::max(1e-9, Now() - train_start);
-  } else if (earlier_wall_s > 0) {
-    result.samples_per_s = earlier_samples / earlier_wall_s;  // nothing left to train: the earlier runs' rate
+  losses->train = loss_sum / std::max(1, losses->batches);
+}
+
+// Validation: no augmentation, no dropout.
+void Validate(Learner& l, EpochLosses* losses) {
+  l.model.module().eval();
+  const std::vector<int64_t>& validation = l.samples.validation;
+  double validation_sum = 0;
+  torch::NoGradGuard no_grad;
+  for (size_t b = 0; b < validation.size(); b += 256) {
+    const size_t end = std::min(validation.size(), b + 256);
+    std::vector<int64_t> rows(validation.begin() + b, validation.begin() + end);
+    const torch::Tensor index = torch::from_blob(rows.data(), {static_cast<int64_t>(end - b)}, torch::kLong).clone();
+    torch::Tensor p, tokens, target, mask, aux_target;
+    const torch::Tensor images = Batch(l.samples.data, index, false, &p, &tokens, &target, &mask, false, &aux_target);
+    torch::Tensor aux;
+    const torch::Tensor predicted =
+        SquashActions(l.model.RawWithAux(images, p, tokens, l.config.aux_weight > 0 ? &aux : nullptr));
+    if (aux.defined()) {
+      losses->goal_error_sum +=
+          ((aux - aux_target) * l.samples.aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
+    }
+    validation_sum += MaskedL1(predicted, target, mask).item<double>();
+    losses->per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
+    ++losses->validation_batches;
   }
-  WriteManifest(manifest, config.out_dir + "/manifest.json");
+  losses->validation = losses->validation_batches ? validation_sum / losses->validation_batches : losses->train;
+  if (losses->validation_batches) losses->per_dimension /= losses->validation_batches;
+}
+
+void PrintEpoch(const TrainConfig& config, int epoch, const EpochLosses& losses, const TrainResult& result) {
+  std::fprintf(stderr, "\repoch %d/%d train L1 %.4f validation L1 %.4f (per entry:", epoch + 1, config.epochs,
+               result.train_loss, result.validation_loss);
+  for (int k = 0; k < 7; ++k) std::fprintf(stderr, " %.3f", losses.per_dimension[k].item<double>());
+  std::fprintf(stderr, ")");
+  if (result.goal_object_error_m >= 0)
+    std::fprintf(stderr, " goal object error %.1f cm", 100 * result.goal_object_error_m);
+  std::fprintf(stderr, "%s\n", std::string(20, ' ').c_str());
+}
+
+// After every epoch: the best model, the checkpoint, the optimiser and progress.json.
+void SaveEpoch(const Learner& l, int epoch, const EpochLosses& losses, const Progress& progress,
+               const StartPoint& start, const ModelManifest& manifest, const TrainResult& result, double start_s) {
+  const std::string& out = l.config.out_dir;
+  SaveModule(l.model.module(), out + "/checkpoint.pt");
+  torch::serialize::OutputArchive optimizer_archive;
+  l.optimizer.save(optimizer_archive);
+  optimizer_archive.save_to(out + "/optimizer.pt");
+  const torch::Tensor& per_dimension = losses.per_dimension;
+  std::ofstream(out + "/progress.json") << nlohmann::json{
+      {"epochs_done", epoch + 1},
+      {"wall_s", progress.earlier_wall_s + Now() - start_s},
+      {"samples_seen", progress.earlier_samples + l.samples_seen},
+      {"commands", progress.commands},
+      {"best_validation_loss", progress.best_validation},
+      {"initialised_from", start.initialised_from},
+      {"proprio_mean", manifest.proprio_mean},
+      {"proprio_std", manifest.proprio_std},
+      {"train_loss", result.train_loss},
+      {"validation_loss", result.validation_loss},
+      {"validation_goal_object_error_m", result.goal_object_error_m},
+      {"validation_l1_per_entry",
+       std::vector<double>(per_dimension.data_ptr<float>(),
+                           per_dimension.data_ptr<float>() +
+                               7)}}.dump(2);
+}
+
+void WriteTrainingProvenance(const TrainConfig& config, const std::vector<std::string>& data_files,
+                             const logger::TrainingDemos& demos, const Progress& progress, const StartPoint& start,
+                             const TrainResult& result, int chunk, const torch::Tensor& motion_weight) {
   Provenance provenance;
   provenance.command = config.command_line;
-  provenance.commands = commands;
+  provenance.commands = progress.commands;
   provenance.revision = config.revision;
   provenance.data = DataProvenance(data_files, demos);
   provenance.seed = config.seed;
   provenance.wall_s = result.wall_s;
-  provenance.metrics = {{"best_validation_l1", best_validation},
+  provenance.metrics = {{"best_validation_l1", progress.best_validation},
                         {"final_train_l1", result.train_loss},
                         {"epochs", result.epochs_done},
                         {"samples_per_s", result.samples_per_s},
                         {"wall_s", result.wall_s},
                         {"validation_goal_object_error_m", result.goal_object_error_m}};
-  provenance.initialised_from = initialised_from;
+  provenance.initialised_from = start.initialised_from;
   provenance.trainer = {
       {"kind", config.system},
       {"system", config.system},
@@ -567,6 +624,73 @@ TrainResult Train(const TrainConfig& config) {
       {"augmentation", config.augmentation == "sample" ? "random shift up to image_size/12 px per sample and view"
                                                        : "random shift up to 4 px per batch"}};
   WriteProvenance(config.out_dir, provenance);
+}
+
+}  // namespace
+
+TrainResult Train(const TrainConfig& config) {
+  if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s1 or s2");
+  if (config.epochs < 1 || config.batch_size < 1) throw std::invalid_argument("epochs and batch_size must be >= 1");
+  ScheduledLearningRate(config, 0);  // an unknown schedule fails before the data is read
+  torch::set_num_threads(config.threads);
+  KeepTensorMemoryInHeap();
+  torch::manual_seed(config.seed);
+  std::mt19937_64 rng(config.seed);
+  std::filesystem::create_directories(config.out_dir);
+  const double start_s = Now();
+
+  std::fprintf(stderr, "reading %s ...\n", config.data_path.c_str());
+  const std::vector<std::string> data_files = DataFiles(config.data_path);
+  const logger::TrainingDemos demos = logger::ReadRobomimicHdf5Files(data_files, config.image_size, config.max_demos);
+  CheckSettings(config, demos);
+  const int chunk = PredictedChunk(config);
+  ModelManifest manifest = NewManifest(config, chunk);
+  const StartPoint start = FindStartPoint(config, manifest);
+  const torch::Tensor proprio = NormalisedProprio(demos, start, &manifest);
+  Samples samples = IndexSamples(config, demos, manifest);
+  samples.data.proprio = proprio;
+  const torch::Tensor motion_weight = MotionWeight(config, samples);
+  if (config.aux_weight > 0) AddAuxTargets(demos, &samples);
+  std::fprintf(stderr, "%zu demos, %lld samples (%zu train, %zu validation), chunk %d\n", demos.demo_start.size(),
+               static_cast<long long>(demos.samples()), samples.train.size(), samples.validation.size(), chunk);
+
+  std::unique_ptr<ChunkModel> model = MakeChunkModel(config.system, manifest.model_config);
+  torch::optim::AdamW optimizer(model->module().parameters(),
+                                torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
+  TrainResult result;
+  Progress progress = Restore(config, start, *model, optimizer, &result);
+  std::vector<int64_t> train_index = samples.train;  // shuffled every epoch
+  Learner learner{config, *model, optimizer, samples, motion_weight};
+  learner.steps_per_epoch = (static_cast<long long>(train_index.size()) + config.batch_size - 1) / config.batch_size;
+  learner.total_steps = learner.steps_per_epoch * config.epochs;
+  learner.train_start = Now();
+  for (int epoch = progress.first_epoch; epoch < config.epochs; ++epoch) {
+    std::shuffle(train_index.begin(), train_index.end(), rng);
+    EpochLosses losses;
+    TrainEpoch(learner, epoch, train_index, &losses);
+    Validate(learner, &losses);
+    result.train_loss = losses.train;
+    result.validation_loss = losses.validation;
+    result.epochs_done = epoch + 1;
+    if (config.aux_weight > 0 && losses.validation_batches) {
+      result.goal_object_error_m = losses.goal_error_sum / losses.validation_batches;
+    }
+    PrintEpoch(config, epoch, losses, result);
+    if (result.validation_loss < progress.best_validation) {
+      progress.best_validation = result.validation_loss;
+      SaveModule(model->module(), config.out_dir + "/model.pt");
+    }
+    SaveEpoch(learner, epoch, losses, progress, start, manifest, result, start_s);
+  }
+  result.validation_loss = progress.best_validation;
+  result.wall_s = progress.earlier_wall_s + Now() - start_s;
+  if (learner.samples_seen > 0) {
+    result.samples_per_s = learner.samples_seen / std::max(1e-9, Now() - learner.train_start);
+  } else if (progress.earlier_wall_s > 0) {
+    result.samples_per_s = progress.earlier_samples / progress.earlier_wall_s;  // nothing left to train
+  }
+  WriteManifest(manifest, config.out_dir + "/manifest.json");
+  WriteTrainingProvenance(config, data_files, demos, progress, start, result, chunk, motion_weight);
   return result;
 }
 

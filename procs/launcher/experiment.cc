@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -19,6 +20,8 @@
 #include "learning/policy.h"
 #include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
+#include "procs/launcher/shell.h"
+#include "procs/launcher/supervisor.h"
 #include "procs/node/channels.h"
 #include "procs/node/impairment.h"
 #include "sim/task.h"
@@ -46,7 +49,9 @@ lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=lcm_ttl
 lcm_ttl: 0                 # 0: packets never leave this network namespace; 1 (opt in): one hop, for
                            # processes on other hosts (hosts, processes.<name>.host)
 hosts: {}                  # NAME: {netns: NS}: a host as a network namespace (ip netns add NS), joined
-                           # to this one by a link of your own (e.g. a veth pair with multicast routes)
+                           # to this one by a link of your own (e.g. a veth pair with multicast routes);
+                           # or NAME: {ssh: USER@HOST, ssh_options: [-p, 2222, ...]}: a machine with the
+                           # same install at the same path, reached by ssh without a password
 lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
                            # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); shared: every
                            # channel on lcm_url, one log.lcm
@@ -154,28 +159,60 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
   return policy;
 }
 
-// hosts: NAME -> network namespace. Each namespace must exist (ip netns add), so that a
-// typo is an error here and not a process that never answers.
-std::map<std::string, std::string> ReadHosts(const YAML::Node& node, const std::string& path) {
-  std::map<std::string, std::string> hosts;
-  if (!node.IsMap()) Fail(path, "hosts", "expected a mapping NAME: {netns: NS}");
+// A host of hosts: a network namespace of this machine, or a machine reached over ssh.
+struct Host {
+  std::string netns;
+  std::string ssh;
+  std::vector<std::string> ssh_options;
+};
+
+// A network namespace must exist (ip netns add), and an ssh host must answer (`ssh ...
+// true`, 10 s at most), so that a typo is an error here and not a process that never answers.
+Host ReadHost(const YAML::Node& node, const std::string& path, const std::string& key) {
+  if (!node.IsMap()) Fail(path, key, "expected a mapping {netns: NS} or {ssh: USER@HOST, ssh_options: [...]}");
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    if (name != "netns" && name != "ssh" && name != "ssh_options") {
+      Fail(path, key + "." + name, "unknown key (known: netns, ssh, ssh_options)");
+    }
+  }
+  if (!node["netns"] == !node["ssh"]) Fail(path, key, "needs one of netns: NS or ssh: USER@HOST");
+  Host host;
+  if (node["netns"]) {
+    if (node["ssh_options"]) Fail(path, key + ".ssh_options", "only an ssh host has ssh options");
+    host.netns = Get<std::string>(node["netns"], path, key + ".netns");
+    if (host.netns.empty() || host.netns == "." || host.netns == ".." || host.netns.find('/') != std::string::npos ||
+        !std::filesystem::exists("/var/run/netns/" + host.netns)) {
+      Fail(path, key + ".netns",
+           "no network namespace '" + host.netns + "' (create it with: ip netns add " + host.netns + ")");
+    }
+    return host;
+  }
+  host.ssh = Get<std::string>(node["ssh"], path, key + ".ssh");
+  if (host.ssh.empty() || host.ssh.front() == '-') Fail(path, key + ".ssh", "expected USER@HOST or HOST");
+  if (node["ssh_options"]) {
+    host.ssh_options = Get<std::vector<std::string>>(node["ssh_options"], path, key + ".ssh_options");
+  }
+  std::vector<std::string> probe = {"ssh", "-T", "-o", "BatchMode=yes", "-o", "ConnectTimeout=10"};
+  probe.insert(probe.end(), host.ssh_options.begin(), host.ssh_options.end());
+  probe.insert(probe.end(), {host.ssh, "--", "true"});
+  int status = 0;
+  std::string output = CommandOutput(ShellLine(probe) + " 2>&1 </dev/null", &status);
+  while (!output.empty() && std::isspace(static_cast<unsigned char>(output.back()))) output.pop_back();
+  if (status != 0) {
+    Fail(path, key + ".ssh",
+         "cannot run a command on " + host.ssh + " (" + ShellLine(probe) + " exited " + std::to_string(status) +
+             (output.empty() ? "" : ": " + output) + ")");
+  }
+  return host;
+}
+
+std::map<std::string, Host> ReadHosts(const YAML::Node& node, const std::string& path) {
+  std::map<std::string, Host> hosts;
+  if (!node.IsMap()) Fail(path, "hosts", "expected a mapping NAME: {netns: NS} or NAME: {ssh: USER@HOST}");
   for (const auto& item : node) {
     const std::string name = item.first.as<std::string>();
-    const std::string key = "hosts." + name;
-    if (!item.second.IsMap()) Fail(path, key, "expected a mapping {netns: NS}");
-    for (const auto& field : item.second) {
-      const std::string field_name = field.first.as<std::string>();
-      if (field_name == "ssh")
-        Fail(path, key + ".ssh", "ssh targets are not built; a host is a network namespace (netns)");
-      if (field_name != "netns") Fail(path, key + "." + field_name, "unknown key (known: netns)");
-    }
-    if (!item.second["netns"]) Fail(path, key, "needs netns: NS");
-    const std::string netns = Get<std::string>(item.second["netns"], path, key + ".netns");
-    if (netns.empty() || netns == "." || netns == ".." || netns.find('/') != std::string::npos ||
-        !std::filesystem::exists("/var/run/netns/" + netns)) {
-      Fail(path, key + ".netns", "no network namespace '" + netns + "' (create it with: ip netns add " + netns + ")");
-    }
-    hosts[name] = netns;
+    hosts[name] = ReadHost(item.second, path, "hosts." + name);
   }
   return hosts;
 }
@@ -261,6 +298,12 @@ std::string Join(const std::vector<std::string>& parts) {
 
 }  // namespace
 
+std::string ProcessSpec::Placement() const {
+  if (!netns.empty()) return "network namespace " + netns;
+  if (!ssh_target.empty()) return "ssh " + ssh_target;
+  return "";
+}
+
 void ApplyOverride(YAML::Node& config, const std::string& assignment) {
   const size_t equals = assignment.find('=');
   if (equals == std::string::npos || equals == 0) {
@@ -320,7 +363,7 @@ struct Resolution {
   YAML::Node config;
   std::string bin_dir, run_dir, repo_root;
   std::set<int> taken_ports = {0};  // no second bus or link may use these
-  std::map<std::string, std::string> host_netns;
+  std::map<std::string, Host> hosts;
 };
 
 // The episodes the runner plays.
@@ -574,7 +617,7 @@ void ValidateProcesses(const Resolution& r, const std::string& url) {
       }
       if (key == "host") {
         const std::string host = Get<std::string>(field.second, r.path, where + ".host");
-        if (!r.host_netns.count(host)) Fail(r.path, where + ".host", "no host '" + host + "' under hosts");
+        if (!r.hosts.count(host)) Fail(r.path, where + ".host", "no host '" + host + "' under hosts");
         if (name == "runner") Fail(r.path, "processes.runner.host", "the runner stays with the launcher");
         if (url.find("ttl=0") != std::string::npos || url.find("ttl=") == std::string::npos) {
           Fail(r.path, where + ".host",
@@ -884,8 +927,12 @@ void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart
     ProcessSpec spec;
     spec.name = name;
     spec.is_runner = name == "runner";
-    if (overrides_node && overrides_node["host"])
-      spec.netns = r.host_netns.at(overrides_node["host"].as<std::string>());
+    if (overrides_node && overrides_node["host"]) {
+      const Host& host = r.hosts.at(overrides_node["host"].as<std::string>());
+      spec.netns = host.netns;
+      spec.ssh_target = host.ssh;
+      spec.ssh_options = host.ssh_options;
+    }
     spec.restart =
         ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), r.path, where + ".restart", restart);
     const bool is_policy = IsPolicy(name);
@@ -893,8 +940,13 @@ void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart
         spec.restart.standby == "true") {
       Fail(r.path, where + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
     }
-    spec.standby =
-        is_policy && (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
+    // A standby waits for SIGUSR1, which cannot reach a process behind ssh.
+    if (!spec.ssh_target.empty() && overrides_node && overrides_node["restart"] &&
+        overrides_node["restart"]["standby"] && spec.restart.standby == "true") {
+      Fail(r.path, where + ".restart.standby", "a process on an ssh host has no standby");
+    }
+    spec.standby = is_policy && spec.ssh_target.empty() &&
+                   (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
     spec.argv = ProcessArgv(r, s, name, experiment.name, expected);
     std::string url = experiment.lcm_url;
     std::map<std::string, int> process_buses = experiment.bus_ports;
@@ -935,7 +987,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     Fail(path, "clock", "expected lockstep or realtime, got '" + experiment.clock + "'");
   }
   experiment.lcm_url = ResolveUrl(r, lcm_url);
-  r.host_netns = ReadHosts(r.config["hosts"], path);
+  r.hosts = ReadHosts(r.config["hosts"], path);
   experiment.bus_ports = ResolveBuses(r, experiment.lcm_url);
   experiment.stop_grace_s = Get<double>(r.config["stop_grace_s"], path, "stop_grace_s");
 

@@ -34,6 +34,11 @@ struct ProcessSpec {
   // Runs in this network namespace (/var/run/netns/<netns>: processes.<name>.host's
   // hosts entry); empty: the launcher's own.
   std::string netns;
+  // Or on this ssh host (user@address; SshArgv), with these extra ssh options.
+  std::string ssh_target;
+  std::vector<std::string> ssh_options;
+  // Where it runs, for commands.txt and messages: "", "network namespace NS" or "ssh TARGET".
+  std::string Placement() const;
 };
 
 // An experiment file resolved against defaults, overrides and the run folder.

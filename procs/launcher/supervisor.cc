@@ -19,15 +19,28 @@
 
 #include <nlohmann/json.hpp>
 
+#include "procs/launcher/shell.h"
 #include "procs/node/lcm_node.h"
 
 namespace ems::launcher {
 
+namespace {
+const std::pair<const char*, const char*> kRigEnvironment[] = {{"OPENBLAS_NUM_THREADS", "1"},
+                                                               {"MALLOC_MMAP_THRESHOLD_", "33554432"},
+                                                               {"MALLOC_TRIM_THRESHOLD_", "4294967296"},
+                                                               {"MALLOC_TOP_PAD_", "268435456"}};
+// A remote process's stop: SIGINT, then SIGKILL after this (SshArgv).
+constexpr double kRemoteGraceS = 3.0;
+}  // namespace
+
+std::vector<const char*> RigEnvironmentNames() {
+  std::vector<const char*> names;
+  for (const auto& [name, value] : kRigEnvironment) names.push_back(name);
+  return names;
+}
+
 bool SetRigEnvironment() {
-  static const std::pair<const char*, const char*> kSettings[] = {{"OPENBLAS_NUM_THREADS", "1"},
-                                                                  {"MALLOC_MMAP_THRESHOLD_", "33554432"},
-                                                                  {"MALLOC_TRIM_THRESHOLD_", "4294967296"},
-                                                                  {"MALLOC_TOP_PAD_", "268435456"}};
+  const auto& kSettings = kRigEnvironment;
   bool changed = false;
   for (const auto& [name, value] : kSettings) {
     if (std::getenv(name) == nullptr) {
@@ -73,7 +86,12 @@ int WaitForExit(pid_t pid) {
   return ExitCode(status);
 }
 
-Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)), started_s_(MonotonicNowS()) {}
+Supervisor::Supervisor(std::string run_dir) : run_dir_(std::move(run_dir)), started_s_(MonotonicNowS()) {
+  int lifeline[2];
+  if (pipe2(lifeline, O_CLOEXEC) != 0) throw std::runtime_error("pipe2 failed");
+  ssh_stdin_ = lifeline[0];
+  ssh_lifeline_ = lifeline[1];
+}
 
 std::string LogPartPath(const std::string& path, int part) {
   const std::string suffix = ".lcm";
@@ -95,6 +113,8 @@ Supervisor::~Supervisor() {
     if (child.running) kill(-child.pid, SIGKILL);
     if (child.standby_pid > 0) kill(-child.standby_pid, SIGKILL);
   }
+  close(ssh_stdin_);
+  close(ssh_lifeline_);
 }
 
 void Supervisor::Start(const ProcessSpec& spec) {
@@ -118,8 +138,12 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
     const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     if (out >= 0) dup2(out, STDOUT_FILENO);
     if (err >= 0) dup2(err, STDERR_FILENO);
-    const int null = open("/dev/null", O_RDONLY);
-    if (null >= 0) dup2(null, STDIN_FILENO);
+    if (!child.spec.ssh_target.empty()) {
+      dup2(ssh_stdin_, STDIN_FILENO);  // the lifeline: see SshArgv
+    } else {
+      const int null = open("/dev/null", O_RDONLY);
+      if (null >= 0) dup2(null, STDIN_FILENO);
+    }
     // 0 for the first start, k after the k-th respawn: a restarted process can tell its
     // messages apart from its earlier incarnation's (the fuser's decision ids do).
     setenv("EMS_INCARNATION", std::to_string(incarnation).c_str(), 1);
@@ -147,6 +171,16 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
     if (child.spec.is_logger) (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - kLoggerPriorityBoost);
     std::vector<std::string> args = child.spec.argv;
     if (child.spec.is_logger && incarnation > 0) args.back() = LogPartPath(args.back(), incarnation);
+    if (!child.spec.ssh_target.empty()) {
+      // Another machine: the environment a local child inherits goes on the command line.
+      std::vector<std::string> environment = {"EMS_INCARNATION=" + std::to_string(incarnation)};
+      for (const char* name : RigEnvironmentNames()) {
+        if (const char* value = std::getenv(name)) environment.push_back(std::string(name) + "=" + value);
+      }
+      char cwd[4096];
+      const std::string directory = getcwd(cwd, sizeof(cwd)) != nullptr ? cwd : "";
+      args = SshArgv(child.spec.ssh_target, child.spec.ssh_options, environment, directory, args, kRemoteGraceS);
+    }
     std::vector<char*> argv;
     for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
     argv.push_back(nullptr);

@@ -83,6 +83,9 @@ class Supervisor {
 
   std::string run_dir_;
   double started_s_ = 0.0;
+  // The standard input of every child on an ssh host: the read end of a pipe whose write
+  // end only the supervisor holds, so that the remote process ends with it (SshArgv).
+  int ssh_stdin_ = -1, ssh_lifeline_ = -1;
   std::map<std::string, Child> children_;
   std::vector<std::string> events_;
   bool stopping_ = false;
@@ -97,6 +100,8 @@ double MonotonicNowS();
 // (by default every freed camera frame and tensor goes back to the kernel and is
 // faulted in again at the next tick). Returns true when it changed anything.
 bool SetRigEnvironment();
+// The names of those settings (a process on an ssh host gets them on its command line).
+std::vector<const char*> RigEnvironmentNames();
 
 // The file a logger's k-th respawn writes: "run/log.lcm" -> "run/log.part<k>.lcm",
 // "run/log.CAMERAS.lcm" -> "run/log.CAMERAS.part<k>.lcm" (k >= 1). LcmLogReader reads a

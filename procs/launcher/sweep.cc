@@ -226,22 +226,6 @@ nlohmann::json SweepJson(const SweepPlan& plan, const std::string& bin_dir) {
           {"settings", settings},        {"shards", shards}};
 }
 
-std::string ShellQuote(const std::string& word) {
-  const bool plain = !word.empty() && word.find_first_not_of(
-                                          "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                          "0123456789_/.=:,+-@%") == std::string::npos;
-  if (plain) return word;
-  std::string out = "'";
-  for (const char c : word) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string ShellLine(const std::vector<std::string>& argv) {
-  std::string line;
-  for (const std::string& word : argv) line += (line.empty() ? "" : " ") + ShellQuote(word);
-  return line;
-}
-
 std::string SlurmArrayScript(const SweepPlan& plan, const std::vector<int>& shards, const std::string& bin_dir) {
   std::string script = "#!/bin/bash\n# ems sweep " + plan.name + ": array task i runs the i-th shard below (" +
                        plan.dir +

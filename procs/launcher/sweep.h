@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "procs/launcher/shell.h"
+
 namespace ems::launcher {
 
 // One point of the sweep: an experiment file and the overrides that make it.
@@ -72,12 +74,6 @@ bool ShardComplete(const SweepShard& shard);
 // sweep.json: the plan (settings, shards, run folders, commands), which `ems analyze`
 // reads to group the shards back into settings.
 nlohmann::json SweepJson(const SweepPlan& plan, const std::string& bin_dir);
-
-// One POSIX-shell word: as it is when it holds only letters, digits and _/.=:,+-@%,
-// else 'text' with every ' written as '\''.
-std::string ShellQuote(const std::string& word);
-// argv as one shell line, every word quoted.
-std::string ShellLine(const std::vector<std::string>& argv);
 
 // The sbatch script of one job array over `shards` (indices into plan.shards): array
 // task i runs the i-th listed shard's command, with its output in

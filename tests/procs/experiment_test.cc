@@ -207,8 +207,15 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
       {"processes.sim.host=robot2", "processes.sim.host: no host 'robot2' under hosts"},
       {"processes.sim.hots=robot2", "processes.sim.hots: unknown key (known: enabled, restart, flags, host)"},
       {"hosts={gpu: {netns: ems_no_such_namespace}}", "hosts.gpu.netns: no network namespace 'ems_no_such_namespace'"},
-      {"hosts={gpu: {ssh: me@gpu}}", "hosts.gpu.ssh: ssh targets are not built"},
-      {"hosts={gpu: {}}", "hosts.gpu: needs netns: NS"},
+      {"hosts={gpu: {}}", "hosts.gpu: needs one of netns: NS or ssh: USER@HOST"},
+      {"hosts={gpu: {netns: a, ssh: b}}", "hosts.gpu: needs one of netns: NS or ssh: USER@HOST"},
+      {"hosts={gpu: {sssh: b}}", "hosts.gpu.sssh: unknown key (known: netns, ssh, ssh_options)"},
+      {"hosts={gpu: {ssh: -oProxyCommand=x}}", "hosts.gpu.ssh: expected USER@HOST or HOST"},
+      {"hosts={gpu: {netns: a, ssh_options: [-v]}}", "hosts.gpu.ssh_options: only an ssh host has ssh options"},
+      // Nothing listens on port 1: ssh is refused at once, and the run never starts.
+      {"hosts={gpu: {ssh: root@127.0.0.1, ssh_options: [-p, '1']}}",
+       "hosts.gpu.ssh: cannot run a command on root@127.0.0.1 (ssh -T -o BatchMode=yes -o ConnectTimeout=10 -p 1 "
+       "root@127.0.0.1 -- true exited 255: ssh: connect to host 127.0.0.1 port 1: Connection refused)"},
       {"lcm_ttl=2", "lcm_ttl: must be 0 (this host only) or 1"},
       {"processes.sim.enabled=false", "processes.sim.enabled: the rig cannot run without its sim"},
       {"render=5", "render: expected a mapping"},
@@ -321,8 +328,12 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   const std::string dir = ems::testing::TempPath("supervisor_priority");
   std::filesystem::create_directories(dir);
   Supervisor supervisor(dir);
-  ProcessSpec logger{"lcm-logger", {"sleep", "30"}, {}, false, true};
-  ProcessSpec rig{"sim", {"sleep", "30"}, {}, false, false};
+  ProcessSpec logger, rig;
+  logger.name = "lcm-logger";
+  logger.argv = {"sleep", "30"};
+  logger.is_logger = true;
+  rig.name = "sim";
+  rig.argv = {"sleep", "30"};
   supervisor.Start(logger);
   supervisor.Start(rig);
   errno = 0;
@@ -370,7 +381,9 @@ TEST(Supervisor, AStandbyTakesOverWhenTheActiveProcessDies) {
   const std::string dir = ems::testing::TempPath("supervisor_standby");
   std::filesystem::create_directories(dir);
   Supervisor supervisor(dir);
-  ProcessSpec policy{"slow_policy", {EMS_STANDBY_PROBE, dir}, {}, false, false};
+  ProcessSpec policy;
+  policy.name = "slow_policy";
+  policy.argv = {EMS_STANDBY_PROBE, dir};
   policy.standby = true;
   supervisor.Start(policy);
   const pid_t first = supervisor.child("slow_policy").pid;

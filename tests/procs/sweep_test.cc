@@ -166,6 +166,34 @@ TEST(Sweep, ShellWordsAreQuotedOnlyWhenTheyNeedIt) {
   EXPECT_EQ(ShellQuote("tasks=[a, b]"), "'tasks=[a, b]'");
   EXPECT_EQ(ShellQuote("it's"), "'it'\\''s'");
   EXPECT_EQ(ShellQuote(""), "''");
+}
+
+// The command a process on an ssh host runs under: ssh's options, the target, then one
+// remote line that cds, and runs the command with its environment under the script that
+// ends it with its connection.
+TEST(Shell, SshArgvRunsTheCommandWithItsEnvironmentUnderTheLifelineScript) {
+  const std::vector<std::string> argv = SshArgv("me@gpu", {"-p", "2222"}, {"EMS_INCARNATION=1", "A=b c"}, "/work dir",
+                                                {"/bin/ems_policy", "--slot", "slow", "--x=[1, 2]"}, 3);
+  const std::string script =
+      "exec 3<&0; \"$@\" </dev/null & child=$!; ( while read -r _ <&3; do :; done; kill -INT \"$child\" "
+      "2>/dev/null; sleep 3; kill -KILL \"$child\" 2>/dev/null ) & watcher=$!; wait \"$child\"; status=$?; "
+      "kill \"$watcher\" 2>/dev/null; exit \"$status\"";
+  const std::vector<std::string> expected = {
+      "ssh",
+      "-T",
+      "-o",
+      "BatchMode=yes",
+      "-o",
+      "ServerAliveInterval=2",
+      "-o",
+      "ServerAliveCountMax=3",
+      "-p",
+      "2222",
+      "me@gpu",
+      "--",
+      "cd '/work dir' 2>/dev/null; exec bash -c " + ShellQuote(script) +
+          " ems-host env EMS_INCARNATION=1 'A=b c' /bin/ems_policy --slot slow '--x=[1, 2]'"};
+  EXPECT_EQ(argv, expected);
   EXPECT_EQ(ShellLine({"a", "b c"}), "a 'b c'");
 }
 

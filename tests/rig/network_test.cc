@@ -6,8 +6,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <string>
@@ -19,6 +21,7 @@
 #include "ems/sim_state_t.hpp"
 #include "procs/node/channels.h"
 #include "tests/rig/rig_test_util.h"
+#include "tests/test_temp.h"
 
 namespace ems::rig_test {
 namespace {
@@ -95,7 +98,9 @@ TEST(Network, ImpairedLinkToTheSlowPolicyCostsTimeNotResults) {
   const nlohmann::json& processes = b["processes"];
   ASSERT_TRUE(processes.contains("slow_policy_link")) << processes.dump();
   const std::string fuser = processes["fuser"].value("detail", "");
-  if (chunks_lost > 0) EXPECT_GT(DetailCounter(fuser, "rerequests"), 0) << fuser;
+  if (chunks_lost > 0) {
+    EXPECT_GT(DetailCounter(fuser, "rerequests"), 0) << fuser;
+  }
   EXPECT_GE(DetailCounter(fuser, "late_chunks"), 0) << fuser;
   std::printf("impaired link: %lld datagrams lost, %lld duplicated (%lld decisions or chunks lost); fuser %s\n", lost,
               duplicated, chunks_lost, fuser.c_str());
@@ -113,65 +118,102 @@ ino_t NamespaceInode(const std::string& path) {
   return stat(path.c_str(), &info) == 0 ? info.st_ino : 0;
 }
 
-// Two hosts on this machine: this test's own network namespace (the rig) and a second
-// one (the "GPU host", ip netns add) joined to it by a veth pair, each end with its
-// multicast route, so packets with TTL 1 cross the link once and go no further. The slow
-// policy runs on the second host (hosts: {gpu: {netns: ...}}, processes.slow_policy.host:
-// gpu, lcm_ttl: 1). Its process really sits in that namespace, and the episodes are those
-// of the same run on one host, tick for tick.
-TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
-  ASSERT_TRUE(InPrivateNetwork()) << "needs a private network namespace (./ems test)";
-  // A namespace of this test process's own, so the link and routes below touch no other test.
-  ASSERT_EQ(unshare(CLONE_NEWNET), 0) << "unshare(CLONE_NEWNET) needs root";
-  const std::string host = "ems_gpu_" + std::to_string(getpid());
-  const std::string in_host = "ip netns exec " + host + " ";
-  struct RemoveHost {
-    std::string name;
-    ~RemoveHost() { Shell("ip netns del " + name + " 2>/dev/null"); }
-  } remove_host{host};  // also when the set-up below fails half-way
-  ASSERT_EQ(Shell("ip link set lo up && ip netns add " + host + " && " + in_host +
-                  "ip link set lo up && "
-                  "ip link add ems_rig0 type veth peer name ems_gpu0 netns " +
-                  host +
-                  " && "
-                  "ip addr add 10.231.0.1/24 dev ems_rig0 && ip link set ems_rig0 up && "
-                  "ip route add 224.0.0.0/4 dev ems_rig0 && " +
-                  in_host + "ip addr add 10.231.0.2/24 dev ems_gpu0 && " + in_host + "ip link set ems_gpu0 up && " +
-                  in_host + "ip route add 224.0.0.0/4 dev ems_gpu0"),
-            0);
-  const std::vector<std::string> common = {
-      "--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "log.cameras=false",
-      "--set", "render.enabled=false",      "--set", "lcm_ttl=1"};
-  const std::string one = FreshRunDir("hosts_one"), two = FreshRunDir("hosts_two");
-  ASSERT_EQ(Launch("expert/s2_only", common, one).exit_code, 0) << ReadFile(one + "/launch.out");
-  std::vector<std::string> args = common;
-  args.insert(args.end(), {"--set", "hosts={gpu: {netns: " + host + "}}", "--set", "processes.slow_policy.host=gpu"});
-  const pid_t launcher = LaunchInBackground("expert/s2_only", args, two);
-  // The slow policy's process, once it is up: in the second host's namespace.
-  ino_t policy_namespace = 0;
-  for (int i = 0; i < 400 && policy_namespace == 0; ++i) {
-    for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
-      const std::string pid = entry.path().filename().string();
-      if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
-      std::string command = ReadFile(entry.path().string() + "/cmdline");
-      std::replace(command.begin(), command.end(), '\0', ' ');
-      // The launcher's own child (other process sets may run on this machine).
-      const std::string stat = ReadFile(entry.path().string() + "/stat");
-      const size_t after_name = stat.rfind(')');
-      if (after_name == std::string::npos) continue;
-      const int parent = std::atoi(stat.c_str() + after_name + 4);  // ") S PPID"
-      if (parent == launcher && command.find("ems_policy") != std::string::npos &&
-          command.find("--slot slow") != std::string::npos) {
-        policy_namespace = NamespaceInode(entry.path().string() + "/ns/net");
-      }
-    }
-    usleep(25000);
+// A second host on this machine: a network namespace (ip netns add) joined to this test
+// process's own one (made with unshare, so the link and routes touch no other test) by a
+// veth pair, each end with its multicast route, so packets with TTL 1 cross the link once
+// and go no further. The rig's end is 10.231.0.1, the host's 10.231.0.2. Removed (with an
+// sshd started in it) when it goes out of scope.
+class SecondHost {
+ public:
+  SecondHost() : name_("ems_gpu_" + std::to_string(getpid())) {}
+  ~SecondHost() {
+    if (!sshd_pid_file_.empty()) Shell("kill $(cat " + sshd_pid_file_ + ") 2>/dev/null");
+    Shell("ip netns del " + name_ + " 2>/dev/null");
   }
-  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(two + "/launch.out");
-  EXPECT_EQ(policy_namespace, NamespaceInode("/var/run/netns/" + host));
-  EXPECT_NE(policy_namespace, NamespaceInode("/proc/self/ns/net"));
-  EXPECT_NE(ReadFile(two + "/commands.txt").find("slow_policy (network namespace " + host + "):"), std::string::npos);
-  EXPECT_NE(ReadFile(two + "/config.yaml").find("ttl=1"), std::string::npos);
+  // Fails the test when the namespaces cannot be made.
+  void Create() {
+    ASSERT_EQ(unshare(CLONE_NEWNET), 0) << "unshare(CLONE_NEWNET) needs root";
+    const std::string in_host = In();
+    ASSERT_EQ(Shell("ip link set lo up && ip netns add " + name_ + " && " + in_host + "ip link set lo up && " +
+                    "ip link add ems_rig0 type veth peer name ems_gpu0 netns " + name_ + " && " +
+                    "ip addr add 10.231.0.1/24 dev ems_rig0 && ip link set ems_rig0 up && "
+                    "ip route add 224.0.0.0/4 dev ems_rig0 && " +
+                    in_host + "ip addr add 10.231.0.2/24 dev ems_gpu0 && " + in_host + "ip link set ems_gpu0 up && " +
+                    in_host + "ip route add 224.0.0.0/4 dev ems_gpu0"),
+              0);
+  }
+  // An sshd of its own in the host (port 2222, keys made here, root by key only); the ssh
+  // options that reach it are returned.
+  std::vector<std::string> StartSshd(const std::string& dir) {
+    std::filesystem::create_directories(dir);
+    const std::string config = dir + "/sshd_config";
+    std::ofstream(config) << "ListenAddress 10.231.0.2:2222\nHostKey " << dir << "/host_key\nAuthorizedKeysFile " << dir
+                          << "/authorized_keys\nPidFile " << dir
+                          << "/sshd.pid\nPermitRootLogin prohibit-password\nPasswordAuthentication no\n"
+                             "KbdInteractiveAuthentication no\nUsePAM no\nStrictModes no\nPrintMotd no\n";
+    EXPECT_EQ(
+        Shell("ssh-keygen -q -t ed25519 -N '' -f " + dir + "/host_key && ssh-keygen -q -t ed25519 -N '' -f " + dir +
+              "/client_key && cp " + dir + "/client_key.pub " + dir + "/authorized_keys && mkdir -p /run/sshd && " +
+              In() + "/usr/sbin/sshd -f " + config + " -E " + dir + "/sshd.log"),
+        0)
+        << ReadFile(dir + "/sshd.log");
+    sshd_pid_file_ = dir + "/sshd.pid";
+    return {"-p", "2222",
+            "-i", dir + "/client_key",
+            "-o", "StrictHostKeyChecking=no",
+            "-o", "UserKnownHostsFile=/dev/null",
+            "-o", "LogLevel=ERROR"};
+  }
+  const std::string& name() const { return name_; }
+  std::string In() const { return "ip netns exec " + name_ + " "; }
+  ino_t Namespace() const { return NamespaceInode("/var/run/netns/" + name_); }
+
+ private:
+  std::string name_;
+  std::string sshd_pid_file_;
+};
+
+// A process's command line (spaces for its NULs) and its parent's pid.
+struct ProcessInfo {
+  pid_t pid = 0, parent = 0;
+  std::string command;
+  ino_t net_namespace = 0;
+};
+std::vector<ProcessInfo> Processes() {
+  std::vector<ProcessInfo> found;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string pid = entry.path().filename().string();
+    if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    ProcessInfo info;
+    info.pid = std::atoi(pid.c_str());
+    info.command = ReadFile(entry.path().string() + "/cmdline");
+    std::replace(info.command.begin(), info.command.end(), '\0', ' ');
+    const std::string stat = ReadFile(entry.path().string() + "/stat");
+    const size_t after_name = stat.rfind(')');
+    if (after_name == std::string::npos) continue;
+    info.parent = std::atoi(stat.c_str() + after_name + 4);  // ") S PPID"
+    info.net_namespace = NamespaceInode(entry.path().string() + "/ns/net");
+    found.push_back(info);
+  }
+  return found;
+}
+
+// The slow policy's process in a network namespace: its pid, or 0.
+pid_t SlowPolicyIn(ino_t net_namespace) {
+  for (const ProcessInfo& p : Processes()) {
+    if (p.net_namespace == net_namespace && p.command.rfind("/ems_policy") != std::string::npos &&
+        p.command.find("--slot slow") != std::string::npos && p.command.find("bash") != 0) {
+      return p.pid;
+    }
+  }
+  return 0;
+}
+
+const std::vector<std::string> kTwoEpisodes = {
+    "--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "log.cameras=false",
+    "--set", "render.enabled=false",      "--set", "lcm_ttl=1"};
+
+void ExpectSameEpisodes(const std::string& one, const std::string& two) {
   const nlohmann::json a = nlohmann::json::parse(ReadFile(one + "/results.json"));
   const nlohmann::json b = nlohmann::json::parse(ReadFile(two + "/results.json"));
   ASSERT_EQ(a["episodes"].size(), 2u);
@@ -182,6 +224,112 @@ TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
     }
   }
   EXPECT_EQ(StatesByTick(one), StatesByTick(two));
+}
+
+// The slow policy on a host of its own (hosts: {gpu: {netns: ...}}, processes.slow_policy.host:
+// gpu, lcm_ttl: 1): its process really sits in that namespace, and the episodes are
+// those of the same run on one host, tick for tick.
+TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
+  ASSERT_TRUE(InPrivateNetwork()) << "needs a private network namespace (./ems test)";
+  SecondHost host;
+  ASSERT_NO_FATAL_FAILURE(host.Create());
+  const std::string one = FreshRunDir("hosts_one"), two = FreshRunDir("hosts_two");
+  ASSERT_EQ(Launch("expert/s2_only", kTwoEpisodes, one).exit_code, 0) << ReadFile(one + "/launch.out");
+  std::vector<std::string> args = kTwoEpisodes;
+  args.insert(args.end(),
+              {"--set", "hosts={gpu: {netns: " + host.name() + "}}", "--set", "processes.slow_policy.host=gpu"});
+  const pid_t launcher = LaunchInBackground("expert/s2_only", args, two);
+  // The slow policy's process, once it is up: the launcher's own child (other process
+  // sets may run on this machine), in the second host's namespace.
+  ino_t policy_namespace = 0;
+  for (int i = 0; i < 400 && policy_namespace == 0; ++i) {
+    for (const ProcessInfo& p : Processes()) {
+      if (p.parent == launcher && p.command.find("ems_policy") != std::string::npos &&
+          p.command.find("--slot slow") != std::string::npos) {
+        policy_namespace = p.net_namespace;
+      }
+    }
+    usleep(25000);
+  }
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(two + "/launch.out");
+  EXPECT_EQ(policy_namespace, host.Namespace());
+  EXPECT_NE(policy_namespace, NamespaceInode("/proc/self/ns/net"));
+  EXPECT_NE(ReadFile(two + "/commands.txt").find("slow_policy (network namespace " + host.name() + "):"),
+            std::string::npos);
+  EXPECT_NE(ReadFile(two + "/config.yaml").find("ttl=1"), std::string::npos);
+  ExpectSameEpisodes(one, two);
+}
+
+// The slow policy on a machine reached over ssh (hosts: {gpu: {ssh: root@10.231.0.2,
+// ssh_options: [...]}}): a real sshd in the second host's namespace runs it. The
+// episodes are those of the same run on one host, tick for tick. The remote process
+// lives exactly as long as its connection: killing the launcher's ssh child ends it
+// (the lifeline, SshArgv) and the supervisor's respawn starts a new one; killing the
+// remote process is a crash the launcher sees (ssh exits 137) and respawns; and once the
+// run is over nothing of it is left on the host.
+TEST(Network, APolicyOverSshRunsTheSameEpisodesAndEndsWithItsConnection) {
+  ASSERT_TRUE(InPrivateNetwork()) << "needs a private network namespace (./ems test)";
+  ASSERT_TRUE(std::filesystem::exists("/usr/sbin/sshd")) << "needs openssh-server (./ems test installs it)";
+  SecondHost host;
+  ASSERT_NO_FATAL_FAILURE(host.Create());
+  const std::vector<std::string> ssh_options = host.StartSshd(ems::testing::TempPath("ssh_host"));
+  std::string options;
+  for (const std::string& option : ssh_options) options += (options.empty() ? "" : ", ") + option;
+  std::vector<std::string> args = kTwoEpisodes;
+  args.insert(args.end(), {"--set", "hosts={gpu: {ssh: root@10.231.0.2, ssh_options: [" + options + "]}}", "--set",
+                           "processes.slow_policy.host=gpu"});
+  const std::string one = FreshRunDir("ssh_one"), two = FreshRunDir("ssh_two"), three = FreshRunDir("ssh_three");
+  ASSERT_EQ(Launch("expert/s2_only", kTwoEpisodes, one).exit_code, 0) << ReadFile(one + "/launch.out");
+
+  // A clean run: the policy is sshd's, in the host's namespace; nothing left after.
+  const pid_t launcher = LaunchInBackground("expert/s2_only", args, two);
+  pid_t remote = 0;
+  for (int i = 0; i < 400 && remote == 0; ++i, usleep(25000)) remote = SlowPolicyIn(host.Namespace());
+  ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(two + "/launch.out") << ReadFile(two + "/slow_policy.stderr");
+  EXPECT_NE(remote, 0) << "no slow policy ran in the host's namespace";
+  EXPECT_NE(ReadFile(two + "/commands.txt").find("slow_policy (ssh root@10.231.0.2): "), std::string::npos);
+  ExpectSameEpisodes(one, two);
+  usleep(500000);
+  EXPECT_EQ(SlowPolicyIn(host.Namespace()), 0) << "the remote policy outlived its run";
+
+  // The local ssh killed: the remote process goes with it, and a new one takes over.
+  std::vector<std::string> slow_args = args;
+  slow_args.insert(slow_args.end(), {"--set", "trials=20"});
+  const pid_t killed_run = LaunchInBackground("expert/s2_only", slow_args, three);
+  pid_t first = 0, ssh_client = 0;
+  for (int i = 0; i < 400 && (first == 0 || ssh_client == 0); ++i, usleep(25000)) {
+    first = SlowPolicyIn(host.Namespace());
+    for (const ProcessInfo& p : Processes()) {
+      if (p.parent == killed_run && p.command.rfind("ssh ", 0) == 0 &&
+          p.command.find("--slot slow") != std::string::npos) {
+        ssh_client = p.pid;
+      }
+    }
+  }
+  ASSERT_NE(first, 0);
+  ASSERT_NE(ssh_client, 0);
+  usleep(300000);
+  ASSERT_EQ(kill(ssh_client, SIGKILL), 0);
+  bool first_gone = false;
+  for (int i = 0; i < 200 && !first_gone; ++i, usleep(25000)) first_gone = kill(first, 0) != 0;
+  EXPECT_TRUE(first_gone) << "the remote policy outlived its ssh connection by 5 s";
+  pid_t second = 0;
+  for (int i = 0; i < 400 && (second == 0 || second == first); ++i, usleep(25000))
+    second = SlowPolicyIn(host.Namespace());
+  ASSERT_NE(second, 0) << "no respawned policy on the host";
+  ASSERT_EQ(kill(second, SIGKILL), 0);  // and a crash of the remote process itself
+  ASSERT_EQ(WaitLauncher(killed_run, 180), 0) << ReadFile(three + "/launch.out");
+  const std::string events = ReadFile(three + "/events.txt");
+  EXPECT_NE(events.find("slow_policy: exit 137"), std::string::npos) << events;
+  size_t respawns = 0;
+  for (size_t at = events.find("slow_policy: respawned"); at != std::string::npos;
+       at = events.find("slow_policy: respawned", at + 1)) {
+    ++respawns;
+  }
+  EXPECT_EQ(respawns, 2u) << events;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(three + "/results.json"))["episodes"].size(), 20u);
+  usleep(500000);
+  EXPECT_EQ(SlowPolicyIn(host.Namespace()), 0) << "the remote policy outlived its run";
 }
 
 }  // namespace

@@ -116,8 +116,9 @@ TEST(Sweep, LocalAndSlurmBackendsGiveTheSameEpisodesAndRows) {
     ASSERT_EQ(Shell(bin + "'" + slurm + "' --backend slurm", &output), 0) << output;
     EXPECT_NE(output.find("submitted Slurm job array"), std::string::npos) << output;
   }
-  for (const std::string& shard : {"s00_0", "s01_1"}) {
-    EXPECT_NE(ReadFile(slurm + "/slurm/" + shard + ".out").find("shard " + shard + " on "), std::string::npos);
+  for (const char* shard : {"s00_0", "s01_1"}) {
+    EXPECT_NE(ReadFile(slurm + "/slurm/" + shard + ".out").find(std::string("shard ") + shard + " on "),
+              std::string::npos);
   }
   const nlohmann::json local_episodes = EpisodesOf(local), slurm_episodes = EpisodesOf(slurm);
   ASSERT_EQ(local_episodes.size(), 4u);  // 2 settings x 2 shards x 1 trial x 1 task
