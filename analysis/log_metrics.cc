@@ -27,18 +27,16 @@ std::string Text(double value) {
 
 }  // namespace
 
-EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& clock, bool stalled) {
-  if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("unknown clock '" + clock + "'");
-  EpisodeMetrics m;
-  m.episode_id = trace.episode_id;
-  m.suite = trace.suite;
-  m.complete = trace.ended || stalled;
-  EpisodeRecord& r = m.record;
-  r.task = trace.task;
-  r.seed = trace.seed;
+namespace {
+
+// Executed actions per source (and idle ticks, holds), and the chunks' actions that never
+// ran under their own decision.
+void CountCommands(const EpisodeTrace& trace, EpisodeMetrics* m) {
+  EpisodeRecord& r = m->record;
   DroppedActionTally dropped;
-  for (const ChunkRecord& chunk : trace.chunks)
+  for (const ChunkRecord& chunk : trace.chunks) {
     dropped.OnChunk(chunk.decision_id, chunk.source == kSourceSlow, chunk.num_executable);
+  }
   for (const auto& [tick, command] : trace.commands) {
     if (command.source == kSourceSlow || command.source == kSourceFast || command.source == kSourceFused) {
       dropped.OnExecuted(command.decision_id);
@@ -57,25 +55,69 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
         ++r.idle_ticks;
         break;
       default:
-        ++m.holds;
+        ++m->holds;
         break;
     }
   }
+  r.dropped_actions = dropped.Count();
+}
+
+// Calls, inference time and executable actions per system.
+void CountChunks(const EpisodeTrace& trace, EpisodeMetrics* m) {
+  EpisodeRecord& r = m->record;
   for (const ChunkRecord& chunk : trace.chunks) {
     const double latency_s = chunk.inference_us * 1e-6;
     if (chunk.source == kSourceSlow) {
       ++r.slow_calls;
       r.inference_s_slow += latency_s;
-      m.executable_slow += chunk.num_executable;
-      m.latency_ms_slow.push_back(chunk.inference_us * 1e-3);
+      m->executable_slow += chunk.num_executable;
+      m->latency_ms_slow.push_back(chunk.inference_us * 1e-3);
     } else {
       ++r.fast_calls;
       r.inference_s_fast += latency_s;
-      m.executable_fast += chunk.num_executable;
-      m.latency_ms_fast.push_back(chunk.inference_us * 1e-3);
+      m->executable_fast += chunk.num_executable;
+      m->latency_ms_fast.push_back(chunk.inference_us * 1e-3);
     }
   }
-  r.dropped_actions = dropped.Count();
+}
+
+// Lockstep: the wall time from a boundary's first request to the next command, as the
+// runner measures it, on the logger's receive times.
+double LockstepWaitS(const EpisodeTrace& trace) {
+  struct Mark {
+    int64_t log_us;
+    bool boundary;
+  };
+  std::vector<Mark> marks;
+  for (const BoundaryRecord& b : trace.boundaries) marks.push_back({b.log_us, true});
+  for (const auto& [tick, command] : trace.commands) marks.push_back({command.log_us, false});
+  std::stable_sort(marks.begin(), marks.end(), [](const Mark& a, const Mark& b) { return a.log_us < b.log_us; });
+  double wait_s = 0;
+  int64_t open_us = -1;
+  for (const Mark& mark : marks) {
+    if (mark.boundary) {
+      open_us = mark.log_us;
+    } else if (open_us >= 0) {
+      wait_s += (mark.log_us - open_us) * 1e-6;
+      open_us = -1;
+    }
+  }
+  return wait_s;
+}
+
+}  // namespace
+
+EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& clock, bool stalled) {
+  if (clock != "lockstep" && clock != "realtime") throw std::invalid_argument("unknown clock '" + clock + "'");
+  EpisodeMetrics m;
+  m.episode_id = trace.episode_id;
+  m.suite = trace.suite;
+  m.complete = trace.ended || stalled;
+  EpisodeRecord& r = m.record;
+  r.task = trace.task;
+  r.seed = trace.seed;
+  CountCommands(trace, &m);
+  CountChunks(trace, &m);
   for (const BoundaryRecord& boundary : trace.boundaries) m.rerequests += boundary.requests > 1;
   // The runner: a failed episode in which the arm was held is a fault; a stalled one is
   // ended by the runner as a fault at the last commanded tick.
@@ -92,25 +134,7 @@ EpisodeMetrics MeasureEpisode(const EpisodeTrace& trace, const std::string& cloc
   }
   if (clock == "lockstep") {
     r.completion_s = r.steps * kControlPeriodS;
-    // Wall time from a boundary's first request to the next command, as the runner
-    // measures it, on the logger's receive times.
-    struct Mark {
-      int64_t log_us;
-      bool boundary;
-    };
-    std::vector<Mark> marks;
-    for (const BoundaryRecord& b : trace.boundaries) marks.push_back({b.log_us, true});
-    for (const auto& [tick, command] : trace.commands) marks.push_back({command.log_us, false});
-    std::stable_sort(marks.begin(), marks.end(), [](const Mark& a, const Mark& b) { return a.log_us < b.log_us; });
-    int64_t open_us = -1;
-    for (const Mark& mark : marks) {
-      if (mark.boundary) {
-        open_us = mark.log_us;
-      } else if (open_us >= 0) {
-        r.wait_s += (mark.log_us - open_us) * 1e-6;
-        open_us = -1;
-      }
-    }
+    r.wait_s = LockstepWaitS(trace);
   } else {
     r.completion_s = m.wall_s;
     const long long idle = std::max<long long>(0, r.steps - static_cast<long long>(trace.commands.size()));

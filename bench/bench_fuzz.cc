@@ -82,11 +82,10 @@ struct ChannelSample {
   std::function<std::vector<uint8_t>(int64_t episode, int tick)> nan;  // empty: none
 };
 
-std::vector<ChannelSample> Samples() {
+// The state channels: ROBOT_STATE, SIM_STATE, ARM_JOINTS and JOINT_COMMAND.
+void AddStateSamples(std::vector<ChannelSample>& samples) {
   using namespace ems;
-  const float fnan = std::nanf("");
   const double dnan = std::nan("");
-  std::vector<ChannelSample> samples;
   {
     robot_state_t m{};
     m.num_arms = 1;
@@ -145,6 +144,12 @@ std::vector<ChannelSample> Samples() {
                          return Encode(m);
                        }});
   }
+}
+
+// The action channels: ARM_COMMAND, ACTION_SLOW and ACTION_FAST.
+void AddActionSamples(std::vector<ChannelSample>& samples) {
+  using namespace ems;
+  const float fnan = std::nanf("");
   {
     arm_command_t m{};
     m.action_dim = 7;
@@ -169,10 +174,14 @@ std::vector<ChannelSample> Samples() {
                          return Encode(m);
                        }});
   }
-  {
-    camera_frame_t m{};
-    samples.push_back({ch::kCameras, Encode(m), {}});
-  }
+}
+
+std::vector<ChannelSample> Samples() {
+  using namespace ems;
+  std::vector<ChannelSample> samples;
+  AddStateSamples(samples);
+  AddActionSamples(samples);
+  samples.push_back({ch::kCameras, Encode(camera_frame_t{}), {}});
   samples.push_back({ch::kSwitchDecision, Encode(switch_decision_t{}), {}});
   samples.push_back({ch::kBoundary, Encode(boundary_t{}), {}});
   samples.push_back({ch::kTask, Encode(task_t{}), {}});
@@ -214,11 +223,176 @@ std::vector<std::string> LaunchArgs(const std::string& bin, const fs::path& run,
   return args;
 }
 
+// The newest episode and tick the sim has published, heard on the fuzzed run's bus.
+struct Watcher {
+  std::atomic<int64_t> episode{-1};
+  std::atomic<int> tick{-1};
+  void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
+    ems::sim_state_t m;
+    const auto* data = static_cast<const uint8_t*>(buffer->data);
+    if (ems::lcmtypes::WireLengthsFit("sim_state_t", data, buffer->data_size) &&
+        m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0 &&
+        std::isfinite(m.qpos.empty() ? 0.0 : m.qpos[0])) {
+      episode = m.episode_id;
+      tick = m.tick;
+    }
+  }
+};
+
+// One round of hostile datagrams: on every channel one random, one of another type, one
+// truncated, one with every length near 2^28, and two with NaN (or another random one).
+class Fuzzer {
+ public:
+  Fuzzer(lcm::LCM& bus, lcm::LCM& camera_bus) : bus_(bus), camera_bus_(camera_bus), samples_(Samples()) {}
+
+  void Round(int64_t episode, int tick) {
+    for (size_t i = 0; i < samples_.size(); ++i) {
+      const ChannelSample& s = samples_[i];
+      lcm::LCM& to = s.channel == ch::kCameras ? camera_bus_ : bus_;
+      Sent& count = sent_[s.channel];
+      const auto publish = [&](const std::vector<uint8_t>& bytes) {
+        to.publish(s.channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+      };
+      for (uint8_t& b : random_) b = static_cast<uint8_t>(rng_());
+      random_.resize(8 + rng_() % 392);
+      publish(random_), ++count.random;
+      publish(samples_[(i + 1) % samples_.size()].real), ++count.wrong_type;  // another type's fingerprint
+      std::vector<uint8_t> cut = s.real;
+      cut.resize(8 + rng_() % std::max<size_t>(1, cut.size() - 8));
+      publish(cut), ++count.truncated;
+      // Every byte after the fingerprint 0x10: each int32 length near 2^28 (refused by
+      // the length check), or for a type with no length (boundary_t) a well-formed
+      // message of episode 0x1010... that nobody announced (stale to every process).
+      std::vector<uint8_t> forged = s.real;
+      forged.resize(std::max<size_t>(forged.size(), 64));
+      std::fill(forged.begin() + 8, forged.end(), uint8_t{0x10});
+      publish(forged), ++count.oversized;
+      if (s.nan) {
+        publish(s.nan(episode, tick)), publish(s.nan(episode, tick + 1));
+        count.nan += 2;
+      } else {
+        random_.resize(8 + rng_() % 392);
+        for (uint8_t& b : random_) b = static_cast<uint8_t>(rng_());
+        publish(random_), ++count.random;
+      }
+    }
+  }
+
+  const std::map<std::string, Sent>& sent() const { return sent_; }
+
+ private:
+  lcm::LCM& bus_;
+  lcm::LCM& camera_bus_;
+  const std::vector<ChannelSample> samples_;
+  std::map<std::string, Sent> sent_;
+  std::mt19937_64 rng_{17};
+  std::vector<uint8_t> random_ = std::vector<uint8_t>(400);
+};
+
+struct RunOutcome {
+  int exit_code = 0;
+  double wall_s = 0;
+};
+
+RunOutcome CleanRun(const std::string& bin, const fs::path& out, const std::string& tasks, int trials) {
+  using namespace ems;
+  const int port = launcher::PickFreeUdpPort(), camera_port = launcher::PickFreeUdpPort();
+  std::printf("clean run ...\n");
+  std::fflush(stdout);
+  const auto start = std::chrono::steady_clock::now();
+  RunOutcome outcome;
+  outcome.exit_code = launcher::WaitForExit(
+      launcher::SpawnCommand(LaunchArgs(bin, out / "clean", launcher::LocalLcmUrl(port), camera_port, tasks, trials),
+                             (out / "clean.out").string()));
+  outcome.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (outcome.exit_code != 0) throw std::runtime_error("the clean run failed (" + (out / "clean.out").string() + ")");
+  return outcome;
+}
+
+// The run on the same seeds with a round of hostile datagrams every pause_ms once the
+// sim publishes: about 1000 datagrams per channel and second (a flood that overran the
+// sockets' buffers would drop genuine messages too, which tests the network, not the
+// processes).
+RunOutcome FuzzedRun(const std::string& bin, const fs::path& out, const std::string& tasks, int trials, double pause_ms,
+                     long long per_channel, std::map<std::string, Sent>* sent) {
+  using namespace ems;
+  int port = launcher::PickFreeUdpPort(), camera_port = launcher::PickFreeUdpPort();
+  while (camera_port == port) camera_port = launcher::PickFreeUdpPort();
+  const std::string url = launcher::LocalLcmUrl(port);
+  lcm::LCM bus(url), camera_bus(launcher::LocalLcmUrl(camera_port));
+  if (!bus.good() || !camera_bus.good()) throw std::runtime_error("cannot open the LCM URLs");
+  Watcher watcher;
+  bus.subscribe(ch::kSimState, &Watcher::OnState, &watcher);
+  std::atomic<bool> done{false};
+  std::thread handler([&] {
+    while (!done) bus.handleTimeout(20);
+  });
+  std::printf("fuzzed run (at least %lld datagrams per channel) ...\n", per_channel);
+  std::fflush(stdout);
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t launcher_pid = launcher::SpawnCommand(LaunchArgs(bin, out / "fuzzed", url, camera_port, tasks, trials),
+                                                    (out / "fuzzed.out").string());
+  Fuzzer fuzzer(bus, camera_bus);
+  int status = 0;
+  while (waitpid(launcher_pid, &status, WNOHANG) != launcher_pid) {
+    if (watcher.tick < 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      continue;
+    }
+    fuzzer.Round(watcher.episode, watcher.tick);
+    std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(pause_ms));
+  }
+  done = true;
+  handler.join();
+  *sent = fuzzer.sent();
+  RunOutcome outcome;
+  outcome.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return outcome;
+}
+
+// The datagrams sent per channel; the least total.
+long long PrintSent(const std::map<std::string, Sent>& sent) {
+  std::printf(
+      "\n| channel | random | wrong type | truncated | 0x10-filled | NaN | total |\n|---|---|---|---|---|---|---|\n");
+  long long least = -1;
+  for (const auto& [channel, s] : sent) {
+    std::printf("| %s | %lld | %lld | %lld | %lld | %lld | %lld |\n", channel.c_str(), s.random, s.wrong_type,
+                s.truncated, s.oversized, s.nan, s.total());
+    least = least < 0 ? s.total() : std::min(least, s.total());
+  }
+  return least;
+}
+
+// What each process counted and refused (results.json "processes").
+void PrintRefusals(const fs::path& run) {
+  const nlohmann::json results = nlohmann::json::parse(std::ifstream(run / "results.json"));
+  std::printf("\n| process | incarnations | bad messages | stale | rejected actions |\n|---|---|---|---|---|\n");
+  for (const auto& [name, p] : results.at("processes").items()) {
+    std::printf("| %s | %d | %lld | %lld | %lld |\n", name.c_str(), p.at("incarnations").get<int>(),
+                p.at("bad_messages").get<long long>(), p.at("stale_messages").get<long long>(),
+                p.at("rejected_actions").get<long long>());
+  }
+}
+
+// Episodes of the fuzzed run that differ from the clean run's, each printed.
+size_t DifferingEpisodes(const nlohmann::json& clean, const nlohmann::json& fuzzed) {
+  size_t differ = 0;
+  for (size_t i = 0; i < clean.size(); ++i) {
+    if (i >= fuzzed.size() || clean[i] != fuzzed[i]) {
+      ++differ;
+      std::printf("episode %zu differs:\n  clean  %s\n  fuzzed %s\n", i + 1, clean[i].dump().c_str(),
+                  i < fuzzed.size() ? fuzzed[i].dump().c_str() : "(missing)");
+    }
+  }
+  return differ;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems bench fuzz", [&] {
     procs::Flags flags(argc, argv, kUsage, {"per-channel", "tasks", "trials", "out", "pause-ms"}, {});
     const double pause_ms = flags.GetDouble("pause-ms", 4.0);
     const long long per_channel = flags.GetInt64("per-channel", 10000);
@@ -229,138 +403,24 @@ int main(int argc, char** argv) {
     launcher::SetRigEnvironment();
     fs::remove_all(out);
     fs::create_directories(out);
-
-    // Clean run first.
-    const int clean_port = launcher::PickFreeUdpPort(), clean_camera_port = launcher::PickFreeUdpPort();
-    std::printf("clean run ...\n");
-    std::fflush(stdout);
-    const auto clean_start = std::chrono::steady_clock::now();
-    const int clean_code = launcher::WaitForExit(launcher::SpawnCommand(
-        LaunchArgs(bin, out / "clean", launcher::LocalLcmUrl(clean_port), clean_camera_port, tasks, trials),
-        (out / "clean.out").string()));
-    const double clean_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - clean_start).count();
-    if (clean_code != 0) throw std::runtime_error("the clean run failed (" + (out / "clean.out").string() + ")");
-
-    // The fuzzed run on the same seeds.
-    int port = launcher::PickFreeUdpPort(), camera_port = launcher::PickFreeUdpPort();
-    while (camera_port == port) camera_port = launcher::PickFreeUdpPort();
-    const std::string url = launcher::LocalLcmUrl(port);
-    lcm::LCM bus(url), camera_bus(launcher::LocalLcmUrl(camera_port));
-    if (!bus.good() || !camera_bus.good()) throw std::runtime_error("cannot open the LCM URLs");
-    std::atomic<int64_t> episode{-1};
-    std::atomic<int> tick{-1};
-    struct Watcher {
-      std::atomic<int64_t>* episode;
-      std::atomic<int>* tick;
-      void OnState(const lcm::ReceiveBuffer* buffer, const std::string&) {
-        sim_state_t m;
-        const auto* data = static_cast<const uint8_t*>(buffer->data);
-        if (lcmtypes::WireLengthsFit("sim_state_t", data, buffer->data_size) &&
-            m.decode(buffer->data, 0, static_cast<int>(buffer->data_size)) >= 0 &&
-            std::isfinite(m.qpos.empty() ? 0.0 : m.qpos[0])) {
-          *episode = m.episode_id;
-          *tick = m.tick;
-        }
-      }
-    } watcher{&episode, &tick};
-    bus.subscribe(ch::kSimState, &Watcher::OnState, &watcher);
-    std::atomic<bool> done{false};
-    std::thread handler([&] {
-      while (!done) bus.handleTimeout(20);
-    });
-    std::printf("fuzzed run (at least %lld datagrams per channel) ...\n", per_channel);
-    std::fflush(stdout);
-    const auto fuzz_start = std::chrono::steady_clock::now();
-    const pid_t launcher_pid = launcher::SpawnCommand(LaunchArgs(bin, out / "fuzzed", url, camera_port, tasks, trials),
-                                                      (out / "fuzzed.out").string());
-    const std::vector<ChannelSample> samples = Samples();
+    const RunOutcome clean_run = CleanRun(bin, out, tasks, trials);
     std::map<std::string, Sent> sent;
-    std::mt19937_64 rng(17);
-    std::vector<uint8_t> random(400);
-    int status = 0;
-    bool exited = false;
-    while (!exited) {
-      if (waitpid(launcher_pid, &status, WNOHANG) == launcher_pid) break;
-      if (tick < 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        continue;
-      }
-      // One of each kind on every channel, then a pause: about 1000 datagrams per channel
-      // and second (a flood that overran the sockets' buffers would drop genuine messages
-      // too, which tests the network, not the processes).
-      for (size_t i = 0; i < samples.size(); ++i) {
-        const ChannelSample& s = samples[i];
-        lcm::LCM& to = s.channel == ch::kCameras ? camera_bus : bus;
-        Sent& count = sent[s.channel];
-        const auto publish = [&](const std::vector<uint8_t>& bytes) {
-          to.publish(s.channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
-        };
-        for (uint8_t& b : random) b = static_cast<uint8_t>(rng());
-        random.resize(8 + rng() % 392);
-        publish(random), ++count.random;
-        publish(samples[(i + 1) % samples.size()].real), ++count.wrong_type;  // another type's fingerprint
-        std::vector<uint8_t> cut = s.real;
-        cut.resize(8 + rng() % std::max<size_t>(1, cut.size() - 8));
-        publish(cut), ++count.truncated;
-        // Every byte after the fingerprint 0x10: each int32 length near 2^28 (refused by
-        // the length check), or for a type with no length (boundary_t) a well-formed
-        // message of episode 0x1010... that nobody announced (stale to every process).
-        std::vector<uint8_t> forged = s.real;
-        forged.resize(std::max<size_t>(forged.size(), 64));
-        std::fill(forged.begin() + 8, forged.end(), uint8_t{0x10});
-        publish(forged), ++count.oversized;
-        if (s.nan) {
-          publish(s.nan(episode, tick)), publish(s.nan(episode, tick + 1));
-          count.nan += 2;
-        } else {
-          random.resize(8 + rng() % 392);
-          for (uint8_t& b : random) b = static_cast<uint8_t>(rng());
-          publish(random), ++count.random;
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(pause_ms));
-    }
-    done = true;
-    handler.join();
-    const double fuzz_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - fuzz_start).count();
-    const int fuzz_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-
-    std::printf(
-        "\n| channel | random | wrong type | truncated | 0x10-filled | NaN | total |\n|---|---|---|---|---|---|---|\n");
-    long long least = -1;
-    for (const auto& [channel, s] : sent) {
-      std::printf("| %s | %lld | %lld | %lld | %lld | %lld | %lld |\n", channel.c_str(), s.random, s.wrong_type,
-                  s.truncated, s.oversized, s.nan, s.total());
-      least = least < 0 ? s.total() : std::min(least, s.total());
-    }
-    const nlohmann::json results = nlohmann::json::parse(std::ifstream(out / "fuzzed" / "results.json"));
-    std::printf("\n| process | incarnations | bad messages | stale | rejected actions |\n|---|---|---|---|---|\n");
-    for (const auto& [name, p] : results.at("processes").items()) {
-      std::printf("| %s | %d | %lld | %lld | %lld |\n", name.c_str(), p.at("incarnations").get<int>(),
-                  p.at("bad_messages").get<long long>(), p.at("stale_messages").get<long long>(),
-                  p.at("rejected_actions").get<long long>());
-    }
+    const RunOutcome fuzzed_run = FuzzedRun(bin, out, tasks, trials, pause_ms, per_channel, &sent);
+    const long long least = PrintSent(sent);
+    PrintRefusals(out / "fuzzed");
     const std::string events = ReadText(out / "fuzzed" / "events.txt");
     long long respawns = 0;
-    for (size_t at = events.find("respawned"); at != std::string::npos; at = events.find("respawned", at + 1))
+    for (size_t at = events.find("respawned"); at != std::string::npos; at = events.find("respawned", at + 1)) {
       ++respawns;
-    const nlohmann::json clean = Episodes(out / "clean"), fuzzed = Episodes(out / "fuzzed");
-    size_t differ = 0;
-    for (size_t i = 0; i < clean.size(); ++i) {
-      if (i >= fuzzed.size() || clean[i] != fuzzed[i]) {
-        ++differ;
-        std::printf("episode %zu differs:\n  clean  %s\n  fuzzed %s\n", i + 1, clean[i].dump().c_str(),
-                    i < fuzzed.size() ? fuzzed[i].dump().c_str() : "(missing)");
-      }
     }
+    const nlohmann::json clean = Episodes(out / "clean");
+    const size_t differ = DifferingEpisodes(clean, Episodes(out / "fuzzed"));
     std::printf(
         "\nclean run %.1f s, fuzzed run %.1f s (launcher exit %d); least per channel %lld (asked %lld); "
         "respawns %lld; %zu of %zu episodes equal the clean run's\n",
-        clean_s, fuzz_s, fuzz_code, least, per_channel, respawns, clean.size() - differ, clean.size());
+        clean_run.wall_s, fuzzed_run.wall_s, fuzzed_run.exit_code, least, per_channel, respawns, clean.size() - differ,
+        clean.size());
     if (least < per_channel) std::printf("note: fewer than asked on some channel: raise --trials\n");
-    return fuzz_code == 0 && respawns == 0 && differ == 0 ? 0 : 1;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems bench fuzz: %s\n", error.what());
-    return 2;
-  }
+    return fuzzed_run.exit_code == 0 && respawns == 0 && differ == 0 ? 0 : 1;
+  });
 }

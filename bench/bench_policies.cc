@@ -124,7 +124,10 @@ int main(int argc, char** argv) {
     if (flags.Has("remote")) return BenchRemote(models.front().first, calls, observation);
     std::printf("| model | architecture | threads | p50 ms | p99 ms |\n|---|---|---|---|---|\n");
     for (const auto& [dir, manifest] : models) {
-      learning::PolicyConfig config{"ems-model", 0, 0, 0, dir};
+      learning::PolicyConfig config;
+      config.kind = "ems-model";
+      config.executable_actions = 0;  // the manifest's
+      config.model_path = dir;
       auto policy = learning::MakePolicy(config);
       policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
       std::vector<double> ms[2];

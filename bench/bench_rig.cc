@@ -112,17 +112,108 @@ Work ReadWork(const YAML::Node& c) {
   return w;
 }
 
+// The in-process loop's parts: the rig's roles without transport.
+struct InProcessRig {
+  std::unique_ptr<learning::Policy> slow, fast;
+  std::unique_ptr<learning::Switcher> switcher;
+  learning::ActionFuser fuser;
+  robot::StateEstimator estimator{sim::RobotBaseInWorld()};
+  robot::ArmDriver driver{sim::RobotBaseInWorld()};
+  InProcessRig(const Work& work)
+      : slow(learning::MakePolicy(work.slow)),
+        fast(learning::MakePolicy(work.fast)),
+        switcher(learning::MakeSwitcher(work.switcher)),
+        fuser(FuserConfigOf(work)) {}
+  static learning::FuserConfig FuserConfigOf(const Work& work) {
+    learning::FuserConfig config;
+    config.fusion = work.fusion;
+    return config;
+  }
+};
+
+// What the policies see at this tick: the views (when rendered and wanted) and the state.
+learning::Observation Observe(const Work& work, sim::World& world, sim::ParallelRenderer* renderer, bool images,
+                              InProcessRig& rig, int episode_id) {
+  std::vector<double> qpos(world.data().qpos, world.data().qpos + world.model().nq);
+  std::vector<double> qvel(world.data().qvel, world.data().qvel + world.model().nv);
+  learning::Observation observation;
+  if (renderer) {
+    std::vector<sim::RgbImage> views = renderer->Render(qpos);
+    if (images) {
+      for (size_t i = 0; i < views.size(); ++i) {
+        observation.images.push_back(
+            {work.render.cameras[i], views[i].width, views[i].height, std::move(views[i].pixels)});
+      }
+    }
+  }
+  observation.episode_id = episode_id;
+  observation.tick = world.tick();
+  observation.robot =
+      rig.estimator.Update(world.ArmJoints(), world.ArmVelocities(), world.FingerOpening(), world.FingerOpening());
+  observation.sim_qpos = qpos;
+  observation.sim_qvel = qvel;
+  return observation;
+}
+
+// A decision boundary: the switcher picks a system, whose chunk goes to the fuser.
+void Decide(InProcessRig& rig, const sim::World& world, const learning::Observation& observation, uint64_t seed,
+            int task_index) {
+  const int64_t id = rig.fuser.OpenDecision();
+  learning::SwitchInput input;
+  input.decision_id = id;
+  input.episode_seed = static_cast<int64_t>(seed);
+  input.task_index = task_index;
+  input.tick = world.tick();
+  input.max_steps = world.task().max_steps;
+  input.previous_system = rig.fuser.previous_system();
+  input.state = observation.robot;
+  const int8_t system = rig.switcher->Decide(input).system;
+  const bool fast_step = rig.fuser.FastFusionStepFor(system);
+  rig.fuser.OnDecision(id, system);
+  if (system == learning::kSystemSlow) {
+    rig.fuser.OnChunk(id, learning::kSystemSlow, rig.slow->Infer(observation));
+    if (fast_step) rig.fuser.OnChunk(id, learning::kSystemFast, rig.fast->Infer(observation));
+  } else {
+    rig.fuser.OnChunk(id, learning::kSystemFast, rig.fast->Infer(observation));
+  }
+}
+
+// One episode; its ticks 1..end and their wall time (the clock starts after tick 0:
+// per-task model loading is not throughput).
+Throughput InProcessEpisode(const Work& work, InProcessRig& rig, sim::World& world, sim::ParallelRenderer* renderer,
+                            int trial, int task_index) {
+  const uint64_t seed = static_cast<uint64_t>(work.seed_base + trial);
+  double start = 0;
+  world.Reset(seed);
+  learning::EpisodeInfo info{trial + 1, world.task().suite,    world.task().name, world.task().instruction,
+                             seed,      world.task().max_steps};
+  rig.slow->StartEpisode(info);
+  rig.fast->StartEpisode(info);
+  rig.switcher->StartEpisode();
+  rig.fuser.StartEpisode();
+  rig.estimator.Reset();
+  const bool images = rig.slow->needs_images() || rig.fast->needs_images();
+  while (true) {
+    const learning::Observation observation = Observe(work, world, renderer, images, rig, trial + 1);
+    if (!rig.fuser.HasAction()) Decide(rig, world, observation, seed, task_index);
+    const learning::ExecutableAction next = rig.fuser.Pop();
+    robot::ArmAction action;
+    for (int i = 0; i < 7; ++i) action[i] = next.action[i];
+    const auto command = rig.driver.Command(world.ArmJoints(), action);
+    world.Step({command.command.joints_rad, command.command.finger_opening_m});
+    if (world.tick() == 1) start = Now();
+    if (world.Succeeded() || world.TimedOut()) break;
+  }
+  Throughput episode;
+  episode.ticks = world.tick() - 1;
+  episode.seconds = Now() - start;
+  return episode;
+}
+
 // The same per-tick work as the process set, in one loop.
 Throughput InProcess(const Work& work, bool render) {
   Throughput total;
-  auto slow = learning::MakePolicy(work.slow);
-  auto fast = learning::MakePolicy(work.fast);
-  auto switcher = learning::MakeSwitcher(work.switcher);
-  learning::FuserConfig fuser_config;
-  fuser_config.fusion = work.fusion;
-  learning::ActionFuser fuser(fuser_config);
-  robot::StateEstimator estimator(sim::RobotBaseInWorld());
-  robot::ArmDriver driver(sim::RobotBaseInWorld());
+  InProcessRig rig(work);
   for (const std::string& name : work.tasks) {
     const sim::TaskSpec& task = sim::FindTask(name);
     int task_index = 0;
@@ -137,66 +228,9 @@ Throughput InProcess(const Work& work, bool render) {
       renderer->Render(world.data().qpos);  // shader compilation, as the process does at start
     }
     for (int trial = 0; trial < work.trials; ++trial) {
-      const uint64_t seed = static_cast<uint64_t>(work.seed_base + trial);
-      double start = 0;  // the clock starts after tick 0: per-task model loading is not throughput
-      world.Reset(seed);
-      learning::EpisodeInfo info{trial + 1, world.task().suite,    name, world.task().instruction,
-                                 seed,      world.task().max_steps};
-      slow->StartEpisode(info);
-      fast->StartEpisode(info);
-      switcher->StartEpisode();
-      fuser.StartEpisode();
-      estimator.Reset();
-      const bool images = slow->needs_images() || fast->needs_images();
-      while (true) {
-        std::vector<double> qpos(world.data().qpos, world.data().qpos + world.model().nq);
-        std::vector<double> qvel(world.data().qvel, world.data().qvel + world.model().nv);
-        learning::Observation observation;
-        if (renderer) {
-          std::vector<sim::RgbImage> views = renderer->Render(qpos);
-          if (images) {
-            for (size_t i = 0; i < views.size(); ++i) {
-              observation.images.push_back(
-                  {work.render.cameras[i], views[i].width, views[i].height, std::move(views[i].pixels)});
-            }
-          }
-        }
-        observation.episode_id = trial + 1;
-        observation.tick = world.tick();
-        observation.robot =
-            estimator.Update(world.ArmJoints(), world.ArmVelocities(), world.FingerOpening(), world.FingerOpening());
-        observation.sim_qpos = qpos;
-        observation.sim_qvel = qvel;
-        if (!fuser.HasAction()) {
-          const int64_t id = fuser.OpenDecision();
-          learning::SwitchInput input;
-          input.decision_id = id;
-          input.episode_seed = static_cast<int64_t>(seed);
-          input.task_index = task_index;
-          input.tick = world.tick();
-          input.max_steps = world.task().max_steps;
-          input.previous_system = fuser.previous_system();
-          input.state = observation.robot;
-          const int8_t system = switcher->Decide(input).system;
-          const bool fast_step = fuser.FastFusionStepFor(system);
-          fuser.OnDecision(id, system);
-          if (system == learning::kSystemSlow) {
-            fuser.OnChunk(id, learning::kSystemSlow, slow->Infer(observation));
-            if (fast_step) fuser.OnChunk(id, learning::kSystemFast, fast->Infer(observation));
-          } else {
-            fuser.OnChunk(id, learning::kSystemFast, fast->Infer(observation));
-          }
-        }
-        const learning::ExecutableAction next = fuser.Pop();
-        robot::ArmAction action;
-        for (int i = 0; i < 7; ++i) action[i] = next.action[i];
-        const auto command = driver.Command(world.ArmJoints(), action);
-        world.Step({command.command.joints_rad, command.command.finger_opening_m});
-        if (world.tick() == 1) start = Now();
-        if (world.Succeeded() || world.TimedOut()) break;
-      }
-      total.ticks += world.tick() - 1;
-      total.seconds += Now() - start;
+      const Throughput episode = InProcessEpisode(work, rig, world, renderer.get(), trial, task_index);
+      total.ticks += episode.ticks;
+      total.seconds += episode.seconds;
     }
   }
   return total;
@@ -315,167 +349,203 @@ std::string Format(const char* format, double value) {
   return text;
 }
 
+// One configuration of the comparison: its overrides, its work, and what it measured.
+struct Variant {
+  std::string name;
+  std::vector<std::string> overrides;  // on top of the common ones, trials aside
+  Work work;
+  Throughput local;
+  RigRun rig, rig_short;  // the first repeat's (CPU profile, hops)
+  std::map<std::string, TickCost> cost;
+  std::vector<double> local_per_s, rig_per_s, ratios;  // ticks/s and process set / in-process, per repeat
+};
+
+// What every run shares: the experiment, the common overrides and where runs go.
+struct Bench {
+  std::string experiment, bin_dir, root, base;
+  std::vector<std::string> common;
+  int trials = 0;
+
+  Work Resolve(const std::vector<std::string>& overrides) const {
+    std::vector<std::string> all = common;
+    all.insert(all.end(), overrides.begin(), overrides.end());
+    all.push_back("trials=" + std::to_string(trials));
+    return ReadWork(
+        launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe", "udpm://239.255.76.67:7667?ttl=0", root)
+            .resolved);
+  }
+};
+
+// The experiment itself, without rendering when no policy needs images, then each --compare.
+std::vector<Variant> MakeVariants(const Bench& bench, const std::vector<std::string>& compares) {
+  std::vector<Variant> variants;
+  const auto add = [&](const std::string& name, const std::vector<std::string>& overrides) {
+    Variant variant;
+    variant.name = name;
+    variant.overrides = overrides;
+    variant.work = bench.Resolve(overrides);
+    variants.push_back(variant);
+  };
+  add("experiment", {});
+  const Work& work = variants.front().work;
+  // Learned policies wait for their tick's images: no run without the renderer.
+  if (!learning::MakePolicy(work.slow)->needs_images() && !learning::MakePolicy(work.fast)->needs_images()) {
+    add("no rendering", {"render.enabled=false"});
+  }
+  for (const std::string& compare : compares) {
+    std::vector<std::string> overrides;  // "a=1;b=2": several overrides in one configuration
+    for (size_t start = 0; start <= compare.size();) {
+      const size_t semicolon = std::min(compare.find(';', start), compare.size());
+      if (semicolon > start) overrides.push_back(compare.substr(start, semicolon - start));
+      start = semicolon + 1;
+    }
+    add(compare, overrides);
+  }
+  return variants;
+}
+
+// Repeats alternate the configurations, so slow spells of this machine hit each alike;
+// the table gives medians, and the ratio is the median of each repeat's own ratio.
+void RunRepeats(const Bench& bench, int repeats, std::vector<Variant>& variants) {
+  for (int repeat = 0; repeat < repeats; ++repeat) {
+    for (size_t v = 0; v < variants.size(); ++v) {
+      Variant& variant = variants[v];
+      const bool render = std::find(variant.overrides.begin(), variant.overrides.end(), "render.enabled=false") ==
+                          variant.overrides.end();
+      const Throughput local = InProcess(variant.work, render);
+      std::vector<std::string> all = bench.common;
+      all.insert(all.end(), variant.overrides.begin(), variant.overrides.end());
+      std::vector<std::string> one = all;
+      all.push_back("trials=" + std::to_string(bench.trials));
+      one.push_back("trials=1");
+      const std::string dir = bench.base + "_" + std::to_string(v);
+      const RigRun rig = Distributed(bench.bin_dir, bench.experiment, all, dir);
+      std::filesystem::remove_all(dir);
+      variant.local_per_s.push_back(local.per_s());
+      variant.rig_per_s.push_back(rig.throughput.per_s());
+      variant.ratios.push_back(rig.throughput.per_s() / local.per_s());
+      if (repeat == 0) {
+        variant.local = local;
+        variant.rig = rig;
+        variant.rig_short = Distributed(bench.bin_dir, bench.experiment, one, dir + "_short");
+        variant.cost = MarginalCost(variant.rig, variant.rig_short);
+        std::filesystem::remove_all(dir + "_short");
+      }
+    }
+  }
+}
+
+std::string Spread(const std::vector<double>& v) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.0f (%.0f-%.0f)", Median(v), *std::min_element(v.begin(), v.end()),
+                *std::max_element(v.begin(), v.end()));
+  return text;
+}
+
+void PrintThroughput(const std::vector<Variant>& variants, double control_period_s) {
+  std::printf("| configuration | ticks | ticks/s | x real time | process set / in-process |\n|---|---|---|---|---|\n");
+  for (const Variant& variant : variants) {
+    std::printf("| in-process, %s | %ld | %s | %.1f | |\n", variant.name.c_str(), variant.local.ticks,
+                Spread(variant.local_per_s).c_str(), Median(variant.local_per_s) * control_period_s);
+    std::printf("| process set, %s | %ld | %s | %.1f | %.2f (%.2f-%.2f) |\n", variant.name.c_str(),
+                variant.rig.throughput.ticks, Spread(variant.rig_per_s).c_str(),
+                Median(variant.rig_per_s) * control_period_s, Median(variant.ratios),
+                *std::min_element(variant.ratios.begin(), variant.ratios.end()),
+                *std::max_element(variant.ratios.begin(), variant.ratios.end()));
+  }
+}
+
+// A table header with a column per configuration.
+void PrintColumns(const char* first, const std::vector<Variant>& variants) {
+  std::printf("| %s |", first);
+  for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
+  std::printf("\n|---|");
+  for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");
+  std::printf("\n");
+}
+
+void PrintCpu(const std::vector<Variant>& variants) {
+  std::printf(
+      "\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "
+      "start-up cancels; in brackets involuntary context switches per tick)\n");
+  PrintColumns("process", variants);
+  std::set<std::string> names;
+  for (const Variant& variant : variants) {
+    for (const auto& [name, cost] : variant.cost) names.insert(name);
+  }
+  for (const std::string& name : names) {
+    std::printf("| %s |", name.c_str());
+    for (const Variant& variant : variants) {
+      const auto found = variant.cost.find(name);
+      if (found == variant.cost.end()) {
+        std::printf(" - |");
+      } else {
+        std::printf(" %.3f (%.2f) |", found->second.cpu_ms, found->second.preempted);
+      }
+    }
+    std::printf("\n");
+  }
+  std::printf("| all processes |");
+  for (const Variant& variant : variants) {
+    double sum = 0;
+    for (const auto& [name, cost] : variant.cost) sum += cost.cpu_ms;
+    std::printf(" %.3f |", sum);
+  }
+  std::printf("\n| in-process loop (wall) |");
+  for (const Variant& variant : variants) std::printf(" %.3f |", 1e3 / variant.local.per_s());
+  std::printf("\n| process set wall x 2 cores |");
+  for (const Variant& variant : variants) std::printf(" %.3f |", 2e3 / variant.rig.throughput.per_s());
+}
+
+void PrintHops(const std::vector<Variant>& variants) {
+  std::printf("\n\nper-hop latency (median ms, lcm-logger receive times, includes the receiver's work)\n");
+  PrintColumns("hop", variants);
+  for (const auto& [hop, values] : variants.front().rig.hop_ms) {
+    std::printf("| %s |", hop.c_str());
+    for (const Variant& variant : variants) {
+      const auto found = variant.rig.hop_ms.find(hop);
+      std::printf(" %s |", found == variant.rig.hop_ms.end() ? "-" : Format("%.3f", Median(found->second)).c_str());
+    }
+    std::printf("\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
+  return ems::procs::RunMain("ems bench rig", [&] {
     procs::Flags flags(argc, argv, kUsage, {"tasks", "trials", "experiment", "set", "compare", "repeat"}, {});
     const int repeats = flags.GetInt("repeat", 1);
     if (repeats < 1) throw std::invalid_argument("--repeat must be at least 1");
     const std::string tasks_flag = flags.Get("tasks", "red_cube_on_plate,bottle_in_basket,blue_cube_in_bowl");
-    const int trials = flags.GetInt("trials", 3);
-    if (trials < 2)
+    Bench bench;
+    bench.trials = flags.GetInt("trials", 3);
+    if (bench.trials < 2) {
       throw std::invalid_argument("--trials must be at least 2 (the CPU profile subtracts a 1-trial run)");
-    const std::string bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+    }
+    bench.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
     const char* root_env = std::getenv("EMS_ROOT");
-    const std::string root = root_env ? root_env : ".";
-    const std::string experiment = flags.Get("experiment", root + "/experiments/expert/fixed_switching.yaml");
-    const std::string base =
-        (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
-    std::vector<std::string> common = {"tasks=[" + tasks_flag + "]"};
-    for (const std::string& set : flags.GetAll("set")) common.push_back(set);
+    bench.root = root_env ? root_env : ".";
+    bench.experiment = flags.Get("experiment", bench.root + "/experiments/expert/fixed_switching.yaml");
+    bench.base = (std::filesystem::temp_directory_path() / ("ems_bench_rig_" + std::to_string(getpid()))).string();
+    bench.common = {"tasks=[" + tasks_flag + "]"};
+    for (const std::string& set : flags.GetAll("set")) bench.common.push_back(set);
+    std::vector<Variant> variants = MakeVariants(bench, flags.GetAll("compare"));
+    RunRepeats(bench, repeats, variants);
+    std::filesystem::remove_all(bench.base + "_probe");
 
-    struct Variant {
-      std::string name;
-      std::vector<std::string> overrides;  // on top of `common`, trials aside
-      Work work;
-      Throughput local;
-      RigRun rig, rig_short;  // the first repeat's (CPU profile, hops)
-      std::map<std::string, TickCost> cost;
-      std::vector<double> local_per_s, rig_per_s, ratios;  // ticks/s and process set / in-process, per repeat
-    };
-    auto resolve = [&](const std::vector<std::string>& overrides) {
-      std::vector<std::string> all = common;
-      all.insert(all.end(), overrides.begin(), overrides.end());
-      all.push_back("trials=" + std::to_string(trials));
-      return ReadWork(
-          launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe", "udpm://239.255.76.67:7667?ttl=0", root)
-              .resolved);
-    };
-    std::vector<Variant> variants;
-    variants.push_back({"experiment", {}, resolve({}), {}, {}, {}, {}, {}, {}, {}});
-    const Work work = variants.front().work;
-    // Learned policies wait for their tick's images: no run without the renderer.
-    if (!learning::MakePolicy(work.slow)->needs_images() && !learning::MakePolicy(work.fast)->needs_images()) {
-      variants.push_back(
-          {"no rendering", {"render.enabled=false"}, resolve({"render.enabled=false"}), {}, {}, {}, {}, {}, {}, {}});
-    }
-    for (const std::string& compare : flags.GetAll("compare")) {
-      std::vector<std::string> overrides;  // "a=1;b=2": several overrides in one configuration
-      for (size_t start = 0; start <= compare.size();) {
-        const size_t semicolon = std::min(compare.find(';', start), compare.size());
-        if (semicolon > start) overrides.push_back(compare.substr(start, semicolon - start));
-        start = semicolon + 1;
-      }
-      variants.push_back({compare, overrides, resolve(overrides), {}, {}, {}, {}, {}, {}, {}});
-    }
-    // Repeats alternate the configurations, so slow spells of this machine hit each alike;
-    // the table gives medians, and the ratio is the median of each repeat's own ratio.
-    for (int repeat = 0; repeat < repeats; ++repeat) {
-      for (size_t v = 0; v < variants.size(); ++v) {
-        Variant& variant = variants[v];
-        const bool render = std::find(variant.overrides.begin(), variant.overrides.end(), "render.enabled=false") ==
-                            variant.overrides.end();
-        const Throughput local = InProcess(variant.work, render);
-        std::vector<std::string> all = common;
-        all.insert(all.end(), variant.overrides.begin(), variant.overrides.end());
-        std::vector<std::string> one = all;
-        all.push_back("trials=" + std::to_string(trials));
-        one.push_back("trials=1");
-        const std::string dir = base + "_" + std::to_string(v);
-        const RigRun rig = Distributed(bin_dir, experiment, all, dir);
-        std::filesystem::remove_all(dir);
-        variant.local_per_s.push_back(local.per_s());
-        variant.rig_per_s.push_back(rig.throughput.per_s());
-        variant.ratios.push_back(rig.throughput.per_s() / local.per_s());
-        if (repeat == 0) {
-          variant.local = local;
-          variant.rig = rig;
-          variant.rig_short = Distributed(bin_dir, experiment, one, dir + "_short");
-          variant.cost = MarginalCost(variant.rig, variant.rig_short);
-          std::filesystem::remove_all(dir + "_short");
-        }
-      }
-    }
-    std::filesystem::remove_all(base + "_probe");
-    const double control_period_s = sim::WorldConfig{}.control_period_s;
-
+    const Work& work = variants.front().work;
     const std::string size = std::to_string(work.render.width);
     std::printf(
         "lockstep throughput, %s: %zu tasks x %d trials, slow %s, fast %s, switcher %s, %zu views of %sx%s, "
         "2 cores\n",
-        experiment.c_str(), work.tasks.size(), trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
+        bench.experiment.c_str(), work.tasks.size(), bench.trials, work.slow.kind.c_str(), work.fast.kind.c_str(),
         work.switcher.kind.c_str(), work.render.cameras.size(), size.c_str(), size.c_str());
     for (const std::string& set : flags.GetAll("set")) std::printf("  --set %s\n", set.c_str());
     std::printf("%d repeat(s); medians (min-max) over the repeats, ticks 1..end of every episode\n", repeats);
-    std::printf(
-        "| configuration | ticks | ticks/s | x real time | process set / in-process |\n|---|---|---|---|---|\n");
-    auto spread = [](const std::vector<double>& v) {
-      char text[64];
-      std::snprintf(text, sizeof(text), "%.0f (%.0f-%.0f)", Median(v), *std::min_element(v.begin(), v.end()),
-                    *std::max_element(v.begin(), v.end()));
-      return std::string(text);
-    };
-    for (const Variant& variant : variants) {
-      std::printf("| in-process, %s | %ld | %s | %.1f | |\n", variant.name.c_str(), variant.local.ticks,
-                  spread(variant.local_per_s).c_str(), Median(variant.local_per_s) * control_period_s);
-      std::printf("| process set, %s | %ld | %s | %.1f | %.2f (%.2f-%.2f) |\n", variant.name.c_str(),
-                  variant.rig.throughput.ticks, spread(variant.rig_per_s).c_str(),
-                  Median(variant.rig_per_s) * control_period_s, Median(variant.ratios),
-                  *std::min_element(variant.ratios.begin(), variant.ratios.end()),
-                  *std::max_element(variant.ratios.begin(), variant.ratios.end()));
-    }
-
-    std::printf(
-        "\nCPU ms per tick and process (marginal: the run minus a 1-trial run of the same tasks, so "
-        "start-up cancels; in brackets involuntary context switches per tick)\n| process |");
-    for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
-    std::printf("\n|---|");
-    for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");
-    std::printf("\n");
-    std::set<std::string> names;
-    for (const Variant& variant : variants) {
-      for (const auto& [name, cost] : variant.cost) names.insert(name);
-    }
-    for (const std::string& name : names) {
-      std::printf("| %s |", name.c_str());
-      for (const Variant& variant : variants) {
-        const auto found = variant.cost.find(name);
-        if (found == variant.cost.end()) {
-          std::printf(" - |");
-        } else {
-          std::printf(" %.3f (%.2f) |", found->second.cpu_ms, found->second.preempted);
-        }
-      }
-      std::printf("\n");
-    }
-    std::printf("| all processes |");
-    for (const Variant& variant : variants) {
-      double sum = 0;
-      for (const auto& [name, cost] : variant.cost) sum += cost.cpu_ms;
-      std::printf(" %.3f |", sum);
-    }
-    std::printf("\n| in-process loop (wall) |");
-    for (const Variant& variant : variants) std::printf(" %.3f |", 1e3 / variant.local.per_s());
-    std::printf("\n| process set wall x 2 cores |");
-    for (const Variant& variant : variants) std::printf(" %.3f |", 2e3 / variant.rig.throughput.per_s());
-
-    std::printf("\n\nper-hop latency (median ms, lcm-logger receive times, includes the receiver's work)\n| hop |");
-    for (const Variant& variant : variants) std::printf(" %s |", variant.name.c_str());
-    std::printf("\n|---|");
-    for (size_t v = 0; v < variants.size(); ++v) std::printf("---|");
-    std::printf("\n");
-    for (const auto& [hop, values] : variants.front().rig.hop_ms) {
-      std::printf("| %s |", hop.c_str());
-      for (const Variant& variant : variants) {
-        const auto found = variant.rig.hop_ms.find(hop);
-        std::printf(" %s |", found == variant.rig.hop_ms.end() ? "-" : Format("%.3f", Median(found->second)).c_str());
-      }
-      std::printf("\n");
-    }
+    PrintThroughput(variants, sim::WorldConfig{}.control_period_s);
+    PrintCpu(variants);
+    PrintHops(variants);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems bench rig: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -60,7 +60,7 @@ add_executable(ems_transitions ems_transitions.cc)
 target_link_libraries(ems_transitions PRIVATE learning_rl_log procs_node procs_flags)
 
 add_executable(ems_train_switcher ems_train_switcher.cc)
-target_link_libraries(ems_train_switcher PRIVATE learning_rl_log learning launcher procs_flags)
+target_link_libraries(ems_train_switcher PRIVATE learning_rl_train learning launcher procs_flags)
 
 # ems serve: any rig policy over openpi's websocket protocol (learning/remote).
 add_executable(ems_serve ems_serve.cc)

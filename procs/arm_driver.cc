@@ -162,7 +162,7 @@ class ArmDriverProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_arm_driver", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std",
                  "perturb-rotation-std", "perturb-seed"},
@@ -179,8 +179,5 @@ int main(int argc, char** argv) {
     ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04), config);
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_arm_driver: %s\n", error.what());
-    return 2;
-  }
+  });
 }

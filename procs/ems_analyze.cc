@@ -80,7 +80,7 @@ size_t PrintRun(const ems::analysis::RunAnalysis& run, const std::string& dir) {
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems analyze", [&] {
     procs::Flags flags(argc, argv, kUsage, {"out"}, {"strict"});
     const std::vector<std::string>& dirs = flags.positional();
     if (dirs.empty()) {
@@ -115,8 +115,5 @@ int main(int argc, char** argv) {
     analysis::WriteReport(runs, out, &systems);
     std::printf("wrote %s/report.html, summary.json, episodes.csv\n", out.c_str());
     return flags.Has("strict") && mismatches > 0 ? 1 : 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems analyze: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -32,87 +32,99 @@ Exit status: 0 when every task has N kept episodes, 3 when the round limit came 
 
 constexpr int kExitIncomplete = 3;  // distinct from the ./ems wrapper's own failures (1)
 
+// A collection in progress: what each round runs and what has been kept so far.
+struct Collection {
+  std::string experiment, out, bin;
+  std::vector<std::string> sets;  // the user's --set overrides
+  int per_task = 0, parallel = 1;
+  bool keep_all = false;
+  long long next_seed = 0;
+  std::map<std::string, int> kept;  // per task
+  std::vector<std::string> tasks;   // in the order first seen
+  nlohmann::json runs = nlohmann::json::array();
+};
+
+// How many more episodes the shortest task needs, and (after round 0) the tasks still short.
+int Missing(const Collection& c, int round, std::string* task_list) {
+  if (round == 0) return c.per_task;
+  int missing = 0;
+  for (const std::string& task : c.tasks) {
+    missing = std::max(missing, c.per_task - c.kept.at(task));
+    if (c.kept.at(task) < c.per_task) *task_list += (task_list->empty() ? "" : ", ") + task;
+  }
+  return missing;
+}
+
+// One round: P process sets side by side, then their episodes counted. Throws when a
+// launcher fails.
+void RunRound(Collection& c, int round, int missing, const std::string& task_list) {
+  const int trials_per_set = (missing + c.parallel - 1) / c.parallel;
+  std::vector<std::pair<int, std::string>> running;
+  for (int p = 0; p < c.parallel; ++p) {
+    const std::string run_dir = c.out + "/round" + std::to_string(round) + "_set" + std::to_string(p);
+    // The user's overrides first: the round's own trials, seeds and (after round 0)
+    // tasks still short are applied last, so they win over a --set tasks=[...].
+    std::vector<std::string> args = {c.bin + "/ems_launch", c.experiment, "--out", run_dir, "--quiet"};
+    for (const std::string& set : c.sets) args.insert(args.end(), {"--set", set});
+    args.insert(args.end(), {"--set", "trials=" + std::to_string(trials_per_set), "--set",
+                             "seed_base=" + std::to_string(c.next_seed)});
+    if (!task_list.empty()) args.insert(args.end(), {"--set", "tasks=[" + task_list + "]"});
+    c.next_seed += trials_per_set;
+    std::printf("round %d set %d: %d trials per task from seed %lld -> %s\n", round, p, trials_per_set,
+                c.next_seed - trials_per_set, run_dir.c_str());
+    std::fflush(stdout);
+    running.emplace_back(ems::launcher::SpawnCommand(args), run_dir);
+  }
+  for (const auto& [pid, run_dir] : running) {
+    const int exit_code = ems::launcher::WaitForExit(pid);
+    std::ifstream in(run_dir + "/results.json");
+    if (exit_code != 0 || !in) throw std::runtime_error("the launcher failed for " + run_dir + " (see its *.stderr)");
+    const nlohmann::json results = nlohmann::json::parse(in);
+    for (const auto& episode : results["episodes"]) {
+      const std::string task = episode["task"];
+      if (!c.kept.count(task)) c.tasks.push_back(task);
+      c.kept[task] += c.keep_all || episode["success"].get<bool>();
+    }
+    c.runs.push_back(run_dir);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems collect", [&] {
     procs::Flags flags(argc, argv, kUsage, {"per-task", "out", "keep", "parallel", "seed-base", "max-rounds", "set"},
                        {});
-    const std::vector<std::string> sets = flags.GetAll("set");
+    Collection c;
+    c.sets = flags.GetAll("set");
     if (flags.positional().size() != 1) throw std::invalid_argument("give one experiment file (see --help)");
-    const std::string experiment = flags.positional()[0];
-    const int per_task = flags.GetInt("per-task", 0);
-    if (per_task < 1) throw std::invalid_argument("--per-task must be >= 1");
-    const std::string out = flags.Get("out", "");
-    if (out.empty()) throw std::invalid_argument("--out is required");
-    const bool keep_all = flags.GetChoice("keep", "success", {"success", "all"}) == "all";
-    const int parallel = std::max(1, flags.GetInt("parallel", 1));
-    long long next_seed = flags.GetInt64("seed-base", 0);
+    c.experiment = flags.positional()[0];
+    c.per_task = flags.GetInt("per-task", 0);
+    if (c.per_task < 1) throw std::invalid_argument("--per-task must be >= 1");
+    c.out = flags.Get("out", "");
+    if (c.out.empty()) throw std::invalid_argument("--out is required");
+    c.keep_all = flags.GetChoice("keep", "success", {"success", "all"}) == "all";
+    c.parallel = std::max(1, flags.GetInt("parallel", 1));
+    c.next_seed = flags.GetInt64("seed-base", 0);
     const int max_rounds = flags.GetInt("max-rounds", 4);
-    const std::string bin = std::filesystem::canonical("/proc/self/exe").parent_path().string();
-    std::filesystem::create_directories(out);
-
-    std::map<std::string, int> kept;  // per task
-    std::vector<std::string> tasks;
-    nlohmann::json collection = {{"experiment", experiment}, {"per_task", per_task}, {"runs", nlohmann::json::array()}};
+    c.bin = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+    std::filesystem::create_directories(c.out);
     for (int round = 0; round < max_rounds; ++round) {
-      // Tasks still short of N, and how many episodes each needs.
-      int missing = per_task;
-      if (round > 0) {
-        missing = 0;
-        for (const std::string& task : tasks) missing = std::max(missing, per_task - kept[task]);
-        if (missing == 0) break;
-      }
       std::string task_list;
-      if (round > 0) {
-        for (const std::string& task : tasks) {
-          if (kept[task] < per_task) task_list += (task_list.empty() ? "" : ", ") + task;
-        }
-      }
-      const int trials_per_set = (missing + parallel - 1) / parallel;
-      std::vector<std::pair<int, std::string>> running;
-      for (int p = 0; p < parallel; ++p) {
-        const std::string run_dir = out + "/round" + std::to_string(round) + "_set" + std::to_string(p);
-        // The user's overrides first: the round's own trials, seeds and (after round 0)
-        // tasks still short are applied last, so they win over a --set tasks=[...].
-        std::vector<std::string> args = {bin + "/ems_launch", experiment, "--out", run_dir, "--quiet"};
-        for (const std::string& set : sets) args.insert(args.end(), {"--set", set});
-        args.insert(args.end(), {"--set", "trials=" + std::to_string(trials_per_set), "--set",
-                                 "seed_base=" + std::to_string(next_seed)});
-        if (!task_list.empty()) args.insert(args.end(), {"--set", "tasks=[" + task_list + "]"});
-        next_seed += trials_per_set;
-        std::printf("round %d set %d: %d trials per task from seed %lld -> %s\n", round, p, trials_per_set,
-                    next_seed - trials_per_set, run_dir.c_str());
-        std::fflush(stdout);
-        running.emplace_back(launcher::SpawnCommand(args), run_dir);
-      }
-      for (const auto& [pid, run_dir] : running) {
-        const int exit_code = launcher::WaitForExit(pid);
-        std::ifstream in(run_dir + "/results.json");
-        if (exit_code != 0 || !in) {
-          throw std::runtime_error("the launcher failed for " + run_dir + " (see its *.stderr)");
-        }
-        const nlohmann::json results = nlohmann::json::parse(in);
-        for (const auto& episode : results["episodes"]) {
-          const std::string task = episode["task"];
-          if (!kept.count(task)) tasks.push_back(task);
-          kept[task] += keep_all || episode["success"].get<bool>();
-        }
-        collection["runs"].push_back(run_dir);
-      }
+      const int missing = Missing(c, round, &task_list);
+      if (missing == 0) break;
+      RunRound(c, round, missing, task_list);
     }
-    collection["kept_per_task"] = kept;
-    std::ofstream(out + "/collection.json") << collection.dump(2) << '\n';
+    const nlohmann::json collection = {
+        {"experiment", c.experiment}, {"per_task", c.per_task}, {"runs", c.runs}, {"kept_per_task", c.kept}};
+    std::ofstream(c.out + "/collection.json") << collection.dump(2) << '\n';
     bool complete = true;
-    for (const std::string& task : tasks) {
-      std::printf("%-34s %d kept\n", task.c_str(), kept[task]);
-      complete = complete && kept[task] >= per_task;
+    for (const std::string& task : c.tasks) {
+      std::printf("%-34s %d kept\n", task.c_str(), c.kept[task]);
+      complete = complete && c.kept[task] >= c.per_task;
     }
-    std::printf("%s; runs listed in %s/collection.json\n", complete ? "complete" : "INCOMPLETE", out.c_str());
+    std::printf("%s; runs listed in %s/collection.json\n", complete ? "complete" : "INCOMPLETE", c.out.c_str());
     return complete ? 0 : kExitIncomplete;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems collect: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -98,11 +98,135 @@ void RequireDemos(const ems::logger::DatasetStats& stats, const std::string& out
                            "log.cameras=false have no camera views, and --keep success skips failed episodes");
 }
 
+using namespace ems;
+
+std::string RunName(const std::string& input) { return std::filesystem::path(input).filename().string(); }
+
+void PrintWritten(const logger::DatasetStats& stats, const std::string& out) {
+  RequireDemos(stats, out);
+  std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
+}
+
+// relabel: every kept episode's states with the teacher's actions.
+void Relabel(const procs::Flags& flags, const std::vector<std::string>& inputs, bool keep_all, const std::string& out) {
+  if (!flags.Has("teacher")) throw std::invalid_argument("relabel needs --teacher expert|MODEL_DIR");
+  if (flags.Has("match-counts")) throw std::invalid_argument("relabel does not take --match-counts");
+  const std::unique_ptr<learning::Policy> teacher = learning::MakeTeacher(flags.Get("teacher", ""));
+  learning::GoalPositionLabeler goals;  // obs/goal_*_pos from SIM_STATE, for auxiliary losses
+  logger::RobomimicWriter writer(out);
+  learning::RelabelStats total;
+  double change_sum = 0;
+  for (const std::string& input : inputs) {
+    ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& logged) {
+      logger::EpisodeRecordLog e = logged;
+      const learning::RelabelStats stats = learning::RelabelEpisode(e, *teacher);
+      total.ticks += stats.ticks;
+      total.changed += stats.changed;
+      change_sum += stats.mean_abs_change * stats.ticks;
+      const std::string visited = e.source_fast.empty() ? e.source_slow : e.source_fast;
+      e.source_slow.clear();
+      e.source_fast = "labels: " + teacher->description() + "; states: " + visited;
+      writer.Add(e, RunName(input), goals.Series(e));
+    });
+  }
+  const logger::DatasetStats stats = writer.Finish();
+  std::printf("relabelled %lld ticks with %s: %lld changed, mean |change| %.4f per entry\n", total.ticks,
+              teacher->description().c_str(), total.changed, total.ticks ? change_sum / total.ticks : 0.0);
+  PrintWritten(stats, out);
+}
+
+// build: every kept episode, or at most --per-task of each task.
+void Build(const procs::Flags& flags, const std::vector<std::string>& inputs, bool keep_all, const std::string& out) {
+  const int per_task = flags.GetInt("per-task", -1);
+  if (flags.Has("per-task") && per_task < 1) throw std::invalid_argument("--per-task must be >= 1");
+  learning::GoalPositionLabeler goals;
+  std::map<std::string, int> kept;
+  logger::RobomimicWriter writer(out);
+  for (const std::string& input : inputs) {
+    ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) {
+      if (per_task > 0 && kept[e.task] >= per_task) return;
+      ++kept[e.task];
+      writer.Add(e, RunName(input), goals.Series(e));
+    });
+  }
+  if (per_task > 0) {
+    for (const auto& [task, n] : kept) std::printf("  %-34s %4d%s\n", task.c_str(), n, n < per_task ? " (short)" : "");
+  }
+  PrintWritten(writer.Finish(), out);
+}
+
+// The episodes --match-counts admits, in the order read: their tasks, inputs and seeds.
+struct Admitted {
+  std::vector<std::string> tasks;
+  std::vector<size_t> input_of;
+  std::map<std::pair<std::string, int64_t>, int> seen;  // (task, seed) of admitted episodes
+};
+
+void PrintMatch(const Admitted& admitted, const std::vector<size_t>& picked, const std::map<std::string, int>& caps,
+                const std::string& reference) {
+  std::map<std::string, int> kept, dropped;
+  for (size_t k : picked) ++kept[admitted.tasks[k]];
+  for (const std::string& task : admitted.tasks) dropped[task] += !caps.count(task);
+  int reference_total = 0;
+  for (const auto& [task, want] : caps) {
+    reference_total += want;
+    std::printf("  %-34s %4d (reference %d, %+d)\n", task.c_str(), kept[task], want, kept[task] - want);
+  }
+  for (const auto& [task, n] : dropped) {
+    if (n > 0) std::printf("  %-34s %4d episodes dropped: not in the reference\n", task.c_str(), n);
+  }
+  for (const auto& [key, n] : admitted.seen) {
+    if (n > 1) {
+      std::printf("  warning: %s seed %lld admitted %d times\n", key.first.c_str(), static_cast<long long>(key.second),
+                  n);
+    }
+  }
+  std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), picked.size(),
+              reference_total, admitted.tasks.size());
+}
+
+// --match-counts: a first pass lists the admitted episodes, MatchCounts picks among
+// them, a second pass writes the picked ones (logs are read twice, one at a time).
+void BuildMatchingCounts(const procs::Flags& flags, const std::vector<std::string>& inputs, bool keep_all,
+                         const std::string& out) {
+  const std::string reference = flags.Get("match-counts", "");
+  const std::map<std::string, int> caps = logger::DemoCountsPerTask(reference);
+  if (caps.empty()) throw std::runtime_error("reference dataset " + reference + " has no demos");
+  Admitted admitted;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    ScanInput(inputs[i], keep_all, true, [&](const logger::EpisodeRecordLog& e) {
+      admitted.tasks.push_back(e.task);
+      admitted.input_of.push_back(i);
+      ++admitted.seen[{e.task, e.seed}];
+    });
+  }
+  const std::vector<size_t> picked = logger::MatchCounts(admitted.tasks, caps);
+  PrintMatch(admitted, picked, caps, reference);
+  const std::vector<std::vector<size_t>> local = logger::SplitByInput(picked, admitted.input_of, inputs.size());
+  learning::GoalPositionLabeler goals;
+  logger::RobomimicWriter writer(out);
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    if (local[i].empty()) continue;
+    size_t seen = 0, next = 0;  // this input's admitted episodes so far; next local pick
+    ScanInput(inputs[i], keep_all, false, [&](const logger::EpisodeRecordLog& e) {
+      if (next < local[i].size() && local[i][next] == seen) {
+        writer.Add(e, RunName(inputs[i]), goals.Series(e));
+        ++next;
+      }
+      ++seen;
+    });
+    if (next != local[i].size()) {
+      throw std::runtime_error(inputs[i] + " read differently the second time (changed while building?)");
+    }
+  }
+  PrintWritten(writer.Finish(), out);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems dataset", [&] {
     procs::Flags flags(argc, argv, kUsage, {"out", "keep", "match-counts", "teacher", "per-task"}, {});
     std::vector<std::string> inputs = flags.positional();
     const bool relabel = !inputs.empty() && inputs.front() == "relabel";
@@ -110,117 +234,15 @@ int main(int argc, char** argv) {
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
     const bool keep_all = flags.GetChoice("keep", relabel ? "all" : "success", {"success", "all"}) == "all";
     const std::string out = flags.Get("out", "");
-    auto run_name = [](const std::string& input) { return std::filesystem::path(input).filename().string(); };
-    learning::GoalPositionLabeler goals;  // obs/goal_*_pos from SIM_STATE, for auxiliary losses
     if (relabel) {
-      if (!flags.Has("teacher")) throw std::invalid_argument("relabel needs --teacher expert|MODEL_DIR");
-      if (flags.Has("match-counts")) throw std::invalid_argument("relabel does not take --match-counts");
-      const std::string teacher_name = flags.Get("teacher", "");
-      const std::unique_ptr<learning::Policy> teacher = learning::MakeTeacher(teacher_name);
-      logger::RobomimicWriter writer(out);
-      learning::RelabelStats total;
-      double change_sum = 0;
-      for (const std::string& input : inputs) {
-        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& logged) {
-          logger::EpisodeRecordLog e = logged;
-          const learning::RelabelStats stats = learning::RelabelEpisode(e, *teacher);
-          total.ticks += stats.ticks;
-          total.changed += stats.changed;
-          change_sum += stats.mean_abs_change * stats.ticks;
-          const std::string visited = e.source_fast.empty() ? e.source_slow : e.source_fast;
-          e.source_slow.clear();
-          e.source_fast = "labels: " + teacher->description() + "; states: " + visited;
-          writer.Add(e, run_name(input), goals.Series(e));
-        });
-      }
-      const logger::DatasetStats stats = writer.Finish();
-      std::printf("relabelled %lld ticks with %s: %lld changed, mean |change| %.4f per entry\n", total.ticks,
-                  teacher->description().c_str(), total.changed, total.ticks ? change_sum / total.ticks : 0.0);
-      RequireDemos(stats, out);
-      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
-      return 0;
-    }
-    if (flags.Has("per-task") && flags.Has("match-counts")) {
+      Relabel(flags, inputs, keep_all, out);
+    } else if (flags.Has("per-task") && flags.Has("match-counts")) {
       throw std::invalid_argument("--per-task and --match-counts exclude each other");
+    } else if (flags.Has("match-counts")) {
+      BuildMatchingCounts(flags, inputs, keep_all, out);
+    } else {
+      Build(flags, inputs, keep_all, out);
     }
-    if (!flags.Has("match-counts")) {
-      const int per_task = flags.GetInt("per-task", -1);
-      if (flags.Has("per-task") && per_task < 1) throw std::invalid_argument("--per-task must be >= 1");
-      std::map<std::string, int> kept;
-      logger::RobomimicWriter writer(out);
-      for (const std::string& input : inputs) {
-        ScanInput(input, keep_all, true, [&](const logger::EpisodeRecordLog& e) {
-          if (per_task > 0 && kept[e.task] >= per_task) return;
-          ++kept[e.task];
-          writer.Add(e, run_name(input), goals.Series(e));
-        });
-      }
-      if (per_task > 0) {
-        for (const auto& [task, n] : kept) {
-          std::printf("  %-34s %4d%s\n", task.c_str(), n, n < per_task ? " (short)" : "");
-        }
-      }
-      const logger::DatasetStats stats = writer.Finish();
-      RequireDemos(stats, out);
-      std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
-      return 0;
-    }
-    // --match-counts: a first pass lists the admitted episodes, MatchCounts picks among
-    // them, a second pass writes the picked ones (logs are read twice, one at a time).
-    const std::string reference = flags.Get("match-counts", "");
-    const std::map<std::string, int> caps = logger::DemoCountsPerTask(reference);
-    if (caps.empty()) throw std::runtime_error("reference dataset " + reference + " has no demos");
-    std::vector<std::string> tasks;
-    std::vector<size_t> input_of;
-    std::map<std::pair<std::string, int64_t>, int> seen;  // (task, seed) of admitted episodes
-    for (size_t i = 0; i < inputs.size(); ++i) {
-      ScanInput(inputs[i], keep_all, true, [&](const logger::EpisodeRecordLog& e) {
-        tasks.push_back(e.task);
-        input_of.push_back(i);
-        ++seen[{e.task, e.seed}];
-      });
-    }
-    const std::vector<size_t> picked = logger::MatchCounts(tasks, caps);
-    std::map<std::string, int> kept, dropped;
-    for (size_t k : picked) ++kept[tasks[k]];
-    for (const std::string& task : tasks) dropped[task] += !caps.count(task);
-    int reference_total = 0;
-    for (const auto& [task, want] : caps) {
-      reference_total += want;
-      std::printf("  %-34s %4d (reference %d, %+d)\n", task.c_str(), kept[task], want, kept[task] - want);
-    }
-    for (const auto& [task, n] : dropped) {
-      if (n > 0) std::printf("  %-34s %4d episodes dropped: not in the reference\n", task.c_str(), n);
-    }
-    for (const auto& [key, n] : seen) {
-      if (n > 1)
-        std::printf("  warning: %s seed %lld admitted %d times\n", key.first.c_str(),
-                    static_cast<long long>(key.second), n);
-    }
-    std::printf("matched %s: %zu demos (reference %d) from %zu episodes\n", reference.c_str(), picked.size(),
-                reference_total, tasks.size());
-    const std::vector<std::vector<size_t>> local = logger::SplitByInput(picked, input_of, inputs.size());
-    logger::RobomimicWriter writer(out);
-    for (size_t i = 0; i < inputs.size(); ++i) {
-      if (local[i].empty()) continue;
-      size_t admitted = 0, next = 0;  // this input's admitted episodes so far; next local pick
-      ScanInput(inputs[i], keep_all, false, [&](const logger::EpisodeRecordLog& e) {
-        if (next < local[i].size() && local[i][next] == admitted) {
-          writer.Add(e, run_name(inputs[i]), goals.Series(e));
-          ++next;
-        }
-        ++admitted;
-      });
-      if (next != local[i].size()) {
-        throw std::runtime_error(inputs[i] + " read differently the second time (changed while building?)");
-      }
-    }
-    const logger::DatasetStats stats = writer.Finish();
-    RequireDemos(stats, out);
-    std::printf("wrote %s: %d demos, %lld samples\n", out.c_str(), stats.demos, stats.samples);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems dataset: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -30,7 +30,7 @@ per-task success, its 95 % Wilson interval and mean steps.
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems expert", [&] {
     procs::Flags flags(argc, argv, kUsage, {"suite", "trials", "seed-base", "json", "task"}, {"verbose"});
     const std::string suite = flags.Get("suite", "spatial");
     const int trials = flags.GetInt("trials", 50);
@@ -86,8 +86,5 @@ int main(int argc, char** argv) {
       out << report.dump(2) << '\n';
     }
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems expert: %s\n", error.what());
-    return 2;
-  }
+  });
 }

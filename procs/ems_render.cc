@@ -23,7 +23,7 @@ views side by side, into a PNG a person can look at.
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems render", [&] {
     procs::Flags flags(argc, argv, kUsage, {"task", "seed", "out", "size", "cameras", "steps"}, {});
     if (!flags.Has("task") || !flags.Has("out")) throw std::invalid_argument("--task and --out are required");
     sim::World world(sim::FindTask(flags.Get("task", "")));
@@ -38,8 +38,5 @@ int main(int argc, char** argv) {
     std::printf("wrote %s (%zu views, %dx%d each)\n", flags.Get("out", "").c_str(), views.size(), config.width,
                 config.height);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems render: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -125,7 +125,7 @@ int Republish(const std::string& log_path, const ems::procs::Flags& flags) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
+  return ems::procs::RunMain("ems replay", [&] {
     ems::procs::Flags flags(argc, argv, kUsage,
                             {"speed", "lcm-url", "channels", "switcher", "every-k", "slow-chunk", "json"}, {"stock"});
     if (flags.positional().size() != 1) {
@@ -135,8 +135,5 @@ int main(int argc, char** argv) {
     std::filesystem::path log = flags.positional()[0];
     if (std::filesystem::is_directory(log)) log /= "log.lcm";
     return flags.Has("switcher") ? Counterfactual(log.string(), flags) : Republish(log.string(), flags);
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems replay: %s\n", error.what());
-    return 2;
-  }
+  });
 }

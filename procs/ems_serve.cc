@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
     std::perror("ems serve: re-exec with the rig's environment");
     return 2;
   }
-  try {
+  return ems::procs::RunMain("ems serve", [&] {
     procs::Flags flags(argc, argv, kUsage,
                        {"port", "image-keys", "state-key", "state-layout", "prompt-key", "executable", "redundant"},
                        {});
@@ -109,8 +109,5 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     });
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems serve: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -136,11 +136,69 @@ void RunSlurm(const SweepPlan& plan, const std::vector<int>& todo, const std::st
   std::printf("Slurm job array %s finished\n", job.c_str());
 }
 
+// Every setting must load as an experiment before any shard starts.
+void ValidateSettings(const SweepPlan& plan, const std::string& bin) {
+  for (const ems::launcher::SweepSetting& setting : plan.settings) {
+    try {
+      ems::launcher::LoadExperiment(setting.experiment, setting.sets, bin, plan.dir + "/validate",
+                                    "udpm://239.255.76.67:7667?ttl=0", fs::current_path().string());
+    } catch (const std::exception& error) {
+      throw std::invalid_argument("setting " + setting.id + " (" + setting.label + "): " + error.what());
+    }
+  }
+}
+
+// The shards to run: those --only names (each must exist), else every incomplete one.
+std::vector<int> ShardsToRun(const SweepPlan& plan, const std::vector<std::string>& only_ids) {
+  const std::set<std::string> only(only_ids.begin(), only_ids.end());
+  for (const std::string& id : only) {
+    bool known = false;
+    for (const SweepShard& shard : plan.shards) known = known || shard.id == id;
+    if (!known) throw std::invalid_argument("--only: no shard '" + id + "' in this sweep");
+  }
+  std::vector<int> todo;
+  for (size_t i = 0; i < plan.shards.size(); ++i) {
+    const SweepShard& shard = plan.shards[i];
+    if (!only.empty() && !only.count(shard.id)) continue;
+    if (only.empty() && ems::launcher::ShardComplete(shard)) {
+      std::printf("%s: complete, skipped\n", shard.id.c_str());
+      continue;
+    }
+    todo.push_back(static_cast<int>(i));
+  }
+  return todo;
+}
+
+// status.json and the summary, each failed shard's output tail. The exit code.
+int ReportShards(const SweepPlan& plan, double wall_s, const std::string& sweep_file, const std::string& out) {
+  nlohmann::json status = {{"backend", plan.backend},
+                           {"wall_s", wall_s},
+                           {"complete", nlohmann::json::array()},
+                           {"failed", nlohmann::json::array()}};
+  for (const SweepShard& shard : plan.shards) {
+    status[ems::launcher::ShardComplete(shard) ? "complete" : "failed"].push_back(shard.id);
+  }
+  std::ofstream(plan.dir + "/status.json") << status.dump(2) << "\n";
+  std::printf("%zu of %zu shards complete in %.1f s wall (%s)\n", status["complete"].size(), plan.shards.size(), wall_s,
+              plan.backend.c_str());
+  for (const std::string id : status["failed"]) {
+    const fs::path output = fs::path(plan.dir) / plan.backend / (id + ".out");
+    std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(),
+                ems::launcher::FileTail(output.string(), 8).c_str());
+  }
+  if (!status["failed"].empty()) {
+    std::printf("re-run the failed ones alone: ems sweep %s --out %s --only <ids>\n", sweep_file.c_str(), out.c_str());
+    return 1;
+  }
+  std::printf("merge: ems analyze %s\n", out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunTool("ems sweep", [&] {
     procs::Flags flags(argc, argv, kUsage, {"out", "backend", "parallel", "only"}, {"no-wait", "dry-run"});
     if (flags.positional().size() != 1) throw std::invalid_argument("give one sweep file (see --help)");
     const std::string out = flags.Get("out", "");
@@ -150,36 +208,11 @@ int main(int argc, char** argv) {
     if (flags.Has("parallel")) plan.parallel = flags.GetInt("parallel", plan.parallel);
     if (plan.parallel < 1) throw std::invalid_argument("--parallel must be >= 1");
     const std::string bin = fs::canonical("/proc/self/exe").parent_path().string();
-    // Every setting must load as an experiment before any shard starts.
-    for (const launcher::SweepSetting& setting : plan.settings) {
-      try {
-        launcher::LoadExperiment(setting.experiment, setting.sets, bin, plan.dir + "/validate",
-                                 "udpm://239.255.76.67:7667?ttl=0", fs::current_path().string());
-      } catch (const std::exception& error) {
-        throw std::invalid_argument("setting " + setting.id + " (" + setting.label + "): " + error.what());
-      }
-    }
-    std::set<std::string> only;
-    for (const std::string& id : flags.GetList("only", {})) only.insert(id);
-    for (const std::string& id : only) {
-      bool known = false;
-      for (const SweepShard& shard : plan.shards) known = known || shard.id == id;
-      if (!known) throw std::invalid_argument("--only: no shard '" + id + "' in this sweep");
-    }
+    ValidateSettings(plan, bin);
+    // --only ids are checked before anything is written.
+    const std::vector<int> todo = ShardsToRun(plan, flags.GetList("only", {}));
     fs::create_directories(plan.dir + "/" + plan.backend);
     std::ofstream(plan.dir + "/sweep.json") << launcher::SweepJson(plan, bin).dump(2) << "\n";
-
-    std::vector<int> todo;
-    for (size_t i = 0; i < plan.shards.size(); ++i) {
-      const SweepShard& shard = plan.shards[i];
-      const bool listed = only.empty() || only.count(shard.id);
-      if (!listed) continue;
-      if (only.empty() && launcher::ShardComplete(shard)) {
-        std::printf("%s: complete, skipped\n", shard.id.c_str());
-        continue;
-      }
-      todo.push_back(static_cast<int>(i));
-    }
     std::printf("sweep %s: %zu settings x %d shards, %d trials per task each; %zu shards to run (%s)\n",
                 plan.name.c_str(), plan.settings.size(), plan.shards_per_setting, plan.trials, todo.size(),
                 plan.backend.c_str());
@@ -203,33 +236,6 @@ int main(int argc, char** argv) {
       }
     }
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    nlohmann::json status = {{"backend", plan.backend},
-                             {"wall_s", wall_s},
-                             {"complete", nlohmann::json::array()},
-                             {"failed", nlohmann::json::array()}};
-    for (const SweepShard& shard : plan.shards) {
-      status[launcher::ShardComplete(shard) ? "complete" : "failed"].push_back(shard.id);
-    }
-    std::ofstream(plan.dir + "/status.json") << status.dump(2) << "\n";
-    std::printf("%zu of %zu shards complete in %.1f s wall (%s)\n", status["complete"].size(), plan.shards.size(),
-                wall_s, plan.backend.c_str());
-    for (const std::string id : status["failed"]) {
-      const fs::path output = fs::path(plan.dir) / plan.backend / (id + ".out");
-      std::printf("  FAILED %s (%s):\n%s", id.c_str(), output.c_str(),
-                  ems::launcher::FileTail(output.string(), 8).c_str());
-    }
-    if (!status["failed"].empty()) {
-      std::printf("re-run the failed ones alone: ems sweep %s --out %s --only <ids>\n", flags.positional()[0].c_str(),
-                  out.c_str());
-      return 1;
-    }
-    std::printf("merge: ems analyze %s\n", out.c_str());
-    return 0;
-  } catch (const std::invalid_argument& error) {
-    std::fprintf(stderr, "ems sweep: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems sweep: %s\n", error.what());
-    return 1;
-  }
+    return ReportShards(plan, wall_s, flags.positional()[0], out);
+  });
 }

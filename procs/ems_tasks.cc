@@ -7,7 +7,7 @@
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems tasks", [&] {
     procs::Flags flags(argc, argv,
                        "usage: ems tasks [--suite NAME]\n\nLists every registered task: suite, name, max steps "
                        "(20 Hz control ticks), instruction.\n",
@@ -23,8 +23,5 @@ int main(int argc, char** argv) {
     }
     if (shown == 0) throw std::invalid_argument("no tasks in suite '" + suite + "'");
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems tasks: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -53,7 +53,7 @@ Each epoch reports the validation error of the predicted goal object position.
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems train", [&] {
     procs::Flags flags(argc, argv, kUsage,
                        {"data",       "out",       "epochs",  "batch",     "lr",         "executable",  "redundant",
                         "image-size", "max-demos", "threads", "seed",      "init",       "lr-schedule", "warmup-steps",
@@ -105,8 +105,5 @@ int main(int argc, char** argv) {
                 config.system.c_str(), result.validation_loss, result.train_loss, result.epochs_done,
                 result.samples_per_s, result.wall_s);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems train: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "learning/model_manifest.h"
-#include "learning/rl/iql.h"
+#include "learning/rl/iql_training.h"
 #include "learning/rl/online_dqn.h"
 #include "learning/provenance.h"
 #include "learning/rl/switcher_model.h"
@@ -74,103 +74,17 @@ nlohmann::json ReadConfigFile(const ems::procs::Flags& flags) {
 int TrainIql(const ems::procs::Flags& flags, const std::string& out, const std::string& command) {
   using namespace ems::learning::rl;
   if (!flags.Has("data")) throw std::invalid_argument("--algo iql needs --data FILE.h5");
-  const std::string data_path = flags.Get("data", "");
+  IqlTraining training;
+  training.data_path = flags.Get("data", "");
+  training.out_dir = out;
+  training.command = command;
   nlohmann::json config_json = ReadConfigFile(flags);
   if (flags.Has("seed")) config_json["seed"] = flags.GetInt64("seed", 1);
-  const IqlConfig config = IqlConfigFromJson(config_json);
-  const long long total_steps = flags.GetInt64("steps", 20000);
-  const long long checkpoint_every = flags.GetInt64("checkpoint-every", 2000);
-  if (total_steps < 1 || checkpoint_every < 1)
-    throw std::invalid_argument("--steps and --checkpoint-every must be >= 1");
-  const D4rlData data = ReadD4rlHdf5(data_path);
-  if (data.transitions.empty()) throw std::invalid_argument(data_path + ": no transitions");
-  size_t slow = 0;
-  for (const Transition& t : data.transitions) slow += t.action;
-  std::printf("%s: %zu transitions from %zu episodes (%.1f %% slow decisions)\n", data_path.c_str(),
-              data.transitions.size(), data.episodes.size(), 100.0 * slow / data.transitions.size());
-
-  std::filesystem::create_directories(out);
-  const std::string checkpoint = out + "/checkpoint.json";
-  IqlLearner learner(data.layout.dim(), config);
-  double wall_before_s = 0;
-  if (std::filesystem::exists(checkpoint)) {
-    if (!flags.GetBool("resume", false)) {
-      throw std::invalid_argument(out + " already holds a checkpoint: pass --resume or choose another --out");
-    }
-    learner.LoadCheckpoint(checkpoint);
-    const nlohmann::json state = ReadJsonFile(out + "/checkpoint_state.json");
-    wall_before_s = state.value("wall_s", 0.0);
-    std::printf("resumed at step %lld\n", learner.steps());
-  }
-  std::ofstream curve(out + "/training.csv", learner.steps() > 0 ? std::ios::app : std::ios::trunc);
-  if (learner.steps() == 0) curve << "step,value_loss,q_loss,policy_loss,mean_advantage,wall_s\n";
-  const auto started = Clock::now();
-  IqlStats window;
-  int window_steps = 0;
-  auto wall_s = [&] { return wall_before_s + std::chrono::duration<double>(Clock::now() - started).count(); };
-  while (learner.steps() < total_steps) {
-    const IqlStats s = learner.Update(data.transitions);
-    window.value_loss += s.value_loss;
-    window.q_loss += s.q_loss;
-    window.policy_loss += s.policy_loss;
-    window.mean_advantage += s.mean_advantage;
-    ++window_steps;
-    const long long step = learner.steps();
-    if (step % 200 == 0 || step == total_steps) {
-      curve << step << ',' << window.value_loss / window_steps << ',' << window.q_loss / window_steps << ','
-            << window.policy_loss / window_steps << ',' << window.mean_advantage / window_steps << ',' << wall_s()
-            << '\n';
-      std::printf("\rstep %lld/%lld  V %.4f  Q %.4f  pi %.4f  %.0f s", step, total_steps,
-                  window.value_loss / window_steps, window.q_loss / window_steps, window.policy_loss / window_steps,
-                  wall_s());
-      std::fflush(stdout);
-      window = IqlStats();
-      window_steps = 0;
-    }
-    if (step % checkpoint_every == 0 || step == total_steps) {
-      curve.flush();
-      learner.SaveCheckpoint(checkpoint);
-      WriteJsonFile(out + "/checkpoint_state.json", {{"steps", step}, {"wall_s", wall_s()}});
-    }
-  }
-  std::printf("\n");
-  // What the trained policy does on the data's states.
-  size_t chose_slow = 0, agrees = 0;
-  for (const Transition& t : data.transitions) {
-    const int action = learner.Act(t.state);
-    chose_slow += action;
-    agrees += action == t.action;
-  }
-  SwitcherManifest manifest;
-  manifest.algorithm = "iql";
-  manifest.features = data.layout.names();
-  manifest.normalization = data.layout.DefaultNormalization();
-  manifest.config = ToJson(config);
-  manifest.reward = RewardConfigFromJson(data.reward);
-  WriteSwitcherModel(out, manifest, learner.WeightsJson());
-  const nlohmann::json metrics = {
-      {"transitions", data.transitions.size()},
-      {"episodes", data.episodes.size()},
-      {"data_slow_fraction", static_cast<double>(slow) / data.transitions.size()},
-      {"policy_slow_fraction_on_data", static_cast<double>(chose_slow) / data.transitions.size()},
-      {"policy_agreement_with_data", static_cast<double>(agrees) / data.transitions.size()},
-      {"steps", learner.steps()}};
-  ems::learning::Provenance provenance;
-  provenance.command = command;
-  if (flags.GetBool("resume", false)) provenance.commands = ems::learning::CommandsSoFar(out, command);
-  provenance.revision = ems::learning::SourceRevision();
-  provenance.trainer = {{"kind", "iql"}, {"config", ToJson(config)}};
-  provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(data_path).string());
-  provenance.data["transitions"] = data.transitions.size();
-  provenance.data["episodes"] = data.episodes.size();
-  provenance.seed = config.seed;
-  provenance.wall_s = wall_s();
-  provenance.metrics = metrics;
-  ems::learning::WriteProvenance(out, provenance);
-  std::printf(
-      "wrote %s (manifest.json, weights.json, provenance.json): policy picks slow on %.1f %% of the data's "
-      "states, agrees with the logged action on %.1f %%; %.0f s\n",
-      out.c_str(), 100.0 * chose_slow / data.transitions.size(), 100.0 * agrees / data.transitions.size(), wall_s());
+  training.config = IqlConfigFromJson(config_json);
+  training.steps = flags.GetInt64("steps", 20000);
+  training.checkpoint_every = flags.GetInt64("checkpoint-every", 2000);
+  training.resume = flags.GetBool("resume", false);
+  TrainIqlOffline(training);
   return 0;
 }
 
@@ -207,100 +121,110 @@ std::pair<double, double> RecentPerformance(const std::vector<std::vector<std::s
   return {n > 0 ? success / n : 0.0, decisions > 0 ? slow / decisions : 0.0};
 }
 
-int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::string& command) {
-  using namespace ems::learning::rl;
-  std::vector<std::string> positional = flags.positional();
-  if (positional.size() != 1) throw std::invalid_argument("--algo dqn needs one EXPERIMENT.yaml");
-  const std::string experiment_path = positional[0];
-  const int episodes = flags.GetInt("episodes", 0);
-  if (episodes < 1) throw std::invalid_argument("--algo dqn needs --episodes N (N >= 1)");
-  const std::string out_dir = std::filesystem::absolute(out).string();
-  std::filesystem::create_directories(out_dir);
-  const bool resume = flags.GetBool("resume", false);
-  const bool has_checkpoint = std::filesystem::exists(out_dir + "/checkpoint/trainer.json");
-  if (has_checkpoint && !resume) {
-    throw std::invalid_argument(out_dir + " already holds a checkpoint: pass --resume or choose another --out");
-  }
-  if (!has_checkpoint || !std::filesystem::exists(out_dir + "/train_config.json")) {
-    const OnlineDqnSettings settings = OnlineDqnSettingsFromJson(ReadConfigFile(flags));
-    WriteJsonFile(out_dir + "/train_config.json", ToJson(settings));
-  } else if (flags.Has("config")) {
-    std::printf("--resume: keeping %s/train_config.json (--config ignored)\n", out_dir.c_str());
-  }
-  const int done = has_checkpoint ? ReadJsonFile(out_dir + "/checkpoint/trainer.json").at("episodes").get<int>() : 0;
-  const std::string self = std::filesystem::canonical("/proc/self/exe").string();
-  const std::string bin_dir = std::filesystem::path(self).parent_path().string();
-  const char* root_env = std::getenv("EMS_ROOT");
-  const std::string root = root_env ? root_env : std::filesystem::current_path().string();
-
+// An online DQN training: where it is, how far it got, and what every launch runs.
+struct DqnRun {
+  std::string experiment_path, out_dir, bin_dir;
+  int episodes = 0;      // to train in all
+  int done = 0;          // trained before this run (the checkpoint's)
+  size_t num_tasks = 0;  // episodes per trial
   // The overrides of every launch, in the order they apply: every task in turn while
   // learning (a --set may change that), the user's --set, then the learning switcher
   // (which replaces any switcher model the experiment names).
-  std::vector<std::string> overrides = {"order=trials"};
-  for (const std::string& set : flags.GetAll("set")) overrides.push_back(set);
-  overrides.insert(overrides.end(), {"switcher.kind=dqn", "switcher.train_dir=" + out_dir, "switcher.model=\"\""});
+  std::vector<std::string> overrides;
+};
+
+DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
+  using namespace ems::learning::rl;
+  const std::vector<std::string> positional = flags.positional();
+  if (positional.size() != 1) throw std::invalid_argument("--algo dqn needs one EXPERIMENT.yaml");
+  DqnRun run;
+  run.experiment_path = positional[0];
+  run.episodes = flags.GetInt("episodes", 0);
+  if (run.episodes < 1) throw std::invalid_argument("--algo dqn needs --episodes N (N >= 1)");
+  run.out_dir = std::filesystem::absolute(out).string();
+  std::filesystem::create_directories(run.out_dir);
+  const bool has_checkpoint = std::filesystem::exists(run.out_dir + "/checkpoint/trainer.json");
+  if (has_checkpoint && !flags.GetBool("resume", false)) {
+    throw std::invalid_argument(run.out_dir + " already holds a checkpoint: pass --resume or choose another --out");
+  }
+  if (!has_checkpoint || !std::filesystem::exists(run.out_dir + "/train_config.json")) {
+    const OnlineDqnSettings settings = OnlineDqnSettingsFromJson(ReadConfigFile(flags));
+    WriteJsonFile(run.out_dir + "/train_config.json", ToJson(settings));
+  } else if (flags.Has("config")) {
+    std::printf("--resume: keeping %s/train_config.json (--config ignored)\n", run.out_dir.c_str());
+  }
+  run.done = has_checkpoint ? ReadJsonFile(run.out_dir + "/checkpoint/trainer.json").at("episodes").get<int>() : 0;
+  run.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
+  const char* root_env = std::getenv("EMS_ROOT");
+  const std::string root = root_env ? root_env : std::filesystem::current_path().string();
+  run.overrides = {"order=trials"};
+  for (const std::string& set : flags.GetAll("set")) run.overrides.push_back(set);
+  run.overrides.insert(run.overrides.end(),
+                       {"switcher.kind=dqn", "switcher.train_dir=" + run.out_dir, "switcher.model=\"\""});
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
   const ems::launcher::Experiment experiment = ems::launcher::LoadExperiment(
-      experiment_path, overrides, bin_dir, out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
-  auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
-  const size_t num_tasks =
+      run.experiment_path, run.overrides, run.bin_dir, run.out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
+  const auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
+  run.num_tasks =
       tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size() : tasks.size();
-  const int remaining = episodes - done;
+  return run;
+}
+
+// One launch of the remaining episodes (whole trials of every task), its learning curve
+// printed as it grows. The launcher's exit code.
+int LaunchRemaining(const DqnRun& run, long long seed_base_flag) {
+  const int remaining = run.episodes - run.done;
+  const int num_tasks = static_cast<int>(run.num_tasks);
+  const int trials = (remaining + num_tasks - 1) / num_tasks;
+  const long long seed_base = seed_base_flag + (run.done + num_tasks - 1) / num_tasks;
+  const std::string run_dir = run.out_dir + "/runs/from_episode_" + std::to_string(run.done);
+  std::filesystem::create_directories(run_dir);
+  std::vector<std::string> argv = {run.bin_dir + "/ems_launch", run.experiment_path};
+  for (const std::string& set : run.overrides) argv.insert(argv.end(), {"--set", set});
+  argv.insert(argv.end(), {"--set", "trials=" + std::to_string(trials), "--set",
+                           "seed_base=" + std::to_string(seed_base), "--out", run_dir, "--quiet"});
+  std::printf("training %d episodes (%d trials x %d tasks, seeds from %lld) in %s\n", trials * num_tasks, trials,
+              num_tasks, seed_base, run_dir.c_str());
   const auto started = Clock::now();
-  int exit_code = 0;
-  if (remaining <= 0) {
-    std::printf("%s: %d of %d episodes already trained\n", out_dir.c_str(), done, episodes);
-  } else {
-    const int trials = static_cast<int>((remaining + num_tasks - 1) / num_tasks);
-    const long long seed_base = flags.GetInt64("seed-base", 0) + (done + num_tasks - 1) / num_tasks;
-    const std::string run_dir = out_dir + "/runs/from_episode_" + std::to_string(done);
-    std::filesystem::create_directories(run_dir);
-    std::vector<std::string> argv = {bin_dir + "/ems_launch", experiment_path};
-    for (const std::string& set : overrides) argv.insert(argv.end(), {"--set", set});
-    argv.insert(argv.end(), {"--set", "trials=" + std::to_string(trials), "--set",
-                             "seed_base=" + std::to_string(seed_base), "--out", run_dir, "--quiet"});
-    std::printf("training %d episodes (%d trials x %zu tasks, seeds from %lld) in %s\n",
-                trials * static_cast<int>(num_tasks), trials, num_tasks, seed_base, run_dir.c_str());
-    const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");
-    int status = 0;
-    size_t printed = 0;
-    while (true) {
-      const pid_t result = waitpid(pid, &status, WNOHANG);
-      const auto rows = CurveRows(out_dir + "/learning_curve.csv");
-      if (rows.size() != printed) {
-        printed = rows.size();
-        const auto [success, slow] = RecentPerformance(rows, 20);
-        std::printf("\repisode %s/%d  last-20 success %.0f %%  slow decisions %.0f %%  updates %s  %.0f s",
-                    rows.back()[0].c_str(), done + trials * static_cast<int>(num_tasks), 100 * success, 100 * slow,
-                    rows.back()[9].c_str(), std::chrono::duration<double>(Clock::now() - started).count());
-        std::fflush(stdout);
-      }
-      if (result == pid) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const pid_t pid = ems::launcher::SpawnCommand(argv, run_dir + "/launch.out");
+  int status = 0;
+  size_t printed = 0;
+  while (true) {
+    const pid_t result = waitpid(pid, &status, WNOHANG);
+    const auto rows = CurveRows(run.out_dir + "/learning_curve.csv");
+    if (rows.size() != printed) {
+      printed = rows.size();
+      const auto [success, slow] = RecentPerformance(rows, 20);
+      std::printf("\repisode %s/%d  last-20 success %.0f %%  slow decisions %.0f %%  updates %s  %.0f s",
+                  rows.back()[0].c_str(), run.done + trials * num_tasks, 100 * success, 100 * slow,
+                  rows.back()[9].c_str(), std::chrono::duration<double>(Clock::now() - started).count());
+      std::fflush(stdout);
     }
-    std::printf("\n");
-    exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    if (exit_code != 0) {
-      std::fprintf(stderr,
-                   "ems train switcher: the process set exited with %d; see %s/launch.out (resume with "
-                   "--resume)\n",
-                   exit_code, run_dir.c_str());
-    }
+    if (result == pid) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
-  if (!std::filesystem::exists(out_dir + "/manifest.json")) {
-    throw std::runtime_error("no model was exported to " + out_dir + " (see the switcher's stderr in the run folder)");
+  std::printf("\n");
+  const int exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (exit_code != 0) {
+    std::fprintf(stderr,
+                 "ems train switcher: the process set exited with %d; see %s/launch.out (resume with --resume)\n",
+                 exit_code, run_dir.c_str());
   }
-  const auto rows = CurveRows(out_dir + "/learning_curve.csv");
-  const auto [success, slow] = RecentPerformance(rows, 50);
-  const nlohmann::json trainer = ReadJsonFile(out_dir + "/checkpoint/trainer.json");
-  const nlohmann::json settings = ReadJsonFile(out_dir + "/train_config.json");
+  return exit_code;
+}
+
+void WriteDqnProvenance(const ems::procs::Flags& flags, const DqnRun& run, const std::string& command) {
+  using namespace ems::learning::rl;
+  const auto [success, slow] = RecentPerformance(CurveRows(run.out_dir + "/learning_curve.csv"), 50);
+  const nlohmann::json trainer = ReadJsonFile(run.out_dir + "/checkpoint/trainer.json");
+  const nlohmann::json settings = ReadJsonFile(run.out_dir + "/train_config.json");
   ems::learning::Provenance provenance;
   provenance.command = command;
-  if (flags.GetBool("resume", false)) provenance.commands = ems::learning::CommandsSoFar(out_dir, command);
+  if (flags.GetBool("resume", false)) provenance.commands = ems::learning::CommandsSoFar(run.out_dir, command);
   provenance.revision = ems::learning::SourceRevision();
   provenance.trainer = {{"kind", "dqn"}, {"config", settings}};
   // Online: it learnt from the episodes of this experiment on training seeds.
-  provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(experiment_path).string());
+  provenance.data = ems::learning::FileProvenance(std::filesystem::absolute(run.experiment_path).string());
   provenance.data["training_seed_base"] = flags.GetInt64("seed-base", 0);
   provenance.data["overrides"] = flags.GetAll("set");
   provenance.seed = settings["dqn"]["seed"].get<unsigned long long>();
@@ -310,18 +234,33 @@ int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::
                         {"replay", trainer["replay"]},
                         {"last_50_success_rate", success},
                         {"last_50_slow_decision_fraction", slow}};
-  ems::learning::WriteProvenance(out_dir, provenance);
+  ems::learning::WriteProvenance(run.out_dir, provenance);
   std::printf(
       "wrote %s (manifest.json, weights.json, provenance.json, learning_curve.csv): %d episodes, last-50 "
       "success %.0f %%, slow decisions %.0f %%\n",
-      out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
+      run.out_dir.c_str(), trainer["episodes"].get<int>(), 100 * success, 100 * slow);
+}
+
+int TrainDqn(const ems::procs::Flags& flags, const std::string& out, const std::string& command) {
+  const DqnRun run = PrepareDqnRun(flags, out);
+  int exit_code = 0;
+  if (run.episodes <= run.done) {
+    std::printf("%s: %d of %d episodes already trained\n", run.out_dir.c_str(), run.done, run.episodes);
+  } else {
+    exit_code = LaunchRemaining(run, flags.GetInt64("seed-base", 0));
+  }
+  if (!std::filesystem::exists(run.out_dir + "/manifest.json")) {
+    throw std::runtime_error("no model was exported to " + run.out_dir +
+                             " (see the switcher's stderr in the run folder)");
+  }
+  WriteDqnProvenance(flags, run, command);
   return exit_code;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
+  return ems::procs::RunTool("ems train switcher", [&] {
     ems::procs::Flags flags(
         argc, argv, kUsage,
         {"algo", "data", "out", "steps", "config", "checkpoint-every", "seed", "episodes", "seed-base", "set"},
@@ -337,11 +276,5 @@ int main(int argc, char** argv) {
       return TrainIql(flags, flags.Get("out", ""), command);
     }
     return TrainDqn(flags, flags.Get("out", ""), command);
-  } catch (const std::invalid_argument& error) {
-    std::fprintf(stderr, "ems train switcher: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems train switcher: %s\n", error.what());
-    return 1;
-  }
+  });
 }

@@ -29,7 +29,7 @@ slow calls so far come from the episode's logged decisions).
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunTool("ems dataset transitions", [&] {
     procs::Flags flags(argc, argv, kUsage,
                        {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost", "state-features"}, {});
     std::vector<std::string> inputs = flags.positional();
@@ -64,11 +64,5 @@ int main(int argc, char** argv) {
     std::printf("wrote %s: %zu episodes, %zu transitions (%zu slow decisions)\n", flags.Get("out", "").c_str(),
                 episodes.size(), transitions, slow);
     return 0;
-  } catch (const std::invalid_argument& error) {
-    std::fprintf(stderr, "ems dataset transitions: %s\n", error.what());
-    return 2;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems dataset transitions: %s\n", error.what());
-    return 1;
-  }
+  });
 }

@@ -29,7 +29,7 @@ are the logged views side by side (scale S, default 3), framed green (fast), ora
 
 int main(int argc, char** argv) {
   using namespace ems;
-  try {
+  return ems::procs::RunMain("ems video", [&] {
     procs::Flags flags(argc, argv, kUsage, {"episode", "out", "scale", "fourcc", "png", "png-frame"}, {"rerender"});
     if (flags.positional().size() != 1 || !flags.Has("episode")) {
       std::fputs(kUsage, stderr);
@@ -81,8 +81,5 @@ int main(int argc, char** argv) {
                 episode.incomplete_ticks.size());
     if (flags.Has("png")) std::printf("wrote %s\n", flags.Get("png", "").c_str());
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems video: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -35,6 +36,14 @@ class Flags {
   std::map<std::string, std::vector<std::string>> all_values_;
   std::vector<std::string> positional_;
 };
+
+// The skeleton of every main: runs `body` (flags, then the node or the work) and returns
+// its exit code. An exception ends it with "NAME: what" on stderr and exit code 2, a usage
+// or configuration error: the launcher stops the run rather than respawn a process that
+// exits with 2. Tools whose failures can be passing (a missing file, a failed run) use
+// RunTool, which keeps 2 for std::invalid_argument and gives 1 for any other exception.
+int RunMain(const char* name, const std::function<int()>& body);
+int RunTool(const char* name, const std::function<int()>& body);
 
 // Splits "a,b,,c" into {"a", "b", "c"}.
 std::vector<std::string> SplitCommaList(const std::string& text);

@@ -350,7 +350,7 @@ class FuserProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_fuser", [&] {
     std::set<std::string> known = {"lcm-url",        "lcm-buses",  "lcm-buses", "clock",        "fusion",
                                    "rerequest-s",    "hold-after", "name",      "latency-seed", "while-waiting",
                                    "prefetch-ticks", "overlap",    "ensemble-k"};
@@ -378,8 +378,5 @@ int main(int argc, char** argv) {
         ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)), flags.GetInt("prefetch-ticks", 0));
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_fuser: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -202,7 +202,7 @@ class PolicyProcess {
 int main(int argc, char** argv) {
   using namespace ems;
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_policy", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model",
                  "name", "clock", "websocket"},
@@ -234,8 +234,5 @@ int main(int argc, char** argv) {
     PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy), lockstep);
     node.Run(nullptr, 0.05);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_policy: %s\n", error.what());
-    return 2;
-  }
+  });
 }

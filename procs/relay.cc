@@ -172,7 +172,7 @@ class Relay {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_relay", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "remote-url", "remote-buses", "to-remote", "from-remote", "delay-ms",
                  "jitter-ms", "loss", "duplicate", "reorder", "reorder-extra-ms", "seed", "stats", "name"},
@@ -207,8 +207,5 @@ int main(int argc, char** argv) {
     relay.Forward(from_remote, false);
     relay.Run();
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_relay: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -92,7 +92,7 @@ class RendererProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_renderer", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"},
                 {"parallel-views"});
@@ -106,8 +106,5 @@ int main(int argc, char** argv) {
     RendererProcess process(node, config, quality, flags.Has("parallel-views"));
     node.Run(nullptr, 0.05);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_renderer: %s\n", error.what());
-    return 2;
-  }
+  });
 }

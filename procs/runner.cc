@@ -512,7 +512,7 @@ class RunnerProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_runner", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials",
                  "seed-base", "order", "expect", "await-learner", "startup-timeout-s", "stall-timeout-s", "name"},
@@ -522,8 +522,5 @@ int main(int argc, char** argv) {
     RunnerProcess process(node, flags);
     node.Run([&] { process.Periodic(); }, 0.02);
     return process.done() ? 0 : 3;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_runner: %s\n", error.what());
-    return 2;
-  }
+  });
 }

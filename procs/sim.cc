@@ -243,7 +243,7 @@ class SimProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_sim", [&] {
     Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "clock", "republish-s", "camera-lag", "name"},
                 {"wait-cameras"});
     const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
@@ -252,8 +252,5 @@ int main(int argc, char** argv) {
                        flags.GetInt("camera-lag", 2));
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_sim: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -14,7 +14,7 @@
 int main(int argc, char** argv) {
   using namespace ems;
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_state_estimator", [&] {
     Flags flags(argc, argv,
                 "usage: ems_state_estimator --lcm-url URL [--lcm-buses CH=PORT,...] [--velocity-alpha A]\n\n"
                 "Publishes ROBOT_STATE for every ARM_JOINTS: TCP pose by forward kinematics, TCP\n"
@@ -46,8 +46,5 @@ int main(int argc, char** argv) {
     });
     node.Run(nullptr, 0.05);
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_state_estimator: %s\n", error.what());
-    return 2;
-  }
+  });
 }

@@ -157,7 +157,7 @@ class SwitcherProcess {
   int64_t episode_id_ = -1;
   std::map<int64_t, task_t> tasks_;  // per episode id from the running one on, from the task channel
   std::map<int64_t, switch_decision_t> decisions_;
-  std::set<int64_t> ended_;  // episodes from the running one on whose end was learnt from
+  std::set<int64_t> ended_;   // episodes from the running one on whose end was learnt from
   std::set<int> idle_ticks_;  // this episode's WAIT ticks
   std::optional<boundary_t> pending_;
   double pending_since_s_ = 0.0;
@@ -169,7 +169,7 @@ class SwitcherProcess {
 
 int main(int argc, char** argv) {
   using namespace ems::procs;
-  try {
+  return ems::procs::RunMain("ems_switcher", [&] {
     Flags flags(argc, argv, kUsage,
                 {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "slow-probabilities",
                  "seed", "model", "train-dir", "name"},
@@ -200,8 +200,5 @@ int main(int argc, char** argv) {
     node.Run([&] { process.Periodic(); }, 0.02);
     algorithm.Stop();  // a learning switcher checkpoints before the process exits
     return 0;
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "ems_switcher: %s\n", error.what());
-    return 2;
-  }
+  });
 }

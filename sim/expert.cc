@@ -181,84 +181,102 @@ void ExpertPolicy::SyncToWorld(const World& world) {
   if (phase_ == Phase::kApproach) grasp_yaw_ = GraspYaw(world);
 }
 
+namespace {
+constexpr double kOpen = -1.0, kClosed = 1.0;
+}  // namespace
+
+void ExpertPolicy::Enter(Phase next) {
+  phase_ = next;
+  phase_ticks_ = 0;
+}
+
+double ExpertPolicy::CarryZ(const World& world) const {
+  const Goal& goal = world.task().goals[goal_index_];
+  const double held_clearance_m = GeometryOf(ObjectShapeOf(world.task(), goal.object)).grasp_height_m +
+                                  GeometryOf(ObjectShapeOf(world.task(), goal.destination)).top_height_m + 0.04;
+  return kTableTopZ_m + std::max(carry_height_m_, held_clearance_m);
+}
+
+robot::ArmAction ExpertPolicy::Approach(const World& world, const Eigen::Vector3d& above_grasp) {
+  grasp_yaw_ = GraspYaw(world);
+  if (Reached(world, above_grasp, 2.5 * config_.position_tolerance_m)) Enter(Phase::kDescend);
+  // The hand turns to the object's yaw only once it is over the object, where the
+  // wrist camera shows that yaw: a turn made at the start, from views where a cube is
+  // a few pixels, is a turn a learned policy cannot see the reason for.
+  const double over_object_m = 0.05;
+  const bool over = (world.TcpPose().translation() - above_grasp).head<2>().norm() < over_object_m;
+  return MoveTo(world, above_grasp, over ? grasp_yaw_ : TcpYaw(world.TcpPose()), kOpen);
+}
+
+robot::ArmAction ExpertPolicy::Lift(const World& world, const Eigen::Vector3d& grasp, double carry_z) {
+  const Eigen::Vector3d lifted(grasp.x(), grasp.y(), carry_z);
+  if (!HoldingObject(world)) {
+    Enter(Phase::kApproach);
+    return MoveTo(world, lifted, grasp_yaw_, kOpen);
+  }
+  if (std::abs(world.TcpPose().translation().z() - carry_z) < 0.02) Enter(Phase::kCarry);
+  return MoveTo(world, Eigen::Vector3d(world.TcpPose().translation().x(), world.TcpPose().translation().y(), carry_z),
+                grasp_yaw_, kClosed);
+}
+
+robot::ArmAction ExpertPolicy::Carry(const World& world, const Eigen::Vector3d& place, double carry_z) {
+  const Eigen::Vector3d above_place(place.x(), place.y(), std::max(carry_z, place.z()));
+  if (!HoldingObject(world)) {
+    Enter(Phase::kApproach);
+    return MoveTo(world, world.TcpPose().translation(), grasp_yaw_, kOpen);
+  }
+  if ((world.TcpPose().translation() - above_place).head<2>().norm() < 0.01) Enter(Phase::kLower);
+  return MoveTo(world, above_place, grasp_yaw_, kClosed);
+}
+
+robot::ArmAction ExpertPolicy::Retreat(const World& world, const Eigen::Vector3d& place, double carry_z) {
+  const Eigen::Vector3d up(place.x(), place.y(), carry_z);
+  if (Reached(world, up, 0.02)) {
+    if (goal_index_ + 1 < world.task().goals.size()) {
+      ++goal_index_;
+      Enter(Phase::kApproach);
+    } else {
+      Enter(Phase::kDone);
+    }
+  }
+  return MoveTo(world, up, grasp_yaw_, kOpen);
+}
+
 robot::ArmAction ExpertPolicy::Act(const World& world) {
-  constexpr double kOpen = -1.0, kClosed = 1.0;
   ++phase_ticks_;
-  auto enter = [this](Phase next) {
-    phase_ = next;
-    phase_ticks_ = 0;
-  };
   if (phase_ == Phase::kDone) {
     return MoveTo(world, world.TcpPose().translation(), TcpYaw(world.TcpPose()), kOpen);
   }
   const Eigen::Vector3d grasp = GraspPoint(world);
   const Eigen::Vector3d place = PlacePoint(world);
-  // High enough that the held object clears the destination's rim.
-  const Goal& goal = world.task().goals[goal_index_];
-  const double held_clearance_m = GeometryOf(ObjectShapeOf(world.task(), goal.object)).grasp_height_m +
-                                  GeometryOf(ObjectShapeOf(world.task(), goal.destination)).top_height_m + 0.04;
-  const double carry_z = kTableTopZ_m + std::max(carry_height_m_, held_clearance_m);
+  const double carry_z = CarryZ(world);
   // Travel at carry height so the hand never sweeps through tall objects.
   const Eigen::Vector3d above_grasp(grasp.x(), grasp.y(), std::max(carry_z, grasp.z() + 0.05));
   switch (phase_) {
-    case Phase::kApproach: {
-      grasp_yaw_ = GraspYaw(world);
-      if (Reached(world, above_grasp, 2.5 * config_.position_tolerance_m)) enter(Phase::kDescend);
-      // The hand turns to the object's yaw only once it is over the object, where the
-      // wrist camera shows that yaw: a turn made at the start, from views where a cube is
-      // a few pixels, is a turn a learned policy cannot see the reason for.
-      const double over_object_m = 0.05;
-      const bool over = (world.TcpPose().translation() - above_grasp).head<2>().norm() < over_object_m;
-      return MoveTo(world, above_grasp, over ? grasp_yaw_ : TcpYaw(world.TcpPose()), kOpen);
-    }
+    case Phase::kApproach:
+      return Approach(world, above_grasp);
     case Phase::kDescend:
       // It closes only on an aligned hand, so reaching the grasp height alone never means "close".
       if (Reached(world, grasp, config_.position_tolerance_m) &&
           std::abs(WrapAngle(grasp_yaw_ - TcpYaw(world.TcpPose()))) < config_.grasp_yaw_tolerance_rad) {
-        enter(Phase::kGrasp);
+        Enter(Phase::kGrasp);
       }
       return MoveTo(world, grasp, grasp_yaw_, kOpen);
     case Phase::kGrasp:
-      if (phase_ticks_ >= config_.grasp_ticks) enter(Phase::kLift);
+      if (phase_ticks_ >= config_.grasp_ticks) Enter(Phase::kLift);
       return MoveTo(world, grasp, grasp_yaw_, kClosed);
-    case Phase::kLift: {
-      const Eigen::Vector3d lifted(grasp.x(), grasp.y(), carry_z);
-      if (!HoldingObject(world)) {
-        enter(Phase::kApproach);
-        return MoveTo(world, lifted, grasp_yaw_, kOpen);
-      }
-      if (std::abs(world.TcpPose().translation().z() - carry_z) < 0.02) enter(Phase::kCarry);
-      return MoveTo(world,
-                    Eigen::Vector3d(world.TcpPose().translation().x(), world.TcpPose().translation().y(), carry_z),
-                    grasp_yaw_, kClosed);
-    }
-    case Phase::kCarry: {
-      const Eigen::Vector3d above_place(place.x(), place.y(), std::max(carry_z, place.z()));
-      if (!HoldingObject(world)) {
-        enter(Phase::kApproach);
-        return MoveTo(world, world.TcpPose().translation(), grasp_yaw_, kOpen);
-      }
-      if ((world.TcpPose().translation() - above_place).head<2>().norm() < 0.01) enter(Phase::kLower);
-      return MoveTo(world, above_place, grasp_yaw_, kClosed);
-    }
+    case Phase::kLift:
+      return Lift(world, grasp, carry_z);
+    case Phase::kCarry:
+      return Carry(world, place, carry_z);
     case Phase::kLower:
-      if (Reached(world, place, config_.position_tolerance_m)) enter(Phase::kRelease);
+      if (Reached(world, place, config_.position_tolerance_m)) Enter(Phase::kRelease);
       return MoveTo(world, place, grasp_yaw_, kClosed);
     case Phase::kRelease:
-      if (phase_ticks_ >= config_.release_ticks) enter(Phase::kRetreat);
+      if (phase_ticks_ >= config_.release_ticks) Enter(Phase::kRetreat);
       return MoveTo(world, place, grasp_yaw_, kOpen);
-    case Phase::kRetreat: {
-      const Eigen::Vector3d up(place.x(), place.y(), carry_z);
-      if (Reached(world, up, 0.02)) {
-        if (goal_index_ + 1 < world.task().goals.size()) {
-          ++goal_index_;
-          enter(Phase::kApproach);
-        } else {
-          enter(Phase::kDone);
-        }
-      }
-      return MoveTo(world, up, grasp_yaw_, kOpen);
-    }
+    case Phase::kRetreat:
+      return Retreat(world, place, carry_z);
     case Phase::kDone:
       break;
   }

@@ -55,6 +55,15 @@ class ExpertPolicy {
   robot::ArmAction MoveTo(const World& world, const Eigen::Vector3d& target, double yaw, double gripper);
   bool Reached(const World& world, const Eigen::Vector3d& target, double tolerance_m) const;
   bool HoldingObject(const World& world) const;
+  void Enter(Phase next);
+  // The height the hand travels at: high enough that the held object clears the
+  // destination's rim, and never below the configured carry height.
+  double CarryZ(const World& world) const;
+  // The phases with more than one way out.
+  robot::ArmAction Approach(const World& world, const Eigen::Vector3d& above_grasp);
+  robot::ArmAction Lift(const World& world, const Eigen::Vector3d& grasp, double carry_z);
+  robot::ArmAction Carry(const World& world, const Eigen::Vector3d& place, double carry_z);
+  robot::ArmAction Retreat(const World& world, const Eigen::Vector3d& place, double carry_z);
 
   ExpertConfig config_;
   SplitMix64 rng_{0};

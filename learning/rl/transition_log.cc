@@ -42,6 +42,85 @@ bool Decode(const lcm::LogEvent& event, Message& message) {
          message.decode(event.data, 0, event.datalen) >= 0;
 }
 
+// One log event into the episodes it tells of; false when it does not decode.
+bool TakeEvent(const lcm::LogEvent& event, std::map<int64_t, LoggedEpisode>& episodes) {
+  const std::string& channel = event.channel;
+  if (channel == channels::kTask) {
+    task_t m;
+    if (!Decode(event, m)) return false;
+    LoggedEpisode& e = episodes[m.episode_id];
+    e.task = m.task_name;
+    e.seed = m.seed;
+    e.max_steps = m.max_steps;
+    e.task_index = m.task_index;
+  } else if (channel == channels::kEpisode) {
+    episode_t m;
+    if (!Decode(event, m)) return false;
+    if (m.event != episode_t::EVENT_END || episodes[m.episode_id].ended) return true;
+    episodes[m.episode_id].ended = true;
+    episodes[m.episode_id].end = m;
+  } else if (channel == channels::kSwitchDecision) {
+    switch_decision_t m;
+    if (!Decode(event, m)) return false;
+    episodes[m.episode_id].decisions.emplace(m.decision_id, m);
+  } else if (channel == channels::kArmCommand) {
+    arm_command_t m;
+    if (!Decode(event, m)) return false;
+    if (m.source == arm_command_t::SOURCE_WAIT) episodes[m.episode_id].idle_ticks.insert(m.tick);
+  } else if (channel == channels::kRobotState) {
+    robot_state_t m;
+    if (!Decode(event, m)) return false;
+    episodes[m.episode_id].states.emplace(m.tick, m);
+  }
+  return true;
+}
+
+// Why an episode gives no transitions at all, or "" when it may.
+std::string Unusable(const LoggedEpisode& e) {
+  if (!e.ended) return "no EPISODE END in the log";
+  if (e.end.reason == "fault") return "ended as a fault";
+  if (e.decisions.empty() || e.states.empty()) return "no decisions or robot states";
+  return "";
+}
+
+// The episode's decisions as transitions, with the rewards of its outcome. Throws
+// std::invalid_argument naming what is missing (a boundary tick without its state).
+TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::string& run_label,
+                                 const RobotStateDecoder& decode, const RewardConfig& reward,
+                                 const SwitcherStateLayout& layout) {
+  const StateNormalization normalization = layout.DefaultNormalization();
+  // Decisions in tick order; a second decision at a tick already decided is a re-send.
+  std::map<int, const switch_decision_t*> by_tick;
+  for (const auto& [decision_id, decision] : e.decisions) by_tick.emplace(decision.tick, &decision);
+  std::vector<DecisionRecord> records;
+  SwitcherHistory history;
+  for (const auto& [tick, decision] : by_tick) {
+    const auto state = e.states.find(tick);
+    if (state == e.states.end()) throw std::invalid_argument("no ROBOT_STATE at boundary tick " + std::to_string(tick));
+    const int action = decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0;
+    const SwitcherContext context = history.Context(tick, e.max_steps, decision->previous_system, e.task_index);
+    records.push_back({layout.Normalized(decode(state->second), context, normalization), action, tick});
+    history.Record(action, tick);
+  }
+  const robot_state_t& last = e.states.rbegin()->second;
+  const int8_t last_system = static_cast<int8_t>(records.back().action);
+  const SwitcherContext context = history.Context(e.end.steps, e.max_steps, last_system, e.task_index);
+  EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
+                         layout.Normalized(decode(last), context, normalization),
+                         std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
+  TransitionEpisode episode;
+  episode.run = run_label;
+  episode.episode_id = id;
+  episode.task = e.task;
+  episode.seed = e.seed;
+  episode.success = e.end.success;
+  episode.reason = e.end.reason;
+  episode.steps = e.end.steps;
+  episode.transitions = EpisodeTransitions(records, outcome, reward);
+  for (size_t k = 0; k < episode.transitions.size(); ++k) episode.ticks.push_back(records[k].tick);
+  return episode;
+}
+
 }  // namespace
 
 LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
@@ -50,111 +129,22 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
   logger::LcmLogReader reader(log_path);
   std::map<int64_t, LoggedEpisode> episodes;
   int64_t undecodable = 0;
-  while (const lcm::LogEvent* event = reader.Next()) {
-    const std::string& channel = event->channel;
-    if (channel == channels::kTask) {
-      task_t m;
-      if (!Decode(*event, m)) {
-        ++undecodable;
-        continue;
-      }
-      LoggedEpisode& e = episodes[m.episode_id];
-      e.task = m.task_name;
-      e.seed = m.seed;
-      e.max_steps = m.max_steps;
-      e.task_index = m.task_index;
-    } else if (channel == channels::kEpisode) {
-      episode_t m;
-      if (!Decode(*event, m)) {
-        ++undecodable;
-        continue;
-      }
-      if (m.event != episode_t::EVENT_END || episodes[m.episode_id].ended) continue;
-      episodes[m.episode_id].ended = true;
-      episodes[m.episode_id].end = m;
-    } else if (channel == channels::kSwitchDecision) {
-      switch_decision_t m;
-      if (!Decode(*event, m)) {
-        ++undecodable;
-        continue;
-      }
-      episodes[m.episode_id].decisions.emplace(m.decision_id, m);
-    } else if (channel == channels::kArmCommand) {
-      arm_command_t m;
-      if (!Decode(*event, m)) {
-        ++undecodable;
-        continue;
-      }
-      if (m.source == arm_command_t::SOURCE_WAIT) episodes[m.episode_id].idle_ticks.insert(m.tick);
-    } else if (channel == channels::kRobotState) {
-      robot_state_t m;
-      if (!Decode(*event, m)) {
-        ++undecodable;
-        continue;
-      }
-      episodes[m.episode_id].states.emplace(m.tick, m);
-    }
-  }
+  while (const lcm::LogEvent* event = reader.Next()) undecodable += !TakeEvent(*event, episodes);
   LogTransitions out;
   if (undecodable > 0) out.skipped.push_back(std::to_string(undecodable) + " undecodable messages");
-  const StateNormalization normalization = layout.DefaultNormalization();
-  for (auto& [id, e] : episodes) {
+  for (const auto& [id, e] : episodes) {
     if (id <= 0) continue;
     const std::string label = "episode " + std::to_string(id);
-    if (!e.ended) {
-      out.skipped.push_back(label + ": no EPISODE END in the log");
+    const std::string unusable = Unusable(e);
+    if (!unusable.empty()) {
+      out.skipped.push_back(label + ": " + unusable);
       continue;
     }
-    if (e.end.reason == "fault") {
-      out.skipped.push_back(label + ": ended as a fault");
-      continue;
-    }
-    if (e.decisions.empty() || e.states.empty()) {
-      out.skipped.push_back(label + ": no decisions or robot states");
-      continue;
-    }
-    // Decisions in tick order; a second decision at a tick already decided is a re-send.
-    std::map<int, const switch_decision_t*> by_tick;
-    for (const auto& [decision_id, decision] : e.decisions) by_tick.emplace(decision.tick, &decision);
-    std::vector<DecisionRecord> records;
-    std::vector<int> ticks;
-    std::string missing;
-    SwitcherHistory history;
     try {
-      for (const auto& [tick, decision] : by_tick) {
-        const auto state = e.states.find(tick);
-        if (state == e.states.end()) {
-          missing = "no ROBOT_STATE at boundary tick " + std::to_string(tick);
-          break;
-        }
-        const int action = decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0;
-        const SwitcherContext context = history.Context(tick, e.max_steps, decision->previous_system, e.task_index);
-        records.push_back({layout.Normalized(decode(state->second), context, normalization), action, tick});
-        history.Record(action, tick);
-      }
-      if (missing.empty()) {
-        const robot_state_t& last = e.states.rbegin()->second;
-        const int8_t last_system = static_cast<int8_t>(records.back().action);
-        const SwitcherContext context = history.Context(e.end.steps, e.max_steps, last_system, e.task_index);
-        EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
-                               layout.Normalized(decode(last), context, normalization),
-                               std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
-        TransitionEpisode episode;
-        episode.run = run_label;
-        episode.episode_id = id;
-        episode.task = e.task;
-        episode.seed = e.seed;
-        episode.success = e.end.success;
-        episode.reason = e.end.reason;
-        episode.steps = e.end.steps;
-        episode.transitions = EpisodeTransitions(records, outcome, reward);
-        for (size_t k = 0; k < episode.transitions.size(); ++k) episode.ticks.push_back(records[k].tick);
-        out.episodes.push_back(std::move(episode));
-      }
+      out.episodes.push_back(EpisodeFromLog(e, id, run_label, decode, reward, layout));
     } catch (const std::invalid_argument& error) {
-      missing = error.what();
+      out.skipped.push_back(label + ": " + error.what());
     }
-    if (!missing.empty()) out.skipped.push_back(label + ": " + missing);
   }
   return out;
 }

@@ -17,6 +17,7 @@
 #include "ems/robot_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/channels.h"
 
 namespace ems::analysis_test {
 
@@ -95,54 +96,108 @@ camera_frame_t Cameras(int64_t episode_id, int tick) {
   return m;
 }
 
-void AddEpisode(const EpisodeSpec& spec, int64_t start_us, std::vector<Event>& events) {
-  int64_t t = start_us;
-  task_t task{};
-  task.utime = t;
-  task.episode_id = spec.id;
-  task.suite = spec.suite;
-  task.task_name = spec.task;
-  task.instruction = "do " + spec.task;
-  task.seed = spec.seed;
-  task.max_steps = 220;
-  events.push_back(Encode(t, "TASK", task));
-  episode_t start{};
-  start.utime = 0;
-  start.episode_id = spec.id;
-  start.event = episode_t::EVENT_START;
-  start.suite = spec.suite;
-  start.task_name = spec.task;
-  start.seed = spec.seed;
-  start.reason = "running";
-  events.push_back(Encode(t + 1000, "EPISODE", start));
-  t += 10000;
-  int tick = 0;
-  int64_t decision_id = 0;
-  int8_t previous = -1;
-  auto state_and_images = [&](int at_tick, int64_t at_us) {
-    const bool closed = at_tick >= spec.gripper_closed_from && at_tick < spec.gripper_closed_to;
-    events.push_back(Encode(at_us - 200, "ROBOT_STATE", State(spec.id, at_tick, closed)));
-    events.push_back(Encode(at_us - 100, "CAMERAS", Cameras(spec.id, at_tick)));
-  };
-  auto command = [&](int at_tick, int64_t at_us, int8_t source, int64_t decision) {
+// One episode's events as the rig would publish them, in the logger's receive times.
+class EpisodeEvents {
+ public:
+  EpisodeEvents(const EpisodeSpec& spec, std::vector<Event>& events) : spec_(spec), events_(events) {}
+
+  // TASK and EPISODE start at start_us; the first boundary 10 ms later.
+  void Start(int64_t start_us) {
+    task_t task{};
+    task.utime = start_us;
+    task.episode_id = spec_.id;
+    task.suite = spec_.suite;
+    task.task_name = spec_.task;
+    task.instruction = "do " + spec_.task;
+    task.seed = spec_.seed;
+    task.max_steps = 220;
+    events_.push_back(Encode(start_us, channels::kTask, task));
+    start_ = episode_t{};
+    start_.utime = 0;
+    start_.episode_id = spec_.id;
+    start_.event = episode_t::EVENT_START;
+    start_.suite = spec_.suite;
+    start_.task_name = spec_.task;
+    start_.seed = spec_.seed;
+    start_.reason = "running";
+    events_.push_back(Encode(start_us + 1000, channels::kEpisode, start_));
+    t_ = start_us + 10000;
+  }
+
+  // A boundary, the switcher's answer, the chunks and the commands of one decision.
+  void Add(const Decision& d) {
+    ++decision_id_;
+    StateAndImages(tick_, t_);
+    boundary_t boundary = Boundary();
+    events_.push_back(Encode(t_, channels::kBoundary, boundary));
+    const bool fast_fusion_step = d.system == 1 && previous_ == 0;
+    events_.push_back(Encode(t_ + 100, channels::kSwitchDecision, SwitchDecision(d.system, fast_fusion_step)));
+    if (d.answered_after_us >= 0) {
+      // No chunk in time: the boundary is re-requested and the tick is held.
+      for (int request = 2; request <= 11; ++request) {
+        boundary.request_count = request;
+        events_.push_back(Encode(t_ + request * 90000, channels::kBoundary, boundary));
+      }
+      Command(tick_, t_ + d.answered_after_us, 3);
+      t_ += d.answered_after_us + 10000;
+      ++tick_;
+      StateAndImages(tick_, t_);
+    }
+    if (fast_fusion_step) Chunk(t_ + 150, 0, 1, 2000);  // the fast extra step
+    Chunk(t_ + 200 + d.latency_us - 700, d.system, d.executable, d.latency_us);
+    // The first command leaves latency + 0.5 ms after the boundary (the runner's wait).
+    int64_t command_us = d.answered_after_us >= 0 ? t_ + 300 : t_ + d.latency_us + 500;
+    for (int k = 0; k < d.executable; ++k) {
+      if (k > 0) {
+        command_us += 10000;
+        StateAndImages(tick_, command_us);
+      }
+      Command(tick_, command_us, k == 0 && d.fused_first ? 2 : d.system);
+      ++tick_;
+    }
+    previous_ = d.system;
+    t_ = command_us + 10000;
+  }
+
+  // The terminal state and EPISODE end.
+  void End() {
+    StateAndImages(tick_, t_);
+    episode_t end = start_;
+    end.utime = tick_ * 50000;
+    end.event = episode_t::EVENT_END;
+    end.steps = tick_;
+    end.success = spec_.success;
+    end.reason = spec_.reason;
+    end.reward = spec_.success ? 1.0f : -1.0f;
+    events_.push_back(Encode(t_ + 1000, channels::kEpisode, end));
+  }
+
+ private:
+  bool Closed(int tick) const { return tick >= spec_.gripper_closed_from && tick < spec_.gripper_closed_to; }
+
+  void StateAndImages(int tick, int64_t at_us) {
+    events_.push_back(Encode(at_us - 200, channels::kRobotState, State(spec_.id, tick, Closed(tick))));
+    events_.push_back(Encode(at_us - 100, channels::kCameras, Cameras(spec_.id, tick)));
+  }
+
+  void Command(int tick, int64_t at_us, int8_t source) {
     arm_command_t m{};
-    m.utime = at_tick * 50000;
-    m.episode_id = spec.id;
-    m.tick = at_tick;
-    m.decision_id = decision;
+    m.utime = tick * 50000;
+    m.episode_id = spec_.id;
+    m.tick = tick;
+    m.decision_id = decision_id_;
     m.source = source;
     m.action_dim = 7;
-    m.action = {
-        0.1f, 0, 0, 0, 0, 0, at_tick >= spec.gripper_closed_from && at_tick < spec.gripper_closed_to ? 1.f : -1.f};
-    events.push_back(Encode(at_us, "ARM_COMMAND", m));
-  };
-  auto chunk = [&](int64_t at_us, int8_t source, int64_t decision, int observation_tick, int executable,
-                   int64_t latency_us) {
+    m.action = {0.1f, 0, 0, 0, 0, 0, Closed(tick) ? 1.f : -1.f};
+    events_.push_back(Encode(at_us, channels::kArmCommand, m));
+  }
+
+  void Chunk(int64_t at_us, int8_t source, int executable, int64_t latency_us) {
     action_chunk_t m{};
-    m.utime = observation_tick * 50000;
-    m.episode_id = spec.id;
-    m.observation_tick = observation_tick;
-    m.decision_id = decision;
+    m.utime = tick_ * 50000;
+    m.episode_id = spec_.id;
+    m.observation_tick = tick_;
+    m.decision_id = decision_id_;
     m.source = source;
     m.num_actions = executable + 1;
     m.action_dim = 7;
@@ -150,68 +205,50 @@ void AddEpisode(const EpisodeSpec& spec, int64_t start_us, std::vector<Event>& e
     m.num_executable = executable;
     m.inference_us = latency_us;
     m.model = source == 1 ? "expert-chunk" : "expert";
-    events.push_back(Encode(at_us, source == 1 ? "ACTION_SLOW" : "ACTION_FAST", m));
-  };
-  for (const Decision& d : spec.decisions) {
-    ++decision_id;
-    state_and_images(tick, t);
+    events_.push_back(Encode(at_us, source == 1 ? channels::kActionSlow : channels::kActionFast, m));
+  }
+
+  boundary_t Boundary() const {
     boundary_t boundary{};
-    boundary.utime = tick * 50000;
-    boundary.episode_id = spec.id;
-    boundary.tick = tick;
-    boundary.decision_id = decision_id;
-    boundary.previous_system = previous;
+    boundary.utime = tick_ * 50000;
+    boundary.episode_id = spec_.id;
+    boundary.tick = tick_;
+    boundary.decision_id = decision_id_;
+    boundary.previous_system = previous_;
     boundary.request_count = 1;
     boundary.fusion_enabled = true;
-    events.push_back(Encode(t, "BOUNDARY", boundary));
+    return boundary;
+  }
+
+  switch_decision_t SwitchDecision(int8_t system, bool fast_fusion_step) const {
     switch_decision_t decision{};
-    decision.utime = boundary.utime;
-    decision.episode_id = spec.id;
-    decision.tick = tick;
-    decision.decision_id = decision_id;
-    decision.system = d.system;
-    decision.previous_system = previous;
-    decision.fast_fusion_step = d.system == 1 && previous == 0;
+    decision.utime = tick_ * 50000;
+    decision.episode_id = spec_.id;
+    decision.tick = tick_;
+    decision.decision_id = decision_id_;
+    decision.system = system;
+    decision.previous_system = previous_;
+    decision.fast_fusion_step = fast_fusion_step;
     decision.num_q = 0;
     decision.state_dim = 0;
     decision.algorithm = "scripted";
-    events.push_back(Encode(t + 100, "SWITCH_DECISION", decision));
-    if (d.answered_after_us >= 0) {
-      // No chunk in time: the boundary is re-requested and the tick is held.
-      for (int request = 2; request <= 11; ++request) {
-        boundary.request_count = request;
-        events.push_back(Encode(t + request * 90000, "BOUNDARY", boundary));
-      }
-      command(tick, t + d.answered_after_us, 3, decision_id);
-      t += d.answered_after_us + 10000;
-      ++tick;
-      state_and_images(tick, t);
-    }
-    if (decision.fast_fusion_step) chunk(t + 150, 0, decision_id, tick, 1, 2000);  // the fast extra step
-    chunk(t + 200 + d.latency_us - 700, d.system, decision_id, tick, d.executable, d.latency_us);
-    // The first command leaves latency + 0.5 ms after the boundary (the runner's wait).
-    int64_t command_us = d.answered_after_us >= 0 ? t + 300 : t + d.latency_us + 500;
-    for (int k = 0; k < d.executable; ++k) {
-      if (k > 0) {
-        command_us += 10000;
-        state_and_images(tick, command_us);
-      }
-      const int8_t source = k == 0 && d.fused_first ? 2 : d.system;
-      command(tick, command_us, source, decision_id);
-      ++tick;
-    }
-    previous = d.system;
-    t = command_us + 10000;
+    return decision;
   }
-  state_and_images(tick, t);  // the terminal state
-  episode_t end = start;
-  end.utime = tick * 50000;
-  end.event = episode_t::EVENT_END;
-  end.steps = tick;
-  end.success = spec.success;
-  end.reason = spec.reason;
-  end.reward = spec.success ? 1.0f : -1.0f;
-  events.push_back(Encode(t + 1000, "EPISODE", end));
+
+  const EpisodeSpec& spec_;
+  std::vector<Event>& events_;
+  episode_t start_{};
+  int64_t t_ = 0;
+  int tick_ = 0;
+  int64_t decision_id_ = 0;
+  int8_t previous_ = -1;
+};
+
+void AddEpisode(const EpisodeSpec& spec, int64_t start_us, std::vector<Event>& events) {
+  EpisodeEvents episode(spec, events);
+  episode.Start(start_us);
+  for (const Decision& d : spec.decisions) episode.Add(d);
+  episode.End();
 }
 
 analysis::EpisodeRecord Record(const std::string& task, long long seed, bool success, const std::string& reason,

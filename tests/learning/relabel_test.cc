@@ -10,6 +10,7 @@
 #include "ems/robot_state_t.hpp"
 #include "ems/sim_state_t.hpp"
 #include "ems/task_t.hpp"
+#include "lcmtypes/channels.h"
 #include "robot/osc_pose.h"
 #include "sim/task.h"
 #include "sim/world.h"
@@ -20,6 +21,58 @@ namespace ems::learning {
 namespace {
 
 constexpr int kTicks = 40;
+
+sim_state_t SimState(const sim::World& world, int t) {
+  const mjModel& m = world.model();
+  const mjData& d = world.data();
+  sim_state_t state{};
+  state.episode_id = 1;
+  state.tick = t;
+  state.nq = m.nq;
+  state.qpos.assign(d.qpos, d.qpos + m.nq);
+  state.nv = m.nv;
+  state.qvel.assign(d.qvel, d.qvel + m.nv);
+  return state;
+}
+
+// One 2 x 2 view whose pixels are the tick.
+camera_frame_t Frame(int t) {
+  camera_frame_t frame{};
+  frame.episode_id = 1;
+  frame.tick = t;
+  frame.num_views = 1;
+  frame.view_names = {"agentview"};
+  image_t image{};
+  image.width = image.height = 2;
+  image.row_stride = 6;
+  image.pixelformat = image_t::PIXEL_FORMAT_RGB;
+  image.data.assign(12, static_cast<uint8_t>(t));
+  image.size = 12;
+  frame.images.push_back(image);
+  return frame;
+}
+
+robot_state_t RobotState(const sim::World& world, int t) {
+  const Eigen::Isometry3d tcp = world.TcpPose();
+  const Eigen::AngleAxisd rotation(tcp.linear());
+  robot_state_t robot{};
+  robot.episode_id = 1;
+  robot.tick = t;
+  robot.num_arms = 1;
+  robot.ee_position_m = {{tcp.translation().x(), tcp.translation().y(), tcp.translation().z()}};
+  robot.ee_quaternion_wxyz = {{1, 0, 0, 0}};
+  const Eigen::Vector3d axis_angle = rotation.angle() * rotation.axis();
+  robot.ee_axis_angle_rad = {{axis_angle.x(), axis_angle.y(), axis_angle.z()}};
+  robot.ee_linear_velocity_m_s = {{0, 0, 0}};
+  robot.ee_angular_velocity_rad_s = {{0, 0, 0}};
+  robot.gripper_fingers_m = {{world.FingerOpening(), world.FingerOpening()}};
+  robot.gripper_closed = {false};
+  robot.num_joints = 7;
+  const robot::JointVector q = world.ArmJoints();
+  robot.joint_position_rad.assign(q.data(), q.data() + 7);
+  robot.joint_velocity_rad_s = std::vector<double>(7, 0.0);
+  return robot;
+}
 
 // A logged episode of a "learner" on red_cube_on_plate: it executes the expert's action
 // plus a disturbance, and its log records zero actions as labels. Returns the actions a
@@ -44,52 +97,13 @@ std::vector<std::array<float, 7>> WriteLearnerEpisode(const std::string& path) {
   task_message.instruction = task.instruction;
   task_message.seed = static_cast<int64_t>(seed);
   task_message.max_steps = task.max_steps;
-  log.Write("TASK", task_message);
+  log.Write(channels::kTask, task_message);
   std::vector<std::array<float, 7>> expected;
   for (int t = 0; t < kTicks; ++t) {
-    const mjModel& m = world.model();
-    const mjData& d = world.data();
-    sim_state_t state{};
-    state.episode_id = 1;
-    state.tick = t;
-    state.nq = m.nq;
-    state.qpos.assign(d.qpos, d.qpos + m.nq);
-    state.nv = m.nv;
-    state.qvel.assign(d.qvel, d.qvel + m.nv);
-    log.Write("SIM_STATE", state);
-    camera_frame_t frame{};
-    frame.episode_id = 1;
-    frame.tick = t;
-    frame.num_views = 1;
-    frame.view_names = {"agentview"};
-    image_t image{};
-    image.width = image.height = 2;
-    image.row_stride = 6;
-    image.pixelformat = image_t::PIXEL_FORMAT_RGB;
-    image.data.assign(12, static_cast<uint8_t>(t));
-    image.size = 12;
-    frame.images.push_back(image);
-    log.Write("CAMERAS", frame);
-    const Eigen::Isometry3d tcp = world.TcpPose();
-    const Eigen::AngleAxisd rotation(tcp.linear());
-    robot_state_t robot{};
-    robot.episode_id = 1;
-    robot.tick = t;
-    robot.num_arms = 1;
-    robot.ee_position_m = {{tcp.translation().x(), tcp.translation().y(), tcp.translation().z()}};
-    robot.ee_quaternion_wxyz = {{1, 0, 0, 0}};
-    const Eigen::Vector3d axis_angle = rotation.angle() * rotation.axis();
-    robot.ee_axis_angle_rad = {{axis_angle.x(), axis_angle.y(), axis_angle.z()}};
-    robot.ee_linear_velocity_m_s = {{0, 0, 0}};
-    robot.ee_angular_velocity_rad_s = {{0, 0, 0}};
-    robot.gripper_fingers_m = {{world.FingerOpening(), world.FingerOpening()}};
-    robot.gripper_closed = {false};
-    robot.num_joints = 7;
-    const robot::JointVector q = world.ArmJoints();
-    robot.joint_position_rad.assign(q.data(), q.data() + 7);
-    robot.joint_velocity_rad_s = std::vector<double>(7, 0.0);
-    log.Write("ROBOT_STATE", robot);
-
+    const sim_state_t state = SimState(world, t);
+    log.Write(channels::kSimState, state);
+    log.Write(channels::kCameras, Frame(t));
+    log.Write(channels::kRobotState, RobotState(world, t));
     Observation observation;
     observation.episode_id = 1;
     observation.tick = t;
@@ -105,7 +119,7 @@ std::vector<std::array<float, 7>> WriteLearnerEpisode(const std::string& path) {
     command.source = arm_command_t::SOURCE_FAST;
     command.action_dim = 7;
     command.action = std::vector<float>(7, 0.0f);  // the learner's "label": wrong on purpose
-    log.Write("ARM_COMMAND", command);
+    log.Write(channels::kArmCommand, command);
     robot::ArmAction executed;
     for (int i = 0; i < 7; ++i) executed[i] = label[i];
     executed[0] = std::clamp(executed[0] + (t % 3 == 0 ? 0.3 : -0.2), -1.0, 1.0);  // the learner's drift
@@ -117,7 +131,7 @@ std::vector<std::array<float, 7>> WriteLearnerEpisode(const std::string& path) {
   end.event = episode_t::EVENT_END;
   end.steps = kTicks;
   end.reason = "timeout";
-  log.Write("EPISODE", end);
+  log.Write(channels::kEpisode, end);
   return expected;
 }
 

@@ -74,13 +74,9 @@ std::map<int64_t, episode_t> EpisodeEnds(const std::vector<LoggedEvent>& log) {
   return ends;
 }
 
-TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
-  const std::string run = FreshRunDir("e2e");
-  const LaunchResult result = Launch(
-      "expert/fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
-
+// Every channel is in the log; CAMERAS travels on its own bus (issue 19), recorded by its
+// own stock lcm-logger, and lockstep with rendering gives every published state its images.
+void ExpectEveryChannelAndEveryStateImaged(const std::string& run, const std::vector<LoggedEvent>& log) {
   std::set<std::string> channels;
   for (const LoggedEvent& event : log) channels.insert(event.channel);
   for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras,
@@ -88,7 +84,6 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
                               ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus, ch::kProcessStatus}) {
     EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
   }
-  // Issue 19: CAMERAS travels on its own bus, recorded by its own stock lcm-logger.
   std::set<std::string> main_channels, camera_bus_channels;
   for (const LoggedEvent& event : ReadLog(run + "/log.CAMERAS.lcm")) camera_bus_channels.insert(event.channel);
   {
@@ -101,8 +96,6 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
   EXPECT_EQ(camera_bus_channels, (std::set<std::string>{ch::kCameras}));
   EXPECT_FALSE(main_channels.count(ch::kCameras));
   EXPECT_TRUE(main_channels.count(ch::kSimState));
-
-  // Lockstep with rendering: every state the world published has its images in the log.
   std::set<std::pair<int64_t, int>> imaged;
   for (const camera_frame_t& m : DecodeAll<camera_frame_t>(log, ch::kCameras)) {
     EXPECT_EQ(m.num_views, 2);
@@ -113,60 +106,55 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     EXPECT_TRUE(imaged.count({m.episode_id, m.tick}))
         << "no CAMERAS for episode " << m.episode_id << " tick " << m.tick;
   }
+}
 
-  const nlohmann::json results = Results(run);
-  ASSERT_EQ(results["episodes"].size(), 2u);
-  const auto commands = CommandsByEpisode(log);
-  const auto ends = EpisodeEnds(log);
-  ASSERT_EQ(ends.size(), 2u);
-  for (int64_t episode = 1; episode <= 2; ++episode) {
-    const nlohmann::json& record = results["episodes"][episode - 1];
-    const episode_t& end = ends.at(episode);
-    EXPECT_TRUE(end.success);
-    EXPECT_EQ(record["steps"].get<int>(), end.steps);
-    EXPECT_EQ(record["success"].get<bool>(), end.success);
-    // One command per tick 0 .. steps-1. On a loaded machine the sim may re-publish a
-    // tick's state before the command reaches it, and the fuser then resends that same
-    // command: a tick may carry copies, never two different commands.
-    const auto& ticks = commands.at(episode);
-    ASSERT_EQ(static_cast<int>(ticks.size()), end.steps);
-    long long slow = 0, fast = 0, fused = 0;
-    int8_t previous = -1;
-    int handoffs = 0;
-    for (int tick = 0; tick < end.steps; ++tick) {
-      ASSERT_EQ(ticks.count(tick), 1u) << "episode " << episode << " tick " << tick << " has no command";
-      const std::vector<arm_command_t>& copies = ticks.at(tick);
-      for (const arm_command_t& copy : copies) {
-        ASSERT_TRUE(copy.source == copies[0].source && copy.action == copies[0].action &&
-                    copy.decision_id == copies[0].decision_id)
-            << "episode " << episode << " tick " << tick << " was given two different commands";
-      }
-      const int8_t source = copies[0].source;
-      slow += source == kSlow;
-      fast += source == kFast;
-      fused += source == kFused;
-      // A handoff never goes straight from one system to the other: a fused action sits between.
-      if (previous == kSlow) {
-        EXPECT_NE(source, kFast) << "tick " << tick;
-      }
-      if (previous == kFast) {
-        EXPECT_NE(source, kSlow) << "tick " << tick;
-      }
-      handoffs += source == kFused;
-      previous = source;
+// One command per tick 0 .. steps-1 (on a loaded machine the sim may re-publish a tick's
+// state before the command reaches it, and the fuser then resends that same command: a
+// tick may carry copies, never two different commands), counted as results.json counts
+// them, and a handoff never goes straight from one system to the other.
+void ExpectOneCommandPerTickAndFusedHandoffs(const nlohmann::json& record, const episode_t& end,
+                                             const std::map<int, std::vector<arm_command_t>>& ticks) {
+  const int64_t episode = end.episode_id;
+  ASSERT_EQ(static_cast<int>(ticks.size()), end.steps);
+  long long slow = 0, fast = 0, fused = 0;
+  int8_t previous = -1;
+  int handoffs = 0;
+  for (int tick = 0; tick < end.steps; ++tick) {
+    ASSERT_EQ(ticks.count(tick), 1u) << "episode " << episode << " tick " << tick << " has no command";
+    const std::vector<arm_command_t>& copies = ticks.at(tick);
+    for (const arm_command_t& copy : copies) {
+      ASSERT_TRUE(copy.source == copies[0].source && copy.action == copies[0].action &&
+                  copy.decision_id == copies[0].decision_id)
+          << "episode " << episode << " tick " << tick << " was given two different commands";
     }
-    EXPECT_EQ(record["n_slow_actions"].get<long long>(), slow);
-    EXPECT_EQ(record["n_fast_actions"].get<long long>(), fast);
-    EXPECT_EQ(record["n_fused_actions"].get<long long>(), fused);
-    EXPECT_GE(handoffs, 2) << "the every-4 schedule hands off both ways in a 40-step episode";
+    const int8_t source = copies[0].source;
+    slow += source == kSlow;
+    fast += source == kFast;
+    fused += source == kFused;
+    // A fused action sits between the two systems.
+    if (previous == kSlow) {
+      EXPECT_NE(source, kFast) << "tick " << tick;
+    }
+    if (previous == kFast) {
+      EXPECT_NE(source, kSlow) << "tick " << tick;
+    }
+    handoffs += source == kFused;
+    previous = source;
   }
+  EXPECT_EQ(record["n_slow_actions"].get<long long>(), slow);
+  EXPECT_EQ(record["n_fast_actions"].get<long long>(), fast);
+  EXPECT_EQ(record["n_fused_actions"].get<long long>(), fused);
+  EXPECT_GE(handoffs, 2) << "the every-4 schedule hands off both ways in a 40-step episode";
+}
 
-  // Each fused action's motion is the mean of the two chunk actions it came from; its
-  // gripper is the incoming system's (slow for fast -> slow, fast for slow -> fast).
+// Each fused action's motion is the mean of the two chunk actions it came from; its
+// gripper is the incoming system's (slow for fast -> slow, fast for slow -> fast).
+void ExpectFusedActionsAreTheMeanOfTheirChunks(const std::vector<LoggedEvent>& log) {
   std::map<std::pair<int64_t, int64_t>, std::map<int8_t, action_chunk_t>> chunks;
   for (const char* channel : {ch::kActionSlow, ch::kActionFast}) {
-    for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel))
+    for (const action_chunk_t& m : DecodeAll<action_chunk_t>(log, channel)) {
       chunks[{m.episode_id, m.decision_id}][m.source] = m;
+    }
   }
   int checked = 0;
   int64_t last_slow_decision = 0, last_episode = 0;
@@ -189,6 +177,30 @@ TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
     if (here.count(kChunkSlow)) last_slow_decision = m.decision_id;
   }
   EXPECT_GE(checked, 4);
+}
+
+TEST_F(ProcessSet, LockstepRunIsCompleteConsistentAndFusesAtEveryHandoff) {
+  const std::string run = FreshRunDir("e2e");
+  const LaunchResult result = Launch(
+      "expert/fixed_switching", {"--set", "tasks=[red_cube_on_plate, bottle_in_basket]", "--set", "trials=1"}, run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  ExpectEveryChannelAndEveryStateImaged(run, log);
+  const nlohmann::json results = Results(run);
+  ASSERT_EQ(results["episodes"].size(), 2u);
+  const auto commands = CommandsByEpisode(log);
+  const auto ends = EpisodeEnds(log);
+  ASSERT_EQ(ends.size(), 2u);
+  for (int64_t episode = 1; episode <= 2; ++episode) {
+    const nlohmann::json& record = results["episodes"][episode - 1];
+    const episode_t& end = ends.at(episode);
+    EXPECT_TRUE(end.success);
+    EXPECT_EQ(record["steps"].get<int>(), end.steps);
+    EXPECT_EQ(record["success"].get<bool>(), end.success);
+    ASSERT_TRUE(commands.count(episode));
+    ASSERT_NO_FATAL_FAILURE(ExpectOneCommandPerTickAndFusedHandoffs(record, end, commands.at(episode)));
+  }
+  ExpectFusedActionsAreTheMeanOfTheirChunks(log);
 }
 
 std::vector<std::pair<int, std::vector<double>>> SimStates(const std::vector<LoggedEvent>& log) {
@@ -340,6 +352,97 @@ TEST_F(ProcessSet, RealtimeModelledSlowLatencyWaitsOutEachChunk) {
 
 // Publishes garbage, wrong-fingerprint messages and NaN actions on every channel while
 // an episode runs; nothing may crash and every refusal is counted.
+// Issue 17, defect 1: the right fingerprint with every length field near 2^28 (the
+// 48-byte JOINT_COMMAND that segfaulted ems_sim), for each channel's own type.
+std::vector<std::pair<const char*, std::vector<uint8_t>>> Forgeries() {
+  auto forged = [](const auto& message) {
+    std::vector<uint8_t> bytes(message.getEncodedSize());
+    message.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    bytes.resize(std::max<size_t>(bytes.size(), 64));
+    std::fill(bytes.begin() + 8, bytes.end(), uint8_t{0x10});
+    return bytes;
+  };
+  return {{ch::kJointCommand, forged(joint_command_t{})},
+          {ch::kSimState, forged(sim_state_t{})},
+          {ch::kArmJoints, forged(arm_joints_t{})},
+          {ch::kRobotState, forged(robot_state_t{})},
+          {ch::kCameras, forged(camera_frame_t{})},
+          {ch::kArmCommand, forged(arm_command_t{})},
+          {ch::kActionSlow, forged(action_chunk_t{})},
+          {ch::kActionFast, forged(action_chunk_t{})},
+          {ch::kSwitchDecision, forged(switch_decision_t{})},
+          {ch::kTask, forged(task_t{})},
+          {ch::kEpisode, forged(episode_t{})}};
+}
+
+// One round of garbage on every channel (CAMERAS on its own bus), the forgeries, and a
+// NaN action and NaN joints for the current tick (issue 17, defect 2).
+void PublishGarbage(lcm::LCM& lcm, lcm::LCM& camera_bus, int tick) {
+  static const std::vector<uint8_t> garbage = [] {
+    std::vector<uint8_t> bytes(300);
+    for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<uint8_t>(i * 37 + 11);
+    return bytes;
+  }();
+  static const std::vector<std::pair<const char*, std::vector<uint8_t>>> forgeries = Forgeries();
+  auto bus = [&](const char* channel) -> lcm::LCM& { return std::string(channel) == ch::kCameras ? camera_bus : lcm; };
+  task_t wrong_type{};
+  wrong_type.task_name = "not the type you expect";
+  for (const char* channel :
+       {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras, ch::kRobotState,
+        ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
+    bus(channel).publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
+    bus(channel).publish(channel, &wrong_type);
+  }
+  for (const auto& [channel, bytes] : forgeries) {
+    bus(channel).publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
+  }
+  arm_command_t nan{};
+  nan.episode_id = 1;
+  nan.tick = tick;
+  nan.source = kFast;
+  nan.action_dim = 7;
+  nan.action = {0.1f, std::nanf(""), 0, 0, 0, 0, 1};
+  lcm.publish(ch::kArmCommand, &nan);
+  // Never turned into a command.
+  arm_joints_t nan_joints{};
+  nan_joints.episode_id = 1;
+  nan_joints.tick = tick;
+  nan_joints.num_arms = 1;
+  nan_joints.num_joints = 7;
+  nan_joints.position_rad.assign(7, std::nan(""));
+  nan_joints.velocity_rad_s.assign(7, 0.0);
+  nan_joints.num_fingers = 2;
+  nan_joints.finger_position_m = {0.04, 0.04};
+  lcm.publish(ch::kArmJoints, &nan_joints);
+}
+
+// No non-finite joint target, no restart, every process counted bad messages and the arm
+// driver refused the NaN actions where they were decoded.
+void ExpectGarbageCountedNotFatal(const std::string& run, int nan_sent) {
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  for (const joint_command_t& command : DecodeAll<joint_command_t>(log, ch::kJointCommand)) {
+    for (double q : command.joint_target_rad) ASSERT_TRUE(std::isfinite(q)) << "tick " << command.tick;
+  }
+  const std::string events = ReadFile(run + "/events.txt");
+  EXPECT_EQ(events.find("respawn"), std::string::npos) << events;
+  std::map<std::string, process_status_t> last_status;
+  for (const process_status_t& m : DecodeAll<process_status_t>(log, ch::kProcessStatus)) last_status[m.name] = m;
+  for (const char* name : {"sim", "renderer", "state_estimator", "arm_driver", "fuser", "switcher", "slow_policy",
+                           "fast_policy", "runner"}) {
+    ASSERT_TRUE(last_status.count(name)) << name;
+    EXPECT_GT(last_status[name].bad_messages, 0) << name;
+  }
+  const long long refused = last_status["arm_driver"].rejected_actions;
+  EXPECT_GT(refused, 0);
+  ::testing::Test::RecordProperty("nan_actions_refused", std::to_string(refused));
+  EXPECT_EQ(Results(run)["episodes"].size(), 1u);
+  std::printf("garbage test: %d NaN commands sent, %lld refused; bad messages:", nan_sent, refused);
+  for (const auto& [name, status] : last_status) {
+    std::printf(" %s=%lld", name.c_str(), static_cast<long long>(status.bad_messages));
+  }
+  std::printf("\n");
+}
+
 TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
@@ -356,7 +459,6 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   // CAMERAS travels on its own bus (issue 19): its garbage goes there.
   lcm::LCM camera_bus(LocalUrl(camera_port));
   ASSERT_TRUE(camera_bus.good());
-  auto bus = [&](const char* channel) -> lcm::LCM& { return std::string(channel) == ch::kCameras ? camera_bus : lcm; };
   std::atomic<int> latest_tick{-1};
   std::atomic<bool> done{false};
   // A raw handler: the garbage we publish ourselves must not trip a typed decoder here.
@@ -375,61 +477,10 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
     while (!done) lcm.handleTimeout(20);
   });
   int nan_sent = 0;
-  std::vector<uint8_t> garbage(300);
-  for (size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<uint8_t>(i * 37 + 11);
-  task_t wrong_type{};
-  wrong_type.task_name = "not the type you expect";
-  // Issue 17, defect 1: the right fingerprint with every length field near 2^28 (the
-  // 48-byte JOINT_COMMAND that segfaulted ems_sim), for each channel's own type.
-  auto forged = [](const auto& message) {
-    std::vector<uint8_t> bytes(message.getEncodedSize());
-    message.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
-    bytes.resize(std::max<size_t>(bytes.size(), 64));
-    std::fill(bytes.begin() + 8, bytes.end(), uint8_t{0x10});
-    return bytes;
-  };
-  const std::vector<std::pair<const char*, std::vector<uint8_t>>> forgeries = {
-      {ch::kJointCommand, forged(joint_command_t{})},
-      {ch::kSimState, forged(sim_state_t{})},
-      {ch::kArmJoints, forged(arm_joints_t{})},
-      {ch::kRobotState, forged(robot_state_t{})},
-      {ch::kCameras, forged(camera_frame_t{})},
-      {ch::kArmCommand, forged(arm_command_t{})},
-      {ch::kActionSlow, forged(action_chunk_t{})},
-      {ch::kActionFast, forged(action_chunk_t{})},
-      {ch::kSwitchDecision, forged(switch_decision_t{})},
-      {ch::kTask, forged(task_t{})},
-      {ch::kEpisode, forged(episode_t{})}};
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (waitpid(launcher, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < deadline) {
     if (latest_tick >= 0) {
-      for (const char* channel :
-           {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras, ch::kRobotState,
-            ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast, ch::kArmCommand, ch::kJointCommand}) {
-        bus(channel).publish(channel, garbage.data(), static_cast<unsigned int>(garbage.size()));
-        bus(channel).publish(channel, &wrong_type);
-      }
-      for (const auto& [channel, bytes] : forgeries) {
-        bus(channel).publish(channel, bytes.data(), static_cast<unsigned int>(bytes.size()));
-      }
-      arm_command_t nan{};
-      nan.episode_id = 1;
-      nan.tick = latest_tick;
-      nan.source = kFast;
-      nan.action_dim = 7;
-      nan.action = {0.1f, std::nanf(""), 0, 0, 0, 0, 1};
-      lcm.publish(ch::kArmCommand, &nan);
-      // NaN joints for the current tick (issue 17, defect 2): never turned into a command.
-      arm_joints_t nan_joints{};
-      nan_joints.episode_id = 1;
-      nan_joints.tick = latest_tick;
-      nan_joints.num_arms = 1;
-      nan_joints.num_joints = 7;
-      nan_joints.position_rad.assign(7, std::nan(""));
-      nan_joints.velocity_rad_s.assign(7, 0.0);
-      nan_joints.num_fingers = 2;
-      nan_joints.finger_position_m = {0.04, 0.04};
-      lcm.publish(ch::kArmJoints, &nan_joints);
+      PublishGarbage(lcm, camera_bus, latest_tick);
       ++nan_sent;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(15));
@@ -441,32 +492,7 @@ TEST_F(ProcessSet, GarbageWrongTypesAndNanActionsAreCountedNotFatal) {
   ASSERT_TRUE(WIFEXITED(status));
   ASSERT_EQ(WEXITSTATUS(status), 0) << ReadFile(run + "/launch.out");
   ASSERT_GT(nan_sent, 5);
-  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
-  // No joint command carries a non-finite target.
-  for (const joint_command_t& command : DecodeAll<joint_command_t>(log, ch::kJointCommand)) {
-    for (double q : command.joint_target_rad) ASSERT_TRUE(std::isfinite(q)) << "tick " << command.tick;
-  }
-  // Nobody crashed: no restarts.
-  const std::string events = ReadFile(run + "/events.txt");
-  EXPECT_EQ(events.find("respawn"), std::string::npos) << events;
-  // Every process counted bad messages; the arm driver refused the NaN actions.
-  std::map<std::string, process_status_t> last_status;
-  for (const process_status_t& m : DecodeAll<process_status_t>(log, ch::kProcessStatus)) last_status[m.name] = m;
-  for (const char* name : {"sim", "renderer", "state_estimator", "arm_driver", "fuser", "switcher", "slow_policy",
-                           "fast_policy", "runner"}) {
-    ASSERT_TRUE(last_status.count(name)) << name;
-    EXPECT_GT(last_status[name].bad_messages, 0) << name;
-  }
-  // The NaN commands never reached the driver's handler: refused where they were decoded.
-  const long long refused = last_status["arm_driver"].rejected_actions;
-  EXPECT_GT(refused, 0);
-  RecordProperty("nan_actions_refused", std::to_string(refused));
-  const nlohmann::json results = Results(run);
-  EXPECT_EQ(results["episodes"].size(), 1u);
-  std::printf("garbage test: %d NaN commands sent, %lld refused; bad messages:", nan_sent, refused);
-  for (const auto& [name, status] : last_status)
-    std::printf(" %s=%lld", name.c_str(), static_cast<long long>(status.bad_messages));
-  std::printf("\n");
+  ExpectGarbageCountedNotFatal(run, nan_sent);
 }
 
 // `ems analyze RUN --strict` (output in RUN/analyze.txt): the log's recomputed metrics
