@@ -10,7 +10,7 @@
 
 namespace ems::analysis {
 
-// The rig's channels (procs/node/channels.h; a test keeps the two lists equal). Events
+// The rig's channels (procs/runtime/node/channels.h; a test keeps the two lists equal). Events
 // on any other channel are counted as unknown.
 const std::vector<std::string>& RigChannels();
 

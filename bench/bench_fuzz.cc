@@ -35,10 +35,10 @@
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 #include "lcmtypes/wire_check.h"
-#include "procs/flags.h"
-#include "procs/launcher/experiment.h"
-#include "procs/launcher/supervisor.h"
-#include "procs/node/channels.h"
+#include "procs/runtime/flags.h"
+#include "procs/runtime/launcher/experiment.h"
+#include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/node/channels.h"
 
 namespace {
 

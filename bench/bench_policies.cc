@@ -10,8 +10,8 @@
 #include "learning/policy.h"
 #include "learning/remote/websocket_policy.h"
 #include "learning/torch/models.h"
-#include "procs/flags.h"
-#include "procs/launcher/listening_child.h"
+#include "procs/runtime/flags.h"
+#include "procs/runtime/launcher/listening_child.h"
 
 namespace {
 

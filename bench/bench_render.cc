@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "procs/flags.h"
+#include "procs/runtime/flags.h"
 #include "sim/renderer.h"
 #include "sim/rollout.h"
 

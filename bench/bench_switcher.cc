@@ -12,7 +12,7 @@
 #include "learning/rl/online_dqn.h"
 #include "learning/rl/switcher_model.h"
 #include "learning/switcher.h"
-#include "procs/flags.h"
+#include "procs/runtime/flags.h"
 
 namespace {
 

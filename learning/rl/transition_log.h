@@ -34,7 +34,7 @@ struct LogTransitions {
   std::vector<std::string> skipped;         // "episode 3: reason" for episodes left out
 };
 
-// Converts a logged robot_state_t (the process set's conversion, procs/node/convert.h).
+// Converts a logged robot_state_t (the process set's conversion, procs/runtime/node/convert.h).
 using RobotStateDecoder = std::function<robot::ArmState(const robot_state_t&)>;
 
 // Throws std::runtime_error naming the file if the log cannot be read. The states are in

@@ -9,7 +9,7 @@
 
 #include "learning/rl/dqn.h"
 #include "learning/rl/switcher_model.h"
-#include "procs/node/convert.h"
+#include "procs/runtime/node/convert.h"
 #include "tests/test_temp.h"
 
 namespace ems::analysis {

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "analysis/report.h"
-#include "procs/node/channels.h"
+#include "procs/runtime/node/channels.h"
 #include "tests/analysis/synthetic_run.h"
 #include "tests/test_temp.h"
 

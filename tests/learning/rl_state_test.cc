@@ -12,7 +12,7 @@
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
 #include "learning/switcher.h"
-#include "procs/node/convert.h"
+#include "procs/runtime/node/convert.h"
 #include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 

@@ -14,7 +14,7 @@
 #include "ems/task_t.hpp"
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
-#include "procs/node/convert.h"
+#include "procs/runtime/node/convert.h"
 #include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 

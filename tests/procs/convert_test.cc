@@ -1,4 +1,4 @@
-#include "procs/node/convert.h"
+#include "procs/runtime/node/convert.h"
 
 #include <cmath>
 

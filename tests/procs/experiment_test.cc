@@ -15,8 +15,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "procs/launcher/experiment.h"
-#include "procs/launcher/supervisor.h"
+#include "procs/runtime/launcher/experiment.h"
+#include "procs/runtime/launcher/supervisor.h"
 #include "tests/test_temp.h"
 
 namespace ems::launcher {

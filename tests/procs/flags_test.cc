@@ -1,4 +1,4 @@
-#include "procs/flags.h"
+#include "procs/runtime/flags.h"
 
 #include <stdexcept>
 #include <vector>

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "procs/node/impairment.h"
+#include "procs/runtime/node/impairment.h"
 
 namespace ems::procs {
 namespace {
@@ -86,7 +86,9 @@ TEST(Impairment, TheLossRateDoesNotShiftTheOtherDraws) {
   int compared = 0;
   for (int k = 0; k < 1000; ++k) {
     const ImpairmentFate a = FateOf(low, "to_remote", "TASK", k), b = FateOf(high, "to_remote", "TASK", k);
-    if (a.lost) EXPECT_TRUE(b.lost) << k;
+    if (a.lost) {
+      EXPECT_TRUE(b.lost) << k;
+    }
     if (b.lost) continue;
     EXPECT_EQ(a.delays_ms, b.delays_ms) << k;
     ++compared;

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "procs/node/lcm_node.h"
+#include "procs/runtime/node/lcm_node.h"
 
 namespace {
 volatile sig_atomic_t stop = 0;

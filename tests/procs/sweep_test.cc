@@ -1,4 +1,4 @@
-#include "procs/launcher/sweep.h"
+#include "procs/runtime/launcher/sweep.h"
 
 #include <filesystem>
 #include <fstream>

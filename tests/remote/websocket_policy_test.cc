@@ -11,7 +11,7 @@
 #include "learning/remote/openpi_protocol.h"
 #include "learning/remote/websocket_connection.h"
 #include "learning/remote/websocket_policy.h"
-#include "procs/launcher/listening_child.h"
+#include "procs/runtime/launcher/listening_child.h"
 #include "sim/task.h"
 #include "sim/world.h"
 

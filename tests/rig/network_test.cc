@@ -19,7 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ems/sim_state_t.hpp"
-#include "procs/node/channels.h"
+#include "procs/runtime/node/channels.h"
 #include "tests/rig/rig_test_util.h"
 #include "tests/test_temp.h"
 

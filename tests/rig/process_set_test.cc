@@ -30,7 +30,7 @@
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 #include "logger/lcm_log_reader.h"
-#include "procs/node/channels.h"
+#include "procs/runtime/node/channels.h"
 #include "tests/rig/rig_test_util.h"
 
 namespace ems::rig_test {

@@ -14,8 +14,8 @@
 #include "ems/action_chunk_t.hpp"
 #include "ems/arm_command_t.hpp"
 #include "ems/process_status_t.hpp"
-#include "procs/launcher/listening_child.h"
-#include "procs/node/channels.h"
+#include "procs/runtime/launcher/listening_child.h"
+#include "procs/runtime/node/channels.h"
 #include "tests/rig/rig_test_util.h"
 
 namespace ems::rig_test {

@@ -12,8 +12,8 @@
 #include <thread>
 
 #include "logger/lcm_log_reader.h"
-#include "procs/launcher/experiment.h"
-#include "procs/launcher/supervisor.h"
+#include "procs/runtime/launcher/experiment.h"
+#include "procs/runtime/launcher/supervisor.h"
 #include "tests/test_temp.h"
 
 namespace ems::rig_test {

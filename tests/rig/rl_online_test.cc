@@ -9,8 +9,8 @@
 #include "ems/switch_decision_t.hpp"
 #include "learning/rl/switcher_model.h"
 #include "learning/switcher.h"
-#include "procs/launcher/supervisor.h"
-#include "procs/node/channels.h"
+#include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/node/channels.h"
 #include "tests/rig/rig_test_util.h"
 
 namespace ems::rig_test {

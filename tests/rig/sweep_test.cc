@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "procs/launcher/supervisor.h"
+#include "procs/runtime/launcher/supervisor.h"
 #include "tests/rig/rig_test_util.h"
 #include "tests/test_temp.h"
 

@@ -1,0 +1,183 @@
+// arm_driver: ARM_COMMAND (7-D OSC_POSE action) -> JOINT_COMMAND (IK joint targets)
+// with the NaN/range guard, workspace and joint-limit clamps, and (realtime) a
+// watchdog that holds the pose when no command comes within its period.
+#include <cstdio>
+#include <optional>
+#include <stdexcept>
+
+#include "ems/arm_command_t.hpp"
+#include "ems/arm_joints_t.hpp"
+#include "ems/driver_status_t.hpp"
+#include "ems/joint_command_t.hpp"
+#include "procs/runtime/flags.h"
+#include "procs/runtime/node/channels.h"
+#include "procs/runtime/node/convert.h"
+#include "procs/runtime/node/lcm_node.h"
+#include "robot/arm_driver.h"
+#include "sim/world.h"
+
+namespace ems::procs {
+namespace {
+
+constexpr const char* kUsage =
+    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--watchdog-s S]
+                      [--perturb-translation-std S] [--perturb-rotation-std S] [--perturb-seed N]
+
+Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
+DRIVER_STATUS and produce no joint command (lockstep) or a hold (realtime).
+Realtime: when a tick's ARM_JOINTS gets no command within S seconds (default 0.04),
+the driver publishes a hold (the measured joints) and counts it.
+--perturb-*: for collecting DART demonstrations, adds Gaussian noise (action units,
+deterministic in seed, episode and tick) to the motion entries it executes; the log
+keeps the commanded action as the label. Off by default.
+)";
+
+class ArmDriverProcess {
+ public:
+  ArmDriverProcess(LcmNode& node, bool lockstep, double watchdog_s, const robot::ArmDriverConfig& config)
+      : node_(node), lockstep_(lockstep), watchdog_s_(watchdog_s), driver_(sim::RobotBaseInWorld(), config) {
+    node_.Subscribe<arm_joints_t>(channels::kArmJoints, [this](const arm_joints_t& m) { OnJoints(m); });
+    node_.Subscribe<arm_command_t>(channels::kArmCommand, [this](const arm_command_t& m) { OnCommand(m); });
+  }
+
+  void Periodic() {
+    if (!lockstep_ && joints_ && last_commanded_tick_ < joints_->tick &&
+        MonotonicS() - joints_received_s_ > watchdog_s_) {
+      driver_.CountWatchdogHold();
+      PublishHold(joints_->tick);
+    }
+    if (MonotonicS() - last_status_s_ > 0.5) PublishStatus();
+  }
+
+ private:
+  robot::JointVector Measured() const {
+    robot::JointVector q;
+    for (int i = 0; i < robot::kArmDof; ++i) q[i] = joints_->position_rad[i];
+    return q;
+  }
+
+  void OnJoints(const arm_joints_t& m) {
+    const std::string problem = ArmJointsProblem(m);
+    if (!problem.empty()) {  // never turn NaN joints into joint commands
+      ++node_.status().bad_messages;
+      last_error_ = "ARM_JOINTS refused: " + problem;
+      return;
+    }
+    if (joints_ &&
+        (m.episode_id < joints_->episode_id || (m.episode_id == joints_->episode_id && m.tick < joints_->tick))) {
+      ++node_.status().stale_messages;  // an older episode or tick: the world has moved on
+      return;
+    }
+    if (joints_ && m.episode_id == joints_->episode_id && m.tick == joints_->tick) {
+      joints_ = m;  // the sim's re-publish of this tick: the newest valid copy is the one acted on
+      return;
+    }
+    if (!joints_ || m.episode_id != joints_->episode_id) {
+      last_commanded_tick_ = -1;
+      finger_target_m_ = m.finger_position_m[0];
+      node_.status().episode_id = m.episode_id;
+    }
+    joints_ = m;
+    joints_received_s_ = MonotonicS();
+  }
+
+  void OnCommand(const arm_command_t& m) {
+    if (!joints_ || m.episode_id != joints_->episode_id || m.tick != joints_->tick) {
+      ++node_.status().stale_messages;
+      return;
+    }
+    robot::ArmAction action;
+    if (m.action_dim != robot::kSingleArmActionDim || static_cast<int>(m.action.size()) != m.action_dim) {
+      ++node_.status().rejected_actions;
+      last_error_ = "action_dim " + std::to_string(m.action_dim) + ", expected 7";
+      if (!lockstep_) PublishHold(m.tick);
+      return;
+    }
+    for (int i = 0; i < robot::kSingleArmActionDim; ++i) action[i] = m.action[i];
+    const robot::ArmDriver::Result result = driver_.Command(Measured(), action, m.episode_id, m.tick);
+    if (!result.accepted) {
+      ++node_.status().rejected_actions;
+      last_error_ = result.error;
+      if (!lockstep_) PublishHold(m.tick);
+      PublishStatus();
+      return;
+    }
+    ik_position_error_m_ = result.command.ik.position_error_m;
+    ik_orientation_error_rad_ = result.command.ik.orientation_error_rad;
+    finger_target_m_ = result.command.finger_opening_m;
+    Publish(m.tick, result.command, false);
+  }
+
+  void PublishHold(int tick) { Publish(tick, driver_.Hold(Measured(), finger_target_m_), true); }
+
+  void Publish(int tick, const robot::ArmCommand& command, bool hold) {
+    joint_command_t out{};
+    out.utime = joints_->utime;
+    out.episode_id = joints_->episode_id;
+    out.tick = tick;
+    out.num_joints = robot::kArmDof;
+    out.joint_target_rad.assign(command.joints_rad.data(), command.joints_rad.data() + robot::kArmDof);
+    out.num_fingers = 1;
+    out.finger_target_m = {command.finger_opening_m};
+    out.hold = hold;
+    node_.Publish(channels::kJointCommand, out);
+    last_commanded_tick_ = tick;
+  }
+
+  void PublishStatus() {
+    const robot::ArmDriverCounters& c = driver_.counters();
+    driver_status_t status{};
+    status.utime = joints_ ? joints_->utime : 0;
+    status.episode_id = joints_ ? joints_->episode_id : -1;
+    status.tick = joints_ ? joints_->tick : -1;
+    status.commands_accepted = c.accepted;
+    status.rejected_non_finite = c.rejected_non_finite;
+    status.rejected_out_of_range = c.rejected_out_of_range;
+    status.clamped_joint_limits = c.clamped_joint_limits;
+    status.clamped_workspace = c.clamped_workspace;
+    status.watchdog_holds = c.watchdog_holds;
+    status.holding = false;
+    status.ik_position_error_m = ik_position_error_m_;
+    status.ik_orientation_error_rad = ik_orientation_error_rad_;
+    status.last_error = last_error_;
+    node_.Publish(channels::kDriverStatus, status);
+    last_status_s_ = MonotonicS();
+  }
+
+  LcmNode& node_;
+  bool lockstep_;
+  double watchdog_s_;
+  robot::ArmDriver driver_;
+  std::optional<arm_joints_t> joints_;
+  double joints_received_s_ = 0.0;
+  int last_commanded_tick_ = -1;
+  double finger_target_m_ = robot::kPandaMaxFingerOpeningM;
+  double ik_position_error_m_ = 0.0, ik_orientation_error_rad_ = 0.0;
+  std::string last_error_;
+  double last_status_s_ = 0.0;
+};
+
+}  // namespace
+}  // namespace ems::procs
+
+int main(int argc, char** argv) {
+  using namespace ems::procs;
+  return ems::procs::RunMain("ems_arm_driver", [&] {
+    Flags flags(argc, argv, kUsage,
+                {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std",
+                 "perturb-rotation-std", "perturb-seed"},
+                {});
+    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
+    LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
+    ems::robot::ArmDriverConfig config;
+    config.perturbation.translation_std = flags.GetDouble("perturb-translation-std", 0.0);
+    config.perturbation.rotation_std = flags.GetDouble("perturb-rotation-std", 0.0);
+    config.perturbation.seed = static_cast<uint64_t>(flags.GetInt64("perturb-seed", 0));
+    if (config.perturbation.translation_std < 0 || config.perturbation.rotation_std < 0) {
+      throw std::invalid_argument("--perturb-*-std must be >= 0");
+    }
+    ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04), config);
+    node.Run([&] { process.Periodic(); }, 0.005);
+    return 0;
+  });
+}

@@ -1,0 +1,50 @@
+// state_estimator: ARM_JOINTS -> ROBOT_STATE (forward kinematics, filtered EE
+// velocity, gripper state): the s_t the switcher decides on.
+#include <cstdio>
+
+#include "ems/arm_joints_t.hpp"
+#include "ems/robot_state_t.hpp"
+#include "procs/runtime/flags.h"
+#include "procs/runtime/node/channels.h"
+#include "procs/runtime/node/convert.h"
+#include "procs/runtime/node/lcm_node.h"
+#include "robot/state_estimator.h"
+#include "sim/world.h"
+
+int main(int argc, char** argv) {
+  using namespace ems;
+  using namespace ems::procs;
+  return ems::procs::RunMain("ems_state_estimator", [&] {
+    Flags flags(argc, argv,
+                "usage: ems_state_estimator --lcm-url URL [--lcm-buses CH=PORT,...] [--velocity-alpha A]\n\n"
+                "Publishes ROBOT_STATE for every ARM_JOINTS: TCP pose by forward kinematics, TCP\n"
+                "velocity J(q) qd smoothed by an EMA with weight A (default 0.5), gripper state.\n",
+                {"lcm-url", "lcm-buses", "velocity-alpha", "name"}, {});
+    robot::StateEstimatorConfig config;
+    config.velocity_filter_alpha = flags.GetDouble("velocity-alpha", 0.5);
+    if (!(config.velocity_filter_alpha > 0 && config.velocity_filter_alpha <= 1)) {
+      throw std::invalid_argument("--velocity-alpha must be in (0, 1]");
+    }
+    LcmNode node(flags.Get("name", "state_estimator"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
+    robot::StateEstimator estimator(sim::RobotBaseInWorld(), config);
+    int64_t episode_id = -1;
+    node.Subscribe<arm_joints_t>(channels::kArmJoints, [&](const arm_joints_t& m) {
+      CheckSingleArm(m);
+      if (m.episode_id != episode_id) {
+        estimator.Reset();
+        episode_id = m.episode_id;
+        node.status().episode_id = episode_id;
+      }
+      robot::JointVector q, qd;
+      for (int i = 0; i < robot::kArmDof; ++i) {
+        q[i] = m.position_rad[i];
+        qd[i] = m.velocity_rad_s[i];
+      }
+      if (!q.allFinite() || !qd.allFinite()) throw std::invalid_argument("non-finite joints");
+      const robot::ArmState state = estimator.Update(q, qd, m.finger_position_m[0], m.finger_position_m[1]);
+      node.Publish(channels::kRobotState, ToMessage(state, m.episode_id, m.tick, m.utime));
+    });
+    node.Run(nullptr, 0.05);
+    return 0;
+  });
+}

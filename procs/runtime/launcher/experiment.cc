@@ -1,0 +1,1020 @@
+#include "procs/runtime/launcher/experiment.h"
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <cstdio>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "lcmtypes/buses.h"
+#include "learning/action_fuser.h"
+#include "learning/latency_model.h"
+#include "learning/policy.h"
+#include "learning/remote/websocket_config.h"
+#include "learning/switcher.h"
+#include "procs/runtime/launcher/shell.h"
+#include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/node/channels.h"
+#include "procs/runtime/node/impairment.h"
+#include "sim/task.h"
+#include "sim/world.h"
+
+namespace ems::launcher {
+
+namespace {
+
+// Every process of the set, in start order (the runner last).
+const std::vector<std::string>& ProcessNames() {
+  static const std::vector<std::string> names = {"sim",      "renderer",    "state_estimator", "arm_driver", "fuser",
+                                                 "switcher", "slow_policy", "fast_policy",     "runner"};
+  return names;
+}
+
+// The defaults of every field; the experiment file may only set keys that exist here.
+YAML::Node Defaults() {
+  return YAML::Load(R"(
+experiment: experiment     # name: the run folder and results.json carry it
+description: ""
+system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
+clock: lockstep            # lockstep | realtime
+lcm_url: auto              # auto: a free port on 239.255.76.67 with ttl=lcm_ttl
+lcm_ttl: 0                 # 0: packets never leave this network namespace; 1 (opt in): one hop, for
+                           # processes on other hosts (hosts, processes.<name>.host)
+hosts: {}                  # NAME: {netns: NS}: a host as a network namespace (ip netns add NS), joined
+                           # to this one by a link of your own (e.g. a veth pair with multicast routes);
+                           # or NAME: {ssh: USER@HOST, ssh_options: [-p, 2222, ...]}: a machine with the
+                           # same install at the same path, reached by ssh without a password
+lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
+                           # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); shared: every
+                           # channel on lcm_url, one log.lcm
+lcm_bus_ports: {}          # CHANNEL: port for the buses above; empty: free ports, picked at launch
+suite: spatial
+tasks: []                  # empty: every task of the suite
+trials: 1                  # episodes per task
+seed_base: 100000          # evaluation seeds; data collection uses seeds below 100000
+order: tasks               # tasks: all trials of a task, then the next; trials: trial k of every task, then k+1
+fusion: true               # average actions at handoffs
+render:
+  enabled: true
+  size: 128
+  cameras: [agentview, eye_in_hand]
+  jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
+  parallel_views: false    # true: each view on its own thread (same pixels; faster alone, slower beside the rig on 2 cores)
+  llvmpipe_threads: 0      # Mesa's rasteriser threads; 0 draws in the renderer's own thread (no hand-off per draw)
+slow_policy: {kind: expert, executable: 5, redundant: 1, model: "", websocket: {},
+              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
+fast_policy: {kind: expert, executable: 1, redundant: 0, model: "", websocket: {},
+              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
+                           # websocket: the settings of kind websocket (learning::WebsocketPolicyConfig,
+                           # docs/remote_policies.md); every field has a default
+latency_seed: 0            # seeds the modelled latencies (with episode and decision)
+while_waiting: hold        # while a modelled inference is pending the arm: holds, or continues with the queue
+prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
+overlap: incoming          # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
+overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
+switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, slow_probabilities: [], seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn; slow_probabilities: random, one per episode
+timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
+restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20, standby: auto}
+                           # standby (policies only): a loaded second instance takes over at once when
+                           # the policy dies; auto: in the realtime clock only
+processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
+log: {enabled: true, cameras: true, mirror: true}
+                           # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
+                           # mirror: a second lcm-logger of the main URL (not the camera bus) into
+                           # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves
+stop_grace_s: 3.0
+)");
+}
+
+[[noreturn]] void Fail(const std::string& path, const std::string& key, const std::string& problem) {
+  throw std::invalid_argument(path + ": " + key + ": " + problem);
+}
+
+// Merges `overlay` into `base` key by key; keys absent from `base` are errors, except
+// under `open` maps (processes, lcm_bus_ports).
+void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, const std::string& prefix, bool open) {
+  if (!overlay.IsMap()) Fail(path, prefix.empty() ? "(top)" : prefix, "expected a mapping");
+  for (const auto& item : overlay) {
+    const std::string key = item.first.as<std::string>();
+    const std::string full = prefix.empty() ? key : prefix + "." + key;
+    if (!open && !base[key]) Fail(path, full, "unknown key");
+    YAML::Node target = base[key];
+    if (!open && target.IsMap() && !item.second.IsMap()) Fail(path, full, "expected a mapping");
+    if (target.IsMap() && item.second.IsMap()) {
+      // websocket maps are checked field by field by their config struct (ReadWebsocket).
+      Merge(target, item.second, path, full,
+            key == "processes" || key == "lcm_bus_ports" || key == "websocket" || key == "hosts" || open);
+    } else {
+      base[key] = item.second;
+    }
+  }
+}
+
+template <typename T>
+T Get(const YAML::Node& node, const std::string& path, const std::string& key) {
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    Fail(path, key, "cannot read '" + YAML::Dump(node) + "' as the expected type");
+  }
+}
+
+bool IsPolicy(const std::string& process) { return process == "slow_policy" || process == "fast_policy"; }
+
+RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const std::string& key,
+                          RestartPolicy policy) {
+  if (!node) return policy;
+  if (node["when"]) policy.when = Get<std::string>(node["when"], path, key + ".when");
+  if (node["backoff_initial_s"]) policy.backoff_initial_s = Get<double>(node["backoff_initial_s"], path, key);
+  if (node["backoff_max_s"]) policy.backoff_max_s = Get<double>(node["backoff_max_s"], path, key);
+  if (node["max_restarts"]) policy.max_restarts = Get<int>(node["max_restarts"], path, key);
+  if (node["standby"]) policy.standby = Get<std::string>(node["standby"], path, key + ".standby");
+  if (policy.standby != "auto" && policy.standby != "true" && policy.standby != "false") {
+    Fail(path, key + ".standby", "expected auto, true or false, got '" + policy.standby + "'");
+  }
+  static const std::vector<std::string> kKeys = {"when", "backoff_initial_s", "backoff_max_s", "max_restarts",
+                                                 "standby"};
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    if (std::find(kKeys.begin(), kKeys.end(), name) == kKeys.end()) {
+      std::string known;
+      for (const std::string& k : kKeys) known += (known.empty() ? "" : ", ") + k;
+      Fail(path, key + "." + name, "unknown key (known: " + known + ")");
+    }
+  }
+  if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
+    Fail(path, key + ".when", "expected never, on-failure or always, got '" + policy.when + "'");
+  }
+  if (policy.backoff_initial_s <= 0 || policy.backoff_max_s < policy.backoff_initial_s) {
+    Fail(path, key, "backoff must satisfy 0 < backoff_initial_s <= backoff_max_s");
+  }
+  return policy;
+}
+
+// A host of hosts: a network namespace of this machine, or a machine reached over ssh.
+struct Host {
+  std::string netns;
+  std::string ssh;
+  std::vector<std::string> ssh_options;
+};
+
+// A network namespace must exist (ip netns add), and an ssh host must answer (`ssh ...
+// true`, 10 s at most), so that a typo is an error here and not a process that never answers.
+Host ReadHost(const YAML::Node& node, const std::string& path, const std::string& key) {
+  if (!node.IsMap()) Fail(path, key, "expected a mapping {netns: NS} or {ssh: USER@HOST, ssh_options: [...]}");
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    if (name != "netns" && name != "ssh" && name != "ssh_options") {
+      Fail(path, key + "." + name, "unknown key (known: netns, ssh, ssh_options)");
+    }
+  }
+  if (!node["netns"] == !node["ssh"]) Fail(path, key, "needs one of netns: NS or ssh: USER@HOST");
+  Host host;
+  if (node["netns"]) {
+    if (node["ssh_options"]) Fail(path, key + ".ssh_options", "only an ssh host has ssh options");
+    host.netns = Get<std::string>(node["netns"], path, key + ".netns");
+    if (host.netns.empty() || host.netns == "." || host.netns == ".." || host.netns.find('/') != std::string::npos ||
+        !std::filesystem::exists("/var/run/netns/" + host.netns)) {
+      Fail(path, key + ".netns",
+           "no network namespace '" + host.netns + "' (create it with: ip netns add " + host.netns + ")");
+    }
+    return host;
+  }
+  host.ssh = Get<std::string>(node["ssh"], path, key + ".ssh");
+  if (host.ssh.empty() || host.ssh.front() == '-') Fail(path, key + ".ssh", "expected USER@HOST or HOST");
+  if (node["ssh_options"]) {
+    host.ssh_options = Get<std::vector<std::string>>(node["ssh_options"], path, key + ".ssh_options");
+  }
+  std::vector<std::string> probe = {"ssh", "-T", "-o", "BatchMode=yes", "-o", "ConnectTimeout=10"};
+  probe.insert(probe.end(), host.ssh_options.begin(), host.ssh_options.end());
+  probe.insert(probe.end(), {host.ssh, "--", "true"});
+  int status = 0;
+  std::string output = CommandOutput(ShellLine(probe) + " 2>&1 </dev/null", &status);
+  while (!output.empty() && std::isspace(static_cast<unsigned char>(output.back()))) output.pop_back();
+  if (status != 0) {
+    Fail(path, key + ".ssh",
+         "cannot run a command on " + host.ssh + " (" + ShellLine(probe) + " exited " + std::to_string(status) +
+             (output.empty() ? "" : ": " + output) + ")");
+  }
+  return host;
+}
+
+std::map<std::string, Host> ReadHosts(const YAML::Node& node, const std::string& path) {
+  std::map<std::string, Host> hosts;
+  if (!node.IsMap()) Fail(path, "hosts", "expected a mapping NAME: {netns: NS} or NAME: {ssh: USER@HOST}");
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    hosts[name] = ReadHost(item.second, path, "hosts." + name);
+  }
+  return hosts;
+}
+
+// processes.<policy>.network: the link between the rig and a policy on another host.
+procs::ImpairmentConfig ReadNetwork(const YAML::Node& node, const std::string& path, const std::string& key) {
+  if (!node.IsMap())
+    Fail(path, key, "expected a mapping {delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed}");
+  procs::ImpairmentConfig link;
+  for (const auto& field : node) {
+    const std::string name = field.first.as<std::string>();
+    const std::string where = key + "." + name;
+    if (name == "delay_ms")
+      link.delay_ms = Get<double>(field.second, path, where);
+    else if (name == "jitter_ms")
+      link.jitter_ms = Get<double>(field.second, path, where);
+    else if (name == "loss")
+      link.loss = Get<double>(field.second, path, where);
+    else if (name == "duplicate")
+      link.duplicate = Get<double>(field.second, path, where);
+    else if (name == "reorder")
+      link.reorder = Get<double>(field.second, path, where);
+    else if (name == "reorder_extra_ms")
+      link.reorder_extra_ms = Get<double>(field.second, path, where);
+    else if (name == "seed")
+      link.seed = Get<uint64_t>(field.second, path, where);
+    else
+      Fail(path, where, "unknown key (known: delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed)");
+  }
+  try {
+    procs::ValidateImpairment(link);
+  } catch (const std::invalid_argument& error) {
+    Fail(path, key, error.what());
+  }
+  return link;
+}
+
+// learning::WebsocketPolicyConfig from a YAML map and back, through its Serialize:
+// a missing field keeps its default, an unknown one or a wrong type names the key.
+struct YamlReader {
+  const YAML::Node& node;
+  const std::string& path;
+  const std::string& key;
+  std::set<std::string> known;
+  template <typename T>
+  void Visit(const char* name, T* value) {
+    known.insert(name);
+    if (node[name]) *value = Get<T>(node[name], path, key + "." + name);
+  }
+};
+
+struct YamlWriter {
+  YAML::Node node{YAML::NodeType::Map};
+  template <typename T>
+  void Visit(const char* name, T* value) {
+    node[name] = *value;
+  }
+};
+
+learning::WebsocketPolicyConfig ReadWebsocket(const YAML::Node& node, const std::string& path, const std::string& key) {
+  learning::WebsocketPolicyConfig config;
+  if (!node.IsMap()) Fail(path, key, "expected a mapping of websocket settings");
+  YamlReader reader{node, path, key, {}};
+  config.Serialize(&reader);
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    if (!reader.known.count(name)) Fail(path, key + "." + name, "unknown key");
+  }
+  return config;
+}
+
+YAML::Node WriteWebsocket(learning::WebsocketPolicyConfig config) {
+  YamlWriter writer;
+  config.Serialize(&writer);
+  return writer.node;
+}
+
+std::string Join(const std::vector<std::string>& parts) {
+  std::string out;
+  for (const std::string& part : parts) out += (out.empty() ? "" : ",") + part;
+  return out;
+}
+
+}  // namespace
+
+std::string ProcessSpec::Placement() const {
+  if (!netns.empty()) return "network namespace " + netns;
+  if (!ssh_target.empty()) return "ssh " + ssh_target;
+  return "";
+}
+
+void ApplyOverride(YAML::Node& config, const std::string& assignment) {
+  const size_t equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0) {
+    throw std::invalid_argument("--set expects key=value, got '" + assignment + "'");
+  }
+  const std::string key = assignment.substr(0, equals);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(equals + 1));
+  } catch (const YAML::Exception& error) {
+    throw std::invalid_argument("--set " + key + ": value is not YAML: " + error.what());
+  }
+  std::vector<std::string> parts;
+  std::stringstream stream(key);
+  std::string part;
+  while (std::getline(stream, part, '.')) parts.push_back(part);
+  // yaml-cpp nodes are handles: walking with a copy of each child edits the tree.
+  YAML::Node node = config;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!node[parts[i]] || !node[parts[i]].IsMap()) node[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    node.reset(node[parts[i]]);
+  }
+  node[parts.back()] = value;
+}
+
+int PickFreeUdpPort() {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) throw std::runtime_error("cannot create a UDP socket to pick a port");
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_ANY);
+  address.sin_port = 0;
+  socklen_t length = sizeof(address);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0 ||
+      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
+    close(fd);
+    throw std::runtime_error("cannot bind a UDP socket to pick a port");
+  }
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+std::string LocalLcmUrl(int port) {
+  // A large receive buffer (capped by net.core.rmem_max, which ./ems raises as root):
+  // with ~10 processes on 2 cores a receiver can be descheduled for several 100 KB
+  // camera frames, and lcm-logger must not drop any of them.
+  return "udpm://239.255.76.67:" + std::to_string(port) + "?ttl=0&recv_buf_size=8388608";
+}
+
+namespace {
+
+// What LoadExperiment's steps share. `config` (defaults <- file <- overrides) is completed
+// as it is resolved (absolute model paths, the URL and ports used) and is written to the
+// run folder as run.
+struct Resolution {
+  std::string path;  // the experiment file, for messages
+  YAML::Node config;
+  std::string bin_dir, run_dir, repo_root;
+  std::set<int> taken_ports = {0};  // no second bus or link may use these
+  std::map<std::string, Host> hosts;
+};
+
+// The episodes the runner plays.
+struct RunPlan {
+  std::string suite, order;
+  std::vector<std::string> tasks;
+  int trials = 0;
+  long long seed_base = 0;
+};
+
+// The fuser's handling of modelled inference delays.
+struct FuserSettings {
+  std::string while_waiting, overlap;
+  int prefetch_ticks = 0;
+  long long latency_seed = 0;
+};
+
+std::string Number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.17g", value);
+  return text;
+}
+
+std::string RepoPath(const Resolution& r, const std::string& relative) {
+  return !relative.empty() && relative.front() != '/' ? r.repo_root + "/" + relative : relative;
+}
+
+YAML::Node ReadConfig(const std::string& path, const std::vector<std::string>& overrides) {
+  YAML::Node file;
+  try {
+    file = YAML::LoadFile(path);
+  } catch (const YAML::Exception& error) {
+    throw std::invalid_argument("cannot read experiment " + path + ": " + error.what());
+  }
+  if (file.IsNull()) file = YAML::Node(YAML::NodeType::Map);
+  for (const std::string& assignment : overrides) ApplyOverride(file, assignment);
+  YAML::Node config = Defaults();
+  Merge(config, file, path, "", false);
+  return config;
+}
+
+// lcm_url and lcm_ttl: the run's URL ("auto": the launcher's free port).
+std::string ResolveUrl(Resolution& r, const std::string& lcm_url) {
+  const std::string url = Get<std::string>(r.config["lcm_url"], r.path, "lcm_url");
+  std::string resolved = url == "auto" ? lcm_url : url;
+  const int ttl = Get<int>(r.config["lcm_ttl"], r.path, "lcm_ttl");
+  if (ttl != 0 && ttl != 1) Fail(r.path, "lcm_ttl", "must be 0 (this host only) or 1 (one hop to another host)");
+  if (url == "auto" && ttl == 1) {
+    const size_t at = resolved.find("ttl=0");
+    if (at != std::string::npos) resolved.replace(at, 5, "ttl=1");
+  }
+  r.config["lcm_url"] = resolved;
+  return resolved;
+}
+
+// lcm_buses and lcm_bus_ports: the channels on a port of their own.
+std::map<std::string, int> ResolveBuses(Resolution& r, const std::string& url) {
+  const std::string bus_mode = Get<std::string>(r.config["lcm_buses"], r.path, "lcm_buses");
+  std::vector<std::string> own_bus;
+  // Only CAMERAS may leave the shared bus: its readers match frames to ticks by the tick
+  // field, while the other channels' readers rely on the order messages are published in,
+  // which only one socket keeps (a bus per channel measured 3x slower: the arm driver
+  // saw ARM_COMMAND(t) before ARM_JOINTS(t) and waited for the 1 s republish).
+  if (bus_mode == "cameras") {
+    own_bus = {procs::channels::kCameras};
+  } else if (bus_mode != "shared") {
+    Fail(r.path, "lcm_buses", "expected cameras or shared, got '" + bus_mode + "'");
+  }
+  const auto given_ports = Get<std::map<std::string, int>>(r.config["lcm_bus_ports"], r.path, "lcm_bus_ports");
+  // Never the run's own port: a bus must be a group of its own.
+  if (!own_bus.empty()) r.taken_ports.insert(buses::PortOf(url));
+  std::map<std::string, int> bus_ports;
+  for (const std::string& channel : own_bus) {
+    const auto given = given_ports.find(channel);
+    int port = given != given_ports.end() ? given->second : 0;
+    if (given != given_ports.end() && (port < 1 || port > 65535)) {
+      Fail(r.path, "lcm_bus_ports." + channel, "must be a port 1..65535");
+    }
+    while (port == 0 || (given == given_ports.end() && r.taken_ports.count(port))) port = PickFreeUdpPort();
+    r.taken_ports.insert(port);
+    bus_ports[channel] = port;
+  }
+  for (const auto& [channel, port] : given_ports) {
+    if (!bus_ports.count(channel)) {
+      Fail(r.path, "lcm_bus_ports." + channel, "is not on a bus of its own under lcm_buses: " + bus_mode);
+    }
+  }
+  YAML::Node recorded_ports(YAML::NodeType::Map);
+  for (const auto& [channel, port] : bus_ports) recorded_ports[channel] = port;
+  r.config["lcm_bus_ports"] = recorded_ports;
+  return bus_ports;
+}
+
+RunPlan ReadRunPlan(const Resolution& r) {
+  RunPlan plan;
+  plan.suite = Get<std::string>(r.config["suite"], r.path, "suite");
+  plan.tasks = Get<std::vector<std::string>>(r.config["tasks"], r.path, "tasks");
+  if (plan.tasks.empty() && sim::TasksInSuite(plan.suite).empty()) {
+    Fail(r.path, "suite", "no tasks in suite '" + plan.suite + "'");
+  }
+  for (const std::string& task : plan.tasks) {
+    try {
+      sim::FindTask(task);
+    } catch (const std::invalid_argument& error) {
+      Fail(r.path, "tasks", error.what());
+    }
+  }
+  plan.trials = Get<int>(r.config["trials"], r.path, "trials");
+  if (plan.trials < 1) Fail(r.path, "trials", "must be at least 1");
+  plan.seed_base = Get<long long>(r.config["seed_base"], r.path, "seed_base");
+  plan.order = Get<std::string>(r.config["order"], r.path, "order");
+  if (plan.order != "tasks" && plan.order != "trials") {
+    Fail(r.path, "order", "must be tasks or trials, got '" + plan.order + "'");
+  }
+  return plan;
+}
+
+// <slot>.latency: a --set of the whole map (slow_policy.latency={kind: fixed, mean_ms:
+// 120}) may leave fields out: they keep their defaults, and the map is written back complete.
+void ResolveLatency(Resolution& r, const char* slot) {
+  YAML::Node latency = r.config[slot]["latency"];
+  const std::string key = std::string(slot) + ".latency";
+  if (!latency.IsMap()) Fail(r.path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
+  for (const auto& item : latency) {
+    static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
+    if (!kFields.count(item.first.as<std::string>()))
+      Fail(r.path, key + "." + item.first.as<std::string>(), "unknown key");
+  }
+  learning::LatencyConfig model;
+  auto field = [&](const char* name, auto fallback) {
+    return latency[name] ? Get<decltype(fallback)>(latency[name], r.path, key + "." + name) : fallback;
+  };
+  model.kind = field("kind", std::string("none"));
+  model.mean_ms = field("mean_ms", 0.0);
+  model.std_ms = field("std_ms", 0.0);
+  model.min_ms = field("min_ms", 0.0);
+  model.file = RepoPath(r, field("file", std::string()));
+  model.order = field("order", std::string("sequential"));
+  latency["kind"] = model.kind;
+  latency["mean_ms"] = model.mean_ms;
+  latency["std_ms"] = model.std_ms;
+  latency["min_ms"] = model.min_ms;
+  latency["file"] = model.file;
+  latency["order"] = model.order;
+  try {
+    learning::LatencyModel check(model);
+  } catch (const std::invalid_argument& error) {
+    Fail(r.path, std::string(slot), error.what());
+  }
+}
+
+// slow_policy or fast_policy: the policy must load here (a missing or mismatched model
+// is an error before anything starts), and its latency model be valid.
+void ResolvePolicySlot(Resolution& r, const char* slot) {
+  learning::PolicyConfig policy;
+  policy.kind = Get<std::string>(r.config[slot]["kind"], r.path, std::string(slot) + ".kind");
+  policy.executable_actions = Get<int>(r.config[slot]["executable"], r.path, std::string(slot) + ".executable");
+  policy.redundant_actions = Get<int>(r.config[slot]["redundant"], r.path, std::string(slot) + ".redundant");
+  policy.model_path = Get<std::string>(r.config[slot]["model"], r.path, std::string(slot) + ".model");
+  if (!policy.model_path.empty() && policy.model_path.front() != '/') {
+    policy.model_path = RepoPath(r, policy.model_path);
+    r.config[slot]["model"] = policy.model_path;
+  }
+  policy.websocket = ReadWebsocket(r.config[slot]["websocket"], r.path, std::string(slot) + ".websocket");
+  r.config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
+  try {
+    learning::MakePolicy(policy);
+  } catch (const std::exception& error) {
+    Fail(r.path, slot, error.what());
+  }
+  ResolveLatency(r, slot);
+}
+
+FuserSettings ReadFuserSettings(const Resolution& r, const std::string& clock) {
+  FuserSettings f;
+  f.while_waiting = Get<std::string>(r.config["while_waiting"], r.path, "while_waiting");
+  if (f.while_waiting != "hold" && f.while_waiting != "continue") {
+    Fail(r.path, "while_waiting",
+         "expected hold (the arm stands still while a modelled inference is pending) or "
+         "continue (it executes what the queue still holds), got '" +
+             f.while_waiting + "'");
+  }
+  if (f.while_waiting == "continue" && clock != "lockstep") {
+    Fail(r.path, "while_waiting", "continue is built for the lockstep clock only so far");
+  }
+  f.prefetch_ticks = Get<int>(r.config["prefetch_ticks"], r.path, "prefetch_ticks");
+  if (f.prefetch_ticks < 0) Fail(r.path, "prefetch_ticks", "must be >= 0");
+  if (f.prefetch_ticks > 0 && f.while_waiting != "continue") {
+    Fail(r.path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+  }
+  f.overlap = Get<std::string>(r.config["overlap"], r.path, "overlap");
+  try {
+    learning::ParseOverlapMerge(f.overlap);
+  } catch (const std::invalid_argument& error) {
+    Fail(r.path, "overlap", error.what());
+  }
+  const double overlap_k = Get<double>(r.config["overlap_k"], r.path, "overlap_k");
+  if (!(overlap_k >= 0.0) || !std::isfinite(overlap_k)) Fail(r.path, "overlap_k", "must be a finite number >= 0");
+  f.latency_seed = Get<long long>(r.config["latency_seed"], r.path, "latency_seed");
+  if (f.latency_seed < 0) Fail(r.path, "latency_seed", "must be >= 0");
+  return f;
+}
+
+// switcher: it must be constructible here (a missing model is an error before start-up).
+learning::SwitcherConfig ResolveSwitcher(Resolution& r) {
+  YAML::Node node = r.config["switcher"];
+  learning::SwitcherConfig switcher;
+  switcher.kind = Get<std::string>(node["kind"], r.path, "switcher.kind");
+  switcher.every_k = Get<int>(node["every_k"], r.path, "switcher.every_k");
+  switcher.slow_probability = Get<double>(node["slow_probability"], r.path, "switcher.slow_probability");
+  switcher.slow_probabilities =
+      Get<std::vector<double>>(node["slow_probabilities"], r.path, "switcher.slow_probabilities");
+  const long long seed = Get<long long>(node["seed"], r.path, "switcher.seed");
+  if (seed < 0) Fail(r.path, "switcher.seed", "must be >= 0");
+  switcher.seed = static_cast<uint64_t>(seed);
+  switcher.slow_chunk_length = Get<int>(r.config["slow_policy"]["executable"], r.path, "slow_policy.executable");
+  for (const char* key : {"model", "train_dir"}) {
+    std::string dir = Get<std::string>(node[key], r.path, std::string("switcher.") + key);
+    if (!dir.empty() && dir.front() != '/') {
+      dir = RepoPath(r, dir);
+      node[key] = dir;
+    }
+    (std::string(key) == "model" ? switcher.model_dir : switcher.train_dir) = dir;
+  }
+  try {
+    learning::MakeSwitcher(switcher);
+  } catch (const std::exception& error) {
+    Fail(r.path, "switcher", error.what());
+  }
+  return switcher;
+}
+
+// processes.<name>: known processes, known keys, hosts that exist, the ones the rig needs.
+void ValidateProcesses(const Resolution& r, const std::string& url) {
+  for (const auto& item : r.config["processes"]) {
+    const std::string name = item.first.as<std::string>();
+    const std::string where = "processes." + name;
+    bool known = false;
+    for (const std::string& process : ProcessNames()) known = known || process == name;
+    if (!known) Fail(r.path, where, "unknown process (known: " + Join(ProcessNames()) + ")");
+    if (!item.second.IsMap()) Fail(r.path, where, "expected a mapping {enabled, restart, flags}");
+    const bool policy = IsPolicy(name);
+    for (const auto& field : item.second) {
+      const std::string key = field.first.as<std::string>();
+      if (key == "network" && !policy) {
+        Fail(r.path, where + ".network", "only a policy (slow_policy, fast_policy) can sit behind a link");
+      }
+      if (key != "enabled" && key != "restart" && key != "flags" && key != "network" && key != "host") {
+        Fail(r.path, where + "." + key,
+             std::string("unknown key (known: enabled, restart, flags, host") + (policy ? ", network)" : ")"));
+      }
+      if (key == "host") {
+        const std::string host = Get<std::string>(field.second, r.path, where + ".host");
+        if (!r.hosts.count(host)) Fail(r.path, where + ".host", "no host '" + host + "' under hosts");
+        if (name == "runner") Fail(r.path, "processes.runner.host", "the runner stays with the launcher");
+        if (url.find("ttl=0") != std::string::npos || url.find("ttl=") == std::string::npos) {
+          Fail(r.path, where + ".host",
+               "a process on another host needs lcm_ttl: 1, or ttl=1 in an explicit lcm_url (with TTL 0 no packet "
+               "leaves this namespace)");
+        }
+      }
+    }
+    if (policy && item.second["network"]) ReadNetwork(item.second["network"], r.path, where + ".network");
+    // Without these the rig cannot run an episode: the runner would re-send RESET forever.
+    static const std::set<std::string> kRequired = {"sim",   "state_estimator", "arm_driver",
+                                                    "fuser", "switcher",        "runner"};
+    if (kRequired.count(name) && item.second["enabled"] &&
+        !Get<bool>(item.second["enabled"], r.path, where + ".enabled")) {
+      Fail(r.path, where + ".enabled", "the rig cannot run without its " + name);
+    }
+  }
+}
+
+void ValidateTimeouts(const Resolution& r) {
+  const YAML::Node& timeouts = r.config["timeouts"];
+  for (const char* key : {"rerequest_s", "stall_s", "startup_s", "republish_s"}) {
+    const double seconds = Get<double>(timeouts[key], r.path, std::string("timeouts.") + key);
+    if (!(seconds > 0)) Fail(r.path, std::string("timeouts.") + key, "must be > 0 s, got " + std::to_string(seconds));
+  }
+  if (Get<int>(timeouts["hold_after"], r.path, "timeouts.hold_after") < 1) {
+    Fail(r.path, "timeouts.hold_after", "must be at least 1 re-request");
+  }
+}
+
+// render: sizes in range and cameras the scene has.
+void ValidateRender(const Resolution& r, const RunPlan& plan) {
+  const YAML::Node& render = r.config["render"];
+  const int size = Get<int>(render["size"], r.path, "render.size");
+  if (size < 16 || size > 1024) Fail(r.path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
+  const int llvmpipe = Get<int>(render["llvmpipe_threads"], r.path, "render.llvmpipe_threads");
+  if (llvmpipe < 0 || llvmpipe > 16) Fail(r.path, "render.llvmpipe_threads", "must be 0..16");
+  const int quality = Get<int>(render["jpeg_quality"], r.path, "render.jpeg_quality");
+  if (quality < 0 || quality > 100) Fail(r.path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
+  const auto cameras = Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras");
+  if (cameras.empty()) Fail(r.path, "render.cameras", "name at least one camera");
+  const sim::World scene(plan.tasks.empty() ? *sim::TasksInSuite(plan.suite).front()
+                                            : sim::FindTask(plan.tasks.front()));
+  std::vector<std::string> known_cameras;
+  for (int i = 0; i < scene.model().ncam; ++i) known_cameras.push_back(mj_id2name(&scene.model(), mjOBJ_CAMERA, i));
+  for (const std::string& camera : cameras) {
+    if (mj_name2id(&scene.model(), mjOBJ_CAMERA, camera.c_str()) < 0) {
+      Fail(r.path, "render.cameras", "no camera '" + camera + "' in the scene (known: " + Join(known_cameras) + ")");
+    }
+  }
+}
+
+// What LoadExperiment's command builders need beyond the Resolution.
+struct Resolved {
+  std::string clock;
+  bool render_enabled = false;
+  RunPlan plan;
+  FuserSettings fuser;
+  learning::SwitcherConfig switcher;
+};
+
+std::vector<std::string> RendererArgv(const Resolution& r) {
+  const YAML::Node& render = r.config["render"];
+  std::vector<std::string> a = {r.bin_dir + "/ems_renderer",
+                                "--size",
+                                render["size"].as<std::string>(),
+                                "--cameras",
+                                Join(Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras")),
+                                "--jpeg-quality",
+                                render["jpeg_quality"].as<std::string>()};
+  if (Get<bool>(render["parallel_views"], r.path, "render.parallel_views")) a.push_back("--parallel-views");
+  a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
+  return a;
+}
+
+std::vector<std::string> FuserArgv(const Resolution& r, const Resolved& s) {
+  const YAML::Node& t = r.config["timeouts"];
+  const std::string fusion = Get<bool>(r.config["fusion"], r.path, "fusion") ? "true" : "false";
+  std::vector<std::string> a = {r.bin_dir + "/ems_fuser",
+                                "--clock",
+                                s.clock,
+                                "--fusion",
+                                fusion,
+                                "--rerequest-s",
+                                t["rerequest_s"].as<std::string>(),
+                                "--hold-after",
+                                t["hold_after"].as<std::string>()};
+  for (const char* slot : {"slow", "fast"}) {
+    const YAML::Node& latency = r.config[std::string(slot) + "_policy"]["latency"];
+    if (latency["kind"].as<std::string>() == "none") continue;
+    const std::string flag = std::string("--") + slot + "-latency-";
+    a.insert(a.end(),
+             {flag + "kind", latency["kind"].as<std::string>(), flag + "mean-ms", latency["mean_ms"].as<std::string>(),
+              flag + "std-ms", latency["std_ms"].as<std::string>(), flag + "min-ms",
+              latency["min_ms"].as<std::string>(), flag + "order", latency["order"].as<std::string>()});
+    if (!latency["file"].as<std::string>().empty())
+      a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
+  }
+  if (s.fuser.latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(s.fuser.latency_seed)});
+  if (s.fuser.while_waiting == "continue") {
+    a.insert(a.end(), {"--while-waiting", "continue", "--prefetch-ticks", std::to_string(s.fuser.prefetch_ticks),
+                       "--overlap", s.fuser.overlap, "--ensemble-k", r.config["overlap_k"].as<std::string>()});
+  }
+  return a;
+}
+
+std::vector<std::string> SwitcherArgv(const Resolution& r, const learning::SwitcherConfig& switcher) {
+  std::vector<std::string> a = {r.bin_dir + "/ems_switcher",
+                                "--kind",
+                                switcher.kind,
+                                "--every-k",
+                                std::to_string(switcher.every_k),
+                                "--slow-chunk",
+                                std::to_string(switcher.slow_chunk_length)};
+  if (switcher.kind == "random") {
+    a.insert(a.end(),
+             {"--slow-probability", Number(switcher.slow_probability), "--seed", std::to_string(switcher.seed)});
+    if (!switcher.slow_probabilities.empty()) {
+      std::string list;
+      for (const double p : switcher.slow_probabilities) list += (list.empty() ? "" : ",") + Number(p);
+      a.insert(a.end(), {"--slow-probabilities", list});
+    }
+  }
+  if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
+  if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
+  return a;
+}
+
+std::vector<std::string> PolicyArgv(const Resolution& r, const std::string& name, const std::string& clock) {
+  const YAML::Node& p = r.config[name];
+  std::vector<std::string> a = {r.bin_dir + "/ems_policy",
+                                "--clock",
+                                clock,
+                                "--slot",
+                                name == "slow_policy" ? "slow" : "fast",
+                                "--kind",
+                                p["kind"].as<std::string>(),
+                                "--executable",
+                                p["executable"].as<std::string>(),
+                                "--redundant",
+                                p["redundant"].as<std::string>()};
+  if (!p["model"].as<std::string>().empty()) a.insert(a.end(), {"--model", p["model"].as<std::string>()});
+  if (p["kind"].as<std::string>() == "websocket") {
+    a.insert(a.end(),
+             {"--websocket",
+              learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], r.path, name + ".websocket")).dump()});
+  }
+  return a;
+}
+
+std::vector<std::string> RunnerArgv(const Resolution& r, const Resolved& s, const std::string& experiment,
+                                    const std::vector<std::string>& expected) {
+  const YAML::Node& t = r.config["timeouts"];
+  std::vector<std::string> a = {r.bin_dir + "/ems_runner",
+                                "--experiment",
+                                experiment,
+                                "--system",
+                                r.config["system"].as<std::string>(),
+                                "--clock",
+                                s.clock,
+                                "--suite",
+                                s.plan.suite,
+                                "--tasks",
+                                Join(s.plan.tasks),
+                                "--trials",
+                                std::to_string(s.plan.trials),
+                                "--seed-base",
+                                std::to_string(s.plan.seed_base),
+                                "--order",
+                                s.plan.order,
+                                "--out",
+                                r.run_dir + "/results.json",
+                                "--expect",
+                                Join(expected),
+                                "--startup-timeout-s",
+                                t["startup_s"].as<std::string>(),
+                                "--stall-timeout-s",
+                                t["stall_s"].as<std::string>()};
+  if (!s.switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
+  return a;
+}
+
+// The command of one rig process, without its transport flags.
+std::vector<std::string> ProcessArgv(const Resolution& r, const Resolved& s, const std::string& name,
+                                     const std::string& experiment, const std::vector<std::string>& expected) {
+  if (name == "sim") {
+    std::vector<std::string> a = {r.bin_dir + "/ems_sim", "--clock", s.clock, "--republish-s",
+                                  r.config["timeouts"]["republish_s"].as<std::string>()};
+    // Lockstep with rendering: a tick advances only once its images are out.
+    if (s.render_enabled && s.clock == "lockstep") a.push_back("--wait-cameras");
+    return a;
+  }
+  if (name == "renderer") return RendererArgv(r);
+  if (name == "state_estimator") return {r.bin_dir + "/ems_state_estimator"};
+  if (name == "arm_driver") return {r.bin_dir + "/ems_arm_driver", "--clock", s.clock};
+  if (name == "fuser") return FuserArgv(r, s);
+  if (name == "switcher") return SwitcherArgv(r, s.switcher);
+  if (IsPolicy(name)) return PolicyArgv(r, name, s.clock);
+  if (name == "runner") return RunnerArgv(r, s, experiment, expected);
+  throw std::logic_error("no command for process " + name);
+}
+
+// A policy on a host of its own: its own port (and bus ports) of the group, and a relay
+// between it and the rig that impairs every datagram (procs/nodes/relay_node.cc). Sets the
+// policy's *url and *buses.
+ProcessSpec LinkRelay(Resolution& r, const std::string& name, const procs::ImpairmentConfig& link,
+                      const std::string& rig_url, const std::map<std::string, int>& rig_buses,
+                      const RestartPolicy& restart, std::string* url, std::map<std::string, int>* buses) {
+  const auto free_port = [&r] {
+    int port = 0;
+    while (port == 0 || r.taken_ports.count(port)) port = PickFreeUdpPort();
+    r.taken_ports.insert(port);
+    return port;
+  };
+  r.taken_ports.insert(buses::PortOf(rig_url));
+  for (const auto& [channel, port] : rig_buses) r.taken_ports.insert(port);
+  *url = buses::WithPort(rig_url, free_port());
+  for (auto& [channel, port] : *buses) port = free_port();
+  ProcessSpec relay;
+  relay.name = name + "_link";
+  relay.restart = restart;
+  relay.argv = {r.bin_dir + "/ems_relay",
+                "--lcm-url",
+                rig_url,
+                "--remote-url",
+                *url,
+                "--to-remote",
+                Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
+                      procs::channels::kSimState, procs::channels::kCameras}),
+                "--from-remote",
+                Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
+                      procs::channels::kProcessStatus}),
+                "--delay-ms",
+                Number(link.delay_ms),
+                "--jitter-ms",
+                Number(link.jitter_ms),
+                "--loss",
+                Number(link.loss),
+                "--duplicate",
+                Number(link.duplicate),
+                "--reorder",
+                Number(link.reorder),
+                "--reorder-extra-ms",
+                Number(link.reorder_extra_ms),
+                "--seed",
+                std::to_string(link.seed),
+                "--stats",
+                r.run_dir + "/" + relay.name + ".json",
+                "--name",
+                relay.name};
+  if (!rig_buses.empty()) {
+    relay.argv.insert(relay.argv.end(),
+                      {"--lcm-buses", buses::Format(rig_buses), "--remote-buses", buses::Format(*buses)});
+  }
+  return relay;
+}
+
+// The stock lcm-logger of the main URL, its mirror, and one per bus of its own.
+std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experiment, const RestartPolicy& restart) {
+  const std::string& url = experiment.lcm_url;
+  ProcessSpec logger;
+  logger.name = "lcm-logger";
+  logger.is_logger = true;
+  // A killed logger is respawned like any process; the supervisor points the new one at
+  // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
+  // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
+  logger.restart = restart;
+  logger.argv = {"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", r.run_dir + "/log.lcm"};
+  const bool cameras = Get<bool>(r.config["log"]["cameras"], r.path, "log.cameras");
+  if (!cameras && !experiment.bus_ports.count(procs::channels::kCameras)) {
+    // LCM anchors the pattern (^...$) and matches it with GLib's PCRE regexes.
+    logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
+  }
+  std::vector<ProcessSpec> loggers = {logger};
+  // A redundant logger of the main URL: a killed logger's gap (unflushed events and the
+  // respawn) is in the mirror, and LcmLogReader fills it from there. The buses (the
+  // camera frames) are not mirrored.
+  if (Get<bool>(r.config["log"]["mirror"], r.path, "log.mirror")) {
+    ProcessSpec mirror = logger;
+    mirror.name = "lcm-logger-mirror";
+    mirror.argv.back() = r.run_dir + "/mirror/log.lcm";
+    loggers.push_back(mirror);
+  }
+  // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
+  for (const auto& [channel, port] : experiment.bus_ports) {
+    if (channel == procs::channels::kCameras && !cameras) continue;
+    ProcessSpec bus_logger = logger;
+    bus_logger.name = "lcm-logger-" + channel;
+    bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(url, port), "--force", "--quiet",
+                       "--flush-interval=20", r.run_dir + "/log." + channel + ".lcm"};
+    loggers.push_back(bus_logger);
+  }
+  return loggers;
+}
+
+// Every enabled rig process (and the relay of a policy behind a link), in start order.
+void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart, Experiment& experiment) {
+  const YAML::Node processes = r.config["processes"];
+  std::vector<std::string> expected;  // the heartbeats the runner waits for
+  for (const std::string& name : ProcessNames()) {
+    const YAML::Node overrides_node = processes[name];
+    const std::string where = "processes." + name;
+    const bool enabled = overrides_node && overrides_node["enabled"]
+                             ? Get<bool>(overrides_node["enabled"], r.path, where + ".enabled")
+                             : (name != "renderer" || s.render_enabled);
+    if (!enabled) continue;
+    ProcessSpec spec;
+    spec.name = name;
+    spec.is_runner = name == "runner";
+    if (overrides_node && overrides_node["host"]) {
+      const Host& host = r.hosts.at(overrides_node["host"].as<std::string>());
+      spec.netns = host.netns;
+      spec.ssh_target = host.ssh;
+      spec.ssh_options = host.ssh_options;
+    }
+    spec.restart =
+        ReadRestart(overrides_node ? overrides_node["restart"] : YAML::Node(), r.path, where + ".restart", restart);
+    const bool is_policy = IsPolicy(name);
+    if (!is_policy && overrides_node && overrides_node["restart"] && overrides_node["restart"]["standby"] &&
+        spec.restart.standby == "true") {
+      Fail(r.path, where + ".restart.standby", "only a policy (slow_policy, fast_policy) has a standby");
+    }
+    // A standby waits for SIGUSR1, which cannot reach a process behind ssh.
+    if (!spec.ssh_target.empty() && overrides_node && overrides_node["restart"] &&
+        overrides_node["restart"]["standby"] && spec.restart.standby == "true") {
+      Fail(r.path, where + ".restart.standby", "a process on an ssh host has no standby");
+    }
+    spec.standby = is_policy && spec.ssh_target.empty() &&
+                   (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
+    spec.argv = ProcessArgv(r, s, name, experiment.name, expected);
+    std::string url = experiment.lcm_url;
+    std::map<std::string, int> process_buses = experiment.bus_ports;
+    if (overrides_node && overrides_node["network"]) {
+      const procs::ImpairmentConfig link = ReadNetwork(overrides_node["network"], r.path, where + ".network");
+      ProcessSpec relay =
+          LinkRelay(r, name, link, experiment.lcm_url, experiment.bus_ports, spec.restart, &url, &process_buses);
+      expected.push_back(relay.name);
+      experiment.processes.push_back(relay);
+    }
+    spec.argv.insert(spec.argv.end(), {"--lcm-url", url, "--name", name});
+    if (!process_buses.empty()) spec.argv.insert(spec.argv.end(), {"--lcm-buses", buses::Format(process_buses)});
+    if (overrides_node && overrides_node["flags"]) {
+      for (const std::string& flag : Get<std::vector<std::string>>(overrides_node["flags"], r.path, where + ".flags")) {
+        spec.argv.push_back(flag);
+      }
+    }
+    if (!spec.is_runner) expected.push_back(name);
+    experiment.processes.push_back(spec);
+  }
+}
+
+}  // namespace
+
+Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
+                          const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
+                          const std::string& repo_root) {
+  Resolution r;
+  r.path = path;
+  r.config = ReadConfig(path, overrides);
+  r.bin_dir = bin_dir;
+  r.run_dir = run_dir;
+  r.repo_root = repo_root;
+  Experiment experiment;
+  experiment.name = Get<std::string>(r.config["experiment"], path, "experiment");
+  experiment.clock = Get<std::string>(r.config["clock"], path, "clock");
+  if (experiment.clock != "lockstep" && experiment.clock != "realtime") {
+    Fail(path, "clock", "expected lockstep or realtime, got '" + experiment.clock + "'");
+  }
+  experiment.lcm_url = ResolveUrl(r, lcm_url);
+  r.hosts = ReadHosts(r.config["hosts"], path);
+  experiment.bus_ports = ResolveBuses(r, experiment.lcm_url);
+  experiment.stop_grace_s = Get<double>(r.config["stop_grace_s"], path, "stop_grace_s");
+
+  // Validate what the processes would otherwise only reject after start-up.
+  Resolved s;
+  s.clock = experiment.clock;
+  s.plan = ReadRunPlan(r);
+  for (const char* slot : {"slow_policy", "fast_policy"}) ResolvePolicySlot(r, slot);
+  s.fuser = ReadFuserSettings(r, experiment.clock);
+  s.switcher = ResolveSwitcher(r);
+  const RestartPolicy restart = ReadRestart(r.config["restart"], path, "restart", RestartPolicy());
+  ValidateProcesses(r, experiment.lcm_url);
+  ValidateTimeouts(r);
+  ValidateRender(r, s.plan);
+
+  s.render_enabled = Get<bool>(r.config["render"]["enabled"], path, "render.enabled");
+  const YAML::Node processes = r.config["processes"];
+  if (processes["renderer"] && processes["renderer"]["enabled"]) {
+    s.render_enabled = Get<bool>(processes["renderer"]["enabled"], path, "processes.renderer.enabled");
+  }
+  AddProcesses(r, s, restart, experiment);
+  if (Get<bool>(r.config["log"]["enabled"], path, "log.enabled")) {
+    const std::vector<ProcessSpec> loggers = Loggers(r, experiment, restart);
+    experiment.processes.insert(experiment.processes.begin(), loggers.begin(), loggers.end());
+  }
+  experiment.resolved = r.config;
+  return experiment;
+}
+
+}  // namespace ems::launcher

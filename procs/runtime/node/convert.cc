@@ -1,0 +1,103 @@
+#include "procs/runtime/node/convert.h"
+
+#include <cmath>
+
+#include <stdexcept>
+
+namespace ems::procs {
+
+robot_state_t ToMessage(const robot::ArmState& s, int64_t episode_id, int32_t tick, int64_t utime) {
+  robot_state_t m{};
+  m.utime = utime;
+  m.episode_id = episode_id;
+  m.tick = tick;
+  m.num_arms = 1;
+  m.ee_position_m = {{s.ee_position_m.x(), s.ee_position_m.y(), s.ee_position_m.z()}};
+  m.ee_quaternion_wxyz = {{s.ee_orientation.w(), s.ee_orientation.x(), s.ee_orientation.y(), s.ee_orientation.z()}};
+  m.ee_axis_angle_rad = {{s.ee_axis_angle_rad.x(), s.ee_axis_angle_rad.y(), s.ee_axis_angle_rad.z()}};
+  m.ee_linear_velocity_m_s = {
+      {s.ee_linear_velocity_m_s.x(), s.ee_linear_velocity_m_s.y(), s.ee_linear_velocity_m_s.z()}};
+  m.ee_angular_velocity_rad_s = {
+      {s.ee_angular_velocity_rad_s.x(), s.ee_angular_velocity_rad_s.y(), s.ee_angular_velocity_rad_s.z()}};
+  m.gripper_fingers_m = {{s.finger_left_m, s.finger_right_m}};
+  m.gripper_closed = {s.gripper_closed};
+  m.num_joints = robot::kArmDof;
+  m.joint_position_rad.assign(s.joints_rad.data(), s.joints_rad.data() + robot::kArmDof);
+  m.joint_velocity_rad_s.assign(s.joint_velocities_rad_s.data(), s.joint_velocities_rad_s.data() + robot::kArmDof);
+  return m;
+}
+
+robot::ArmState FromMessage(const robot_state_t& m) {
+  if (m.num_arms != 1 || m.num_joints != robot::kArmDof) {
+    throw std::invalid_argument("robot_state_t: expected 1 arm and 7 joints, got " + std::to_string(m.num_arms) +
+                                " and " + std::to_string(m.num_joints));
+  }
+  robot::ArmState s;
+  const auto& p = m.ee_position_m[0];
+  const auto& q = m.ee_quaternion_wxyz[0];
+  s.ee_position_m = Eigen::Vector3d(p[0], p[1], p[2]);
+  s.ee_orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  s.ee_axis_angle_rad =
+      Eigen::Vector3d(m.ee_axis_angle_rad[0][0], m.ee_axis_angle_rad[0][1], m.ee_axis_angle_rad[0][2]);
+  s.ee_linear_velocity_m_s =
+      Eigen::Vector3d(m.ee_linear_velocity_m_s[0][0], m.ee_linear_velocity_m_s[0][1], m.ee_linear_velocity_m_s[0][2]);
+  s.ee_angular_velocity_rad_s = Eigen::Vector3d(m.ee_angular_velocity_rad_s[0][0], m.ee_angular_velocity_rad_s[0][1],
+                                                m.ee_angular_velocity_rad_s[0][2]);
+  s.finger_left_m = m.gripper_fingers_m[0][0];
+  s.finger_right_m = m.gripper_fingers_m[0][1];
+  s.gripper_closed = m.gripper_closed[0];
+  for (int i = 0; i < robot::kArmDof; ++i) {
+    s.joints_rad[i] = m.joint_position_rad[i];
+    s.joint_velocities_rad_s[i] = m.joint_velocity_rad_s[i];
+  }
+  return s;
+}
+
+action_chunk_t ToMessage(const learning::ActionChunk& chunk, int64_t episode_id, int32_t observation_tick,
+                         int64_t decision_id, int8_t source, int64_t inference_us, const std::string& model) {
+  action_chunk_t m{};
+  m.utime = 0;  // set by the publisher
+  m.episode_id = episode_id;
+  m.observation_tick = observation_tick;
+  m.decision_id = decision_id;
+  m.source = source;
+  m.num_actions = chunk.num_actions();
+  m.action_dim = chunk.action_dim;
+  m.actions.resize(m.num_actions);
+  for (int i = 0; i < m.num_actions; ++i) m.actions[i].assign(chunk.Row(i), chunk.Row(i) + chunk.action_dim);
+  m.num_executable = chunk.num_executable;
+  m.inference_us = inference_us;
+  m.model = model;
+  return m;
+}
+
+learning::ActionChunk FromMessage(const action_chunk_t& m) {
+  learning::ActionChunk chunk;
+  chunk.action_dim = m.action_dim;
+  chunk.num_executable = m.num_executable;
+  for (const auto& row : m.actions) {
+    if (static_cast<int>(row.size()) != m.action_dim) throw std::invalid_argument("action_chunk_t: ragged actions");
+    chunk.values.insert(chunk.values.end(), row.begin(), row.end());
+  }
+  return chunk;
+}
+
+std::string ArmJointsProblem(const arm_joints_t& m) {
+  if (m.num_arms != 1 || m.num_joints != robot::kArmDof || m.num_fingers != 2) {
+    return "expected 1 arm, 7 joints and 2 fingers";
+  }
+  for (const std::vector<double>* values : {&m.position_rad, &m.velocity_rad_s, &m.finger_position_m}) {
+    for (double value : *values) {
+      if (!std::isfinite(value)) return "a joint or finger value is not finite";
+    }
+  }
+  return "";
+}
+
+void CheckSingleArm(const arm_joints_t& m) {
+  if (m.num_arms != 1 || m.num_joints != robot::kArmDof || m.num_fingers != 2) {
+    throw std::invalid_argument("arm_joints_t: expected 1 arm, 7 joints and 2 fingers");
+  }
+}
+
+}  // namespace ems::procs
