@@ -10,10 +10,11 @@
 #include "analysis/run_log.h"
 #include "analysis/run_results.h"
 #include "analysis/success_rate.h"
+#include "robot/control_tick.h"
 
 namespace ems::analysis {
 
-constexpr double kControlPeriodS = 0.05;  // one control tick (20 Hz, as LIBERO)
+using robot::kControlPeriodS;  // one control tick (robot/control_tick.h)
 
 // One episode's metrics recomputed from its log trace.
 struct EpisodeMetrics {

@@ -62,6 +62,11 @@ class Policy {
 // rig draw different waypoints.
 constexpr uint64_t kFastSlotExpertSeedOffset = 7919;
 
+// The slow slot's default chunk: 5 executable actions and 1 redundant one, for fusion at
+// a handoff (DESIGN.md section 5; the launcher's slow_policy defaults say the same).
+constexpr int kSlowSlotExecutable = 5;
+constexpr int kSlowSlotRedundant = 1;
+
 struct PolicyConfig {
   std::string kind = "expert";     // a registered kind (PolicyKinds())
   int executable_actions = 1;      // N executed per inference

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "learning/policy.h"
 #include "robot/state_estimator.h"
 
 namespace ems::learning {
@@ -55,10 +56,10 @@ class Switcher {
 };
 
 struct SwitcherConfig {
-  std::string kind = "always-fast";  // a registered kind (SwitcherKinds())
-  int every_k = 4;                   // every-k: slow once every k chunk-slots
-  int slow_chunk_length = 5;         // executed actions per slow chunk (a chunk-slot)
-  double slow_probability = 0.2;     // random: chance of slow at each boundary
+  std::string kind = "always-fast";             // a registered kind (SwitcherKinds())
+  int every_k = 4;                              // every-k: slow once every k chunk-slots
+  int slow_chunk_length = kSlowSlotExecutable;  // executed actions per slow chunk (a chunk-slot)
+  double slow_probability = 0.2;                // random: chance of slow at each boundary
   // random: if not empty, each episode draws its own chance from these (hash of seed,
   // episode seed, task), so behaviour data mixes nearly-fast and nearly-slow episodes.
   std::vector<double> slow_probabilities;

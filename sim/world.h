@@ -9,6 +9,7 @@
 #include "robot/panda_kinematics.h"
 #include "sim/mujoco_util.h"
 #include "sim/task.h"
+#include "robot/control_tick.h"
 
 namespace ems::sim {
 
@@ -16,9 +17,9 @@ constexpr double kTableTopZ_m = 0.8;
 constexpr double kRobotMountHeight_m = 0.11;  // robot base above the table top
 
 struct WorldConfig {
-  double timestep_s = 0.0025;           // physics step
-  double control_period_s = 0.05;       // one control tick (20 Hz, as LIBERO)
-  double servo_frequency_rad_s = 50.0;  // joint servo bandwidth (computed torque)
+  double timestep_s = 0.0025;                        // physics step
+  double control_period_s = robot::kControlPeriodS;  // one control tick (robot/control_tick.h)
+  double servo_frequency_rad_s = 50.0;               // joint servo bandwidth (computed torque)
   double servo_damping_ratio = 1.0;
   double settle_s = 0.3;  // physics time after reset before tick 0
   int image_width = 128;  // off-screen buffer size written into the model

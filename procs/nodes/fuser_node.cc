@@ -20,6 +20,7 @@
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/convert.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "robot/control_tick.h"
 
 namespace ems::procs {
 namespace {
@@ -249,7 +250,7 @@ class FuserProcess {
     const bool slow = fuser_.previous_system() == kSlow;
     double latency_ms = (slow ? slow_latency_ : fast_latency_).SampleMs(episode_id_, decision_id);
     if (slow && fast_step) latency_ms = std::max(latency_ms, fast_latency_.SampleMs(episode_id_, decision_id));
-    deliver_tick_ = boundary_tick_ + learning::LatencyTicks(latency_ms, kControlPeriodMs);
+    deliver_tick_ = boundary_tick_ + learning::LatencyTicks(latency_ms, robot::kControlPeriodMs);
     delivered_decision_ = decision_id;
     // Realtime: the chunk waits out what is left of L since the boundary went out; a
     // real answer slower than L is not hidden but counted.
@@ -271,7 +272,7 @@ class FuserProcess {
 
   void PublishBoundary() {
     boundary_t boundary{};
-    boundary.utime = static_cast<int64_t>(boundary_tick_) * 50000;
+    boundary.utime = static_cast<int64_t>(boundary_tick_) * robot::kControlPeriodUs;
     boundary.episode_id = episode_id_;
     boundary.tick = boundary_tick_;
     boundary.decision_id = fuser_.open_decision();
@@ -291,7 +292,7 @@ class FuserProcess {
 
   void PublishCommand(int tick, int8_t source, const std::vector<float>& action, int64_t decision_id) {
     arm_command_t command{};
-    command.utime = static_cast<int64_t>(tick) * 50000;
+    command.utime = static_cast<int64_t>(tick) * robot::kControlPeriodUs;
     command.episode_id = episode_id_;
     command.tick = tick;
     command.decision_id = decision_id;
@@ -342,7 +343,6 @@ class FuserProcess {
   double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;
   static constexpr int8_t kSlow = learning::kSystemSlow;
-  static constexpr double kControlPeriodMs = 50.0;
 };
 
 }  // namespace

@@ -211,8 +211,8 @@ int main(int argc, char** argv) {
     const bool slow = slot == "slow";
     learning::PolicyConfig config;
     config.kind = flags.Get("kind", "expert");
-    config.executable_actions = flags.GetInt("executable", slow ? 5 : 1);
-    config.redundant_actions = flags.GetInt("redundant", slow ? 1 : 0);
+    config.executable_actions = flags.GetInt("executable", slow ? learning::kSlowSlotExecutable : 1);
+    config.redundant_actions = flags.GetInt("redundant", slow ? learning::kSlowSlotRedundant : 0);
     config.noise_seed_offset = static_cast<uint64_t>(
         flags.GetInt64("noise-seed-offset", slow ? 0 : static_cast<int64_t>(learning::kFastSlotExpertSeedOffset)));
     config.model_path = flags.Get("model", "");

@@ -26,6 +26,7 @@
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/lcm_node.h"
 #include "sim/task.h"
+#include "robot/control_tick.h"
 
 namespace ems::procs {
 namespace {
@@ -431,13 +432,12 @@ class RunnerProcess {
     current_.reason = reason;
     current_.steps = steps;
     current_.dropped_actions = dropped_.Count();
-    constexpr double kControlPeriodS = 0.05;
     if (clock_ == "lockstep") {
-      current_.completion_s = steps * kControlPeriodS;
+      current_.completion_s = steps * robot::kControlPeriodS;
     } else {
       current_.completion_s = MonotonicS() - episode_wall_start_s_;
       const long long idle_ticks = std::max<long long>(0, steps - static_cast<long long>(commanded_ticks_.size()));
-      current_.wait_s = idle_ticks * kControlPeriodS;
+      current_.wait_s = idle_ticks * robot::kControlPeriodS;
     }
     node_.Log(current_.task + " seed " + std::to_string(current_.seed) + ": " + reason + " in " +
               std::to_string(steps) + " steps (slow " + std::to_string(current_.n_slow_actions) + ", fast " +

@@ -176,8 +176,8 @@ int main(int argc, char** argv) {
                 {});
     ems::learning::SwitcherConfig config;
     config.kind = flags.Get("kind", "always-fast");
-    config.every_k = flags.GetInt("every-k", 4);
-    config.slow_chunk_length = flags.GetInt("slow-chunk", 5);
+    config.every_k = flags.GetInt("every-k", config.every_k);
+    config.slow_chunk_length = flags.GetInt("slow-chunk", config.slow_chunk_length);
     config.slow_probability = flags.GetDouble("slow-probability", config.slow_probability);
     if (flags.Has("slow-probabilities")) {
       std::stringstream list(flags.Get("slow-probabilities", ""));

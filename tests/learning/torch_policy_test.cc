@@ -18,6 +18,17 @@
 namespace ems::learning {
 namespace {
 
+// A model-file policy of `kind` from `dir`, executing `executable` actions of each chunk
+// and keeping `redundant` more.
+PolicyConfig ModelPolicy(const std::string& kind, int executable, int redundant, const std::string& dir) {
+  PolicyConfig config;
+  config.kind = kind;
+  config.executable_actions = executable;
+  config.redundant_actions = redundant;
+  config.model_path = dir;
+  return config;
+}
+
 std::string Temp(const std::string& name) {
   const std::string path = ems::testing::TempPath("torch_" + name);
   std::filesystem::remove_all(path);
@@ -151,7 +162,7 @@ TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
   const ModelManifest manifest = ReadManifest(config.out_dir);
   EXPECT_EQ(manifest.chunk, 6);
   EXPECT_EQ(manifest.executable, 5);
-  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
@@ -209,7 +220,7 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   EXPECT_EQ(manifest.chunk, 10);
   EXPECT_EQ(manifest.executable, 5);
   EXPECT_EQ(manifest.model_config.at("film"), true);
-  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
@@ -219,7 +230,7 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   EXPECT_EQ(chunk.num_executable, 5);
   EXPECT_EQ(policy->description().substr(policy->description().find(", chunk")), ", chunk 5+1 of 10 predicted");
   // Without a slot's setting (ems serve) the whole prediction goes out.
-  PolicyConfig served{"ems-model", 0, 1, 0, config.out_dir};
+  PolicyConfig served = ModelPolicy("ems-model", 0, 1, config.out_dir);
   auto whole = MakePolicy(served);
   whole->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   EXPECT_EQ(whole->Infer(observation).num_actions(), 10);
@@ -352,7 +363,7 @@ TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
   observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
   std::vector<std::vector<float>> chunks;
   for (const auto& [dir, executable] : {std::pair{base.out_dir, 2}, std::pair{longer.out_dir, 4}}) {
-    PolicyConfig policy_config{"ems-model", executable, 0, 0, dir};
+    PolicyConfig policy_config = ModelPolicy("ems-model", executable, 0, dir);
     std::unique_ptr<Policy> policy = MakePolicy(policy_config);
     policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
     chunks.push_back(policy->Infer(observation).values);
@@ -424,7 +435,7 @@ TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
   EXPECT_EQ(ReadManifest(tuned.out_dir).model_config.at("aux_dim"), 6);
   std::vector<std::unique_ptr<Policy>> policies;
   for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
-    PolicyConfig policy_config{"ems-model", 5, 1, 0, dir};
+    PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, dir);
     policies.push_back(MakePolicy(policy_config));
     policies.back()->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   }
@@ -460,7 +471,7 @@ TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
   EXPECT_GE(result.goal_object_error_m, 0.0);
   EXPECT_LT(result.goal_object_error_m, 0.03);
   EXPECT_EQ(ReadManifest(config.out_dir).model_config.at("keypoints"), 8);
-  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
@@ -496,7 +507,7 @@ TEST(Trainer, SystemTwoOnKeypointCnnTokensLearnsFromTheViews) {
   EXPECT_EQ(model_config.at("encoder"), "keypoint-cnn");
   EXPECT_EQ(model_config.at("cnn_channels"), 8);
   EXPECT_EQ(model_config.at("keypoints"), 8);
-  PolicyConfig policy_config{"ems-model", 5, 1, 0, config.out_dir};
+  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
@@ -534,7 +545,7 @@ TEST(Trainer, SystemOneCnnWidthAndKeypointsAreOptions) {
   const nlohmann::json model_config = ReadManifest(config.out_dir).model_config;
   EXPECT_EQ(model_config.at("channels"), 8);
   EXPECT_EQ(model_config.at("keypoints"), 4);
-  PolicyConfig policy_config{"ems-model", 1, 0, 0, config.out_dir};
+  PolicyConfig policy_config = ModelPolicy("ems-model", 1, 0, config.out_dir);
   auto policy = MakePolicy(policy_config);
   policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
   Observation observation;
@@ -543,7 +554,7 @@ TEST(Trainer, SystemOneCnnWidthAndKeypointsAreOptions) {
 }
 
 TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
-  PolicyConfig config{"ems-model", 1, 0, 0, "/nonexistent/model"};
+  PolicyConfig config = ModelPolicy("ems-model", 1, 0, "/nonexistent/model");
   try {
     MakePolicy(config);
     FAIL();
@@ -572,7 +583,7 @@ TEST(TorchScriptPolicy, AForeignModuleRunsInEitherSlot) {
     const std::string command = "/usr/bin/python3 " + std::string(EMS_SOURCE_DIR) +
                                 "/tests/fixtures/make_torchscript_policy.py " + dir + " " + std::to_string(chunk);
     ASSERT_EQ(std::system(command.c_str()), 0) << "needs Debian's python3-torch: " << command;
-    PolicyConfig config{"torchscript", chunk == 1 ? 1 : 5, chunk == 1 ? 0 : 1, 0, dir};
+    PolicyConfig config = ModelPolicy("torchscript", chunk == 1 ? 1 : 5, chunk == 1 ? 0 : 1, dir);
     auto policy = MakePolicy(config);
     policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
     Observation observation;

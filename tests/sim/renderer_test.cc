@@ -107,7 +107,9 @@ TEST(ParallelRenderer, GivesTheSameImagesAsOneRendererWithEveryView) {
       EXPECT_EQ(got[view].height, 128);
       EXPECT_TRUE(got[view].pixels == expected[view].pixels) << "tick " << tick << " view " << view;
     }
-    if (tick > 0) EXPECT_FALSE(got[0].pixels == serial.Render(world.data().qpos)[0].pixels);
+    if (tick > 0) {
+      EXPECT_FALSE(got[0].pixels == serial.Render(world.data().qpos)[0].pixels);
+    }
   }
   EXPECT_THROW(parallel.Render(std::vector<double>(3, 0.0)), std::invalid_argument);
   RenderConfig bad = config;
