@@ -87,6 +87,17 @@ std::string TinyDataset(double ee_offset_m = 0.0, bool goals = false) {
   return path;
 }
 
+// A training of `system` on the tiny dataset (with the goal positions when `goals`) into a
+// temporary folder of its own, for `epochs` epochs.
+TrainConfig TinyTraining(const std::string& system, const std::string& name, int epochs, bool goals = false) {
+  TrainConfig config;
+  config.system = system;
+  config.data_path = TinyDataset(0.0, goals);
+  config.out_dir = Temp(name);
+  config.epochs = epochs;
+  return config;
+}
+
 // Train(config) must refuse with std::invalid_argument whose message contains `expected`.
 void ExpectRefused(const TrainConfig& config, const std::string& expected) {
   try {
@@ -98,11 +109,7 @@ void ExpectRefused(const TrainConfig& config, const std::string& expected) {
 }
 
 TEST(Trainer, SystemOneFitsATinyDataset) {
-  TrainConfig config;
-  config.system = "s1";
-  config.data_path = TinyDataset();
-  config.out_dir = Temp("s1_fit");
-  config.epochs = 60;
+  TrainConfig config = TinyTraining("s1", "s1_fit", 60);
   config.batch_size = 16;
   config.learning_rate = 3e-3;
   config.image_size = 16;
@@ -131,11 +138,7 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
 
 // A short System 1 training on the tiny dataset, into a fresh folder.
 TrainConfig TinySystemOne(const std::string& name) {
-  TrainConfig config;
-  config.system = "s1";
-  config.data_path = TinyDataset();
-  config.out_dir = Temp(name);
-  config.epochs = 2;
+  TrainConfig config = TinyTraining("s1", name, 2);
   config.image_size = 16;
   return config;
 }
@@ -152,11 +155,7 @@ TEST(Trainer, ResumesFromItsCheckpoint) {
 }
 
 TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
-  TrainConfig config;
-  config.system = "s2";
-  config.data_path = TinyDataset();
-  config.out_dir = Temp("s2_smoke");
-  config.epochs = 1;
+  TrainConfig config = TinyTraining("s2", "s2_smoke", 1);
   config.image_size = 16;
   Train(config);
   const ModelManifest manifest = ReadManifest(config.out_dir);
@@ -204,11 +203,7 @@ TEST(Trainer, WarmupCosineScheduleHasKnownRatesPerStep) {
 // The S2 options of issue 11 train and load: FiLM, 10 predicted of which 5 + 1 are used,
 // per-sample shifts and the normalised loss; the chunk sent has all 10 rows, 5 executable.
 TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
-  TrainConfig config;
-  config.system = "s2";
-  config.data_path = TinyDataset();
-  config.out_dir = Temp("s2_film");
-  config.epochs = 1;
+  TrainConfig config = TinyTraining("s2", "s2_film", 1);
   config.image_size = 16;
   config.predicted = 10;
   config.film = true;
@@ -385,11 +380,7 @@ TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
 // the tiny dataset the object's place follows the agentview's brightness, which only the
 // images show (the proprio does not), so a small error means the views were used.
 TEST(Trainer, AuxiliaryHeadLearnsTheGoalPositionFromTheViews) {
-  TrainConfig config;
-  config.system = "s1";
-  config.data_path = TinyDataset(0.0, true);
-  config.out_dir = Temp("s1_aux");
-  config.epochs = 60;
+  TrainConfig config = TinyTraining("s1", "s1_aux", 60, true);
   config.batch_size = 16;
   config.learning_rate = 3e-3;
   config.image_size = 16;
@@ -416,11 +407,7 @@ TEST(Trainer, AuxiliaryHeadLearnsTheGoalPositionFromTheViews) {
 // Fine-tuning may add the auxiliary head to a model trained without one: every other
 // weight comes from the initial model, so at learning rate 0 it acts exactly as that one.
 TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
-  TrainConfig base;
-  base.system = "s2";
-  base.data_path = TinyDataset(0.0, true);
-  base.out_dir = Temp("s2_aux_base");
-  base.epochs = 1;
+  TrainConfig base = TinyTraining("s2", "s2_aux_base", 1, true);
   base.image_size = 16;
   base.film = true;
   base.patch = 4;
@@ -449,11 +436,7 @@ TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
 // tiny dataset, records the branch in its manifest and acts through the registry; a
 // fine-tune may add the branch to a model trained without it.
 TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
-  TrainConfig base;
-  base.system = "s2";
-  base.data_path = TinyDataset(0.0, true);
-  base.out_dir = Temp("s2_plain");
-  base.epochs = 1;
+  TrainConfig base = TinyTraining("s2", "s2_plain", 1, true);
   base.image_size = 16;
   base.patch = 8;
   base.film = true;
@@ -533,11 +516,7 @@ TEST(Trainer, SystemTwoOnKeypointCnnTokensLearnsFromTheViews) {
 
 // System 1's CNN width and keypoint count are training options, recorded in the manifest.
 TEST(Trainer, SystemOneCnnWidthAndKeypointsAreOptions) {
-  TrainConfig config;
-  config.system = "s1";
-  config.data_path = TinyDataset();
-  config.out_dir = Temp("s1_narrow");
-  config.epochs = 1;
+  TrainConfig config = TinyTraining("s1", "s1_narrow", 1);
   config.image_size = 16;
   config.channels = 8;
   config.keypoints = 4;

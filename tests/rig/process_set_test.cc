@@ -803,6 +803,29 @@ TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
   EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
 }
 
+// --dry-run resolves and checks the experiment and records what would run, and starts
+// nothing: no process, no log, no results.
+TEST_F(ProcessSet, DryRunWritesTheCommandsAndStartsNothing) {
+  const std::string run = FreshRunDir("dry_run");
+  const LaunchResult result = Launch("expert/s1_only", {"--set", "trials=2", "--dry-run"}, run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("dry run"), std::string::npos) << result.output;
+  const std::string commands = "\n" + ReadFile(run + "/commands.txt");  // each line starts after a newline
+  for (const char* process : {"lcm-logger:", "sim:", "renderer:", "state_estimator:", "arm_driver:", "fuser:",
+                              "switcher:", "slow_policy:", "fast_policy:", "runner:"}) {
+    EXPECT_NE(commands.find(std::string("\n") + process), std::string::npos) << process << " in " << commands;
+  }
+  EXPECT_NE(commands.find("--trials 2"), std::string::npos) << commands;
+  EXPECT_NE(ReadFile(run + "/config.yaml").find("trials: 2"), std::string::npos);
+  for (const char* absent : {"log.lcm", "results.json", "events.txt", "runner_progress.jsonl", "sim.stderr"}) {
+    EXPECT_FALSE(std::filesystem::exists(run + "/" + absent)) << absent;
+  }
+  // A bad experiment is still the same error, before anything is written.
+  const LaunchResult typo = Launch("expert/s1_only", {"--set", "trails=3", "--dry-run"}, FreshRunDir("dry_run_bad"));
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.output.find("trails: unknown key"), std::string::npos) << typo.output;
+}
+
 // The default experiment (./ems demo) runs the bundled learned models: System 2 from
 // models/s2 in the slow slot, System 1 from models/s1 in the fast slot, both acting.
 TEST_F(ProcessSet, DefaultExperimentRunsTheBundledLearnedModels) {
