@@ -217,6 +217,7 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
        "hosts.gpu.ssh: cannot run a command on root@127.0.0.1 (ssh -T -o BatchMode=yes -o ConnectTimeout=10 -p 1 "
        "root@127.0.0.1 -- true exited 255: ssh: connect to host 127.0.0.1 port 1: Connection refused)"},
       {"lcm_ttl=2", "lcm_ttl: must be 0 (this host only) or 1"},
+      {"log.priority_boost=25", "log.priority_boost: must be 0..19 nice levels"},
       {"processes.sim.enabled=false", "processes.sim.enabled: the rig cannot run without its sim"},
       {"render=5", "render: expected a mapping"},
       {"slow_policy.latency.kind=gamma", "slow_policy: latency.kind: expected none, fixed"},
@@ -332,6 +333,7 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   logger.name = "lcm-logger";
   logger.argv = {"sleep", "30"};
   logger.is_logger = true;
+  logger.priority_boost = kLoggerPriorityBoost;
   rig.name = "sim";
   rig.argv = {"sleep", "30"};
   supervisor.Start(logger);

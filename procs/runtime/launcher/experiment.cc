@@ -86,10 +86,11 @@ restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_res
                            # standby (policies only): a loaded second instance takes over at once when
                            # the policy dies; auto: in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true, cameras: true, mirror: true}
+log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
                            # mirror: a second lcm-logger of the main URL (not the camera bus) into
-                           # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves
+                           # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves;
+                           # priority_boost: nice levels the loggers run above the rig (0..19)
 stop_grace_s: 3.0
 )");
 }
@@ -881,6 +882,10 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
   ProcessSpec logger;
   logger.name = "lcm-logger";
   logger.is_logger = true;
+  logger.priority_boost = Get<int>(r.config["log"]["priority_boost"], r.path, "log.priority_boost");
+  if (logger.priority_boost < 0 || logger.priority_boost > 19) {
+    Fail(r.path, "log.priority_boost", "must be 0..19 nice levels");
+  }
   // A killed logger is respawned like any process; the supervisor points the new one at
   // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
   // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.

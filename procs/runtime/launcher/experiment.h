@@ -26,6 +26,9 @@ struct ProcessSpec {
   RestartPolicy restart;
   bool is_runner = false;  // the set stops when the runner exits
   bool is_logger = false;  // started first, stopped last
+  // Nice levels above the launcher's (loggers: log.priority_boost), where the system
+  // allows it (root, CAP_SYS_NICE); 0 keeps the launcher's.
+  int priority_boost = 0;
   // A second instance starts with the process and waits, loaded but unheard, to take
   // over the moment the active one dies (AwaitPromotionIfStandby); a new standby then
   // starts behind it. Costs a second model in memory; buys a respawn without LibTorch's

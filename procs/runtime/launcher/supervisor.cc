@@ -168,7 +168,9 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
     // A logger starved of CPU drops datagrams (its LCM queue overflows while the rig's
     // processes run): it gets a higher priority than the rig where that is allowed
     // (root, CAP_SYS_NICE); elsewhere it stays at the launcher's.
-    if (child.spec.is_logger) (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - kLoggerPriorityBoost);
+    if (child.spec.priority_boost != 0) {
+      (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - child.spec.priority_boost);
+    }
     std::vector<std::string> args = child.spec.argv;
     if (child.spec.is_logger && incarnation > 0) args.back() = LogPartPath(args.back(), incarnation);
     if (!child.spec.ssh_target.empty()) {

@@ -19,7 +19,7 @@ namespace ems::launcher {
 // replaced until the next promotion would need it (the respawn is then a cold start).
 // Loggers run at the launcher's nice value minus this (a higher priority than the
 // rig's processes, which keep the launcher's), when the system allows it.
-constexpr int kLoggerPriorityBoost = 5;
+constexpr int kLoggerPriorityBoost = 5;  // the default of ProcessSpec::priority_boost for loggers
 
 class Supervisor {
  public:
