@@ -359,6 +359,7 @@ torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartP
 struct Samples {
   Tensors data;
   std::vector<int64_t> train, validation;
+  torch::Tensor train_rows;         // `train` as a tensor, for the training set's statistics
   torch::Tensor aux_mean, aux_std;  // aux_weight > 0: the offsets' statistics
 };
 
@@ -389,12 +390,9 @@ Samples IndexSamples(const TrainConfig& config, const logger::TrainingDemos& dem
       (held_out ? samples.validation : samples.train).push_back(i);
     }
   }
+  samples.train_rows =
+      torch::from_blob(samples.train.data(), {static_cast<int64_t>(samples.train.size())}, torch::kLong).clone();
   return samples;
-}
-
-torch::Tensor TrainRows(const Samples& samples) {
-  std::vector<int64_t> rows = samples.train;
-  return torch::from_blob(rows.data(), {static_cast<int64_t>(rows.size())}, torch::kLong).clone();
 }
 
 // Per-entry loss weights: rotations are small next to translations, so a plain mean lets
@@ -403,7 +401,7 @@ torch::Tensor MotionWeight(const TrainConfig& config, const Samples& samples) {
   torch::Tensor weight = torch::ones({6});
   if (!config.normalise_loss) return weight;
   const torch::Tensor spread =
-      samples.data.actions.index_select(0, TrainRows(samples)).slice(1, 0, 6).std(0).clamp_min(0.05);
+      samples.data.actions.index_select(0, samples.train_rows).slice(1, 0, 6).std(0).clamp_min(0.05);
   weight = 1.0 / spread;
   return weight / weight.mean();
 }
@@ -412,7 +410,7 @@ torch::Tensor MotionWeight(const TrainConfig& config, const Samples& samples) {
 // gripper, in units of their spread over the training samples.
 void AddAuxTargets(const logger::TrainingDemos& demos, Samples* samples) {
   const int64_t n = static_cast<int64_t>(demos.samples());
-  const torch::Tensor train_rows = TrainRows(*samples);
+  const torch::Tensor& train_rows = samples->train_rows;
   const torch::Tensor goals = torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
   const torch::Tensor gripper =
       torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat).slice(1, 0, 3).repeat({1, 2});
@@ -535,8 +533,9 @@ void Validate(Learner& l, EpochLosses* losses) {
   torch::NoGradGuard no_grad;
   for (size_t b = 0; b < validation.size(); b += 256) {
     const size_t end = std::min(validation.size(), b + 256);
-    std::vector<int64_t> rows(validation.begin() + b, validation.begin() + end);
-    const torch::Tensor index = torch::from_blob(rows.data(), {static_cast<int64_t>(end - b)}, torch::kLong).clone();
+    const torch::Tensor index =
+        torch::from_blob(const_cast<int64_t*>(validation.data() + b), {static_cast<int64_t>(end - b)}, torch::kLong)
+            .clone();
     torch::Tensor p, tokens, target, mask, aux_target;
     const torch::Tensor images = Batch(l.samples.data, index, false, &p, &tokens, &target, &mask, false, &aux_target);
     torch::Tensor aux;

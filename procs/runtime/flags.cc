@@ -125,16 +125,11 @@ std::vector<std::string> SplitCommaList(const std::string& text) {
   return parts;
 }
 
-int RunMain(const char* name, const std::function<int()>& body) {
-  try {
-    return body();
-  } catch (const std::exception& error) {
-    std::fprintf(stderr, "%s: %s\n", name, error.what());
-    return 2;
-  }
-}
+namespace {
 
-int RunTool(const char* name, const std::function<int()>& body) {
+// `body`'s exit code; a std::invalid_argument ends it with 2, any other exception with
+// `failure_code`, each printed as "NAME: what".
+int RunBody(const char* name, const std::function<int()>& body, int failure_code) {
   try {
     return body();
   } catch (const std::invalid_argument& error) {
@@ -142,8 +137,14 @@ int RunTool(const char* name, const std::function<int()>& body) {
     return 2;
   } catch (const std::exception& error) {
     std::fprintf(stderr, "%s: %s\n", name, error.what());
-    return 1;
+    return failure_code;
   }
 }
+
+}  // namespace
+
+int RunMain(const char* name, const std::function<int()>& body) { return RunBody(name, body, 2); }
+
+int RunTool(const char* name, const std::function<int()>& body) { return RunBody(name, body, 1); }
 
 }  // namespace ems::procs

@@ -524,10 +524,8 @@ void ResolvePolicySlot(Resolution& r, const char* slot) {
   policy.executable_actions = Get<int>(r.config[slot]["executable"], r.path, std::string(slot) + ".executable");
   policy.redundant_actions = Get<int>(r.config[slot]["redundant"], r.path, std::string(slot) + ".redundant");
   policy.model_path = Get<std::string>(r.config[slot]["model"], r.path, std::string(slot) + ".model");
-  if (!policy.model_path.empty() && policy.model_path.front() != '/') {
-    policy.model_path = RepoPath(r, policy.model_path);
-    r.config[slot]["model"] = policy.model_path;
-  }
+  policy.model_path = RepoPath(r, policy.model_path);
+  r.config[slot]["model"] = policy.model_path;
   policy.websocket = ReadWebsocket(r.config[slot]["websocket"], r.path, std::string(slot) + ".websocket");
   r.config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
   try {
@@ -582,11 +580,8 @@ learning::SwitcherConfig ResolveSwitcher(Resolution& r) {
   switcher.seed = static_cast<uint64_t>(seed);
   switcher.slow_chunk_length = Get<int>(r.config["slow_policy"]["executable"], r.path, "slow_policy.executable");
   for (const char* key : {"model", "train_dir"}) {
-    std::string dir = Get<std::string>(node[key], r.path, std::string("switcher.") + key);
-    if (!dir.empty() && dir.front() != '/') {
-      dir = RepoPath(r, dir);
-      node[key] = dir;
-    }
+    const std::string dir = RepoPath(r, Get<std::string>(node[key], r.path, std::string("switcher.") + key));
+    node[key] = dir;
     (std::string(key) == "model" ? switcher.model_dir : switcher.train_dir) = dir;
   }
   try {

@@ -40,9 +40,8 @@ std::vector<const char*> RigEnvironmentNames() {
 }
 
 bool SetRigEnvironment() {
-  const auto& kSettings = kRigEnvironment;
   bool changed = false;
-  for (const auto& [name, value] : kSettings) {
+  for (const auto& [name, value] : kRigEnvironment) {
     if (std::getenv(name) == nullptr) {
       setenv(name, value, 0);
       changed = true;
