@@ -745,7 +745,7 @@ TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
 }
 
 // Issue 17, defect 5 (the runner half): kill -9 of the runner mid-episode. The launcher
-// respawns it; it keeps the episodes of runner_progress.json, takes over the running
+// respawns it; it keeps the episodes of runner_progress.jsonl, takes over the running
 // episode with its counts so far from the log, and the run completes with every
 // episode: results.json and the log agree (analyze --strict). Realtime, so the episode
 // (46 ticks, 2.3 s) is still running when the new runner is up (~1 s after the kill).
