@@ -19,12 +19,14 @@
 #include "lcmtypes/wire_check.h"
 #include "ems/episode_t.hpp"
 #include "learning/action_fuser.h"
+#include "learning/config_archive.h"
 #include "learning/policy.h"
 #include "learning/switcher.h"
 #include "logger/lcm_log_reader.h"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/launcher/experiment.h"
 #include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/node/process_config.h"
 #include "robot/arm_driver.h"
 #include "robot/state_estimator.h"
 #include "sim/renderer.h"
@@ -80,27 +82,17 @@ struct Work {
   long long seed_base = 100000;
 };
 
-Work ReadWork(const YAML::Node& c) {
+Work ReadWork(const launcher::Experiment& experiment) {
+  const YAML::Node& c = experiment.resolved;
   Work w;
-  auto policy = [&](const char* slot, uint64_t noise_offset) {
-    const YAML::Node& p = c[slot];
-    learning::PolicyConfig config;
-    config.kind = p["kind"].as<std::string>();
-    config.executable_actions = p["executable"].as<int>();
-    config.redundant_actions = p["redundant"].as<int>();
-    config.noise_seed_offset = noise_offset;
-    config.model_path = p["model"].as<std::string>();
-    return config;
-  };
-  w.slow = policy("slow_policy", 0);
-  w.fast = policy("fast_policy", learning::kFastSlotExpertSeedOffset);
-  const YAML::Node& s = c["switcher"];
-  w.switcher.kind = s["kind"].as<std::string>();
-  w.switcher.every_k = s["every_k"].as<int>();
-  w.switcher.slow_chunk_length = w.slow.executable_actions;
-  w.switcher.slow_probability = s["slow_probability"].as<double>();
-  w.switcher.seed = s["seed"].as<uint64_t>();
-  w.switcher.model_dir = s["model"].as<std::string>();
+  // The sections the launcher hands the processes (their --config files).
+  for (const launcher::ProcessSpec& spec : experiment.processes) {
+    if (spec.name == "switcher") w.switcher = learning::ConfigFromJson<learning::SwitcherConfig>(spec.config, "switcher");
+    if (spec.name == "slow_policy" || spec.name == "fast_policy") {
+      (spec.name == "slow_policy" ? w.slow : w.fast) =
+          learning::ConfigFromJson<procs::PolicyProcessConfig>(spec.config, spec.name).policy;
+    }
+  }
   w.fusion = c["fusion"].as<bool>();
   w.render.width = w.render.height = c["render"]["size"].as<int>();
   w.render.cameras = c["render"]["cameras"].as<std::vector<std::string>>();
@@ -371,8 +363,7 @@ struct Bench {
     all.insert(all.end(), overrides.begin(), overrides.end());
     all.push_back("trials=" + std::to_string(trials));
     return ReadWork(
-        launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe", "udpm://239.255.76.67:7667?ttl=0", root)
-            .resolved);
+        launcher::LoadExperiment(experiment, all, bin_dir, base + "_probe", "udpm://239.255.76.67:7667?ttl=0", root));
   }
 };
 

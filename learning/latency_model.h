@@ -17,6 +17,17 @@ struct LatencyConfig {
   std::string file;                  // trace: measured latencies in ms, one per line ('#' comments)
   std::string order = "sequential";  // trace: sequential (in file order, wrapping) | random
   uint64_t seed = 0;                 // with (episode, decision) fixes every draw
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("kind", &kind);
+    archive->Visit("mean_ms", &mean_ms);
+    archive->Visit("std_ms", &std_ms);
+    archive->Visit("min_ms", &min_ms);
+    archive->Visit("file", &file);
+    archive->Visit("order", &order);
+    archive->Visit("seed", &seed);
+  }
 };
 
 // Draws latencies deterministically: the same (seed, episode, decision) always gives

@@ -78,6 +78,18 @@ struct PolicyConfig {
   // actions were never executed, so its phase timers must not run on as if they had been.
   bool resync_every_inference = false;
   WebsocketPolicyConfig websocket;  // kind websocket: server URL, keys, image size, state layout, timeouts
+
+  // The keys are the experiment's slot keys (slow_policy.executable, .model, ...).
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("kind", &kind);
+    archive->Visit("executable", &executable_actions);
+    archive->Visit("redundant", &redundant_actions);
+    archive->Visit("noise_seed_offset", &noise_seed_offset);
+    archive->Visit("model", &model_path);
+    archive->Visit("resync_every_inference", &resync_every_inference);
+    archive->Visit("websocket", &websocket);
+  }
 };
 
 // The registry of policy kinds: the one place to add a kind.

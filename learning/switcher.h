@@ -66,6 +66,18 @@ struct SwitcherConfig {
   uint64_t seed = 0;      // random: the draw hashes (seed, episode seed, task, decision)
   std::string model_dir;  // dqn, iql: the trained model folder (manifest.json + weights)
   std::string train_dir;  // dqn: learn online into this folder (train_config.json there)
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("kind", &kind);
+    archive->Visit("every_k", &every_k);
+    archive->Visit("slow_chunk_length", &slow_chunk_length);
+    archive->Visit("slow_probability", &slow_probability);
+    archive->Visit("slow_probabilities", &slow_probabilities);
+    archive->Visit("seed", &seed);
+    archive->Visit("model", &model_dir);
+    archive->Visit("train_dir", &train_dir);
+  }
 };
 
 using SwitcherFactory = std::function<std::unique_ptr<Switcher>(const SwitcherConfig&)>;

@@ -35,7 +35,7 @@ ems_test(analysis_log_test SOURCES analysis/run_analysis_test.cc analysis/counte
          LIBS analysis_fixture analysis_log analysis_video analysis_rerender learning_rl procs_node opencv::videoio
               opencv::core)
 target_compile_definitions(analysis_log_test PRIVATE EMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-ems_test(learning_test SOURCES learning/provenance_test.cc learning/action_chunk_test.cc learning/action_fuser_test.cc learning/switcher_test.cc
+ems_test(learning_test SOURCES learning/config_archive_test.cc learning/provenance_test.cc learning/action_chunk_test.cc learning/action_fuser_test.cc learning/switcher_test.cc
          learning/temporal_ensemble_test.cc learning/latency_model_test.cc
          LIBS learning)
 ems_test(rl_test SOURCES learning/rl_nn_test.cc learning/rl_replay_test.cc learning/rl_dqn_test.cc

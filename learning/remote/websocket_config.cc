@@ -4,35 +4,14 @@
 #include <set>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning {
 namespace {
 
 [[noreturn]] void Fail(const std::string& key, const std::string& problem) {
   throw std::invalid_argument("websocket." + key + ": " + problem);
 }
-
-struct JsonWriter {
-  nlohmann::json json = nlohmann::json::object();
-  template <typename T>
-  void Visit(const char* name, T* value) {
-    json[name] = *value;
-  }
-};
-
-struct JsonReader {
-  const nlohmann::json& json;
-  std::set<std::string> known;
-  template <typename T>
-  void Visit(const char* name, T* value) {
-    known.insert(name);
-    if (!json.contains(name)) return;
-    try {
-      *value = json.at(name).get<T>();
-    } catch (const nlohmann::json::exception&) {
-      Fail(name, "cannot read " + json.at(name).dump() + " as the expected type");
-    }
-  }
-};
 
 }  // namespace
 
@@ -121,22 +100,10 @@ void ValidateWebsocketConfig(const WebsocketPolicyConfig& config) {
   if (config.reconnect_max_s < config.reconnect_initial_s) Fail("reconnect_max_s", "must be >= reconnect_initial_s");
 }
 
-nlohmann::json WebsocketConfigToJson(const WebsocketPolicyConfig& config) {
-  JsonWriter writer;
-  WebsocketPolicyConfig copy = config;
-  copy.Serialize(&writer);
-  return writer.json;
-}
+nlohmann::json WebsocketConfigToJson(const WebsocketPolicyConfig& config) { return ConfigToJson(config); }
 
 WebsocketPolicyConfig WebsocketConfigFromJson(const nlohmann::json& json) {
-  WebsocketPolicyConfig config;
-  if (!json.is_object()) throw std::invalid_argument("websocket: expected a mapping, got " + json.dump());
-  JsonReader reader{json, {}};
-  config.Serialize(&reader);
-  for (const auto& item : json.items()) {
-    if (!reader.known.count(item.key())) Fail(item.key(), "unknown key");
-  }
-  return config;
+  return ConfigFromJson<WebsocketPolicyConfig>(json, "websocket");
 }
 
 }  // namespace ems::learning

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
 namespace {
@@ -23,50 +25,10 @@ NetworkConfig QNetworkConfig(int state_dim, const DqnConfig& c) {
 
 }  // namespace
 
-nlohmann::json ToJson(const DqnConfig& c) {
-  return {{"hidden", c.hidden},
-          {"dueling", c.dueling},
-          {"noisy", c.noisy},
-          {"noisy_sigma0", c.noisy_sigma0},
-          {"double_q", c.double_q},
-          {"gamma", c.gamma},
-          {"n_step", c.n_step},
-          {"learning_rate", c.learning_rate},
-          {"max_grad_norm", c.max_grad_norm},
-          {"batch_size", c.batch_size},
-          {"target_sync_every", c.target_sync_every},
-          {"huber_delta", c.huber_delta},
-          {"learning_starts", c.learning_starts},
-          {"updates_per_transition", c.updates_per_transition},
-          {"epsilon_start", c.epsilon_start},
-          {"epsilon_end", c.epsilon_end},
-          {"epsilon_decay_decisions", c.epsilon_decay_decisions},
-          {"replay", ToJson(c.replay)},
-          {"seed", c.seed}};
-}
+nlohmann::json ToJson(const DqnConfig& c) { return ConfigToJson(c); }
 
 DqnConfig DqnConfigFromJson(const nlohmann::json& j) {
-  const nlohmann::json merged = OverDefaults(ToJson(DqnConfig()), j, "dqn config");
-  DqnConfig c;
-  c.hidden = merged["hidden"].get<std::vector<int>>();
-  c.dueling = merged["dueling"];
-  c.noisy = merged["noisy"];
-  c.noisy_sigma0 = merged["noisy_sigma0"];
-  c.double_q = merged["double_q"];
-  c.gamma = merged["gamma"];
-  c.n_step = merged["n_step"];
-  c.learning_rate = merged["learning_rate"];
-  c.max_grad_norm = merged["max_grad_norm"];
-  c.batch_size = merged["batch_size"];
-  c.target_sync_every = merged["target_sync_every"];
-  c.huber_delta = merged["huber_delta"];
-  c.learning_starts = merged["learning_starts"];
-  c.updates_per_transition = merged["updates_per_transition"];
-  c.epsilon_start = merged["epsilon_start"];
-  c.epsilon_end = merged["epsilon_end"];
-  c.epsilon_decay_decisions = merged["epsilon_decay_decisions"];
-  c.replay = ReplayConfigFromJson(merged["replay"]);
-  c.seed = merged["seed"];
+  const DqnConfig c = ConfigFromJson<DqnConfig>(j, "dqn config");
   if (c.batch_size < 1) throw std::invalid_argument("dqn config: batch_size must be >= 1");
   if (!(c.gamma >= 0 && c.gamma <= 1)) throw std::invalid_argument("dqn config: gamma must be in [0, 1]");
   if (c.n_step < 0) throw std::invalid_argument("dqn config: n_step must be >= 0 (0: Monte-Carlo returns)");

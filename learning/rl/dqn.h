@@ -35,6 +35,29 @@ struct DqnConfig {
   long long epsilon_decay_decisions = 5000;  // ... over this many exploring decisions
   ReplayConfig replay;
   unsigned long long seed = 1;
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("hidden", &hidden);
+    archive->Visit("dueling", &dueling);
+    archive->Visit("noisy", &noisy);
+    archive->Visit("noisy_sigma0", &noisy_sigma0);
+    archive->Visit("double_q", &double_q);
+    archive->Visit("gamma", &gamma);
+    archive->Visit("n_step", &n_step);
+    archive->Visit("learning_rate", &learning_rate);
+    archive->Visit("max_grad_norm", &max_grad_norm);
+    archive->Visit("batch_size", &batch_size);
+    archive->Visit("target_sync_every", &target_sync_every);
+    archive->Visit("huber_delta", &huber_delta);
+    archive->Visit("learning_starts", &learning_starts);
+    archive->Visit("updates_per_transition", &updates_per_transition);
+    archive->Visit("epsilon_start", &epsilon_start);
+    archive->Visit("epsilon_end", &epsilon_end);
+    archive->Visit("epsilon_decay_decisions", &epsilon_decay_decisions);
+    archive->Visit("replay", &replay);
+    archive->Visit("seed", &seed);
+  }
 };
 nlohmann::json ToJson(const DqnConfig& config);
 // Unknown keys are errors naming them (a typo must not silently train the default).

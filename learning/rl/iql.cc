@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
 namespace {
@@ -27,34 +29,10 @@ std::unique_ptr<Adam> MakeAdam(Network& network, double learning_rate) {
 
 }  // namespace
 
-nlohmann::json ToJson(const IqlConfig& c) {
-  return {{"hidden", c.hidden},
-          {"expectile", c.expectile},
-          {"beta", c.beta},
-          {"advantage_clip", c.advantage_clip},
-          {"gamma", c.gamma},
-          {"polyak", c.polyak},
-          {"learning_rate", c.learning_rate},
-          {"batch_size", c.batch_size},
-          {"seed", c.seed},
-          {"normalise_advantages", c.normalise_advantages},
-          {"extraction", c.extraction}};
-}
+nlohmann::json ToJson(const IqlConfig& c) { return ConfigToJson(c); }
 
 IqlConfig IqlConfigFromJson(const nlohmann::json& j) {
-  const nlohmann::json merged = OverDefaults(ToJson(IqlConfig()), j, "iql config");
-  IqlConfig c;
-  c.hidden = merged["hidden"].get<std::vector<int>>();
-  c.expectile = merged["expectile"];
-  c.beta = merged["beta"];
-  c.advantage_clip = merged["advantage_clip"];
-  c.gamma = merged["gamma"];
-  c.polyak = merged["polyak"];
-  c.learning_rate = merged["learning_rate"];
-  c.batch_size = merged["batch_size"];
-  c.seed = merged["seed"];
-  c.normalise_advantages = merged["normalise_advantages"];
-  c.extraction = merged["extraction"];
+  const IqlConfig c = ConfigFromJson<IqlConfig>(j, "iql config");
   if (c.extraction != "awr" && c.extraction != "greedy-q") {
     throw std::invalid_argument("iql config: extraction must be awr or greedy-q, not '" + c.extraction + "'");
   }

@@ -34,6 +34,21 @@ struct IqlConfig {
   // How the switcher acts: "awr" (argmax of the extracted policy) or "greedy-q" (argmax
   // of min(Q1', Q2'), no policy extraction).
   std::string extraction = "awr";
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("hidden", &hidden);
+    archive->Visit("expectile", &expectile);
+    archive->Visit("beta", &beta);
+    archive->Visit("advantage_clip", &advantage_clip);
+    archive->Visit("gamma", &gamma);
+    archive->Visit("polyak", &polyak);
+    archive->Visit("learning_rate", &learning_rate);
+    archive->Visit("batch_size", &batch_size);
+    archive->Visit("seed", &seed);
+    archive->Visit("normalise_advantages", &normalise_advantages);
+    archive->Visit("extraction", &extraction);
+  }
 };
 nlohmann::json ToJson(const IqlConfig& config);
 IqlConfig IqlConfigFromJson(const nlohmann::json& j);  // unknown keys are errors

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
 namespace {
@@ -35,16 +37,6 @@ nlohmann::json MatrixToJson(const Matrix& m) {
     for (int c = 0; c < m.cols(); ++c) values.push_back(m(r, c));
   }
   return {{"rows", m.rows()}, {"cols", m.cols()}, {"values", values}};
-}
-
-nlohmann::json OverDefaults(const nlohmann::json& defaults, const nlohmann::json& given, const std::string& what) {
-  if (!given.is_object()) throw std::invalid_argument(what + ": expected an object, got " + given.dump());
-  nlohmann::json merged = defaults;
-  for (const auto& item : given.items()) {
-    if (!defaults.contains(item.key())) throw std::invalid_argument(what + ": unknown key '" + item.key() + "'");
-    merged[item.key()] = item.value();
-  }
-  return merged;
 }
 
 void MatrixFromJson(const nlohmann::json& j, Matrix& m, const std::string& what) {
@@ -163,21 +155,9 @@ void DenseLayer::LoadJson(const nlohmann::json& j) {
   }
 }
 
-nlohmann::json ToJson(const NetworkConfig& c) {
-  return {{"inputs", c.inputs},   {"hidden", c.hidden}, {"outputs", c.outputs},
-          {"dueling", c.dueling}, {"noisy", c.noisy},   {"noisy_sigma0", c.noisy_sigma0}};
-}
+nlohmann::json ToJson(const NetworkConfig& c) { return ConfigToJson(c); }
 
-NetworkConfig NetworkConfigFromJson(const nlohmann::json& j) {
-  NetworkConfig c;
-  c.inputs = j.value("inputs", c.inputs);
-  c.hidden = j.value("hidden", c.hidden);
-  c.outputs = j.value("outputs", c.outputs);
-  c.dueling = j.value("dueling", c.dueling);
-  c.noisy = j.value("noisy", c.noisy);
-  c.noisy_sigma0 = j.value("noisy_sigma0", c.noisy_sigma0);
-  return c;
-}
+NetworkConfig NetworkConfigFromJson(const nlohmann::json& j) { return ConfigFromJson<NetworkConfig>(j, "network config"); }
 
 Network::Network(const NetworkConfig& config, Rng& rng) : config_(config) {
   if (config.inputs < 1 || config.outputs < 1) throw std::invalid_argument("network: inputs and outputs must be >= 1");

@@ -76,6 +76,16 @@ struct NetworkConfig {
   bool dueling = false;                // Q = V + A - mean(A) from two heads on the last hidden layer
   bool noisy = false;                  // every layer after the first is a NoisyNet layer
   double noisy_sigma0 = 0.5;           // NoisyNet sigma0 (sigma = sigma0 / sqrt(fan-in))
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("inputs", &inputs);
+    archive->Visit("hidden", &hidden);
+    archive->Visit("outputs", &outputs);
+    archive->Visit("dueling", &dueling);
+    archive->Visit("noisy", &noisy);
+    archive->Visit("noisy_sigma0", &noisy_sigma0);
+  }
 };
 nlohmann::json ToJson(const NetworkConfig& config);
 NetworkConfig NetworkConfigFromJson(const nlohmann::json& j);
@@ -140,10 +150,6 @@ class Adam {
 // Column-wise softmax and log-softmax of logits (actions x B).
 Matrix Softmax(const Matrix& logits);
 Matrix LogSoftmax(const Matrix& logits);
-
-// A config object read over its defaults: `given`'s keys replace those of `defaults`;
-// a key `defaults` lacks is an error naming `what` ("dqn config: unknown key 'x'").
-nlohmann::json OverDefaults(const nlohmann::json& defaults, const nlohmann::json& given, const std::string& what);
 
 // Matrix <-> JSON (row-major list of numbers); FromJson throws std::invalid_argument on a size mismatch.
 nlohmann::json MatrixToJson(const Matrix& m);

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
 namespace {
@@ -46,24 +48,14 @@ void TruncateCurve(const std::string& path, int episodes) {
 
 }  // namespace
 
-nlohmann::json ToJson(const OnlineDqnSettings& s) {
-  return {{"dqn", ToJson(s.dqn)},
-          {"reward", ToJson(s.reward)},
-          {"checkpoint_every", s.checkpoint_every},
-          {"snapshot_every", s.snapshot_every},
-          {"state_features", s.state_features}};
-}
+nlohmann::json ToJson(const OnlineDqnSettings& s) { return ConfigToJson(s); }
 
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
-  OnlineDqnSettings s;
-  OverDefaults(ToJson(s), j, "online dqn settings");  // the sections' own keys are checked below
-  if (j.contains("dqn")) s.dqn = DqnConfigFromJson(j["dqn"]);
-  if (j.contains("reward")) s.reward = RewardConfigFromJson(j["reward"]);
-  s.checkpoint_every = j.value("checkpoint_every", s.checkpoint_every);
+  const OnlineDqnSettings s = ConfigFromJson<OnlineDqnSettings>(j, "online dqn settings");
+  DqnConfigFromJson(ToJson(s.dqn));        // the sections' own checks
+  RewardConfigFromJson(ToJson(s.reward));
   if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
-  s.snapshot_every = j.value("snapshot_every", s.snapshot_every);
   if (s.snapshot_every < 0) throw std::invalid_argument("online dqn settings: snapshot_every must be >= 0");
-  s.state_features = j.value("state_features", s.state_features);
   SwitcherStateLayout{s.state_features};  // names the bad group
   return s;
 }

@@ -19,6 +19,15 @@ struct OnlineDqnSettings {
   int snapshot_every = 0;                   // > 0: also keep the model every this many episodes in
                                             // DIR/snapshots/episode_NNNNN (for choosing one on validation seeds)
   std::vector<std::string> state_features;  // extra groups of the switcher state (SwitcherStateLayout)
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("dqn", &dqn);
+    archive->Visit("reward", &reward);
+    archive->Visit("checkpoint_every", &checkpoint_every);
+    archive->Visit("snapshot_every", &snapshot_every);
+    archive->Visit("state_features", &state_features);
+  }
 };
 nlohmann::json ToJson(const OnlineDqnSettings& settings);
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j);  // unknown keys are errors

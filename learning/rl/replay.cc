@@ -6,6 +6,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
 SumTree::SumTree(int capacity) : capacity_(capacity), leaves_(1) {
@@ -46,24 +48,9 @@ int SumTree::Find(double prefix) const {
   return node - leaves_;
 }
 
-nlohmann::json ToJson(const ReplayConfig& c) {
-  return {{"capacity", c.capacity},     {"prioritized", c.prioritized}, {"alpha", c.alpha},
-          {"beta_start", c.beta_start}, {"beta_end", c.beta_end},       {"beta_anneal_updates", c.beta_anneal_updates},
-          {"epsilon", c.epsilon}};
-}
+nlohmann::json ToJson(const ReplayConfig& c) { return ConfigToJson(c); }
 
-ReplayConfig ReplayConfigFromJson(const nlohmann::json& j) {
-  const nlohmann::json merged = OverDefaults(ToJson(ReplayConfig()), j, "replay config");
-  ReplayConfig c;
-  c.capacity = merged["capacity"];
-  c.prioritized = merged["prioritized"];
-  c.alpha = merged["alpha"];
-  c.beta_start = merged["beta_start"];
-  c.beta_end = merged["beta_end"];
-  c.beta_anneal_updates = merged["beta_anneal_updates"];
-  c.epsilon = merged["epsilon"];
-  return c;
-}
+ReplayConfig ReplayConfigFromJson(const nlohmann::json& j) { return ConfigFromJson<ReplayConfig>(j, "replay config"); }
 
 double AnnealedBeta(const ReplayConfig& c, long long update) {
   if (c.beta_anneal_updates <= 0) return c.beta_end;

@@ -63,6 +63,17 @@ struct ReplayConfig {
   double beta_end = 1.0;                  // ... to this ...
   long long beta_anneal_updates = 20000;  // ... over this many updates
   double epsilon = 1e-6;                  // p_i = |delta_i| + epsilon
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("capacity", &capacity);
+    archive->Visit("prioritized", &prioritized);
+    archive->Visit("alpha", &alpha);
+    archive->Visit("beta_start", &beta_start);
+    archive->Visit("beta_end", &beta_end);
+    archive->Visit("beta_anneal_updates", &beta_anneal_updates);
+    archive->Visit("epsilon", &epsilon);
+  }
 };
 nlohmann::json ToJson(const ReplayConfig& config);
 ReplayConfig ReplayConfigFromJson(const nlohmann::json& j);

@@ -3,28 +3,14 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
+
 namespace ems::learning::rl {
 
-nlohmann::json ToJson(const RewardConfig& c) {
-  return {{"outcome_reward", c.outcome_reward},
-          {"slow_call_cost", c.slow_call_cost},
-          {"idle_tick_cost", c.idle_tick_cost},
-          {"target_slow_share", c.target_slow_share},
-          {"cost_step", c.cost_step},
-          {"share_smoothing", c.share_smoothing},
-          {"max_cost", c.max_cost}};
-}
+nlohmann::json ToJson(const RewardConfig& c) { return ConfigToJson(c); }
 
 RewardConfig RewardConfigFromJson(const nlohmann::json& j) {
-  const nlohmann::json merged = OverDefaults(ToJson(RewardConfig()), j, "reward config");
-  RewardConfig c;
-  c.outcome_reward = merged["outcome_reward"];
-  c.slow_call_cost = merged["slow_call_cost"];
-  c.idle_tick_cost = merged["idle_tick_cost"];
-  c.target_slow_share = merged["target_slow_share"];
-  c.cost_step = merged["cost_step"];
-  c.share_smoothing = merged["share_smoothing"];
-  c.max_cost = merged["max_cost"];
+  const RewardConfig c = ConfigFromJson<RewardConfig>(j, "reward config");
   SlowCallPrice{c};  // checks the price's settings
   return c;
 }

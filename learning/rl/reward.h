@@ -28,6 +28,17 @@ struct RewardConfig {
   double cost_step = 0.5;         // dual-ascent step of the price per unit of share error, per episode
   double share_smoothing = 0.05;  // weight of each episode in the running slow share the price follows
   double max_cost = 10.0;         // the price stays in [0, max_cost]
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("outcome_reward", &outcome_reward);
+    archive->Visit("slow_call_cost", &slow_call_cost);
+    archive->Visit("idle_tick_cost", &idle_tick_cost);
+    archive->Visit("target_slow_share", &target_slow_share);
+    archive->Visit("cost_step", &cost_step);
+    archive->Visit("share_smoothing", &share_smoothing);
+    archive->Visit("max_cost", &max_cost);
+  }
 };
 nlohmann::json ToJson(const RewardConfig& config);
 RewardConfig RewardConfigFromJson(const nlohmann::json& j);

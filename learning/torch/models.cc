@@ -8,27 +8,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "learning/config_archive.h"
 #include "sim/task.h"
 
 namespace ems::learning {
 
 namespace {
-
-nlohmann::json InputsJson(const ModelInputs& i) {
-  return {{"image_size", i.image_size},           {"num_views", i.num_views},   {"proprio_dim", i.proprio_dim},
-          {"vocabulary_size", i.vocabulary_size}, {"max_tokens", i.max_tokens}, {"action_dim", i.action_dim}};
-}
-
-ModelInputs InputsFromJson(const nlohmann::json& j) {
-  ModelInputs i;
-  i.image_size = j.at("image_size");
-  i.num_views = j.at("num_views");
-  i.proprio_dim = j.at("proprio_dim");
-  i.vocabulary_size = j.at("vocabulary_size");
-  i.max_tokens = j.at("max_tokens");
-  i.action_dim = j.at("action_dim");
-  return i;
-}
 
 // Mean of embedded words over the non-padding tokens: (B, L) -> (B, E).
 torch::Tensor PooledWords(torch::nn::Embedding& word, const torch::Tensor& tokens) {
@@ -309,61 +294,12 @@ torch::Tensor S1CnnImpl::RawWithAux(const torch::Tensor& images, const torch::Te
   return head_->forward(x).reshape({batch, config_.chunk, config_.inputs.action_dim});
 }
 
-nlohmann::json ToJson(const S2Config& c) {
-  return {{"inputs", InputsJson(c.inputs)},
-          {"patch", c.patch},
-          {"width", c.width},
-          {"heads", c.heads},
-          {"layers", c.layers},
-          {"feedforward", c.feedforward},
-          {"dropout", c.dropout},
-          {"chunk", c.chunk},
-          {"film", c.film},
-          {"aux_dim", c.aux_dim},
-          {"keypoints", c.keypoints},
-          {"encoder", c.encoder},
-          {"cnn_channels", c.cnn_channels}};
-}
-
-nlohmann::json ToJson(const S1Config& c) {
-  return {{"inputs", InputsJson(c.inputs)},
-          {"channels", c.channels},
-          {"keypoints", c.keypoints},
-          {"hidden", c.hidden},
-          {"chunk", c.chunk},
-          {"film", c.film},
-          {"aux_dim", c.aux_dim}};
-}
-
-S2Config S2ConfigFromJson(const nlohmann::json& j) {
-  S2Config c;
-  c.inputs = InputsFromJson(j.at("inputs"));
-  c.patch = j.at("patch");
-  c.width = j.at("width");
-  c.heads = j.at("heads");
-  c.layers = j.at("layers");
-  c.feedforward = j.at("feedforward");
-  c.dropout = j.at("dropout");
-  c.chunk = j.at("chunk");
-  c.film = j.value("film", false);  // models from before FiLM have no such key
-  c.aux_dim = j.value("aux_dim", 0);
-  c.keypoints = j.value("keypoints", 0);      // models from before keypoint tokens have none
-  c.encoder = j.value("encoder", "patches");  // and from before the keypoint-CNN encoder
-  c.cnn_channels = j.value("cnn_channels", 32);
-  return c;
-}
-
-S1Config S1ConfigFromJson(const nlohmann::json& j) {
-  S1Config c;
-  c.inputs = InputsFromJson(j.at("inputs"));
-  c.channels = j.at("channels");
-  c.keypoints = j.at("keypoints");
-  c.hidden = j.at("hidden");
-  c.chunk = j.at("chunk");
-  c.film = j.value("film", false);  // models from before FiLM have no such key
-  c.aux_dim = j.value("aux_dim", 0);
-  return c;
-}
+// Manifests from before FiLM, the auxiliary head, keypoint tokens or the keypoint-CNN
+// encoder lack those keys: they read as the defaults (off, 0, "patches", 32).
+nlohmann::json ToJson(const S2Config& c) { return ConfigToJson(c); }
+nlohmann::json ToJson(const S1Config& c) { return ConfigToJson(c); }
+S2Config S2ConfigFromJson(const nlohmann::json& j) { return ConfigFromJson<S2Config>(j, "s2 model_config"); }
+S1Config S1ConfigFromJson(const nlohmann::json& j) { return ConfigFromJson<S1Config>(j, "s1 model_config"); }
 
 namespace {
 

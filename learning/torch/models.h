@@ -18,6 +18,16 @@ struct ModelInputs {
   int vocabulary_size = 64;  // instruction words + padding (0) + unknown (1)
   int max_tokens = 16;
   int action_dim = 7;
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("image_size", &image_size);
+    archive->Visit("num_views", &num_views);
+    archive->Visit("proprio_dim", &proprio_dim);
+    archive->Visit("vocabulary_size", &vocabulary_size);
+    archive->Visit("max_tokens", &max_tokens);
+    archive->Visit("action_dim", &action_dim);
+  }
 };
 
 // System 2: a chunked transformer over image-patch tokens of both views, instruction
@@ -43,6 +53,23 @@ struct S2Config {
   // and one summary token per view; no patch grid. keypoints must be > 0.
   std::string encoder = "patches";
   int cnn_channels = 32;
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("inputs", &inputs);
+    archive->Visit("patch", &patch);
+    archive->Visit("width", &width);
+    archive->Visit("heads", &heads);
+    archive->Visit("layers", &layers);
+    archive->Visit("feedforward", &feedforward);
+    archive->Visit("dropout", &dropout);
+    archive->Visit("chunk", &chunk);
+    archive->Visit("film", &film);
+    archive->Visit("aux_dim", &aux_dim);
+    archive->Visit("keypoints", &keypoints);
+    archive->Visit("encoder", &encoder);
+    archive->Visit("cnn_channels", &cnn_channels);
+  }
 };
 
 class S2TransformerImpl : public torch::nn::Module {
@@ -92,6 +119,17 @@ struct S1Config {
   int chunk = 1;
   bool film = false;  // the instruction scales and shifts every conv's feature maps (FiLM)
   int aux_dim = 0;    // > 0: an auxiliary linear head on the keypoint features (training targets only)
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("inputs", &inputs);
+    archive->Visit("channels", &channels);
+    archive->Visit("keypoints", &keypoints);
+    archive->Visit("hidden", &hidden);
+    archive->Visit("chunk", &chunk);
+    archive->Visit("film", &film);
+    archive->Visit("aux_dim", &aux_dim);
+  }
 };
 
 class S1CnnImpl : public torch::nn::Module {

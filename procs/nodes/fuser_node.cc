@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
-#include <set>
 #include <string>
 
 #include "ems/action_chunk_t.hpp"
@@ -20,23 +19,24 @@
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/convert.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 #include "robot/control_tick.h"
 
 namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--fusion true|false]
-                 [--rerequest-s S] [--hold-after N] [--latency-seed K]
-                 [--slow-latency-kind none|fixed|normal|lognormal|trace] [--slow-latency-mean-ms M]
-                 [--slow-latency-std-ms S] [--slow-latency-min-ms L] [--slow-latency-file F]
-                 [--slow-latency-order sequential|random]   (and the same --fast-latency-*)
-                 [--while-waiting hold|continue] [--prefetch-ticks K]
-                 [--overlap incoming|linear|exponential] [--ensemble-k X]
+    R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+
+FILE: the fuser's section as the launcher resolves it (the run folder's
+config/fuser.json; procs/runtime/node/process_config.h, FuserProcessConfig): clock,
+fusion, rerequest_s, hold_after, slow_latency and fast_latency ({kind, mean_ms, std_ms,
+min_ms, file, order, seed}), while_waiting, prefetch_ticks, overlap, overlap_k. A key
+left out keeps its default; without --config every key does.
 
 Lockstep: each ROBOT_STATE tick gets exactly one ARM_COMMAND; at a boundary the tick
-waits for the decision and the chunk. After S seconds (default 1.0) without them the
-boundary is re-published (request_count + 1); after N re-requests (default 10) the
+waits for the decision and the chunk. After rerequest_s seconds (default 1.0) without them the
+boundary is re-published (request_count + 1); after hold_after re-requests (default 10) the
 tick is commanded HOLD (counted) and the request stays open. Realtime: a tick whose
 queue is empty gets no command (the arm driver holds) while the boundary is open.
 Modelled latency, lockstep: a decision whose system's modelled latency L exceeds the
@@ -48,28 +48,15 @@ from the first tick that starts L after the boundary was published, its ticks be
 commanded WAIT (within the period it is absorbed, as in lockstep); a decision
 whose real answer took longer than L runs as soon as it is complete and is counted as
 a latency overrun (the status detail gives the count and the last real latency).
---while-waiting continue: the arm keeps executing what the queue still holds while an
+while_waiting continue: the arm keeps executing what the queue still holds while an
 inference is pending, and WAITs only when it runs dry. A decision opens when the queue
-holds K actions or fewer (--prefetch-ticks, default 0: when it is empty); the tick waits
+holds prefetch_ticks actions or fewer (default 0: when it is empty); the tick waits
 (in wall time) for the decision and chunks computed from its observation, which are
 delivered d = ceil(L / 50 ms) ticks later: their first d actions are for ticks already
 past and are dropped; the next ones overlap what the queue still holds and are merged
-(--overlap: incoming only, the default; a linear ramp; or ACT's exp(-k i) weights with
-k = --ensemble-k, default 0.01), the motion entries only (the gripper is the incoming one).
+(overlap: incoming only, the default; a linear ramp; or ACT's exp(-k i) weights with
+k = overlap_k, default 0.01), the motion entries only (the gripper is the incoming one).
 )";
-
-learning::LatencyConfig LatencyFlags(const Flags& flags, const std::string& slot, uint64_t seed) {
-  learning::LatencyConfig config;
-  const std::string prefix = slot + "-latency-";
-  config.kind = flags.Get(prefix + "kind", "none");
-  config.mean_ms = flags.GetDouble(prefix + "mean-ms", 0.0);
-  config.std_ms = flags.GetDouble(prefix + "std-ms", 0.0);
-  config.min_ms = flags.GetDouble(prefix + "min-ms", 0.0);
-  config.file = flags.Get(prefix + "file", "");
-  config.order = flags.Get(prefix + "order", "sequential");
-  config.seed = seed * 2 + (slot == "slow" ? 1 : 0);  // the two slots draw independently
-  return config;
-}
 
 class FuserProcess {
  public:
@@ -351,31 +338,28 @@ class FuserProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_fuser", [&] {
-    std::set<std::string> known = {"lcm-url",        "lcm-buses",  "lcm-buses", "clock",        "fusion",
-                                   "rerequest-s",    "hold-after", "name",      "latency-seed", "while-waiting",
-                                   "prefetch-ticks", "overlap",    "ensemble-k"};
-    for (const char* slot : {"slow", "fast"}) {
-      for (const char* field : {"kind", "mean-ms", "std-ms", "min-ms", "file", "order"}) {
-        known.insert(std::string(slot) + "-latency-" + field);
-      }
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    const FuserProcessConfig settings =
+        flags.Has("config") ? ReadProcessConfig<FuserProcessConfig>(flags.Get("config", "")) : FuserProcessConfig();
+    if (settings.clock != "lockstep" && settings.clock != "realtime") {
+      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
     }
-    Flags flags(argc, argv, kUsage, known, {});
-    const uint64_t latency_seed = static_cast<uint64_t>(flags.GetInt64("latency-seed", 0));
-    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
+    if (settings.while_waiting != "hold" && settings.while_waiting != "continue") {
+      throw std::invalid_argument("while_waiting: expected hold or continue, got '" + settings.while_waiting + "'");
+    }
     ems::learning::FuserConfig config;
-    config.fusion = flags.GetBool("fusion", true);
-    config.deferred_delivery = flags.GetChoice("while-waiting", "hold", {"hold", "continue"}) == "continue";
-    config.overlap = ems::learning::ParseOverlapMerge(flags.Get("overlap", "incoming"));
-    config.ensemble_k = flags.GetDouble("ensemble-k", 0.01);
+    config.fusion = settings.fusion;
+    config.deferred_delivery = settings.while_waiting == "continue";
+    config.overlap = ems::learning::ParseOverlapMerge(settings.overlap);
+    config.ensemble_k = settings.overlap_k;
     // The launcher numbers respawns; a restarted fuser's decision ids never repeat the
     // earlier incarnation's (whose answers the switcher and the policies cache by id).
     const char* incarnation = std::getenv("EMS_INCARNATION");
     config.first_decision_id = ems::learning::FirstDecisionId(incarnation ? std::atoll(incarnation) : 0);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    FuserProcess process(
-        node, clock == "lockstep", config, flags.GetDouble("rerequest-s", 1.0), flags.GetInt("hold-after", 10),
-        ems::learning::LatencyModel(LatencyFlags(flags, "slow", latency_seed)),
-        ems::learning::LatencyModel(LatencyFlags(flags, "fast", latency_seed)), flags.GetInt("prefetch-ticks", 0));
+    FuserProcess process(node, settings.clock == "lockstep", config, settings.rerequest_s, settings.hold_after,
+                         ems::learning::LatencyModel(settings.slow_latency),
+                         ems::learning::LatencyModel(settings.fast_latency), settings.prefetch_ticks);
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
   });

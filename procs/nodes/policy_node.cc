@@ -7,8 +7,6 @@
 #include <map>
 #include <optional>
 
-#include <nlohmann/json.hpp>
-
 #include "ems/action_chunk_t.hpp"
 #include "ems/camera_frame_t.hpp"
 #include "ems/robot_state_t.hpp"
@@ -17,28 +15,30 @@
 #include "ems/task_t.hpp"
 #include "lcmtypes/image_codec.h"
 #include "learning/policy.h"
-#include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/convert.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 
 namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --slot slow|fast --kind KIND [--executable N]
-                  [--redundant R] [--noise-seed-offset K] [--model PATH] [--name NAME]
-                  [--clock lockstep|realtime] [--websocket JSON]
+    R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE [--name NAME]
+
+FILE: the slot's section as the launcher resolves it (the run folder's
+config/slow_policy.json or fast_policy.json; procs/runtime/node/process_config.h,
+PolicyProcessConfig): clock, slot, and policy {kind, executable, redundant,
+noise_seed_offset, model, resync_every_inference, websocket}.
 
 Hosts one policy of a registered kind (expert, expert-resync, ems-model, torchscript,
 websocket; learning/policy_registry.cc) in the slow or fast slot.
---executable N actions of each chunk are executed, R more are predicted for fusion
-(the slow slot's default is N = 5, R = 1; the fast slot's N = 1, R = 0).
-Lockstep infers on the decision tick's observation; realtime on the newest one.
---websocket: the settings of kind websocket as JSON (the experiment's
-slow_policy.websocket map; docs/remote_policies.md).
+executable actions of each chunk are executed, redundant more are predicted for fusion
+(the launcher's slow slot: 5 and 1; fast: 1 and 0). Lockstep infers on the decision
+tick's observation; realtime on the newest one. websocket: the settings of kind
+websocket (the experiment's slow_policy.websocket map; docs/remote_policies.md).
 A failed inference (a remote server's error, a timeout) is logged and counted
 (inference_errors in the status detail) and nothing is published: the fuser's
 re-request of the decision tries again.
@@ -203,34 +203,24 @@ int main(int argc, char** argv) {
   using namespace ems;
   using namespace ems::procs;
   return ems::procs::RunMain("ems_policy", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "slot", "kind", "executable", "redundant", "noise-seed-offset", "model",
-                 "name", "clock", "websocket"},
-                {});
-    const std::string slot = flags.GetChoice("slot", "", {"slow", "fast"});
-    const bool slow = slot == "slow";
-    learning::PolicyConfig config;
-    config.kind = flags.Get("kind", "expert");
-    config.executable_actions = flags.GetInt("executable", slow ? learning::kSlowSlotExecutable : 1);
-    config.redundant_actions = flags.GetInt("redundant", slow ? learning::kSlowSlotRedundant : 0);
-    config.noise_seed_offset = static_cast<uint64_t>(
-        flags.GetInt64("noise-seed-offset", slow ? 0 : static_cast<int64_t>(learning::kFastSlotExpertSeedOffset)));
-    config.model_path = flags.Get("model", "");
-    if (flags.Has("websocket")) {
-      nlohmann::json websocket;
-      try {
-        websocket = nlohmann::json::parse(flags.Get("websocket", "{}"));
-      } catch (const nlohmann::json::exception& error) {
-        throw std::invalid_argument(std::string("--websocket is not JSON: ") + error.what());
-      }
-      config.websocket = learning::WebsocketConfigFromJson(websocket);
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the slot's section)");
+    const auto settings = ReadProcessConfig<PolicyProcessConfig>(flags.Get("config", ""));
+    if (settings.slot != "slow" && settings.slot != "fast") {
+      throw std::invalid_argument("slot: expected slow or fast, got '" + settings.slot + "'");
     }
+    if (settings.clock != "lockstep" && settings.clock != "realtime") {
+      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
+    }
+    const std::string& slot = settings.slot;
+    const bool slow = slot == "slow";
+    const learning::PolicyConfig& config = settings.policy;
     auto policy = learning::MakePolicy(config);
     // A hot standby waits here, LibTorch and its model loaded, until it is promoted.
     if (!AwaitPromotionIfStandby()) return 0;
     LcmNode node(flags.Get("name", slot + "_policy"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     node.Log("hosting " + policy->description());
-    const bool lockstep = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"}) == "lockstep";
+    const bool lockstep = settings.clock == "lockstep";
     PolicyProcess process(node, slow ? learning::kSystemSlow : learning::kSystemFast, std::move(policy), lockstep);
     node.Run(nullptr, 0.05);
     return 0;

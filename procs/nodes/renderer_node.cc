@@ -12,6 +12,7 @@
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 #include "sim/renderer.h"
 #include "sim/world.h"
 
@@ -19,14 +20,17 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--size PX] [--cameras a,b] [--jpeg-quality Q]
-                    [--parallel-views] [--llvmpipe-threads N]
+    R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+
+FILE: the renderer's section as the launcher resolves it (the run folder's
+config/renderer.json; procs/runtime/node/process_config.h, RendererProcessConfig):
+size, cameras, jpeg_quality, parallel_views, llvmpipe_threads.
 
 Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
-(one image_t per view, rows top-down). --jpeg-quality 0 (default) sends raw RGB;
-1..100 sends JPEG (pixel format MJPEG). --parallel-views renders each view on its own
-thread (the same pixels, sooner when a core is free). --llvmpipe-threads sets Mesa's
-rasteriser threads (default 1; 0 draws in the calling thread, the launcher's default).
+(one image_t per view, rows top-down). jpeg_quality 0 (default) sends raw RGB;
+1..100 sends JPEG (pixel format MJPEG). parallel_views renders each view on its own
+thread (the same pixels, sooner when a core is free). llvmpipe_threads sets Mesa's
+rasteriser threads (0, the default, draws in the calling thread).
 )";
 
 class RendererProcess {
@@ -93,17 +97,18 @@ class RendererProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_renderer", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "size", "cameras", "jpeg-quality", "name", "llvmpipe-threads"},
-                {"parallel-views"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    const RendererProcessConfig settings = flags.Has("config")
+                                               ? ReadProcessConfig<RendererProcessConfig>(flags.Get("config", ""))
+                                               : RendererProcessConfig();
     ems::sim::RenderConfig config;
-    config.width = config.height = flags.GetInt("size", 128);
-    if (flags.Has("cameras")) config.cameras = SplitCommaList(flags.Get("cameras", ""));
-    config.llvmpipe_threads = flags.GetInt("llvmpipe-threads", 1);
-    const int quality = flags.GetInt("jpeg-quality", 0);
-    if (quality < 0 || quality > 100) throw std::invalid_argument("--jpeg-quality must be 0..100");
+    config.width = config.height = settings.size;
+    config.cameras = settings.cameras;
+    config.llvmpipe_threads = settings.llvmpipe_threads;
+    const int quality = settings.jpeg_quality;
+    if (quality < 0 || quality > 100) throw std::invalid_argument("jpeg_quality must be 0..100");
     LcmNode node(flags.Get("name", "renderer"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    RendererProcess process(node, config, quality, flags.Has("parallel-views"));
+    RendererProcess process(node, config, quality, settings.parallel_views);
     node.Run(nullptr, 0.05);
     return 0;
   });

@@ -25,6 +25,7 @@
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 #include "sim/task.h"
 #include "robot/control_tick.h"
 
@@ -32,22 +33,24 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --out results.json [--experiment NAME] [--system LABEL]
-                  [--clock lockstep|realtime] [--suite S] [--tasks a,b] [--trials N] [--seed-base S]
-                  [--order tasks|trials]
-                  [--expect name,name] [--await-learner NAME] [--startup-timeout-s T] [--stall-timeout-s T]
+    R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE
 
-Episode k of task i uses seed seed-base + k (the same seeds for every task). --order
+FILE: the runner's section as the launcher resolves it (the run folder's
+config/runner.json; procs/runtime/node/process_config.h, RunnerProcessConfig):
+experiment, system, clock, out, suite, tasks, trials, seed_base, order, expect,
+await_learner, startup_timeout_s, stall_timeout_s.
+
+Episode k of task i uses seed seed_base + k (the same seeds for every task). order
 tasks (default) runs every trial of a task before the next task; trials runs trial k
-of every task, then trial k + 1. --await-learner NAME: after the last episode the run
+of every task, then trial k + 1. await_learner NAME: after the last episode the run
 ends only once NAME's heartbeat reports learnt_through=<the last episode> (a switcher
-learning online), or after --stall-timeout-s.
-An episode whose world shows no progress for --stall-timeout-s (default 30) seconds is
+learning online), or after stall_timeout_s.
+An episode whose world shows no progress for stall_timeout_s (default 30) seconds is
 ended as a fault: the runner STOPs it and records the ticks the world reports having
 executed (the log's count), or the last commanded tick + 1 when the world does not
 answer within 2 s. An episode whose world restarts (a new sim pid in PROCESS_STATUS)
 is recorded as a fault at once at its last commanded tick; the next episode goes on.
-After every episode the runner appends it to runner_progress.jsonl beside --out (a
+After every episode the runner appends it to runner_progress.jsonl beside out (a
 line with the plan, then a line per finished episode); results.json is built from that
 file at the end. A respawned runner (EMS_INCARNATION > 0) resumes from it: the
 finished episodes are kept, and the episode that was running is taken over where it
@@ -62,31 +65,34 @@ struct PlannedEpisode {
 
 class RunnerProcess {
  public:
-  RunnerProcess(LcmNode& node, const Flags& flags)
+  RunnerProcess(LcmNode& node, const RunnerProcessConfig& config)
       : node_(node),
-        experiment_(flags.Get("experiment", "experiment")),
-        system_(flags.Get("system", "")),
-        clock_(flags.Get("clock", "lockstep")),
-        out_path_(flags.Get("out", "")),
-        expected_(flags.GetList("expect", {})),
-        learner_(flags.Get("await-learner", "")),
-        startup_timeout_s_(flags.GetDouble("startup-timeout-s", 60)),
-        stall_timeout_s_(flags.GetDouble("stall-timeout-s", 30)) {
-    if (out_path_.empty()) throw std::invalid_argument("--out is required");
-    const std::vector<std::string> names = flags.GetList("tasks", {});
+        experiment_(config.experiment),
+        system_(config.system),
+        clock_(config.clock),
+        out_path_(config.out),
+        expected_(config.expect),
+        learner_(config.await_learner),
+        startup_timeout_s_(config.startup_timeout_s),
+        stall_timeout_s_(config.stall_timeout_s) {
+    if (out_path_.empty()) throw std::invalid_argument("out is required (the results.json path)");
+    const std::vector<std::string>& names = config.tasks;
     std::vector<const sim::TaskSpec*> tasks;
     if (names.empty()) {
-      tasks = sim::TasksInSuite(flags.Get("suite", "spatial"));
-      if (tasks.empty()) throw std::invalid_argument("no tasks in suite '" + flags.Get("suite", "spatial") + "'");
+      tasks = sim::TasksInSuite(config.suite);
+      if (tasks.empty()) throw std::invalid_argument("no tasks in suite '" + config.suite + "'");
     } else {
       for (const std::string& name : names) tasks.push_back(&sim::FindTask(name));
     }
-    const int trials = flags.GetInt("trials", 1);
-    if (trials < 1) throw std::invalid_argument("--trials must be >= 1");
-    const long long seed_base = flags.GetInt64("seed-base", 0);
+    const int trials = config.trials;
+    if (trials < 1) throw std::invalid_argument("trials must be >= 1");
+    const long long seed_base = config.seed_base;
     // tasks: every trial of a task, then the next task; trials: trial k of every task,
     // then trial k + 1 (what a switcher learning online needs: no task drifts away).
-    if (flags.GetChoice("order", "tasks", {"tasks", "trials"}) == "tasks") {
+    if (config.order != "tasks" && config.order != "trials") {
+      throw std::invalid_argument("order: expected tasks or trials, got '" + config.order + "'");
+    }
+    if (config.order == "tasks") {
       for (const sim::TaskSpec* task : tasks) {
         for (int k = 0; k < trials; ++k) plan_.push_back({task, seed_base + k});
       }
@@ -513,13 +519,14 @@ class RunnerProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_runner", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "out", "experiment", "system", "clock", "suite", "tasks", "trials",
-                 "seed-base", "order", "expect", "await-learner", "startup-timeout-s", "stall-timeout-s", "name"},
-                {});
-    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the runner's section)");
+    const auto settings = ReadProcessConfig<RunnerProcessConfig>(flags.Get("config", ""));
+    if (settings.clock != "lockstep" && settings.clock != "realtime") {
+      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
+    }
     LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    RunnerProcess process(node, flags);
+    RunnerProcess process(node, settings);
     node.Run([&] { process.Periodic(); }, 0.02);
     return process.done() ? 0 : 3;
   });

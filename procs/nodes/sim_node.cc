@@ -17,19 +17,23 @@
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 #include "sim/world.h"
 
 namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--republish-s S]
-               [--wait-cameras] [--camera-lag N]
+    R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+
+FILE: the sim's section as the launcher resolves it (the run folder's config/sim.json;
+procs/runtime/node/process_config.h, SimProcessConfig): clock, republish_s,
+wait_cameras, camera_lag.
 
 The world process. Lockstep: advances one 50 ms control period when the
-JOINT_COMMAND of the current tick arrives; re-publishes the current state every S
-seconds while it waits (default 1.0) so restarted processes catch up. With
---wait-cameras it also never runs more than N ticks (default 2) ahead of the newest
+JOINT_COMMAND of the current tick arrives; re-publishes the current state every
+republish_s seconds while it waits (default 1.0) so restarted processes catch up. With
+wait_cameras it also never runs more than camera_lag ticks (default 2) ahead of the newest
 CAMERAS, and ends an episode only once the final state's images are out: rendering
 overlaps control and physics, yet every tick's images are in the log. (A policy
 that needs images waits for its tick's CAMERAS itself.)
@@ -244,12 +248,15 @@ class SimProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_sim", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "clock", "republish-s", "camera-lag", "name"},
-                {"wait-cameras"});
-    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    const SimProcessConfig settings =
+        flags.Has("config") ? ReadProcessConfig<SimProcessConfig>(flags.Get("config", "")) : SimProcessConfig();
+    if (settings.clock != "lockstep" && settings.clock != "realtime") {
+      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
+    }
     LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    SimProcess process(node, clock == "lockstep", flags.GetDouble("republish-s", 1.0), flags.Has("wait-cameras"),
-                       flags.GetInt("camera-lag", 2));
+    SimProcess process(node, settings.clock == "lockstep", settings.republish_s, settings.wait_cameras,
+                       settings.camera_lag);
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
   });

@@ -5,7 +5,6 @@
 #include <map>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include "ems/arm_command_t.hpp"
 #include "ems/boundary_t.hpp"
@@ -18,20 +17,25 @@
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/convert.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 
 namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] --kind KIND [--every-k K] [--slow-chunk N]
-                    [--slow-probability P [--slow-probabilities P1,P2,...] --seed S]
-                    [--model DIR | --train-dir DIR]
+    R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
 
-Kinds: always-fast, always-slow, every-k (slow once every K chunk-slots of N actions;
-K = 4, N = 5 is the published fixed baseline), random (slow with chance P at each
-boundary; with a list, each episode draws its chance from it; seeded), dqn (--model: a trained model folder;
---train-dir: learn online into that folder, as `ems train switcher --algo dqn` sets up),
-iql (--model: a trained model folder).
+FILE: the switcher's section as the launcher resolves it (the run folder's
+config/switcher.json, learning::SwitcherConfig): kind, every_k, slow_chunk_length,
+slow_probability, slow_probabilities, seed, model, train_dir. A key left out keeps its
+default; without --config every key does (always-fast).
+
+Kinds: always-fast, always-slow, every-k (slow once every every_k chunk-slots of
+slow_chunk_length actions; 4 and 5 are the published fixed baseline), random (slow with
+chance slow_probability at each boundary; with slow_probabilities, each episode draws its
+chance from them; seeded), dqn (model: a trained model folder; train_dir: learn online
+into that folder, as `ems train switcher --algo dqn` sets up), iql (model: a trained
+model folder).
 )";
 
 class SwitcherProcess {
@@ -170,29 +174,9 @@ class SwitcherProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_switcher", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "kind", "every-k", "slow-chunk", "slow-probability", "slow-probabilities",
-                 "seed", "model", "train-dir", "name"},
-                {});
-    ems::learning::SwitcherConfig config;
-    config.kind = flags.Get("kind", "always-fast");
-    config.every_k = flags.GetInt("every-k", config.every_k);
-    config.slow_chunk_length = flags.GetInt("slow-chunk", config.slow_chunk_length);
-    config.slow_probability = flags.GetDouble("slow-probability", config.slow_probability);
-    if (flags.Has("slow-probabilities")) {
-      std::stringstream list(flags.Get("slow-probabilities", ""));
-      std::string item;
-      while (std::getline(list, item, ',')) {
-        try {
-          config.slow_probabilities.push_back(std::stod(item));
-        } catch (const std::exception&) {
-          throw std::invalid_argument("--slow-probabilities: '" + item + "' is not a number");
-        }
-      }
-    }
-    config.seed = static_cast<uint64_t>(flags.GetInt64("seed", 0));
-    config.model_dir = flags.Get("model", "");
-    config.train_dir = flags.Get("train-dir", "");
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    const auto config = flags.Has("config") ? ReadProcessConfig<ems::learning::SwitcherConfig>(flags.Get("config", ""))
+                                            : ems::learning::SwitcherConfig();
     auto switcher = ems::learning::MakeSwitcher(config);
     LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     ems::learning::Switcher& algorithm = *switcher;

@@ -32,9 +32,10 @@ respawned with back-off (10 ms doubling to 1 s). A process that exits with a usa
 or configuration error (exit code 2) stops the run with its own message.
   --set key=value  override a field of the file (dots for nesting: switcher.kind=every-k)
   --out DIR        run folder (default runs/<experiment>-<date>-<time>)
-  --dry-run        resolve and check the experiment, write config.yaml and commands.txt
+  --dry-run        resolve and check the experiment, write config.yaml, config/*.json and commands.txt
                    (what would run), start nothing
-Run folder: log.lcm, config.yaml (as resolved), git.txt (revision, status), git.diff,
+Run folder: log.lcm, config.yaml (as resolved), config/<process>.json (each process's section,
+its --config), git.txt (revision, status), git.diff,
 <process>.stdout/.stderr, events.txt (restarts), results.json.
 )";
 
@@ -135,11 +136,13 @@ ems::launcher::Experiment ResolveExperiment(const LaunchArgs& args, const std::f
                         LocalLcmUrl(PickFreeUdpPort()), root.string());
 }
 
-// config.yaml, git.txt, git.diff and commands.txt; the loggers' folders.
+// config.yaml, each process's config/<name>.json, git.txt, git.diff and commands.txt;
+// the loggers' folders.
 void RecordRun(const ems::launcher::Experiment& experiment, const std::filesystem::path& run_dir,
                const std::filesystem::path& root) {
   using namespace ems::launcher;
   std::ofstream(run_dir / "config.yaml") << experiment.resolved << '\n';
+  WriteProcessConfigs(experiment);
   const std::string git = "git -C '" + root.string() + "' ";
   std::ofstream(run_dir / "git.txt") << "revision: " << CommandOutput(git + "rev-parse HEAD 2>/dev/null") << "status:\n"
                                      << CommandOutput(git + "status --short 2>/dev/null");
@@ -251,7 +254,7 @@ int main(int argc, char** argv) {
   }
   RecordRun(experiment, run_dir, root);
   if (args->dry_run) {
-    std::printf("run folder: %s (dry run: config.yaml and commands.txt written, nothing started)\n", run_dir.c_str());
+    std::printf("run folder: %s (dry run: config.yaml, config/*.json and commands.txt written, nothing started)\n", run_dir.c_str());
     return 0;
   }
   std::printf("run folder: %s\nLCM URL:    %s   (watch: ./ems spy --lcm-url '%s')\n", run_dir.c_str(),

@@ -5,6 +5,7 @@
 #include "ems/camera_frame_t.hpp"
 #include "ems/robot_state_t.hpp"
 #include "lcmtypes/buses.h"
+#include "tests/lcmtypes/sample_messages.h"
 
 namespace ems {
 namespace {
@@ -19,21 +20,10 @@ Message RoundTrip(const Message& message) {
 }
 
 TEST(LcmTypes, RobotStateRoundTrips) {
-  robot_state_t state{};
+  robot_state_t state = testing::SampleRobotState({0.1, 0.2, 0.9}, 0.5);
   state.utime = 150000;
   state.episode_id = 3;
   state.tick = 3;
-  state.num_arms = 1;
-  state.ee_position_m = {{0.1, 0.2, 0.9}};
-  state.ee_quaternion_wxyz = {{1, 0, 0, 0}};
-  state.ee_axis_angle_rad = {{0, 0, 0}};
-  state.ee_linear_velocity_m_s = {{0, 0, 0}};
-  state.ee_angular_velocity_rad_s = {{0, 0, 0}};
-  state.gripper_fingers_m = {{0.04, 0.04}};
-  state.gripper_closed = {false};
-  state.num_joints = 7;
-  state.joint_position_rad = std::vector<double>(7, 0.5);
-  state.joint_velocity_rad_s = std::vector<double>(7, 0.0);
   const robot_state_t decoded = RoundTrip(state);
   EXPECT_EQ(decoded.ee_position_m, state.ee_position_m);
   EXPECT_EQ(decoded.joint_position_rad, state.joint_position_rad);

@@ -23,6 +23,7 @@
 #include "ems/sim_state_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
+#include "tests/lcmtypes/sample_messages.h"
 
 namespace ems::lcmtypes {
 namespace {
@@ -76,19 +77,7 @@ TEST(WireLengthsFit, EveryWellFormedMessageFits) {
   task.instruction = "put the red cube on the plate";
   b = Encode(task);
   EXPECT_TRUE(WireLengthsFit("task_t", b.data(), b.size(), &problem)) << problem;
-  robot_state_t state{};
-  state.num_arms = 1;
-  state.ee_position_m = {{0, 0, 0}};
-  state.ee_quaternion_wxyz = {{1, 0, 0, 0}};
-  state.ee_axis_angle_rad = {{0, 0, 0}};
-  state.ee_linear_velocity_m_s = {{0, 0, 0}};
-  state.ee_angular_velocity_rad_s = {{0, 0, 0}};
-  state.gripper_fingers_m = {{0.04, 0.04}};
-  state.gripper_closed = {false};
-  state.num_joints = 7;
-  state.joint_position_rad.assign(7, 0.0);
-  state.joint_velocity_rad_s.assign(7, 0.0);
-  b = Encode(state);
+  b = Encode(testing::SampleRobotState({0, 0, 0}, 0.0));
   EXPECT_TRUE(WireLengthsFit("robot_state_t", b.data(), b.size(), &problem)) << problem;
   // Every type of the package, default-constructed (empty arrays), fits.
   EXPECT_TRUE(WireLengthsFit("action_chunk_t", Encode(action_chunk_t{}).data(), Encode(action_chunk_t{}).size()));

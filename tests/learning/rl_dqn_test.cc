@@ -212,7 +212,7 @@ TEST(DqnConfig, NestedSectionsMergeOverTheirDefaultsAndRejectTypos) {
     DqnConfigFromJson({{"replay", {{"alpah", 0.7}}}});
     FAIL();
   } catch (const std::invalid_argument& error) {
-    EXPECT_EQ(std::string(error.what()), "replay config: unknown key 'alpah'");
+    EXPECT_EQ(std::string(error.what()), "dqn config: unknown key 'replay.alpah'");
   }
   EXPECT_THROW(RewardConfigFromJson({{"slow_cost", 0.1}}), std::invalid_argument);
   EXPECT_EQ(RewardConfigFromJson({{"slow_call_cost", 0.1}}).slow_call_cost, 0.1);

@@ -24,7 +24,7 @@ TEST(SpreadReward, GammaOneReturnIsRTimesRemainingFraction) {
   for (bool success : {true, false}) {
     RewardConfig config;
     config.outcome_reward = 2.0;
-    EpisodeOutcome outcome{steps, success, success ? "success" : "timeout", Vector::Ones(1)};
+    EpisodeOutcome outcome{steps, success, success ? "success" : "timeout", Vector::Ones(1), {}};
     const std::vector<Transition> transitions = EpisodeTransitions(Decisions(ticks, steps), outcome, config);
     ASSERT_EQ(transitions.size(), ticks.size());
     const double big_r = success ? 2.0 : -2.0;
@@ -45,12 +45,12 @@ TEST(SpreadReward, SlowCallCostAndUnexecutedDecisions) {
   config.slow_call_cost = 0.05;
   // The decision at tick 10 comes at the end (T = 10): never executed, dropped.
   const std::vector<Transition> t =
-      EpisodeTransitions(Decisions({0, 4, 10}, 10), {10, true, "success", Vector::Ones(1)}, config);
+      EpisodeTransitions(Decisions({0, 4, 10}, 10), {10, true, "success", Vector::Ones(1), {}}, config);
   ASSERT_EQ(t.size(), 2u);
   EXPECT_NEAR(t[0].reward, 0.4, 1e-12);         // fast: 4 ticks of 1/10
   EXPECT_NEAR(t[1].reward, 0.6 - 0.05, 1e-12);  // slow: 6 ticks, minus the cost
   EXPECT_TRUE(t[1].done);
-  EXPECT_THROW(EpisodeTransitions(Decisions({3, 3}, 10), {10, true, "", Vector()}, config), std::invalid_argument);
+  EXPECT_THROW(EpisodeTransitions(Decisions({3, 3}, 10), {10, true, "", Vector(), {}}, config), std::invalid_argument);
 }
 
 TEST(SpreadReward, IdleTickCostChargesEachIdleTickToTheDecisionItFallsIn) {
@@ -76,7 +76,7 @@ TEST(SpreadReward, IqlWithGammaOneLearnsQEqualToRRemainingFraction) {
   RewardConfig reward;
   reward.outcome_reward = 1.0;
   const std::vector<Transition> episode =
-      EpisodeTransitions(Decisions(ticks, steps), {steps, true, "success", Vector::Ones(1)}, reward);
+      EpisodeTransitions(Decisions(ticks, steps), {steps, true, "success", Vector::Ones(1), {}}, reward);
   IqlConfig config;
   config.hidden = {32, 32};
   config.gamma = 1.0;

@@ -42,6 +42,21 @@ std::vector<CameraImage> Views(int size, uint8_t agentview_value, uint8_t wrist_
           {"eye_in_hand", size, size, std::vector<uint8_t>(bytes, wrist_value)}};
 }
 
+// The episode every policy here starts, and an observation of two uniform views.
+const EpisodeInfo kEpisode = {1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220};
+Observation ViewsObservation(int size, uint8_t agentview_value, uint8_t wrist_value) {
+  Observation observation;
+  observation.images = Views(size, agentview_value, wrist_value);
+  return observation;
+}
+
+// A valid 7-D chunk of `actions` predicted actions, `executable` of them executed.
+void ExpectValidChunk(const ActionChunk& chunk, int actions, int executable) {
+  EXPECT_EQ(chunk.num_actions(), actions);
+  EXPECT_EQ(chunk.num_executable, executable);
+  EXPECT_EQ(ValidateChunk(chunk, 7), "");
+}
+
 // A tiny dataset the network must fit: the action's first entry is +0.5 when the
 // agentview is bright and -0.5 when it is dark; the gripper follows the finger state.
 // `ee_offset_m` shifts the end-effector positions (another dataset, other proprio statistics).
@@ -98,6 +113,50 @@ TrainConfig TinyTraining(const std::string& system, const std::string& name, int
   return config;
 }
 
+// A trained one-epoch System 2 on 16 px views with FiLM and this patch size.
+TrainConfig TrainedPatchS2(const std::string& name, int patch) {
+  TrainConfig config = TinyTraining("s2", name, 1, true);
+  config.image_size = 16;
+  config.film = true;
+  config.patch = patch;
+  Train(config);
+  return config;
+}
+
+// `config` again into its own folder, starting from the model in `init_dir`.
+TrainConfig FineTuning(TrainConfig config, const std::string& name, const std::string& init_dir) {
+  config.out_dir = Temp(name);
+  config.init_dir = init_dir;
+  return config;
+}
+
+// The two model folders answer `observation` with the same actions.
+void ExpectSameActions(const std::string& a, const std::string& b, int executable, int redundant,
+                       const Observation& observation) {
+  std::vector<std::unique_ptr<Policy>> policies;
+  for (const std::string& dir : {a, b}) {
+    policies.push_back(MakePolicy(ModelPolicy("ems-model", executable, redundant, dir)));
+    policies.back()->StartEpisode(kEpisode);
+  }
+  EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
+}
+
+// The slow-slot model in `dir` (5 executed + 1 redundant of 6 predicted) answers a 16 px
+// observation with finite actions.
+void ExpectFiniteSlowChunk(const std::string& dir) {
+  auto policy = MakePolicy(ModelPolicy("ems-model", 5, 1, dir));
+  policy->StartEpisode(kEpisode);
+  const ActionChunk chunk = policy->Infer(ViewsObservation(16, 200, 90));
+  ASSERT_EQ(chunk.values.size(), 6u * 7);
+  for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
+}
+
+// The auxiliary goal-position head of a tiny training fits within 3 cm.
+void ExpectGoalHeadLearnt(const TrainResult& result) {
+  EXPECT_GE(result.goal_object_error_m, 0.0);
+  EXPECT_LT(result.goal_object_error_m, 0.03);
+}
+
 // Train(config) must refuse with std::invalid_argument whose message contains `expected`.
 void ExpectRefused(const TrainConfig& config, const std::string& expected) {
   try {
@@ -125,10 +184,9 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
   policy_config.model_path = config.out_dir;
   auto policy = MakePolicy(policy_config);
   EXPECT_TRUE(policy->needs_images());
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  policy->StartEpisode(kEpisode);
   for (const bool bright : {true, false}) {
-    Observation observation;
-    observation.images = Views(16, bright ? 230 : 20, 128);
+    Observation observation = ViewsObservation(16, bright ? 230 : 20, 128);
     observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
     const ActionChunk chunk = policy->Infer(observation);
     ASSERT_EQ(chunk.num_actions(), 1);
@@ -163,13 +221,10 @@ TEST(Trainer, SystemTwoPredictsAChunkWithARedundantAction) {
   EXPECT_EQ(manifest.executable, 5);
   PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(128, 90, 90);
+  policy->StartEpisode(kEpisode);
+  Observation observation = ViewsObservation(128, 90, 90);
   const ActionChunk chunk = policy->Infer(observation);
-  EXPECT_EQ(chunk.num_actions(), 6);
-  EXPECT_EQ(chunk.num_executable, 5);
-  EXPECT_EQ(ValidateChunk(chunk, 7), "");
+  ExpectValidChunk(chunk, 6, 5);
 }
 
 TEST(Trainer, CosineScheduleHasKnownRates) {
@@ -217,9 +272,8 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   EXPECT_EQ(manifest.model_config.at("film"), true);
   PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
   auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(128, 90, 90);
+  policy->StartEpisode(kEpisode);
+  Observation observation = ViewsObservation(128, 90, 90);
   const ActionChunk chunk = policy->Infer(observation);
   EXPECT_EQ(chunk.num_actions(), 6);  // the slot's 5 executed + 1 redundant of the 10 predicted
   EXPECT_EQ(chunk.num_executable, 5);
@@ -227,7 +281,7 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
   // Without a slot's setting (ems serve) the whole prediction goes out.
   PolicyConfig served = ModelPolicy("ems-model", 0, 1, config.out_dir);
   auto whole = MakePolicy(served);
-  whole->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  whole->StartEpisode(kEpisode);
   EXPECT_EQ(whole->Infer(observation).num_actions(), 10);
   EXPECT_EQ(ValidateChunk(chunk, 7), "");
   config.predicted = 4;  // fewer than executable + redundant
@@ -252,13 +306,10 @@ TEST(Trainer, SystemOneWithAShortChunkExecutesItsTemporalEnsemble) {
   policy_config.kind = "ems-model";
   policy_config.model_path = config.out_dir;
   auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(16, 120, 60);
+  policy->StartEpisode(kEpisode);
+  Observation observation = ViewsObservation(16, 120, 60);
   const ActionChunk first = policy->Infer(observation);
-  EXPECT_EQ(first.num_actions(), 1);
-  EXPECT_EQ(first.num_executable, 1);
-  EXPECT_EQ(ValidateChunk(first, 7), "");
+  ExpectValidChunk(first, 1, 1);
   // The raw rows, from the same weights with the ensemble switched off in the manifest.
   const std::string raw_dir = Temp("s1_chunk_raw");
   std::filesystem::copy(config.out_dir, raw_dir);
@@ -268,7 +319,7 @@ TEST(Trainer, SystemOneWithAShortChunkExecutesItsTemporalEnsemble) {
   policy_config.model_path = raw_dir;
   policy_config.executable_actions = 0;  // no slot setting: the whole predicted chunk comes back
   auto raw_policy = MakePolicy(policy_config);
-  raw_policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+  raw_policy->StartEpisode(kEpisode);
   const ActionChunk raw = raw_policy->Infer(observation);
   ASSERT_EQ(raw.num_actions(), 3);
   // The same observation again at tick 1: row 1 of the old chunk (weight 1) and row 0 of
@@ -303,19 +354,10 @@ TEST(Trainer, FineTuningStartsFromTheGivenModelAndItsNormalisation) {
   EXPECT_EQ(provenance.at("initialised_from").at("model"), base.out_dir);
   EXPECT_EQ(provenance.at("initialised_from").at("weights_fnv1a64"), FileHash(base.out_dir + "/model.pt"));
 
-  std::vector<std::unique_ptr<Policy>> policies;
-  for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
-    PolicyConfig policy_config;
-    policy_config.kind = "ems-model";
-    policy_config.model_path = dir;
-    policies.push_back(MakePolicy(policy_config));
-    policies.back()->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  }
-  Observation observation;
-  observation.images = Views(16, 200, 90);
+  Observation observation = ViewsObservation(16, 200, 90);
   observation.robot.ee_position_m[0] = 0.05;
   observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
-  EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
+  ExpectSameActions(base.out_dir, tuned.out_dir, 1, 0, observation);
 
   // Resumed, the fine-tuning keeps that normalisation and its provenance.
   tuned.epochs = 2;
@@ -352,15 +394,14 @@ TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
   EXPECT_EQ(ReadManifest(longer.out_dir).chunk, 4);
   EXPECT_EQ(ReadManifest(longer.out_dir).model_config.at("chunk"), 4);
 
-  Observation observation;
-  observation.images = Views(16, 200, 90);
+  Observation observation = ViewsObservation(16, 200, 90);
   observation.robot.ee_position_m[0] = 0.05;
   observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
   std::vector<std::vector<float>> chunks;
   for (const auto& [dir, executable] : {std::pair{base.out_dir, 2}, std::pair{longer.out_dir, 4}}) {
     PolicyConfig policy_config = ModelPolicy("ems-model", executable, 0, dir);
     std::unique_ptr<Policy> policy = MakePolicy(policy_config);
-    policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
+    policy->StartEpisode(kEpisode);
     chunks.push_back(policy->Infer(observation).values);
   }
   ASSERT_EQ(chunks[0].size(), 14u);
@@ -407,61 +448,33 @@ TEST(Trainer, AuxiliaryHeadLearnsTheGoalPositionFromTheViews) {
 // Fine-tuning may add the auxiliary head to a model trained without one: every other
 // weight comes from the initial model, so at learning rate 0 it acts exactly as that one.
 TEST(Trainer, FineTuningAddsAnAuxiliaryHeadAndKeepsTheInitialWeights) {
-  TrainConfig base = TinyTraining("s2", "s2_aux_base", 1, true);
-  base.image_size = 16;
-  base.film = true;
-  base.patch = 4;
-  Train(base);
-  TrainConfig tuned = base;
-  tuned.out_dir = Temp("s2_aux_tuned");
-  tuned.init_dir = base.out_dir;
+  const TrainConfig base = TrainedPatchS2("s2_aux_base", 4);
+  TrainConfig tuned = FineTuning(base, "s2_aux_tuned", base.out_dir);
   tuned.aux_weight = 0.5;
   tuned.learning_rate = 0.0;
   Train(tuned);
   EXPECT_EQ(ReadManifest(base.out_dir).model_config.at("aux_dim"), 0);
   EXPECT_EQ(ReadManifest(tuned.out_dir).model_config.at("aux_dim"), 6);
-  std::vector<std::unique_ptr<Policy>> policies;
-  for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
-    PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, dir);
-    policies.push_back(MakePolicy(policy_config));
-    policies.back()->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  }
-  Observation observation;
-  observation.images = Views(16, 200, 90);
+  Observation observation = ViewsObservation(16, 200, 90);
   observation.robot.ee_position_m[0] = 0.05;
-  EXPECT_EQ(policies[0]->Infer(observation).values, policies[1]->Infer(observation).values);
+  ExpectSameActions(base.out_dir, tuned.out_dir, 5, 1, observation);
 }
 
 // Keypoint tokens: S2 with a keypoint token per view learns the view-only cue of the
 // tiny dataset, records the branch in its manifest and acts through the registry; a
 // fine-tune may add the branch to a model trained without it.
 TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
-  TrainConfig base = TinyTraining("s2", "s2_plain", 1, true);
-  base.image_size = 16;
-  base.patch = 8;
-  base.film = true;
-  Train(base);
-  TrainConfig config = base;
-  config.out_dir = Temp("s2_keypoints");
-  config.init_dir = base.out_dir;  // adds the branch
+  const TrainConfig base = TrainedPatchS2("s2_plain", 8);
+  TrainConfig config = FineTuning(base, "s2_keypoints", base.out_dir);  // adds the branch
   config.keypoints = 8;
   config.epochs = 60;
   config.batch_size = 16;
   config.learning_rate = 3e-3;
   config.validation_fraction = 0.5;
   config.aux_weight = 1.0;
-  const TrainResult result = Train(config);
-  EXPECT_GE(result.goal_object_error_m, 0.0);
-  EXPECT_LT(result.goal_object_error_m, 0.03);
+  ExpectGoalHeadLearnt(Train(config));
   EXPECT_EQ(ReadManifest(config.out_dir).model_config.at("keypoints"), 8);
-  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
-  auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(16, 200, 90);
-  const ActionChunk chunk = policy->Infer(observation);
-  ASSERT_EQ(chunk.values.size(), 6u * 7);
-  for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
+  ExpectFiniteSlowChunk(config.out_dir);
 }
 
 // System 2 on System 1's keypoint CNN: its image tokens are the CNN's keypoints (one
@@ -469,49 +482,25 @@ TEST(Trainer, SystemTwoWithKeypointTokensLearnsFromTheViews) {
 // the encoder in its manifest and acts through the registry. A patch-stem model cannot
 // start it (another architecture).
 TEST(Trainer, SystemTwoOnKeypointCnnTokensLearnsFromTheViews) {
-  TrainConfig config;
-  config.system = "s2";
-  config.data_path = TinyDataset(0.0, true);
-  config.out_dir = Temp("s2_cnn_tokens");
+  TrainConfig config = TinyTraining("s2", "s2_cnn_tokens", 60, true);
   config.encoder = "keypoint-cnn";
   config.channels = 8;
   config.keypoints = 8;
   config.film = true;
-  config.epochs = 60;
   config.batch_size = 16;
   config.learning_rate = 3e-3;
   config.image_size = 16;
   config.validation_fraction = 0.5;
   config.aux_weight = 1.0;
-  const TrainResult result = Train(config);
-  EXPECT_GE(result.goal_object_error_m, 0.0);
-  EXPECT_LT(result.goal_object_error_m, 0.03);
+  ExpectGoalHeadLearnt(Train(config));
   const nlohmann::json model_config = ReadManifest(config.out_dir).model_config;
   EXPECT_EQ(model_config.at("encoder"), "keypoint-cnn");
   EXPECT_EQ(model_config.at("cnn_channels"), 8);
   EXPECT_EQ(model_config.at("keypoints"), 8);
-  PolicyConfig policy_config = ModelPolicy("ems-model", 5, 1, config.out_dir);
-  auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(16, 200, 90);
-  const ActionChunk chunk = policy->Infer(observation);
-  ASSERT_EQ(chunk.values.size(), 6u * 7);
-  for (const float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
+  ExpectFiniteSlowChunk(config.out_dir);
 
-  TrainConfig patches;
-  patches.system = "s2";
-  patches.data_path = config.data_path;
-  patches.out_dir = Temp("s2_cnn_tokens_patches");
-  patches.epochs = 1;
-  patches.image_size = 16;
-  patches.film = true;
-  patches.patch = 4;
-  Train(patches);
-  TrainConfig from_patches = config;
-  from_patches.out_dir = Temp("s2_cnn_tokens_from_patches");
-  from_patches.init_dir = patches.out_dir;
-  ExpectRefused(from_patches, "model_config");
+  const TrainConfig patches = TrainedPatchS2("s2_cnn_tokens_patches", 4);
+  ExpectRefused(FineTuning(config, "s2_cnn_tokens_from_patches", patches.out_dir), "model_config");
 }
 
 // System 1's CNN width and keypoint count are training options, recorded in the manifest.
@@ -526,9 +515,8 @@ TEST(Trainer, SystemOneCnnWidthAndKeypointsAreOptions) {
   EXPECT_EQ(model_config.at("keypoints"), 4);
   PolicyConfig policy_config = ModelPolicy("ems-model", 1, 0, config.out_dir);
   auto policy = MakePolicy(policy_config);
-  policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-  Observation observation;
-  observation.images = Views(16, 200, 90);
+  policy->StartEpisode(kEpisode);
+  Observation observation = ViewsObservation(16, 200, 90);
   EXPECT_EQ(policy->Infer(observation).values.size(), 7u);
 }
 
@@ -564,9 +552,8 @@ TEST(TorchScriptPolicy, AForeignModuleRunsInEitherSlot) {
     ASSERT_EQ(std::system(command.c_str()), 0) << "needs Debian's python3-torch: " << command;
     PolicyConfig config = ModelPolicy("torchscript", chunk == 1 ? 1 : 5, chunk == 1 ? 0 : 1, dir);
     auto policy = MakePolicy(config);
-    policy->StartEpisode({1, "spatial", "red_cube_on_plate", "put the red cube on the plate", 0, 220});
-    Observation observation;
-    observation.images = Views(128, 0, 0);
+    policy->StartEpisode(kEpisode);
+    Observation observation = ViewsObservation(128, 0, 0);
     const ActionChunk out = policy->Infer(observation);
     ASSERT_EQ(out.num_actions(), chunk);
     // Dark images and zero proprio: the fixture outputs tanh(bias) + tanh of the weighted

@@ -15,8 +15,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "learning/config_archive.h"
+#include "learning/switcher.h"
 #include "procs/runtime/launcher/experiment.h"
 #include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/node/process_config.h"
 #include "tests/test_temp.h"
 
 namespace ems::launcher {
@@ -47,22 +50,26 @@ constexpr const char* kRandom =
     "fast_policy: {kind: expert, executable: 1, redundant: 0}\n"
     "switcher: {kind: random, slow_probability: 0.25, seed: 11}\n";
 
-TEST(Experiment, RandomSwitcherSettingsReachTheSwitcherCommand) {
+TEST(Experiment, RandomSwitcherSettingsReachTheSwitchersConfigFile) {
+  const std::string dir = ems::testing::TempDir();
   const std::string path = WriteExperiment("random", kRandom);
-  const Experiment experiment =
-      LoadExperiment(path, {}, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
-  const std::vector<std::string>& argv = Process(experiment, "switcher").argv;
-  EXPECT_EQ(FlagValue(argv, "--kind"), "random");
-  EXPECT_EQ(std::stod(FlagValue(argv, "--slow-probability")), 0.25);
-  EXPECT_EQ(FlagValue(argv, "--seed"), "11");
-  EXPECT_EQ(FlagValue(argv, "--slow-probabilities"), "");  // no mixture unless asked
+  const Experiment experiment = LoadExperiment(path, {}, "/bin", dir, "udpm://239.255.76.67:7667?ttl=0");
+  const ProcessSpec& spec = Process(experiment, "switcher");
+  EXPECT_EQ(spec.config_path, dir + "/config/switcher.json");
+  EXPECT_EQ(FlagValue(spec.argv, "--config"), spec.config_path);
+  EXPECT_EQ(FlagValue(spec.argv, "--kind"), "");  // no rebuilt argv
+  // The file, read back as the switcher process reads it.
+  WriteProcessConfigs(experiment);
+  const auto config = procs::ReadProcessConfig<learning::SwitcherConfig>(spec.config_path);
+  EXPECT_EQ(config.kind, "random");
+  EXPECT_EQ(config.slow_probability, 0.25);
+  EXPECT_EQ(config.seed, 11u);
+  EXPECT_EQ(config.slow_chunk_length, 5);  // slow_policy.executable
+  EXPECT_TRUE(config.slow_probabilities.empty());  // no mixture unless asked
+  EXPECT_EQ(spec.config, learning::ConfigToJson(config));
   const Experiment mixture = LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin",
                                             ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
-  EXPECT_EQ(FlagValue(Process(mixture, "switcher").argv, "--slow-probabilities"), "0,0.10000000000000001,0.5,1");
-  // Other kinds do not get the random switcher's flags.
-  const Experiment fixed = LoadExperiment(path, {"switcher.kind=every-k"}, "/bin", ems::testing::TempDir(),
-                                          "udpm://239.255.76.67:7667?ttl=0");
-  EXPECT_EQ(FlagValue(Process(fixed, "switcher").argv, "--seed"), "");
+  EXPECT_EQ(Process(mixture, "switcher").config["slow_probabilities"], nlohmann::json({0, 0.1, 0.5, 1}));
 }
 
 TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {
@@ -87,19 +94,25 @@ constexpr const char* kRemote =
 
 // Kind websocket (issue 14): the settings reach ems_policy as JSON, with every default
 // filled in (and recorded so in config.yaml); bad ones are errors naming the key.
-TEST(Experiment, WebsocketSettingsReachThePolicyCommandAndBadOnesNameTheKey) {
+TEST(Experiment, WebsocketSettingsReachThePolicysConfigFileAndBadOnesNameTheKey) {
   const std::string path = WriteExperiment("remote", kRemote);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const Experiment experiment = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
-  const nlohmann::json settings =
-      nlohmann::json::parse(FlagValue(Process(experiment, "slow_policy").argv, "--websocket"));
+  const nlohmann::json& slot = Process(experiment, "slow_policy").config;
+  EXPECT_EQ(slot.at("slot"), "slow");
+  EXPECT_EQ(slot.at("policy").at("kind"), "websocket");
+  EXPECT_EQ(slot.at("policy").at("noise_seed_offset"), 0);
+  const nlohmann::json& settings = slot.at("policy").at("websocket");
   EXPECT_EQ(settings.at("url"), "ws://127.0.0.1:8123");
   EXPECT_EQ(settings.at("image_size"), 96);
   EXPECT_EQ(settings.at("resize"), "pad");  // the default
   EXPECT_EQ(settings.at("rig_extras"), true);
   EXPECT_EQ(settings.at("state_layout"), nlohmann::json({"ee_pos", "ee_axis_angle", "fingers_signed"}));
   EXPECT_EQ(experiment.resolved["slow_policy"]["websocket"]["state_key"].as<std::string>(), "observation/state");
-  EXPECT_EQ(FlagValue(Process(experiment, "fast_policy").argv, "--websocket"), "");  // an expert
+  const nlohmann::json& fast = Process(experiment, "fast_policy").config;
+  EXPECT_EQ(fast.at("policy").at("kind"), "expert");
+  EXPECT_EQ(fast.at("policy").at("noise_seed_offset"), learning::kFastSlotExpertSeedOffset);
+  EXPECT_EQ(learning::ConfigFromJson<procs::PolicyProcessConfig>(fast, "fast").policy.executable_actions, 1);
   const std::pair<std::string, std::string> bad[] = {
       {"slow_policy.websocket.bogus=1", "slow_policy.websocket.bogus: unknown key"},
       {"slow_policy.websocket.image_size=8", "slow_policy: websocket.image_size: must be 16..1024 px, got 8"},
@@ -121,10 +134,13 @@ TEST(Experiment, WebsocketSettingsReachThePolicyCommandAndBadOnesNameTheKey) {
 TEST(Experiment, EpisodeOrderReachesTheRunnerAndIsChecked) {
   const std::string path = WriteExperiment("order", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
-  EXPECT_EQ(FlagValue(Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "runner").argv, "--order"), "tasks");
-  EXPECT_EQ(
-      FlagValue(Process(LoadExperiment(path, {"order=trials"}, "/bin", "/tmp/run", url), "runner").argv, "--order"),
-      "trials");
+  const nlohmann::json runner = Process(LoadExperiment(path, {}, "/bin", "/tmp/run", url), "runner").config;
+  EXPECT_EQ(runner["order"], "tasks");
+  EXPECT_EQ(runner["out"], "/tmp/run/results.json");
+  EXPECT_EQ(runner["tasks"], nlohmann::json({"red_cube_on_plate"}));
+  EXPECT_EQ(runner["seed_base"], 100000);
+  EXPECT_EQ(Process(LoadExperiment(path, {"order=trials"}, "/bin", "/tmp/run", url), "runner").config["order"],
+            "trials");
   EXPECT_THROW(LoadExperiment(path, {"order=random"}, "/bin", "/tmp/run", url), std::exception);
 }
 
@@ -280,40 +296,84 @@ TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
   EXPECT_EQ(FlagValue(relay.argv, "--reorder"), "0");
   EXPECT_EQ(FlagValue(relay.argv, "--seed"), "4");
   EXPECT_EQ(FlagValue(relay.argv, "--stats"), "/tmp/run/slow_policy_link.json");
-  const std::string expected = FlagValue(Process(e, "runner").argv, "--expect");
-  EXPECT_NE(expected.find("slow_policy_link"), std::string::npos) << expected;
+  const nlohmann::json expected = Process(e, "runner").config["expect"];
+  EXPECT_NE(std::find(expected.begin(), expected.end(), "slow_policy_link"), expected.end()) << expected;
 }
 
-TEST(Experiment, ModelledLatencyAndPrefetchReachTheFuserCommand) {
+TEST(Experiment, ModelledLatencyAndPrefetchReachTheFusersConfigFile) {
+  const std::string dir = ems::testing::TempDir();
   const std::string path = WriteExperiment("latency", kRandom);
   const Experiment experiment =
       LoadExperiment(path, {"slow_policy.latency={kind: normal, mean_ms: 100, std_ms: 10}", "latency_seed=5"}, "/bin",
-                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
-  const std::vector<std::string>& argv = Process(experiment, "fuser").argv;
-  EXPECT_EQ(FlagValue(argv, "--slow-latency-kind"), "normal");
-  EXPECT_EQ(std::stod(FlagValue(argv, "--slow-latency-mean-ms")), 100.0);
-  EXPECT_EQ(std::stod(FlagValue(argv, "--slow-latency-std-ms")), 10.0);
-  EXPECT_EQ(FlagValue(argv, "--latency-seed"), "5");
-  EXPECT_EQ(FlagValue(argv, "--fast-latency-kind"), "");  // none: no flags
+                     dir, "udpm://239.255.76.67:7667?ttl=0");
+  const ProcessSpec& spec = Process(experiment, "fuser");
+  // The binary, its file, then only the transport (no rebuilt argv).
+  EXPECT_EQ(std::vector<std::string>(spec.argv.begin(), spec.argv.begin() + 5),
+            std::vector<std::string>({"/bin/ems_fuser", "--config", dir + "/config/fuser.json", "--lcm-url",
+                                      "udpm://239.255.76.67:7667?ttl=0"}));
+  WriteProcessConfigs(experiment);
+  const auto fuser = procs::ReadProcessConfig<procs::FuserProcessConfig>(spec.config_path);
+  EXPECT_EQ(fuser.clock, "lockstep");
+  EXPECT_EQ(fuser.slow_latency.kind, "normal");
+  EXPECT_EQ(fuser.slow_latency.mean_ms, 100.0);
+  EXPECT_EQ(fuser.slow_latency.std_ms, 10.0);
+  EXPECT_EQ(fuser.slow_latency.seed, 11u);  // 2 latency_seed + 1: the slots draw independently
+  EXPECT_EQ(fuser.fast_latency.kind, "none");
+  EXPECT_EQ(fuser.fast_latency.seed, 10u);
+  EXPECT_EQ(fuser.while_waiting, "hold");
+  EXPECT_EQ(fuser.rerequest_s, 1.0);
+  EXPECT_EQ(fuser.hold_after, 10);
+  EXPECT_TRUE(fuser.fusion);
   // Realtime models latency too (the fuser waits it out in wall time); continue does not.
   const Experiment realtime =
       LoadExperiment(path, {"slow_policy.latency={kind: fixed, mean_ms: 100}", "clock=realtime"}, "/bin",
                      ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
-  EXPECT_EQ(FlagValue(Process(realtime, "fuser").argv, "--slow-latency-kind"), "fixed");
+  EXPECT_EQ(Process(realtime, "fuser").config["slow_latency"]["kind"], "fixed");
+  EXPECT_EQ(Process(realtime, "fuser").config["clock"], "realtime");
   EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
                               "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
-  const Experiment prefetch = LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear"},
-                                             "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
-  const std::vector<std::string>& fuser = Process(prefetch, "fuser").argv;
-  EXPECT_EQ(FlagValue(fuser, "--while-waiting"), "continue");
-  EXPECT_EQ(FlagValue(fuser, "--prefetch-ticks"), "3");
-  EXPECT_EQ(FlagValue(fuser, "--overlap"), "linear");
-  EXPECT_EQ(std::stod(FlagValue(fuser, "--ensemble-k")), 0.01);
-  EXPECT_EQ(FlagValue(argv, "--while-waiting"), "");  // hold: the fuser's default, no flag
-  EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
-                              "udpm://239.255.76.67:7667?ttl=0"),
-               std::invalid_argument);
+  const Experiment prefetch =
+      LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear", "fusion=false"}, "/bin",
+                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const nlohmann::json& config = Process(prefetch, "fuser").config;
+  EXPECT_EQ(config["while_waiting"], "continue");
+  EXPECT_EQ(config["prefetch_ticks"], 3);
+  EXPECT_EQ(config["overlap"], "linear");
+  EXPECT_EQ(config["overlap_k"], 0.01);
+  EXPECT_EQ(config["fusion"], false);
+  // A process without settings gets no file.
+  EXPECT_TRUE(Process(prefetch, "state_estimator").config.is_null());
+  EXPECT_EQ(FlagValue(Process(prefetch, "state_estimator").argv, "--config"), "");
+  EXPECT_EQ(Process(prefetch, "sim").config["wait_cameras"], true);  // lockstep with rendering
+}
+
+TEST(Experiment, AProcessConfigFileThatIsWrongIsAnErrorNamingTheFileAndKey) {
+  const std::string dir = ems::testing::TempDir();
+  const auto expect_refused = [&](const std::string& text, const std::string& expected) {
+    const std::string file = dir + "/fuser.json";
+    std::ofstream(file) << text;
+    try {
+      procs::ReadProcessConfig<procs::FuserProcessConfig>(file);
+      ADD_FAILURE() << text << " was accepted";
+    } catch (const std::invalid_argument& error) {
+      const std::string what = error.what();
+      // The parser's own words follow "not JSON (".
+      EXPECT_EQ(expected.back() == '(' ? what.substr(0, expected.size()) : what, expected);
+    }
+  };
+  expect_refused("{\"hold_afer\": 3}", dir + "/fuser.json: unknown key 'hold_afer'");
+  expect_refused("{\"slow_latency\": {\"mean_ms\": \"slow\"}}",
+                 dir + "/fuser.json: slow_latency.mean_ms: expected a number, got \"slow\"");
+  expect_refused("{\"hold_after\": 2.5}", dir + "/fuser.json: hold_after: expected an integer, got 2.5");
+  expect_refused("{\"hold_after\": ", "--config " + dir + "/fuser.json: not JSON (");
+  expect_refused("", "--config " + dir + "/fuser.json: not JSON (");
+  try {
+    procs::ReadProcessConfig<procs::FuserProcessConfig>(dir + "/missing.json");
+    ADD_FAILURE();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_EQ(std::string(error.what()), "--config " + dir + "/missing.json: cannot read the file");
+  }
 }
 
 }  // namespace

@@ -312,8 +312,8 @@ TEST(WebsocketPolicy, BadSettingsAreErrorsNamingTheKey) {
   const std::pair<nlohmann::json, std::string> cases[] = {
       {{{"url", "http://127.0.0.1:8000"}},
        "websocket.url: expected ws://HOST:PORT[/PATH], got 'http://127.0.0.1:8000'"},
-      {{{"bogus", 1}}, "websocket.bogus: unknown key"},
-      {{{"image_size", "big"}}, "websocket.image_size: cannot read \"big\" as the expected type"},
+      {{{"bogus", 1}}, "websocket: unknown key 'bogus'"},
+      {{{"image_size", "big"}}, "websocket: image_size: expected an integer, got \"big\""},
       {{{"state_layout", {"ee_pos", "elbow"}}}, "websocket.state_layout: unknown part 'elbow'"},
       {{{"request_timeout_s", 0}}, "websocket.request_timeout_s: must be a finite number of seconds > 0"},
       {{{"resize", "none"}}, "websocket.image_size: must be 0 (the rendered size) with resize: none"},

@@ -202,7 +202,7 @@ std::vector<ProcessInfo> Processes() {
 pid_t SlowPolicyIn(ino_t net_namespace) {
   for (const ProcessInfo& p : Processes()) {
     if (p.net_namespace == net_namespace && p.command.rfind("/ems_policy") != std::string::npos &&
-        p.command.find("--slot slow") != std::string::npos && p.command.find("bash") != 0) {
+        p.command.find("--name slow_policy") != std::string::npos && p.command.find("bash") != 0) {
       return p.pid;
     }
   }
@@ -245,7 +245,7 @@ TEST(Network, APolicyOnAnotherHostRunsTheSameEpisodes) {
   for (int i = 0; i < 400 && policy_namespace == 0; ++i) {
     for (const ProcessInfo& p : Processes()) {
       if (p.parent == launcher && p.command.find("ems_policy") != std::string::npos &&
-          p.command.find("--slot slow") != std::string::npos) {
+          p.command.find("--name slow_policy") != std::string::npos) {
         policy_namespace = p.net_namespace;
       }
     }
@@ -301,7 +301,7 @@ TEST(Network, APolicyOverSshRunsTheSameEpisodesAndEndsWithItsConnection) {
     first = SlowPolicyIn(host.Namespace());
     for (const ProcessInfo& p : Processes()) {
       if (p.parent == killed_run && p.command.rfind("ssh ", 0) == 0 &&
-          p.command.find("--slot slow") != std::string::npos) {
+          p.command.find("--name slow_policy") != std::string::npos) {
         ssh_client = p.pid;
       }
     }

@@ -798,9 +798,10 @@ TEST_F(ProcessSet, BadConfigurationFailsFastWithTheOwnError) {
   EXPECT_NE(kind.output.find("unknown switcher kind 'coin-flip'"), std::string::npos) << kind.output;
   // A process that cannot start stops the run with that process's own message.
   const LaunchResult broken =
-      Launch("expert/s1_only", {"--set", "processes.renderer.flags=[--jpeg-quality, '300']"}, run);
+      Launch("expert/s1_only", {"--set", "processes.renderer.flags=[--config, /nonexistent/renderer.json]"}, run);
   EXPECT_EQ(broken.exit_code, 2);
-  EXPECT_NE(broken.output.find("--jpeg-quality must be 0..100"), std::string::npos) << broken.output;
+  EXPECT_NE(broken.output.find("--config /nonexistent/renderer.json: cannot read the file"), std::string::npos)
+      << broken.output;
 }
 
 // --dry-run resolves and checks the experiment and records what would run, and starts
@@ -815,7 +816,12 @@ TEST_F(ProcessSet, DryRunWritesTheCommandsAndStartsNothing) {
                               "switcher:", "slow_policy:", "fast_policy:", "runner:"}) {
     EXPECT_NE(commands.find(std::string("\n") + process), std::string::npos) << process << " in " << commands;
   }
-  EXPECT_NE(commands.find("--trials 2"), std::string::npos) << commands;
+  // Each configured process's section is its file, named by its command.
+  EXPECT_NE(commands.find("ems_runner --config " + run + "/config/runner.json"), std::string::npos) << commands;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(run + "/config/runner.json")).at("trials"), 2);
+  for (const char* process : {"sim", "renderer", "fuser", "switcher", "slow_policy", "fast_policy"}) {
+    EXPECT_TRUE(std::filesystem::exists(run + "/config/" + process + ".json")) << process;
+  }
   EXPECT_NE(ReadFile(run + "/config.yaml").find("trials: 2"), std::string::npos);
   for (const char* absent : {"log.lcm", "results.json", "events.txt", "runner_progress.jsonl", "sim.stderr"}) {
     EXPECT_FALSE(std::filesystem::exists(run + "/" + absent)) << absent;

@@ -7,15 +7,17 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <filesystem>
-#include <map>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "lcmtypes/buses.h"
 #include "learning/action_fuser.h"
+#include "learning/config_archive.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
 #include "learning/remote/websocket_config.h"
@@ -24,6 +26,7 @@
 #include "procs/runtime/launcher/supervisor.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/impairment.h"
+#include "procs/runtime/node/process_config.h"
 #include "sim/task.h"
 #include "sim/world.h"
 
@@ -375,13 +378,6 @@ struct RunPlan {
   long long seed_base = 0;
 };
 
-// The fuser's handling of modelled inference delays.
-struct FuserSettings {
-  std::string while_waiting, overlap;
-  int prefetch_ticks = 0;
-  long long latency_seed = 0;
-};
-
 std::string Number(double value) {
   char text[32];
   std::snprintf(text, sizeof(text), "%.17g", value);
@@ -518,8 +514,10 @@ void ResolveLatency(Resolution& r, const char* slot) {
 
 // slow_policy or fast_policy: the policy must load here (a missing or mismatched model
 // is an error before anything starts), and its latency model be valid.
-void ResolvePolicySlot(Resolution& r, const char* slot) {
+learning::PolicyConfig ResolvePolicySlot(Resolution& r, const char* slot) {
   learning::PolicyConfig policy;
+  // Two experts in one rig draw different waypoints.
+  policy.noise_seed_offset = std::string(slot) == "fast_policy" ? learning::kFastSlotExpertSeedOffset : 0;
   policy.kind = Get<std::string>(r.config[slot]["kind"], r.path, std::string(slot) + ".kind");
   policy.executable_actions = Get<int>(r.config[slot]["executable"], r.path, std::string(slot) + ".executable");
   policy.redundant_actions = Get<int>(r.config[slot]["redundant"], r.path, std::string(slot) + ".redundant");
@@ -534,10 +532,14 @@ void ResolvePolicySlot(Resolution& r, const char* slot) {
     Fail(r.path, slot, error.what());
   }
   ResolveLatency(r, slot);
+  return policy;
 }
 
-FuserSettings ReadFuserSettings(const Resolution& r, const std::string& clock) {
-  FuserSettings f;
+// The fuser's section: while_waiting, prefetch and overlap checked against each other
+// and the clock, the timeouts and each slot's latency model (ResolveLatency checked them).
+procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string& clock) {
+  procs::FuserProcessConfig f;
+  f.clock = clock;
   f.while_waiting = Get<std::string>(r.config["while_waiting"], r.path, "while_waiting");
   if (f.while_waiting != "hold" && f.while_waiting != "continue") {
     Fail(r.path, "while_waiting",
@@ -559,10 +561,24 @@ FuserSettings ReadFuserSettings(const Resolution& r, const std::string& clock) {
   } catch (const std::invalid_argument& error) {
     Fail(r.path, "overlap", error.what());
   }
-  const double overlap_k = Get<double>(r.config["overlap_k"], r.path, "overlap_k");
-  if (!(overlap_k >= 0.0) || !std::isfinite(overlap_k)) Fail(r.path, "overlap_k", "must be a finite number >= 0");
-  f.latency_seed = Get<long long>(r.config["latency_seed"], r.path, "latency_seed");
-  if (f.latency_seed < 0) Fail(r.path, "latency_seed", "must be >= 0");
+  f.overlap_k = Get<double>(r.config["overlap_k"], r.path, "overlap_k");
+  if (!(f.overlap_k >= 0.0) || !std::isfinite(f.overlap_k)) Fail(r.path, "overlap_k", "must be a finite number >= 0");
+  const long long latency_seed = Get<long long>(r.config["latency_seed"], r.path, "latency_seed");
+  if (latency_seed < 0) Fail(r.path, "latency_seed", "must be >= 0");
+  f.fusion = Get<bool>(r.config["fusion"], r.path, "fusion");
+  f.rerequest_s = Get<double>(r.config["timeouts"]["rerequest_s"], r.path, "timeouts.rerequest_s");
+  f.hold_after = Get<int>(r.config["timeouts"]["hold_after"], r.path, "timeouts.hold_after");
+  for (const bool slow : {true, false}) {
+    const YAML::Node& latency = r.config[slow ? "slow_policy" : "fast_policy"]["latency"];
+    learning::LatencyConfig& model = slow ? f.slow_latency : f.fast_latency;
+    model.kind = latency["kind"].as<std::string>();
+    model.mean_ms = latency["mean_ms"].as<double>();
+    model.std_ms = latency["std_ms"].as<double>();
+    model.min_ms = latency["min_ms"].as<double>();
+    model.file = latency["file"].as<std::string>();
+    model.order = latency["order"].as<std::string>();
+    model.seed = static_cast<uint64_t>(latency_seed) * 2 + (slow ? 1 : 0);  // the two slots draw independently
+  }
   return f;
 }
 
@@ -671,149 +687,72 @@ struct Resolved {
   std::string clock;
   bool render_enabled = false;
   RunPlan plan;
-  FuserSettings fuser;
+  procs::FuserProcessConfig fuser;
   learning::SwitcherConfig switcher;
+  learning::PolicyConfig slow_policy, fast_policy;
 };
 
-std::vector<std::string> RendererArgv(const Resolution& r) {
+procs::RendererProcessConfig RendererConfig(const Resolution& r) {
   const YAML::Node& render = r.config["render"];
-  std::vector<std::string> a = {r.bin_dir + "/ems_renderer",
-                                "--size",
-                                render["size"].as<std::string>(),
-                                "--cameras",
-                                Join(Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras")),
-                                "--jpeg-quality",
-                                render["jpeg_quality"].as<std::string>()};
-  if (Get<bool>(render["parallel_views"], r.path, "render.parallel_views")) a.push_back("--parallel-views");
-  a.insert(a.end(), {"--llvmpipe-threads", render["llvmpipe_threads"].as<std::string>()});
-  return a;
+  procs::RendererProcessConfig c;
+  c.size = Get<int>(render["size"], r.path, "render.size");
+  c.cameras = Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras");
+  c.jpeg_quality = Get<int>(render["jpeg_quality"], r.path, "render.jpeg_quality");
+  c.parallel_views = Get<bool>(render["parallel_views"], r.path, "render.parallel_views");
+  c.llvmpipe_threads = Get<int>(render["llvmpipe_threads"], r.path, "render.llvmpipe_threads");
+  return c;
 }
 
-std::vector<std::string> FuserArgv(const Resolution& r, const Resolved& s) {
+procs::RunnerProcessConfig RunnerConfig(const Resolution& r, const Resolved& s, const std::string& experiment,
+                                        const std::vector<std::string>& expected) {
   const YAML::Node& t = r.config["timeouts"];
-  const std::string fusion = Get<bool>(r.config["fusion"], r.path, "fusion") ? "true" : "false";
-  std::vector<std::string> a = {r.bin_dir + "/ems_fuser",
-                                "--clock",
-                                s.clock,
-                                "--fusion",
-                                fusion,
-                                "--rerequest-s",
-                                t["rerequest_s"].as<std::string>(),
-                                "--hold-after",
-                                t["hold_after"].as<std::string>()};
-  for (const char* slot : {"slow", "fast"}) {
-    const YAML::Node& latency = r.config[std::string(slot) + "_policy"]["latency"];
-    if (latency["kind"].as<std::string>() == "none") continue;
-    const std::string flag = std::string("--") + slot + "-latency-";
-    a.insert(a.end(),
-             {flag + "kind", latency["kind"].as<std::string>(), flag + "mean-ms", latency["mean_ms"].as<std::string>(),
-              flag + "std-ms", latency["std_ms"].as<std::string>(), flag + "min-ms",
-              latency["min_ms"].as<std::string>(), flag + "order", latency["order"].as<std::string>()});
-    if (!latency["file"].as<std::string>().empty())
-      a.insert(a.end(), {flag + "file", latency["file"].as<std::string>()});
-  }
-  if (s.fuser.latency_seed != 0) a.insert(a.end(), {"--latency-seed", std::to_string(s.fuser.latency_seed)});
-  if (s.fuser.while_waiting == "continue") {
-    a.insert(a.end(), {"--while-waiting", "continue", "--prefetch-ticks", std::to_string(s.fuser.prefetch_ticks),
-                       "--overlap", s.fuser.overlap, "--ensemble-k", r.config["overlap_k"].as<std::string>()});
-  }
-  return a;
+  procs::RunnerProcessConfig c;
+  c.experiment = experiment;
+  c.system = Get<std::string>(r.config["system"], r.path, "system");
+  c.clock = s.clock;
+  c.out = r.run_dir + "/results.json";
+  c.suite = s.plan.suite;
+  c.tasks = s.plan.tasks;
+  c.trials = s.plan.trials;
+  c.seed_base = s.plan.seed_base;
+  c.order = s.plan.order;
+  c.expect = expected;
+  if (!s.switcher.train_dir.empty()) c.await_learner = "switcher";
+  c.startup_timeout_s = Get<double>(t["startup_s"], r.path, "timeouts.startup_s");
+  c.stall_timeout_s = Get<double>(t["stall_s"], r.path, "timeouts.stall_s");
+  return c;
 }
 
-std::vector<std::string> SwitcherArgv(const Resolution& r, const learning::SwitcherConfig& switcher) {
-  std::vector<std::string> a = {r.bin_dir + "/ems_switcher",
-                                "--kind",
-                                switcher.kind,
-                                "--every-k",
-                                std::to_string(switcher.every_k),
-                                "--slow-chunk",
-                                std::to_string(switcher.slow_chunk_length)};
-  if (switcher.kind == "random") {
-    a.insert(a.end(),
-             {"--slow-probability", Number(switcher.slow_probability), "--seed", std::to_string(switcher.seed)});
-    if (!switcher.slow_probabilities.empty()) {
-      std::string list;
-      for (const double p : switcher.slow_probabilities) list += (list.empty() ? "" : ",") + Number(p);
-      a.insert(a.end(), {"--slow-probabilities", list});
-    }
-  }
-  if (!switcher.model_dir.empty()) a.insert(a.end(), {"--model", switcher.model_dir});
-  if (!switcher.train_dir.empty()) a.insert(a.end(), {"--train-dir", switcher.train_dir});
-  return a;
-}
-
-std::vector<std::string> PolicyArgv(const Resolution& r, const std::string& name, const std::string& clock) {
-  const YAML::Node& p = r.config[name];
-  std::vector<std::string> a = {r.bin_dir + "/ems_policy",
-                                "--clock",
-                                clock,
-                                "--slot",
-                                name == "slow_policy" ? "slow" : "fast",
-                                "--kind",
-                                p["kind"].as<std::string>(),
-                                "--executable",
-                                p["executable"].as<std::string>(),
-                                "--redundant",
-                                p["redundant"].as<std::string>()};
-  if (!p["model"].as<std::string>().empty()) a.insert(a.end(), {"--model", p["model"].as<std::string>()});
-  if (p["kind"].as<std::string>() == "websocket") {
-    a.insert(a.end(),
-             {"--websocket",
-              learning::WebsocketConfigToJson(ReadWebsocket(p["websocket"], r.path, name + ".websocket")).dump()});
-  }
-  return a;
-}
-
-std::vector<std::string> RunnerArgv(const Resolution& r, const Resolved& s, const std::string& experiment,
-                                    const std::vector<std::string>& expected) {
-  const YAML::Node& t = r.config["timeouts"];
-  std::vector<std::string> a = {r.bin_dir + "/ems_runner",
-                                "--experiment",
-                                experiment,
-                                "--system",
-                                r.config["system"].as<std::string>(),
-                                "--clock",
-                                s.clock,
-                                "--suite",
-                                s.plan.suite,
-                                "--tasks",
-                                Join(s.plan.tasks),
-                                "--trials",
-                                std::to_string(s.plan.trials),
-                                "--seed-base",
-                                std::to_string(s.plan.seed_base),
-                                "--order",
-                                s.plan.order,
-                                "--out",
-                                r.run_dir + "/results.json",
-                                "--expect",
-                                Join(expected),
-                                "--startup-timeout-s",
-                                t["startup_s"].as<std::string>(),
-                                "--stall-timeout-s",
-                                t["stall_s"].as<std::string>()};
-  if (!s.switcher.train_dir.empty()) a.insert(a.end(), {"--await-learner", "switcher"});
-  return a;
-}
-
-// The command of one rig process, without its transport flags.
-std::vector<std::string> ProcessArgv(const Resolution& r, const Resolved& s, const std::string& name,
-                                     const std::string& experiment, const std::vector<std::string>& expected) {
-  if (name == "sim") {
-    std::vector<std::string> a = {r.bin_dir + "/ems_sim", "--clock", s.clock, "--republish-s",
-                                  r.config["timeouts"]["republish_s"].as<std::string>()};
-    // Lockstep with rendering: a tick advances only once its images are out.
-    if (s.render_enabled && s.clock == "lockstep") a.push_back("--wait-cameras");
-    return a;
-  }
-  if (name == "renderer") return RendererArgv(r);
+// The command of one rig process, without its transport flags: its binary, and for the
+// processes that ProcessConfig configures, nothing else (--config is added after).
+std::vector<std::string> ProcessArgv(const Resolution& r, const Resolved& s, const std::string& name) {
   if (name == "state_estimator") return {r.bin_dir + "/ems_state_estimator"};
   if (name == "arm_driver") return {r.bin_dir + "/ems_arm_driver", "--clock", s.clock};
-  if (name == "fuser") return FuserArgv(r, s);
-  if (name == "switcher") return SwitcherArgv(r, s.switcher);
-  if (IsPolicy(name)) return PolicyArgv(r, name, s.clock);
-  if (name == "runner") return RunnerArgv(r, s, experiment, expected);
-  throw std::logic_error("no command for process " + name);
+  return {r.bin_dir + (IsPolicy(name) ? "/ems_policy" : "/ems_" + name)};
+}
+
+// The section a process receives as its --config file (null: configured by flags).
+nlohmann::json ProcessConfig(const Resolution& r, const Resolved& s, const std::string& name,
+                             const std::string& experiment, const std::vector<std::string>& expected) {
+  if (name == "sim") {
+    procs::SimProcessConfig c;
+    c.clock = s.clock;
+    c.republish_s = Get<double>(r.config["timeouts"]["republish_s"], r.path, "timeouts.republish_s");
+    c.wait_cameras = s.render_enabled && s.clock == "lockstep";  // a tick advances once its images are out
+    return learning::ConfigToJson(c);
+  }
+  if (name == "renderer") return learning::ConfigToJson(RendererConfig(r));
+  if (name == "fuser") return learning::ConfigToJson(s.fuser);
+  if (name == "switcher") return learning::ConfigToJson(s.switcher);
+  if (IsPolicy(name)) {
+    procs::PolicyProcessConfig c;
+    c.clock = s.clock;
+    c.slot = name == "slow_policy" ? "slow" : "fast";
+    c.policy = name == "slow_policy" ? s.slow_policy : s.fast_policy;
+    return learning::ConfigToJson(c);
+  }
+  if (name == "runner") return learning::ConfigToJson(RunnerConfig(r, s, experiment, expected));
+  return nullptr;
 }
 
 // A policy on a host of its own: its own port (and bus ports) of the group, and a relay
@@ -947,7 +886,12 @@ void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart
     }
     spec.standby = is_policy && spec.ssh_target.empty() &&
                    (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
-    spec.argv = ProcessArgv(r, s, name, experiment.name, expected);
+    spec.argv = ProcessArgv(r, s, name);
+    spec.config = ProcessConfig(r, s, name, experiment.name, expected);
+    if (!spec.config.is_null()) {
+      spec.config_path = r.run_dir + "/config/" + name + ".json";
+      spec.argv.insert(spec.argv.end(), {"--config", spec.config_path});
+    }
     std::string url = experiment.lcm_url;
     std::map<std::string, int> process_buses = experiment.bus_ports;
     if (overrides_node && overrides_node["network"]) {
@@ -995,8 +939,9 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   Resolved s;
   s.clock = experiment.clock;
   s.plan = ReadRunPlan(r);
-  for (const char* slot : {"slow_policy", "fast_policy"}) ResolvePolicySlot(r, slot);
-  s.fuser = ReadFuserSettings(r, experiment.clock);
+  s.slow_policy = ResolvePolicySlot(r, "slow_policy");
+  s.fast_policy = ResolvePolicySlot(r, "fast_policy");
+  s.fuser = ReadFuserConfig(r, experiment.clock);
   s.switcher = ResolveSwitcher(r);
   const RestartPolicy restart = ReadRestart(r.config["restart"], path, "restart", RestartPolicy());
   ValidateProcesses(r, experiment.lcm_url);
@@ -1015,6 +960,16 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   }
   experiment.resolved = r.config;
   return experiment;
+}
+
+void WriteProcessConfigs(const Experiment& experiment) {
+  for (const ProcessSpec& spec : experiment.processes) {
+    if (spec.config_path.empty()) continue;
+    std::filesystem::create_directories(std::filesystem::path(spec.config_path).parent_path());
+    std::ofstream out(spec.config_path, std::ios::trunc);
+    out << spec.config.dump(2) << '\n';
+    if (!out) throw std::runtime_error("cannot write " + spec.config_path);
+  }
 }
 
 }  // namespace ems::launcher

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 namespace ems::launcher {
@@ -23,6 +24,11 @@ struct RestartPolicy {
 struct ProcessSpec {
   std::string name;               // e.g. "slow_policy"
   std::vector<std::string> argv;  // argv[0] is the executable path
+  // The process's resolved section (procs/runtime/node/process_config.h), written to
+  // config_path before it starts (WriteProcessConfigs) and named by its --config; null
+  // for a process configured by flags alone.
+  nlohmann::json config;
+  std::string config_path;
   RestartPolicy restart;
   bool is_runner = false;  // the set stops when the runner exits
   bool is_logger = false;  // started first, stopped last
@@ -67,6 +73,10 @@ void ApplyOverride(YAML::Node& config, const std::string& assignment);
 Experiment LoadExperiment(const std::string& path, const std::vector<std::string>& overrides,
                           const std::string& bin_dir, const std::string& run_dir, const std::string& lcm_url,
                           const std::string& repo_root = ".");
+
+// Writes every process's config section to its config_path (folders made). Throws
+// std::runtime_error naming a file it cannot write.
+void WriteProcessConfigs(const Experiment& experiment);
 
 // A UDP port no socket on this host is bound to, for a run's own LCM URL.
 int PickFreeUdpPort();

@@ -1,0 +1,148 @@
+#pragma once
+
+// The sections the launcher resolves from an experiment and hands a rig process as a
+// file (run folder: config/<process>.json, the process's --config): one struct each,
+// written and read through its Serialize (learning/config_archive.h), so a key is
+// defined once for the launcher, the file and the process. The switcher's section is
+// learning::SwitcherConfig itself.
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "learning/config_archive.h"
+#include "learning/latency_model.h"
+#include "learning/policy.h"
+
+namespace ems::procs {
+
+// ems_fuser: the queue, boundaries, re-requests and the modelled inference latencies.
+struct FuserProcessConfig {
+  std::string clock = "lockstep";       // lockstep | realtime
+  bool fusion = true;                   // average actions at handoffs (off: the ablation)
+  double rerequest_s = 1.0;             // an open boundary is re-published after this long unanswered
+  int hold_after = 10;                  // lockstep: re-requests before a tick is commanded HOLD
+  learning::LatencyConfig slow_latency;  // modelled inference latency of each slot (seed: the
+  learning::LatencyConfig fast_latency;  // experiment's latency_seed)
+  std::string while_waiting = "hold";   // hold: the arm stands while an inference is pending; continue: it
+                                        // executes what the queue still holds
+  int prefetch_ticks = 0;               // continue: open the next decision when the queue holds this many
+  std::string overlap = "incoming";     // continue: incoming | linear | exponential merge of an overlap
+  double overlap_k = 0.01;              // exponential: ACT's exp(-k i) weights
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("clock", &clock);
+    archive->Visit("fusion", &fusion);
+    archive->Visit("rerequest_s", &rerequest_s);
+    archive->Visit("hold_after", &hold_after);
+    archive->Visit("slow_latency", &slow_latency);
+    archive->Visit("fast_latency", &fast_latency);
+    archive->Visit("while_waiting", &while_waiting);
+    archive->Visit("prefetch_ticks", &prefetch_ticks);
+    archive->Visit("overlap", &overlap);
+    archive->Visit("overlap_k", &overlap_k);
+  }
+};
+
+// ems_policy: one policy in the slow or the fast slot.
+struct PolicyProcessConfig {
+  std::string clock = "lockstep";  // lockstep: infer on the decision tick's observation; realtime: the newest
+  std::string slot = "fast";       // slow | fast
+  learning::PolicyConfig policy;   // kind, executable, redundant, model, websocket, ...
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("clock", &clock);
+    archive->Visit("slot", &slot);
+    archive->Visit("policy", &policy);
+  }
+};
+
+// ems_runner: the episodes to run and what to wait for.
+struct RunnerProcessConfig {
+  std::string experiment = "experiment";  // the name results.json carries
+  std::string system;                     // label of the system under test in results
+  std::string clock = "lockstep";         // lockstep | realtime
+  std::string out;                        // results.json (runner_progress.jsonl beside it); required
+  std::string suite = "spatial";          // every task of it when tasks is empty
+  std::vector<std::string> tasks;
+  int trials = 1;                          // episodes per task; episode k of a task has seed seed_base + k
+  long long seed_base = 0;
+  std::string order = "tasks";             // tasks: every trial of a task, then the next; trials: trial k of every task
+  std::vector<std::string> expect;         // processes whose heartbeat the first episode waits for
+  std::string await_learner;               // after the last episode, wait for its learnt_through (online DQN)
+  double startup_timeout_s = 60.0;         // the expected processes must be alive by then
+  double stall_timeout_s = 30.0;           // an episode whose world shows no progress this long is a fault
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("experiment", &experiment);
+    archive->Visit("system", &system);
+    archive->Visit("clock", &clock);
+    archive->Visit("out", &out);
+    archive->Visit("suite", &suite);
+    archive->Visit("tasks", &tasks);
+    archive->Visit("trials", &trials);
+    archive->Visit("seed_base", &seed_base);
+    archive->Visit("order", &order);
+    archive->Visit("expect", &expect);
+    archive->Visit("await_learner", &await_learner);
+    archive->Visit("startup_timeout_s", &startup_timeout_s);
+    archive->Visit("stall_timeout_s", &stall_timeout_s);
+  }
+};
+
+// ems_sim: the world's clock.
+struct SimProcessConfig {
+  std::string clock = "lockstep";  // lockstep | realtime
+  double republish_s = 1.0;        // lockstep: a tick's SIM_STATE is re-sent after this long without a command
+  bool wait_cameras = false;       // lockstep: a tick advances only once its CAMERAS are out (rendering on)
+  int camera_lag = 2;              // wait_cameras: how many ticks the frames may trail (see ems_sim --help)
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("clock", &clock);
+    archive->Visit("republish_s", &republish_s);
+    archive->Visit("wait_cameras", &wait_cameras);
+    archive->Visit("camera_lag", &camera_lag);
+  }
+};
+
+// ems_renderer: the views rendered at every SIM_STATE.
+struct RendererProcessConfig {
+  int size = 128;                                                  // square side of every view, px
+  std::vector<std::string> cameras = {"agentview", "eye_in_hand"};  // the scene's camera names
+  int jpeg_quality = 0;                                            // 0: raw RGB; 1..100: JPEG
+  bool parallel_views = false;                                     // each view on its own thread
+  int llvmpipe_threads = 0;                                        // Mesa's rasteriser threads; 0: the calling thread
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("size", &size);
+    archive->Visit("cameras", &cameras);
+    archive->Visit("jpeg_quality", &jpeg_quality);
+    archive->Visit("parallel_views", &parallel_views);
+    archive->Visit("llvmpipe_threads", &llvmpipe_threads);
+  }
+};
+
+// A process's --config file read over T's defaults; errors name the file and the key.
+template <typename T>
+T ReadProcessConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument("--config " + path + ": cannot read the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::exception& error) {
+    throw std::invalid_argument("--config " + path + ": not JSON (" + error.what() + ")");
+  }
+  return learning::ConfigFromJson<T>(json, path);
+}
+
+}  // namespace ems::procs
