@@ -26,6 +26,7 @@
 #include "procs/runtime/flags.h"
 #include "procs/runtime/launcher/experiment.h"
 #include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/launcher/yaml_archive.h"
 #include "procs/runtime/node/process_config.h"
 #include "robot/arm_driver.h"
 #include "robot/state_estimator.h"
@@ -94,10 +95,11 @@ Work ReadWork(const launcher::Experiment& experiment) {
     }
   }
   w.fusion = c["fusion"].as<bool>();
-  w.render.width = w.render.height = c["render"]["size"].as<int>();
-  w.render.cameras = c["render"]["cameras"].as<std::vector<std::string>>();
-  w.parallel_views = c["render"]["parallel_views"].as<bool>();
-  w.render.llvmpipe_threads = c["render"]["llvmpipe_threads"].as<int>();
+  const auto render = launcher::ConfigFromYaml<procs::RendererProcessConfig>(c["render"], "experiment", "render");
+  w.render.width = w.render.height = render.size;
+  w.render.cameras = render.cameras;
+  w.parallel_views = render.parallel_views;
+  w.render.llvmpipe_threads = render.llvmpipe_threads;
   w.tasks = c["tasks"].as<std::vector<std::string>>();
   w.trials = c["trials"].as<int>();
   w.seed_base = c["seed_base"].as<long long>();

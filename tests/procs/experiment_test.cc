@@ -16,6 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "learning/config_archive.h"
+#include "learning/latency_model.h"
+#include "learning/policy.h"
 #include "learning/switcher.h"
 #include "procs/runtime/launcher/experiment.h"
 #include "procs/runtime/launcher/supervisor.h"
@@ -70,6 +72,42 @@ TEST(Experiment, RandomSwitcherSettingsReachTheSwitchersConfigFile) {
   const Experiment mixture = LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin",
                                             ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   EXPECT_EQ(Process(mixture, "switcher").config["slow_probabilities"], nlohmann::json({0, 0.1, 0.5, 1}));
+}
+
+// The sections that are config structs take their defaults from the structs (one
+// definition); the keys the launcher derives are not the file's to set.
+TEST(Experiment, SectionDefaultsAreTheirStructsDefaults) {
+  const std::string path = WriteExperiment("defaults", "experiment: defaults\ntasks: [red_cube_on_plate]\n");
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const Experiment e = LoadExperiment(path, {}, "/bin", ems::testing::TempDir(), url);
+  const YAML::Node& switcher = e.resolved["switcher"];
+  std::vector<std::string> keys;
+  for (const auto& item : switcher) keys.push_back(item.first.as<std::string>());
+  std::vector<std::string> expected = learning::ConfigKeys<learning::SwitcherConfig>();
+  expected.erase(std::find(expected.begin(), expected.end(), "slow_chunk_length"));
+  EXPECT_EQ(keys, expected);
+  EXPECT_EQ(switcher["every_k"].as<int>(), learning::SwitcherConfig().every_k);
+  EXPECT_EQ(switcher["slow_probability"].as<double>(), learning::SwitcherConfig().slow_probability);
+  EXPECT_EQ(e.resolved["render"]["size"].as<int>(), procs::RendererProcessConfig().size);
+  EXPECT_EQ(e.resolved["slow_policy"]["executable"].as<int>(), learning::kSlowSlotExecutable);
+  EXPECT_EQ(e.resolved["fast_policy"]["executable"].as<int>(), learning::PolicyConfig().executable_actions);
+  EXPECT_EQ(e.resolved["slow_policy"]["websocket"]["image_size"].as<int>(), learning::WebsocketPolicyConfig().image_size);
+  EXPECT_EQ(e.resolved["fast_policy"]["latency"]["order"].as<std::string>(), learning::LatencyConfig().order);
+  for (const char* derived : {"switcher.slow_chunk_length=3", "slow_policy.latency.seed=1",
+                              "fast_policy.noise_seed_offset=2", "slow_policy.resync_every_inference=true"}) {
+    try {
+      LoadExperiment(path, {derived}, "/bin", ems::testing::TempDir(), url);
+      ADD_FAILURE() << derived << " was accepted";
+    } catch (const std::invalid_argument& error) {
+      const std::string key = std::string(derived).substr(0, std::string(derived).find('='));
+      EXPECT_NE(std::string(error.what()).find(key + ": unknown key"), std::string::npos) << error.what();
+    }
+  }
+  // A websocket's image_keys replace the default views rather than adding to them.
+  const Experiment one_view =
+      LoadExperiment(path, {"slow_policy.websocket.image_keys={agentview: obs/img}"}, "/bin", "/tmp/run", url);
+  EXPECT_EQ(Process(one_view, "slow_policy").config["policy"]["websocket"]["image_keys"],
+            nlohmann::json({{"agentview", "obs/img"}}));
 }
 
 TEST(Experiment, BadRandomSwitcherSettingsAreErrorsNamingTheKey) {

@@ -24,6 +24,7 @@
 #include "learning/switcher.h"
 #include "procs/runtime/launcher/shell.h"
 #include "procs/runtime/launcher/supervisor.h"
+#include "procs/runtime/launcher/yaml_archive.h"
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/impairment.h"
 #include "procs/runtime/node/process_config.h"
@@ -43,7 +44,7 @@ const std::vector<std::string>& ProcessNames() {
 
 // The defaults of every field; the experiment file may only set keys that exist here.
 YAML::Node Defaults() {
-  return YAML::Load(R"(
+  YAML::Node defaults = YAML::Load(R"(
 experiment: experiment     # name: the run folder and results.json carry it
 description: ""
 system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
@@ -65,25 +66,21 @@ trials: 1                  # episodes per task
 seed_base: 100000          # evaluation seeds; data collection uses seeds below 100000
 order: tasks               # tasks: all trials of a task, then the next; trials: trial k of every task, then k+1
 fusion: true               # average actions at handoffs
-render:
-  enabled: true
-  size: 128
-  cameras: [agentview, eye_in_hand]
-  jpeg_quality: 0          # 0 raw RGB, 1..100 JPEG
-  parallel_views: false    # true: each view on its own thread (same pixels; faster alone, slower beside the rig on 2 cores)
-  llvmpipe_threads: 0      # Mesa's rasteriser threads; 0 draws in the renderer's own thread (no hand-off per draw)
-slow_policy: {kind: expert, executable: 5, redundant: 1, model: "", websocket: {},
-              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
-fast_policy: {kind: expert, executable: 1, redundant: 0, model: "", websocket: {},
-              latency: {kind: none, mean_ms: 0, std_ms: 0, min_ms: 0, file: "", order: sequential}}
-                           # websocket: the settings of kind websocket (learning::WebsocketPolicyConfig,
-                           # docs/remote_policies.md); every field has a default
+render:                    # enabled (false: no renderer, no images), and the renderer's section
+  enabled: true            # (procs::RendererProcessConfig: size, cameras, jpeg_quality, parallel_views,
+                           # llvmpipe_threads), whose defaults are the struct's
+slow_policy: {}            # learning::PolicyConfig's keys (kind, executable, redundant, model, websocket:
+fast_policy: {}            # learning::WebsocketPolicyConfig, docs/remote_policies.md) and latency
+                           # (learning::LatencyConfig: kind, mean_ms, std_ms, min_ms, file, order), all
+                           # defaults from the structs; the slow slot executes 5 + 1 redundant
 latency_seed: 0            # seeds the modelled latencies (with episode and decision)
 while_waiting: hold        # while a modelled inference is pending the arm: holds, or continues with the queue
 prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
 overlap: incoming          # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
 overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
-switcher: {kind: always-fast, every_k: 4, slow_probability: 0.2, slow_probabilities: [], seed: 0, model: "", train_dir: ""}  # model: dqn/iql folder; train_dir: online dqn; slow_probabilities: random, one per episode
+switcher: {}               # learning::SwitcherConfig's keys (kind, every_k, slow_probability, seed, model:
+                           # dqn/iql folder, train_dir: online dqn, slow_probabilities: random, one per
+                           # episode), defaults from the struct
 timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
 restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20, standby: auto}
                            # standby (policies only): a loaded second instance takes over at once when
@@ -96,6 +93,24 @@ log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
                            # priority_boost: nice levels the loggers run above the rig (0..19)
 stop_grace_s: 3.0
 )");
+  // The sections that are config structs take their defaults from them; keys the
+  // launcher derives (the switcher's chunk length, latency and noise seeds) are left out.
+  YAML::Node render;
+  render["enabled"] = true;
+  for (const auto& field : ConfigToYaml(procs::RendererProcessConfig())) render[field.first] = field.second;
+  defaults["render"] = render;
+  for (const bool slow : {true, false}) {
+    learning::PolicyConfig policy;
+    if (slow) {
+      policy.executable_actions = learning::kSlowSlotExecutable;
+      policy.redundant_actions = learning::kSlowSlotRedundant;
+    }
+    YAML::Node slot = ConfigToYaml(policy, {"noise_seed_offset", "resync_every_inference"});
+    slot["latency"] = ConfigToYaml(learning::LatencyConfig(), {"seed"});
+    defaults[slow ? "slow_policy" : "fast_policy"] = slot;
+  }
+  defaults["switcher"] = ConfigToYaml(learning::SwitcherConfig(), {"slow_chunk_length"});
+  return defaults;
 }
 
 [[noreturn]] void Fail(const std::string& path, const std::string& key, const std::string& problem) {
@@ -112,10 +127,10 @@ void Merge(YAML::Node base, const YAML::Node& overlay, const std::string& path, 
     if (!open && !base[key]) Fail(path, full, "unknown key");
     YAML::Node target = base[key];
     if (!open && target.IsMap() && !item.second.IsMap()) Fail(path, full, "expected a mapping");
-    if (target.IsMap() && item.second.IsMap()) {
-      // websocket maps are checked field by field by their config struct (ReadWebsocket).
-      Merge(target, item.second, path, full,
-            key == "processes" || key == "lcm_bus_ports" || key == "websocket" || key == "hosts" || open);
+    // A websocket's image_keys (view -> observation key) name the views to send: the
+    // file's map replaces the default one rather than adding to it.
+    if (target.IsMap() && item.second.IsMap() && key != "image_keys") {
+      Merge(target, item.second, path, full, key == "processes" || key == "lcm_bus_ports" || key == "hosts" || open);
     } else {
       base[key] = item.second;
     }
@@ -252,46 +267,6 @@ procs::ImpairmentConfig ReadNetwork(const YAML::Node& node, const std::string& p
     Fail(path, key, error.what());
   }
   return link;
-}
-
-// learning::WebsocketPolicyConfig from a YAML map and back, through its Serialize:
-// a missing field keeps its default, an unknown one or a wrong type names the key.
-struct YamlReader {
-  const YAML::Node& node;
-  const std::string& path;
-  const std::string& key;
-  std::set<std::string> known;
-  template <typename T>
-  void Visit(const char* name, T* value) {
-    known.insert(name);
-    if (node[name]) *value = Get<T>(node[name], path, key + "." + name);
-  }
-};
-
-struct YamlWriter {
-  YAML::Node node{YAML::NodeType::Map};
-  template <typename T>
-  void Visit(const char* name, T* value) {
-    node[name] = *value;
-  }
-};
-
-learning::WebsocketPolicyConfig ReadWebsocket(const YAML::Node& node, const std::string& path, const std::string& key) {
-  learning::WebsocketPolicyConfig config;
-  if (!node.IsMap()) Fail(path, key, "expected a mapping of websocket settings");
-  YamlReader reader{node, path, key, {}};
-  config.Serialize(&reader);
-  for (const auto& item : node) {
-    const std::string name = item.first.as<std::string>();
-    if (!reader.known.count(name)) Fail(path, key + "." + name, "unknown key");
-  }
-  return config;
-}
-
-YAML::Node WriteWebsocket(learning::WebsocketPolicyConfig config) {
-  YamlWriter writer;
-  config.Serialize(&writer);
-  return writer.node;
 }
 
 std::string Join(const std::vector<std::string>& parts) {
@@ -478,33 +453,13 @@ RunPlan ReadRunPlan(const Resolution& r) {
   return plan;
 }
 
-// <slot>.latency: a --set of the whole map (slow_policy.latency={kind: fixed, mean_ms:
-// 120}) may leave fields out: they keep their defaults, and the map is written back complete.
+// <slot>.latency (merged over LatencyConfig's defaults): a valid model, its trace file
+// taken from the repository and recorded so in config.yaml.
 void ResolveLatency(Resolution& r, const char* slot) {
-  YAML::Node latency = r.config[slot]["latency"];
   const std::string key = std::string(slot) + ".latency";
-  if (!latency.IsMap()) Fail(r.path, key, "expected a mapping {kind, mean_ms, std_ms, min_ms, file, order}");
-  for (const auto& item : latency) {
-    static const std::set<std::string> kFields = {"kind", "mean_ms", "std_ms", "min_ms", "file", "order"};
-    if (!kFields.count(item.first.as<std::string>()))
-      Fail(r.path, key + "." + item.first.as<std::string>(), "unknown key");
-  }
-  learning::LatencyConfig model;
-  auto field = [&](const char* name, auto fallback) {
-    return latency[name] ? Get<decltype(fallback)>(latency[name], r.path, key + "." + name) : fallback;
-  };
-  model.kind = field("kind", std::string("none"));
-  model.mean_ms = field("mean_ms", 0.0);
-  model.std_ms = field("std_ms", 0.0);
-  model.min_ms = field("min_ms", 0.0);
-  model.file = RepoPath(r, field("file", std::string()));
-  model.order = field("order", std::string("sequential"));
-  latency["kind"] = model.kind;
-  latency["mean_ms"] = model.mean_ms;
-  latency["std_ms"] = model.std_ms;
-  latency["min_ms"] = model.min_ms;
-  latency["file"] = model.file;
-  latency["order"] = model.order;
+  learning::LatencyConfig model = ConfigFromYaml<learning::LatencyConfig>(r.config[slot]["latency"], r.path, key);
+  model.file = RepoPath(r, model.file);
+  r.config[slot]["latency"]["file"] = model.file;
   try {
     learning::LatencyModel check(model);
   } catch (const std::invalid_argument& error) {
@@ -515,17 +470,12 @@ void ResolveLatency(Resolution& r, const char* slot) {
 // slow_policy or fast_policy: the policy must load here (a missing or mismatched model
 // is an error before anything starts), and its latency model be valid.
 learning::PolicyConfig ResolvePolicySlot(Resolution& r, const char* slot) {
-  learning::PolicyConfig policy;
+  learning::PolicyConfig defaults;
   // Two experts in one rig draw different waypoints.
-  policy.noise_seed_offset = std::string(slot) == "fast_policy" ? learning::kFastSlotExpertSeedOffset : 0;
-  policy.kind = Get<std::string>(r.config[slot]["kind"], r.path, std::string(slot) + ".kind");
-  policy.executable_actions = Get<int>(r.config[slot]["executable"], r.path, std::string(slot) + ".executable");
-  policy.redundant_actions = Get<int>(r.config[slot]["redundant"], r.path, std::string(slot) + ".redundant");
-  policy.model_path = Get<std::string>(r.config[slot]["model"], r.path, std::string(slot) + ".model");
+  defaults.noise_seed_offset = std::string(slot) == "fast_policy" ? learning::kFastSlotExpertSeedOffset : 0;
+  learning::PolicyConfig policy = ConfigFromYaml(r.config[slot], r.path, slot, defaults);
   policy.model_path = RepoPath(r, policy.model_path);
   r.config[slot]["model"] = policy.model_path;
-  policy.websocket = ReadWebsocket(r.config[slot]["websocket"], r.path, std::string(slot) + ".websocket");
-  r.config[slot]["websocket"] = WriteWebsocket(policy.websocket);  // recorded complete in config.yaml
   try {
     learning::MakePolicy(policy);
   } catch (const std::exception& error) {
@@ -583,23 +533,17 @@ procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string
 }
 
 // switcher: it must be constructible here (a missing model is an error before start-up).
-learning::SwitcherConfig ResolveSwitcher(Resolution& r) {
+learning::SwitcherConfig ResolveSwitcher(Resolution& r, const learning::PolicyConfig& slow_policy) {
   YAML::Node node = r.config["switcher"];
-  learning::SwitcherConfig switcher;
-  switcher.kind = Get<std::string>(node["kind"], r.path, "switcher.kind");
-  switcher.every_k = Get<int>(node["every_k"], r.path, "switcher.every_k");
-  switcher.slow_probability = Get<double>(node["slow_probability"], r.path, "switcher.slow_probability");
-  switcher.slow_probabilities =
-      Get<std::vector<double>>(node["slow_probabilities"], r.path, "switcher.slow_probabilities");
-  const long long seed = Get<long long>(node["seed"], r.path, "switcher.seed");
-  if (seed < 0) Fail(r.path, "switcher.seed", "must be >= 0");
-  switcher.seed = static_cast<uint64_t>(seed);
-  switcher.slow_chunk_length = Get<int>(r.config["slow_policy"]["executable"], r.path, "slow_policy.executable");
-  for (const char* key : {"model", "train_dir"}) {
-    const std::string dir = RepoPath(r, Get<std::string>(node[key], r.path, std::string("switcher.") + key));
-    node[key] = dir;
-    (std::string(key) == "model" ? switcher.model_dir : switcher.train_dir) = dir;
+  if (node["seed"] && node["seed"].IsScalar() && node["seed"].as<std::string>().rfind('-', 0) == 0) {
+    Fail(r.path, "switcher.seed", "must be >= 0");
   }
+  learning::SwitcherConfig switcher = ConfigFromYaml<learning::SwitcherConfig>(node, r.path, "switcher");
+  switcher.slow_chunk_length = slow_policy.executable_actions;
+  switcher.model_dir = RepoPath(r, switcher.model_dir);
+  switcher.train_dir = RepoPath(r, switcher.train_dir);
+  node["model"] = switcher.model_dir;
+  node["train_dir"] = switcher.train_dir;
   try {
     learning::MakeSwitcher(switcher);
   } catch (const std::exception& error) {
@@ -660,16 +604,24 @@ void ValidateTimeouts(const Resolution& r) {
   }
 }
 
+// The renderer's section: render (merged over RendererProcessConfig's defaults).
+procs::RendererProcessConfig RendererConfig(const Resolution& r) {
+  return ConfigFromYaml<procs::RendererProcessConfig>(r.config["render"], r.path, "render");
+}
+
 // render: sizes in range and cameras the scene has.
 void ValidateRender(const Resolution& r, const RunPlan& plan) {
-  const YAML::Node& render = r.config["render"];
-  const int size = Get<int>(render["size"], r.path, "render.size");
-  if (size < 16 || size > 1024) Fail(r.path, "render.size", "must be 16..1024 px, got " + std::to_string(size));
-  const int llvmpipe = Get<int>(render["llvmpipe_threads"], r.path, "render.llvmpipe_threads");
-  if (llvmpipe < 0 || llvmpipe > 16) Fail(r.path, "render.llvmpipe_threads", "must be 0..16");
-  const int quality = Get<int>(render["jpeg_quality"], r.path, "render.jpeg_quality");
-  if (quality < 0 || quality > 100) Fail(r.path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
-  const auto cameras = Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras");
+  const procs::RendererProcessConfig render = RendererConfig(r);
+  if (render.size < 16 || render.size > 1024) {
+    Fail(r.path, "render.size", "must be 16..1024 px, got " + std::to_string(render.size));
+  }
+  if (render.llvmpipe_threads < 0 || render.llvmpipe_threads > 16) {
+    Fail(r.path, "render.llvmpipe_threads", "must be 0..16");
+  }
+  if (render.jpeg_quality < 0 || render.jpeg_quality > 100) {
+    Fail(r.path, "render.jpeg_quality", "must be 0 (raw RGB) or 1..100");
+  }
+  const std::vector<std::string>& cameras = render.cameras;
   if (cameras.empty()) Fail(r.path, "render.cameras", "name at least one camera");
   const sim::World scene(plan.tasks.empty() ? *sim::TasksInSuite(plan.suite).front()
                                             : sim::FindTask(plan.tasks.front()));
@@ -692,16 +644,6 @@ struct Resolved {
   learning::PolicyConfig slow_policy, fast_policy;
 };
 
-procs::RendererProcessConfig RendererConfig(const Resolution& r) {
-  const YAML::Node& render = r.config["render"];
-  procs::RendererProcessConfig c;
-  c.size = Get<int>(render["size"], r.path, "render.size");
-  c.cameras = Get<std::vector<std::string>>(render["cameras"], r.path, "render.cameras");
-  c.jpeg_quality = Get<int>(render["jpeg_quality"], r.path, "render.jpeg_quality");
-  c.parallel_views = Get<bool>(render["parallel_views"], r.path, "render.parallel_views");
-  c.llvmpipe_threads = Get<int>(render["llvmpipe_threads"], r.path, "render.llvmpipe_threads");
-  return c;
-}
 
 procs::RunnerProcessConfig RunnerConfig(const Resolution& r, const Resolved& s, const std::string& experiment,
                                         const std::vector<std::string>& expected) {
@@ -942,7 +884,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   s.slow_policy = ResolvePolicySlot(r, "slow_policy");
   s.fast_policy = ResolvePolicySlot(r, "fast_policy");
   s.fuser = ReadFuserConfig(r, experiment.clock);
-  s.switcher = ResolveSwitcher(r);
+  s.switcher = ResolveSwitcher(r, s.slow_policy);
   const RestartPolicy restart = ReadRestart(r.config["restart"], path, "restart", RestartPolicy());
   ValidateProcesses(r, experiment.lcm_url);
   ValidateTimeouts(r);
