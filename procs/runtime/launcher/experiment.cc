@@ -65,7 +65,7 @@ tasks: []                  # empty: every task of the suite
 trials: 1                  # episodes per task
 seed_base: 100000          # evaluation seeds; data collection uses seeds below 100000
 order: tasks               # tasks: all trials of a task, then the next; trials: trial k of every task, then k+1
-fusion: true               # average actions at handoffs
+fusion: ~                  # average actions at handoffs (the fuser's default)
 render:                    # enabled (false: no renderer, no images), and the renderer's section
   enabled: true            # (procs::RendererProcessConfig: size, cameras, jpeg_quality, parallel_views,
                            # llvmpipe_threads), whose defaults are the struct's
@@ -74,17 +74,20 @@ fast_policy: {}            # learning::WebsocketPolicyConfig, docs/remote_polici
                            # (learning::LatencyConfig: kind, mean_ms, std_ms, min_ms, file, order), all
                            # defaults from the structs; the slow slot executes 5 + 1 redundant
 latency_seed: 0            # seeds the modelled latencies (with episode and decision)
-while_waiting: hold        # while a modelled inference is pending the arm: holds, or continues with the queue
-prefetch_ticks: 0          # continue: open the next decision when the queue holds this many actions or fewer
-overlap: incoming          # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
-overlap_k: 0.01            # overlap: exponential: ACT's exp(-k i) weights
+while_waiting: ~           # while a modelled inference is pending the arm: holds, or continues with the queue
+prefetch_ticks: ~          # continue: open the next decision when the queue holds this many actions or fewer
+overlap: ~                 # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
+overlap_k: ~               # overlap: exponential: ACT's exp(-k i) weights
+                           # (these four and fusion: procs::FuserProcessConfig's defaults)
 switcher: {}               # learning::SwitcherConfig's keys (kind, every_k, slow_probability, seed, model:
                            # dqn/iql folder, train_dir: online dqn, slow_probabilities: random, one per
                            # episode), defaults from the struct
-timeouts: {rerequest_s: 1.0, hold_after: 10, stall_s: 30.0, startup_s: 60.0, republish_s: 1.0}
-restart: {when: on-failure, backoff_initial_s: 0.01, backoff_max_s: 1.0, max_restarts: 20, standby: auto}
-                           # standby (policies only): a loaded second instance takes over at once when
-                           # the policy dies; auto: in the realtime clock only
+timeouts: {}               # rerequest_s, hold_after (the fuser's), stall_s, startup_s (the runner's),
+                           # republish_s (the sim's): defaults from their process sections
+restart: {}                # launcher::RestartPolicy's keys (when, backoff_initial_s, backoff_max_s,
+                           # max_restarts, standby), defaults from the struct; standby (policies only):
+                           # a loaded second instance takes over at once when the policy dies; auto:
+                           # in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
 log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
@@ -110,6 +113,19 @@ stop_grace_s: 3.0
     defaults[slow ? "slow_policy" : "fast_policy"] = slot;
   }
   defaults["switcher"] = ConfigToYaml(learning::SwitcherConfig(), {"slow_chunk_length"});
+  defaults["restart"] = ConfigToYaml(RestartPolicy());
+  const procs::FuserProcessConfig fuser;
+  for (const char* key : {"fusion", "while_waiting", "prefetch_ticks", "overlap", "overlap_k"}) {
+    defaults[key] = ConfigToYaml(fuser)[key];
+  }
+  const procs::RunnerProcessConfig runner;
+  YAML::Node timeouts;
+  timeouts["rerequest_s"] = fuser.rerequest_s;
+  timeouts["hold_after"] = fuser.hold_after;
+  timeouts["stall_s"] = runner.stall_timeout_s;
+  timeouts["startup_s"] = runner.startup_timeout_s;
+  timeouts["republish_s"] = procs::SimProcessConfig().republish_s;
+  defaults["timeouts"] = timeouts;
   return defaults;
 }
 
@@ -150,24 +166,11 @@ bool IsPolicy(const std::string& process) { return process == "slow_policy" || p
 
 RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const std::string& key,
                           RestartPolicy policy) {
-  if (!node) return policy;
-  if (node["when"]) policy.when = Get<std::string>(node["when"], path, key + ".when");
-  if (node["backoff_initial_s"]) policy.backoff_initial_s = Get<double>(node["backoff_initial_s"], path, key);
-  if (node["backoff_max_s"]) policy.backoff_max_s = Get<double>(node["backoff_max_s"], path, key);
-  if (node["max_restarts"]) policy.max_restarts = Get<int>(node["max_restarts"], path, key);
-  if (node["standby"]) policy.standby = Get<std::string>(node["standby"], path, key + ".standby");
+  if (!node || node.IsNull()) return policy;
+  RefuseUnknownYamlKeys<RestartPolicy>(node, path, key);
+  policy = ConfigFromYaml(node, path, key, policy);  // what the node leaves out stays as given
   if (policy.standby != "auto" && policy.standby != "true" && policy.standby != "false") {
     Fail(path, key + ".standby", "expected auto, true or false, got '" + policy.standby + "'");
-  }
-  static const std::vector<std::string> kKeys = {"when", "backoff_initial_s", "backoff_max_s", "max_restarts",
-                                                 "standby"};
-  for (const auto& field : node) {
-    const std::string name = field.first.as<std::string>();
-    if (std::find(kKeys.begin(), kKeys.end(), name) == kKeys.end()) {
-      std::string known;
-      for (const std::string& k : kKeys) known += (known.empty() ? "" : ", ") + k;
-      Fail(path, key + "." + name, "unknown key (known: " + known + ")");
-    }
   }
   if (policy.when != "never" && policy.when != "on-failure" && policy.when != "always") {
     Fail(path, key + ".when", "expected never, on-failure or always, got '" + policy.when + "'");
@@ -180,21 +183,23 @@ RestartPolicy ReadRestart(const YAML::Node& node, const std::string& path, const
 
 // A host of hosts: a network namespace of this machine, or a machine reached over ssh.
 struct Host {
-  std::string netns;
-  std::string ssh;
-  std::vector<std::string> ssh_options;
+  std::string netns;                     // a network namespace of this machine (ip netns add), or
+  std::string ssh;                       // USER@HOST of a machine with the same install at the same path
+  std::vector<std::string> ssh_options;  // extra ssh options for it
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("netns", &netns);
+    archive->Visit("ssh", &ssh);
+    archive->Visit("ssh_options", &ssh_options);
+  }
 };
 
 // A network namespace must exist (ip netns add), and an ssh host must answer (`ssh ...
 // true`, 10 s at most), so that a typo is an error here and not a process that never answers.
 Host ReadHost(const YAML::Node& node, const std::string& path, const std::string& key) {
   if (!node.IsMap()) Fail(path, key, "expected a mapping {netns: NS} or {ssh: USER@HOST, ssh_options: [...]}");
-  for (const auto& field : node) {
-    const std::string name = field.first.as<std::string>();
-    if (name != "netns" && name != "ssh" && name != "ssh_options") {
-      Fail(path, key + "." + name, "unknown key (known: netns, ssh, ssh_options)");
-    }
-  }
+  RefuseUnknownYamlKeys<Host>(node, path, key);
   if (!node["netns"] == !node["ssh"]) Fail(path, key, "needs one of netns: NS or ssh: USER@HOST");
   Host host;
   if (node["netns"]) {

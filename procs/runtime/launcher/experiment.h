@@ -18,6 +18,15 @@ struct RestartPolicy {
   // wait is wall time the arm holds; off in lockstep, where the world waits anyway),
   // true or false. See ProcessSpec::standby.
   std::string standby = "auto";
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("when", &when);
+    archive->Visit("backoff_initial_s", &backoff_initial_s);
+    archive->Visit("backoff_max_s", &backoff_max_s);
+    archive->Visit("max_restarts", &max_restarts);
+    archive->Visit("standby", &standby);
+  }
 };
 
 // One process of the set, ready to exec.

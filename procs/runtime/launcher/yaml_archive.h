@@ -5,6 +5,7 @@
 // structs' own defaults) and read back from one, each value through yaml-cpp's
 // conversion and a type error naming the file and the dotted key.
 
+#include <algorithm>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -124,6 +125,21 @@ template <typename T>
 T ConfigFromYaml(const YAML::Node& node, const std::string& path, const std::string& key, T defaults = T()) {
   YamlConfigReader(YAML::Node(YAML::NodeType::Map), path, "").Read(node, key, &defaults);
   return defaults;
+}
+
+// For a map the merge does not check (under processes, hosts): every key must be one
+// of T's; else std::invalid_argument "<path>: <key>.<name>: unknown key (known: a, b)".
+template <typename T>
+void RefuseUnknownYamlKeys(const YAML::Node& node, const std::string& path, const std::string& key) {
+  if (!node.IsMap()) return;
+  const std::vector<std::string> known = learning::ConfigKeys<T>();
+  for (const auto& item : node) {
+    const std::string name = item.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+    std::string list;
+    for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+    throw std::invalid_argument(path + ": " + key + "." + name + ": unknown key (known: " + list + ")");
+  }
 }
 
 template <typename T>
