@@ -17,6 +17,13 @@ struct ActionPerturbation {
   double rotation_std = 0.0;     // Gaussian std added to entries 3-5 (action units)
   uint64_t seed = 0;             // with (episode, tick) fixes every draw
   bool enabled() const { return translation_std > 0.0 || rotation_std > 0.0; }
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("translation_std", &translation_std);
+    archive->Visit("rotation_std", &rotation_std);
+    archive->Visit("seed", &seed);
+  }
 };
 
 // The gripper entry as a decision: -1 open or +1 closed, with hysteresis. A learned

@@ -12,6 +12,4 @@ suite: spatial
 trials: 1
 slow_policy: {kind: ems-model, model: models/s2_v2, executable: 5, redundant: 1}
 switcher: {kind: always-slow}
-processes:
-  arm_driver:
-    flags: [--perturb-translation-std, "0.08", --perturb-rotation-std, "0.03", --perturb-seed, "3"]
+arm_driver: {perturbation: {translation_std: 0.08, rotation_std: 0.03, seed: 3}}

@@ -10,6 +10,4 @@ suite: spatial
 trials: 1
 fast_policy: {kind: expert, executable: 1, redundant: 0}
 switcher: {kind: always-fast}
-processes:
-  arm_driver:
-    flags: [--perturb-translation-std, "0.08", --perturb-rotation-std, "0.03", --perturb-seed, "1"]
+arm_driver: {perturbation: {translation_std: 0.08, rotation_std: 0.03, seed: 1}}

@@ -13,6 +13,7 @@
 #include "procs/runtime/node/channels.h"
 #include "procs/runtime/node/convert.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 #include "robot/arm_driver.h"
 #include "sim/world.h"
 
@@ -20,14 +21,17 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--clock lockstep|realtime] [--watchdog-s S]
-                      [--perturb-translation-std S] [--perturb-rotation-std S] [--perturb-seed N]
+    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+
+FILE: the arm driver's section as the launcher resolves it (the run folder's
+config/arm_driver.json; procs/runtime/node/process_config.h, ArmDriverProcessConfig):
+clock, watchdog_s, perturbation {translation_std, rotation_std, seed}.
 
 Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
 DRIVER_STATUS and produce no joint command (lockstep) or a hold (realtime).
-Realtime: when a tick's ARM_JOINTS gets no command within S seconds (default 0.04),
-the driver publishes a hold (the measured joints) and counts it.
---perturb-*: for collecting DART demonstrations, adds Gaussian noise (action units,
+Realtime: when a tick's ARM_JOINTS gets no command within watchdog_s seconds (default
+0.04), the driver publishes a hold (the measured joints) and counts it.
+perturbation: for collecting DART demonstrations, adds Gaussian noise (action units,
 deterministic in seed, episode and tick) to the motion entries it executes; the log
 keeps the commanded action as the label. Off by default.
 )";
@@ -163,20 +167,20 @@ class ArmDriverProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_arm_driver", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "clock", "watchdog-s", "name", "perturb-translation-std",
-                 "perturb-rotation-std", "perturb-seed"},
-                {});
-    const std::string clock = flags.GetChoice("clock", "lockstep", {"lockstep", "realtime"});
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
+    const ArmDriverProcessConfig settings = flags.Has("config")
+                                                ? ReadProcessConfig<ArmDriverProcessConfig>(flags.Get("config", ""))
+                                                : ArmDriverProcessConfig();
+    if (settings.clock != "lockstep" && settings.clock != "realtime") {
+      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
+    }
+    if (settings.perturbation.translation_std < 0 || settings.perturbation.rotation_std < 0) {
+      throw std::invalid_argument("perturbation: translation_std and rotation_std must be >= 0");
+    }
     LcmNode node(flags.Get("name", "arm_driver"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     ems::robot::ArmDriverConfig config;
-    config.perturbation.translation_std = flags.GetDouble("perturb-translation-std", 0.0);
-    config.perturbation.rotation_std = flags.GetDouble("perturb-rotation-std", 0.0);
-    config.perturbation.seed = static_cast<uint64_t>(flags.GetInt64("perturb-seed", 0));
-    if (config.perturbation.translation_std < 0 || config.perturbation.rotation_std < 0) {
-      throw std::invalid_argument("--perturb-*-std must be >= 0");
-    }
-    ArmDriverProcess process(node, clock == "lockstep", flags.GetDouble("watchdog-s", 0.04), config);
+    config.perturbation = settings.perturbation;
+    ArmDriverProcess process(node, settings.clock == "lockstep", settings.watchdog_s, config);
     node.Run([&] { process.Periodic(); }, 0.005);
     return 0;
   });

@@ -103,6 +103,21 @@ TEST(Experiment, SectionDefaultsAreTheirStructsDefaults) {
       EXPECT_NE(std::string(error.what()).find(key + ": unknown key"), std::string::npos) << error.what();
     }
   }
+  // The arm driver's section: the DART disturbance of the collection experiments.
+  EXPECT_EQ(Process(e, "arm_driver").config,
+            learning::ConfigToJson(procs::ArmDriverProcessConfig()));  // off by default
+  const Experiment dart = LoadExperiment(
+      path, {"arm_driver.perturbation={translation_std: 0.08, rotation_std: 0.03, seed: 4}", "clock=realtime"}, "/bin",
+      "/tmp/run", url);
+  const auto driver =
+      learning::ConfigFromJson<procs::ArmDriverProcessConfig>(Process(dart, "arm_driver").config, "arm_driver");
+  EXPECT_EQ(driver.clock, "realtime");
+  EXPECT_EQ(driver.perturbation.translation_std, 0.08);
+  EXPECT_EQ(driver.perturbation.rotation_std, 0.03);
+  EXPECT_EQ(driver.perturbation.seed, 4u);
+  EXPECT_THROW(LoadExperiment(path, {"arm_driver.perturbation.rotation_std=-1"}, "/bin", "/tmp/run", url),
+               std::invalid_argument);
+  EXPECT_THROW(LoadExperiment(path, {"arm_driver.clock=realtime"}, "/bin", "/tmp/run", url), std::invalid_argument);
   // A websocket's image_keys replace the default views rather than adding to them.
   const Experiment one_view =
       LoadExperiment(path, {"slow_policy.websocket.image_keys={agentview: obs/img}"}, "/bin", "/tmp/run", url);

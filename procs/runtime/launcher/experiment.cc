@@ -79,6 +79,9 @@ prefetch_ticks: ~          # continue: open the next decision when the queue hol
 overlap: ~                 # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
 overlap_k: ~               # overlap: exponential: ACT's exp(-k i) weights
                            # (these four and fusion: procs::FuserProcessConfig's defaults)
+arm_driver: {}             # the arm driver's section (procs::ArmDriverProcessConfig: watchdog_s, and
+                           # perturbation {translation_std, rotation_std, seed}: DART disturbances for
+                           # collecting demonstrations, off), defaults from the struct
 switcher: {}               # learning::SwitcherConfig's keys (kind, every_k, slow_probability, seed, model:
                            # dqn/iql folder, train_dir: online dqn, slow_probabilities: random, one per
                            # episode), defaults from the struct
@@ -114,6 +117,7 @@ stop_grace_s: 3.0
   }
   defaults["switcher"] = ConfigToYaml(learning::SwitcherConfig(), {"slow_chunk_length"});
   defaults["restart"] = ConfigToYaml(RestartPolicy());
+  defaults["arm_driver"] = ConfigToYaml(procs::ArmDriverProcessConfig(), {"clock"});
   const procs::FuserProcessConfig fuser;
   for (const char* key : {"fusion", "while_waiting", "prefetch_ticks", "overlap", "overlap_k"}) {
     defaults[key] = ConfigToYaml(fuser)[key];
@@ -672,9 +676,7 @@ procs::RunnerProcessConfig RunnerConfig(const Resolution& r, const Resolved& s, 
 
 // The command of one rig process, without its transport flags: its binary, and for the
 // processes that ProcessConfig configures, nothing else (--config is added after).
-std::vector<std::string> ProcessArgv(const Resolution& r, const Resolved& s, const std::string& name) {
-  if (name == "state_estimator") return {r.bin_dir + "/ems_state_estimator"};
-  if (name == "arm_driver") return {r.bin_dir + "/ems_arm_driver", "--clock", s.clock};
+std::vector<std::string> ProcessArgv(const Resolution& r, const std::string& name) {
   return {r.bin_dir + (IsPolicy(name) ? "/ems_policy" : "/ems_" + name)};
 }
 
@@ -689,6 +691,15 @@ nlohmann::json ProcessConfig(const Resolution& r, const Resolved& s, const std::
     return learning::ConfigToJson(c);
   }
   if (name == "renderer") return learning::ConfigToJson(RendererConfig(r));
+  if (name == "arm_driver") {
+    auto c = ConfigFromYaml<procs::ArmDriverProcessConfig>(r.config["arm_driver"], r.path, "arm_driver");
+    c.clock = s.clock;
+    if (c.perturbation.translation_std < 0 || c.perturbation.rotation_std < 0) {
+      Fail(r.path, "arm_driver.perturbation", "translation_std and rotation_std must be >= 0");
+    }
+    if (!(c.watchdog_s > 0)) Fail(r.path, "arm_driver.watchdog_s", "must be > 0 s");
+    return learning::ConfigToJson(c);
+  }
   if (name == "fuser") return learning::ConfigToJson(s.fuser);
   if (name == "switcher") return learning::ConfigToJson(s.switcher);
   if (IsPolicy(name)) {
@@ -833,7 +844,7 @@ void AddProcesses(Resolution& r, const Resolved& s, const RestartPolicy& restart
     }
     spec.standby = is_policy && spec.ssh_target.empty() &&
                    (spec.restart.standby == "true" || (spec.restart.standby == "auto" && s.clock == "realtime"));
-    spec.argv = ProcessArgv(r, s, name);
+    spec.argv = ProcessArgv(r, name);
     spec.config = ProcessConfig(r, s, name, experiment.name, expected);
     if (!spec.config.is_null()) {
       spec.config_path = r.run_dir + "/config/" + name + ".json";

@@ -15,6 +15,7 @@
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
+#include "robot/arm_driver.h"
 
 namespace ems::procs {
 
@@ -126,6 +127,20 @@ struct RendererProcessConfig {
     archive->Visit("jpeg_quality", &jpeg_quality);
     archive->Visit("parallel_views", &parallel_views);
     archive->Visit("llvmpipe_threads", &llvmpipe_threads);
+  }
+};
+
+// ems_arm_driver: the watchdog and, for DART collection, the disturbance it adds.
+struct ArmDriverProcessConfig {
+  std::string clock = "lockstep";          // lockstep | realtime
+  double watchdog_s = 0.04;                // realtime: a tick without a command this long gets a hold
+  robot::ActionPerturbation perturbation;  // DART: Gaussian noise on the executed motion entries (off)
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("clock", &clock);
+    archive->Visit("watchdog_s", &watchdog_s);
+    archive->Visit("perturbation", &perturbation);
   }
 };
 
