@@ -14,7 +14,7 @@ add_library(analysis_log run_log.cc log_metrics.cc run_analysis.cc report.cc cou
 target_include_directories(analysis_log PRIVATE ${CSV_INCLUDE_DIR})
 target_compile_definitions(analysis_log PRIVATE EMS_D3_JS="${EMS_D3_JS}")
 target_link_libraries(analysis_log PUBLIC analysis logger learning sim
-                      PRIVATE yaml-cpp ${CSV_LIBRARY} opencv::imgcodecs opencv::imgproc opencv::core)
+                      PRIVATE lcmtypes_convert yaml-cpp ${CSV_LIBRARY} opencv::imgcodecs opencv::imgproc opencv::core)
 
 # Episode videos (OpenCV VideoWriter): its own target, so only ems_video links videoio.
 add_library(analysis_video episode_video.cc)

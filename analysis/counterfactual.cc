@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "lcmtypes/convert.h"
+
 namespace ems::analysis {
 
 learning::SwitcherConfig ResolveSwitcherSpec(const std::string& spec, const learning::SwitcherConfig& base) {
@@ -30,7 +32,7 @@ learning::SwitcherConfig ResolveSwitcherSpec(const std::string& spec, const lear
   return config;
 }
 
-CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switcher, const StateConverter& to_state) {
+CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switcher) {
   CounterfactualReport report;
   report.algorithm = switcher.algorithm();
   for (const EpisodeTrace& trace : log.episodes) {
@@ -51,7 +53,7 @@ CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switc
       input.episode_seed = trace.seed;  // as the switcher process has them from TASK
       input.task_index = trace.task_index;
       input.previous_system = boundary.previous_system;
-      input.state = to_state(state->second);
+      input.state = FromMessage(state->second);
       const learning::SwitchOutput output = switcher.Decide(input);
       CounterfactualDecision d;
       d.episode_id = trace.episode_id;

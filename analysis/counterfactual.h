@@ -1,7 +1,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,14 +40,12 @@ struct CounterfactualReport {
   std::vector<CounterfactualDecision> decisions;  // every replayed decision, in log order
 };
 
-using StateConverter = std::function<robot::ArmState(const robot_state_t&)>;
-
 // Feeds each episode's logged boundaries, with the logged robot state of the boundary's
-// tick, to `switcher` (StartEpisode per episode, as the switcher process), and compares
+// tick (lcmtypes/convert.h), to `switcher` (StartEpisode per episode, as the switcher process), and compares
 // with the logged decisions. Open loop: the states are the ones the logged decisions
 // produced, so decisions after the first difference are on states the replayed
 // switcher would not have reached.
-CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switcher, const StateConverter& to_state);
+CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switcher);
 
 nlohmann::json ToJson(const CounterfactualReport& report);
 

@@ -39,6 +39,12 @@ add_dependencies(lcmtypes ems_lcmtypes_cpp)
 target_include_directories(lcmtypes SYSTEM INTERFACE ${gen_dir}/cpp)
 target_link_libraries(lcmtypes INTERFACE lcm::lcm lcmtypes_wire)
 
+# Message <-> library conversions (robot::ArmState, learning::ActionChunk) and the
+# static_asserts that tie the library's codes to the messages': above robot and
+# learning, for every floor that reads or writes messages as library types.
+add_library(lcmtypes_convert STATIC convert.cc)
+target_link_libraries(lcmtypes_convert PUBLIC lcmtypes robot learning)
+
 # The spy jar. Built only when a JDK and lcm.jar are present (./ems spy needs them).
 find_package(Java COMPONENTS Development QUIET)
 if(Java_FOUND AND LCM_JAR)

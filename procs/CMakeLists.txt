@@ -6,8 +6,8 @@
 add_library(procs_flags STATIC runtime/flags.cc)
 target_include_directories(procs_flags PUBLIC ${PROJECT_SOURCE_DIR})
 
-add_library(procs_node STATIC runtime/node/lcm_node.cc runtime/node/convert.cc runtime/node/impairment.cc)
-target_link_libraries(procs_node PUBLIC lcmtypes learning robot procs_flags)
+add_library(procs_node STATIC runtime/node/lcm_node.cc runtime/node/impairment.cc)
+target_link_libraries(procs_node PUBLIC lcmtypes lcmtypes_convert learning robot procs_flags)
 
 add_executable(ems_expert tools/ems_expert.cc)
 target_link_libraries(ems_expert PRIVATE sim analysis procs_flags nlohmann_json::nlohmann_json)

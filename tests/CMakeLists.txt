@@ -13,13 +13,14 @@ ems_test(robot_test SOURCES robot/panda_kinematics_test.cc robot/osc_pose_test.c
 ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert_test.cc LIBS sim)
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc analysis/runner_progress_test.cc LIBS analysis)
-ems_test(procs_test SOURCES procs/flags_test.cc procs/convert_test.cc procs/impairment_test.cc LIBS procs_flags procs_node)
+ems_test(procs_test SOURCES procs/flags_test.cc procs/impairment_test.cc LIBS procs_flags procs_node)
 ems_test(experiment_test SOURCES procs/experiment_test.cc procs/sweep_test.cc LIBS launcher)
 add_executable(standby_probe procs/standby_probe.cc)
 target_link_libraries(standby_probe PRIVATE procs_node)
 add_dependencies(experiment_test standby_probe)
 target_compile_definitions(experiment_test PRIVATE EMS_STANDBY_PROBE="$<TARGET_FILE:standby_probe>")
-ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc lcmtypes/image_codec_test.cc LIBS lcmtypes lcmtypes_image)
+ems_test(lcmtypes_test SOURCES lcmtypes/lcmtypes_test.cc lcmtypes/wire_check_test.cc lcmtypes/image_codec_test.cc
+         lcmtypes/convert_test.cc LIBS lcmtypes lcmtypes_image lcmtypes_convert)
 ems_test(logger_test SOURCES logger/lcm_log_reader_test.cc LIBS logger)
 
 # Analysis and replay (issue 6): a synthetic run with hand-computed metrics, written by

@@ -15,7 +15,7 @@ target_link_libraries(learning_rl PUBLIC robot Eigen3::Eigen nlohmann_json::nloh
 
 # Transitions from run logs and the D4RL-style HDF5 file (links LCM and HDF5).
 add_library(learning_rl_log transition_log.cc)
-target_link_libraries(learning_rl_log PUBLIC learning_rl logger_hdf5 lcmtypes)
+target_link_libraries(learning_rl_log PUBLIC learning_rl logger_hdf5 lcmtypes lcmtypes_convert)
 
 # Offline IQL training from a transitions file (`ems train switcher --algo iql`).
 add_library(learning_rl_train iql_training.cc)

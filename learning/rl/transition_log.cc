@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "lcmtypes/channels.h"
+#include "lcmtypes/convert.h"
 #include "lcmtypes/wire_check.h"
 #include "ems/arm_command_t.hpp"
 #include "ems/episode_t.hpp"
@@ -86,7 +87,7 @@ std::string Unusable(const LoggedEpisode& e) {
 // The episode's decisions as transitions, with the rewards of its outcome. Throws
 // std::invalid_argument naming what is missing (a boundary tick without its state).
 TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::string& run_label,
-                                 const RobotStateDecoder& decode, const RewardConfig& reward,
+                                 const RewardConfig& reward,
                                  const SwitcherStateLayout& layout) {
   const StateNormalization normalization = layout.DefaultNormalization();
   // Decisions in tick order; a second decision at a tick already decided is a re-send.
@@ -99,14 +100,14 @@ TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::
     if (state == e.states.end()) throw std::invalid_argument("no ROBOT_STATE at boundary tick " + std::to_string(tick));
     const int action = decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0;
     const SwitcherContext context = history.Context(tick, e.max_steps, decision->previous_system, e.task_index);
-    records.push_back({layout.Normalized(decode(state->second), context, normalization), action, tick});
+    records.push_back({layout.Normalized(FromMessage(state->second), context, normalization), action, tick});
     history.Record(action, tick);
   }
   const robot_state_t& last = e.states.rbegin()->second;
   const int8_t last_system = static_cast<int8_t>(records.back().action);
   const SwitcherContext context = history.Context(e.end.steps, e.max_steps, last_system, e.task_index);
   EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
-                         layout.Normalized(decode(last), context, normalization),
+                         layout.Normalized(FromMessage(last), context, normalization),
                          std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
   TransitionEpisode episode;
   episode.run = run_label;
@@ -124,7 +125,7 @@ TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::
 }  // namespace
 
 LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
-                                  const RobotStateDecoder& decode, const RewardConfig& reward,
+                                  const RewardConfig& reward,
                                   const SwitcherStateLayout& layout) {
   logger::LcmLogReader reader(log_path);
   std::map<int64_t, LoggedEpisode> episodes;
@@ -141,7 +142,7 @@ LogTransitions ReadLogTransitions(const std::string& log_path, const std::string
       continue;
     }
     try {
-      out.episodes.push_back(EpisodeFromLog(e, id, run_label, decode, reward, layout));
+      out.episodes.push_back(EpisodeFromLog(e, id, run_label, reward, layout));
     } catch (const std::invalid_argument& error) {
       out.skipped.push_back(label + ": " + error.what());
     }

@@ -1,6 +1,5 @@
 #pragma once
 
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -34,13 +33,10 @@ struct LogTransitions {
   std::vector<std::string> skipped;         // "episode 3: reason" for episodes left out
 };
 
-// Converts a logged robot_state_t (the process set's conversion, procs/runtime/node/convert.h).
-using RobotStateDecoder = std::function<robot::ArmState(const robot_state_t&)>;
-
-// Throws std::runtime_error naming the file if the log cannot be read. The states are in
-// `layout` (the slow calls so far from the episode's logged decisions).
-LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
-                                  const RobotStateDecoder& decode, const RewardConfig& reward,
+// Throws std::runtime_error naming the file if the log cannot be read. The states are
+// the logged ROBOT_STATEs (lcmtypes/convert.h) in `layout` (the slow calls so far from
+// the episode's logged decisions).
+LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label, const RewardConfig& reward,
                                   const SwitcherStateLayout& layout = SwitcherStateLayout());
 
 // D4RL-style offline-RL file, one row per transition, in episode order:

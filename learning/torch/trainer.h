@@ -40,6 +40,18 @@ struct TrainConfig {
   std::string revision;                  // git revision, recorded in provenance.json
 };
 
+// The defaults of one system's training: the struct's (System 2), or for s1 30 epochs
+// at learning rate 1e-3 (the small CNN trains faster per epoch and likes a larger rate).
+inline TrainConfig TrainDefaults(const std::string& system) {
+  TrainConfig config;
+  config.system = system;
+  if (system == "s1") {
+    config.epochs = 30;
+    config.learning_rate = 1e-3;
+  }
+  return config;
+}
+
 struct TrainResult {
   double train_loss = 0;
   double validation_loss = 0;

@@ -11,7 +11,7 @@
 #include "ems/joint_command_t.hpp"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "procs/runtime/node/lcm_node.h"
 #include "procs/runtime/node/process_config.h"
 #include "robot/arm_driver.h"

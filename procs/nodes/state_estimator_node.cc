@@ -6,7 +6,7 @@
 #include "ems/robot_state_t.hpp"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "procs/runtime/node/lcm_node.h"
 #include "robot/state_estimator.h"
 #include "sim/world.h"

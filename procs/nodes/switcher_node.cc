@@ -15,7 +15,7 @@
 #include "learning/switcher.h"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "procs/runtime/node/lcm_node.h"
 #include "procs/runtime/node/process_config.h"
 

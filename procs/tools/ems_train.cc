@@ -60,41 +60,41 @@ int main(int argc, char** argv) {
                         "predicted",  "augment",   "patch",   "keypoints", "aux-weight", "encoder",     "channels"},
                        {"resume", "film", "normalise-loss"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
-    learning::TrainConfig config;
-    config.system = flags.positional()[0];
-    if (config.system != "s1" && config.system != "s2") throw std::invalid_argument("system must be s2 or s1");
+    const std::string system = flags.positional()[0];
+    if (system != "s1" && system != "s2") throw std::invalid_argument("system must be s2 or s1");
+    learning::TrainConfig config = learning::TrainDefaults(system);  // every flag's default (one home)
     config.data_path = flags.Get("data", "");
     config.out_dir = flags.Get("out", "");
     if (config.data_path.empty() || config.out_dir.empty())
       throw std::invalid_argument("--data and --out are required");
-    config.epochs = flags.GetInt("epochs", config.system == "s2" ? 20 : 30);
-    config.batch_size = flags.GetInt("batch", 64);
-    config.learning_rate = flags.GetDouble("lr", config.system == "s2" ? 3e-4 : 1e-3);
-    config.executable = flags.GetInt("executable", 5);
-    config.redundant = flags.GetInt("redundant", 1);
-    config.image_size = flags.GetInt("image-size", 48);
-    config.max_demos = flags.GetInt("max-demos", -1);
-    config.threads = flags.GetInt("threads", 2);
-    config.seed = static_cast<unsigned long>(flags.GetInt64("seed", 1));
+    config.epochs = flags.GetInt("epochs", config.epochs);
+    config.batch_size = flags.GetInt("batch", config.batch_size);
+    config.learning_rate = flags.GetDouble("lr", config.learning_rate);
+    config.executable = flags.GetInt("executable", config.executable);
+    config.redundant = flags.GetInt("redundant", config.redundant);
+    config.image_size = flags.GetInt("image-size", config.image_size);
+    config.max_demos = flags.GetInt("max-demos", config.max_demos);
+    config.threads = flags.GetInt("threads", config.threads);
+    config.seed = static_cast<unsigned long>(flags.GetInt64("seed", static_cast<long long>(config.seed)));
     config.resume = flags.Has("resume");
-    config.init_dir = flags.Get("init", "");
-    config.lr_schedule = flags.Get("lr-schedule", "constant");
-    config.warmup_steps = flags.GetInt("warmup-steps", 500);
-    config.predicted = flags.GetInt("predicted", 0);
+    config.init_dir = flags.Get("init", config.init_dir);
+    config.lr_schedule = flags.Get("lr-schedule", config.lr_schedule);
+    config.warmup_steps = flags.GetInt("warmup-steps", config.warmup_steps);
+    config.predicted = flags.GetInt("predicted", config.predicted);
     config.film = flags.Has("film");
-    config.patch = flags.GetInt("patch", 8);
-    config.keypoints = flags.GetInt("keypoints", 0);
+    config.patch = flags.GetInt("patch", config.patch);
+    config.keypoints = flags.GetInt("keypoints", config.keypoints);
     if (config.keypoints < 0) throw std::invalid_argument("--keypoints must be >= 0");
-    config.encoder = flags.Get("encoder", "patches");
+    config.encoder = flags.Get("encoder", config.encoder);
     if (config.encoder != "patches" && config.encoder != "keypoint-cnn") {
       throw std::invalid_argument("--encoder must be patches or keypoint-cnn");
     }
     if (config.system != "s2" && flags.Has("encoder")) throw std::invalid_argument("--encoder is for s2 only");
-    config.channels = flags.GetInt("channels", 32);
+    config.channels = flags.GetInt("channels", config.channels);
     if (config.channels <= 0) throw std::invalid_argument("--channels must be > 0");
-    config.augmentation = flags.Get("augment", "batch");
+    config.augmentation = flags.Get("augment", config.augmentation);
     config.normalise_loss = flags.Has("normalise-loss");
-    config.aux_weight = flags.GetDouble("aux-weight", 0.0);
+    config.aux_weight = flags.GetDouble("aux-weight", config.aux_weight);
     if (config.system != "s2" && flags.Has("patch")) throw std::invalid_argument("--patch is for s2 only");
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";

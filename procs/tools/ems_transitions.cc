@@ -6,7 +6,7 @@
 
 #include "learning/rl/transition_log.h"
 #include "procs/runtime/flags.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 
 namespace {
 constexpr const char* kUsage = R"(usage: ems dataset transitions RUN_DIR|LOG... --out FILE.h5
@@ -46,8 +46,7 @@ int main(int argc, char** argv) {
       const std::filesystem::path path = std::filesystem::is_directory(input) ? std::filesystem::path(input) / "log.lcm"
                                                                               : std::filesystem::path(input);
       const learning::rl::LogTransitions log = learning::rl::ReadLogTransitions(
-          path.string(), std::filesystem::path(input).filename().string(),
-          [](const robot_state_t& m) { return procs::FromMessage(m); }, reward, layout);
+          path.string(), std::filesystem::path(input).filename().string(), reward, layout);
       size_t log_transitions = 0;
       for (const auto& episode : log.episodes) {
         log_transitions += episode.transitions.size();

@@ -9,7 +9,7 @@
 
 #include "learning/rl/dqn.h"
 #include "learning/rl/switcher_model.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "tests/test_temp.h"
 
 namespace ems::analysis {
@@ -22,8 +22,7 @@ CounterfactualReport Replay(const std::string& kind, int every_k = 4, int slow_c
   base.every_k = every_k;
   base.slow_chunk_length = slow_chunk;
   auto switcher = learning::MakeSwitcher(ResolveSwitcherSpec(kind, base));
-  return ReplaySwitcher(ReadRunLog(kFixtureLog), *switcher,
-                        [](const robot_state_t& m) { return procs::FromMessage(m); });
+  return ReplaySwitcher(ReadRunLog(kFixtureLog), *switcher);
 }
 
 TEST(ReplaySwitcher, AlwaysSlowDiffersWhereTheLogWentFast) {
@@ -94,16 +93,15 @@ TEST(ReplaySwitcher, ATrainedSwitcherFolderPlugsInThroughTheRegistry) {
   EXPECT_EQ(config.kind, "dqn");
   EXPECT_EQ(config.model_dir, dir.string());
   const RunLog log = ReadRunLog(kFixtureLog);
-  auto to_state = [](const robot_state_t& m) { return procs::FromMessage(m); };
   auto first = learning::MakeSwitcher(config);
-  const CounterfactualReport report = ReplaySwitcher(log, *first, to_state);
+  const CounterfactualReport report = ReplaySwitcher(log, *first);
   EXPECT_EQ(report.boundaries, 13);
   for (const CounterfactualDecision& d : report.decisions) {
     ASSERT_EQ(d.q_values.size(), 2u);  // the predicted values, per system
     EXPECT_EQ(d.replayed_system, d.q_values[1] > d.q_values[0] ? learning::kSystemSlow : learning::kSystemFast);
   }
   auto second = learning::MakeSwitcher(config);
-  EXPECT_EQ(ToJson(ReplaySwitcher(log, *second, to_state)), ToJson(report));  // deterministic
+  EXPECT_EQ(ToJson(ReplaySwitcher(log, *second)), ToJson(report));  // deterministic
   std::filesystem::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcmtypes/channels.h"
 #include "analysis/report.h"
 #include "procs/runtime/node/channels.h"
 #include "tests/analysis/synthetic_run.h"
@@ -147,7 +148,7 @@ TEST(RunAnalysis, RecomputesTheKnownMetricsOfTheFixture) {
   EXPECT_EQ(run.slow_timing.ticks_gripper_closed, 13);
 
   EXPECT_EQ(run.log.read.unknown_channels.at("MYSTERY_CHANNEL"), 3);
-  EXPECT_EQ(run.log.read.undecodable.at("ROBOT_STATE"), 2);
+  EXPECT_EQ(run.log.read.undecodable.at(ems::channels::kRobotState), 2);
   EXPECT_EQ(run.log.read.TotalRejected(), 0);
   EXPECT_TRUE(run.log.read.summary.complete);
 }
@@ -179,7 +180,7 @@ TEST(RunAnalysis, TruncatedLogIsAnalysedAsFarAsItIsComplete) {
     logger::LcmLogReader reader(dir + "/log.lcm");
     int episode_ends = 0;
     while (const lcm::LogEvent* event = reader.Next()) {
-      if (std::string(event->channel) == "EPISODE") episode_ends += 1;
+      if (std::string(event->channel) == ems::channels::kEpisode) episode_ends += 1;
       if (episode_ends == 5) {                   // START 1, END 1, START 2, END 2, START 3
         cut = reader.summary().bytes_read + 30;  // 30 bytes into the next event
         break;
@@ -243,7 +244,7 @@ TEST(RunAnalysis, CorruptedBytesInsideTheLogAreSkippedAndCounted) {
   const std::string dir = TempCopy("corrupt");
   // Overwrite the fingerprint of the first ARM_COMMAND's payload: the framing stays intact.
   int64_t fingerprint_offset = 0;
-  const std::string channel = "ARM_COMMAND";
+  const std::string channel = ems::channels::kArmCommand;
   {
     logger::LcmLogReader reader(dir + "/log.lcm");
     int64_t start = 0;

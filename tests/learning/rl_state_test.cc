@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcmtypes/channels.h"
 #include "ems/episode_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
@@ -12,7 +13,7 @@
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
 #include "learning/switcher.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 
@@ -207,10 +208,10 @@ TEST(SwitcherStateLayout, LogTransitionsCountTheLoggedSlowCalls) {
     task.task_name = "red_cube_on_plate";
     task.task_index = 2;
     task.max_steps = 40;
-    log.Write("TASK", task);
+    log.Write(ems::channels::kTask, task);
     const int8_t systems[] = {1, 1, 0, 1};  // at ticks 0, 5, 10, 15
     for (int tick = 0; tick < 20; ++tick) {
-      log.Write("ROBOT_STATE", procs::ToMessage(Fingers(0.04), 1, tick, tick * 50000));
+      log.Write(ems::channels::kRobotState, ToMessage(Fingers(0.04), 1, tick, tick * 50000));
       if (tick % 5 == 0) {
         switch_decision_t d{};
         d.episode_id = 1;
@@ -219,7 +220,7 @@ TEST(SwitcherStateLayout, LogTransitionsCountTheLoggedSlowCalls) {
         d.system = systems[tick / 5];
         d.previous_system = tick == 0 ? -1 : systems[tick / 5 - 1];
         d.algorithm = "test";
-        log.Write("SWITCH_DECISION", d);
+        log.Write(ems::channels::kSwitchDecision, d);
       }
     }
     episode_t end{};
@@ -228,11 +229,10 @@ TEST(SwitcherStateLayout, LogTransitionsCountTheLoggedSlowCalls) {
     end.steps = 20;
     end.success = true;
     end.reason = "success";
-    log.Write("EPISODE", end);
+    log.Write(ems::channels::kEpisode, end);
   }
   const SwitcherStateLayout layout({"slow_calls", "task"});
-  const LogTransitions read = ReadLogTransitions(
-      log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, RewardConfig(), layout);
+  const LogTransitions read = ReadLogTransitions(log_path, "run", RewardConfig(), layout);
   ASSERT_EQ(read.episodes.size(), 1u);
   const std::vector<Transition>& t = read.episodes[0].transitions;
   ASSERT_EQ(t.size(), 4u);

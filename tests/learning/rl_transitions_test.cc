@@ -8,13 +8,14 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include "lcmtypes/channels.h"
 #include "ems/arm_command_t.hpp"
 #include "ems/episode_t.hpp"
 #include "ems/switch_decision_t.hpp"
 #include "ems/task_t.hpp"
 #include "learning/rl/switcher_state.h"
 #include "learning/rl/transition_log.h"
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 #include "tests/logger/test_log_writer.h"
 #include "tests/test_temp.h"
 
@@ -49,11 +50,11 @@ void WriteEpisode(LogWriter& log, int64_t id, int steps, const std::vector<switc
   task.task_name = "red_cube_on_plate";
   task.seed = 100 + id;
   task.max_steps = 20;
-  log.Write("TASK", task);
+  log.Write(ems::channels::kTask, task);
   for (int tick = 0; tick < steps; ++tick) {
-    log.Write("ROBOT_STATE", procs::ToMessage(StateAt(tick), id, tick, tick * 50000));
+    log.Write(ems::channels::kRobotState, ToMessage(StateAt(tick), id, tick, tick * 50000));
     for (const switch_decision_t& d : decisions) {
-      if (d.tick == tick) log.Write("SWITCH_DECISION", d);
+      if (d.tick == tick) log.Write(ems::channels::kSwitchDecision, d);
     }
   }
   episode_t end{};
@@ -63,7 +64,7 @@ void WriteEpisode(LogWriter& log, int64_t id, int steps, const std::vector<switc
   end.success = success;
   end.reason = reason;
   end.reward = success ? 1 : -1;
-  log.Write("EPISODE", end);
+  log.Write(ems::channels::kEpisode, end);
 }
 
 template <typename T>
@@ -91,8 +92,7 @@ TEST(LogTransitions, D4rlFileHoldsExactlyTheLoggedBoundaries) {
   RewardConfig reward;
   reward.outcome_reward = 1.0;
   reward.slow_call_cost = 0.05;
-  const LogTransitions read = ReadLogTransitions(
-      log_path, "run_a", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+  const LogTransitions read = ReadLogTransitions(log_path, "run_a", reward);
   ASSERT_EQ(read.episodes.size(), 2u);
   ASSERT_EQ(read.skipped.size(), 1u);
   EXPECT_NE(read.skipped[0].find("episode 2: ended as a fault"), std::string::npos) << read.skipped[0];
@@ -155,14 +155,13 @@ TEST(LogTransitions, IdleTicksInTheLogAreChargedToTheirDecision) {
       command.source = (tick < 3 || tick == 7 || tick == 8) ? arm_command_t::SOURCE_WAIT : arm_command_t::SOURCE_SLOW;
       command.action_dim = 7;
       command.action.assign(7, 0.0f);
-      log.Write("ARM_COMMAND", command);
+      log.Write(ems::channels::kArmCommand, command);
     }
   }
   RewardConfig reward;
   reward.slow_call_cost = 0.05;
   reward.idle_tick_cost = 0.02;
-  const LogTransitions read = ReadLogTransitions(
-      log_path, "run", [](const robot_state_t& m) { return procs::FromMessage(m); }, reward);
+  const LogTransitions read = ReadLogTransitions(log_path, "run", reward);
   ASSERT_EQ(read.episodes.size(), 1u);
   const std::vector<Transition>& t = read.episodes[0].transitions;
   ASSERT_EQ(t.size(), 3u);

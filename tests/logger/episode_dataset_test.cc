@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcmtypes/channels.h"
 #include "ems/arm_command_t.hpp"
 #include "ems/camera_frame_t.hpp"
 #include "ems/episode_t.hpp"
@@ -36,7 +37,7 @@ void WriteRun(const std::string& path) {
     task.task_name = "red_cube_on_plate";
     task.instruction = "put the red cube on the plate";
     task.seed = 40 + episode;
-    log.Write("TASK", task);
+    log.Write(ems::channels::kTask, task);
     const int ticks = episode == 1 ? 5 : 3;
     for (int t = 0; t <= ticks; ++t) {
       camera_frame_t frame{};
@@ -54,7 +55,7 @@ void WriteRun(const std::string& path) {
         image.size = 48;
         frame.images.push_back(image);
       }
-      log.Write("CAMERAS", frame);
+      log.Write(ems::channels::kCameras, frame);
       robot_state_t state{};
       state.episode_id = episode;
       state.tick = t;
@@ -69,7 +70,7 @@ void WriteRun(const std::string& path) {
       state.num_joints = 7;
       state.joint_position_rad = std::vector<double>(7, 0.5 + t);
       state.joint_velocity_rad_s = std::vector<double>(7, 0.0);
-      log.Write("ROBOT_STATE", state);
+      log.Write(ems::channels::kRobotState, state);
       if (t == ticks) break;  // the terminal state gets no command
       arm_command_t command{};
       command.episode_id = episode;
@@ -77,7 +78,7 @@ void WriteRun(const std::string& path) {
       command.source = arm_command_t::SOURCE_FAST;
       command.action_dim = 7;
       command.action = {0.1f * t, -0.1f, 0, 0, 0, 0, t < 3 ? -1.0f : 1.0f};
-      log.Write("ARM_COMMAND", command);
+      log.Write(ems::channels::kArmCommand, command);
     }
     if (episode == 1) {
       episode_t end{};
@@ -86,7 +87,7 @@ void WriteRun(const std::string& path) {
       end.steps = 5;
       end.success = true;
       end.reason = "success";
-      log.Write("EPISODE", end);
+      log.Write(ems::channels::kEpisode, end);
     }
   }
 }

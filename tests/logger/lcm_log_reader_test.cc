@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "lcmtypes/channels.h"
 #include "tests/test_temp.h"
 
 namespace ems::logger {
@@ -153,8 +154,8 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
       ASSERT_EQ(log.writeEvent(&event), 0);
     }
   };
-  write(dir / "log.lcm", "SIM_STATE", {100, 300, 500, 700});
-  write(dir / "log.CAMERAS.lcm", "CAMERAS", {200, 300, 650});
+  write(dir / "log.lcm", ems::channels::kSimState, {100, 300, 500, 700});
+  write(dir / "log.CAMERAS.lcm", ems::channels::kCameras, {200, 300, 650});
   write(dir / "notes.lcm", "OTHER", {1});  // not a bus log: never read
   LcmLogReader reader((dir / "log.lcm").string());
   EXPECT_EQ(reader.files(), (std::vector<std::string>{(dir / "log.lcm").string(), (dir / "log.CAMERAS.lcm").string()}));
@@ -163,19 +164,19 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
     EXPECT_EQ(static_cast<const uint8_t*>(event->data)[19], static_cast<uint8_t>(event->timestamp % 251));
     order.emplace_back(event->timestamp, event->channel);
   }
-  EXPECT_EQ(order, (std::vector<std::pair<int64_t, std::string>>{{100, "SIM_STATE"},
-                                                                 {200, "CAMERAS"},
-                                                                 {300, "SIM_STATE"},
-                                                                 {300, "CAMERAS"},
-                                                                 {500, "SIM_STATE"},
-                                                                 {650, "CAMERAS"},
-                                                                 {700, "SIM_STATE"}}));
+  EXPECT_EQ(order, (std::vector<std::pair<int64_t, std::string>>{{100, ems::channels::kSimState},
+                                                                 {200, ems::channels::kCameras},
+                                                                 {300, ems::channels::kSimState},
+                                                                 {300, ems::channels::kCameras},
+                                                                 {500, ems::channels::kSimState},
+                                                                 {650, ems::channels::kCameras},
+                                                                 {700, ems::channels::kSimState}}));
   EXPECT_EQ(reader.Next(), nullptr);
   const auto& summary = reader.summary();
   EXPECT_EQ(summary.events, 7);
   EXPECT_TRUE(summary.complete);
-  EXPECT_EQ(summary.events_per_channel.at("CAMERAS"), 3);
-  EXPECT_EQ(summary.events_per_channel.at("SIM_STATE"), 4);
+  EXPECT_EQ(summary.events_per_channel.at(ems::channels::kCameras), 3);
+  EXPECT_EQ(summary.events_per_channel.at(ems::channels::kSimState), 4);
   EXPECT_EQ(summary.file_bytes, static_cast<int64_t>(std::filesystem::file_size(dir / "log.lcm") +
                                                      std::filesystem::file_size(dir / "log.CAMERAS.lcm")));
   EXPECT_EQ(summary.bytes_read, summary.file_bytes);
@@ -187,7 +188,7 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
   while (damaged.Next() != nullptr) ++events;
   EXPECT_EQ(events, 6);
   EXPECT_FALSE(damaged.summary().complete);
-  EXPECT_EQ(damaged.summary().events_per_channel.at("CAMERAS"), 2);
+  EXPECT_EQ(damaged.summary().events_per_channel.at(ems::channels::kCameras), 2);
 
   // Any other file name is read alone.
   std::filesystem::copy_file(dir / "log.lcm", dir / "copy.lcm");
@@ -205,7 +206,7 @@ void WriteStream(const std::filesystem::path& path, const std::vector<int>& indi
     lcm::LogEvent event;
     event.eventnum = static_cast<int64_t>(i);
     event.timestamp = 100 * indices[i] + stamp_offset;
-    event.channel = "SIM_STATE";
+    event.channel = ems::channels::kSimState;
     event.datalen = static_cast<int32_t>(payload.size());
     event.data = payload.data();
     ASSERT_EQ(log.writeEvent(&event), 0);
@@ -235,7 +236,7 @@ TEST(LcmLogReader, ARespawnGapIsFilledFromTheMirrorOnce) {
   while (reader.Next() != nullptr) {
   }
   EXPECT_EQ(reader.summary().events, 10);
-  EXPECT_EQ(reader.summary().events_per_channel.at("SIM_STATE"), 10);
+  EXPECT_EQ(reader.summary().events_per_channel.at(ems::channels::kSimState), 10);
   // A mirror that lacks both ends of the gap (its own datagrams lost there): what it
   // stamped strictly inside the gap, nothing else.
   WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 4, 5, 6, 8, 9}, 3);

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcmtypes/channels.h"
 #include "ems/task_t.hpp"
 #include "logger/episode_log.h"
 #include "logger/log_dispatch.h"
@@ -94,17 +95,17 @@ TEST(ReplayLog, ChannelFilterAndSpeed) {
 TEST(LogDispatcher, CountsUnknownUndecodableAndRejectedEvents) {
   LogDispatcher dispatcher;
   int tasks = 0;
-  dispatcher.On<task_t>("TASK", [&](const task_t& m, const lcm::LogEvent&) {
+  dispatcher.On<task_t>(ems::channels::kTask, [&](const task_t& m, const lcm::LogEvent&) {
     if (m.episode_id == 2) throw std::invalid_argument("refused");
     ++tasks;
   });
-  dispatcher.Ignore("CAMERAS");
+  dispatcher.Ignore(ems::channels::kCameras);
   const DispatchReport report = dispatcher.Run(kFixtureLog);
   EXPECT_EQ(tasks, 2);
-  EXPECT_EQ(report.rejected.at("TASK"), 1);
-  EXPECT_EQ(report.unknown_channels.count("CAMERAS"), 0u);
+  EXPECT_EQ(report.rejected.at(ems::channels::kTask), 1);
+  EXPECT_EQ(report.unknown_channels.count(ems::channels::kCameras), 0u);
   EXPECT_EQ(report.unknown_channels.at("MYSTERY_CHANNEL"), 3);
-  EXPECT_GT(report.unknown_channels.at("ROBOT_STATE"), 0);  // no handler here: unknown to this dispatcher
+  EXPECT_GT(report.unknown_channels.at(ems::channels::kRobotState), 0);  // no handler here: unknown to this dispatcher
   EXPECT_TRUE(report.undecodable.empty());
 }
 

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "lcmtypes/channels.h"
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
@@ -224,7 +225,7 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
   const std::string path = WriteExperiment("buses", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const Experiment e = LoadExperiment(path, {"lcm_bus_ports={CAMERAS: 7700}"}, "/bin", "/tmp/run", url);
-  EXPECT_EQ(e.bus_ports, (std::map<std::string, int>{{"CAMERAS", 7700}}));
+  EXPECT_EQ(e.bus_ports, (std::map<std::string, int>{{ems::channels::kCameras, 7700}}));
   for (const char* name : {"sim", "renderer", "fast_policy", "fuser", "runner"}) {
     EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-buses"), "CAMERAS=7700") << name;
     EXPECT_EQ(FlagValue(Process(e, name).argv, "--lcm-url"), url) << name;
@@ -245,11 +246,11 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
     EXPECT_NE(spec.name, "lcm-logger-mirror");
   }
   EXPECT_EQ(Process(e, "lcm-logger").restart.when, "on-failure");  // respawned into log.part<k>.lcm
-  EXPECT_EQ(e.resolved["lcm_bus_ports"]["CAMERAS"].as<int>(), 7700);
+  EXPECT_EQ(e.resolved["lcm_bus_ports"][ems::channels::kCameras].as<int>(), 7700);
   // Picked ports never reuse the run's own.
   const Experiment picked = LoadExperiment(path, {}, "/bin", "/tmp/run", url);
-  ASSERT_EQ(picked.bus_ports.count("CAMERAS"), 1u);
-  EXPECT_NE(picked.bus_ports.at("CAMERAS"), 7667);
+  ASSERT_EQ(picked.bus_ports.count(ems::channels::kCameras), 1u);
+  EXPECT_NE(picked.bus_ports.at(ems::channels::kCameras), 7667);
   // Without camera logging the frames still travel on their bus, unrecorded.
   const Experiment unlogged = LoadExperiment(path, {"log.cameras=false"}, "/bin", "/tmp/run", url);
   for (const ProcessSpec& spec : unlogged.processes) EXPECT_NE(spec.name, "lcm-logger-CAMERAS");

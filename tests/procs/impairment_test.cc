@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcmtypes/channels.h"
 #include "procs/runtime/node/impairment.h"
 
 namespace ems::procs {
@@ -14,14 +15,14 @@ TEST(Impairment, ACleanLinkDeliversEveryDatagramOnceAtTheDelay) {
   ImpairmentConfig link;
   link.delay_ms = 50;
   for (uint64_t k = 0; k < 100; ++k) {
-    const ImpairmentFate fate = FateOf(link, "to_remote", "CAMERAS", k);
+    const ImpairmentFate fate = FateOf(link, "to_remote", ems::channels::kCameras, k);
     ASSERT_EQ(fate.delays_ms, std::vector<double>{50.0}) << k;
     EXPECT_FALSE(fate.lost);
     EXPECT_FALSE(fate.duplicated);
   }
   link.loss = 1.0;
-  EXPECT_TRUE(FateOf(link, "to_remote", "CAMERAS", 7).lost);
-  EXPECT_TRUE(FateOf(link, "to_remote", "CAMERAS", 7).delays_ms.empty());
+  EXPECT_TRUE(FateOf(link, "to_remote", ems::channels::kCameras, 7).lost);
+  EXPECT_TRUE(FateOf(link, "to_remote", ems::channels::kCameras, 7).delays_ms.empty());
 }
 
 TEST(Impairment, RatesHoldOverManyDatagramsAndTheSameSeedGivesTheSameFates) {
@@ -37,8 +38,8 @@ TEST(Impairment, RatesHoldOverManyDatagramsAndTheSameSeedGivesTheSameFates) {
   int lost = 0, duplicated = 0, reordered = 0, copies = 0;
   double sum = 0, sum_squares = 0;
   for (int k = 0; k < n; ++k) {
-    const ImpairmentFate fate = FateOf(link, "from_remote", "ACTION_SLOW", k);
-    const ImpairmentFate again = FateOf(link, "from_remote", "ACTION_SLOW", k);
+    const ImpairmentFate fate = FateOf(link, "from_remote", ems::channels::kActionSlow, k);
+    const ImpairmentFate again = FateOf(link, "from_remote", ems::channels::kActionSlow, k);
     ASSERT_EQ(fate.delays_ms, again.delays_ms);
     lost += fate.lost;
     duplicated += fate.duplicated;
@@ -65,10 +66,10 @@ TEST(Impairment, RatesHoldOverManyDatagramsAndTheSameSeedGivesTheSameFates) {
   ImpairmentConfig other = link;
   other.seed = 10;
   for (int k = 0; k < 200; ++k) {
-    const auto base = FateOf(link, "from_remote", "ACTION_SLOW", k).delays_ms;
-    differ_seed += FateOf(other, "from_remote", "ACTION_SLOW", k).delays_ms != base;
-    differ_link += FateOf(link, "to_remote", "ACTION_SLOW", k).delays_ms != base;
-    differ_channel += FateOf(link, "from_remote", "ACTION_FAST", k).delays_ms != base;
+    const auto base = FateOf(link, "from_remote", ems::channels::kActionSlow, k).delays_ms;
+    differ_seed += FateOf(other, "from_remote", ems::channels::kActionSlow, k).delays_ms != base;
+    differ_link += FateOf(link, "to_remote", ems::channels::kActionSlow, k).delays_ms != base;
+    differ_channel += FateOf(link, "from_remote", ems::channels::kActionFast, k).delays_ms != base;
   }
   EXPECT_GT(differ_seed, 190);
   EXPECT_GT(differ_link, 190);
@@ -85,7 +86,7 @@ TEST(Impairment, TheLossRateDoesNotShiftTheOtherDraws) {
   high.loss = 0.2;
   int compared = 0;
   for (int k = 0; k < 1000; ++k) {
-    const ImpairmentFate a = FateOf(low, "to_remote", "TASK", k), b = FateOf(high, "to_remote", "TASK", k);
+    const ImpairmentFate a = FateOf(low, "to_remote", ems::channels::kTask, k), b = FateOf(high, "to_remote", ems::channels::kTask, k);
     if (a.lost) {
       EXPECT_TRUE(b.lost) << k;
     }

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "lcmtypes/channels.h"
 #include "ems/sim_state_t.hpp"
 #include "procs/runtime/node/channels.h"
 #include "tests/rig/rig_test_util.h"
@@ -90,8 +91,8 @@ TEST(Network, ImpairedLinkToTheSlowPolicyCostsTimeNotResults) {
       EXPECT_LE(c["in_flight"].get<long long>(), 5) << link << " " << channel;
     }
   }
-  chunks_lost = stats["from_remote"]["ACTION_SLOW"]["lost"].get<long long>() +
-                stats["to_remote"]["SWITCH_DECISION"]["lost"].get<long long>();
+  chunks_lost = stats["from_remote"][ems::channels::kActionSlow]["lost"].get<long long>() +
+                stats["to_remote"][ems::channels::kSwitchDecision]["lost"].get<long long>();
   EXPECT_GT(lost, 0);
   EXPECT_GT(duplicated, 0);
   // The runner heard the relay (it waited for its heartbeat) and the fuser's counters.

@@ -1,10 +1,23 @@
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 
 #include <cmath>
-
 #include <stdexcept>
 
-namespace ems::procs {
+#include "ems/arm_command_t.hpp"
+#include "ems/switch_decision_t.hpp"
+#include "learning/action_fuser.h"
+#include "learning/switcher.h"
+
+namespace ems {
+
+// The library's system and source codes are the messages' constants: one meaning on the
+// wire and in code.
+static_assert(learning::kSystemFast == switch_decision_t::SYSTEM_FAST &&
+              learning::kSystemSlow == switch_decision_t::SYSTEM_SLOW);
+static_assert(learning::kSystemFast == action_chunk_t::SOURCE_FAST &&
+              learning::kSystemSlow == action_chunk_t::SOURCE_SLOW);
+static_assert(learning::kSystemFast == arm_command_t::SOURCE_FAST && learning::kSystemSlow == arm_command_t::SOURCE_SLOW &&
+              learning::kSourceFused == arm_command_t::SOURCE_FUSED);
 
 robot_state_t ToMessage(const robot::ArmState& s, int64_t episode_id, int32_t tick, int64_t utime) {
   robot_state_t m{};
@@ -100,4 +113,4 @@ void CheckSingleArm(const arm_joints_t& m) {
   }
 }
 
-}  // namespace ems::procs
+}  // namespace ems

@@ -1,10 +1,10 @@
-#include "procs/runtime/node/convert.h"
+#include "lcmtypes/convert.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-namespace ems::procs {
+namespace ems {
 namespace {
 
 arm_joints_t Joints() {
@@ -34,4 +34,4 @@ TEST(ArmJointsProblem, RefusesNonFiniteValuesAndWrongShapes) {
 }
 
 }  // namespace
-}  // namespace ems::procs
+}  // namespace ems

@@ -8,9 +8,11 @@
 #include "learning/action_chunk.h"
 #include "robot/state_estimator.h"
 
-namespace ems::procs {
+namespace ems {
 
-// Message <-> library conversions. The From* functions check sizes and throw
+// Message <-> library conversions, the one place for them (target lcmtypes_convert: the
+// messages' floor joined to robot and learning, for every floor above: processes,
+// analysis, the switcher's log reader). The From* functions check sizes and throw
 // std::invalid_argument naming the field, so a malformed message is counted, not used.
 robot_state_t ToMessage(const robot::ArmState& state, int64_t episode_id, int32_t tick, int64_t utime);
 robot::ArmState FromMessage(const robot_state_t& message);
@@ -24,4 +26,4 @@ void CheckSingleArm(const arm_joints_t& message);
 // Why ARM_JOINTS cannot be acted on (wrong shape, a non-finite value), empty if it can.
 std::string ArmJointsProblem(const arm_joints_t& message);
 
-}  // namespace ems::procs
+}  // namespace ems
