@@ -42,9 +42,9 @@ const std::vector<std::string>& ProcessNames() {
   return names;
 }
 
-// The defaults of every field; the experiment file may only set keys that exist here.
-YAML::Node Defaults() {
-  YAML::Node defaults = YAML::Load(R"(
+// The defaults of the keys that are the experiment's own; the sections that are config
+// structs are filled in from the structs by Defaults().
+constexpr const char* kDefaultsText = R"(
 experiment: experiment     # name: the run folder and results.json carry it
 description: ""
 system: ""                 # label of the system under test in results (e.g. S2, S1, fixed, EMS)
@@ -98,7 +98,11 @@ log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
                            # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves;
                            # priority_boost: nice levels the loggers run above the rig (0..19)
 stop_grace_s: 3.0
-)");
+)";
+
+// The defaults of every field; the experiment file may only set keys that exist here.
+YAML::Node Defaults() {
+  YAML::Node defaults = YAML::Load(kDefaultsText);
   // The sections that are config structs take their defaults from them; keys the
   // launcher derives (the switcher's chunk length, latency and noise seeds) are left out.
   YAML::Node render;
