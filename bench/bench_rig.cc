@@ -88,7 +88,8 @@ Work ReadWork(const launcher::Experiment& experiment) {
   Work w;
   // The sections the launcher hands the processes (their --config files).
   for (const launcher::ProcessSpec& spec : experiment.processes) {
-    if (spec.name == "switcher") w.switcher = learning::ConfigFromJson<learning::SwitcherConfig>(spec.config, "switcher");
+    if (spec.name == "switcher")
+      w.switcher = learning::ConfigFromJson<learning::SwitcherConfig>(spec.config, "switcher");
     if (spec.name == "slow_policy" || spec.name == "fast_policy") {
       (spec.name == "slow_policy" ? w.slow : w.fast) =
           learning::ConfigFromJson<procs::PolicyProcessConfig>(spec.config, spec.name).policy;

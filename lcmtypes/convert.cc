@@ -16,7 +16,8 @@ static_assert(learning::kSystemFast == switch_decision_t::SYSTEM_FAST &&
               learning::kSystemSlow == switch_decision_t::SYSTEM_SLOW);
 static_assert(learning::kSystemFast == action_chunk_t::SOURCE_FAST &&
               learning::kSystemSlow == action_chunk_t::SOURCE_SLOW);
-static_assert(learning::kSystemFast == arm_command_t::SOURCE_FAST && learning::kSystemSlow == arm_command_t::SOURCE_SLOW &&
+static_assert(learning::kSystemFast == arm_command_t::SOURCE_FAST &&
+              learning::kSystemSlow == arm_command_t::SOURCE_SLOW &&
               learning::kSourceFused == arm_command_t::SOURCE_FUSED);
 
 robot_state_t ToMessage(const robot::ArmState& s, int64_t episode_id, int32_t tick, int64_t utime) {

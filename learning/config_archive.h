@@ -101,7 +101,8 @@ class JsonConfigReader {
   // After the struct's Serialize: any key it did not visit is an error.
   void RefuseUnknownKeys() const {
     for (const auto& item : json_.items()) {
-      if (!known_.count(item.key())) throw std::invalid_argument(what_ + ": unknown key '" + prefix_ + item.key() + "'");
+      if (!known_.count(item.key()))
+        throw std::invalid_argument(what_ + ": unknown key '" + prefix_ + item.key() + "'");
     }
   }
 

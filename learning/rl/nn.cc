@@ -157,7 +157,9 @@ void DenseLayer::LoadJson(const nlohmann::json& j) {
 
 nlohmann::json ToJson(const NetworkConfig& c) { return ConfigToJson(c); }
 
-NetworkConfig NetworkConfigFromJson(const nlohmann::json& j) { return ConfigFromJson<NetworkConfig>(j, "network config"); }
+NetworkConfig NetworkConfigFromJson(const nlohmann::json& j) {
+  return ConfigFromJson<NetworkConfig>(j, "network config");
+}
 
 Network::Network(const NetworkConfig& config, Rng& rng) : config_(config) {
   if (config.inputs < 1 || config.outputs < 1) throw std::invalid_argument("network: inputs and outputs must be >= 1");

@@ -52,7 +52,7 @@ nlohmann::json ToJson(const OnlineDqnSettings& s) { return ConfigToJson(s); }
 
 OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
   const OnlineDqnSettings s = ConfigFromJson<OnlineDqnSettings>(j, "online dqn settings");
-  DqnConfigFromJson(ToJson(s.dqn));        // the sections' own checks
+  DqnConfigFromJson(ToJson(s.dqn));  // the sections' own checks
   RewardConfigFromJson(ToJson(s.reward));
   if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
   if (s.snapshot_every < 0) throw std::invalid_argument("online dqn settings: snapshot_every must be >= 0");

@@ -87,8 +87,7 @@ std::string Unusable(const LoggedEpisode& e) {
 // The episode's decisions as transitions, with the rewards of its outcome. Throws
 // std::invalid_argument naming what is missing (a boundary tick without its state).
 TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::string& run_label,
-                                 const RewardConfig& reward,
-                                 const SwitcherStateLayout& layout) {
+                                 const RewardConfig& reward, const SwitcherStateLayout& layout) {
   const StateNormalization normalization = layout.DefaultNormalization();
   // Decisions in tick order; a second decision at a tick already decided is a re-send.
   std::map<int, const switch_decision_t*> by_tick;
@@ -124,8 +123,7 @@ TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::
 
 }  // namespace
 
-LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label,
-                                  const RewardConfig& reward,
+LogTransitions ReadLogTransitions(const std::string& log_path, const std::string& run_label, const RewardConfig& reward,
                                   const SwitcherStateLayout& layout) {
   logger::LcmLogReader reader(log_path);
   std::map<int64_t, LoggedEpisode> episodes;

@@ -254,7 +254,8 @@ int main(int argc, char** argv) {
   }
   RecordRun(experiment, run_dir, root);
   if (args->dry_run) {
-    std::printf("run folder: %s (dry run: config.yaml, config/*.json and commands.txt written, nothing started)\n", run_dir.c_str());
+    std::printf("run folder: %s (dry run: config.yaml, config/*.json and commands.txt written, nothing started)\n",
+                run_dir.c_str());
     return 0;
   }
   std::printf("run folder: %s\nLCM URL:    %s   (watch: ./ems spy --lcm-url '%s')\n", run_dir.c_str(),

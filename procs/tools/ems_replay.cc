@@ -58,8 +58,7 @@ int Counterfactual(const std::string& log_path, const ems::procs::Flags& flags) 
   analysis::ProgressBar bar("reading " + log_path);
   const analysis::RunLog log = analysis::ReadRunLog(log_path, [&](int64_t d, int64_t t) { bar.Update(d, t); });
   bar.Finish();
-  const analysis::CounterfactualReport report =
-      analysis::ReplaySwitcher(log, *switcher);
+  const analysis::CounterfactualReport report = analysis::ReplaySwitcher(log, *switcher);
   std::printf("%-8s %-8s %-6s %-7s %-9s %s\n", "episode", "decision", "tick", "logged", "replayed", "replayed values");
   for (const analysis::CounterfactualDecision& d : report.decisions) {
     if (d.logged_system == d.replayed_system) continue;

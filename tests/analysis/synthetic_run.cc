@@ -315,7 +315,8 @@ void WriteSyntheticRun(const std::string& dir) {
   }
   for (int i = 0; i < 3; ++i) events.push_back({2'000'000 + i, "MYSTERY_CHANNEL", {9, 9, 9}});
   // Another version of robot_state_t: its fingerprint is not this build's.
-  for (int i = 0; i < 2; ++i) events.push_back({2'500'000 + i, ems::channels::kRobotState, std::vector<uint8_t>(40, 0x5a)});
+  for (int i = 0; i < 2; ++i)
+    events.push_back({2'500'000 + i, ems::channels::kRobotState, std::vector<uint8_t>(40, 0x5a)});
   std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.log_us < b.log_us; });
   const std::string log_path = dir + "/log.lcm";
   std::filesystem::remove(log_path);

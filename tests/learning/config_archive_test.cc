@@ -61,11 +61,13 @@ TEST(ConfigArchive, WritesEveryFieldWithItsDefaultNestedStructsAsObjects) {
                                    {"inner", {{"gain", 0.5}, {"widths", {64, 64}}}},
                                    {"stages", nlohmann::json::array()}};
   EXPECT_EQ(ConfigToJson(Outer()), expected);
-  EXPECT_EQ(ConfigKeys<Outer>(), std::vector<std::string>({"name", "enabled", "count", "seed", "keys", "inner", "stages"}));
+  EXPECT_EQ(ConfigKeys<Outer>(),
+            std::vector<std::string>({"name", "enabled", "count", "seed", "keys", "inner", "stages"}));
 }
 
 TEST(ConfigArchive, MissingKeysKeepTheirDefaultsAtEveryDepth) {
-  const Outer c = ConfigFromJson<Outer>({{"count", 9}, {"inner", {{"gain", 2}}}, {"stages", {{{"gain", 1.5}}}}}, "outer");
+  const Outer c =
+      ConfigFromJson<Outer>({{"count", 9}, {"inner", {{"gain", 2}}}, {"stages", {{{"gain", 1.5}}}}}, "outer");
   EXPECT_EQ(c.count, 9);
   EXPECT_EQ(c.name, "probe");
   EXPECT_EQ(c.inner.gain, 2.0);  // an integer is a number

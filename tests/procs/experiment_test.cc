@@ -67,7 +67,7 @@ TEST(Experiment, RandomSwitcherSettingsReachTheSwitchersConfigFile) {
   EXPECT_EQ(config.kind, "random");
   EXPECT_EQ(config.slow_probability, 0.25);
   EXPECT_EQ(config.seed, 11u);
-  EXPECT_EQ(config.slow_chunk_length, 5);  // slow_policy.executable
+  EXPECT_EQ(config.slow_chunk_length, 5);          // slow_policy.executable
   EXPECT_TRUE(config.slow_probabilities.empty());  // no mixture unless asked
   EXPECT_EQ(spec.config, learning::ConfigToJson(config));
   const Experiment mixture = LoadExperiment(path, {"switcher.slow_probabilities=[0, 0.1, 0.5, 1]"}, "/bin",
@@ -92,7 +92,8 @@ TEST(Experiment, SectionDefaultsAreTheirStructsDefaults) {
   EXPECT_EQ(e.resolved["render"]["size"].as<int>(), procs::RendererProcessConfig().size);
   EXPECT_EQ(e.resolved["slow_policy"]["executable"].as<int>(), learning::kSlowSlotExecutable);
   EXPECT_EQ(e.resolved["fast_policy"]["executable"].as<int>(), learning::PolicyConfig().executable_actions);
-  EXPECT_EQ(e.resolved["slow_policy"]["websocket"]["image_size"].as<int>(), learning::WebsocketPolicyConfig().image_size);
+  EXPECT_EQ(e.resolved["slow_policy"]["websocket"]["image_size"].as<int>(),
+            learning::WebsocketPolicyConfig().image_size);
   EXPECT_EQ(e.resolved["fast_policy"]["latency"]["order"].as<std::string>(), learning::LatencyConfig().order);
   for (const char* derived : {"switcher.slow_chunk_length=3", "slow_policy.latency.seed=1",
                               "fast_policy.noise_seed_offset=2", "slow_policy.resync_every_inference=true"}) {

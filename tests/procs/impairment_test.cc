@@ -86,7 +86,8 @@ TEST(Impairment, TheLossRateDoesNotShiftTheOtherDraws) {
   high.loss = 0.2;
   int compared = 0;
   for (int k = 0; k < 1000; ++k) {
-    const ImpairmentFate a = FateOf(low, "to_remote", ems::channels::kTask, k), b = FateOf(high, "to_remote", ems::channels::kTask, k);
+    const ImpairmentFate a = FateOf(low, "to_remote", ems::channels::kTask, k),
+                         b = FateOf(high, "to_remote", ems::channels::kTask, k);
     if (a.lost) {
       EXPECT_TRUE(b.lost) << k;
     }

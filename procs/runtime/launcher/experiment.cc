@@ -657,7 +657,6 @@ struct Resolved {
   learning::PolicyConfig slow_policy, fast_policy;
 };
 
-
 procs::RunnerProcessConfig RunnerConfig(const Resolution& r, const Resolved& s, const std::string& experiment,
                                         const std::vector<std::string>& expected) {
   const YAML::Node& t = r.config["timeouts"];

@@ -21,17 +21,17 @@ namespace ems::procs {
 
 // ems_fuser: the queue, boundaries, re-requests and the modelled inference latencies.
 struct FuserProcessConfig {
-  std::string clock = "lockstep";       // lockstep | realtime
-  bool fusion = true;                   // average actions at handoffs (off: the ablation)
-  double rerequest_s = 1.0;             // an open boundary is re-published after this long unanswered
-  int hold_after = 10;                  // lockstep: re-requests before a tick is commanded HOLD
+  std::string clock = "lockstep";        // lockstep | realtime
+  bool fusion = true;                    // average actions at handoffs (off: the ablation)
+  double rerequest_s = 1.0;              // an open boundary is re-published after this long unanswered
+  int hold_after = 10;                   // lockstep: re-requests before a tick is commanded HOLD
   learning::LatencyConfig slow_latency;  // modelled inference latency of each slot (seed: the
   learning::LatencyConfig fast_latency;  // experiment's latency_seed)
-  std::string while_waiting = "hold";   // hold: the arm stands while an inference is pending; continue: it
-                                        // executes what the queue still holds
-  int prefetch_ticks = 0;               // continue: open the next decision when the queue holds this many
-  std::string overlap = "incoming";     // continue: incoming | linear | exponential merge of an overlap
-  double overlap_k = 0.01;              // exponential: ACT's exp(-k i) weights
+  std::string while_waiting = "hold";    // hold: the arm stands while an inference is pending; continue: it
+                                         // executes what the queue still holds
+  int prefetch_ticks = 0;                // continue: open the next decision when the queue holds this many
+  std::string overlap = "incoming";      // continue: incoming | linear | exponential merge of an overlap
+  double overlap_k = 0.01;               // exponential: ACT's exp(-k i) weights
 
   template <typename Archive>
   void Serialize(Archive* archive) {
@@ -70,13 +70,13 @@ struct RunnerProcessConfig {
   std::string out;                        // results.json (runner_progress.jsonl beside it); required
   std::string suite = "spatial";          // every task of it when tasks is empty
   std::vector<std::string> tasks;
-  int trials = 1;                          // episodes per task; episode k of a task has seed seed_base + k
+  int trials = 1;  // episodes per task; episode k of a task has seed seed_base + k
   long long seed_base = 0;
-  std::string order = "tasks";             // tasks: every trial of a task, then the next; trials: trial k of every task
-  std::vector<std::string> expect;         // processes whose heartbeat the first episode waits for
-  std::string await_learner;               // after the last episode, wait for its learnt_through (online DQN)
-  double startup_timeout_s = 60.0;         // the expected processes must be alive by then
-  double stall_timeout_s = 30.0;           // an episode whose world shows no progress this long is a fault
+  std::string order = "tasks";      // tasks: every trial of a task, then the next; trials: trial k of every task
+  std::vector<std::string> expect;  // processes whose heartbeat the first episode waits for
+  std::string await_learner;        // after the last episode, wait for its learnt_through (online DQN)
+  double startup_timeout_s = 60.0;  // the expected processes must be alive by then
+  double stall_timeout_s = 30.0;    // an episode whose world shows no progress this long is a fault
 
   template <typename Archive>
   void Serialize(Archive* archive) {
@@ -114,11 +114,11 @@ struct SimProcessConfig {
 
 // ems_renderer: the views rendered at every SIM_STATE.
 struct RendererProcessConfig {
-  int size = 128;                                                  // square side of every view, px
+  int size = 128;                                                   // square side of every view, px
   std::vector<std::string> cameras = {"agentview", "eye_in_hand"};  // the scene's camera names
-  int jpeg_quality = 0;                                            // 0: raw RGB; 1..100: JPEG
-  bool parallel_views = false;                                     // each view on its own thread
-  int llvmpipe_threads = 0;                                        // Mesa's rasteriser threads; 0: the calling thread
+  int jpeg_quality = 0;                                             // 0: raw RGB; 1..100: JPEG
+  bool parallel_views = false;                                      // each view on its own thread
+  int llvmpipe_threads = 0;                                         // Mesa's rasteriser threads; 0: the calling thread
 
   template <typename Archive>
   void Serialize(Archive* archive) {
