@@ -20,24 +20,29 @@
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/impairment.h"
 #include "procs/runtime/node/lcm_node.h"
+#include "procs/runtime/node/process_config.h"
 
 namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
     R"(usage: ems_relay --lcm-url URL_A [--lcm-buses CH=PORT,...] --remote-url URL_B [--remote-buses CH=PORT,...]
-                 --to-remote CH,CH,... --from-remote CH,CH,... [--delay-ms D] [--jitter-ms J] [--loss P]
-                 [--duplicate P] [--reorder P] [--reorder-extra-ms R] [--seed S] [--stats FILE] [--name NAME]
+                 --config FILE [--name NAME]
 
-Forwards every datagram of the --to-remote channels heard on side A (--lcm-url, with its
-buses) to side B (--remote-url, with its buses), and of the --from-remote channels from
+FILE: the relay's section as the launcher resolves it (the run folder's
+config/<policy>_link.json; procs/runtime/node/process_config.h, RelayProcessConfig):
+to_remote, from_remote (channel lists), link {delay_ms, jitter_ms, loss, duplicate,
+reorder, reorder_extra_ms, seed}, stats (a file).
+
+Forwards every datagram of the to_remote channels heard on side A (--lcm-url, with its
+buses) to side B (--remote-url, with its buses), and of the from_remote channels from
 B to A, each after the link's impairment: a one-way delay D ms plus a normal jitter of
 std J ms (never negative), lost with probability P, delivered twice with probability P
-(--duplicate), held back R ms more with probability P (--reorder), so that later ones
+(duplicate), held back R ms more with probability P (reorder), so that later ones
 overtake it. The fate of the k-th datagram of a channel in one direction depends only
-on --seed, the direction, the channel and k. The two channel lists must not share a
+on seed, the direction, the channel and k. The two channel lists must not share a
 channel (the relay would hear its own output). Counters per direction and channel go
-to --stats (JSON, rewritten with every heartbeat and at exit; in_flight: copies still queued
+to stats (JSON, rewritten with every heartbeat and at exit; in_flight: copies still queued
 when it was written, which a stopping relay drops) and, summed, to the relay's
 PROCESS_STATUS detail on side A.
 )";
@@ -173,26 +178,16 @@ class Relay {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_relay", [&] {
-    Flags flags(argc, argv, kUsage,
-                {"lcm-url", "lcm-buses", "remote-url", "remote-buses", "to-remote", "from-remote", "delay-ms",
-                 "jitter-ms", "loss", "duplicate", "reorder", "reorder-extra-ms", "seed", "stats", "name"},
-                {});
-    ImpairmentConfig impairment;
-    impairment.delay_ms = flags.GetDouble("delay-ms", 0);
-    impairment.jitter_ms = flags.GetDouble("jitter-ms", 0);
-    impairment.loss = flags.GetDouble("loss", 0);
-    impairment.duplicate = flags.GetDouble("duplicate", 0);
-    impairment.reorder = flags.GetDouble("reorder", 0);
-    impairment.reorder_extra_ms = flags.GetDouble("reorder-extra-ms", 20);
-    impairment.seed = static_cast<uint64_t>(flags.GetInt64("seed", 1));
-    ValidateImpairment(impairment);
-    const std::vector<std::string> to_remote = flags.GetList("to-remote", {});
-    const std::vector<std::string> from_remote = flags.GetList("from-remote", {});
-    if (to_remote.empty() && from_remote.empty())
-      throw std::invalid_argument("name channels with --to-remote/--from-remote");
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "remote-url", "remote-buses", "config", "name"}, {});
+    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the relay's section)");
+    const auto settings = ReadProcessConfig<RelayProcessConfig>(flags.Get("config", ""));
+    ValidateImpairment(settings.link);
+    const std::vector<std::string>& to_remote = settings.to_remote;
+    const std::vector<std::string>& from_remote = settings.from_remote;
+    if (to_remote.empty() && from_remote.empty()) throw std::invalid_argument("name channels in to_remote/from_remote");
     for (const std::string& channel : to_remote) {
       if (std::find(from_remote.begin(), from_remote.end(), channel) != from_remote.end()) {
-        throw std::invalid_argument("channel " + channel + " is in both --to-remote and --from-remote");
+        throw std::invalid_argument("channel " + channel + " is in both to_remote and from_remote");
       }
     }
     if (!flags.Has("lcm-url") || !flags.Has("remote-url"))
@@ -202,7 +197,7 @@ int main(int argc, char** argv) {
     }
     LcmNode near(flags.Get("name", "relay"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     LcmNode far(flags.Get("name", "relay") + "@remote", flags.Get("remote-url", ""), flags.Get("remote-buses", ""));
-    Relay relay(near, far, impairment, flags.Get("stats", ""));
+    Relay relay(near, far, settings.link, settings.stats);
     relay.Forward(to_remote, true);
     relay.Forward(from_remote, false);
     relay.Run();

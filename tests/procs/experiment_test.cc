@@ -342,15 +342,17 @@ TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
   EXPECT_EQ(FlagValue(relay.argv, "--lcm-buses"), "CAMERAS=7700");
   EXPECT_EQ(FlagValue(relay.argv, "--remote-url"), remote);
   EXPECT_EQ(FlagValue(relay.argv, "--remote-buses"), remote_buses);
-  EXPECT_EQ(FlagValue(relay.argv, "--to-remote"), "TASK,SWITCH_DECISION,ROBOT_STATE,SIM_STATE,CAMERAS");
-  EXPECT_EQ(FlagValue(relay.argv, "--from-remote"), "ACTION_SLOW,PROCESS_STATUS");
-  EXPECT_EQ(FlagValue(relay.argv, "--delay-ms"), "50");
-  EXPECT_EQ(FlagValue(relay.argv, "--jitter-ms"), "10");
-  EXPECT_EQ(FlagValue(relay.argv, "--loss"), "0.050000000000000003");
-  EXPECT_EQ(FlagValue(relay.argv, "--duplicate"), "0.01");
-  EXPECT_EQ(FlagValue(relay.argv, "--reorder"), "0");
-  EXPECT_EQ(FlagValue(relay.argv, "--seed"), "4");
-  EXPECT_EQ(FlagValue(relay.argv, "--stats"), "/tmp/run/slow_policy_link.json");
+  EXPECT_EQ(FlagValue(relay.argv, "--config"), "/tmp/run/config/slow_policy_link.json");
+  const auto c = learning::ConfigFromJson<procs::RelayProcessConfig>(relay.config, "relay");
+  EXPECT_EQ(c.to_remote, std::vector<std::string>({"TASK", "SWITCH_DECISION", "ROBOT_STATE", "SIM_STATE", "CAMERAS"}));
+  EXPECT_EQ(c.from_remote, std::vector<std::string>({"ACTION_SLOW", "PROCESS_STATUS"}));
+  EXPECT_EQ(c.link.delay_ms, 50);
+  EXPECT_EQ(c.link.jitter_ms, 10);
+  EXPECT_EQ(c.link.loss, 0.05);
+  EXPECT_EQ(c.link.duplicate, 0.01);
+  EXPECT_EQ(c.link.reorder, 0);
+  EXPECT_EQ(c.link.seed, 4u);
+  EXPECT_EQ(c.stats, "/tmp/run/slow_policy_link.json");
   const nlohmann::json expected = Process(e, "runner").config["expect"];
   EXPECT_NE(std::find(expected.begin(), expected.end(), "slow_policy_link"), expected.end()) << expected;
 }

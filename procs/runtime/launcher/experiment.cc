@@ -253,27 +253,8 @@ std::map<std::string, Host> ReadHosts(const YAML::Node& node, const std::string&
 procs::ImpairmentConfig ReadNetwork(const YAML::Node& node, const std::string& path, const std::string& key) {
   if (!node.IsMap())
     Fail(path, key, "expected a mapping {delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed}");
-  procs::ImpairmentConfig link;
-  for (const auto& field : node) {
-    const std::string name = field.first.as<std::string>();
-    const std::string where = key + "." + name;
-    if (name == "delay_ms")
-      link.delay_ms = Get<double>(field.second, path, where);
-    else if (name == "jitter_ms")
-      link.jitter_ms = Get<double>(field.second, path, where);
-    else if (name == "loss")
-      link.loss = Get<double>(field.second, path, where);
-    else if (name == "duplicate")
-      link.duplicate = Get<double>(field.second, path, where);
-    else if (name == "reorder")
-      link.reorder = Get<double>(field.second, path, where);
-    else if (name == "reorder_extra_ms")
-      link.reorder_extra_ms = Get<double>(field.second, path, where);
-    else if (name == "seed")
-      link.seed = Get<uint64_t>(field.second, path, where);
-    else
-      Fail(path, where, "unknown key (known: delay_ms, jitter_ms, loss, duplicate, reorder, reorder_extra_ms, seed)");
-  }
+  RefuseUnknownYamlKeys<procs::ImpairmentConfig>(node, path, key);
+  const auto link = ConfigFromYaml<procs::ImpairmentConfig>(node, path, key);
   try {
     procs::ValidateImpairment(link);
   } catch (const std::invalid_argument& error) {
@@ -365,12 +346,6 @@ struct RunPlan {
   int trials = 0;
   long long seed_base = 0;
 };
-
-std::string Number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.17g", value);
-  return text;
-}
 
 std::string RepoPath(const Resolution& r, const std::string& relative) {
   return !relative.empty() && relative.front() != '/' ? r.repo_root + "/" + relative : relative;
@@ -735,35 +710,17 @@ ProcessSpec LinkRelay(Resolution& r, const std::string& name, const procs::Impai
   ProcessSpec relay;
   relay.name = name + "_link";
   relay.restart = restart;
-  relay.argv = {r.bin_dir + "/ems_relay",
-                "--lcm-url",
-                rig_url,
-                "--remote-url",
-                *url,
-                "--to-remote",
-                Join({procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
-                      procs::channels::kSimState, procs::channels::kCameras}),
-                "--from-remote",
-                Join({name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
-                      procs::channels::kProcessStatus}),
-                "--delay-ms",
-                Number(link.delay_ms),
-                "--jitter-ms",
-                Number(link.jitter_ms),
-                "--loss",
-                Number(link.loss),
-                "--duplicate",
-                Number(link.duplicate),
-                "--reorder",
-                Number(link.reorder),
-                "--reorder-extra-ms",
-                Number(link.reorder_extra_ms),
-                "--seed",
-                std::to_string(link.seed),
-                "--stats",
-                r.run_dir + "/" + relay.name + ".json",
-                "--name",
-                relay.name};
+  procs::RelayProcessConfig c;
+  c.to_remote = {procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
+                 procs::channels::kSimState, procs::channels::kCameras};
+  c.from_remote = {name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
+                   procs::channels::kProcessStatus};
+  c.link = link;
+  c.stats = r.run_dir + "/" + relay.name + ".json";
+  relay.config = learning::ConfigToJson(c);
+  relay.config_path = r.run_dir + "/config/" + relay.name + ".json";
+  relay.argv = {r.bin_dir + "/ems_relay", "--config", relay.config_path, "--lcm-url", rig_url,
+                "--remote-url",           *url,       "--name",          relay.name};
   if (!rig_buses.empty()) {
     relay.argv.insert(relay.argv.end(),
                       {"--lcm-buses", buses::Format(rig_buses), "--remote-buses", buses::Format(*buses)});

@@ -16,6 +16,17 @@ struct ImpairmentConfig {
   double reorder = 0;    // probability that a copy is held back reorder_extra_ms more, so later ones overtake it
   double reorder_extra_ms = 20;
   uint64_t seed = 1;
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("delay_ms", &delay_ms);
+    archive->Visit("jitter_ms", &jitter_ms);
+    archive->Visit("loss", &loss);
+    archive->Visit("duplicate", &duplicate);
+    archive->Visit("reorder", &reorder);
+    archive->Visit("reorder_extra_ms", &reorder_extra_ms);
+    archive->Visit("seed", &seed);
+  }
 };
 
 // Throws std::invalid_argument naming the field when a value is out of range

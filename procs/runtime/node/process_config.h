@@ -15,6 +15,7 @@
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
+#include "procs/runtime/node/impairment.h"
 #include "robot/arm_driver.h"
 
 namespace ems::procs {
@@ -141,6 +142,23 @@ struct ArmDriverProcessConfig {
     archive->Visit("clock", &clock);
     archive->Visit("watchdog_s", &watchdog_s);
     archive->Visit("perturbation", &perturbation);
+  }
+};
+
+// ems_relay: which channels cross the link each way, the link's impairment, where its
+// counters go. Its two sides' URLs and bus plans are transport flags.
+struct RelayProcessConfig {
+  std::vector<std::string> to_remote;    // heard on the rig's side, delivered on the remote side
+  std::vector<std::string> from_remote;  // the other way
+  ImpairmentConfig link;                 // delay, jitter, loss, duplication, reordering, seed
+  std::string stats;                     // counters per direction and channel (JSON); empty: none
+
+  template <typename Archive>
+  void Serialize(Archive* archive) {
+    archive->Visit("to_remote", &to_remote);
+    archive->Visit("from_remote", &from_remote);
+    archive->Visit("link", &link);
+    archive->Visit("stats", &stats);
   }
 };
 
