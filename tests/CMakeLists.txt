@@ -13,7 +13,8 @@ ems_test(robot_test SOURCES robot/panda_kinematics_test.cc robot/osc_pose_test.c
 ems_test(sim_test SOURCES sim/world_test.cc sim/task_registry_test.cc sim/expert_test.cc LIBS sim)
 ems_test(render_test SOURCES sim/renderer_test.cc LIBS sim_render)
 ems_test(analysis_test SOURCES analysis/success_rate_test.cc analysis/runner_progress_test.cc LIBS analysis)
-ems_test(procs_test SOURCES procs/flags_test.cc procs/impairment_test.cc LIBS procs_flags procs_node)
+ems_test(procs_test SOURCES procs/flags_test.cc procs/impairment_test.cc procs/process_config_test.cc LIBS procs_flags
+         procs_node)
 ems_test(experiment_test SOURCES procs/experiment_test.cc procs/sweep_test.cc LIBS launcher)
 add_executable(standby_probe procs/standby_probe.cc)
 target_link_libraries(standby_probe PRIVATE procs_node)

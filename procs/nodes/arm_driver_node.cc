@@ -21,11 +21,12 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+    R"(usage: ems_arm_driver --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE] [--print-config]
 
 FILE: the arm driver's section as the launcher resolves it (the run folder's
 config/arm_driver.json; procs/runtime/node/process_config.h, ArmDriverProcessConfig):
 clock, watchdog_s, perturbation {translation_std, rotation_std, seed}.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Refused actions (non-finite, outside [-1, 1], wrong size) are counted in
 DRIVER_STATUS and produce no joint command (lockstep) or a hold (realtime).
@@ -167,10 +168,10 @@ class ArmDriverProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_arm_driver", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    const ArmDriverProcessConfig settings = flags.Has("config")
-                                                ? ReadProcessConfig<ArmDriverProcessConfig>(flags.Get("config", ""))
-                                                : ArmDriverProcessConfig();
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<ArmDriverProcessConfig>(flags);
+    if (!settings_or_none) return 0;
+    const ArmDriverProcessConfig& settings = *settings_or_none;
     if (settings.clock != "lockstep" && settings.clock != "realtime") {
       throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
     }

@@ -26,13 +26,14 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+    R"(usage: ems_fuser --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE] [--print-config]
 
 FILE: the fuser's section as the launcher resolves it (the run folder's
 config/fuser.json; procs/runtime/node/process_config.h, FuserProcessConfig): clock,
 fusion, rerequest_s, hold_after, slow_latency and fast_latency ({kind, mean_ms, std_ms,
 min_ms, file, order, seed}), while_waiting, prefetch_ticks, overlap, overlap_k. A key
 left out keeps its default; without --config every key does.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Lockstep: each ROBOT_STATE tick gets exactly one ARM_COMMAND; at a boundary the tick
 waits for the decision and the chunk. After rerequest_s seconds (default 1.0) without them the
@@ -338,9 +339,10 @@ class FuserProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_fuser", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    const FuserProcessConfig settings =
-        flags.Has("config") ? ReadProcessConfig<FuserProcessConfig>(flags.Get("config", "")) : FuserProcessConfig();
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<FuserProcessConfig>(flags);
+    if (!settings_or_none) return 0;
+    const FuserProcessConfig& settings = *settings_or_none;
     if (settings.clock != "lockstep" && settings.clock != "realtime") {
       throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
     }

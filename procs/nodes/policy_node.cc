@@ -26,12 +26,13 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE [--name NAME]
+    R"(usage: ems_policy --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE [--name NAME] [--print-config]
 
 FILE: the slot's section as the launcher resolves it (the run folder's
 config/slow_policy.json or fast_policy.json; procs/runtime/node/process_config.h,
 PolicyProcessConfig): clock, slot, and policy {kind, executable, redundant,
 noise_seed_offset, model, resync_every_inference, websocket}.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Hosts one policy of a registered kind (expert, expert-resync, ems-model, torchscript,
 websocket; learning/policy_registry.cc) in the slow or fast slot.
@@ -203,9 +204,10 @@ int main(int argc, char** argv) {
   using namespace ems;
   using namespace ems::procs;
   return ems::procs::RunMain("ems_policy", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the slot's section)");
-    const auto settings = ReadProcessConfig<PolicyProcessConfig>(flags.Get("config", ""));
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<PolicyProcessConfig>(flags, true);
+    if (!settings_or_none) return 0;
+    const PolicyProcessConfig& settings = *settings_or_none;
     if (settings.slot != "slow" && settings.slot != "fast") {
       throw std::invalid_argument("slot: expected slow or fast, got '" + settings.slot + "'");
     }

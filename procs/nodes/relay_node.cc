@@ -27,12 +27,13 @@ namespace {
 
 constexpr const char* kUsage =
     R"(usage: ems_relay --lcm-url URL_A [--lcm-buses CH=PORT,...] --remote-url URL_B [--remote-buses CH=PORT,...]
-                 --config FILE [--name NAME]
+                 --config FILE [--name NAME] [--print-config]
 
 FILE: the relay's section as the launcher resolves it (the run folder's
 config/<policy>_link.json; procs/runtime/node/process_config.h, RelayProcessConfig):
 to_remote, from_remote (channel lists), link {delay_ms, jitter_ms, loss, duplicate,
 reorder, reorder_extra_ms, seed}, stats (a file).
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Forwards every datagram of the to_remote channels heard on side A (--lcm-url, with its
 buses) to side B (--remote-url, with its buses), and of the from_remote channels from
@@ -178,9 +179,11 @@ class Relay {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_relay", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "remote-url", "remote-buses", "config", "name"}, {});
-    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the relay's section)");
-    const auto settings = ReadProcessConfig<RelayProcessConfig>(flags.Get("config", ""));
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "remote-url", "remote-buses", "config", "name"},
+                {"print-config"});
+    const auto settings_or_none = NodeSettings<RelayProcessConfig>(flags, true);
+    if (!settings_or_none) return 0;
+    const RelayProcessConfig& settings = *settings_or_none;
     ValidateImpairment(settings.link);
     const std::vector<std::string>& to_remote = settings.to_remote;
     const std::vector<std::string>& from_remote = settings.from_remote;

@@ -20,11 +20,12 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+    R"(usage: ems_renderer --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE] [--print-config]
 
 FILE: the renderer's section as the launcher resolves it (the run folder's
 config/renderer.json; procs/runtime/node/process_config.h, RendererProcessConfig):
 size, cameras, jpeg_quality, parallel_views, llvmpipe_threads.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Renders every camera of the current task at each SIM_STATE and publishes CAMERAS
 (one image_t per view, rows top-down). jpeg_quality 0 (default) sends raw RGB;
@@ -97,10 +98,10 @@ class RendererProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_renderer", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    const RendererProcessConfig settings = flags.Has("config")
-                                               ? ReadProcessConfig<RendererProcessConfig>(flags.Get("config", ""))
-                                               : RendererProcessConfig();
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<RendererProcessConfig>(flags);
+    if (!settings_or_none) return 0;
+    const RendererProcessConfig& settings = *settings_or_none;
     ems::sim::RenderConfig config;
     config.width = config.height = settings.size;
     config.cameras = settings.cameras;

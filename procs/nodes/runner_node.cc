@@ -33,12 +33,13 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE
+    R"(usage: ems_runner --lcm-url URL [--lcm-buses CH=PORT,...] --config FILE [--print-config]
 
 FILE: the runner's section as the launcher resolves it (the run folder's
 config/runner.json; procs/runtime/node/process_config.h, RunnerProcessConfig):
 experiment, system, clock, out, suite, tasks, trials, seed_base, order, expect,
 await_learner, startup_timeout_s, stall_timeout_s.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Episode k of task i uses seed seed_base + k (the same seeds for every task). order
 tasks (default) runs every trial of a task before the next task; trials runs trial k
@@ -519,9 +520,10 @@ class RunnerProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_runner", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    if (!flags.Has("config")) throw std::invalid_argument("--config FILE is required (the runner's section)");
-    const auto settings = ReadProcessConfig<RunnerProcessConfig>(flags.Get("config", ""));
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<RunnerProcessConfig>(flags, true);
+    if (!settings_or_none) return 0;
+    const RunnerProcessConfig& settings = *settings_or_none;
     if (settings.clock != "lockstep" && settings.clock != "realtime") {
       throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
     }

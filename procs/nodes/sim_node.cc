@@ -24,11 +24,12 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+    R"(usage: ems_sim --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE] [--print-config]
 
 FILE: the sim's section as the launcher resolves it (the run folder's config/sim.json;
 procs/runtime/node/process_config.h, SimProcessConfig): clock, republish_s,
 wait_cameras, camera_lag.
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 The world process. Lockstep: advances one 50 ms control period when the
 JOINT_COMMAND of the current tick arrives; re-publishes the current state every
@@ -248,9 +249,10 @@ class SimProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_sim", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    const SimProcessConfig settings =
-        flags.Has("config") ? ReadProcessConfig<SimProcessConfig>(flags.Get("config", "")) : SimProcessConfig();
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto settings_or_none = NodeSettings<SimProcessConfig>(flags);
+    if (!settings_or_none) return 0;
+    const SimProcessConfig& settings = *settings_or_none;
     if (settings.clock != "lockstep" && settings.clock != "realtime") {
       throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
     }

@@ -23,12 +23,13 @@ namespace ems::procs {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE]
+    R"(usage: ems_switcher --lcm-url URL [--lcm-buses CH=PORT,...] [--config FILE] [--print-config]
 
 FILE: the switcher's section as the launcher resolves it (the run folder's
 config/switcher.json, learning::SwitcherConfig): kind, every_k, slow_chunk_length,
 slow_probability, slow_probabilities, seed, model, train_dir. A key left out keeps its
 default; without --config every key does (always-fast).
+--print-config prints the defaults of that section as JSON (a file to start from).
 
 Kinds: always-fast, always-slow, every-k (slow once every every_k chunk-slots of
 slow_chunk_length actions; 4 and 5 are the published fixed baseline), random (slow with
@@ -174,9 +175,10 @@ class SwitcherProcess {
 int main(int argc, char** argv) {
   using namespace ems::procs;
   return ems::procs::RunMain("ems_switcher", [&] {
-    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {});
-    const auto config = flags.Has("config") ? ReadProcessConfig<ems::learning::SwitcherConfig>(flags.Get("config", ""))
-                                            : ems::learning::SwitcherConfig();
+    Flags flags(argc, argv, kUsage, {"lcm-url", "lcm-buses", "name", "config"}, {"print-config"});
+    const auto config_or_none = NodeSettings<ems::learning::SwitcherConfig>(flags);
+    if (!config_or_none) return 0;
+    const ems::learning::SwitcherConfig& config = *config_or_none;
     auto switcher = ems::learning::MakeSwitcher(config);
     LcmNode node(flags.Get("name", "switcher"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     ems::learning::Switcher& algorithm = *switcher;

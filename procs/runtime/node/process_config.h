@@ -6,7 +6,9 @@
 // defined once for the launcher, the file and the process. The switcher's section is
 // learning::SwitcherConfig itself.
 
+#include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +17,7 @@
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
 #include "learning/policy.h"
+#include "procs/runtime/flags.h"
 #include "procs/runtime/node/impairment.h"
 #include "robot/arm_driver.h"
 
@@ -176,6 +179,21 @@ T ReadProcessConfig(const std::string& path) {
     throw std::invalid_argument("--config " + path + ": not JSON (" + error.what() + ")");
   }
   return learning::ConfigFromJson<T>(json, path);
+}
+
+// A node's settings from its flags: --config FILE over T's defaults (a node that cannot
+// run on the defaults alone passes `required`). With --print-config, T's defaults are
+// printed as JSON (a file to start from) and nullopt returned: the main then exits 0.
+template <typename T>
+std::optional<T> NodeSettings(const Flags& flags, bool required = false) {
+  if (flags.Has("print-config")) {
+    std::printf("%s\n", learning::ConfigToJson(T()).dump(2).c_str());
+    return std::nullopt;
+  }
+  if (flags.Has("config")) return ReadProcessConfig<T>(flags.Get("config", ""));
+  if (required)
+    throw std::invalid_argument("--config FILE is required (the process's section; --print-config: its keys)");
+  return T();
 }
 
 }  // namespace ems::procs
