@@ -172,9 +172,7 @@ int main(int argc, char** argv) {
     const auto settings_or_none = NodeSettings<ArmDriverProcessConfig>(flags);
     if (!settings_or_none) return 0;
     const ArmDriverProcessConfig& settings = *settings_or_none;
-    if (settings.clock != "lockstep" && settings.clock != "realtime") {
-      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
-    }
+    RequireClock(settings.clock);
     if (settings.perturbation.translation_std < 0 || settings.perturbation.rotation_std < 0) {
       throw std::invalid_argument("perturbation: translation_std and rotation_std must be >= 0");
     }

@@ -343,9 +343,7 @@ int main(int argc, char** argv) {
     const auto settings_or_none = NodeSettings<FuserProcessConfig>(flags);
     if (!settings_or_none) return 0;
     const FuserProcessConfig& settings = *settings_or_none;
-    if (settings.clock != "lockstep" && settings.clock != "realtime") {
-      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
-    }
+    RequireClock(settings.clock);
     if (settings.while_waiting != "hold" && settings.while_waiting != "continue") {
       throw std::invalid_argument("while_waiting: expected hold or continue, got '" + settings.while_waiting + "'");
     }

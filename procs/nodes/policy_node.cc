@@ -211,9 +211,7 @@ int main(int argc, char** argv) {
     if (settings.slot != "slow" && settings.slot != "fast") {
       throw std::invalid_argument("slot: expected slow or fast, got '" + settings.slot + "'");
     }
-    if (settings.clock != "lockstep" && settings.clock != "realtime") {
-      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
-    }
+    RequireClock(settings.clock);
     const std::string& slot = settings.slot;
     const bool slow = slot == "slow";
     const learning::PolicyConfig& config = settings.policy;

@@ -524,9 +524,7 @@ int main(int argc, char** argv) {
     const auto settings_or_none = NodeSettings<RunnerProcessConfig>(flags, true);
     if (!settings_or_none) return 0;
     const RunnerProcessConfig& settings = *settings_or_none;
-    if (settings.clock != "lockstep" && settings.clock != "realtime") {
-      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
-    }
+    RequireClock(settings.clock);
     LcmNode node(flags.Get("name", "runner"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     RunnerProcess process(node, settings);
     node.Run([&] { process.Periodic(); }, 0.02);

@@ -253,9 +253,7 @@ int main(int argc, char** argv) {
     const auto settings_or_none = NodeSettings<SimProcessConfig>(flags);
     if (!settings_or_none) return 0;
     const SimProcessConfig& settings = *settings_or_none;
-    if (settings.clock != "lockstep" && settings.clock != "realtime") {
-      throw std::invalid_argument("clock: expected lockstep or realtime, got '" + settings.clock + "'");
-    }
+    RequireClock(settings.clock);
     LcmNode node(flags.Get("name", "sim"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
     SimProcess process(node, settings.clock == "lockstep", settings.republish_s, settings.wait_cameras,
                        settings.camera_lag);

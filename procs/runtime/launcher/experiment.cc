@@ -123,8 +123,9 @@ YAML::Node Defaults() {
   defaults["restart"] = ConfigToYaml(RestartPolicy());
   defaults["arm_driver"] = ConfigToYaml(procs::ArmDriverProcessConfig(), {"clock"});
   const procs::FuserProcessConfig fuser;
+  const YAML::Node fuser_yaml = ConfigToYaml(fuser);
   for (const char* key : {"fusion", "while_waiting", "prefetch_ticks", "overlap", "overlap_k"}) {
-    defaults[key] = ConfigToYaml(fuser)[key];
+    defaults[key] = fuser_yaml[key];
   }
   const procs::RunnerProcessConfig runner;
   YAML::Node timeouts;
@@ -507,14 +508,9 @@ procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string
   f.rerequest_s = Get<double>(r.config["timeouts"]["rerequest_s"], r.path, "timeouts.rerequest_s");
   f.hold_after = Get<int>(r.config["timeouts"]["hold_after"], r.path, "timeouts.hold_after");
   for (const bool slow : {true, false}) {
-    const YAML::Node& latency = r.config[slow ? "slow_policy" : "fast_policy"]["latency"];
+    const char* slot = slow ? "slow_policy" : "fast_policy";
     learning::LatencyConfig& model = slow ? f.slow_latency : f.fast_latency;
-    model.kind = latency["kind"].as<std::string>();
-    model.mean_ms = latency["mean_ms"].as<double>();
-    model.std_ms = latency["std_ms"].as<double>();
-    model.min_ms = latency["min_ms"].as<double>();
-    model.file = latency["file"].as<std::string>();
-    model.order = latency["order"].as<std::string>();
+    model = ConfigFromYaml<learning::LatencyConfig>(r.config[slot]["latency"], r.path, std::string(slot) + ".latency");
     model.seed = static_cast<uint64_t>(latency_seed) * 2 + (slow ? 1 : 0);  // the two slots draw independently
   }
   return f;

@@ -181,6 +181,13 @@ T ReadProcessConfig(const std::string& path) {
   return learning::ConfigFromJson<T>(json, path);
 }
 
+// Throws std::invalid_argument unless `clock` is lockstep or realtime.
+inline void RequireClock(const std::string& clock) {
+  if (clock != "lockstep" && clock != "realtime") {
+    throw std::invalid_argument("clock: expected lockstep or realtime, got '" + clock + "'");
+  }
+}
+
 // A node's settings from its flags: --config FILE over T's defaults (a node that cannot
 // run on the defaults alone passes `required`). With --print-config, T's defaults are
 // printed as JSON (a file to start from) and nullopt returned: the main then exits 0.
