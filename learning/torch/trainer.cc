@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numeric>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -122,9 +123,9 @@ void SaveModule(torch::nn::Module& module, const std::string& path) {
 }
 
 // The manifest of the model a fine-tuning starts from; it must be the model this
-// training builds (system, sizes, architecture, vocabulary), or the weights do not fit.
-// The one exception is the chunk: a model may start one that predicts more (or fewer)
-// actions, its chunk-sized weights extended by LoadMatching.
+// training builds (system, sizes, architecture), or the weights do not fit. Two
+// exceptions, both handled by LoadMatching: a model may start one that predicts more (or
+// fewer) actions, its chunk-sized weights extended, and one of another vocabulary.
 ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wanted) {
   const ModelManifest init = ReadManifest(init_dir);
   const auto mismatch = [&](const std::string& field, const std::string& have, const std::string& want) {
@@ -141,18 +142,20 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   }
   // The auxiliary head is a training-time extra, and keypoint tokens are a branch a
   // fine-tune may add: a model with or without either starts the other.
+  // The vocabulary may differ too (a model of one suite starting another's): its word
+  // embedding is remapped word by word (LoadMatching).
   const auto architecture = [&](nlohmann::json config) {
     // Configs written before a key existed mean its default.
     if (wanted.system == "s2") config = ToJson(S2ConfigFromJson(config));
     config.erase("aux_dim");
     config.erase("keypoints");
     config.erase("chunk");
+    if (config.contains("inputs")) config["inputs"].erase("vocabulary_size");
     return config;
   };
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
     mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
   }
-  if (init.vocabulary != wanted.vocabulary) mismatch("vocabulary", "different", "the suite vocabulary");
   if (init.proprio_mean.size() != kProprioDim || init.proprio_std.size() != kProprioDim) {
     mismatch("proprio normalisation", std::to_string(init.proprio_mean.size()) + " entries",
              std::to_string(kProprioDim));
@@ -179,12 +182,40 @@ bool CopyChunkBlocks(const torch::Tensor& from, torch::Tensor& to, int from_chun
   return true;
 }
 
-// Loads the weights at `path`, saved by a model of `saved_config`, into `model`: every
-// saved parameter and buffer must exist in `model` with the same shape, or, when the
-// chunk differs, with the chunk's blocks (CopyChunkBlocks); parameters only `model` has
-// (an auxiliary head a fine-tuning adds) keep their initialisation.
-void LoadMatching(ChunkModel& model, const std::string& system, const nlohmann::json& saved_config,
-                  const std::string& path, int chunk) {
+// Copies a word embedding learnt on `from_words` into one for `to_words` (rows 0 and 1
+// are padding and unknown, row 2 + i is word i): a word both know keeps its row, a word
+// only `to_words` has starts as the unknown word's row, which is what the saved model
+// made of it. So the remapped model answers every instruction as the saved one did.
+void RemapWordRows(const torch::Tensor& from, torch::Tensor& to, const std::vector<std::string>& from_words,
+                   const std::vector<std::string>& to_words) {
+  if (from.dim() != 2 || to.dim() != 2 || from.size(1) != to.size(1) ||
+      from.size(0) != static_cast<int64_t>(from_words.size()) + 2 ||
+      to.size(0) != static_cast<int64_t>(to_words.size()) + 2) {
+    throw std::invalid_argument("the word embedding does not match its vocabulary");
+  }
+  to.slice(0, 0, 2).copy_(from.slice(0, 0, 2));
+  for (size_t i = 0; i < to_words.size(); ++i) {
+    const auto found = std::find(from_words.begin(), from_words.end(), to_words[i]);
+    const int64_t row = found == from_words.end() ? 1 : 2 + (found - from_words.begin());
+    to[2 + static_cast<int64_t>(i)].copy_(from[row]);
+  }
+}
+
+bool IsWordEmbedding(const std::string& key) {
+  const std::string suffix = "word.weight";
+  return key.size() >= suffix.size() && key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+         (key.size() == suffix.size() || key[key.size() - suffix.size() - 1] == '.');
+}
+
+// Loads the weights at `path`, saved by the model of `init` (its model_config and
+// vocabulary), into `model` of `vocabulary`: every saved parameter and buffer must exist
+// in `model` with the same shape, or, when the chunk differs, with the chunk's blocks
+// (CopyChunkBlocks), or be the word embedding of another vocabulary (RemapWordRows);
+// parameters only `model` has (an auxiliary head a fine-tuning adds) keep their
+// initialisation.
+void LoadMatching(ChunkModel& model, const std::string& system, const ModelManifest& init,
+                  const std::vector<std::string>& vocabulary, const std::string& path, int chunk) {
+  const nlohmann::json& saved_config = init.model_config;
   std::unique_ptr<ChunkModel> saved = MakeChunkModel(system, saved_config);
   torch::serialize::InputArchive archive;
   archive.load_from(path);
@@ -194,7 +225,9 @@ void LoadMatching(ChunkModel& model, const std::string& system, const nlohmann::
   const auto copy_all = [&](const auto& from, auto to) {
     for (const auto& item : from) {
       torch::Tensor* target = to.find(item.key());
-      if (target != nullptr && target->sizes().equals(item.value().sizes())) {
+      if (target != nullptr && init.vocabulary != vocabulary && IsWordEmbedding(item.key())) {
+        RemapWordRows(item.value(), *target, init.vocabulary, vocabulary);
+      } else if (target != nullptr && target->sizes().equals(item.value().sizes())) {
         target->copy_(item.value());
       } else if (target == nullptr || !CopyChunkBlocks(item.value(), *target, saved_chunk, chunk)) {
         throw std::invalid_argument(path + ": its " + item.key() + " does not fit the model this training builds");
@@ -335,6 +368,22 @@ StartPoint FindStartPoint(const TrainConfig& config, const ModelManifest& manife
   return start;
 }
 
+// The words the model reads. A fine-tuning keeps every word of the model it starts from
+// and adds the data's, so it reads the old suite's instructions as before; a resumed run
+// keeps its own (older checkpoints without one used the data's).
+void ChooseVocabulary(const StartPoint& start, ModelManifest* manifest) {
+  std::vector<std::string> words = manifest->vocabulary;
+  if (start.progress.contains("vocabulary")) {
+    words = start.progress.at("vocabulary").get<std::vector<std::string>>();
+  } else if (start.fine_tuning) {
+    std::set<std::string> both(words.begin(), words.end());
+    both.insert(start.init.vocabulary.begin(), start.init.vocabulary.end());
+    words.assign(both.begin(), both.end());
+  }
+  manifest->vocabulary = words;
+  manifest->model_config["inputs"]["vocabulary_size"] = static_cast<int>(words.size()) + 2;
+}
+
 // Proprio features, normalised. The normalisation is fixed when a training starts: from
 // the data, or from the model a fine-tuning starts from (its weights were learnt on it);
 // a resumed run keeps it. Sets the manifest's statistics.
@@ -441,8 +490,8 @@ struct Progress {
 
 // A resumed run loads its checkpoint and reports the whole training, not only its own
 // part; a fine-tuning loads --init's matching weights.
-Progress Restore(const TrainConfig& config, const StartPoint& start, ChunkModel& model, torch::optim::AdamW& optimizer,
-                 TrainResult* result) {
+Progress Restore(const TrainConfig& config, const StartPoint& start, const std::vector<std::string>& vocabulary,
+                 ChunkModel& model, torch::optim::AdamW& optimizer, TrainResult* result) {
   Progress restored;
   if (start.resuming) {
     const nlohmann::json& progress = start.progress;
@@ -462,7 +511,7 @@ Progress Restore(const TrainConfig& config, const StartPoint& start, ChunkModel&
     std::fprintf(stderr, "resuming after epoch %d (best validation %.4f)\n", restored.first_epoch,
                  restored.best_validation);
   } else if (start.fine_tuning) {
-    LoadMatching(model, config.system, start.init.model_config, config.init_dir + "/" + start.init.weights,
+    LoadMatching(model, config.system, start.init, vocabulary, config.init_dir + "/" + start.init.weights,
                  PredictedChunk(config));
     std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
                  start.initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
@@ -591,6 +640,7 @@ void SaveEpoch(const Learner& l, int epoch, const EpochLosses& losses, const Pro
       {"initialised_from", start.initialised_from},
       {"proprio_mean", manifest.proprio_mean},
       {"proprio_std", manifest.proprio_std},
+      {"vocabulary", manifest.vocabulary},
       {"train_loss", result.train_loss},
       {"validation_loss", result.validation_loss},
       {"validation_goal_object_error_m", result.goal_object_error_m},
@@ -655,6 +705,7 @@ TrainResult Train(const TrainConfig& config) {
   const int chunk = PredictedChunk(config);
   ModelManifest manifest = NewManifest(config, chunk, demos.tasks);
   const StartPoint start = FindStartPoint(config, manifest);
+  ChooseVocabulary(start, &manifest);
   const torch::Tensor proprio = NormalisedProprio(demos, start, &manifest);
   Samples samples = IndexSamples(config, demos, manifest);
   samples.data.proprio = proprio;
@@ -667,7 +718,7 @@ TrainResult Train(const TrainConfig& config) {
   torch::optim::AdamW optimizer(model->module().parameters(),
                                 torch::optim::AdamWOptions(config.learning_rate).weight_decay(config.weight_decay));
   TrainResult result;
-  Progress progress = Restore(config, start, *model, optimizer, &result);
+  Progress progress = Restore(config, start, manifest.vocabulary, *model, optimizer, &result);
   std::vector<int64_t> train_index = samples.train;  // shuffled every epoch
   Learner learner{config, *model, optimizer, samples, motion_weight};
   learner.steps_per_epoch = (static_cast<long long>(train_index.size()) + config.batch_size - 1) / config.batch_size;

@@ -13,6 +13,7 @@
 #include "learning/torch/trainer.h"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
+#include "sim/task.h"
 #include "tests/test_temp.h"
 
 namespace ems::learning {
@@ -62,14 +63,18 @@ void ExpectValidChunk(const ActionChunk& chunk, int actions, int executable) {
 // `ee_offset_m` shifts the end-effector positions (another dataset, other proprio statistics).
 // With `goals`, each tick also carries privileged goal positions: the goal object sits at
 // x = 0.30 m when the agentview is bright and 0.10 m when dark, the destination at x = 0.5.
-std::string TinyDataset(double ee_offset_m = 0.0, bool goals = false) {
-  const std::string path = Temp(goals ? "tiny_goals.h5" : ee_offset_m == 0.0 ? "tiny.h5" : "tiny_shifted.h5");
+// `task` names the demos' task, and its instruction theirs.
+std::string TinyDataset(double ee_offset_m = 0.0, bool goals = false, const std::string& task = "red_cube_on_plate") {
+  const std::string path = Temp((goals                ? "tiny_goals"
+                                 : ee_offset_m == 0.0 ? "tiny"
+                                                      : "tiny_shifted") +
+                                (task == "red_cube_on_plate" ? std::string() : "_" + task) + ".h5");
   std::vector<logger::EpisodeRecordLog> episodes(4);
   for (int e = 0; e < 4; ++e) {
     logger::EpisodeRecordLog& episode = episodes[e];
     episode.episode_id = e + 1;
-    episode.task = "red_cube_on_plate";
-    episode.instruction = "put the red cube on the plate";
+    episode.task = task;
+    episode.instruction = sim::FindTask(task).instruction;
     episode.ended = episode.success = true;
     for (int t = 0; t < 12; ++t) {
       logger::TickRecord tick;
@@ -443,6 +448,50 @@ TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
   wider.out_dir = Temp("s1_wider_from_2");
   wider.channels = 16;
   ExpectRefused(wider, "its model_config is");
+}
+
+// A model of one suite may start a training on another (its words differ): the new
+// vocabulary is both suites' words, the word embedding is remapped word by word, and a
+// word the model never saw starts as its unknown word, so at learning rate 0 the new
+// model reads every instruction, of either suite, as the old one did.
+TEST(Trainer, FineTuningOnAnotherSuiteRemapsTheVocabulary) {
+  const TrainConfig base = TinySystemOne("s1_vocab_spatial");
+  Train(base);
+  TrainConfig tuned = base;
+  tuned.data_path = TinyDataset(0.0, false, "pick_ketchup_into_basket");
+  tuned.out_dir = Temp("s1_vocab_object");
+  tuned.epochs = 1;
+  tuned.learning_rate = 0.0;
+  tuned.init_dir = base.out_dir;
+  Train(tuned);
+  const ModelManifest before = ReadManifest(base.out_dir), after = ReadManifest(tuned.out_dir);
+  EXPECT_NE(after.vocabulary, before.vocabulary);
+  EXPECT_NE(std::find(after.vocabulary.begin(), after.vocabulary.end(), "ketchup"), after.vocabulary.end());
+  EXPECT_EQ(std::find(before.vocabulary.begin(), before.vocabulary.end(), "ketchup"), before.vocabulary.end());
+  for (const std::string& word : before.vocabulary) {
+    EXPECT_NE(std::find(after.vocabulary.begin(), after.vocabulary.end(), word), after.vocabulary.end()) << word;
+  }
+  EXPECT_EQ(after.model_config.at("inputs").at("vocabulary_size"), after.vocabulary.size() + 2);
+
+  Observation observation = ViewsObservation(16, 200, 90);
+  observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
+  for (const std::string& task : {"pick_ketchup_into_basket", "red_cube_on_plate"}) {
+    const sim::TaskSpec& spec = sim::FindTask(task);
+    std::vector<std::vector<float>> actions;
+    for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
+      std::unique_ptr<Policy> policy = MakePolicy(ModelPolicy("ems-model", 1, 0, dir));
+      policy->StartEpisode({1, spec.suite, spec.name, spec.instruction, 0, spec.max_steps});
+      actions.push_back(policy->Infer(observation).values);
+    }
+    EXPECT_EQ(actions[0], actions[1]) << task;
+  }
+
+  // Resumed, the training keeps its vocabulary (the data's alone would not fit its weights).
+  tuned.epochs = 2;
+  tuned.resume = true;
+  tuned.init_dir.clear();
+  Train(tuned);
+  EXPECT_EQ(ReadManifest(tuned.out_dir).vocabulary, after.vocabulary);
 }
 
 // The auxiliary goal-position head learns where the goal object is from the views: on

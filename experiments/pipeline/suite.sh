@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Table I's learned rows for another suite (object, goal, long), with the recipe that
+# made the spatial defaults competent (competent.sh), started from those defaults:
+#   - Stage I: 200 expert demonstrations per task under the DART disturbance;
+#   - System 2: models/s2 fine-tuned on them (2 epochs; the vocabulary grows by the
+#     suite's words, LoadMatching remaps the word embedding);
+#   - Stage II: System 2's disturbed rollouts on training seeds, the successful ones,
+#     and System 1 = models/s1 fine-tuned on them (distillation);
+#   - the held-out evaluations (50 trials per task, seeds 100000-): S1-only, S2-only,
+#     fixed every-4 and EMS-DQN with the bundled switcher (its state has no task).
+# Resumable like competent.sh: each step leaves DATA/.done_<step>.
+#   experiments/pipeline/suite.sh SUITE [DATA_DIR]     (default DATA_DIR: data/SUITE)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+[[ $# -ge 1 ]] || { sed -n 2,13p "$0" >&2; exit 2; }
+SUITE=$1
+D=${2:-data/$SUITE}
+mkdir -p "$D"
+PIPELINE=suite_$SUITE
+source experiments/pipeline/step.sh
+S2="$(realpath -m "$D/models/s2")"
+S1="$(realpath -m "$D/models/s1")"
+ON_SUITE=(--set suite="$SUITE")
+COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --aux-weight 0.3 --threads "${THREADS:-2}")
+
+step demos ./ems collect experiments/collect/stage1_dart.yaml "${ON_SUITE[@]}" --per-task 200 --out "$D/stage1" --parallel 2
+step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
+step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --init models/s2 --epochs 2 --image-size 64 \
+  --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
+step eval_s2 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2" 50 2 -- "${ON_SUITE[@]}" \
+  --set slow_policy.model="$S2"
+
+step rollouts ./ems collect experiments/collect/stage2_s2_rollouts.yaml "${ON_SUITE[@]}" --per-task 100 --max-rounds 2 \
+  --parallel 2 --set slow_policy.model="$S2" --out "$D/stage2"
+step dataset_s1 ./ems dataset build "$D"/stage2/round* --keep success --out "$D/stage2.h5"
+step s1 ./ems train s1 --data "$D/stage2.h5" --out "$D/models/s1" --init models/s1 --epochs 3 --image-size 48 \
+  --channels 16 --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
+step eval_s1 experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1" 50 2 -- "${ON_SUITE[@]}" \
+  --set fast_policy.model="$S1" --set fast_policy.executable=4
+
+BOTH=(--set slow_policy.model="$S2" --set fast_policy.model="$S1")
+step eval_fixed experiments/pipeline/evaluate.sh experiments/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
+  "${ON_SUITE[@]}" "${BOTH[@]}"
+step eval_ems experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems" 50 2 -- "${ON_SUITE[@]}" "${BOTH[@]}"
