@@ -76,8 +76,10 @@ ModelManifest ReadManifest(const std::string& model_dir) {
       throw std::invalid_argument(path + ": proprio_mean[" + std::to_string(i) + "] is not finite");
     }
   }
-  if (m.action_dim != 7)
-    throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) + ", the arm takes 7");
+  if (m.action_dim != 7 && m.action_dim != 14) {
+    throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) +
+                                ", an arm takes 7 (two arms 14)");
+  }
   if (m.executable < 1 || m.executable > m.chunk)
     throw std::invalid_argument(path + ": executable must be in 1..chunk");
   if (m.kind == "ems-model" && m.system != "s1" && m.system != "s2") {

@@ -20,7 +20,7 @@ struct ModelManifest {
   int max_tokens = 16;
   int chunk = 1;       // predicted actions per inference
   int executable = 1;  // of which executed
-  int action_dim = 7;
+  int action_dim = 7;  // 7 per arm: one arm 7, two arms 14 (the first arm's, then the second's)
   // >= 0: the policy executes one action per tick, the temporal ensemble (decay d, as ACT)
   // of every stored chunk that covers the tick; < 0: the chunk's rows as predicted.
   double temporal_ensemble_decay = -1.0;

@@ -26,8 +26,9 @@ struct Observation {
   int64_t episode_id = -1;
   int tick = 0;
   std::vector<CameraImage> images;
-  robot::ArmState robot;
-  std::vector<double> sim_qpos;  // privileged: the whole world, empty for learned policies
+  robot::ArmState robot;                      // the first (for two: the left) arm
+  std::vector<robot::ArmState> further_arms;  // the others, in order (empty for one arm)
+  std::vector<double> sim_qpos;               // privileged: the whole world, empty for learned policies
   std::vector<double> sim_qvel;
 };
 

@@ -20,8 +20,12 @@ namespace {
 struct Partial {
   EpisodeRecordLog record;
   std::map<int, TickRecord> ticks;
-  std::map<int, int> parts;  // bit 1 images, 2 state, 4 command
+  std::map<int, int> parts;         // bit 1 images, 2 state, 4 command
+  int num_arms = 0;                 // of the first ROBOT_STATE
+  std::map<int, int> command_arms;  // arms of each tick's command
 };
+
+constexpr int kMaxArms = 2;
 
 // Every wanted episode's ticks as the log's events arrive, one handler per channel; a
 // tick is complete once it has its images, its state and its command. Copies of a tick's
@@ -64,32 +68,53 @@ class EpisodeCollector {
     p.parts[m.tick] |= 1;
   }
 
+  // The arm count of an episode is its first ROBOT_STATE's; a message of another count
+  // is the log's fault, as is a command of another width.
   void OnState(const robot_state_t& m) {
-    if (m.num_arms != 1 || m.num_joints != 7) throw std::invalid_argument("bad ROBOT_STATE");
+    if (m.num_arms < 1 || m.num_arms > kMaxArms || m.num_joints != 7 * m.num_arms) {
+      throw std::invalid_argument("bad ROBOT_STATE");
+    }
     if (!Wanted(m.episode_id)) return;
     Partial& p = Of(m.episode_id);
+    if (p.num_arms == 0) p.num_arms = m.num_arms;
+    if (m.num_arms != p.num_arms) throw std::invalid_argument("bad ROBOT_STATE: the arm count changed");
     TickRecord& t = p.ticks[m.tick];
     t.tick = m.tick;
-    for (int i = 0; i < 3; ++i) {
-      t.ee_position_m[i] = m.ee_position_m[0][i];
-      t.ee_axis_angle_rad[i] = m.ee_axis_angle_rad[0][i];
+    t.further_arms.resize(m.num_arms - 1);
+    for (int arm = 0; arm < m.num_arms; ++arm) {
+      double* position = arm == 0 ? t.ee_position_m : t.further_arms[arm - 1].ee_position_m;
+      double* axis_angle = arm == 0 ? t.ee_axis_angle_rad : t.further_arms[arm - 1].ee_axis_angle_rad;
+      double* fingers = arm == 0 ? t.gripper_fingers_m : t.further_arms[arm - 1].gripper_fingers_m;
+      double* joints = arm == 0 ? t.joint_position_rad : t.further_arms[arm - 1].joint_position_rad;
+      for (int i = 0; i < 3; ++i) {
+        position[i] = m.ee_position_m[arm][i];
+        axis_angle[i] = m.ee_axis_angle_rad[arm][i];
+      }
+      fingers[0] = m.gripper_fingers_m[arm][0];
+      fingers[1] = m.gripper_fingers_m[arm][1];
+      for (int i = 0; i < 7; ++i) joints[i] = m.joint_position_rad[7 * arm + i];
     }
-    t.gripper_fingers_m[0] = m.gripper_fingers_m[0][0];
-    t.gripper_fingers_m[1] = m.gripper_fingers_m[0][1];
-    for (int i = 0; i < 7; ++i) t.joint_position_rad[i] = m.joint_position_rad[i];
     p.parts[m.tick] |= 2;
   }
 
   void OnCommand(const arm_command_t& m) {
-    if (m.action_dim != 7) throw std::invalid_argument("bad ARM_COMMAND");
+    if (m.action_dim < 7 || m.action_dim > 7 * kMaxArms || m.action_dim % 7 != 0) {
+      throw std::invalid_argument("bad ARM_COMMAND");
+    }
     if (!Wanted(m.episode_id)) return;
     Partial& p = Of(m.episode_id);
     if (p.parts[m.tick] & 4) return;  // re-sent after a loss: the first one executed
     TickRecord& t = p.ticks[m.tick];
     t.tick = m.tick;
-    std::copy(m.action.begin(), m.action.end(), t.action);
+    const int arms = m.action_dim / 7;
+    if (static_cast<int>(t.further_arms.size()) < arms - 1) t.further_arms.resize(arms - 1);
+    for (int arm = 0; arm < arms; ++arm) {
+      float* action = arm == 0 ? t.action : t.further_arms[arm - 1].action;
+      std::copy(m.action.begin() + 7 * arm, m.action.begin() + 7 * (arm + 1), action);
+    }
     t.action_source = m.source;
     p.parts[m.tick] |= 4;
+    p.command_arms[m.tick] = arms;
   }
 
   void OnSimState(const sim_state_t& m) {
@@ -117,7 +142,9 @@ class EpisodeCollector {
       EpisodeRecordLog record = std::move(partial.record);
       const int executed = record.ended ? record.steps : (partial.ticks.empty() ? 0 : partial.ticks.rbegin()->first);
       for (int tick = 0; tick < executed; ++tick) {
-        if (partial.parts[tick] == 7) {
+        // A command for another arm count than the state's makes the tick incomplete.
+        const auto arms = partial.command_arms.find(tick);
+        if (partial.parts[tick] == 7 && arms != partial.command_arms.end() && arms->second == partial.num_arms) {
           record.ticks.push_back(std::move(partial.ticks[tick]));
         } else {
           record.incomplete_ticks.push_back(tick);

@@ -10,8 +10,19 @@
 
 namespace ems::logger {
 
+// One more arm's part of a tick, for robots of several arms (the tick's own fields are
+// the first arm's): its state and the 7 action entries it executed.
+struct ArmTick {
+  double ee_position_m[3] = {0, 0, 0};
+  double ee_axis_angle_rad[3] = {0, 0, 0};
+  double gripper_fingers_m[2] = {0, 0};
+  double joint_position_rad[7] = {0, 0, 0, 0, 0, 0, 0};
+  float action[7] = {0, 0, 0, 0, 0, 0, 0};
+};
+
 // One executed tick of an episode as the log has it: the images and robot state the
-// policies saw, and the action the arm executed.
+// policies saw, and the action the arm executed. For two arms the fields are the first
+// (left) arm's and further_arms holds the right one.
 struct TickRecord {
   int tick = 0;
   std::vector<std::string> view_names;
@@ -27,6 +38,8 @@ struct TickRecord {
   // The whole world at this tick (SIM_STATE), for teachers that plan on privileged state;
   // empty when the log has none (not needed for a tick to be complete).
   std::vector<double> sim_qpos, sim_qvel;
+  std::vector<ArmTick> further_arms;  // arms 1.. (empty for one arm)
+  int num_arms() const { return 1 + static_cast<int>(further_arms.size()); }
 };
 
 // A per-tick series the dataset stores beside the logged observations, as obs/<name>

@@ -44,6 +44,22 @@ void WriteImages(H5::Group& group, const std::string& name, const std::vector<ui
   set.write(pixels.data(), H5::PredType::NATIVE_UINT8);
 }
 
+// The first arm's proprio is obs/ee_pos etc. (one-arm datasets as before), arm k's
+// obs/robot<k>_ee_pos.
+std::string ArmObsName(int arm, const std::string& name) {
+  return arm == 0 ? name : "robot" + std::to_string(arm) + "_" + name;
+}
+
+ArmTick FirstArm(const TickRecord& t) {
+  ArmTick arm;
+  std::copy(t.ee_position_m, t.ee_position_m + 3, arm.ee_position_m);
+  std::copy(t.ee_axis_angle_rad, t.ee_axis_angle_rad + 3, arm.ee_axis_angle_rad);
+  std::copy(t.gripper_fingers_m, t.gripper_fingers_m + 2, arm.gripper_fingers_m);
+  std::copy(t.joint_position_rad, t.joint_position_rad + 7, arm.joint_position_rad);
+  std::copy(t.action, t.action + 7, arm.action);
+  return arm;
+}
+
 std::string ObsName(const std::string& view) {
   if (view == "agentview") return "agentview_rgb";
   if (view == "eye_in_hand") return "eye_in_hand_rgb";
@@ -84,6 +100,12 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
                                   std::to_string(series.cols));
     }
   }
+  const int arms = e.ticks.front().num_arms();
+  for (const TickRecord& t : e.ticks) {
+    if (t.num_arms() != arms)
+      throw std::invalid_argument("the ticks of episode " + std::to_string(e.episode_id) +
+                                  " differ in their arm count");
+  }
   try {
     const hsize_t T = e.ticks.size();
     H5::Group demo = impl_->data.createGroup("demo_" + std::to_string(stats_.demos));
@@ -95,24 +117,30 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
       for (const TickRecord& t : e.ticks) pixels.insert(pixels.end(), t.views_rgb[v].begin(), t.views_rgb[v].end());
       WriteImages(obs, ObsName(first.view_names[v]), pixels, T, first.image_height, first.image_width);
     }
-    std::vector<double> ee_pos, ee_ori, gripper, joints, actions, rewards, dones;
+    std::vector<std::vector<double>> ee_pos(arms), ee_ori(arms), gripper(arms), joints(arms);
+    std::vector<double> actions, rewards, dones;
     for (size_t k = 0; k < T; ++k) {
       const TickRecord& t = e.ticks[k];
-      ee_pos.insert(ee_pos.end(), t.ee_position_m, t.ee_position_m + 3);
-      ee_ori.insert(ee_ori.end(), t.ee_axis_angle_rad, t.ee_axis_angle_rad + 3);
-      gripper.insert(gripper.end(), t.gripper_fingers_m, t.gripper_fingers_m + 2);
-      joints.insert(joints.end(), t.joint_position_rad, t.joint_position_rad + 7);
-      actions.insert(actions.end(), t.action, t.action + 7);
+      for (int arm = 0; arm < arms; ++arm) {
+        const ArmTick mine = arm == 0 ? FirstArm(t) : t.further_arms[arm - 1];
+        ee_pos[arm].insert(ee_pos[arm].end(), mine.ee_position_m, mine.ee_position_m + 3);
+        ee_ori[arm].insert(ee_ori[arm].end(), mine.ee_axis_angle_rad, mine.ee_axis_angle_rad + 3);
+        gripper[arm].insert(gripper[arm].end(), mine.gripper_fingers_m, mine.gripper_fingers_m + 2);
+        joints[arm].insert(joints[arm].end(), mine.joint_position_rad, mine.joint_position_rad + 7);
+        actions.insert(actions.end(), mine.action, mine.action + 7);
+      }
       const bool last = k + 1 == T;
       rewards.push_back(last && e.success ? 1.0 : 0.0);
       dones.push_back(last ? 1.0 : 0.0);
     }
-    WriteDoubles(obs, "ee_pos", ee_pos, T, 3);
-    WriteDoubles(obs, "ee_ori", ee_ori, T, 3);
-    WriteDoubles(obs, "gripper_states", gripper, T, 2);
-    WriteDoubles(obs, "joint_states", joints, T, 7);
+    for (int arm = 0; arm < arms; ++arm) {
+      WriteDoubles(obs, ArmObsName(arm, "ee_pos"), ee_pos[arm], T, 3);
+      WriteDoubles(obs, ArmObsName(arm, "ee_ori"), ee_ori[arm], T, 3);
+      WriteDoubles(obs, ArmObsName(arm, "gripper_states"), gripper[arm], T, 2);
+      WriteDoubles(obs, ArmObsName(arm, "joint_states"), joints[arm], T, 7);
+    }
     for (const ObsSeries& series : extra) WriteDoubles(obs, series.name, series.values, T, series.cols);
-    WriteDoubles(demo, "actions", actions, T, 7);
+    WriteDoubles(demo, "actions", actions, T, 7 * arms);
     WriteDoubles(demo, "rewards", rewards, T, 1);
     WriteDoubles(demo, "dones", dones, T, 1);
     StringAttribute(demo, "task", e.task);
@@ -124,6 +152,7 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
     ScalarAttribute(demo, "episode_id", H5::PredType::NATIVE_INT64, e.episode_id);
     ScalarAttribute(demo, "success", H5::PredType::NATIVE_INT8, static_cast<int8_t>(e.success));
     ScalarAttribute(demo, "num_samples", H5::PredType::NATIVE_INT64, static_cast<int64_t>(T));
+    ScalarAttribute(demo, "num_arms", H5::PredType::NATIVE_INT32, static_cast<int32_t>(arms));
     ++stats_.demos;
     stats_.samples += static_cast<long long>(T);
   } catch (const H5::Exception& error) {
@@ -197,11 +226,26 @@ void RequireReadableFile(const std::string& path) {
 
 }  // namespace
 
+// A demo's views: obs/*_rgb, agentview first, then the others in name order
+// (eye_in_hand; or left_eye_in_hand, right_eye_in_hand for two arms).
+std::vector<std::string> ViewNames(const H5::Group& obs) {
+  std::vector<std::string> views;
+  for (hsize_t i = 0; i < obs.getNumObjs(); ++i) {
+    const std::string name = obs.getObjnameByIdx(i);
+    if (name.size() > 4 && name.compare(name.size() - 4, 4, "_rgb") == 0 && name != "agentview_rgb") {
+      views.push_back(name);
+    }
+  }
+  std::sort(views.begin(), views.end());
+  if (obs.nameExists("agentview_rgb")) views.insert(views.begin(), "agentview_rgb");
+  return views;
+}
+
 TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max_demos) {
   RequireReadableFile(path);
   TrainingDemos demos;
   demos.image_size = image_size;
-  demos.view_names = {"agentview_rgb", "eye_in_hand_rgb"};
+  demos.num_arms = 0;
   try {
     H5::Exception::dontPrint();
     H5::H5File file(path, H5F_ACC_RDONLY);
@@ -218,14 +262,28 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
       hsize_t action_dims[2];
       actions.getSpace().getSimpleExtentDims(action_dims);
       const hsize_t T = action_dims[0];
+      const int arms = static_cast<int>(action_dims[1] / 7);
+      if (actions.getSpace().getSimpleExtentNdims() != 2 || action_dims[1] % 7 != 0 || arms < 1) {
+        throw std::runtime_error("dataset actions of demo_" + std::to_string(d) + " are not (T, 7 x arms)");
+      }
+      if (demos.num_arms == 0) {
+        demos.num_arms = arms;
+        demos.view_names = ViewNames(obs);
+      } else if (arms != demos.num_arms) {
+        throw std::runtime_error("demo_" + std::to_string(d) + " has " + std::to_string(arms) + " arms, demo_0 " +
+                                 std::to_string(demos.num_arms));
+      }
       demos.demo_start.push_back(static_cast<int>(demos.samples()));
       demos.demo_length.push_back(static_cast<int>(T));
       demos.instructions.push_back(ReadStringAttribute(demo, "instruction"));
       demos.tasks.push_back(ReadStringAttribute(demo, "task"));
-      const std::vector<double> a = ReadDoubles(demo, "actions", T, 7);
-      const std::vector<double> pos = ReadDoubles(obs, "ee_pos", T, 3);
-      const std::vector<double> ori = ReadDoubles(obs, "ee_ori", T, 3);
-      const std::vector<double> grip = ReadDoubles(obs, "gripper_states", T, 2);
+      const std::vector<double> a = ReadDoubles(demo, "actions", T, 7 * arms);
+      std::vector<std::vector<double>> pos, ori, grip;
+      for (int arm = 0; arm < arms; ++arm) {
+        pos.push_back(ReadDoubles(obs, ArmObsName(arm, "ee_pos"), T, 3));
+        ori.push_back(ReadDoubles(obs, ArmObsName(arm, "ee_ori"), T, 3));
+        grip.push_back(ReadDoubles(obs, ArmObsName(arm, "gripper_states"), T, 2));
+      }
       // Privileged goal positions (training targets only): kept when every demo has them.
       const bool goals = obs.nameExists("goal_object_pos") && obs.nameExists("goal_destination_pos");
       if (!goals) {
@@ -258,10 +316,12 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
           cv::resize(source, resized, cv::Size(image_size, image_size), 0, 0, cv::INTER_AREA);
           demos.images.insert(demos.images.end(), resized.data, resized.data + resized.total() * 3);
         }
-        for (int k = 0; k < 3; ++k) demos.proprio.push_back(static_cast<float>(pos[3 * t + k]));
-        for (int k = 0; k < 3; ++k) demos.proprio.push_back(static_cast<float>(ori[3 * t + k]));
-        for (int k = 0; k < 2; ++k) demos.proprio.push_back(static_cast<float>(grip[2 * t + k]));
-        for (int k = 0; k < 7; ++k) demos.actions.push_back(static_cast<float>(a[7 * t + k]));
+        for (int arm = 0; arm < arms; ++arm) {
+          for (int k = 0; k < 3; ++k) demos.proprio.push_back(static_cast<float>(pos[arm][3 * t + k]));
+          for (int k = 0; k < 3; ++k) demos.proprio.push_back(static_cast<float>(ori[arm][3 * t + k]));
+          for (int k = 0; k < 2; ++k) demos.proprio.push_back(static_cast<float>(grip[arm][2 * t + k]));
+        }
+        for (int k = 0; k < 7 * arms; ++k) demos.actions.push_back(static_cast<float>(a[7 * arms * t + k]));
       }
     }
     if (!has_goal_positions) demos.goal_positions.clear();
@@ -280,7 +340,11 @@ TrainingDemos ReadRobomimicHdf5Files(const std::vector<std::string>& paths, int 
     const int left = max_demos < 0 ? -1 : max_demos - static_cast<int>(all.demo_start.size());
     if (left == 0) break;
     TrainingDemos part = ReadRobomimicHdf5(path, image_size, left);
+    if (!all.demo_start.empty() && (part.num_arms != all.num_arms || part.view_names != all.view_names)) {
+      throw std::runtime_error(path + ": its demos have other arms or views than " + paths.front() + "'s");
+    }
     all.image_size = part.image_size;
+    all.num_arms = part.num_arms;
     all.view_names = part.view_names;
     const int offset = static_cast<int>(all.samples());
     for (const int start : part.demo_start) all.demo_start.push_back(start + offset);

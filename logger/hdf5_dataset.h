@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <string>
@@ -19,8 +20,11 @@ struct DatasetStats {
 //   data/demo_<i>/obs/{ee_pos (T,3), ee_ori (T,3 axis-angle), gripper_states (T,2),
 //                      joint_states (T,7)}                float64
 //   data/demo_<i>/{actions (T,7) float64, rewards (T), dones (T)}
-// with attributes task, instruction, seed, success, source_policy, episode_id,
-// run and num_samples per demo, and total / env_name on `data`. Rewards are 1 at
+// For two arms the second arm's state is obs/robot1_{ee_pos, ...} and actions are
+// (T, 14), the first arm's 7 entries then the second's; the views are the task's
+// cameras (agentview, left_eye_in_hand, right_eye_in_hand).
+// With attributes task, instruction, seed, success, source_policy, episode_id,
+// run, num_samples and num_arms per demo, and total / env_name on `data`. Rewards are 1 at
 // the last step of a successful demo, 0 elsewhere (LIBERO's sparse convention).
 // Throws std::runtime_error naming the file on I/O errors.
 DatasetStats WriteRobomimicHdf5(const std::string& path, const std::vector<const EpisodeRecordLog*>& episodes,
@@ -53,13 +57,16 @@ class RobomimicWriter {
 namespace ems::logger {
 
 // A robomimic-layout file read back for training: every sample of every demo, views
-// resized to image_size (area interpolation), proprio = ee_pos, ee_ori, gripper_states.
+// resized to image_size (area interpolation), proprio = ee_pos, ee_ori, gripper_states
+// of each arm (arm k > 0: obs/robot<k>_*), actions 7 per arm. Every demo must have the
+// first one's arms.
 struct TrainingDemos {
   int image_size = 0;
-  std::vector<std::string> view_names;  // agentview_rgb, eye_in_hand_rgb
+  int num_arms = 1;
+  std::vector<std::string> view_names;  // agentview_rgb first, then the others: eye_in_hand_rgb
   std::vector<uint8_t> images;          // N x V x S x S x 3
-  std::vector<float> proprio;           // N x 8
-  std::vector<float> actions;           // N x 7
+  std::vector<float> proprio;           // N x num_arms x 8
+  std::vector<float> actions;           // N x num_arms x 7
   std::vector<int> demo_start;          // first sample of each demo
   std::vector<int> demo_length;
   std::vector<std::string> instructions;  // per demo
@@ -67,7 +74,7 @@ struct TrainingDemos {
   // N x 6: the goal object's and the goal destination's world positions (obs/goal_object_pos,
   // obs/goal_destination_pos), when every demo has them; empty otherwise.
   std::vector<float> goal_positions;
-  size_t samples() const { return actions.size() / 7; }
+  size_t samples() const { return actions.size() / (7 * std::max(1, num_arms)); }
 };
 
 // Throws std::runtime_error naming the file and the missing or mis-shaped dataset.

@@ -2,8 +2,8 @@
 # Table I's learned rows for another suite (object, goal, long), with the recipe that
 # made the spatial defaults competent (competent.sh), started from those defaults:
 #   - Stage I: 200 expert demonstrations per task under the DART disturbance;
-#   - System 2: models/s2 fine-tuned on them (2 epochs; the vocabulary grows by the
-#     suite's words, LoadMatching remaps the word embedding);
+#   - System 2: models/s2 fine-tuned on them (2 epochs, then 4 more; the vocabulary
+#     grows by the suite's words, LoadMatching remaps the word embedding);
 #   - Stage II: System 2's disturbed rollouts on training seeds, the successful ones,
 #     and System 1 = models/s1 fine-tuned on them (distillation);
 #   - the held-out evaluations (50 trials per task, seeds 100000-): S1-only, S2-only,
@@ -28,6 +28,14 @@ step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --init models/s2 --epochs 2 --image-size 64 \
   --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
 step eval_s2 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2" 50 2 -- "${ON_SUITE[@]}" \
+  --set slow_policy.model="$S2"
+# Measured on object: 50.0 %, failing on the grasp (never grasped 134) and on the object
+# (wrong object 86: mustard 0/50): the suite's new words start as the unknown word and
+# two epochs did not teach them. Four more epochs from it, a fresh warm-up and cosine.
+S2="$(realpath -m "$D/models/s2b")"
+step s2b ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2b" --init "$D/models/s2" --epochs 4 --image-size 64 \
+  --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
+step eval_s2b experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2b" 50 2 -- "${ON_SUITE[@]}" \
   --set slow_policy.model="$S2"
 
 step rollouts ./ems collect experiments/collect/stage2_s2_rollouts.yaml "${ON_SUITE[@]}" --per-task 100 --max-rounds 2 \

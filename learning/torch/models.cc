@@ -168,6 +168,12 @@ void S2TransformerImpl::InitPatchEncoder() {
 
 torch::Tensor SquashActions(const torch::Tensor& raw) {
   const int64_t dim = raw.size(-1);
+  if (dim > 7 && dim % 7 == 0) {  // several arms: each arm's 7 entries end with its gripper
+    std::vector<int64_t> per_arm(raw.sizes().begin(), raw.sizes().end());
+    per_arm.back() = dim / 7;
+    per_arm.push_back(7);
+    return SquashActions(raw.reshape(per_arm)).reshape(raw.sizes());
+  }
   return torch::cat({torch::tanh(raw.slice(-1, 0, dim - 1)), torch::tanh(0.5 * raw.slice(-1, dim - 1, dim))}, -1);
 }
 

@@ -49,6 +49,7 @@ class TorchPolicy : public Policy {
                 ? std::min(manifest_.chunk, executable_ + std::max(0, config_.redundant_actions))
                 : manifest_.chunk;
     ensemble_ = TemporalEnsemble(std::max(0.0, manifest_.temporal_ensemble_decay));
+    arms_ = manifest_.action_dim / 7;
   }
 
   void StartEpisode(const EpisodeInfo& episode) override {
@@ -73,15 +74,25 @@ class TorchPolicy : public Policy {
       images[0][v] =
           torch::from_blob(resized.data, {s, s, 3}, torch::kUInt8).permute({2, 0, 1}).to(torch::kFloat) / 255.0;
     }
-    const robot::ArmState& r = observation.robot;
-    const double pos[3] = {r.ee_position_m.x(), r.ee_position_m.y(), r.ee_position_m.z()};
-    const double ori[3] = {r.ee_axis_angle_rad.x(), r.ee_axis_angle_rad.y(), r.ee_axis_angle_rad.z()};
-    const double fingers[2] = {r.finger_left_m, r.finger_right_m};
-    std::array<float, kProprioDim> features = ProprioFeatures(pos, ori, fingers);
+    const int arms = 1 + static_cast<int>(observation.further_arms.size());
+    if (arms != arms_) {
+      throw std::invalid_argument(config_.model_path + " acts for " + std::to_string(arms_) +
+                                  " arm(s), the observation has " + std::to_string(arms));
+    }
+    std::vector<float> features;
+    for (int arm = 0; arm < arms; ++arm) {
+      const robot::ArmState& r = arm == 0 ? observation.robot : observation.further_arms[arm - 1];
+      const double pos[3] = {r.ee_position_m.x(), r.ee_position_m.y(), r.ee_position_m.z()};
+      const double ori[3] = {r.ee_axis_angle_rad.x(), r.ee_axis_angle_rad.y(), r.ee_axis_angle_rad.z()};
+      const double fingers[2] = {r.finger_left_m, r.finger_right_m};
+      const std::array<float, kProprioDim> own = ProprioFeatures(pos, ori, fingers);
+      features.insert(features.end(), own.begin(), own.end());
+    }
     for (size_t i = 0; i < features.size() && i < manifest_.proprio_mean.size(); ++i) {
       features[i] = (features[i] - manifest_.proprio_mean[i]) / manifest_.proprio_std[i];
     }
-    const torch::Tensor proprio = torch::from_blob(features.data(), {1, kProprioDim}, torch::kFloat).clone();
+    const torch::Tensor proprio =
+        torch::from_blob(features.data(), {1, static_cast<int64_t>(features.size())}, torch::kFloat).clone();
     const torch::Tensor tokens =
         torch::from_blob(tokens_.data(), {1, static_cast<int64_t>(tokens_.size())}, torch::kLong).clone();
     torch::Tensor out;
@@ -90,18 +101,20 @@ class TorchPolicy : public Policy {
     } else {
       out = script_.forward({images, proprio, tokens}).toTensor();
     }
-    if (out.dim() != 3 || out.size(0) != 1 || out.size(1) != manifest_.chunk || out.size(2) != 7) {
+    const int width = 7 * arms_;
+    if (out.dim() != 3 || out.size(0) != 1 || out.size(1) != manifest_.chunk || out.size(2) != width) {
       throw std::runtime_error("model output has shape " + std::to_string(out.dim()) + "-D, expected [1, " +
-                               std::to_string(manifest_.chunk) + ", 7]");
+                               std::to_string(manifest_.chunk) + ", " + std::to_string(width) + "]");
     }
     out = out.contiguous().clamp(-1.0, 1.0);
     ActionChunk chunk;
-    chunk.action_dim = 7;
+    chunk.action_dim = width;
     chunk.num_executable = executable_;
-    chunk.values.assign(out.data_ptr<float>(), out.data_ptr<float>() + (ensembling() ? manifest_.chunk : sent_) * 7);
+    chunk.values.assign(out.data_ptr<float>(),
+                        out.data_ptr<float>() + (ensembling() ? manifest_.chunk : sent_) * width);
     if (ensembling()) {
       // One action per tick: this tick's row of every stored prediction, averaged.
-      chunk.values = ensemble_.Add(observation.tick, chunk.values, 7);
+      chunk.values = ensemble_.Add(observation.tick, chunk.values, width);
       chunk.num_executable = 1;
     }
     return chunk;
@@ -127,6 +140,7 @@ class TorchPolicy : public Policy {
   bool ensembling() const { return manifest_.temporal_ensemble_decay >= 0 && executable_ == 1 && manifest_.chunk > 1; }
 
   std::vector<int64_t> tokens_;
+  int arms_ = 1;  // the model's: 7 action entries and 11 proprio features each
   int executable_ = 1;
   int sent_ = 1;  // actions per published chunk (not ensembling)
   TemporalEnsemble ensemble_;

@@ -38,7 +38,7 @@ struct Tensors {
   torch::Tensor tokens;   // (N, L) int64
   torch::Tensor targets;  // (N, C) int64: sample index of each chunk action (clamped to the demo)
   torch::Tensor mask;     // (N, C) float: 1 inside the demo
-  torch::Tensor actions;  // (N, 7) float
+  torch::Tensor actions;  // (N, 7 x arms) float
   torch::Tensor aux;      // (N, 6) float, normalised: goal object and destination minus the gripper (aux loss)
 };
 
@@ -79,7 +79,7 @@ torch::Tensor Batch(const Tensors& data, const torch::Tensor& index, bool augmen
   *proprio = data.proprio.index_select(0, index);
   *tokens = data.tokens.index_select(0, index);
   const torch::Tensor chunk_index = data.targets.index_select(0, index);  // (B, C)
-  *target = data.actions.index_select(0, chunk_index.reshape({-1})).reshape({index.size(0), -1, 7});
+  *target = data.actions.index_select(0, chunk_index.reshape({-1})).reshape({index.size(0), -1, data.actions.size(1)});
   *mask = data.mask.index_select(0, index);
   if (aux != nullptr && data.aux.defined()) *aux = data.aux.index_select(0, index);
   return images;
@@ -106,8 +106,15 @@ torch::Tensor MaskedL1(const torch::Tensor& predicted, const torch::Tensor& targ
 // The training objective: L1 on the six motion entries, binary cross-entropy on the
 // gripper's "closed" logit (an L1 fit of a +-1 target collapses to its median).
 // `motion_weight` (6) weights each motion entry's L1 (ones: the plain mean).
+// Several arms' actions (B, C, 7 x arms) count as C x arms actions of 7.
 torch::Tensor TrainingLoss(const torch::Tensor& raw, const torch::Tensor& target, const torch::Tensor& mask,
                            const torch::Tensor& motion_weight) {
+  const int64_t arms = raw.size(2) / 7;
+  if (arms > 1) {
+    const int64_t batch = raw.size(0);
+    return TrainingLoss(raw.reshape({batch, -1, 7}), target.reshape({batch, -1, 7}), mask.repeat_interleave(arms, 1),
+                        motion_weight);
+  }
   const torch::Tensor motion =
       ((torch::tanh(raw.slice(2, 0, 6)) - target.slice(2, 0, 6)).abs() * motion_weight).mean(2);
   const torch::Tensor closed = (target.select(2, 6) > 0).to(torch::kFloat);
@@ -137,9 +144,8 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (init.image_size != wanted.image_size) {
     mismatch("image_size", std::to_string(init.image_size), std::to_string(wanted.image_size));
   }
-  if (init.executable != wanted.executable) {
-    mismatch("executable", std::to_string(init.executable), std::to_string(wanted.executable));
-  }
+  // The executed share of a chunk is a slot's setting, not the weights': a bundled
+  // System 2 (executable 5) starts a training as well as the model it came from.
   // The auxiliary head is a training-time extra, and keypoint tokens are a branch a
   // fine-tune may add: a model with or without either starts the other.
   // The vocabulary may differ too (a model of one suite starting another's): its word
@@ -156,9 +162,10 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
     mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
   }
-  if (init.proprio_mean.size() != kProprioDim || init.proprio_std.size() != kProprioDim) {
+  const size_t proprio_dim = init.model_config.at("inputs").value("proprio_dim", kProprioDim);
+  if (init.proprio_mean.size() != proprio_dim || init.proprio_std.size() != proprio_dim) {
     mismatch("proprio normalisation", std::to_string(init.proprio_mean.size()) + " entries",
-             std::to_string(kProprioDim));
+             std::to_string(proprio_dim));
   }
   return init;
 }
@@ -301,18 +308,26 @@ int PredictedChunk(const TrainConfig& config) {
 }
 
 // The model's manifest and architecture (model_config), before any normalisation.
-ModelManifest NewManifest(const TrainConfig& config, int chunk, const std::vector<std::string>& tasks) {
-  const std::vector<std::string> vocabulary = SuiteVocabulary(tasks);
+// Its inputs and outputs follow the data: its views, and 11 proprio features and 7
+// action entries per arm.
+ModelManifest NewManifest(const TrainConfig& config, int chunk, const logger::TrainingDemos& demos) {
+  const std::vector<std::string> vocabulary = SuiteVocabulary(demos.tasks);
   ModelManifest manifest;
+  manifest.views.clear();
+  for (const std::string& view : demos.view_names) manifest.views.push_back(view.substr(0, view.size() - 4));
   manifest.system = config.system;
   manifest.image_size = config.image_size;
   manifest.chunk = chunk;
   manifest.executable = config.system == "s2" && !config.ensemble ? config.executable : 1;
   manifest.vocabulary = vocabulary;
+  manifest.action_dim = 7 * demos.num_arms;
   ModelInputs inputs;
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
   inputs.max_tokens = manifest.max_tokens;
+  inputs.num_views = static_cast<int>(demos.view_names.size());
+  inputs.proprio_dim = kProprioDim * demos.num_arms;
+  inputs.action_dim = 7 * demos.num_arms;
   const int aux_dim = config.aux_weight > 0 ? 6 : 0;  // goal object and destination, xyz each
   if (config.system == "s2") {
     S2Config s2;
@@ -389,8 +404,9 @@ void ChooseVocabulary(const StartPoint& start, ModelManifest* manifest) {
 // a resumed run keeps it. Sets the manifest's statistics.
 torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartPoint& start, ModelManifest* manifest) {
   const int64_t n = static_cast<int64_t>(demos.samples());
-  std::vector<float> features(static_cast<size_t>(n) * kProprioDim);
-  for (int64_t i = 0; i < n; ++i) {
+  const int64_t rows = n * demos.num_arms, dim = kProprioDim * demos.num_arms;  // a row per arm and sample
+  std::vector<float> features(static_cast<size_t>(rows) * kProprioDim);
+  for (int64_t i = 0; i < rows; ++i) {
     double pos[3], ori[3], fingers[2];
     for (int k = 0; k < 3; ++k) pos[k] = demos.proprio[8 * i + k], ori[k] = demos.proprio[8 * i + 3 + k];
     fingers[0] = demos.proprio[8 * i + 6];
@@ -398,7 +414,7 @@ torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartP
     const auto f = ProprioFeatures(pos, ori, fingers);
     std::copy(f.begin(), f.end(), features.begin() + i * kProprioDim);
   }
-  const torch::Tensor proprio = torch::from_blob(features.data(), {n, kProprioDim}, torch::kFloat).clone();
+  const torch::Tensor proprio = torch::from_blob(features.data(), {n, dim}, torch::kFloat).clone();
   torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
   if (start.progress.contains("proprio_mean")) {
     mean = torch::tensor(start.progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
@@ -407,8 +423,8 @@ torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartP
     mean = torch::tensor(start.init.proprio_mean, torch::kFloat);
     std = torch::tensor(start.init.proprio_std, torch::kFloat);
   }
-  manifest->proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + kProprioDim);
-  manifest->proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + kProprioDim);
+  manifest->proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + dim);
+  manifest->proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + dim);
   return (proprio - mean) / std;
 }
 
@@ -427,9 +443,10 @@ Samples IndexSamples(const TrainConfig& config, const logger::TrainingDemos& dem
   const int chunk = manifest.chunk;
   Samples samples;
   Tensors& data = samples.data;
-  data.images = torch::from_blob(const_cast<uint8_t*>(demos.images.data()),
-                                 {n, 2, config.image_size, config.image_size, 3}, torch::kUInt8);
-  data.actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, 7}, torch::kFloat);
+  data.images = torch::from_blob(
+      const_cast<uint8_t*>(demos.images.data()),
+      {n, static_cast<int64_t>(demos.view_names.size()), config.image_size, config.image_size, 3}, torch::kUInt8);
+  data.actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, 7 * demos.num_arms}, torch::kFloat);
   data.tokens = torch::zeros({n, manifest.max_tokens}, torch::kLong);
   data.targets = torch::zeros({n, chunk}, torch::kLong);
   data.mask = torch::zeros({n, chunk}, torch::kFloat);
@@ -460,19 +477,21 @@ torch::Tensor MotionWeight(const TrainConfig& config, const Samples& samples) {
   torch::Tensor weight = torch::ones({6});
   if (!config.normalise_loss) return weight;
   const torch::Tensor spread =
-      samples.data.actions.index_select(0, samples.train_rows).slice(1, 0, 6).std(0).clamp_min(0.05);
+      samples.data.actions.index_select(0, samples.train_rows).reshape({-1, 7}).slice(1, 0, 6).std(0).clamp_min(0.05);
   weight = 1.0 / spread;
   return weight / weight.mean();
 }
 
 // Auxiliary targets: where the goal object and its destination are, seen from the
-// gripper, in units of their spread over the training samples.
+// gripper (of two arms, the first), in units of their spread over the training samples.
 void AddAuxTargets(const logger::TrainingDemos& demos, Samples* samples) {
   const int64_t n = static_cast<int64_t>(demos.samples());
   const torch::Tensor& train_rows = samples->train_rows;
   const torch::Tensor goals = torch::from_blob(const_cast<float*>(demos.goal_positions.data()), {n, 6}, torch::kFloat);
   const torch::Tensor gripper =
-      torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8}, torch::kFloat).slice(1, 0, 3).repeat({1, 2});
+      torch::from_blob(const_cast<float*>(demos.proprio.data()), {n, 8 * demos.num_arms}, torch::kFloat)
+          .slice(1, 0, 3)
+          .repeat({1, 2});
   const torch::Tensor offsets = goals - gripper;
   samples->aux_mean = offsets.index_select(0, train_rows).mean(0);
   samples->aux_std = offsets.index_select(0, train_rows).std(0).clamp_min(0.01);
@@ -524,8 +543,9 @@ Progress Restore(const TrainConfig& config, const StartPoint& start, const std::
 struct EpochLosses {
   double train = 0, validation = 0;
   int batches = 0, validation_batches = 0;
-  torch::Tensor per_dimension = torch::zeros({7});  // mean |error| of each action entry, first chunk action
-  double goal_error_sum = 0;                        // aux: metres between predicted and true goal object
+  torch::Tensor per_dimension =
+      torch::zeros({7});      // mean |error| of each action entry (over the arms), first chunk action
+  double goal_error_sum = 0;  // aux: metres between predicted and true goal object
 };
 
 // The model and what trains it, with the run's rates and counts.
@@ -605,7 +625,7 @@ void Validate(Learner& l, EpochLosses* losses) {
           ((aux - aux_target) * l.samples.aux_std).slice(1, 0, 3).norm(2, 1).mean().item<double>();
     }
     validation_sum += MaskedL1(predicted, target, mask).item<double>();
-    losses->per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().mean(0);
+    losses->per_dimension += (predicted.select(1, 0) - target.select(1, 0)).abs().reshape({-1, 7}).mean(0);
     ++losses->validation_batches;
   }
   losses->validation = losses->validation_batches ? validation_sum / losses->validation_batches : losses->train;
@@ -703,7 +723,7 @@ TrainResult Train(const TrainConfig& config) {
   const logger::TrainingDemos demos = logger::ReadRobomimicHdf5Files(data_files, config.image_size, config.max_demos);
   CheckSettings(config, demos);
   const int chunk = PredictedChunk(config);
-  ModelManifest manifest = NewManifest(config, chunk, demos.tasks);
+  ModelManifest manifest = NewManifest(config, chunk, demos);
   const StartPoint start = FindStartPoint(config, manifest);
   ChooseVocabulary(start, &manifest);
   const torch::Tensor proprio = NormalisedProprio(demos, start, &manifest);

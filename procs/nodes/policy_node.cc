@@ -140,7 +140,9 @@ class PolicyProcess {
     learning::Observation observation;
     observation.episode_id = episode_id_;
     observation.tick = *tick;
-    observation.robot = ArmOf(*robot_state_, 0);  // a learned policy's proprio: one arm
+    observation.robot = ArmOf(*robot_state_, 0);
+    for (int arm = 1; arm < robot_state_->num_arms; ++arm)
+      observation.further_arms.push_back(ArmOf(*robot_state_, arm));
     if (policy_->needs_sim_state()) {
       observation.sim_qpos = sim_state_->qpos;
       observation.sim_qvel = sim_state_->qvel;

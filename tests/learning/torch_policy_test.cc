@@ -199,6 +199,95 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
   }
 }
 
+// The tiny dataset for two arms (stack_bowls_two): three views (agentview, both wrists),
+// the first arm's action as before, the second arm's first entry its negative (its
+// gripper the same).
+std::string TinyTwoArmDataset() {
+  const std::string path = Temp("tiny_two_arms.h5");
+  logger::RobomimicWriter writer(path);
+  for (int e = 0; e < 4; ++e) {
+    logger::EpisodeRecordLog episode;
+    episode.episode_id = e + 1;
+    episode.task = "stack_bowls_two";
+    episode.instruction = sim::FindTask(episode.task).instruction;
+    episode.ended = episode.success = true;
+    for (int t = 0; t < 12; ++t) {
+      logger::TickRecord tick;
+      tick.tick = t;
+      tick.view_names = {"agentview", "left_eye_in_hand", "right_eye_in_hand"};
+      tick.image_width = tick.image_height = 16;
+      const bool bright = (t + e) % 2 == 0;
+      tick.views_rgb = {std::vector<uint8_t>(16 * 16 * 3, bright ? 230 : 20), std::vector<uint8_t>(16 * 16 * 3, 128),
+                        std::vector<uint8_t>(16 * 16 * 3, 128)};
+      tick.gripper_fingers_m[0] = tick.gripper_fingers_m[1] = t < 6 ? 0.04 : 0.01;
+      tick.action[0] = bright ? 0.5f : -0.5f;
+      tick.action[6] = t < 6 ? -1.0f : 1.0f;
+      logger::ArmTick right;
+      right.ee_position_m[1] = -0.44;
+      right.gripper_fingers_m[0] = right.gripper_fingers_m[1] = tick.gripper_fingers_m[0];
+      right.action[0] = -tick.action[0];
+      right.action[6] = tick.action[6];
+      tick.further_arms = {right};
+      episode.ticks.push_back(tick);
+    }
+    writer.Add(episode, "tiny");
+  }
+  writer.Finish();
+  return path;
+}
+
+// A model trained on two arms' demos acts for both: 14 entries per action, each arm's
+// cue learnt (the second arm's the negative of the first's), its proprio read from both
+// arms of the observation; an observation of one arm is refused.
+TEST(Trainer, ATwoArmModelActsForBothArms) {
+  TrainConfig config = TinyTraining("s1", "s1_two_arms", 60);
+  config.data_path = TinyTwoArmDataset();
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.image_size = 16;
+  config.validation_fraction = 0;
+  const TrainResult result = Train(config);
+  EXPECT_LT(result.train_loss, 0.05);
+  const ModelManifest manifest = ReadManifest(config.out_dir);
+  EXPECT_EQ(manifest.action_dim, 14);
+  EXPECT_EQ(manifest.views, (std::vector<std::string>{"agentview", "left_eye_in_hand", "right_eye_in_hand"}));
+  EXPECT_EQ(manifest.proprio_mean.size(), 22u);
+  EXPECT_EQ(manifest.model_config.at("inputs").at("num_views"), 3);
+
+  std::unique_ptr<Policy> policy = MakePolicy(ModelPolicy("ems-model", 1, 0, config.out_dir));
+  const sim::TaskSpec& task = sim::FindTask("stack_bowls_two");
+  policy->StartEpisode({1, task.suite, task.name, task.instruction, 0, task.max_steps});
+  for (const bool bright : {true, false}) {
+    Observation observation;
+    const size_t bytes = 16 * 16 * 3;
+    observation.images = {{"agentview", 16, 16, std::vector<uint8_t>(bytes, bright ? 230 : 20)},
+                          {"left_eye_in_hand", 16, 16, std::vector<uint8_t>(bytes, 128)},
+                          {"right_eye_in_hand", 16, 16, std::vector<uint8_t>(bytes, 128)}};
+    observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
+    observation.further_arms.push_back(observation.robot);
+    observation.further_arms[0].ee_position_m.y() = -0.44;
+    const ActionChunk chunk = policy->Infer(observation);
+    ASSERT_EQ(chunk.action_dim, 14);
+    ASSERT_EQ(chunk.values.size(), 14u);
+    EXPECT_EQ(ValidateChunk(chunk, 14), "");
+    EXPECT_NEAR(chunk.values[0], bright ? 0.5 : -0.5, 0.15);
+    EXPECT_NEAR(chunk.values[7], bright ? -0.5 : 0.5, 0.15);
+    if (!bright) {
+      observation.further_arms.clear();
+      EXPECT_THROW(policy->Infer(observation), std::invalid_argument);
+    }
+  }
+  // A one-arm model does not start a two-arm training.
+  TrainConfig from_one_arm = config;
+  from_one_arm.out_dir = Temp("s1_two_arms_from_one");
+  from_one_arm.epochs = 1;
+  TrainConfig one_arm = TinyTraining("s1", "s1_one_arm_for_two", 1);
+  one_arm.image_size = 16;
+  Train(one_arm);
+  from_one_arm.init_dir = one_arm.out_dir;
+  ExpectRefused(from_one_arm, "its model_config is");
+}
+
 // A short System 1 training on the tiny dataset, into a fresh folder.
 TrainConfig TinySystemOne(const std::string& name) {
   TrainConfig config = TinyTraining("s1", name, 2);
@@ -475,7 +564,7 @@ TEST(Trainer, FineTuningOnAnotherSuiteRemapsTheVocabulary) {
 
   Observation observation = ViewsObservation(16, 200, 90);
   observation.robot.finger_left_m = observation.robot.finger_right_m = 0.03;
-  for (const std::string& task : {"pick_ketchup_into_basket", "red_cube_on_plate"}) {
+  for (const char* task : {"pick_ketchup_into_basket", "red_cube_on_plate"}) {
     const sim::TaskSpec& spec = sim::FindTask(task);
     std::vector<std::vector<float>> actions;
     for (const std::string& dir : {base.out_dir, tuned.out_dir}) {
@@ -609,14 +698,15 @@ TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
   std::filesystem::create_directories(dir);
   ModelManifest manifest;
   manifest.system = "s1";
-  manifest.action_dim = 14;
+  manifest.action_dim = 9;
   WriteManifest(manifest, dir + "/manifest.json");
   std::ofstream(dir + "/model.pt") << "x";
   try {
     ReadManifest(dir);
     FAIL();
   } catch (const std::invalid_argument& error) {
-    EXPECT_NE(std::string(error.what()).find("action_dim is 14, the arm takes 7"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("action_dim is 9, an arm takes 7 (two arms 14)"), std::string::npos)
+        << error.what();
   }
 }
 

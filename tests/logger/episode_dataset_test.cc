@@ -28,8 +28,14 @@ using LogWriter = ems::testing::TestLogWriter;
 uint8_t Pixel(int tick, int view, int i) { return static_cast<uint8_t>(tick * 31 + view * 17 + i); }
 
 // Episode 1: 5 executed ticks and an END; episode 2: 3 ticks, no END (the run was cut).
-void WriteRun(const std::string& path) {
+// With two arms the second arm's values are the first's plus 1 (positions, joints) or
+// negated (actions), the views are agentview and both wrists, and episode 1's tick
+// `one_arm_command_at` (if any) gets a 7-entry command.
+void WriteRun(const std::string& path, int arms = 1, int one_arm_command_at = -1) {
   LogWriter log(path);
+  const std::vector<std::string> views =
+      arms == 1 ? std::vector<std::string>{"agentview", "eye_in_hand"}
+                : std::vector<std::string>{"agentview", "left_eye_in_hand", "right_eye_in_hand"};
   for (int64_t episode = 1; episode <= 2; ++episode) {
     task_t task{};
     task.episode_id = episode;
@@ -43,9 +49,9 @@ void WriteRun(const std::string& path) {
       camera_frame_t frame{};
       frame.episode_id = episode;
       frame.tick = t;
-      frame.num_views = 2;
-      frame.view_names = {"agentview", "eye_in_hand"};
-      for (int v = 0; v < 2; ++v) {
+      frame.num_views = static_cast<int>(views.size());
+      frame.view_names = views;
+      for (int v = 0; v < frame.num_views; ++v) {
         image_t image{};
         image.width = 4;
         image.height = 4;
@@ -59,25 +65,31 @@ void WriteRun(const std::string& path) {
       robot_state_t state{};
       state.episode_id = episode;
       state.tick = t;
-      state.num_arms = 1;
-      state.ee_position_m = {{0.1 * t, 0.2, 0.9}};
-      state.ee_quaternion_wxyz = {{1, 0, 0, 0}};
-      state.ee_axis_angle_rad = {{0.0, 0.0, 0.01 * t}};
-      state.ee_linear_velocity_m_s = {{0, 0, 0}};
-      state.ee_angular_velocity_rad_s = {{0, 0, 0}};
-      state.gripper_fingers_m = {{0.04, 0.039}};
-      state.gripper_closed = {false};
-      state.num_joints = 7;
-      state.joint_position_rad = std::vector<double>(7, 0.5 + t);
-      state.joint_velocity_rad_s = std::vector<double>(7, 0.0);
+      state.num_arms = arms;
+      state.num_joints = 7 * arms;
+      for (int arm = 0; arm < arms; ++arm) {
+        state.ee_position_m.push_back({0.1 * t + arm, 0.2, 0.9});
+        state.ee_quaternion_wxyz.push_back({1, 0, 0, 0});
+        state.ee_axis_angle_rad.push_back({0.0, 0.0, 0.01 * t + arm});
+        state.ee_linear_velocity_m_s.push_back({0, 0, 0});
+        state.ee_angular_velocity_rad_s.push_back({0, 0, 0});
+        state.gripper_fingers_m.push_back({0.04, 0.039 - 0.01 * arm});
+        state.gripper_closed.push_back(false);
+        for (int j = 0; j < 7; ++j) state.joint_position_rad.push_back(0.5 + t + arm);
+      }
+      state.joint_velocity_rad_s = std::vector<double>(7 * arms, 0.0);
       log.Write(ems::channels::kRobotState, state);
       if (t == ticks) break;  // the terminal state gets no command
       arm_command_t command{};
       command.episode_id = episode;
       command.tick = t;
       command.source = arm_command_t::SOURCE_FAST;
-      command.action_dim = 7;
       command.action = {0.1f * t, -0.1f, 0, 0, 0, 0, t < 3 ? -1.0f : 1.0f};
+      const bool one_arm = episode == 1 && t == one_arm_command_at;
+      for (int arm = 1; arm < arms && !one_arm; ++arm) {
+        for (int k = 0; k < 7; ++k) command.action.push_back(-command.action[k]);
+      }
+      command.action_dim = static_cast<int>(command.action.size());
       log.Write(ems::channels::kArmCommand, command);
     }
     if (episode == 1) {
@@ -136,6 +148,76 @@ TEST(EpisodeDataset, ALoggedRunConvertsToExactlyTheLoggedTicksAndValues) {
   EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 0], 0.2f);                // ee_pos x of tick 2
   EXPECT_FLOAT_EQ(demos.proprio[8 * 2 + 5], 0.02f);               // ee_ori z of tick 2
   EXPECT_EQ(demos.images[(2 * 2 + 0) * 48 + 7], Pixel(2, 0, 7));  // 4 px views are not resized
+}
+
+// Two arms: the second arm's state is obs/robot1_*, actions are 14 wide (the first
+// arm's 7 then the second's), the views are the three cameras, and the training read
+// gives 2 x 8 proprio values and 14 action entries per sample, in arm order.
+TEST(EpisodeDataset, TwoArmsConvertToTheSecondArmsObsAndFourteenActionEntries) {
+  const std::string log_path = Temp("two_arms.lcm"), h5_path = Temp("two_arms.h5");
+  WriteRun(log_path, 2);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  ASSERT_EQ(log.episodes.size(), 2u);
+  const EpisodeRecordLog& first = log.episodes[0];
+  ASSERT_EQ(first.ticks.size(), 5u);
+  EXPECT_TRUE(first.incomplete_ticks.empty());
+  ASSERT_EQ(first.ticks[2].num_arms(), 2);
+  EXPECT_EQ(first.ticks[2].further_arms[0].ee_position_m[0], 1.2);
+  EXPECT_EQ(first.ticks[2].further_arms[0].action[0], -0.2f);
+
+  WriteRobomimicHdf5(h5_path, {&first}, {"run"});
+  H5::H5File file(h5_path, H5F_ACC_RDONLY);
+  H5::DataSet actions_set = file.openDataSet("data/demo_0/actions");
+  hsize_t dims[2];
+  actions_set.getSpace().getSimpleExtentDims(dims);
+  EXPECT_EQ(dims[0], 5u);
+  EXPECT_EQ(dims[1], 14u);
+  std::vector<double> actions(70), joints(35), second_joints(35), second_pos(15);
+  actions_set.read(actions.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/obs/joint_states").read(joints.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/obs/robot1_joint_states").read(second_joints.data(), H5::PredType::NATIVE_DOUBLE);
+  file.openDataSet("data/demo_0/obs/robot1_ee_pos").read(second_pos.data(), H5::PredType::NATIVE_DOUBLE);
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_FLOAT_EQ(actions[14 * t], 0.1f * t);
+    EXPECT_FLOAT_EQ(actions[14 * t + 7], -0.1f * t);
+    EXPECT_EQ(actions[14 * t + 13], t < 3 ? 1.0 : -1.0);
+    EXPECT_EQ(joints[7 * t], 0.5 + t);
+    EXPECT_EQ(second_joints[7 * t], 1.5 + t);
+    EXPECT_DOUBLE_EQ(second_pos[3 * t], 0.1 * t + 1);
+  }
+  int32_t num_arms = 0;
+  file.openGroup("data/demo_0").openAttribute("num_arms").read(H5::PredType::NATIVE_INT32, &num_arms);
+  EXPECT_EQ(num_arms, 2);
+  EXPECT_TRUE(file.nameExists("data/demo_0/obs/right_eye_in_hand_rgb"));
+
+  const TrainingDemos demos = ReadRobomimicHdf5(h5_path, 4);
+  EXPECT_EQ(demos.num_arms, 2);
+  ASSERT_EQ(demos.samples(), 5u);
+  EXPECT_EQ(demos.view_names,
+            (std::vector<std::string>{"agentview_rgb", "left_eye_in_hand_rgb", "right_eye_in_hand_rgb"}));
+  EXPECT_FLOAT_EQ(demos.proprio[16 * 2 + 0], 0.2f);        // first arm's ee x, tick 2
+  EXPECT_FLOAT_EQ(demos.proprio[16 * 2 + 8 + 0], 1.2f);    // second arm's
+  EXPECT_FLOAT_EQ(demos.proprio[16 * 2 + 8 + 7], 0.029f);  // second arm's right finger
+  EXPECT_FLOAT_EQ(demos.actions[14 * 2 + 7], -0.2f);
+  EXPECT_EQ(demos.images[(2 * 3 + 2) * 48 + 7], Pixel(2, 2, 7));  // tick 2, right wrist view
+
+  // One-arm and two-arm datasets do not read as one.
+  const std::string one_arm_log = Temp("one_arm_for_mix.lcm"), one_arm_h5 = Temp("one_arm_for_mix.h5");
+  WriteRun(one_arm_log);
+  const EpisodeLog one_arm = ReadEpisodes(one_arm_log);
+  WriteRobomimicHdf5(one_arm_h5, {&one_arm.episodes[0]}, {"run"});
+  EXPECT_THROW(ReadRobomimicHdf5Files({h5_path, one_arm_h5}, 4), std::runtime_error);
+}
+
+// A command that does not act for every arm of the state is not the tick's action: the
+// tick is listed as incomplete, the others convert.
+TEST(EpisodeDataset, ACommandForFewerArmsThanTheStateLeavesItsTickIncomplete) {
+  const std::string log_path = Temp("two_arms_short_command.lcm");
+  WriteRun(log_path, 2, 3);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  ASSERT_EQ(log.episodes.size(), 2u);
+  EXPECT_EQ(log.episodes[0].ticks.size(), 4u);
+  EXPECT_EQ(log.episodes[0].incomplete_ticks, std::vector<int>{3});
 }
 
 // Privileged series are stored as obs/<name> and read back as goal positions only when

@@ -229,7 +229,8 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
             std::string::npos);
   EXPECT_NE(error_of(panda, {"robot=rm75"}).find("task red_cube_on_plate is set for robot panda"), std::string::npos);
   EXPECT_NE(error_of(panda, {"robot=ur5"}).find("expected panda or rm75"), std::string::npos);
-  // A two-arm task: 14-D actions through the fuser, and only the expert acts for two arms.
+  // A two-arm task: 14-D actions through the fuser; a learned model must act for two
+  // arms, a remote policy cannot.
   const std::string both_wrists = "render.cameras=[agentview, left_eye_in_hand, right_eye_in_hand]";
   const Experiment dual =
       LoadExperiment(rm75, {"suite=dual_arm", "fast_policy.kind=expert", both_wrists}, "/bin", "/tmp/run", url);
@@ -237,7 +238,10 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
   EXPECT_EQ(Process(single_arm, "fuser").config["action_dim"], 7);
   EXPECT_NE(error_of(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=ems-model",
                             std::string("slow_policy.model=") + EMS_SOURCE_DIR + "/models/s2"})
-                .find("needs kind expert"),
+                .find("models/s2 acts for 1 arm(s), the tasks have 2"),
+            std::string::npos);
+  EXPECT_NE(error_of(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=websocket"})
+                .find("needs kind expert or ems-model"),
             std::string::npos);
   // The single-arm wrist camera is not in a two-arm scene: named in the error.
   EXPECT_NE(error_of(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);

@@ -19,6 +19,7 @@
 #include "learning/action_fuser.h"
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
+#include "learning/model_manifest.h"
 #include "learning/policy.h"
 #include "learning/remote/websocket_config.h"
 #include "learning/switcher.h"
@@ -885,14 +886,26 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   s.fast_policy = ResolvePolicySlot(r, "fast_policy");
   s.fuser = ReadFuserConfig(r, experiment.clock);
   s.fuser.action_dim = robot::kSingleArmActionDim * s.plan.num_arms;  // 7 per arm
-  if (s.plan.num_arms > 1) {  // the learned models and remote policies act for one arm
-    for (const auto& [slot, policy] :
-         {std::make_pair("slow_policy", &s.slow_policy), std::make_pair("fast_policy", &s.fast_policy)}) {
-      if (policy->kind != "expert") {
-        Fail(path, std::string(slot) + ".kind",
-             "a task of " + std::to_string(s.plan.num_arms) + " arms needs kind expert (14-D actions); got " +
-                 policy->kind);
+  // A learned model acts for the arms it was trained for (its manifest's action_dim);
+  // remote policies act for one arm.
+  for (const auto& [slot, policy] :
+       {std::make_pair("slow_policy", &s.slow_policy), std::make_pair("fast_policy", &s.fast_policy)}) {
+    if (policy->kind == "ems-model") {
+      int action_dim = 0;
+      try {
+        action_dim = learning::ReadManifest(policy->model_path).action_dim;
+      } catch (const std::exception& error) {
+        Fail(path, std::string(slot) + ".model", error.what());
       }
+      if (action_dim != s.fuser.action_dim) {
+        Fail(path, std::string(slot) + ".model",
+             policy->model_path + " acts for " + std::to_string(action_dim / 7) + " arm(s), the tasks have " +
+                 std::to_string(s.plan.num_arms));
+      }
+    } else if (s.plan.num_arms > 1 && policy->kind != "expert") {
+      Fail(path, std::string(slot) + ".kind",
+           "a task of " + std::to_string(s.plan.num_arms) +
+               " arms needs kind expert or ems-model (14-D actions); got " + policy->kind);
     }
   }
   s.switcher = ResolveSwitcher(r, s.slow_policy);
