@@ -6,6 +6,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "learning/observation_features.h"
+
 namespace ems::learning {
 
 void WriteManifest(const ModelManifest& m, const std::string& path) {
@@ -79,6 +81,12 @@ ModelManifest ReadManifest(const std::string& model_dir) {
   if (m.action_dim != 7 && m.action_dim != 14) {
     throw std::invalid_argument(path + ": action_dim is " + std::to_string(m.action_dim) +
                                 ", an arm takes 7 (two arms 14)");
+  }
+  if (m.kind == "ems-model" && !m.proprio_mean.empty() &&
+      m.proprio_mean.size() != static_cast<size_t>(kProprioDim) * (m.action_dim / 7)) {
+    throw std::invalid_argument(path + ": " + std::to_string(m.proprio_mean.size()) +
+                                " proprio_mean entries for action_dim " + std::to_string(m.action_dim) + " (" +
+                                std::to_string(kProprioDim) + " per arm)");
   }
   if (m.executable < 1 || m.executable > m.chunk)
     throw std::invalid_argument(path + ": executable must be in 1..chunk");

@@ -51,6 +51,10 @@ RelabelStats RelabelEpisode(logger::EpisodeRecordLog& episode, Policy& teacher) 
   teacher.StartEpisode(EpisodeInfoOf(episode));
   double change_sum = 0;
   for (logger::TickRecord& tick : episode.ticks) {
+    if (tick.num_arms() != 1) {  // DAgger relabels one arm's actions
+      throw std::invalid_argument("episode " + std::to_string(episode.episode_id) + " has " +
+                                  std::to_string(tick.num_arms()) + " arms; relabelling is for one arm");
+    }
     if (teacher.needs_sim_state() && tick.sim_qpos.empty()) {
       throw std::invalid_argument("episode " + std::to_string(episode.episode_id) + " tick " +
                                   std::to_string(tick.tick) + " has no SIM_STATE, which the teacher " +

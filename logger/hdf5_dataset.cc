@@ -72,6 +72,8 @@ struct RobomimicWriter::Impl {
   explicit Impl(const std::string& path) : file(path, H5F_ACC_TRUNC), data(file.createGroup("data")) {}
   H5::H5File file;
   H5::Group data;
+  int num_arms = 0;                     // of the first demo: every demo of a file has its arms
+  std::vector<std::string> view_names;  // and its views
 };
 
 RobomimicWriter::RobomimicWriter(const std::string& path) : path_(path), partial_(path + ".partial") {
@@ -105,6 +107,13 @@ void RobomimicWriter::Add(const EpisodeRecordLog& e, const std::string& run_name
     if (t.num_arms() != arms)
       throw std::invalid_argument("the ticks of episode " + std::to_string(e.episode_id) +
                                   " differ in their arm count");
+  }
+  if (impl_->num_arms == 0) {
+    impl_->num_arms = arms;
+    impl_->view_names = e.ticks.front().view_names;
+  } else if (arms != impl_->num_arms || e.ticks.front().view_names != impl_->view_names) {
+    throw std::invalid_argument("episode " + std::to_string(e.episode_id) + " has other arms or views than the " +
+                                "dataset's first demo (" + std::to_string(impl_->num_arms) + " arm(s))");
   }
   try {
     const hsize_t T = e.ticks.size();
@@ -259,19 +268,23 @@ TrainingDemos ReadRobomimicHdf5(const std::string& path, int image_size, int max
       H5::Group demo = data.openGroup("demo_" + std::to_string(d));
       H5::Group obs = demo.openGroup("obs");
       H5::DataSet actions = demo.openDataSet("actions");
+      const std::string where = "HDF5 dataset " + path + ", demo_" + std::to_string(d) + ": ";
+      if (actions.getSpace().getSimpleExtentNdims() != 2)
+        throw std::runtime_error(where + "actions are not (T, 7 x arms)");
       hsize_t action_dims[2];
       actions.getSpace().getSimpleExtentDims(action_dims);
       const hsize_t T = action_dims[0];
       const int arms = static_cast<int>(action_dims[1] / 7);
-      if (actions.getSpace().getSimpleExtentNdims() != 2 || action_dims[1] % 7 != 0 || arms < 1) {
-        throw std::runtime_error("dataset actions of demo_" + std::to_string(d) + " are not (T, 7 x arms)");
-      }
+      if (action_dims[1] % 7 != 0 || arms < 1) throw std::runtime_error(where + "actions are not (T, 7 x arms)");
+      const std::vector<std::string> view_names = ViewNames(obs);
+      if (view_names.empty()) throw std::runtime_error(where + "no obs/*_rgb views");
       if (demos.num_arms == 0) {
         demos.num_arms = arms;
-        demos.view_names = ViewNames(obs);
-      } else if (arms != demos.num_arms) {
-        throw std::runtime_error("demo_" + std::to_string(d) + " has " + std::to_string(arms) + " arms, demo_0 " +
-                                 std::to_string(demos.num_arms));
+        demos.view_names = view_names;
+      } else if (arms != demos.num_arms || view_names != demos.view_names) {
+        throw std::runtime_error(where + std::to_string(arms) + " arm(s) and " + std::to_string(view_names.size()) +
+                                 " views, demo_0 " + std::to_string(demos.num_arms) + " and " +
+                                 std::to_string(demos.view_names.size()));
       }
       demos.demo_start.push_back(static_cast<int>(demos.samples()));
       demos.demo_length.push_back(static_cast<int>(T));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Table II's dual-arm row ("Stack Bowls Two" on two RM75s), learned:
-#   - Stage I: 200 bimanual expert demonstrations under the DART disturbance, through
+#   - Stage I: 100 bimanual expert demonstrations under the DART disturbance, through
 #     the process set (14-D actions, agentview and both wrists logged);
 #   - System 2: the keypoint CNN on the three views (22 proprio features, 14-D
 #     actions) predicting 20-action chunks, the slot executing 10 (the paper's chunk 20);
@@ -21,7 +21,7 @@ S2="$(realpath -m "$D/models/s2")"
 S1="$(realpath -m "$D/models/s1")"
 COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --aux-weight 0.3 --threads "${THREADS:-2}")
 
-step demos ./ems collect experiments/dual_arm/collect_dart.yaml --per-task 200 --out "$D/stage1" --parallel 2
+step demos ./ems collect experiments/dual_arm/collect_dart.yaml --per-task 100 --out "$D/stage1" --parallel "${COLLECT_SETS:-2}"
 step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs 6 --image-size 64 --predicted 20 \
   --warmup-steps 300 "${COMMON[@]}" --resume

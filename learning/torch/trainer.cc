@@ -129,10 +129,17 @@ void SaveModule(torch::nn::Module& module, const std::string& path) {
   archive.save_to(path);
 }
 
+std::string Joined(const std::vector<std::string>& words) {
+  std::string joined;
+  for (const std::string& word : words) joined += (joined.empty() ? "" : ", ") + word;
+  return joined;
+}
+
 // The manifest of the model a fine-tuning starts from; it must be the model this
-// training builds (system, sizes, architecture), or the weights do not fit. Two
-// exceptions, both handled by LoadMatching: a model may start one that predicts more (or
-// fewer) actions, its chunk-sized weights extended, and one of another vocabulary.
+// training builds (system, sizes, architecture, views), or the weights do not fit.
+// What may differ: the auxiliary head and keypoint tokens (a branch either side may
+// lack), the executed share of a chunk (a slot's setting), and, handled by
+// LoadMatching, the chunk (its chunk-sized weights extended) and the vocabulary.
 ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wanted) {
   const ModelManifest init = ReadManifest(init_dir);
   const auto mismatch = [&](const std::string& field, const std::string& have, const std::string& want) {
@@ -162,6 +169,7 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
     mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
   }
+  if (init.views != wanted.views) mismatch("views", Joined(init.views), Joined(wanted.views) + " (the data's)");
   const size_t proprio_dim = init.model_config.at("inputs").value("proprio_dim", kProprioDim);
   if (init.proprio_mean.size() != proprio_dim || init.proprio_std.size() != proprio_dim) {
     mismatch("proprio normalisation", std::to_string(init.proprio_mean.size()) + " entries",
@@ -171,8 +179,8 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
 }
 
 // Copies `from` into `to`, whose leading dimension holds `to_chunk` blocks where `from`
-// holds `from_chunk` (one block per predicted action: a row of query tokens, or the 7
-// outputs of a head): the common blocks are copied, extra ones repeat the last saved
+// holds `from_chunk` (one block per predicted action: a row of query tokens, or a head's
+// action_dim outputs): the common blocks are copied, extra ones repeat the last saved
 // action. False when the shapes are not such a pair.
 bool CopyChunkBlocks(const torch::Tensor& from, torch::Tensor& to, int from_chunk, int to_chunk) {
   if (from_chunk == to_chunk || from.dim() != to.dim() || from.dim() == 0) return false;
@@ -311,6 +319,7 @@ int PredictedChunk(const TrainConfig& config) {
 // Its inputs and outputs follow the data: its views, and 11 proprio features and 7
 // action entries per arm.
 ModelManifest NewManifest(const TrainConfig& config, int chunk, const logger::TrainingDemos& demos) {
+  if (demos.view_names.empty()) throw std::invalid_argument(config.data_path + " has no camera views");
   const std::vector<std::string> vocabulary = SuiteVocabulary(demos.tasks);
   ModelManifest manifest;
   manifest.views.clear();
@@ -422,6 +431,11 @@ torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartP
   } else if (start.fine_tuning) {
     mean = torch::tensor(start.init.proprio_mean, torch::kFloat);
     std = torch::tensor(start.init.proprio_std, torch::kFloat);
+  }
+  if (mean.numel() != dim || std.numel() != dim) {  // a checkpoint or model of other arms than the data's
+    throw std::invalid_argument("the proprio normalisation of " +
+                                std::string(start.resuming ? "the checkpoint's progress.json" : "--init") + " has " +
+                                std::to_string(mean.numel()) + " entries, the data's arms need " + std::to_string(dim));
   }
   manifest->proprio_mean.assign(mean.data_ptr<float>(), mean.data_ptr<float>() + dim);
   manifest->proprio_std.assign(std.data_ptr<float>(), std.data_ptr<float>() + dim);

@@ -89,6 +89,10 @@ int main(int argc, char** argv) {
                          {"executable", policy.executable_actions}};
     } else {
       const learning::ModelManifest manifest = learning::ReadManifest(source);  // checks the folder
+      if (manifest.action_dim != 7) {  // the protocol's observation carries one arm's state
+        throw std::invalid_argument(source + " acts for " + std::to_string(manifest.action_dim / 7) +
+                                    " arms; ems serve serves one-arm models");
+      }
       policy.kind = manifest.kind;
       policy.model_path = source;
       policy.executable_actions = 0;  // the manifest's

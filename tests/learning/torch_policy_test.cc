@@ -200,8 +200,9 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
 }
 
 // The tiny dataset for two arms (stack_bowls_two): three views (agentview, both wrists),
-// the first arm's action as before, the second arm's first entry its negative (its
-// gripper the same).
+// the first arm's action as before, the second arm's first entry its negative; each
+// arm's gripper entry follows its own fingers (closed: +1), and the second arm's fingers
+// are the first's the other way round, so only its own proprio tells its gripper.
 std::string TinyTwoArmDataset() {
   const std::string path = Temp("tiny_two_arms.h5");
   logger::RobomimicWriter writer(path);
@@ -224,9 +225,9 @@ std::string TinyTwoArmDataset() {
       tick.action[6] = t < 6 ? -1.0f : 1.0f;
       logger::ArmTick right;
       right.ee_position_m[1] = -0.44;
-      right.gripper_fingers_m[0] = right.gripper_fingers_m[1] = tick.gripper_fingers_m[0];
+      right.gripper_fingers_m[0] = right.gripper_fingers_m[1] = t < 6 ? 0.01 : 0.04;
       right.action[0] = -tick.action[0];
-      right.action[6] = tick.action[6];
+      right.action[6] = -tick.action[6];
       tick.further_arms = {right};
       episode.ticks.push_back(tick);
     }
@@ -237,8 +238,8 @@ std::string TinyTwoArmDataset() {
 }
 
 // A model trained on two arms' demos acts for both: 14 entries per action, each arm's
-// cue learnt (the second arm's the negative of the first's), its proprio read from both
-// arms of the observation; an observation of one arm is refused.
+// cue learnt (the second arm's the negative of the first's), each gripper from its own
+// arm's proprio; an observation of one arm is refused.
 TEST(Trainer, ATwoArmModelActsForBothArms) {
   TrainConfig config = TinyTraining("s1", "s1_two_arms", 60);
   config.data_path = TinyTwoArmDataset();
@@ -263,15 +264,19 @@ TEST(Trainer, ATwoArmModelActsForBothArms) {
     observation.images = {{"agentview", 16, 16, std::vector<uint8_t>(bytes, bright ? 230 : 20)},
                           {"left_eye_in_hand", 16, 16, std::vector<uint8_t>(bytes, 128)},
                           {"right_eye_in_hand", 16, 16, std::vector<uint8_t>(bytes, 128)}};
-    observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
+    // The first arm open, the second closed when bright; the other way round when dark.
+    observation.robot.finger_left_m = observation.robot.finger_right_m = bright ? 0.04 : 0.01;
     observation.further_arms.push_back(observation.robot);
     observation.further_arms[0].ee_position_m.y() = -0.44;
+    observation.further_arms[0].finger_left_m = observation.further_arms[0].finger_right_m = bright ? 0.01 : 0.04;
     const ActionChunk chunk = policy->Infer(observation);
     ASSERT_EQ(chunk.action_dim, 14);
     ASSERT_EQ(chunk.values.size(), 14u);
     EXPECT_EQ(ValidateChunk(chunk, 14), "");
     EXPECT_NEAR(chunk.values[0], bright ? 0.5 : -0.5, 0.15);
     EXPECT_NEAR(chunk.values[7], bright ? -0.5 : 0.5, 0.15);
+    EXPECT_LT(chunk.values[6] * (bright ? 1 : -1), -0.3) << "the first gripper follows the first arm's fingers";
+    EXPECT_GT(chunk.values[13] * (bright ? 1 : -1), 0.3) << "the second gripper follows the second arm's fingers";
     if (!bright) {
       observation.further_arms.clear();
       EXPECT_THROW(policy->Infer(observation), std::invalid_argument);

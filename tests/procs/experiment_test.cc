@@ -241,7 +241,7 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
                 .find("models/s2 acts for 1 arm(s), the tasks have 2"),
             std::string::npos);
   EXPECT_NE(error_of(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=websocket"})
-                .find("needs kind expert or ems-model"),
+                .find("needs kind expert, ems-model or torchscript"),
             std::string::npos);
   // The single-arm wrist camera is not in a two-arm scene: named in the error.
   EXPECT_NE(error_of(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);

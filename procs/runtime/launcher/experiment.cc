@@ -886,11 +886,11 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   s.fast_policy = ResolvePolicySlot(r, "fast_policy");
   s.fuser = ReadFuserConfig(r, experiment.clock);
   s.fuser.action_dim = robot::kSingleArmActionDim * s.plan.num_arms;  // 7 per arm
-  // A learned model acts for the arms it was trained for (its manifest's action_dim);
+  // A model file acts for the arms it was trained for (its manifest's action_dim);
   // remote policies act for one arm.
   for (const auto& [slot, policy] :
        {std::make_pair("slow_policy", &s.slow_policy), std::make_pair("fast_policy", &s.fast_policy)}) {
-    if (policy->kind == "ems-model") {
+    if (policy->kind == "ems-model" || policy->kind == "torchscript") {
       int action_dim = 0;
       try {
         action_dim = learning::ReadManifest(policy->model_path).action_dim;
@@ -905,7 +905,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
     } else if (s.plan.num_arms > 1 && policy->kind != "expert") {
       Fail(path, std::string(slot) + ".kind",
            "a task of " + std::to_string(s.plan.num_arms) +
-               " arms needs kind expert or ems-model (14-D actions); got " + policy->kind);
+               " arms needs kind expert, ems-model or torchscript (14-D actions); got " + policy->kind);
     }
   }
   s.switcher = ResolveSwitcher(r, s.slow_policy);
