@@ -27,6 +27,13 @@ step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs 6 --i
   --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s2 experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2" 50 2 -- \
   --set slow_policy.model="$S2"
+# Measured: 0/50 (released off target 38, dropped 8, never grasped 3); its losses still
+# falling (validation L1 0.0785): 10 more epochs from it.
+S2="$(realpath -m "$D/models/s2b")"
+step s2b ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2b" --init "$D/models/s2" --epochs 10 --image-size 64 \
+  --predicted 20 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
+step eval_s2b experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2b" 50 2 -- \
+  --set slow_policy.model="$S2"
 step s1 ./ems train s2 --data "$D/stage1.h5" --out "$D/models/s1" --epochs 5 --image-size 48 --ensemble --predicted 20 \
   --width 64 --layers 2 --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s1 experiments/pipeline/evaluate.sh experiments/dual_arm/s1_only.yaml "$D/eval50_s1" 50 2 -- \

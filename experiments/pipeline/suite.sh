@@ -5,7 +5,7 @@
 #   - System 2: models/s2 fine-tuned on them (2 epochs, then 4 more; the vocabulary
 #     grows by the suite's words, LoadMatching remaps the word embedding);
 #   - Stage II: System 2's disturbed rollouts on training seeds, the successful ones,
-#     and System 1 = models/s1 fine-tuned on them (distillation);
+#     and System 1 = models/s1 fine-tuned on them (distillation; 3 epochs, then 5 more);
 #   - the held-out evaluations (50 trials per task, seeds 100000-): S1-only, S2-only,
 #     fixed every-4 and EMS-DQN with the bundled switcher (its state has no task).
 # Resumable like competent.sh: each step leaves DATA/.done_<step>.
@@ -44,6 +44,13 @@ step dataset_s1 ./ems dataset build "$D"/stage2/round* --keep success --out "$D/
 step s1 ./ems train s1 --data "$D/stage2.h5" --out "$D/models/s1" --init models/s1 --epochs 3 --image-size 48 \
   --channels 16 --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
 step eval_s1 experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1" 50 2 -- "${ON_SUITE[@]}" \
+  --set fast_policy.model="$S1" --set fast_policy.executable=4
+# Measured on object: 37.4 % (never grasped 176), its losses still falling: 5 more
+# epochs from it at a lower rate, as the spatial System 1 (competent.sh, s1_v7b).
+S1="$(realpath -m "$D/models/s1b")"
+step s1b ./ems train s1 --data "$D/stage2.h5" --out "$D/models/s1b" --init "$D/models/s1" --epochs 5 --image-size 48 \
+  --channels 16 --predicted 4 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
+step eval_s1b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1b" 50 2 -- "${ON_SUITE[@]}" \
   --set fast_policy.model="$S1" --set fast_policy.executable=4
 
 BOTH=(--set slow_policy.model="$S2" --set fast_policy.model="$S1")
