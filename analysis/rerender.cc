@@ -42,15 +42,19 @@ logger::EpisodeRecordLog RerenderEpisode(const std::string& log_path, int64_t ep
     if (m.episode_id == episode_id) qpos_by_tick.emplace(m.tick, m.qpos);  // the first one of a tick
   });
   dispatcher.On<arm_command_t>(channels::kArmCommand, [&](const arm_command_t& m, const lcm::LogEvent&) {
-    if (m.episode_id == episode_id && m.action_dim == 7) commands.emplace(m.tick, m);
+    if (m.episode_id == episode_id && m.action_dim >= 7 && m.action_dim % 7 == 0) commands.emplace(m.tick, m);
   });
   dispatcher.Run(log_path, progress);
   if (!known) throw std::invalid_argument("no episode " + std::to_string(episode_id) + " (TASK) in " + log_path);
   if (qpos_by_tick.empty()) {
     throw std::invalid_argument("episode " + std::to_string(episode_id) + " has no SIM_STATE in " + log_path);
   }
-  const sim::World world(sim::FindTask(episode.task));
-  sim::OffscreenRenderer renderer(world.model(), config);
+  const sim::TaskSpec& task = sim::FindTask(episode.task);
+  const sim::World world(task);
+  // A two-arm scene has no single wrist camera: unless told others, its own cameras.
+  sim::RenderConfig render = config;
+  if (task.num_arms > 1 && render.cameras == sim::RenderConfig().cameras) render.cameras = sim::TaskCameras(task);
+  sim::OffscreenRenderer renderer(world.model(), render);
   const int executed = episode.ended ? episode.steps : (commands.empty() ? 0 : commands.rbegin()->first + 1);
   for (int tick = 0; tick < executed; ++tick) {
     const auto state = qpos_by_tick.find(tick);
@@ -66,13 +70,22 @@ logger::EpisodeRecordLog RerenderEpisode(const std::string& log_path, int64_t ep
     }
     logger::TickRecord record;
     record.tick = tick;
-    record.view_names = config.cameras;
+    record.view_names = render.cameras;
     for (sim::RgbImage& view : renderer.Render(state->second)) {
       record.image_width = view.width;
       record.image_height = view.height;
       record.views_rgb.push_back(std::move(view.pixels));
     }
-    std::copy(command->second.action.begin(), command->second.action.end(), record.action);
+    const std::vector<float>& action = command->second.action;
+    if (static_cast<int>(action.size()) != 7 * task.num_arms) {
+      episode.incomplete_ticks.push_back(tick);  // a command for other arms than the task's
+      continue;
+    }
+    std::copy(action.begin(), action.begin() + 7, record.action);
+    record.further_arms.resize(task.num_arms - 1);
+    for (int arm = 1; arm < task.num_arms; ++arm) {
+      std::copy(action.begin() + 7 * arm, action.begin() + 7 * (arm + 1), record.further_arms[arm - 1].action);
+    }
     record.action_source = command->second.source;
     episode.ticks.push_back(std::move(record));
   }
