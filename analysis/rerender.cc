@@ -81,11 +81,7 @@ logger::EpisodeRecordLog RerenderEpisode(const std::string& log_path, int64_t ep
       episode.incomplete_ticks.push_back(tick);  // a command for other arms than the task's
       continue;
     }
-    std::copy(action.begin(), action.begin() + 7, record.action);
-    record.further_arms.resize(task.num_arms - 1);
-    for (int arm = 1; arm < task.num_arms; ++arm) {
-      std::copy(action.begin() + 7 * arm, action.begin() + 7 * (arm + 1), record.further_arms[arm - 1].action);
-    }
+    record.SetActions(action);
     record.action_source = command->second.source;
     episode.ticks.push_back(std::move(record));
   }

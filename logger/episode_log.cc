@@ -15,6 +15,15 @@
 
 namespace ems::logger {
 
+void TickRecord::SetActions(const std::vector<float>& command) {
+  const int arms = static_cast<int>(command.size()) / 7;
+  if (num_arms() < arms) further_arms.resize(arms - 1);
+  for (int arm = 0; arm < arms; ++arm) {
+    float* own = arm == 0 ? action : further_arms[arm - 1].action;
+    std::copy(command.begin() + 7 * arm, command.begin() + 7 * (arm + 1), own);
+  }
+}
+
 namespace {
 
 struct Partial {
@@ -106,15 +115,10 @@ class EpisodeCollector {
     if (p.parts[m.tick] & 4) return;  // re-sent after a loss: the first one executed
     TickRecord& t = p.ticks[m.tick];
     t.tick = m.tick;
-    const int arms = m.action_dim / 7;
-    if (static_cast<int>(t.further_arms.size()) < arms - 1) t.further_arms.resize(arms - 1);
-    for (int arm = 0; arm < arms; ++arm) {
-      float* action = arm == 0 ? t.action : t.further_arms[arm - 1].action;
-      std::copy(m.action.begin() + 7 * arm, m.action.begin() + 7 * (arm + 1), action);
-    }
+    t.SetActions(m.action);
     t.action_source = m.source;
     p.parts[m.tick] |= 4;
-    p.command_arms[m.tick] = arms;
+    p.command_arms[m.tick] = m.action_dim / 7;
   }
 
   void OnSimState(const sim_state_t& m) {

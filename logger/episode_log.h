@@ -40,6 +40,9 @@ struct TickRecord {
   std::vector<double> sim_qpos, sim_qvel;
   std::vector<ArmTick> further_arms;  // arms 1.. (empty for one arm)
   int num_arms() const { return 1 + static_cast<int>(further_arms.size()); }
+  // An executed command of 7 entries per arm, the first arm's first: into `action` and
+  // further_arms (grown to the command's arms when it has fewer).
+  void SetActions(const std::vector<float>& command);
 };
 
 // A per-tick series the dataset stores beside the logged observations, as obs/<name>

@@ -551,12 +551,10 @@ TEST(Trainer, FineTuningExtendsTheChunkByRepeatingTheLastAction) {
 TEST(Trainer, FineTuningOnAnotherSuiteRemapsTheVocabulary) {
   const TrainConfig base = TinySystemOne("s1_vocab_spatial");
   Train(base);
-  TrainConfig tuned = base;
+  TrainConfig tuned = FineTuning(base, "s1_vocab_object", base.out_dir);
   tuned.data_path = TinyDataset(0.0, false, "pick_ketchup_into_basket");
-  tuned.out_dir = Temp("s1_vocab_object");
   tuned.epochs = 1;
   tuned.learning_rate = 0.0;
-  tuned.init_dir = base.out_dir;
   Train(tuned);
   const ModelManifest before = ReadManifest(base.out_dir), after = ReadManifest(tuned.out_dir);
   EXPECT_NE(after.vocabulary, before.vocabulary);
