@@ -75,6 +75,12 @@ robot::ArmState ArmOf(const robot_state_t& m, int arm) {
   return s;
 }
 
+std::vector<robot::ArmState> ArmsOf(const robot_state_t& m) {
+  std::vector<robot::ArmState> arms = {ArmOf(m, 0)};
+  for (int arm = 1; arm < m.num_arms; ++arm) arms.push_back(ArmOf(m, arm));
+  return arms;
+}
+
 robot::ArmState FromMessage(const robot_state_t& m) {
   if (m.num_arms != 1 || m.num_joints != robot::kArmDof) {
     throw std::invalid_argument("robot_state_t: expected 1 arm and 7 joints, got " + std::to_string(m.num_arms) +

@@ -22,6 +22,7 @@ robot_state_t ToMessage(const std::vector<robot::ArmState>& arms, int64_t episod
 robot::ArmState FromMessage(const robot_state_t& message);
 // Arm `arm` of a one- or two-arm state (its slice of the joints); throws on a bad shape.
 robot::ArmState ArmOf(const robot_state_t& message, int arm);
+std::vector<robot::ArmState> ArmsOf(const robot_state_t& message);  // every arm, in order
 
 action_chunk_t ToMessage(const learning::ActionChunk& chunk, int64_t episode_id, int32_t observation_tick,
                          int64_t decision_id, int8_t source, int64_t inference_us, const std::string& model);

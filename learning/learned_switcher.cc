@@ -22,7 +22,9 @@ rl::Vector State(const SwitchInput& input, const rl::SwitcherStateLayout& layout
                  const rl::StateNormalization& normalization) {
   const rl::SwitcherContext context =
       history.Context(input.tick, input.max_steps, input.previous_system, input.task_index);
-  return layout.Normalized(input.state, context, normalization);
+  std::vector<robot::ArmState> arms = {input.state};
+  arms.insert(arms.end(), input.further_arms.begin(), input.further_arms.end());
+  return layout.Normalized(arms, context, normalization);
 }
 
 class TrainedSwitcher : public Switcher {
@@ -38,6 +40,7 @@ class TrainedSwitcher : public Switcher {
     return Output(action, q, state);
   }
   std::string algorithm() const override { return algorithm_; }
+  int state_arms() const override { return layout_.num_arms(); }
 
  private:
   rl::SwitcherModel model_;
@@ -72,6 +75,8 @@ class OnlineDqnSwitcher : public Switcher {
   }
   void Stop() override { trainer_.Checkpoint(); }
   std::string algorithm() const override { return "dqn-online"; }
+  int state_arms() const override { return trainer_.layout().num_arms(); }
+  std::string state_robot() const override { return trainer_.settings().robot; }
 
  private:
   rl::OnlineDqnTrainer trainer_;

@@ -23,7 +23,8 @@ struct SwitchInput {
   int tick = 0;
   int max_steps = 0;
   int8_t previous_system = kSystemNone;
-  robot::ArmState state;
+  robot::ArmState state;                      // the first (with two arms, the left) arm
+  std::vector<robot::ArmState> further_arms;  // the others, in order (robot_state_t's)
 };
 
 struct SwitchOutput {
@@ -53,6 +54,10 @@ class Switcher {
   virtual void EndEpisode(const SwitchEpisodeEnd&) {}
   // Called once before the process exits: learning switchers save their state.
   virtual void Stop() {}
+  // The arms its state reads (0: none, a schedule) and the robot whose joint ranges
+  // normalise it ("": fixed by a trained model's manifest), for the launcher's checks.
+  virtual int state_arms() const { return 0; }
+  virtual std::string state_robot() const { return ""; }
 };
 
 struct SwitcherConfig {

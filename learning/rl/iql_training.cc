@@ -114,7 +114,7 @@ void TrainIqlOffline(const IqlTraining& training) {
   SwitcherManifest manifest;
   manifest.algorithm = "iql";
   manifest.features = data.layout.names();
-  manifest.normalization = data.layout.DefaultNormalization();
+  manifest.normalization = data.normalization;  // the robot's ranges the transitions were made with
   manifest.config = ToJson(training.config);
   manifest.reward = RewardConfigFromJson(data.reward);
   WriteSwitcherModel(training.out_dir, manifest, learner.WeightsJson());

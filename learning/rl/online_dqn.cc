@@ -56,7 +56,7 @@ OnlineDqnSettings OnlineDqnSettingsFromJson(const nlohmann::json& j) {
   RewardConfigFromJson(ToJson(s.reward));
   if (s.checkpoint_every < 1) throw std::invalid_argument("online dqn settings: checkpoint_every must be >= 1");
   if (s.snapshot_every < 0) throw std::invalid_argument("online dqn settings: snapshot_every must be >= 0");
-  SwitcherStateLayout{s.state_features};  // names the bad group
+  SwitcherStateLayout{s.state_features, s.robot};  // names the bad group or robot
   return s;
 }
 
@@ -69,7 +69,7 @@ OnlineDqnTrainer::OnlineDqnTrainer(const std::string& dir)
           throw std::invalid_argument(dir + "/train_config.json: " + error.what());
         }
       }()),
-      layout_(settings_.state_features),
+      layout_(settings_.state_features, settings_.robot),
       learner_(layout_.dim(), settings_.dqn),
       price_(settings_.reward),
       started_(std::chrono::steady_clock::now()) {

@@ -19,6 +19,7 @@ struct OnlineDqnSettings {
   int snapshot_every = 0;                   // > 0: also keep the model every this many episodes in
                                             // DIR/snapshots/episode_NNNNN (for choosing one on validation seeds)
   std::vector<std::string> state_features;  // extra groups of the switcher state (SwitcherStateLayout)
+  std::string robot = "panda";              // whose joint ranges normalise the state (robot/arm_model.h)
 
   template <typename Archive>
   void Serialize(Archive* archive) {
@@ -27,6 +28,7 @@ struct OnlineDqnSettings {
     archive->Visit("checkpoint_every", &checkpoint_every);
     archive->Visit("snapshot_every", &snapshot_every);
     archive->Visit("state_features", &state_features);
+    archive->Visit("robot", &robot);
   }
 };
 nlohmann::json ToJson(const OnlineDqnSettings& settings);
@@ -58,6 +60,7 @@ class OnlineDqnTrainer {
 
   int episodes() const { return episodes_; }
   const SwitcherStateLayout& layout() const { return layout_; }
+  const OnlineDqnSettings& settings() const { return settings_; }
   DqnLearner& learner() { return learner_; }
   const SlowCallPrice& price() const { return price_; }
   void Checkpoint();  // learner + replay + counters, then the model export

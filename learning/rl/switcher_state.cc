@@ -16,7 +16,8 @@ const std::vector<std::string>& SwitcherStateNames() {
   return names;
 }
 
-StateNormalization DefaultStateNormalization() {
+StateNormalization DefaultStateNormalization(const std::string& robot) {
+  const robot::ArmModel& arm = robot::ArmByName(robot);
   StateNormalization n;
   // Workspace: table centre at x = y = 0, table top z = 0.8 m, home TCP 0.2 m above it.
   n.offset.segment<3>(0) << 0.0, 0.0, 0.95;
@@ -28,7 +29,7 @@ StateNormalization DefaultStateNormalization() {
   n.scale.segment<2>(15).setConstant(0.02);
   n.offset[17] = 0.5;
   n.scale[17] = 0.5;
-  const robot::JointVector lower = robot::PandaArm().lower_rad, upper = robot::PandaArm().upper_rad;
+  const robot::JointVector lower = arm.lower_rad, upper = arm.upper_rad;
   n.offset.segment<7>(18) = 0.5 * (lower + upper);
   n.scale.segment<7>(18) = 0.5 * (upper - lower);
   n.offset[25] = 0.5;  // progress 0..1 -> -1..1
@@ -106,33 +107,48 @@ void SwitcherHistory::Record(int system, int tick) {
 
 namespace {
 
-// Names of a group's features.
-std::vector<std::string> GroupNames(const std::string& group) {
-  if (group != "task") return {group};
+// Names of a group's features (`two_arms`: the layout has the group arm1).
+std::vector<std::string> GroupNames(const std::string& group, bool two_arms) {
   std::vector<std::string> names;
-  for (int i = 0; i < kTaskSlots; ++i) names.push_back("task_" + std::to_string(i));
+  if (group == "arm1") {
+    for (int i = 0; i < kArmFeatures; ++i) names.push_back("arm1_" + SwitcherStateNames()[i]);
+  } else if (group == "held") {
+    names = {"held"};
+    if (two_arms) names.push_back("arm1_held");
+  } else if (group == "task") {
+    for (int i = 0; i < kTaskSlots; ++i) names.push_back("task_" + std::to_string(i));
+  } else {
+    names = {group};
+  }
   return names;
+}
+
+double Held(const robot::ArmState& s) {
+  return s.gripper_closed && s.finger_left_m + s.finger_right_m > kHeldOpeningM ? 1.0 : 0.0;
 }
 
 }  // namespace
 
 const std::vector<std::string>& SwitcherStateLayout::Groups() {
-  static const std::vector<std::string> groups = {"held", "since_slow", "slow_calls", "task"};
+  static const std::vector<std::string> groups = {"arm1", "held", "since_slow", "slow_calls", "task"};
   return groups;
 }
 
-SwitcherStateLayout::SwitcherStateLayout(const std::vector<std::string>& extras) {
+SwitcherStateLayout::SwitcherStateLayout(const std::vector<std::string>& extras, const std::string& robot)
+    : robot_(robot) {
+  robot::ArmByName(robot);  // names the known ones
+  const bool two_arms = std::count(extras.begin(), extras.end(), "arm1") > 0;
   for (const std::string& group : Groups()) {
     const long count = std::count(extras.begin(), extras.end(), group);
     if (count > 1) throw std::invalid_argument("switcher state: feature group '" + group + "' named twice");
     if (count == 0) continue;
     extras_.push_back(group);
-    for (const std::string& name : GroupNames(group)) names_.push_back(name);
+    for (const std::string& name : GroupNames(group, two_arms)) names_.push_back(name);
   }
   for (const std::string& group : extras) {
     if (std::find(Groups().begin(), Groups().end(), group) == Groups().end()) {
       throw std::invalid_argument("switcher state: unknown feature group '" + group +
-                                  "' (known: held, since_slow, slow_calls, task)");
+                                  "' (known: arm1, held, since_slow, slow_calls, task)");
     }
   }
 }
@@ -146,7 +162,8 @@ SwitcherStateLayout SwitcherStateLayout::FromFeatureNames(const std::vector<std:
   std::vector<std::string> extras;
   size_t at = base.size();
   for (const std::string& group : Groups()) {
-    const std::vector<std::string> group_names = GroupNames(group);
+    const bool two_arms = std::find(extras.begin(), extras.end(), "arm1") != extras.end();
+    const std::vector<std::string> group_names = GroupNames(group, two_arms);
     if (at < names.size() && names[at] == group_names.front()) {
       if (names.size() - at < group_names.size() ||
           !std::equal(group_names.begin(), group_names.end(), names.begin() + static_cast<long>(at))) {
@@ -165,22 +182,33 @@ bool SwitcherStateLayout::has(const std::string& group) const {
 }
 
 StateNormalization SwitcherStateLayout::DefaultNormalization() const {
-  StateNormalization n = DefaultStateNormalization();
+  StateNormalization n = DefaultStateNormalization(robot_);
   n.offset.conservativeResize(dim());
   n.scale.conservativeResize(dim());
   // Every derived feature lies in [0, 1]: -> [-1, 1].
   n.offset.tail(dim() - kSwitcherStateDim).setConstant(0.5);
   n.scale.tail(dim() - kSwitcherStateDim).setConstant(0.5);
+  if (has("arm1")) {  // the second arm's features as the first arm's
+    n.offset.segment<kArmFeatures>(kSwitcherStateDim) = n.offset.head<kArmFeatures>();
+    n.scale.segment<kArmFeatures>(kSwitcherStateDim) = n.scale.head<kArmFeatures>();
+  }
   return n;
 }
 
-Vector SwitcherStateLayout::Raw(const robot::ArmState& s, const SwitcherContext& c) const {
+Vector SwitcherStateLayout::Raw(const std::vector<robot::ArmState>& arms, const SwitcherContext& c) const {
+  if (static_cast<int>(arms.size()) != num_arms()) {
+    throw std::invalid_argument("switcher state: a layout of " + std::to_string(num_arms()) +
+                                " arm(s) given a robot state of " + std::to_string(arms.size()));
+  }
   Vector x(dim());
-  x.head(kSwitcherStateDim) = RawSwitcherState(s, c.tick, c.max_steps, c.previous_system);
+  x.head(kSwitcherStateDim) = RawSwitcherState(arms[0], c.tick, c.max_steps, c.previous_system);
   int at = kSwitcherStateDim;
   for (const std::string& group : extras_) {
-    if (group == "held") {
-      x[at++] = s.gripper_closed && s.finger_left_m + s.finger_right_m > kHeldOpeningM ? 1.0 : 0.0;
+    if (group == "arm1") {
+      x.segment<kArmFeatures>(at) = RawSwitcherState(arms[1], 0, 0, -1).head<kArmFeatures>();
+      at += kArmFeatures;
+    } else if (group == "held") {
+      for (const robot::ArmState& arm : arms) x[at++] = Held(arm);
     } else if (group == "since_slow") {
       x[at++] = std::clamp(static_cast<double>(c.ticks_since_slow) / kSinceSlowTicks, 0.0, 1.0);
     } else if (group == "slow_calls") {
@@ -192,13 +220,22 @@ Vector SwitcherStateLayout::Raw(const robot::ArmState& s, const SwitcherContext&
   return x;
 }
 
-Vector SwitcherStateLayout::Normalized(const robot::ArmState& state, const SwitcherContext& context,
+Vector SwitcherStateLayout::Normalized(const std::vector<robot::ArmState>& arms, const SwitcherContext& context,
                                        const StateNormalization& n) const {
   if (n.offset.size() != dim() || n.scale.size() != dim()) {
     throw std::invalid_argument("switcher state: a normalisation of " + std::to_string(n.offset.size()) +
                                 " features for a layout of " + std::to_string(dim()));
   }
-  return (Raw(state, context) - n.offset).cwiseQuotient(n.scale);
+  return (Raw(arms, context) - n.offset).cwiseQuotient(n.scale);
+}
+
+Vector SwitcherStateLayout::Raw(const robot::ArmState& state, const SwitcherContext& context) const {
+  return Raw(std::vector<robot::ArmState>{state}, context);
+}
+
+Vector SwitcherStateLayout::Normalized(const robot::ArmState& state, const SwitcherContext& context,
+                                       const StateNormalization& n) const {
+  return Normalized(std::vector<robot::ArmState>{state}, context, n);
 }
 
 }  // namespace ems::learning::rl

@@ -27,16 +27,21 @@ namespace ems::learning::rl {
 // around the table, velocity and joint limits), so online learning needs no data
 // statistics; the manifest of a model stores the offsets and scales it was trained with.
 //
-// Derived features a layout may add after these 28 (SwitcherStateLayout), in this order:
+// Groups a layout may add after these 28 (SwitcherStateLayout), in this order:
+//   arm1_ee_x .. arm1_q7 (group "arm1") the second arm's 25 robot features, as the first
+//                        arm's ee_x .. q7 above: a two-arm task's switcher state. With
+//                        this group the base features are the first (left) arm's.
 //   held                 1 when the gripper is closed on something: it counts as closed
 //                        (robot_state_t's gripper_closed) with the fingers more than
-//                        kHeldOpeningM apart in all (also, briefly, while it closes)
+//                        kHeldOpeningM apart in all (also, briefly, while it closes);
+//                        with "arm1" also arm1_held, the second arm's
 //   since_slow           ticks since the last slow call (since the episode's start
 //                        before one) / 100, at most 1
 //   slow_calls           slow calls so far in the episode / 20, at most 1
 //   task_0..task_9       (group "task") one-hot task index in its suite. A deviation
 //                        from the paper, whose switcher sees the robot state only.
 constexpr int kSwitcherStateDim = 28;                  // the base features, every layout's first ones
+constexpr int kArmFeatures = 25;                       // per arm: ee_x .. q7 of the base features
 const std::vector<std::string>& SwitcherStateNames();  // the base features' names
 constexpr double kHeldOpeningM = 0.01;
 constexpr int kSinceSlowTicks = 100, kSlowCallsScale = 20, kTaskSlots = 10;
@@ -45,7 +50,9 @@ struct StateNormalization {
   Vector offset = Vector::Zero(kSwitcherStateDim);
   Vector scale = Vector::Ones(kSwitcherStateDim);
 };
-StateNormalization DefaultStateNormalization();  // of the base layout
+// Of the base layout; the joints' ranges are those of `robot` (robot/arm_model.h:
+// panda, rm75; throws std::invalid_argument for another name).
+StateNormalization DefaultStateNormalization(const std::string& robot = "panda");
 nlohmann::json ToJson(const StateNormalization& normalization);
 // Throws std::invalid_argument unless both vectors have `dim` positive-scale entries.
 StateNormalization StateNormalizationFromJson(const nlohmann::json& j, int dim = kSwitcherStateDim);
@@ -76,28 +83,37 @@ class SwitcherHistory {
 };
 
 // Which features a switcher sees: the 28 base ones, then the named extra groups
-// (held, since_slow, slow_calls, task) in that order.
+// (arm1, held, since_slow, slow_calls, task) in that order.
 class SwitcherStateLayout {
  public:
-  SwitcherStateLayout() = default;  // the base features only
-  // Throws std::invalid_argument naming an unknown or repeated group.
-  explicit SwitcherStateLayout(const std::vector<std::string>& extras);
+  SwitcherStateLayout() = default;  // the base features only, of one Panda
+  // Throws std::invalid_argument naming an unknown or repeated group, or an unknown robot
+  // (whose joint ranges the default normalisation uses).
+  explicit SwitcherStateLayout(const std::vector<std::string>& extras, const std::string& robot = "panda");
   // From a model's or a dataset's feature names; throws std::invalid_argument when they
   // are not the base names followed by whole groups in order.
   static SwitcherStateLayout FromFeatureNames(const std::vector<std::string>& names);
   static const std::vector<std::string>& Groups();  // every extra group, in order
 
   int dim() const { return static_cast<int>(names_.size()); }
+  int num_arms() const { return has("arm1") ? 2 : 1; }
   const std::vector<std::string>& names() const { return names_; }
   const std::vector<std::string>& extras() const { return extras_; }
   bool has(const std::string& group) const;
   StateNormalization DefaultNormalization() const;
+  // `arms`: the arms of the robot state, first one first. Throws std::invalid_argument
+  // when there are not num_arms() of them.
+  Vector Raw(const std::vector<robot::ArmState>& arms, const SwitcherContext& context) const;
+  Vector Normalized(const std::vector<robot::ArmState>& arms, const SwitcherContext& context,
+                    const StateNormalization& n) const;
+  // One arm's state: a layout of one arm.
   Vector Raw(const robot::ArmState& state, const SwitcherContext& context) const;
   Vector Normalized(const robot::ArmState& state, const SwitcherContext& context, const StateNormalization& n) const;
 
  private:
   std::vector<std::string> extras_;
   std::vector<std::string> names_ = SwitcherStateNames();
+  std::string robot_ = "panda";
 };
 
 // previous_system: 0 fast, 1 slow, anything else none.

@@ -99,14 +99,14 @@ TransitionEpisode EpisodeFromLog(const LoggedEpisode& e, int64_t id, const std::
     if (state == e.states.end()) throw std::invalid_argument("no ROBOT_STATE at boundary tick " + std::to_string(tick));
     const int action = decision->system == switch_decision_t::SYSTEM_SLOW ? 1 : 0;
     const SwitcherContext context = history.Context(tick, e.max_steps, decision->previous_system, e.task_index);
-    records.push_back({layout.Normalized(FromMessage(state->second), context, normalization), action, tick});
+    records.push_back({layout.Normalized(ArmsOf(state->second), context, normalization), action, tick});
     history.Record(action, tick);
   }
   const robot_state_t& last = e.states.rbegin()->second;
   const int8_t last_system = static_cast<int8_t>(records.back().action);
   const SwitcherContext context = history.Context(e.end.steps, e.max_steps, last_system, e.task_index);
   EpisodeOutcome outcome{e.end.steps, static_cast<bool>(e.end.success), e.end.reason,
-                         layout.Normalized(FromMessage(last), context, normalization),
+                         layout.Normalized(ArmsOf(last), context, normalization),
                          std::vector<int>(e.idle_ticks.begin(), e.idle_ticks.end())};
   TransitionEpisode episode;
   episode.run = run_label;
@@ -274,6 +274,12 @@ D4rlData ReadD4rlHdf5(const std::string& path) {
           nlohmann::json::parse(ReadStringAttribute(file, "feature_names")).get<std::vector<std::string>>());
     } catch (const std::exception& error) {
       throw std::runtime_error(path + ": its feature_names are not a switcher state of this build: " + error.what());
+    }
+    try {
+      data.normalization = StateNormalizationFromJson(
+          nlohmann::json::parse(ReadStringAttribute(file, "state_normalization")), data.layout.dim());
+    } catch (const std::invalid_argument& error) {
+      throw std::runtime_error(path + ": its state_normalization does not fit its features: " + error.what());
     }
     const H5::DataSet actions_set = file.openDataSet("actions");
     hsize_t n = 0;

@@ -60,7 +60,8 @@ void WriteD4rlHdf5(const std::string& path, const std::vector<TransitionEpisode>
                    const SwitcherStateLayout& layout = SwitcherStateLayout());
 
 struct D4rlData {
-  SwitcherStateLayout layout;  // from feature_names
+  SwitcherStateLayout layout;        // from feature_names
+  StateNormalization normalization;  // the state_normalization the observations were made with
   std::vector<Transition> transitions;
   nlohmann::json episodes;  // the episodes attribute
   nlohmann::json reward;    // the reward attribute

@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <stdexcept>
 
 #include "ems/arm_command_t.hpp"
 #include "ems/boundary_t.hpp"
@@ -85,6 +86,13 @@ class SwitcherProcess {
     return true;
   }
 
+  // Every arm of the state: the switcher's layout reads the ones it was trained for.
+  static void SetArms(const robot_state_t& m, learning::SwitchInput* input) {
+    std::vector<robot::ArmState> arms = ArmsOf(m);
+    input->state = arms.front();
+    input->further_arms.assign(arms.begin() + 1, arms.end());
+  }
+
   void OnState(const robot_state_t& m) {
     if (!Admit(m.episode_id)) return;
     ArmOf(m, 0);  // validates the layout before we keep it
@@ -105,7 +113,7 @@ class SwitcherProcess {
     const auto task = tasks_.find(m.episode_id);
     end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
     end.last.task_index = task != tasks_.end() ? task->second.task_index : -1;
-    if (latest_state_) end.last.state = ArmOf(*latest_state_, 0);
+    if (latest_state_) SetArms(*latest_state_, &end.last);
     end.idle_ticks.assign(idle_ticks_.begin(), idle_ticks_.end());
     switcher_->EndEpisode(end);
     // At once, not at the next heartbeat: the runner ends the run on it (--await-learner).
@@ -136,10 +144,16 @@ class SwitcherProcess {
       input.task_index = task->second.task_index;
     }
     input.previous_system = boundary.previous_system;
-    // With two arms the switcher decides on the left arm's state (a simplification: the
-    // state layout is one arm's).
-    input.state = ArmOf(*latest_state_, 0);
-    const learning::SwitchOutput output = switcher_->Decide(input);
+    SetArms(*latest_state_, &input);
+    learning::SwitchOutput output;
+    try {
+      output = switcher_->Decide(input);
+    } catch (const std::invalid_argument& error) {  // e.g. a state of other arms than the layout's
+      ++node_.status().bad_messages;
+      node_.Log("cannot decide at tick " + std::to_string(boundary.tick) + ": " + error.what());
+      pending_.reset();
+      return;
+    }
     switch_decision_t decision{};
     decision.utime = boundary.utime;
     decision.episode_id = boundary.episode_id;

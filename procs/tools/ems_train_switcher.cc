@@ -53,7 +53,9 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   of the ticks; the curve logs the share and the price per episode. Episodes are rounded up to whole trials of every task.
   Episodes go trial by trial through the tasks (order=trials), so no task drifts out of
   the replay. --set (repeatable) passes an override to every launch, e.g.
-  log.cameras=false.
+  log.cameras=false. The state is normalised for the experiment's robot (the config's
+  "robot" overrides it), and a two-arm experiment's state gets the group arm1 (both
+  arms' features, learning/rl/switcher_state.h).
 Both write DIR/manifest.json + weights.json (a model folder for `switcher: {kind:
 dqn|iql, model: DIR}`), provenance.json, and a learning curve (iql: DIR/training.csv;
 dqn: DIR/learning_curve.csv). --resume continues from the checkpoint in DIR; without
@@ -147,23 +149,39 @@ DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
   if (has_checkpoint && !flags.GetBool("resume", false)) {
     throw std::invalid_argument(run.out_dir + " already holds a checkpoint: pass --resume or choose another --out");
   }
-  if (!has_checkpoint || !std::filesystem::exists(run.out_dir + "/train_config.json")) {
-    const OnlineDqnSettings settings = OnlineDqnSettingsFromJson(ReadConfigFile(flags));
-    WriteJsonFile(run.out_dir + "/train_config.json", ToJson(settings));
-  } else if (flags.Has("config")) {
-    std::printf("--resume: keeping %s/train_config.json (--config ignored)\n", run.out_dir.c_str());
-  }
   run.done = has_checkpoint ? ReadJsonFile(run.out_dir + "/checkpoint/trainer.json").at("episodes").get<int>() : 0;
   run.bin_dir = std::filesystem::canonical("/proc/self/exe").parent_path().string();
   const char* root_env = std::getenv("EMS_ROOT");
   const std::string root = root_env ? root_env : std::filesystem::current_path().string();
   run.overrides = {"order=trials"};
   for (const std::string& set : flags.GetAll("set")) run.overrides.push_back(set);
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";  // resolution only: nothing is sent
+  if (!has_checkpoint || !std::filesystem::exists(run.out_dir + "/train_config.json")) {
+    nlohmann::json config = ReadConfigFile(flags);
+    // The experiment's robot and arms set the state, unless the config names them.
+    std::vector<std::string> plain = run.overrides;
+    plain.insert(plain.end(), {"switcher.kind=always-fast", "switcher.train_dir=\"\"", "switcher.model=\"\""});
+    const YAML::Node resolved =
+        ems::launcher::LoadExperiment(run.experiment_path, plain, run.bin_dir, run.out_dir, url, root).resolved;
+    if (!config.contains("robot")) config["robot"] = resolved["robot"].as<std::string>();
+    const auto tasks = resolved["tasks"].as<std::vector<std::string>>();
+    const int num_arms = tasks.empty() ? ems::sim::TasksInSuite(resolved["suite"].as<std::string>()).front()->num_arms
+                                       : ems::sim::FindTask(tasks.front()).num_arms;
+    auto features = config.value("state_features", std::vector<std::string>());
+    if (num_arms == 2 && std::find(features.begin(), features.end(), "arm1") == features.end()) {
+      features.insert(features.begin(), "arm1");
+      config["state_features"] = features;
+    }
+    const OnlineDqnSettings settings = OnlineDqnSettingsFromJson(config);
+    WriteJsonFile(run.out_dir + "/train_config.json", ToJson(settings));
+  } else if (flags.Has("config")) {
+    std::printf("--resume: keeping %s/train_config.json (--config ignored)\n", run.out_dir.c_str());
+  }
   run.overrides.insert(run.overrides.end(),
                        {"switcher.kind=dqn", "switcher.train_dir=" + run.out_dir, "switcher.model=\"\""});
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
-  const ems::launcher::Experiment experiment = ems::launcher::LoadExperiment(
-      run.experiment_path, run.overrides, run.bin_dir, run.out_dir, "udpm://239.255.76.67:7667?ttl=0", root);
+  const ems::launcher::Experiment experiment =
+      ems::launcher::LoadExperiment(run.experiment_path, run.overrides, run.bin_dir, run.out_dir, url, root);
   const auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
   run.num_tasks =
       tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size() : tasks.size();

@@ -1,6 +1,7 @@
-// The switcher state's derived features (held, since_slow, slow_calls, task) and the
+// The switcher state's derived features (arm1, held, since_slow, slow_calls, task) and the
 // layouts that name them: known values, the history of slow calls, names that round
 // trip and bad names that are errors; models and logs in a layout with extras.
+#include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "ems/task_t.hpp"
 #include "learning/rl/switcher_model.h"
 #include "learning/rl/switcher_state.h"
+#include "robot/arm_model.h"
 #include "learning/rl/transition_log.h"
 #include "learning/switcher.h"
 #include "lcmtypes/convert.h"
@@ -48,6 +50,84 @@ TEST(SwitcherState, HeldIsOneOnlyWhenTheGripperIsClosedOnSomething) {
   // The base features are the base layout's, unchanged.
   const Vector base = RawSwitcherState(Fingers(0.022), 0, 0, -1);
   EXPECT_TRUE(layout.Raw(Fingers(0.022), context).head(kSwitcherStateDim).isApprox(base));
+}
+
+// A second arm, unlike the first in every feature the layout reads.
+robot::ArmState SecondArm() {
+  robot::ArmState s;
+  s.ee_position_m = Eigen::Vector3d(0.1, -0.25, 0.9);
+  s.ee_orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  s.ee_linear_velocity_m_s = Eigen::Vector3d(0.2, 0.0, -0.1);
+  s.ee_angular_velocity_rad_s = Eigen::Vector3d(0.0, 0.3, 0.0);
+  s.finger_left_m = s.finger_right_m = 0.02;
+  s.gripper_closed = true;
+  for (int i = 0; i < 7; ++i) s.joints_rad[i] = 0.1 * (i + 1);
+  return s;
+}
+
+TEST(SwitcherState, TheArm1GroupIsTheSecondArmsFeaturesAndItsHeld) {
+  const SwitcherStateLayout layout({"held", "arm1"});
+  ASSERT_EQ(layout.extras(), (std::vector<std::string>{"arm1", "held"}));
+  ASSERT_EQ(layout.dim(), kSwitcherStateDim + kArmFeatures + 2);
+  EXPECT_EQ(layout.num_arms(), 2);
+  EXPECT_EQ(layout.names()[kSwitcherStateDim], "arm1_ee_x");
+  EXPECT_EQ(layout.names()[kSwitcherStateDim + kArmFeatures - 1], "arm1_q7");
+  EXPECT_EQ(layout.names()[kSwitcherStateDim + kArmFeatures], "held");
+  EXPECT_EQ(layout.names().back(), "arm1_held");
+  SwitcherContext context;
+  context.tick = 10;
+  context.max_steps = 400;
+  context.previous_system = 1;
+  const robot::ArmState left = Fingers(0.04), right = SecondArm();
+  const Vector x = layout.Raw({left, right}, context);
+  // The base features are the first arm's with the episode's progress and system.
+  EXPECT_TRUE(x.head(kSwitcherStateDim).isApprox(RawSwitcherState(left, 10, 400, 1)));
+  // The second arm's, by hand: position, the rotation's first column, velocities, fingers, joints.
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 0], 0.1);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 1], -0.25);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 2], 0.9);
+  EXPECT_NEAR(x[kSwitcherStateDim + 3], std::cos(0.5), 1e-12);
+  EXPECT_NEAR(x[kSwitcherStateDim + 4], std::sin(0.5), 1e-12);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 9], 0.2);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 13], 0.3);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 15], 0.02);
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 17], 1.0);         // gripper closed
+  EXPECT_DOUBLE_EQ(x[kSwitcherStateDim + 24], 0.7);         // q7
+  EXPECT_EQ(x[kSwitcherStateDim + kArmFeatures], 0.0);      // the left hand is open
+  EXPECT_EQ(x[kSwitcherStateDim + kArmFeatures + 1], 1.0);  // the right one holds a bowl
+  // The arms must be the layout's: one arm for a two-arm layout, two for a one-arm one.
+  EXPECT_THROW(layout.Raw(left, context), std::invalid_argument);
+  EXPECT_THROW(SwitcherStateLayout({"held"}).Raw({left, right}, context), std::invalid_argument);
+  // The names round trip; arm1_held without arm1 is no layout.
+  EXPECT_EQ(SwitcherStateLayout::FromFeatureNames(layout.names()).names(), layout.names());
+  std::vector<std::string> one_arm_held = SwitcherStateNames();
+  one_arm_held.insert(one_arm_held.end(), {"held", "arm1_held"});
+  EXPECT_NE(ErrorOf(one_arm_held).find("unknown feature 'arm1_held'"), std::string::npos) << ErrorOf(one_arm_held);
+}
+
+TEST(SwitcherState, EachRobotsJointRangesNormaliseItsJoints) {
+  const robot::ArmModel& rm75 = robot::Rm75Arm();
+  const StateNormalization n = DefaultStateNormalization("rm75");
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_DOUBLE_EQ(n.offset[18 + i], 0.5 * (rm75.lower_rad[i] + rm75.upper_rad[i])) << i;
+    EXPECT_DOUBLE_EQ(n.scale[18 + i], 0.5 * (rm75.upper_rad[i] - rm75.lower_rad[i])) << i;
+  }
+  EXPECT_DOUBLE_EQ(n.scale[21], 135 * M_PI / 180);  // its joint 4: +-135 degrees
+  EXPECT_NEAR(DefaultStateNormalization("panda").offset[21], 0.5 * (-3.0718 - 0.0698), 1e-12);
+  EXPECT_TRUE(DefaultStateNormalization("panda").offset.isApprox(DefaultStateNormalization().offset));
+  EXPECT_THROW(DefaultStateNormalization("ur5"), std::invalid_argument);
+  EXPECT_THROW(SwitcherStateLayout({"held"}, "ur5"), std::invalid_argument);
+  // The second arm is normalised as the first; the derived features to [-1, 1].
+  const StateNormalization two = SwitcherStateLayout({"arm1", "held"}, "rm75").DefaultNormalization();
+  ASSERT_EQ(two.offset.size(), kSwitcherStateDim + kArmFeatures + 2);
+  EXPECT_TRUE(two.offset.segment(kSwitcherStateDim, kArmFeatures).isApprox(n.offset.head(kArmFeatures)));
+  EXPECT_TRUE(two.scale.segment(kSwitcherStateDim, kArmFeatures).isApprox(n.scale.head(kArmFeatures)));
+  EXPECT_DOUBLE_EQ(two.offset[kSwitcherStateDim + kArmFeatures + 1], 0.5);
+  // A two-arm switcher decides on both arms' states.
+  SwitcherManifest manifest;
+  manifest.features = SwitcherStateLayout({"arm1"}, "rm75").names();
+  manifest.normalization = SwitcherStateLayout({"arm1"}, "rm75").DefaultNormalization();
+  EXPECT_EQ(manifest.layout().num_arms(), 2);
 }
 
 TEST(SwitcherState, SinceSlowAndSlowCallsFollowTheEpisodesSlowCalls) {
@@ -248,6 +328,65 @@ TEST(SwitcherStateLayout, LogTransitionsCountTheLoggedSlowCalls) {
   EXPECT_TRUE(back.transitions[2].state.isApprox(t[2].state.cast<float>().cast<double>()));
   // A file's transitions must have the layout's width.
   EXPECT_THROW(WriteD4rlHdf5(h5_path, read.episodes, RewardConfig()), std::invalid_argument);
+}
+
+TEST(SwitcherStateLayout, TwoArmLogTransitionsHoldBothArmsAndTheRobotsNormalisation) {
+  const std::string dir = ems::testing::TempPath("rl_state_two_arms");
+  std::filesystem::create_directories(dir);
+  const std::string log_path = dir + "/log.lcm", h5_path = dir + "/transitions.h5";
+  {
+    ems::testing::TestLogWriter log(log_path);
+    task_t task{};
+    task.episode_id = 1;
+    task.task_name = "stack_bowls_two";
+    task.max_steps = 400;
+    log.Write(ems::channels::kTask, task);
+    for (int tick = 0; tick < 10; ++tick) {
+      log.Write(ems::channels::kRobotState, ToMessage({Fingers(0.04), SecondArm()}, 1, tick, tick * 50000));
+      if (tick % 5 == 0) {
+        switch_decision_t d{};
+        d.episode_id = 1;
+        d.tick = tick;
+        d.decision_id = tick / 5 + 1;
+        d.system = tick == 0 ? 1 : 0;
+        d.previous_system = tick == 0 ? -1 : 1;
+        d.algorithm = "test";
+        log.Write(ems::channels::kSwitchDecision, d);
+      }
+    }
+    episode_t end{};
+    end.episode_id = 1;
+    end.event = episode_t::EVENT_END;
+    end.steps = 10;
+    end.success = true;
+    end.reason = "success";
+    log.Write(ems::channels::kEpisode, end);
+  }
+  const SwitcherStateLayout layout({"arm1", "held"}, "rm75");
+  const LogTransitions read = ReadLogTransitions(log_path, "run", RewardConfig(), layout);
+  ASSERT_EQ(read.episodes.size(), 1u);
+  const std::vector<Transition>& t = read.episodes[0].transitions;
+  ASSERT_EQ(t.size(), 2u);
+  const StateNormalization n = layout.DefaultNormalization();
+  SwitcherContext context;
+  context.tick = 5;
+  context.max_steps = 400;
+  context.previous_system = 1;
+  EXPECT_TRUE(t[1].state.isApprox(layout.Normalized({Fingers(0.04), SecondArm()}, context, n)));
+  // By hand: the right arm's q7 of 0.7 rad over the RM75's +-360 degrees; its held bowl.
+  EXPECT_DOUBLE_EQ(t[1].state[kSwitcherStateDim + 24], 0.7 / (2 * M_PI));
+  EXPECT_DOUBLE_EQ(t[1].state[layout.dim() - 1], 1.0);
+  WriteD4rlHdf5(h5_path, read.episodes, RewardConfig(), layout);
+  const D4rlData back = ReadD4rlHdf5(h5_path);
+  EXPECT_EQ(back.layout.num_arms(), 2);
+  EXPECT_TRUE(back.normalization.offset.isApprox(n.offset));  // IQL's model keeps the robot's ranges
+  EXPECT_TRUE(back.normalization.scale.isApprox(n.scale));
+  // A one-arm layout does not read a two-arm log: its episodes are skipped, named.
+  const LogTransitions one_arm = ReadLogTransitions(log_path, "run", RewardConfig(), SwitcherStateLayout());
+  EXPECT_TRUE(one_arm.episodes.empty());
+  ASSERT_EQ(one_arm.skipped.size(), 1u);
+  EXPECT_NE(one_arm.skipped[0].find("a layout of 1 arm(s) given a robot state of 2"), std::string::npos)
+      << one_arm.skipped[0];
 }
 
 }  // namespace

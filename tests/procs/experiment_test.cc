@@ -247,6 +247,53 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
   EXPECT_NE(error_of(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);
 }
 
+// A learned switcher decides on the state of the arms, and robot, it was trained for:
+// the launcher refuses any other.
+TEST(Experiment, ALearnedSwitcherMustReadTheTasksArmsAndRobot) {
+  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  const std::string dual = WriteExperiment("switcher_arms",
+                                           "experiment: dual\n"
+                                           "robot: rm75\n"
+                                           "suite: dual_arm\n"
+                                           "render: {cameras: [agentview, left_eye_in_hand, right_eye_in_hand]}\n"
+                                           "slow_policy: {kind: expert, executable: 5, redundant: 1}\n"
+                                           "fast_policy: {kind: expert}\n"
+                                           "switcher: {kind: always-slow}\n");
+  const std::string spatial = WriteExperiment("switcher_arms_spatial", kRandom);
+  auto train_dir = [](const std::string& name, const std::string& config) {
+    const std::string dir = ems::testing::TempPath("switcher_arms_" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir + "/train_config.json") << config;
+    return dir;
+  };
+  auto error_of = [&](const std::string& path, const std::vector<std::string>& overrides) {
+    try {
+      LoadExperiment(path, overrides, "/bin", "/tmp/run", url);
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  const std::string both = train_dir("both", R"({"state_features": ["arm1", "held"], "robot": "rm75"})");
+  EXPECT_EQ(error_of(dual, {"switcher.kind=dqn", "switcher.train_dir=" + both}), "no error");
+  // The bundled switcher reads one Panda arm.
+  EXPECT_NE(
+      error_of(dual, {"switcher.kind=dqn", std::string("switcher.model=") + EMS_SOURCE_DIR + "/models/switcher_dqn"})
+          .find("reads the state of 1 arm(s), the tasks have 2 (a two-arm switcher has the state group arm1)"),
+      std::string::npos);
+  const std::string panda = train_dir("panda", R"({"state_features": ["arm1"], "robot": "panda"})");
+  EXPECT_NE(error_of(dual, {"switcher.kind=dqn", "switcher.train_dir=" + panda})
+                .find("normalises the state for robot panda, the experiment is rm75"),
+            std::string::npos);
+  EXPECT_NE(error_of(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + both})
+                .find("reads the state of 2 arm(s), the tasks have 1"),
+            std::string::npos);
+  const std::string unknown = train_dir("unknown", R"({"robot": "ur5"})");
+  EXPECT_NE(error_of(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + unknown}).find("expected panda or rm75"),
+            std::string::npos);
+}
+
 TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   const std::string path = WriteExperiment("log_cameras", kRandom);
   const std::string url = "udpm://239.255.76.67:7667?ttl=0";

@@ -543,7 +543,8 @@ procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string
 }
 
 // switcher: it must be constructible here (a missing model is an error before start-up).
-learning::SwitcherConfig ResolveSwitcher(Resolution& r, const learning::PolicyConfig& slow_policy) {
+learning::SwitcherConfig ResolveSwitcher(Resolution& r, const learning::PolicyConfig& slow_policy,
+                                         const RunPlan& plan) {
   YAML::Node node = r.config["switcher"];
   if (node["seed"] && node["seed"].IsScalar() && node["seed"].as<std::string>().rfind('-', 0) == 0) {
     Fail(r.path, "switcher.seed", "must be >= 0");
@@ -554,10 +555,22 @@ learning::SwitcherConfig ResolveSwitcher(Resolution& r, const learning::PolicyCo
   switcher.train_dir = RepoPath(r, switcher.train_dir);
   node["model"] = switcher.model_dir;
   node["train_dir"] = switcher.train_dir;
+  std::unique_ptr<learning::Switcher> made;
   try {
-    learning::MakeSwitcher(switcher);
+    made = learning::MakeSwitcher(switcher);
   } catch (const std::exception& error) {
     Fail(r.path, "switcher", error.what());
+  }
+  // A learned switcher's state is of the arms (and robot) it was trained on.
+  const std::string source = switcher.train_dir.empty() ? switcher.model_dir : switcher.train_dir;
+  if (made->state_arms() > 0 && made->state_arms() != plan.num_arms) {
+    Fail(r.path, "switcher",
+         source + " reads the state of " + std::to_string(made->state_arms()) + " arm(s), the tasks have " +
+             std::to_string(plan.num_arms) + " (a two-arm switcher has the state group arm1)");
+  }
+  if (!made->state_robot().empty() && made->state_robot() != plan.robot) {
+    Fail(r.path, "switcher",
+         source + " normalises the state for robot " + made->state_robot() + ", the experiment is " + plan.robot);
   }
   return switcher;
 }
@@ -908,7 +921,7 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
                " arms needs kind expert, ems-model or torchscript (14-D actions); got " + policy->kind);
     }
   }
-  s.switcher = ResolveSwitcher(r, s.slow_policy);
+  s.switcher = ResolveSwitcher(r, s.slow_policy, s.plan);
   const RestartPolicy restart = ReadRestart(r.config["restart"], path, "restart", RestartPolicy());
   ValidateProcesses(r, experiment.lcm_url);
   ValidateTimeouts(r);
