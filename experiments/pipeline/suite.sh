@@ -7,12 +7,14 @@
 #   - Stage II: System 2's disturbed rollouts on training seeds, the successful ones,
 #     and System 1 = models/s1 fine-tuned on them (distillation; 3 epochs, then 5 more);
 #   - the held-out evaluations (50 trials per task, seeds 100000-): S1-only, S2-only,
-#     fixed every-4 and EMS-DQN with the bundled switcher (its state has no task).
+#     fixed every-4 and EMS-DQN with the bundled switcher (its state has no task);
+#   - Stage III on the suite: the online DQN trained with the suite's two systems as the
+#     bundled one was, and its held-out evaluation.
 # Resumable like competent.sh: each step leaves DATA/.done_<step>.
 #   experiments/pipeline/suite.sh SUITE [DATA_DIR]     (default DATA_DIR: data/SUITE)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
-[[ $# -ge 1 ]] || { sed -n 2,13p "$0" >&2; exit 2; }
+[[ $# -ge 1 ]] || { sed -n 2,15p "$0" >&2; exit 2; }
 SUITE=$1
 D=${2:-data/$SUITE}
 mkdir -p "$D"
@@ -25,6 +27,11 @@ COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --a
 
 step demos ./ems collect experiments/collect/stage1_dart.yaml "${ON_SUITE[@]}" --per-task 200 --out "$D/stage1" --parallel 2
 step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
+# The dataset holds the frames: a stage's camera logs (about 5 GB per 1000 episodes) go
+# once it is built, unless KEEP_CAMERA_LOGS=1 (`ems video --rerender` renders an episode
+# again from its log.lcm).
+drop_camera_logs() { [[ ${KEEP_CAMERA_LOGS:-0} == 1 ]] || rm -f "$1"/round*/log.CAMERAS.lcm; }
+step drop_stage1_cameras drop_camera_logs "$D/stage1"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --init models/s2 --epochs 2 --image-size 64 \
   --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
 step eval_s2 experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2" 50 2 -- "${ON_SUITE[@]}" \
@@ -41,6 +48,7 @@ step eval_s2b experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval
 step rollouts ./ems collect experiments/collect/stage2_s2_rollouts.yaml "${ON_SUITE[@]}" --per-task 100 --max-rounds 2 \
   --parallel 2 --set slow_policy.model="$S2" --out "$D/stage2"
 step dataset_s1 ./ems dataset build "$D"/stage2/round* --keep success --out "$D/stage2.h5"
+step drop_stage2_cameras drop_camera_logs "$D/stage2"
 step s1 ./ems train s1 --data "$D/stage2.h5" --out "$D/models/s1" --init models/s1 --epochs 3 --image-size 48 \
   --channels 16 --predicted 4 --warmup-steps 200 --lr 5e-4 "${COMMON[@]}" --resume
 step eval_s1 experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval50_s1" 50 2 -- "${ON_SUITE[@]}" \
@@ -57,3 +65,17 @@ BOTH=(--set slow_policy.model="$S2" --set fast_policy.model="$S1")
 step eval_fixed experiments/pipeline/evaluate.sh experiments/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
   "${ON_SUITE[@]}" "${BOTH[@]}"
 step eval_ems experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems" 50 2 -- "${ON_SUITE[@]}" "${BOTH[@]}"
+
+# Stage III on this suite: the online enhanced DQN as the bundled switcher was trained
+# (experiments/pipeline/stage3.sh's base recipe: 1500 episodes on training seeds 30000+,
+# 2 updates per transition, the slow call priced by dual ascent towards 0.13 of the
+# ticks), with this suite's two systems; then its held-out evaluation.
+DQN_CONFIG="$D/switcher_dqn_config.json"
+echo '{"dqn": {"updates_per_transition": 2, "n_step": 1}, "reward": {"slow_call_cost": 0.01,' \
+  '"target_slow_share": 0.13, "cost_step": 0.02}, "state_features": [], "snapshot_every": 250}' > "$DQN_CONFIG"
+DQN_ARGS=(--algo dqn experiments/ems.yaml --episodes "${DQN_EPISODES:-1500}" --out "$D/switcher_dqn" --seed-base 30000
+          --set log.cameras=false "${ON_SUITE[@]}" "${BOTH[@]}")
+if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then DQN_ARGS+=(--resume); else DQN_ARGS+=(--config "$DQN_CONFIG"); fi
+step dqn ./ems train switcher "${DQN_ARGS[@]}"
+step eval_ems_dqn experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems_dqn" 50 2 -- "${ON_SUITE[@]}" \
+  "${BOTH[@]}" --set switcher.model="$(realpath -m "$D/switcher_dqn")" --set system=EMS-DQN-$SUITE
