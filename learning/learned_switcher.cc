@@ -41,6 +41,8 @@ class TrainedSwitcher : public Switcher {
   }
   std::string algorithm() const override { return algorithm_; }
   int state_arms() const override { return layout_.num_arms(); }
+  // The robot whose joint ranges the manifest's normalisation holds ("" for none's).
+  std::string state_robot() const override { return rl::RobotOfNormalization(model_.manifest().normalization); }
 
  private:
   rl::SwitcherModel model_;

@@ -59,7 +59,7 @@ target_link_libraries(ems_replay PRIVATE analysis_log procs_node)
 
 # Stage III: switcher transitions from logs, switcher training (learning/rl, Eigen).
 add_executable(ems_transitions tools/ems_transitions.cc)
-target_link_libraries(ems_transitions PRIVATE learning_rl_log procs_node procs_flags)
+target_link_libraries(ems_transitions PRIVATE learning_rl_log procs_node procs_flags sim)
 
 add_executable(ems_train_switcher tools/ems_train_switcher.cc)
 target_link_libraries(ems_train_switcher PRIVATE learning_rl_train learning launcher procs_flags)

@@ -39,6 +39,18 @@ StateNormalization DefaultStateNormalization(const std::string& robot) {
   return n;
 }
 
+std::string RobotOfNormalization(const StateNormalization& n) {
+  if (n.offset.size() < kSwitcherStateDim || n.scale.size() < kSwitcherStateDim) return "";
+  for (const std::string& robot : robot::ArmNames()) {
+    const StateNormalization d = DefaultStateNormalization(robot);
+    if (n.offset.segment<7>(18).isApprox(d.offset.segment<7>(18), 1e-9) &&
+        n.scale.segment<7>(18).isApprox(d.scale.segment<7>(18), 1e-9)) {
+      return robot;
+    }
+  }
+  return "";
+}
+
 nlohmann::json ToJson(const StateNormalization& n) {
   return {{"offset", std::vector<double>(n.offset.data(), n.offset.data() + n.offset.size())},
           {"scale", std::vector<double>(n.scale.data(), n.scale.data() + n.scale.size())}};

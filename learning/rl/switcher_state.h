@@ -53,6 +53,9 @@ struct StateNormalization {
 // Of the base layout; the joints' ranges are those of `robot` (robot/arm_model.h:
 // panda, rm75; throws std::invalid_argument for another name).
 StateNormalization DefaultStateNormalization(const std::string& robot = "panda");
+// The robot (robot/arm_model.h) whose joint ranges `normalization` scales the first
+// arm's joints by, or "" when they are no robot's default ones.
+std::string RobotOfNormalization(const StateNormalization& normalization);
 nlohmann::json ToJson(const StateNormalization& normalization);
 // Throws std::invalid_argument unless both vectors have `dim` positive-scale entries.
 StateNormalization StateNormalizationFromJson(const nlohmann::json& j, int dim = kSwitcherStateDim);
@@ -91,12 +94,15 @@ class SwitcherStateLayout {
   // (whose joint ranges the default normalisation uses).
   explicit SwitcherStateLayout(const std::vector<std::string>& extras, const std::string& robot = "panda");
   // From a model's or a dataset's feature names; throws std::invalid_argument when they
-  // are not the base names followed by whole groups in order.
+  // are not the base names followed by whole groups in order. The names carry no robot:
+  // such a layout's DefaultNormalization() is the Panda's, so use the normalisation
+  // stored beside the names (a manifest's, a transitions file's) instead.
   static SwitcherStateLayout FromFeatureNames(const std::vector<std::string>& names);
   static const std::vector<std::string>& Groups();  // every extra group, in order
 
   int dim() const { return static_cast<int>(names_.size()); }
   int num_arms() const { return has("arm1") ? 2 : 1; }
+  const std::string& robot() const { return robot_; }
   const std::vector<std::string>& names() const { return names_; }
   const std::vector<std::string>& extras() const { return extras_; }
   bool has(const std::string& group) const;

@@ -1,6 +1,7 @@
 // switcher: answers every BOUNDARY with a SWITCH_DECISION from the configured
 // algorithm, deciding on the robot state of the boundary's tick. Re-requests of a
 // decided boundary get the same answer.
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <optional>
@@ -113,7 +114,11 @@ class SwitcherProcess {
     const auto task = tasks_.find(m.episode_id);
     end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
     end.last.task_index = task != tasks_.end() ? task->second.task_index : -1;
-    if (latest_state_) SetArms(*latest_state_, &end.last);
+    if (latest_state_) {
+      SetArms(*latest_state_, &end.last);
+    } else {  // no state this episode: default ones, as many arms as the switcher reads
+      end.last.further_arms.resize(std::max(0, switcher_->state_arms() - 1));
+    }
     end.idle_ticks.assign(idle_ticks_.begin(), idle_ticks_.end());
     switcher_->EndEpisode(end);
     // At once, not at the next heartbeat: the runner ends the run on it (--await-learner).

@@ -53,9 +53,10 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   of the ticks; the curve logs the share and the price per episode. Episodes are rounded up to whole trials of every task.
   Episodes go trial by trial through the tasks (order=trials), so no task drifts out of
   the replay. --set (repeatable) passes an override to every launch, e.g.
-  log.cameras=false. The state is normalised for the experiment's robot (the config's
-  "robot" overrides it), and a two-arm experiment's state gets the group arm1 (both
-  arms' features, learning/rl/switcher_state.h).
+  log.cameras=false. The state is normalised for the experiment's robot (a config's
+  "robot" must be that one; a train_config.json without it means panda), and a two-arm
+  experiment's state gets the group arm1 (both arms' features,
+  learning/rl/switcher_state.h).
 Both write DIR/manifest.json + weights.json (a model folder for `switcher: {kind:
 dqn|iql, model: DIR}`), provenance.json, and a learning curve (iql: DIR/training.csv;
 dqn: DIR/learning_curve.csv). --resume continues from the checkpoint in DIR; without
@@ -167,6 +168,9 @@ DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
     const auto tasks = resolved["tasks"].as<std::vector<std::string>>();
     const int num_arms = tasks.empty() ? ems::sim::TasksInSuite(resolved["suite"].as<std::string>()).front()->num_arms
                                        : ems::sim::FindTask(tasks.front()).num_arms;
+    if (config.contains("state_features") && !config["state_features"].is_array()) {
+      throw std::invalid_argument("--config: state_features must be a list of group names");
+    }
     auto features = config.value("state_features", std::vector<std::string>());
     if (num_arms == 2 && std::find(features.begin(), features.end(), "arm1") == features.end()) {
       features.insert(features.begin(), "arm1");

@@ -1,10 +1,12 @@
 // ems dataset transitions: run logs -> D4RL-style HDF5 of switcher transitions.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "learning/rl/transition_log.h"
+#include "sim/task.h"
 #include "procs/runtime/flags.h"
 #include "lcmtypes/convert.h"
 
@@ -26,7 +28,8 @@ and reported. Logs of S1-only, S2-only, fixed-schedule and learned-switcher runs
 --state-features adds those groups of derived features after the 28 base ones (the
 slow calls so far come from the episode's logged decisions); arm1 adds the second
 arm's features (two-arm logs; a log of other arms than the layout's is refused).
---robot (default panda) sets the joint ranges the features are normalised with.
+--robot (default panda) sets the joint ranges the features are normalised with; a log of
+a task set for another robot is refused.
 )";
 }  // namespace
 
@@ -52,6 +55,15 @@ int main(int argc, char** argv) {
           path.string(), std::filesystem::path(input).filename().string(), reward, layout);
       size_t log_transitions = 0;
       for (const auto& episode : log.episodes) {
+        // Normalised for the robot the task is set for, or refused.
+        const auto& tasks = sim::AllTasks();
+        const auto task =
+            std::find_if(tasks.begin(), tasks.end(), [&](const sim::TaskSpec& t) { return t.name == episode.task; });
+        if (task != tasks.end() && task->robot != layout.robot()) {
+          throw std::invalid_argument(path.string() + ": episode " + std::to_string(episode.episode_id) + " is task " +
+                                      episode.task + ", set for robot " + task->robot + ": pass --robot " +
+                                      task->robot);
+        }
         log_transitions += episode.transitions.size();
         for (const auto& t : episode.transitions) slow += t.action;
         episodes.push_back(episode);

@@ -103,6 +103,11 @@ TEST(SwitcherState, TheArm1GroupIsTheSecondArmsFeaturesAndItsHeld) {
   std::vector<std::string> one_arm_held = SwitcherStateNames();
   one_arm_held.insert(one_arm_held.end(), {"held", "arm1_held"});
   EXPECT_NE(ErrorOf(one_arm_held).find("unknown feature 'arm1_held'"), std::string::npos) << ErrorOf(one_arm_held);
+  // With arm1, held without arm1_held is an incomplete group.
+  std::vector<std::string> two_arms_held = SwitcherStateLayout({"arm1"}).names();
+  two_arms_held.push_back("held");
+  EXPECT_NE(ErrorOf(two_arms_held).find("feature group 'held' is incomplete"), std::string::npos)
+      << ErrorOf(two_arms_held);
 }
 
 TEST(SwitcherState, EachRobotsJointRangesNormaliseItsJoints) {
@@ -114,7 +119,12 @@ TEST(SwitcherState, EachRobotsJointRangesNormaliseItsJoints) {
   }
   EXPECT_DOUBLE_EQ(n.scale[21], 135 * M_PI / 180);  // its joint 4: +-135 degrees
   EXPECT_NEAR(DefaultStateNormalization("panda").offset[21], 0.5 * (-3.0718 - 0.0698), 1e-12);
-  EXPECT_TRUE(DefaultStateNormalization("panda").offset.isApprox(DefaultStateNormalization().offset));
+  // A model's normalisation names the robot it was made for.
+  EXPECT_EQ(RobotOfNormalization(n), "rm75");
+  EXPECT_EQ(RobotOfNormalization(DefaultStateNormalization()), "panda");
+  StateNormalization other = n;
+  other.scale[24] = 1.0;
+  EXPECT_EQ(RobotOfNormalization(other), "");
   EXPECT_THROW(DefaultStateNormalization("ur5"), std::invalid_argument);
   EXPECT_THROW(SwitcherStateLayout({"held"}, "ur5"), std::invalid_argument);
   // The second arm is normalised as the first; the derived features to [-1, 1].

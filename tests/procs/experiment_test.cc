@@ -46,6 +46,16 @@ std::string FlagValue(const std::vector<std::string>& argv, const std::string& f
   return it != argv.end() && it + 1 != argv.end() ? *(it + 1) : "";
 }
 
+// The launcher's error for the experiment at `path` with `overrides`, or "no error".
+std::string LoadError(const std::string& path, const std::vector<std::string>& overrides) {
+  try {
+    LoadExperiment(path, overrides, "/bin", "/tmp/run", "udpm://239.255.76.67:7667?ttl=0");
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
 constexpr const char* kRandom =
     "experiment: random_switching\n"
     "tasks: [red_cube_on_plate]\n"
@@ -216,19 +226,11 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
   const Experiment single_arm = LoadExperiment(rm75, {}, "/bin", "/tmp/run", url);
   EXPECT_EQ(Process(single_arm, "arm_driver").config["robot"], "rm75");
   EXPECT_EQ(FlagValue(Process(single_arm, "state_estimator").argv, "--robot"), "rm75");
-  auto error_of = [&](const std::string& path, const std::vector<std::string>& overrides) {
-    try {
-      LoadExperiment(path, overrides, "/bin", "/tmp/run", url);
-    } catch (const std::invalid_argument& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
   // A Panda experiment on the RM75's tasks, an RM75 one on the Panda's, an unknown arm.
-  EXPECT_NE(error_of(rm75, {"robot=panda"}).find("task simple_bottle_in_basket is set for robot rm75"),
+  EXPECT_NE(LoadError(rm75, {"robot=panda"}).find("task simple_bottle_in_basket is set for robot rm75"),
             std::string::npos);
-  EXPECT_NE(error_of(panda, {"robot=rm75"}).find("task red_cube_on_plate is set for robot panda"), std::string::npos);
-  EXPECT_NE(error_of(panda, {"robot=ur5"}).find("expected panda or rm75"), std::string::npos);
+  EXPECT_NE(LoadError(panda, {"robot=rm75"}).find("task red_cube_on_plate is set for robot panda"), std::string::npos);
+  EXPECT_NE(LoadError(panda, {"robot=ur5"}).find("expected panda or rm75"), std::string::npos);
   // A two-arm task: 14-D actions through the fuser; a learned model must act for two
   // arms, a remote policy cannot.
   const std::string both_wrists = "render.cameras=[agentview, left_eye_in_hand, right_eye_in_hand]";
@@ -236,21 +238,20 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
       LoadExperiment(rm75, {"suite=dual_arm", "fast_policy.kind=expert", both_wrists}, "/bin", "/tmp/run", url);
   EXPECT_EQ(Process(dual, "fuser").config["action_dim"], 14);
   EXPECT_EQ(Process(single_arm, "fuser").config["action_dim"], 7);
-  EXPECT_NE(error_of(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=ems-model",
-                            std::string("slow_policy.model=") + EMS_SOURCE_DIR + "/models/s2"})
+  EXPECT_NE(LoadError(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=ems-model",
+                             std::string("slow_policy.model=") + EMS_SOURCE_DIR + "/models/s2"})
                 .find("models/s2 acts for 1 arm(s), the tasks have 2"),
             std::string::npos);
-  EXPECT_NE(error_of(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=websocket"})
+  EXPECT_NE(LoadError(rm75, {"suite=dual_arm", both_wrists, "slow_policy.kind=websocket"})
                 .find("needs kind expert, ems-model or torchscript"),
             std::string::npos);
   // The single-arm wrist camera is not in a two-arm scene: named in the error.
-  EXPECT_NE(error_of(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);
+  EXPECT_NE(LoadError(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);
 }
 
 // A learned switcher decides on the state of the arms, and robot, it was trained for:
 // the launcher refuses any other.
 TEST(Experiment, ALearnedSwitcherMustReadTheTasksArmsAndRobot) {
-  const std::string url = "udpm://239.255.76.67:7667?ttl=0";
   const std::string dual = WriteExperiment("switcher_arms",
                                            "experiment: dual\n"
                                            "robot: rm75\n"
@@ -267,30 +268,34 @@ TEST(Experiment, ALearnedSwitcherMustReadTheTasksArmsAndRobot) {
     std::ofstream(dir + "/train_config.json") << config;
     return dir;
   };
-  auto error_of = [&](const std::string& path, const std::vector<std::string>& overrides) {
-    try {
-      LoadExperiment(path, overrides, "/bin", "/tmp/run", url);
-    } catch (const std::invalid_argument& error) {
-      return std::string(error.what());
-    }
-    return std::string("no error");
-  };
   const std::string both = train_dir("both", R"({"state_features": ["arm1", "held"], "robot": "rm75"})");
-  EXPECT_EQ(error_of(dual, {"switcher.kind=dqn", "switcher.train_dir=" + both}), "no error");
+  EXPECT_EQ(LoadError(dual, {"switcher.kind=dqn", "switcher.train_dir=" + both}), "no error");
   // The bundled switcher reads one Panda arm.
   EXPECT_NE(
-      error_of(dual, {"switcher.kind=dqn", std::string("switcher.model=") + EMS_SOURCE_DIR + "/models/switcher_dqn"})
+      LoadError(dual, {"switcher.kind=dqn", std::string("switcher.model=") + EMS_SOURCE_DIR + "/models/switcher_dqn"})
           .find("reads the state of 1 arm(s), the tasks have 2 (a two-arm switcher has the state group arm1)"),
       std::string::npos);
-  const std::string panda = train_dir("panda", R"({"state_features": ["arm1"], "robot": "panda"})");
-  EXPECT_NE(error_of(dual, {"switcher.kind=dqn", "switcher.train_dir=" + panda})
+  // Its manifest's joint ranges are the Panda's: refused on the RM75.
+  const std::string single_arm = WriteExperiment("switcher_arms_rm75",
+                                                 "experiment: rm75\n"
+                                                 "robot: rm75\n"
+                                                 "suite: single_arm\n"
+                                                 "slow_policy: {kind: expert, executable: 5, redundant: 1}\n"
+                                                 "fast_policy: {kind: expert}\n"
+                                                 "switcher: {kind: always-slow}\n");
+  EXPECT_NE(LoadError(single_arm,
+                      {"switcher.kind=dqn", std::string("switcher.model=") + EMS_SOURCE_DIR + "/models/switcher_dqn"})
                 .find("normalises the state for robot panda, the experiment is rm75"),
             std::string::npos);
-  EXPECT_NE(error_of(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + both})
+  const std::string panda = train_dir("panda", R"({"state_features": ["arm1"], "robot": "panda"})");
+  EXPECT_NE(LoadError(dual, {"switcher.kind=dqn", "switcher.train_dir=" + panda})
+                .find("normalises the state for robot panda, the experiment is rm75"),
+            std::string::npos);
+  EXPECT_NE(LoadError(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + both})
                 .find("reads the state of 2 arm(s), the tasks have 1"),
             std::string::npos);
   const std::string unknown = train_dir("unknown", R"({"robot": "ur5"})");
-  EXPECT_NE(error_of(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + unknown}).find("expected panda or rm75"),
+  EXPECT_NE(LoadError(spatial, {"switcher.kind=dqn", "switcher.train_dir=" + unknown}).find("expected panda or rm75"),
             std::string::npos);
 }
 
