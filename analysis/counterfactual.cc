@@ -53,9 +53,7 @@ CounterfactualReport ReplaySwitcher(const RunLog& log, learning::Switcher& switc
       input.episode_seed = trace.seed;  // as the switcher process has them from TASK
       input.task_index = trace.task_index;
       input.previous_system = boundary.previous_system;
-      const std::vector<robot::ArmState> arms = ArmsOf(state->second);
-      input.state = arms.front();
-      input.further_arms.assign(arms.begin() + 1, arms.end());
+      input.SetArms(ArmsOf(state->second));
       const learning::SwitchOutput output = switcher.Decide(input);
       CounterfactualDecision d;
       d.episode_id = trace.episode_id;

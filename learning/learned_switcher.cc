@@ -22,9 +22,7 @@ rl::Vector State(const SwitchInput& input, const rl::SwitcherStateLayout& layout
                  const rl::StateNormalization& normalization) {
   const rl::SwitcherContext context =
       history.Context(input.tick, input.max_steps, input.previous_system, input.task_index);
-  std::vector<robot::ArmState> arms = {input.state};
-  arms.insert(arms.end(), input.further_arms.begin(), input.further_arms.end());
-  return layout.Normalized(arms, context, normalization);
+  return layout.Normalized(input.arms(), context, normalization);
 }
 
 class TrainedSwitcher : public Switcher {

@@ -25,6 +25,16 @@ struct SwitchInput {
   int8_t previous_system = kSystemNone;
   robot::ArmState state;                      // the first (with two arms, the left) arm
   std::vector<robot::ArmState> further_arms;  // the others, in order (robot_state_t's)
+
+  std::vector<robot::ArmState> arms() const {  // every arm, the first one first
+    std::vector<robot::ArmState> all = {state};
+    all.insert(all.end(), further_arms.begin(), further_arms.end());
+    return all;
+  }
+  void SetArms(const std::vector<robot::ArmState>& all) {  // `all` not empty
+    state = all.front();
+    further_arms.assign(all.begin() + 1, all.end());
+  }
 };
 
 struct SwitchOutput {

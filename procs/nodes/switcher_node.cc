@@ -87,13 +87,6 @@ class SwitcherProcess {
     return true;
   }
 
-  // Every arm of the state: the switcher's layout reads the ones it was trained for.
-  static void SetArms(const robot_state_t& m, learning::SwitchInput* input) {
-    std::vector<robot::ArmState> arms = ArmsOf(m);
-    input->state = arms.front();
-    input->further_arms.assign(arms.begin() + 1, arms.end());
-  }
-
   void OnState(const robot_state_t& m) {
     if (!Admit(m.episode_id)) return;
     ArmOf(m, 0);  // validates the layout before we keep it
@@ -115,7 +108,7 @@ class SwitcherProcess {
     end.last.max_steps = task != tasks_.end() ? task->second.max_steps : 0;
     end.last.task_index = task != tasks_.end() ? task->second.task_index : -1;
     if (latest_state_) {
-      SetArms(*latest_state_, &end.last);
+      end.last.SetArms(ArmsOf(*latest_state_));
     } else {  // no state this episode: default ones, as many arms as the switcher reads
       end.last.further_arms.resize(std::max(0, switcher_->state_arms() - 1));
     }
@@ -149,7 +142,7 @@ class SwitcherProcess {
       input.task_index = task->second.task_index;
     }
     input.previous_system = boundary.previous_system;
-    SetArms(*latest_state_, &input);
+    input.SetArms(ArmsOf(*latest_state_));  // the layout reads the arms it was trained for
     learning::SwitchOutput output;
     try {
       output = switcher_->Decide(input);
