@@ -136,6 +136,15 @@ struct DqnRun {
   std::vector<std::string> overrides;
 };
 
+// The tasks an experiment resolved by the launcher runs: its list, or every task of its suite.
+std::vector<const ems::sim::TaskSpec*> TasksOf(const YAML::Node& resolved) {
+  const auto names = resolved["tasks"].as<std::vector<std::string>>();
+  if (names.empty()) return ems::sim::TasksInSuite(resolved["suite"].as<std::string>());
+  std::vector<const ems::sim::TaskSpec*> tasks;
+  for (const std::string& name : names) tasks.push_back(&ems::sim::FindTask(name));
+  return tasks;
+}
+
 DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
   using namespace ems::learning::rl;
   const std::vector<std::string> positional = flags.positional();
@@ -165,9 +174,7 @@ DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
     const YAML::Node resolved =
         ems::launcher::LoadExperiment(run.experiment_path, plain, run.bin_dir, run.out_dir, url, root).resolved;
     if (!config.contains("robot")) config["robot"] = resolved["robot"].as<std::string>();
-    const auto tasks = resolved["tasks"].as<std::vector<std::string>>();
-    const int num_arms = tasks.empty() ? ems::sim::TasksInSuite(resolved["suite"].as<std::string>()).front()->num_arms
-                                       : ems::sim::FindTask(tasks.front()).num_arms;
+    const int num_arms = TasksOf(resolved).front()->num_arms;  // the launcher checked that every task has them
     if (config.contains("state_features") && !config["state_features"].is_array()) {
       throw std::invalid_argument("--config: state_features must be a list of group names");
     }
@@ -186,9 +193,7 @@ DqnRun PrepareDqnRun(const ems::procs::Flags& flags, const std::string& out) {
   // How many tasks one trial covers: from the experiment as the launcher resolves it.
   const ems::launcher::Experiment experiment =
       ems::launcher::LoadExperiment(run.experiment_path, run.overrides, run.bin_dir, run.out_dir, url, root);
-  const auto tasks = experiment.resolved["tasks"].as<std::vector<std::string>>();
-  run.num_tasks =
-      tasks.empty() ? ems::sim::TasksInSuite(experiment.resolved["suite"].as<std::string>()).size() : tasks.size();
+  run.num_tasks = TasksOf(experiment.resolved).size();
   return run;
 }
 
