@@ -100,10 +100,26 @@ class ArmDriverProcess {
     }
     joints_ = m;
     joints_received_s_ = MonotonicS();
+    // A command that came before its tick's joints (ARM_JOINTS on a bus of its own) is
+    // carried out now; one for a tick the world has passed is stale.
+    if (early_command_) {
+      const arm_command_t early = *early_command_;
+      early_command_.reset();
+      OnCommand(early);
+    }
+  }
+
+  static bool Before(int64_t episode_a, int tick_a, int64_t episode_b, int tick_b) {
+    return episode_a < episode_b || (episode_a == episode_b && tick_a < tick_b);
   }
 
   void OnCommand(const arm_command_t& m) {
-    if (!joints_ || m.episode_id != joints_->episode_id || m.tick != joints_->tick) {
+    if (!joints_ || Before(joints_->episode_id, joints_->tick, m.episode_id, m.tick)) {
+      if (early_command_) ++node_.status().stale_messages;  // two ahead: the older one is dropped
+      early_command_ = m;
+      return;
+    }
+    if (m.episode_id != joints_->episode_id || m.tick != joints_->tick) {
       ++node_.status().stale_messages;
       return;
     }
@@ -197,6 +213,7 @@ class ArmDriverProcess {
   robot::ArmDriverConfig config_;
   std::vector<robot::ArmDriver> drivers_;
   std::optional<arm_joints_t> joints_;
+  std::optional<arm_command_t> early_command_;  // for a tick whose joints have not come yet
   double joints_received_s_ = 0.0;
   int last_commanded_tick_ = -1;
   std::vector<double> finger_target_m_;

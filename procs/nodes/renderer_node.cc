@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "ems/camera_frame_t.hpp"
 #include "ems/sim_state_t.hpp"
@@ -54,12 +55,25 @@ class RendererProcess {
     episode_tasks_[m.episode_id] = renderer.get();
     // The episode before stays known (its last frames may still be asked for); older go.
     episode_tasks_.erase(episode_tasks_.begin(), episode_tasks_.lower_bound(m.episode_id - 1));
+    // SIM_STATE on a bus of its own can come before its episode's TASK: render it now.
+    if (early_state_ && early_state_->episode_id == m.episode_id) {
+      const sim_state_t early = *early_state_;
+      early_state_.reset();
+      OnState(early);
+    }
   }
 
   void OnState(const sim_state_t& m) {
     const auto found = episode_tasks_.find(m.episode_id);
     if (found == episode_tasks_.end()) {
-      ++node_.status().stale_messages;  // no TASK for this episode yet
+      // No TASK for this episode yet: the newest state of a newer episode waits for it.
+      const bool newer = episode_tasks_.empty() || m.episode_id > episode_tasks_.rbegin()->first;
+      if (newer && (!early_state_ || early_state_->episode_id <= m.episode_id)) {
+        if (early_state_) ++node_.status().stale_messages;
+        early_state_ = m;
+      } else {
+        ++node_.status().stale_messages;
+      }
       return;
     }
     sim::ParallelRenderer& renderer = *found->second;
@@ -90,6 +104,7 @@ class RendererProcess {
   bool parallel_views_;
   std::map<std::string, std::unique_ptr<sim::ParallelRenderer>> renderers_;
   std::map<int64_t, sim::ParallelRenderer*> episode_tasks_;
+  std::optional<sim_state_t> early_state_;  // of an episode whose TASK has not come yet
 };
 
 }  // namespace

@@ -9,12 +9,14 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "lcmtypes/buses.h"
 #include "lcmtypes/channels.h"
 #include "learning/config_archive.h"
 #include "learning/latency_model.h"
@@ -358,6 +360,17 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
   const Experiment shared = LoadExperiment(path, {"lcm_buses=shared"}, "/bin", "/tmp/run", url);
   EXPECT_TRUE(shared.bus_ports.empty());
   EXPECT_EQ(FlagValue(Process(shared, "sim").argv, "--lcm-buses"), "");
+  // split: the per-tick channels with few readers on buses of their own, each logged apart.
+  const Experiment split = LoadExperiment(path, {"lcm_buses=split"}, "/bin", "/tmp/run", url);
+  std::set<std::string> split_channels;
+  for (const auto& [channel, port] : split.bus_ports) {
+    split_channels.insert(channel);
+    EXPECT_NE(port, 7667) << channel;
+    EXPECT_EQ(Process(split, "lcm-logger-" + channel).argv.back(), "/tmp/run/log." + channel + ".lcm");
+  }
+  EXPECT_EQ(split_channels, (std::set<std::string>{ems::channels::kCameras, ems::channels::kSimState,
+                                                   ems::channels::kArmJoints, ems::channels::kJointCommand}));
+  EXPECT_EQ(FlagValue(Process(split, "arm_driver").argv, "--lcm-buses"), ems::buses::Format(split.bus_ports));
   EXPECT_THROW(LoadExperiment(path, {"lcm_buses=per-channel"}, "/bin", "/tmp/run", url), std::invalid_argument);
   EXPECT_THROW(LoadExperiment(path, {"lcm_bus_ports={SIM_STATE: 7701}"}, "/bin", "/tmp/run", url),
                std::invalid_argument);

@@ -270,6 +270,58 @@ TEST_F(ProcessSet, LockstepRunsWithTheSameSeedsAreIdentical) {
   }
 }
 
+// lcm_buses: split (issue 19) puts SIM_STATE, ARM_JOINTS, JOINT_COMMAND and CAMERAS on
+// buses of their own: each is recorded only in its own log.<CHANNEL>.lcm, the run's log
+// still holds every channel, and the episodes are those of one shared bus, tick for tick.
+TEST_F(ProcessSet, SplitBusesRunTheSameEpisodesAsOneSharedBusAndLogEveryChannel) {
+  const std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl, bottle_in_basket]", "--set", "trials=1"};
+  const std::string shared = FreshRunDir("buses_shared"), split = FreshRunDir("buses_split");
+  std::vector<std::string> shared_args = args, split_args = args;
+  shared_args.insert(shared_args.end(), {"--set", "lcm_buses=shared"});
+  split_args.insert(split_args.end(), {"--set", "lcm_buses=split"});
+  ASSERT_EQ(Launch("expert/fixed_switching", shared_args, shared).exit_code, 0);
+  ASSERT_EQ(Launch("expert/fixed_switching", split_args, split).exit_code, 0);
+
+  const std::vector<LoggedEvent> log = ReadLog(split + "/log.lcm");
+  const auto a = SimStates(ReadLog(shared + "/log.lcm")), b = SimStates(log);
+  ASSERT_GT(a.size(), 40u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].first, b[i].first);
+    ASSERT_EQ(a[i].second, b[i].second) << "SIM_STATE of tick " << a[i].first << " differs";
+  }
+  const nlohmann::json one = Results(shared).at("episodes"), many = Results(split).at("episodes");
+  ASSERT_EQ(one.size(), 2u);
+  ASSERT_EQ(many.size(), 2u);
+  for (size_t e = 0; e < one.size(); ++e) {
+    EXPECT_TRUE(many[e].at("success").get<bool>());
+    for (const char* field : {"task", "seed", "success", "reason", "steps", "slow_calls", "fast_calls",
+                              "n_slow_actions", "n_fast_actions", "n_fused_actions", "idle_ticks"}) {
+      EXPECT_EQ(one[e].at(field), many[e].at(field)) << field << " of episode " << e;
+    }
+  }
+
+  std::set<std::string> channels;
+  for (const LoggedEvent& event : log) channels.insert(event.channel);
+  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras,
+                              ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast,
+                              ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus, ch::kProcessStatus}) {
+    EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
+  }
+  std::filesystem::copy_file(split + "/log.lcm", split + "/main_only.lcm");
+  std::set<std::string> main_channels;
+  for (const LoggedEvent& event : ReadLog(split + "/main_only.lcm")) main_channels.insert(event.channel);
+  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kJointCommand, ch::kCameras}) {
+    EXPECT_FALSE(main_channels.count(channel)) << channel << " is on the shared bus";
+    std::set<std::string> on_bus;
+    for (const LoggedEvent& event : ReadLog(split + "/log." + channel + ".lcm")) on_bus.insert(event.channel);
+    on_bus.erase("LCM_SELF_TEST");
+    EXPECT_EQ(on_bus, (std::set<std::string>{channel}));
+  }
+  EXPECT_TRUE(main_channels.count(ch::kRobotState));
+  EXPECT_TRUE(main_channels.count(ch::kArmCommand));
+}
+
 // One single-episode S2-only expert run of blue_cube_in_bowl with modelled latency,
 // launched twice: its commands by tick and its results.json episode; asserts the
 // episode succeeded, one command per tick, and the same SIM_STATEs in both runs.

@@ -60,8 +60,9 @@ hosts: {}                  # NAME: {netns: NS}: a host as a network namespace (i
                            # or NAME: {ssh: USER@HOST, ssh_options: [-p, 2222, ...]}: a machine with the
                            # same install at the same path, reached by ssh without a password
 lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
-                           # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); shared: every
-                           # channel on lcm_url, one log.lcm
+                           # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); split: CAMERAS,
+                           # SIM_STATE, ARM_JOINTS and JOINT_COMMAND each on a port of its own (fewer
+                           # wake-ups; those buses are not mirrored); shared: every channel on lcm_url
 lcm_bus_ports: {}          # CHANNEL: port for the buses above; empty: free ports, picked at launch
 suite: spatial
 tasks: []                  # empty: every task of the suite
@@ -388,14 +389,19 @@ std::string ResolveUrl(Resolution& r, const std::string& lcm_url) {
 std::map<std::string, int> ResolveBuses(Resolution& r, const std::string& url) {
   const std::string bus_mode = Get<std::string>(r.config["lcm_buses"], r.path, "lcm_buses");
   std::vector<std::string> own_bus;
-  // Only CAMERAS may leave the shared bus: its readers match frames to ticks by the tick
-  // field, while the other channels' readers rely on the order messages are published in,
-  // which only one socket keeps (a bus per channel measured 3x slower: the arm driver
-  // saw ARM_COMMAND(t) before ARM_JOINTS(t) and waited for the 1 s republish).
+  // A channel may leave the shared bus only when each of its readers matches it to the
+  // others by episode and tick, never by the order of arrival, which only one socket
+  // keeps. split moves the per-tick channels with few readers: SIM_STATE (the renderer,
+  // planners), ARM_JOINTS (the estimator, the driver, which keeps a command that comes
+  // before its tick's joints) and JOINT_COMMAND (the sim). ROBOT_STATE and ARM_COMMAND
+  // stay: the fuser, switcher and runner read them with the decision channels in order.
   if (bus_mode == "cameras") {
     own_bus = {procs::channels::kCameras};
+  } else if (bus_mode == "split") {
+    own_bus = {procs::channels::kCameras, procs::channels::kSimState, procs::channels::kArmJoints,
+               procs::channels::kJointCommand};
   } else if (bus_mode != "shared") {
-    Fail(r.path, "lcm_buses", "expected cameras or shared, got '" + bus_mode + "'");
+    Fail(r.path, "lcm_buses", "expected cameras, split or shared, got '" + bus_mode + "'");
   }
   const auto given_ports = Get<std::map<std::string, int>>(r.config["lcm_bus_ports"], r.path, "lcm_bus_ports");
   // Never the run's own port: a bus must be a group of its own.
