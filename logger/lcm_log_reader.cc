@@ -6,7 +6,9 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 namespace ems::logger {
@@ -160,23 +162,27 @@ bool SameEvent(const lcm::LogEvent& a, const lcm::LogEvent& b) {
          (a.datalen == 0 || std::memcmp(a.data, b.data, static_cast<size_t>(a.datalen)) == 0);
 }
 
-// The k of "log.part<k>.lcm" (a respawned logger's part of the main log), or -1.
-int MainPartNumber(const std::string& name) {
-  const std::string prefix = "log.part", suffix = ".lcm";
-  if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
-      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
-    return -1;
+bool AllDigits(const std::string& text) {
+  return !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return std::isdigit(c) != 0; });
+}
+
+// Which log a file beside log.lcm is part of, and which part: "log.part<k>.lcm" is part k
+// of the main log (family ""), "log.<CHANNEL>.lcm" part 0 of a bus's log, and
+// "log.<CHANNEL>.part<k>.lcm" (that bus's respawned logger) its part k.
+std::pair<std::string, int> FamilyAndPart(const std::string& name) {
+  const std::string middle = name.substr(4, name.size() - 8);  // between "log." and ".lcm"
+  if (middle.rfind("part", 0) == 0 && AllDigits(middle.substr(4))) return {"", std::stoi(middle.substr(4))};
+  const size_t dot = middle.rfind(".part");
+  if (dot != std::string::npos && AllDigits(middle.substr(dot + 5))) {
+    return {middle.substr(0, dot), std::stoi(middle.substr(dot + 5))};
   }
-  const std::string digits = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
-  if (digits.empty() || !std::all_of(digits.begin(), digits.end(), [](char c) { return std::isdigit(c) != 0; })) {
-    return -1;
-  }
-  return std::stoi(digits);
+  return {middle, 0};
 }
 
 }  // namespace
 
-void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror) {
+void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror,
+                                      const std::function<bool(const std::string&)>& carries) {
   // Each gap: a copy of the last event before it and of the first after it.
   struct Gap {
     OwnedEvent last, first;
@@ -223,6 +229,7 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
       const int64_t t = window[i].event.timestamp;
       // An unmatched end is bounded by the other logger's receive time.
       if ((!start && t <= gap.last.event.timestamp) || (!end && t >= gap.first.event.timestamp)) continue;
+      if (!carries(window[i].event.channel)) continue;  // another bus's event: in that bus's own log
       stamp = std::min(std::max(t, stamp + 1), gap.first.event.timestamp - 1);
       filled_.push_back(window[i]);
       filled_.back().event.timestamp = stamp;
@@ -244,7 +251,8 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
   files_.push_back(std::make_unique<File>(path));
   const std::filesystem::path main(path);
   if (main.filename() == "log.lcm") {
-    std::vector<std::pair<int, std::string>> parts = {{0, path}};
+    // Every log's parts by family ("": the main URL's; otherwise a bus's channel).
+    std::map<std::string, std::vector<std::pair<int, std::string>>> families = {{"", {{0, path}}}};
     std::vector<std::string> buses;
     std::error_code error;
     for (const auto& entry :
@@ -253,17 +261,32 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
       if (name.size() > 8 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0 &&
           name != "log.lcm") {
         buses.push_back(entry.path().string());
-        if (MainPartNumber(name) > 0) parts.emplace_back(MainPartNumber(name), entry.path().string());
+        const auto [family, part] = FamilyAndPart(name);
+        families[family].emplace_back(part, entry.path().string());
       }
     }
     std::sort(buses.begin(), buses.end());
     for (const std::string& bus : buses) files_.push_back(std::make_unique<File>(bus));
+    // The mirror loggers (log.mirror): mirror/log.lcm of the main URL, mirror/log.<CHANNEL>.lcm
+    // of a bus, all read as one mirror; each log's gaps take only its own channels from it.
     const std::filesystem::path mirror = main.parent_path() / "mirror" / "log.lcm";
-    if (parts.size() > 1 && std::filesystem::exists(mirror)) {
-      std::sort(parts.begin(), parts.end());
-      std::vector<std::string> paths;
-      for (const auto& part : parts) paths.push_back(part.second);
-      FillGapsFromMirror(paths, mirror.string());
+    if (std::filesystem::exists(mirror)) {
+      std::set<std::string> bus_channels;
+      for (const auto& [family, parts] : families) {
+        if (!family.empty()) bus_channels.insert(family);
+      }
+      for (auto& [family, parts] : families) {
+        if (parts.size() < 2) continue;
+        std::sort(parts.begin(), parts.end());
+        std::vector<std::string> paths;
+        for (const auto& part : parts) paths.push_back(part.second);
+        const std::string bus = family;
+        FillGapsFromMirror(paths, mirror.string(), [&bus_channels, bus](const std::string& channel) {
+          return bus.empty() ? bus_channels.count(channel) == 0 : channel == bus;
+        });
+      }
+      std::stable_sort(filled_.begin(), filled_.end(),
+                       [](const OwnedEvent& a, const OwnedEvent& b) { return a.event.timestamp < b.event.timestamp; });
     }
   }
   heads_.assign(files_.size(), nullptr);

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -22,9 +23,10 @@ namespace ems::logger {
 // (log.<CHANNEL>.lcm, one per channel on a bus of its own; lcmtypes/buses.h) and merges
 // all of them into one stream in receive-time order (ties: log.lcm first), so every
 // reader of a run sees every channel whichever buses the run used.
-// A respawned logger writes a new part (log.part<k>.lcm); what the killed one had not
-// flushed, and what came during the respawn, is in no part. When the run had a mirror
-// logger (log.mirror: true, mirror/log.lcm with its own parts), each such gap between
+// A respawned logger writes a new part (log.part<k>.lcm; a bus's: log.<CHANNEL>.part<k>.lcm);
+// what the killed one had not flushed, and what came during the respawn, is in no part.
+// When the run had mirror loggers (log.mirror: true: mirror/log.lcm with its own parts,
+// and mirror/log.<CHANNEL>.lcm of the buses that have one), each such gap between
 // part k's last event and part k+1's first is filled from the mirror: the mirror's
 // events after the one equal (channel and bytes) to part k's last, up to the one equal
 // to part k+1's first; where the mirror lacks either end, its events strictly between
@@ -81,8 +83,10 @@ class LcmLogReader {
       return *this;
     }
   };
-  // The mirror's events in the gaps between the parts of `parts` (log.lcm, log.part1.lcm, ...).
-  void FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror);
+  // Fills the gaps between `parts` (one log's, in order) from the mirror's events of the
+  // channels `carries` accepts.
+  void FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror,
+                          const std::function<bool(const std::string&)>& carries);
 
   std::string path_;
   std::vector<OwnedEvent> filled_;  // gap events from the mirror, in order; read as one more file

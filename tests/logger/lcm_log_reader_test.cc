@@ -1,6 +1,7 @@
 #include "logger/lcm_log_reader.h"
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -197,8 +198,9 @@ TEST(LcmLogReader, ReadsTheBusLogsBesideLogLcmInTimeOrder) {
   std::filesystem::remove_all(dir);
 }
 
-// Events of the rig's stream by index: SIM_STATE, the payload says which.
-void WriteStream(const std::filesystem::path& path, const std::vector<int>& indices, int64_t stamp_offset) {
+// Events of the rig's stream by index on `channel` (SIM_STATE unless said), the payload says which.
+void WriteStream(const std::filesystem::path& path, const std::vector<int>& indices, int64_t stamp_offset,
+                 const char* channel = ems::channels::kSimState) {
   lcm::LogFile log(path.string(), "w");
   ASSERT_TRUE(log.good());
   for (size_t i = 0; i < indices.size(); ++i) {
@@ -206,7 +208,7 @@ void WriteStream(const std::filesystem::path& path, const std::vector<int>& indi
     lcm::LogEvent event;
     event.eventnum = static_cast<int64_t>(i);
     event.timestamp = 100 * indices[i] + stamp_offset;
-    event.channel = ems::channels::kSimState;
+    event.channel = channel;
     event.datalen = static_cast<int32_t>(payload.size());
     event.data = payload.data();
     ASSERT_EQ(log.writeEvent(&event), 0);
@@ -253,6 +255,49 @@ TEST(LcmLogReader, ARespawnGapIsFilledFromTheMirrorOnce) {
   WriteStream(dir / "log.part2.lcm", {9}, 0);
   WriteStream(dir / "mirror" / "log.lcm", {0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3);
   EXPECT_EQ(ReadStream(dir), (std::pair<std::vector<int>, int64_t>{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, 3}));
+}
+
+// The stream indices of each channel a run's log reads as.
+std::map<std::string, std::vector<int>> ReadChannels(const std::filesystem::path& dir, int64_t* filled) {
+  LcmLogReader reader((dir / "log.lcm").string());
+  std::map<std::string, std::vector<int>> indices;
+  while (const lcm::LogEvent* event = reader.Next()) {
+    indices[event->channel].push_back(static_cast<const uint8_t*>(event->data)[0]);
+  }
+  *filled = reader.summary().filled_from_mirror;
+  return indices;
+}
+
+// lcm_buses: split: ARM_COMMAND on the main URL (log.lcm), SIM_STATE on a bus
+// (log.SIM_STATE.lcm), each with a mirror (mirror/log.lcm, mirror/log.SIM_STATE.lcm).
+// A respawned bus logger's gap (log.SIM_STATE.part1.lcm after it) is filled from the
+// mirror with that bus's events only, and a main logger's gap with the main URL's only:
+// every event once.
+TEST(LcmLogReader, EachLogsRespawnGapIsFilledWithItsOwnChannelsFromTheMirrors) {
+  const std::filesystem::path dir = TempPath("bus_mirror_run");
+  std::filesystem::create_directories(dir / "mirror");
+  const std::vector<int> all = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9};
+  const char* command = ems::channels::kArmCommand;
+  WriteStream(dir / "log.lcm", all, 50, command);
+  WriteStream(dir / "log.SIM_STATE.lcm", {0, 1, 2, 3}, 0);
+  WriteStream(dir / "log.SIM_STATE.part1.lcm", {7, 8, 9}, 0);
+  WriteStream(dir / "mirror" / "log.lcm", all, 53, command);
+  WriteStream(dir / "mirror" / "log.SIM_STATE.lcm", all, 3);
+  int64_t filled = 0;
+  auto read = ReadChannels(dir, &filled);
+  EXPECT_EQ(read[ems::channels::kSimState], all);
+  EXPECT_EQ(read[command], all);
+  EXPECT_EQ(filled, 3);
+  // The main log's gap instead: its own channel's 4-6 from the mirror, no SIM_STATE twice.
+  WriteStream(dir / "log.SIM_STATE.lcm", all, 0);
+  std::filesystem::remove(dir / "log.SIM_STATE.part1.lcm");
+  WriteStream(dir / "log.lcm", {0, 1, 2, 3}, 50, command);
+  WriteStream(dir / "log.part1.lcm", {7, 8, 9}, 50, command);
+  read = ReadChannels(dir, &filled);
+  EXPECT_EQ(read[ems::channels::kSimState], all);
+  EXPECT_EQ(read[command], all);
+  EXPECT_EQ(filled, 3);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

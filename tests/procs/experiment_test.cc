@@ -371,6 +371,14 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
   EXPECT_EQ(split_channels, (std::set<std::string>{ems::channels::kCameras, ems::channels::kSimState,
                                                    ems::channels::kArmJoints, ems::channels::kJointCommand}));
   EXPECT_EQ(FlagValue(Process(split, "arm_driver").argv, "--lcm-buses"), ems::buses::Format(split.bus_ports));
+  // Each bus but the camera frames' has a mirror logger too (log.mirror, on by default).
+  for (const char* channel : {ems::channels::kSimState, ems::channels::kArmJoints, ems::channels::kJointCommand}) {
+    const ProcessSpec& mirror = Process(split, std::string("lcm-logger-mirror-") + channel);
+    EXPECT_EQ(mirror.argv.back(), std::string("/tmp/run/mirror/log.") + channel + ".lcm");
+    EXPECT_EQ(mirror.argv[1], Process(split, std::string("lcm-logger-") + channel).argv[1]);  // --lcm-url=<its bus>
+    EXPECT_TRUE(mirror.is_logger);
+  }
+  for (const ProcessSpec& spec : split.processes) EXPECT_NE(spec.name, "lcm-logger-mirror-CAMERAS");
   EXPECT_THROW(LoadExperiment(path, {"lcm_buses=per-channel"}, "/bin", "/tmp/run", url), std::invalid_argument);
   EXPECT_THROW(LoadExperiment(path, {"lcm_bus_ports={SIM_STATE: 7701}"}, "/bin", "/tmp/run", url),
                std::invalid_argument);

@@ -798,24 +798,27 @@ TEST_F(ProcessSet, KilledLoggerIsRespawnedIntoANewLogPartReadAsOneLog) {
   std::printf("logger kill: episode 1 lost %d of %d SIM_STATE ticks\n", missing, ends.at(1).steps + 1);
 }
 
-// The same kill with log.mirror: true. The mirror logger (mirror/log.lcm) heard what the
-// killed logger had not flushed and what came during its respawn; every reader fills
-// the gap from it, so the log holds every SIM_STATE tick of both episodes once and
-// agrees with results.json (analyze --strict).
-TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
+// Kills the logger writing `file` (of the run's folder) once the slow policy acts, with
+// log.mirror: true and `extra` settings. The mirror loggers heard what the killed logger
+// had not flushed and what came during its respawn; every reader fills the gap from
+// them, so the log holds every SIM_STATE tick of both episodes once and agrees with
+// results.json (analyze --strict).
+void ExpectKilledLoggerLosesNothing(const std::string& name, const std::string& file,
+                                    const std::vector<std::string>& extra) {
   const int port = FreePort();
   const std::string url = LocalUrl(port);
-  const std::string run = FreshRunDir("kill_logger_mirror");
-  const pid_t launcher =
-      LaunchInBackground("expert/s2_only",
-                         {"--set", "tasks=[red_cube_on_plate]", "--set", "trials=2", "--set", "lcm_url=" + url, "--set",
-                          "render.enabled=false", "--set", "log.mirror=true"},
-                         run);
-  const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/log.lcm"}); };
+  const std::string run = FreshRunDir(name);
+  std::vector<std::string> args = {
+      "--set", "tasks=[red_cube_on_plate]", "--set", "trials=2",       "--set", "lcm_url=" + url,
+      "--set", "render.enabled=false",      "--set", "log.mirror=true"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const pid_t launcher = LaunchInBackground("expert/s2_only", args, run);
+  const auto logger_pid = [&] { return PidWithCommandLine({"lcm-logger", run + "/" + file}); };
   ASSERT_GT(KillOnceSlowPolicyActs(url, launcher, "lcm-logger", logger_pid), 0) << "never saw the logger";
   ASSERT_EQ(WaitLauncher(launcher, 120), 0) << ReadFile(run + "/launch.out");
-  ASSERT_TRUE(std::filesystem::exists(run + "/log.part1.lcm"));
-  ASSERT_TRUE(std::filesystem::exists(run + "/mirror/log.lcm"));
+  const std::string part = file.substr(0, file.size() - 4) + ".part1.lcm";
+  ASSERT_TRUE(std::filesystem::exists(run + "/" + part)) << part;
+  ASSERT_TRUE(std::filesystem::exists(run + "/mirror/" + file));
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
   const auto ends = EpisodeEnds(log);
   ASSERT_EQ(ends.size(), 2u);
@@ -833,6 +836,15 @@ TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
   }
   EXPECT_GT(reader.summary().filled_from_mirror, 0);
   EXPECT_TRUE(AnalyzeStrictPasses(run)) << ReadFile(run + "/analyze.txt");
+}
+
+TEST_F(ProcessSet, KilledLoggerLosesNothingWithAMirror) {
+  ExpectKilledLoggerLosesNothing("kill_logger_mirror", "log.lcm", {});
+}
+
+// Under lcm_buses: split SIM_STATE has a bus, a logger and a mirror of its own.
+TEST_F(ProcessSet, KilledBusLoggerLosesNothingWithItsMirror) {
+  ExpectKilledLoggerLosesNothing("kill_bus_logger_mirror", "log.SIM_STATE.lcm", {"--set", "lcm_buses=split"});
 }
 
 // Issue 17, defect 5 (the runner half): kill -9 of the runner mid-episode. The launcher

@@ -62,7 +62,7 @@ hosts: {}                  # NAME: {netns: NS}: a host as a network namespace (i
 lcm_buses: cameras         # cameras: CAMERAS (~100 KB a tick) on a port of its own, heard only by the
                            # policies, the sim and its own lcm-logger (log.CAMERAS.lcm); split: CAMERAS,
                            # SIM_STATE, ARM_JOINTS and JOINT_COMMAND each on a port of its own (fewer
-                           # wake-ups; those buses are not mirrored); shared: every channel on lcm_url
+                           # wake-ups); shared: every channel on lcm_url
 lcm_bus_ports: {}          # CHANNEL: port for the buses above; empty: free ports, picked at launch
 suite: spatial
 tasks: []                  # empty: every task of the suite
@@ -98,8 +98,9 @@ restart: {}                # launcher::RestartPolicy's keys (when, backoff_initi
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
 log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
-                           # mirror: a second lcm-logger of the main URL (not the camera bus) into
-                           # mirror/log.lcm, from which every log reader fills the gap a killed logger leaves;
+                           # mirror: a second lcm-logger of the main URL and of each bus but CAMERAS, into
+                           # mirror/log[.<CHANNEL>].lcm, from which every log reader fills the gap a killed
+                           # logger leaves;
                            # priority_boost: nice levels the loggers run above the rig (0..19)
 stop_grace_s: 3.0
 )";
@@ -793,10 +794,11 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
     logger.argv.insert(logger.argv.end() - 1, "--channel=(?!" + std::string(procs::channels::kCameras) + "$).*");
   }
   std::vector<ProcessSpec> loggers = {logger};
-  // A redundant logger of the main URL: a killed logger's gap (unflushed events and the
-  // respawn) is in the mirror, and LcmLogReader fills it from there. The buses (the
-  // camera frames) are not mirrored.
-  if (Get<bool>(r.config["log"]["mirror"], r.path, "log.mirror")) {
+  // A redundant logger of the main URL, and of each bus but the camera frames': a killed
+  // logger's gap (unflushed events and the respawn) is in the mirror, and LcmLogReader
+  // fills it from there.
+  const bool mirrored = Get<bool>(r.config["log"]["mirror"], r.path, "log.mirror");
+  if (mirrored) {
     ProcessSpec mirror = logger;
     mirror.name = "lcm-logger-mirror";
     mirror.argv.back() = r.run_dir + "/mirror/log.lcm";
@@ -810,6 +812,12 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
     bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(url, port), "--force", "--quiet",
                        "--flush-interval=20", r.run_dir + "/log." + channel + ".lcm"};
     loggers.push_back(bus_logger);
+    if (mirrored && channel != procs::channels::kCameras) {
+      ProcessSpec bus_mirror = bus_logger;
+      bus_mirror.name = "lcm-logger-mirror-" + channel;
+      bus_mirror.argv.back() = r.run_dir + "/mirror/log." + channel + ".lcm";
+      loggers.push_back(bus_mirror);
+    }
   }
   return loggers;
 }
