@@ -74,9 +74,8 @@ std::map<int64_t, episode_t> EpisodeEnds(const std::vector<LoggedEvent>& log) {
   return ends;
 }
 
-// Every channel is in the log; CAMERAS travels on its own bus (issue 19), recorded by its
-// own stock lcm-logger, and lockstep with rendering gives every published state its images.
-void ExpectEveryChannelAndEveryStateImaged(const std::string& run, const std::vector<LoggedEvent>& log) {
+// Every channel of the rig is in the log, whichever buses it travelled on.
+void ExpectEveryChannel(const std::vector<LoggedEvent>& log) {
   std::set<std::string> channels;
   for (const LoggedEvent& event : log) channels.insert(event.channel);
   for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras,
@@ -84,6 +83,12 @@ void ExpectEveryChannelAndEveryStateImaged(const std::string& run, const std::ve
                               ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus, ch::kProcessStatus}) {
     EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
   }
+}
+
+// Every channel is in the log; CAMERAS travels on its own bus (issue 19), recorded by its
+// own stock lcm-logger, and lockstep with rendering gives every published state its images.
+void ExpectEveryChannelAndEveryStateImaged(const std::string& run, const std::vector<LoggedEvent>& log) {
+  ExpectEveryChannel(log);
   std::set<std::string> main_channels, camera_bus_channels;
   for (const LoggedEvent& event : ReadLog(run + "/log.CAMERAS.lcm")) camera_bus_channels.insert(event.channel);
   {
@@ -301,13 +306,7 @@ TEST_F(ProcessSet, SplitBusesRunTheSameEpisodesAsOneSharedBusAndLogEveryChannel)
     }
   }
 
-  std::set<std::string> channels;
-  for (const LoggedEvent& event : log) channels.insert(event.channel);
-  for (const char* channel : {ch::kSimState, ch::kArmJoints, ch::kEpisode, ch::kEpisodeControl, ch::kTask, ch::kCameras,
-                              ch::kRobotState, ch::kBoundary, ch::kSwitchDecision, ch::kActionSlow, ch::kActionFast,
-                              ch::kArmCommand, ch::kJointCommand, ch::kDriverStatus, ch::kProcessStatus}) {
-    EXPECT_TRUE(channels.count(channel)) << channel << " is not in the log";
-  }
+  ExpectEveryChannel(log);
   std::filesystem::copy_file(split + "/log.lcm", split + "/main_only.lcm");
   std::set<std::string> main_channels;
   for (const LoggedEvent& event : ReadLog(split + "/main_only.lcm")) main_channels.insert(event.channel);
