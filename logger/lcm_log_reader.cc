@@ -6,9 +6,7 @@
 #include <cstring>
 #include <deque>
 #include <filesystem>
-#include <functional>
 #include <optional>
-#include <set>
 #include <stdexcept>
 
 namespace ems::logger {
@@ -162,27 +160,48 @@ bool SameEvent(const lcm::LogEvent& a, const lcm::LogEvent& b) {
          (a.datalen == 0 || std::memcmp(a.data, b.data, static_cast<size_t>(a.datalen)) == 0);
 }
 
-bool AllDigits(const std::string& text) {
-  return !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return std::isdigit(c) != 0; });
+// A part number: 1-6 ASCII digits (a longer run is not a part number).
+bool PartDigits(const std::string& text) {
+  return !text.empty() && text.size() <= 6 &&
+         std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
 }
 
-// Which log a file beside log.lcm is part of, and which part: "log.part<k>.lcm" is part k
-// of the main log (family ""), "log.<CHANNEL>.lcm" part 0 of a bus's log, and
+// Which log a file named log.*.lcm is part of, and which part: "log.lcm" and "log.part<k>.lcm"
+// are parts 0 and k of the main log (family ""), "log.<CHANNEL>.lcm" part 0 of a bus's log,
 // "log.<CHANNEL>.part<k>.lcm" (that bus's respawned logger) its part k.
 std::pair<std::string, int> FamilyAndPart(const std::string& name) {
+  if (name == "log.lcm") return {"", 0};
   const std::string middle = name.substr(4, name.size() - 8);  // between "log." and ".lcm"
-  if (middle.rfind("part", 0) == 0 && AllDigits(middle.substr(4))) return {"", std::stoi(middle.substr(4))};
+  if (middle.rfind("part", 0) == 0 && PartDigits(middle.substr(4))) return {"", std::stoi(middle.substr(4))};
   const size_t dot = middle.rfind(".part");
-  if (dot != std::string::npos && AllDigits(middle.substr(dot + 5))) {
+  if (dot != std::string::npos && PartDigits(middle.substr(dot + 5))) {
     return {middle.substr(0, dot), std::stoi(middle.substr(dot + 5))};
   }
   return {middle, 0};
 }
 
+// The files log.*.lcm of `dir` by family, each family's parts in order.
+std::map<std::string, std::vector<std::string>> LogFamilies(const std::filesystem::path& dir) {
+  std::map<std::string, std::vector<std::pair<int, std::string>>> numbered;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(dir.empty() ? "." : dir, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() >= 7 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0) {
+      const auto [family, part] = FamilyAndPart(name);
+      numbered[family].emplace_back(part, entry.path().string());
+    }
+  }
+  std::map<std::string, std::vector<std::string>> families;
+  for (auto& [family, parts] : numbered) {
+    std::sort(parts.begin(), parts.end());
+    for (const auto& part : parts) families[family].push_back(part.second);
+  }
+  return families;
+}
+
 }  // namespace
 
-void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror,
-                                      const std::function<bool(const std::string&)>& carries) {
+void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, const std::vector<std::string>& mirror) {
   // Each gap: a copy of the last event before it and of the first after it.
   struct Gap {
     OwnedEvent last, first;
@@ -203,7 +222,16 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
   // One pass over the mirror, keeping the events near the current gap (within kWindowUs
   // of its two ends: the loggers stamp one datagram at slightly different times).
   constexpr int64_t kWindowUs = 1000000;
-  LcmLogReader reader(mirror);
+  // The mirror's parts one after the other: a respawned mirror's part starts after the last.
+  std::vector<std::unique_ptr<File>> mirror_files;
+  for (const std::string& file : mirror) mirror_files.push_back(std::make_unique<File>(file));
+  size_t current = 0;
+  const auto next_mirror_event = [&]() -> const lcm::LogEvent* {
+    for (; current < mirror_files.size(); ++current) {
+      if (const lcm::LogEvent* event = mirror_files[current]->Next()) return event;
+    }
+    return nullptr;
+  };
   std::deque<OwnedEvent> window;
   size_t g = 0;
   const auto resolve = [&] {
@@ -229,14 +257,14 @@ void LcmLogReader::FillGapsFromMirror(const std::vector<std::string>& parts, con
       const int64_t t = window[i].event.timestamp;
       // An unmatched end is bounded by the other logger's receive time.
       if ((!start && t <= gap.last.event.timestamp) || (!end && t >= gap.first.event.timestamp)) continue;
-      if (!carries(window[i].event.channel)) continue;  // another bus's event: in that bus's own log
       stamp = std::min(std::max(t, stamp + 1), gap.first.event.timestamp - 1);
       filled_.push_back(window[i]);
       filled_.back().event.timestamp = stamp;
     }
     ++g;
   };
-  for (const lcm::LogEvent* event = reader.Next(); event != nullptr && g < gaps.size(); event = reader.Next()) {
+  for (const lcm::LogEvent* event = next_mirror_event(); event != nullptr && g < gaps.size();
+       event = next_mirror_event()) {
     while (g < gaps.size() && event->timestamp > gaps[g].first.event.timestamp + kWindowUs) resolve();
     if (g == gaps.size()) break;
     while (!window.empty() && window.front().event.timestamp < gaps[g].last.event.timestamp - kWindowUs) {
@@ -251,43 +279,27 @@ LcmLogReader::LcmLogReader(const std::string& path) : path_(path) {
   files_.push_back(std::make_unique<File>(path));
   const std::filesystem::path main(path);
   if (main.filename() == "log.lcm") {
-    // Every log's parts by family ("": the main URL's; otherwise a bus's channel).
-    std::map<std::string, std::vector<std::pair<int, std::string>>> families = {{"", {{0, path}}}};
-    std::vector<std::string> buses;
-    std::error_code error;
-    for (const auto& entry :
-         std::filesystem::directory_iterator(main.parent_path().empty() ? "." : main.parent_path(), error)) {
-      const std::string name = entry.path().filename().string();
-      if (name.size() > 8 && name.rfind("log.", 0) == 0 && name.compare(name.size() - 4, 4, ".lcm") == 0 &&
-          name != "log.lcm") {
-        buses.push_back(entry.path().string());
-        const auto [family, part] = FamilyAndPart(name);
-        families[family].emplace_back(part, entry.path().string());
+    // Every log's parts by family ("": the main URL's; otherwise a bus's channel); all but
+    // log.lcm itself are read beside it.
+    const std::map<std::string, std::vector<std::string>> families = LogFamilies(main.parent_path());
+    std::vector<std::string> others;
+    for (const auto& [family, parts] : families) {
+      for (const std::string& part : parts) {
+        if (std::filesystem::path(part).filename() != "log.lcm") others.push_back(part);
       }
     }
-    std::sort(buses.begin(), buses.end());
-    for (const std::string& bus : buses) files_.push_back(std::make_unique<File>(bus));
+    std::sort(others.begin(), others.end());
+    for (const std::string& other : others) files_.push_back(std::make_unique<File>(other));
     // The mirror loggers (log.mirror): mirror/log.lcm of the main URL, mirror/log.<CHANNEL>.lcm
-    // of a bus, all read as one mirror; each log's gaps take only its own channels from it.
-    const std::filesystem::path mirror = main.parent_path() / "mirror" / "log.lcm";
-    if (std::filesystem::exists(mirror)) {
-      std::set<std::string> bus_channels;
-      for (const auto& [family, parts] : families) {
-        if (!family.empty()) bus_channels.insert(family);
-      }
-      for (auto& [family, parts] : families) {
-        if (parts.size() < 2) continue;
-        std::sort(parts.begin(), parts.end());
-        std::vector<std::string> paths;
-        for (const auto& part : parts) paths.push_back(part.second);
-        const std::string bus = family;
-        FillGapsFromMirror(paths, mirror.string(), [&bus_channels, bus](const std::string& channel) {
-          return bus.empty() ? bus_channels.count(channel) == 0 : channel == bus;
-        });
-      }
-      std::stable_sort(filled_.begin(), filled_.end(),
-                       [](const OwnedEvent& a, const OwnedEvent& b) { return a.event.timestamp < b.event.timestamp; });
+    // of a bus. A log's gaps are filled from its own mirror only; a log without one (the
+    // camera frames') is left as it is.
+    const std::map<std::string, std::vector<std::string>> mirrors = LogFamilies(main.parent_path() / "mirror");
+    for (const auto& [family, parts] : families) {
+      const auto mirror = mirrors.find(family);
+      if (parts.size() >= 2 && mirror != mirrors.end()) FillGapsFromMirror(parts, mirror->second);
     }
+    std::stable_sort(filled_.begin(), filled_.end(),
+                     [](const OwnedEvent& a, const OwnedEvent& b) { return a.event.timestamp < b.event.timestamp; });
   }
   heads_.assign(files_.size(), nullptr);
   for (size_t i = 0; i < files_.size(); ++i) heads_[i] = files_[i]->Next();

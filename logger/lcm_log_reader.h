@@ -2,7 +2,6 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -83,10 +82,9 @@ class LcmLogReader {
       return *this;
     }
   };
-  // Fills the gaps between `parts` (one log's, in order) from the mirror's events of the
-  // channels `carries` accepts.
-  void FillGapsFromMirror(const std::vector<std::string>& parts, const std::string& mirror,
-                          const std::function<bool(const std::string&)>& carries);
+  // Fills the gaps between `parts` (one log's files, in order) from `mirror` (its mirror
+  // logger's files, in order).
+  void FillGapsFromMirror(const std::vector<std::string>& parts, const std::vector<std::string>& mirror);
 
   std::string path_;
   std::vector<OwnedEvent> filled_;  // gap events from the mirror, in order; read as one more file

@@ -115,7 +115,14 @@ class ArmDriverProcess {
 
   void OnCommand(const arm_command_t& m) {
     if (!joints_ || Before(joints_->episode_id, joints_->tick, m.episode_id, m.tick)) {
-      if (early_command_) ++node_.status().stale_messages;  // two ahead: the older one is dropped
+      // Two ahead of the joints: the newer tick is kept (a copy of the same one replaces it).
+      if (early_command_ && Before(m.episode_id, m.tick, early_command_->episode_id, early_command_->tick)) {
+        ++node_.status().stale_messages;
+        return;
+      }
+      if (early_command_ && Before(early_command_->episode_id, early_command_->tick, m.episode_id, m.tick)) {
+        ++node_.status().stale_messages;
+      }
       early_command_ = m;
       return;
     }

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <map>
 #include <memory>
-#include <optional>
 
 #include "ems/camera_frame_t.hpp"
 #include "ems/sim_state_t.hpp"
@@ -55,23 +54,35 @@ class RendererProcess {
     episode_tasks_[m.episode_id] = renderer.get();
     // The episode before stays known (its last frames may still be asked for); older go.
     episode_tasks_.erase(episode_tasks_.begin(), episode_tasks_.lower_bound(m.episode_id - 1));
-    // SIM_STATE on a bus of its own can come before its episode's TASK: render it now.
-    if (early_state_ && early_state_->episode_id == m.episode_id) {
-      const sim_state_t early = *early_state_;
-      early_state_.reset();
-      OnState(early);
+    // SIM_STATE on a bus of its own can come before its episode's TASK: render those now,
+    // in tick order.
+    if (early_episode_ == m.episode_id) {
+      const std::map<int, sim_state_t> early = std::move(early_states_);
+      early_states_.clear();
+      early_episode_ = -1;
+      for (const auto& [tick, state] : early) OnState(state);
     }
   }
 
   void OnState(const sim_state_t& m) {
     const auto found = episode_tasks_.find(m.episode_id);
     if (found == episode_tasks_.end()) {
-      // No TASK for this episode yet: the newest state of a newer episode waits for it.
+      // No TASK for this episode yet: the states of the newest such episode wait for it
+      // (the sim runs up to camera_lag ticks ahead of the frames; a few are kept).
       const bool newer = episode_tasks_.empty() || m.episode_id > episode_tasks_.rbegin()->first;
-      if (newer && (!early_state_ || early_state_->episode_id <= m.episode_id)) {
-        if (early_state_) ++node_.status().stale_messages;
-        early_state_ = m;
-      } else {
+      if (!newer || m.episode_id < early_episode_) {
+        ++node_.status().stale_messages;
+        return;
+      }
+      if (m.episode_id > early_episode_) {
+        node_.status().stale_messages += static_cast<int64_t>(early_states_.size());
+        early_states_.clear();
+        early_episode_ = m.episode_id;
+      }
+      early_states_[m.tick] = m;  // a re-published tick: the newest copy
+      constexpr size_t kMaxEarlyStates = 8;
+      if (early_states_.size() > kMaxEarlyStates) {
+        early_states_.erase(early_states_.begin());
         ++node_.status().stale_messages;
       }
       return;
@@ -104,7 +115,9 @@ class RendererProcess {
   bool parallel_views_;
   std::map<std::string, std::unique_ptr<sim::ParallelRenderer>> renderers_;
   std::map<int64_t, sim::ParallelRenderer*> episode_tasks_;
-  std::optional<sim_state_t> early_state_;  // of an episode whose TASK has not come yet
+  // The states of the newest episode whose TASK has not come yet, by tick.
+  int64_t early_episode_ = -1;
+  std::map<int, sim_state_t> early_states_;
 };
 
 }  // namespace
