@@ -76,6 +76,11 @@ class ArmDriverProcess {
     return q;
   }
 
+  // (episode a, tick a) comes before (episode b, tick b).
+  static bool Before(int64_t episode_a, int tick_a, int64_t episode_b, int tick_b) {
+    return episode_a < episode_b || (episode_a == episode_b && tick_a < tick_b);
+  }
+
   void OnJoints(const arm_joints_t& m) {
     const std::string problem = ArmJointsProblem(m);
     if (!problem.empty()) {  // never turn NaN joints into joint commands
@@ -83,8 +88,7 @@ class ArmDriverProcess {
       last_error_ = "ARM_JOINTS refused: " + problem;
       return;
     }
-    if (joints_ &&
-        (m.episode_id < joints_->episode_id || (m.episode_id == joints_->episode_id && m.tick < joints_->tick))) {
+    if (joints_ && Before(m.episode_id, m.tick, joints_->episode_id, joints_->tick)) {
       ++node_.status().stale_messages;  // an older episode or tick: the world has moved on
       return;
     }
@@ -109,21 +113,16 @@ class ArmDriverProcess {
     }
   }
 
-  static bool Before(int64_t episode_a, int tick_a, int64_t episode_b, int tick_b) {
-    return episode_a < episode_b || (episode_a == episode_b && tick_a < tick_b);
-  }
-
   void OnCommand(const arm_command_t& m) {
     if (!joints_ || Before(joints_->episode_id, joints_->tick, m.episode_id, m.tick)) {
-      // Two ahead of the joints: the newer tick is kept (a copy of the same one replaces it).
-      if (early_command_ && Before(m.episode_id, m.tick, early_command_->episode_id, early_command_->tick)) {
-        ++node_.status().stale_messages;
-        return;
-      }
-      if (early_command_ && Before(early_command_->episode_id, early_command_->tick, m.episode_id, m.tick)) {
-        ++node_.status().stale_messages;
-      }
-      early_command_ = m;
+      // Two ahead of the joints: the newer tick is kept, the other counted stale (a copy
+      // of the same tick replaces it quietly).
+      const bool older =
+          early_command_ && Before(m.episode_id, m.tick, early_command_->episode_id, early_command_->tick);
+      const bool newer =
+          early_command_ && Before(early_command_->episode_id, early_command_->tick, m.episode_id, m.tick);
+      if (older || newer) ++node_.status().stale_messages;
+      if (!older) early_command_ = m;
       return;
     }
     if (m.episode_id != joints_->episode_id || m.tick != joints_->tick) {
