@@ -12,6 +12,10 @@ missing from the log (from every part of it, and the mirror logger's, log.mirror
 by default), and the time from the kill to the respawned process's first
 heartbeat (for the logger: to the first event of log.part1.lcm).
 
+Under --set lcm_buses=split SIM_STATE is in log.SIM_STATE.lcm, and --only takes the bus
+loggers too (lcm-logger-SIM_STATE, lcm-logger-ARM_JOINTS, lcm-logger-JOINT_COMMAND; the
+heartbeat is then log.<CHANNEL>.part1.lcm's first event).
+
   bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S] [--set K=V ...]
 
 The policies run with a hot standby in the realtime clock (restart.standby: auto), so
@@ -75,9 +79,21 @@ def sim_state_tick(payload):
     return episode, tick
 
 
+def logger_file(run, name):
+    """The file an lcm-logger of the run writes: log.lcm, or log.<CHANNEL>.lcm of a bus's."""
+    channel = name[len("lcm-logger-"):] if name.startswith("lcm-logger-") else ""
+    return os.path.join(run, f"log.{channel}.lcm" if channel else "log.lcm")
+
+
+def sim_state_log(run):
+    """The file SIM_STATE is logged in: its own bus's under lcm_buses: split, else log.lcm."""
+    own = os.path.join(run, "log.SIM_STATE.lcm")
+    return own if os.path.exists(own) else os.path.join(run, "log.lcm")
+
+
 def pid_of(run, name):
-    if name == "lcm-logger":
-        target = os.path.join(run, "log.lcm")
+    if name.startswith("lcm-logger"):
+        target = logger_file(run, name)
         for pid in os.listdir("/proc"):
             if not pid.isdigit():
                 continue
@@ -99,7 +115,7 @@ def pid_of(run, name):
 
 def episode_running_since(run):
     """Wall seconds (log clock) of episode 1's first SIM_STATE, or None."""
-    for stamp, channel, payload in events(os.path.join(run, "log.lcm")):
+    for stamp, channel, payload in events(sim_state_log(run)):
         if channel == "SIM_STATE" and sim_state_tick(payload)[0] == 1:
             return stamp * 1e-6
     return None
@@ -108,8 +124,8 @@ def episode_running_since(run):
 def measure(run, name, killed_pid, kill_s):
     all_events = [e for f in log_files(run) for e in events(f)]
     heartbeat = None
-    if name == "lcm-logger":
-        part = [e for e in events(os.path.join(run, "log.part1.lcm"))]
+    if name.startswith("lcm-logger"):
+        part = [e for e in events(logger_file(run, name)[:-len(".lcm")] + ".part1.lcm")]
         heartbeat = min((s for s, _, _ in part), default=None)
     else:
         for stamp, channel, payload in all_events:
