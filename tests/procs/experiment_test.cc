@@ -1,6 +1,7 @@
 // Experiment files resolve into process commands: the random behaviour switcher's
 // settings reach the switcher's command line, and bad values are errors naming the key.
 #include <signal.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -345,6 +346,28 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
             (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
                                       "/tmp/run/mirror/log.lcm"}));
   EXPECT_TRUE(Process(e, "lcm-logger-mirror").is_logger);
+  // Every logger under SCHED_BATCH in lockstep (log.scheduling: auto); the main loggers 5 nice
+  // levels above the rig (log.priority_boost), the redundant mirror at the rig's
+  // (log.mirror_priority_boost: 0).
+  for (const char* name : {"lcm-logger", "lcm-logger-CAMERAS", "lcm-logger-mirror"}) {
+    EXPECT_TRUE(Process(e, name).batch_scheduling) << name;
+  }
+  EXPECT_EQ(Process(e, "lcm-logger").priority_boost, 5);
+  EXPECT_EQ(Process(e, "lcm-logger-CAMERAS").priority_boost, 5);
+  EXPECT_EQ(Process(e, "lcm-logger-mirror").priority_boost, 0);
+  EXPECT_FALSE(Process(e, "sim").batch_scheduling);
+  const Experiment normal =
+      LoadExperiment(path, {"log.scheduling=normal", "log.mirror_priority_boost=5"}, "/bin", "/tmp/run", url);
+  EXPECT_FALSE(Process(normal, "lcm-logger").batch_scheduling);
+  EXPECT_FALSE(Process(normal, "lcm-logger-mirror").batch_scheduling);
+  EXPECT_EQ(Process(normal, "lcm-logger-mirror").priority_boost, 5);
+  // In realtime the receive times are the wall-clock record: SCHED_OTHER, unless asked.
+  const Experiment realtime = LoadExperiment(path, {"clock=realtime"}, "/bin", "/tmp/run", url);
+  EXPECT_FALSE(Process(realtime, "lcm-logger").batch_scheduling);
+  EXPECT_FALSE(Process(realtime, "lcm-logger-mirror").batch_scheduling);
+  EXPECT_TRUE(Process(LoadExperiment(path, {"clock=realtime", "log.scheduling=batch"}, "/bin", "/tmp/run", url),
+                      "lcm-logger-mirror")
+                  .batch_scheduling);
   for (const ProcessSpec& spec : LoadExperiment(path, {"log.mirror=false"}, "/bin", "/tmp/run", url).processes) {
     EXPECT_NE(spec.name, "lcm-logger-mirror");
   }
@@ -410,6 +433,8 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
        "root@127.0.0.1 -- true exited 255: ssh: connect to host 127.0.0.1 port 1: Connection refused)"},
       {"lcm_ttl=2", "lcm_ttl: must be 0 (this host only) or 1"},
       {"log.priority_boost=25", "log.priority_boost: must be 0..19 nice levels"},
+      {"log.mirror_priority_boost=-3", "log.mirror_priority_boost: must be 0..19 nice levels"},
+      {"log.scheduling=idle", "log.scheduling: must be auto, batch or normal"},
       {"processes.sim.enabled=false", "processes.sim.enabled: the rig cannot run without its sim"},
       {"render=5", "render: expected a mapping"},
       {"slow_policy.latency.kind=gamma", "slow_policy: latency.kind: expected none, fixed"},
@@ -562,7 +587,8 @@ namespace {
 
 // A logger runs kLoggerPriorityBoost nice levels above the rig's processes where the
 // system lets the launcher raise a priority (root here, as ./ems test runs); otherwise
-// at the same one.
+// at the same one. With batch_scheduling it runs under SCHED_BATCH, the rig under the
+// launcher's policy.
 TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   const std::string dir = ems::testing::TempPath("supervisor_priority");
   std::filesystem::create_directories(dir);
@@ -572,6 +598,7 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   logger.argv = {"sleep", "30"};
   logger.is_logger = true;
   logger.priority_boost = kLoggerPriorityBoost;
+  logger.batch_scheduling = true;
   rig.name = "sim";
   rig.argv = {"sleep", "30"};
   supervisor.Start(logger);
@@ -580,8 +607,13 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   const int logger_nice = getpriority(PRIO_PROCESS, supervisor.child("lcm-logger").pid);
   const int rig_nice = getpriority(PRIO_PROCESS, supervisor.child("sim").pid);
   const int own = getpriority(PRIO_PROCESS, 0);
+  const int logger_policy = sched_getscheduler(supervisor.child("lcm-logger").pid);
+  const int rig_policy = sched_getscheduler(supervisor.child("sim").pid);
   supervisor.StopAll(1.0);
   EXPECT_EQ(rig_nice, own);
+  // log.scheduling: batch, allowed without privileges.
+  EXPECT_EQ(logger_policy, SCHED_BATCH);
+  EXPECT_EQ(rig_policy, sched_getscheduler(0));
   if (geteuid() == 0) {
     EXPECT_EQ(logger_nice, std::max(-20, own - kLoggerPriorityBoost));
   } else {

@@ -96,12 +96,17 @@ restart: {}                # launcher::RestartPolicy's keys (when, backoff_initi
                            # a loaded second instance takes over at once when the policy dies; auto:
                            # in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true, cameras: true, mirror: true, priority_boost: 5}
+log: {enabled: true, cameras: true, mirror: true, priority_boost: 5, mirror_priority_boost: 0, scheduling: auto}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
                            # mirror: a second lcm-logger of the main URL and of each bus but CAMERAS, into
                            # mirror/log[.<CHANNEL>].lcm, from which every log reader fills the gap a killed
                            # logger leaves;
-                           # priority_boost: nice levels the loggers run above the rig (0..19)
+                           # priority_boost: nice levels the loggers run above the rig (0..19);
+                           # mirror_priority_boost: the mirrors' (0..19);
+                           # scheduling: batch runs every logger under SCHED_BATCH (a wake-up does not
+                           # preempt the rig process that published; it reads its socket in batches),
+                           # normal under SCHED_OTHER; auto: batch in lockstep, normal in realtime,
+                           # where the receive times are the wall-clock record
 stop_grace_s: 3.0
 )";
 
@@ -773,16 +778,25 @@ ProcessSpec LinkRelay(Resolution& r, const std::string& name, const procs::Impai
   return relay;
 }
 
+// log.<key>: nice levels above the rig, 0..19.
+int Boost(const Resolution& r, const std::string& key) {
+  const int boost = Get<int>(r.config["log"][key], r.path, "log." + key);
+  if (boost < 0 || boost > 19) Fail(r.path, "log." + key, "must be 0..19 nice levels");
+  return boost;
+}
+
 // The stock lcm-logger of the main URL, its mirror, and one per bus of its own.
 std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experiment, const RestartPolicy& restart) {
   const std::string& url = experiment.lcm_url;
   ProcessSpec logger;
   logger.name = "lcm-logger";
   logger.is_logger = true;
-  logger.priority_boost = Get<int>(r.config["log"]["priority_boost"], r.path, "log.priority_boost");
-  if (logger.priority_boost < 0 || logger.priority_boost > 19) {
-    Fail(r.path, "log.priority_boost", "must be 0..19 nice levels");
+  logger.priority_boost = Boost(r, "priority_boost");
+  const std::string scheduling = Get<std::string>(r.config["log"]["scheduling"], r.path, "log.scheduling");
+  if (scheduling != "auto" && scheduling != "batch" && scheduling != "normal") {
+    Fail(r.path, "log.scheduling", "must be auto, batch or normal");
   }
+  logger.batch_scheduling = scheduling == "batch" || (scheduling == "auto" && experiment.clock == "lockstep");
   // A killed logger is respawned like any process; the supervisor points the new one at
   // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
   // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
@@ -798,9 +812,15 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
   // logger's gap (unflushed events and the respawn) is in the mirror, and LcmLogReader
   // fills it from there.
   const bool mirrored = Get<bool>(r.config["log"]["mirror"], r.path, "log.mirror");
+  // The mirrors are redundant: at the rig's priority by default, so a free core goes to
+  // the rig and the main logger first (docs/architecture.md, "Cost of distribution").
+  // Each still gets its fair share; a mirror 19 nice levels below the rig lost 30 % of
+  // its events beside a training, so that is not offered.
+  const int mirror_boost = Boost(r, "mirror_priority_boost");
   if (mirrored) {
     ProcessSpec mirror = logger;
     mirror.name = "lcm-logger-mirror";
+    mirror.priority_boost = mirror_boost;
     mirror.argv.back() = r.run_dir + "/mirror/log.lcm";
     loggers.push_back(mirror);
   }
@@ -815,6 +835,7 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
     if (mirrored && channel != procs::channels::kCameras) {
       ProcessSpec bus_mirror = bus_logger;
       bus_mirror.name = "lcm-logger-mirror-" + channel;
+      bus_mirror.priority_boost = mirror_boost;
       bus_mirror.argv.back() = r.run_dir + "/mirror/log." + channel + ".lcm";
       loggers.push_back(bus_mirror);
     }

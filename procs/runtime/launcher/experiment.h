@@ -44,6 +44,9 @@ struct ProcessSpec {
   // Nice levels above the launcher's (loggers: log.priority_boost), where the system
   // allows it (root, CAP_SYS_NICE); 0 keeps the launcher's.
   int priority_boost = 0;
+  // SCHED_BATCH instead of SCHED_OTHER: its wake-ups do not preempt the running process,
+  // so it reads its socket in batches when a core is free, at its fair share of the CPU.
+  bool batch_scheduling = false;
   // A second instance starts with the process and waits, loaded but unheard, to take
   // over the moment the active one dies (AwaitPromotionIfStandby); a new standby then
   // starts behind it. Costs a second model in memory; buys a respawn without LibTorch's

@@ -170,6 +170,12 @@ pid_t Supervisor::Fork(const Child& child, bool standby, int incarnation) {
     if (child.spec.priority_boost != 0) {
       (void)setpriority(PRIO_PROCESS, 0, getpriority(PRIO_PROCESS, 0) - child.spec.priority_boost);
     }
+    // SCHED_BATCH (log.scheduling): the child's wake-ups do not preempt the running
+    // process, so a logger drains its socket in batches instead of waking per datagram.
+    if (child.spec.batch_scheduling) {
+      const sched_param param{};
+      (void)sched_setscheduler(0, SCHED_BATCH, &param);
+    }
     std::vector<std::string> args = child.spec.argv;
     if (child.spec.is_logger && incarnation > 0) args.back() = LogPartPath(args.back(), incarnation);
     if (!child.spec.ssh_target.empty()) {
