@@ -14,7 +14,8 @@ heartbeat (for the logger: to the first event of log.part1.lcm).
 
 Under --set lcm_buses=split SIM_STATE is in log.SIM_STATE.lcm, and --only takes the bus
 loggers too (lcm-logger-SIM_STATE, lcm-logger-ARM_JOINTS, lcm-logger-JOINT_COMMAND; the
-heartbeat is then log.<CHANNEL>.part1.lcm's first event).
+heartbeat is then log.<CHANNEL>.part1.lcm's first event), and the mirrors
+(lcm-logger-mirror[-<CHANNEL>], mirror/log[.<CHANNEL>].lcm).
 
   bench/kill_matrix.py [--experiment E] [--out DIR] [--only a,b] [--after-s S] [--set K=V ...]
 
@@ -80,9 +81,14 @@ def sim_state_tick(payload):
 
 
 def logger_file(run, name):
-    """The file an lcm-logger of the run writes: log.lcm, or log.<CHANNEL>.lcm of a bus's."""
-    channel = name[len("lcm-logger-"):] if name.startswith("lcm-logger-") else ""
-    return os.path.join(run, f"log.{channel}.lcm" if channel else "log.lcm")
+    """The file an lcm-logger of the run writes: log.lcm, or log.<CHANNEL>.lcm of a bus's;
+    a mirror's (lcm-logger-mirror[-<CHANNEL>]) the same name under mirror/."""
+    rest = name[len("lcm-logger"):]
+    folder = run
+    if rest.startswith("-mirror"):
+        folder, rest = os.path.join(run, "mirror"), rest[len("-mirror"):]
+    channel = rest[1:] if rest.startswith("-") else ""
+    return os.path.join(folder, f"log.{channel}.lcm" if channel else "log.lcm")
 
 
 def sim_state_log(run):

@@ -346,7 +346,7 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
             (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
                                       "/tmp/run/mirror/log.lcm"}));
   EXPECT_TRUE(Process(e, "lcm-logger-mirror").is_logger);
-  // Every logger under SCHED_BATCH in lockstep (log.scheduling: auto); the main loggers 5 nice
+  // Every logger under SCHED_BATCH (log.scheduling: batch); the main loggers 5 nice
   // levels above the rig (log.priority_boost), the redundant mirror at the rig's
   // (log.mirror_priority_boost: 0).
   for (const char* name : {"lcm-logger", "lcm-logger-CAMERAS", "lcm-logger-mirror"}) {
@@ -361,13 +361,10 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
   EXPECT_FALSE(Process(normal, "lcm-logger").batch_scheduling);
   EXPECT_FALSE(Process(normal, "lcm-logger-mirror").batch_scheduling);
   EXPECT_EQ(Process(normal, "lcm-logger-mirror").priority_boost, 5);
-  // In realtime the receive times are the wall-clock record: SCHED_OTHER, unless asked.
+  // In either clock.
   const Experiment realtime = LoadExperiment(path, {"clock=realtime"}, "/bin", "/tmp/run", url);
-  EXPECT_FALSE(Process(realtime, "lcm-logger").batch_scheduling);
-  EXPECT_FALSE(Process(realtime, "lcm-logger-mirror").batch_scheduling);
-  EXPECT_TRUE(Process(LoadExperiment(path, {"clock=realtime", "log.scheduling=batch"}, "/bin", "/tmp/run", url),
-                      "lcm-logger-mirror")
-                  .batch_scheduling);
+  EXPECT_TRUE(Process(realtime, "lcm-logger").batch_scheduling);
+  EXPECT_TRUE(Process(realtime, "lcm-logger-mirror").batch_scheduling);
   for (const ProcessSpec& spec : LoadExperiment(path, {"log.mirror=false"}, "/bin", "/tmp/run", url).processes) {
     EXPECT_NE(spec.name, "lcm-logger-mirror");
   }
@@ -398,6 +395,11 @@ TEST(Experiment, CamerasBusGivesEveryProcessThePlanAndItsOwnLogger) {
   for (const char* channel : {ems::channels::kSimState, ems::channels::kArmJoints, ems::channels::kJointCommand}) {
     const ProcessSpec& mirror = Process(split, std::string("lcm-logger-mirror-") + channel);
     EXPECT_EQ(mirror.argv.back(), std::string("/tmp/run/mirror/log.") + channel + ".lcm");
+    // A bus's logger as the main one, its mirror as the main mirror: batch, 5 and 0 levels.
+    EXPECT_TRUE(mirror.batch_scheduling);
+    EXPECT_EQ(mirror.priority_boost, 0) << channel;
+    EXPECT_TRUE(Process(split, std::string("lcm-logger-") + channel).batch_scheduling);
+    EXPECT_EQ(Process(split, std::string("lcm-logger-") + channel).priority_boost, 5) << channel;
     EXPECT_EQ(mirror.argv[1], Process(split, std::string("lcm-logger-") + channel).argv[1]);  // --lcm-url=<its bus>
     EXPECT_TRUE(mirror.is_logger);
   }
@@ -434,7 +436,7 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
       {"lcm_ttl=2", "lcm_ttl: must be 0 (this host only) or 1"},
       {"log.priority_boost=25", "log.priority_boost: must be 0..19 nice levels"},
       {"log.mirror_priority_boost=-3", "log.mirror_priority_boost: must be 0..19 nice levels"},
-      {"log.scheduling=idle", "log.scheduling: must be auto, batch or normal"},
+      {"log.scheduling=idle", "log.scheduling: must be batch or normal"},
       {"processes.sim.enabled=false", "processes.sim.enabled: the rig cannot run without its sim"},
       {"render=5", "render: expected a mapping"},
       {"slow_policy.latency.kind=gamma", "slow_policy: latency.kind: expected none, fixed"},
@@ -601,6 +603,8 @@ TEST(Supervisor, LoggersRunAtAHigherPriorityThanTheRig) {
   logger.batch_scheduling = true;
   rig.name = "sim";
   rig.argv = {"sleep", "30"};
+  // The test itself is not under SCHED_BATCH, or the logger would inherit it.
+  ASSERT_NE(sched_getscheduler(0), SCHED_BATCH);
   supervisor.Start(logger);
   supervisor.Start(rig);
   errno = 0;

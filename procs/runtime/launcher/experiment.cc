@@ -96,7 +96,7 @@ restart: {}                # launcher::RestartPolicy's keys (when, backoff_initi
                            # a loaded second instance takes over at once when the policy dies; auto:
                            # in the realtime clock only
 processes: {}              # per process: {enabled, restart: {...}, flags: [...]}
-log: {enabled: true, cameras: true, mirror: true, priority_boost: 5, mirror_priority_boost: 0, scheduling: auto}
+log: {enabled: true, cameras: true, mirror: true, priority_boost: 5, mirror_priority_boost: 0, scheduling: batch}
                            # cameras: false leaves the CAMERAS frames out of log.lcm (~95 % of it);
                            # mirror: a second lcm-logger of the main URL and of each bus but CAMERAS, into
                            # mirror/log[.<CHANNEL>].lcm, from which every log reader fills the gap a killed
@@ -105,8 +105,8 @@ log: {enabled: true, cameras: true, mirror: true, priority_boost: 5, mirror_prio
                            # mirror_priority_boost: the mirrors' (0..19);
                            # scheduling: batch runs every logger under SCHED_BATCH (a wake-up does not
                            # preempt the rig process that published; it reads its socket in batches),
-                           # normal under SCHED_OTHER; auto: batch in lockstep, normal in realtime,
-                           # where the receive times are the wall-clock record
+                           # normal under SCHED_OTHER (LCM stamps each datagram with the kernel's
+                           # arrival time, SO_TIMESTAMP, so a batched read logs the same times)
 stop_grace_s: 3.0
 )";
 
@@ -793,10 +793,8 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
   logger.is_logger = true;
   logger.priority_boost = Boost(r, "priority_boost");
   const std::string scheduling = Get<std::string>(r.config["log"]["scheduling"], r.path, "log.scheduling");
-  if (scheduling != "auto" && scheduling != "batch" && scheduling != "normal") {
-    Fail(r.path, "log.scheduling", "must be auto, batch or normal");
-  }
-  logger.batch_scheduling = scheduling == "batch" || (scheduling == "auto" && experiment.clock == "lockstep");
+  if (scheduling != "batch" && scheduling != "normal") Fail(r.path, "log.scheduling", "must be batch or normal");
+  logger.batch_scheduling = scheduling == "batch";
   // A killed logger is respawned like any process; the supervisor points the new one at
   // a new part (log.part<k>.lcm), which every log reader merges with log.lcm. It flushes
   // every 20 ms, so a kill -9 loses at most that much besides the respawn gap.
