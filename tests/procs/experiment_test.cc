@@ -1,8 +1,10 @@
 // Experiment files resolve into process commands: the random behaviour switcher's
 // settings reach the switcher's command line, and bad values are errors naming the key.
+#include <netinet/in.h>
 #include <signal.h>
 #include <sched.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -315,6 +317,26 @@ TEST(Experiment, LogWithoutCamerasSubscribesTheLoggerToEveryOtherChannel) {
   EXPECT_EQ(no_cameras,
             (std::vector<std::string>{"lcm-logger", "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20",
                                       "--channel=(?!CAMERAS$).*", "/tmp/run/log.lcm"}));
+}
+
+// A run's port is outside the kernel's ephemeral range, so no socket that sends before
+// binding (every LCM publisher's) can be given it between the pick and the run's bind;
+// and it is free: a plain bind to it succeeds.
+TEST(Experiment, PickedPortsAreFreeAndOutsideTheEphemeralRange) {
+  const auto [low, high] = EphemeralPortRange();
+  ASSERT_LE(low, high);
+  for (int i = 0; i < 20; ++i) {
+    const int port = PickFreeUdpPort();
+    EXPECT_TRUE((port >= 10000 && port < low) || (port > high && port <= 65535)) << port;
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_ANY);
+    address.sin_port = htons(static_cast<uint16_t>(port));
+    EXPECT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0) << port;
+    close(fd);
+  }
 }
 
 // A respawned logger's file: a part beside the first, which LcmLogReader merges with log.lcm.

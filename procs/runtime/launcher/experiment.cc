@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -313,21 +314,53 @@ void ApplyOverride(YAML::Node& config, const std::string& assignment) {
   node[parts.back()] = value;
 }
 
-int PickFreeUdpPort() {
+namespace {
+
+// Whether a UDP socket can be bound to `port` (0: any) without SO_REUSEADDR, i.e. no
+// socket of this host holds it (an LCM receiver holds its port with SO_REUSEADDR, which
+// a plain bind does not share); the port bound, or -1.
+int BindUdpPort(int port) {
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0) throw std::runtime_error("cannot create a UDP socket to pick a port");
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_addr.s_addr = htonl(INADDR_ANY);
-  address.sin_port = 0;
+  address.sin_port = htons(static_cast<uint16_t>(port));
   socklen_t length = sizeof(address);
-  if (bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0 ||
-      getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
-    close(fd);
-    throw std::runtime_error("cannot bind a UDP socket to pick a port");
-  }
+  const bool bound = bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0 &&
+                     getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0;
   close(fd);
-  return ntohs(address.sin_port);
+  return bound ? ntohs(address.sin_port) : -1;
+}
+
+}  // namespace
+
+std::pair<int, int> EphemeralPortRange() {
+  std::pair<int, int> range{32768, 60999};  // Linux's default
+  std::ifstream in("/proc/sys/net/ipv4/ip_local_port_range");
+  int low = 0, high = 0;
+  if (in >> low >> high && 0 < low && low <= high && high <= 65535) range = {low, high};
+  return range;
+}
+
+int PickFreeUdpPort() {
+  // Outside the kernel's ephemeral range: a port the kernel hands out (bind to port 0) is
+  // free only until it gives the same port to the next socket that sends before binding
+  // -- every LCM publisher's -- and a concurrent run's LCM bind then fails with "Address
+  // already in use" (seen once in the suite, 2026-12-25). Candidates: 10000 up to the
+  // range's start and from its end to 65535, tried at random.
+  const auto [low, high] = EphemeralPortRange();
+  std::vector<int> candidates;
+  for (int port = 10000; port < low; ++port) candidates.push_back(port);
+  for (int port = high + 1; port <= 65535; ++port) candidates.push_back(port);
+  std::mt19937 random(std::random_device{}() ^ static_cast<unsigned>(getpid()));
+  for (int attempt = 0; attempt < 200 && !candidates.empty(); ++attempt) {
+    const int port = candidates[std::uniform_int_distribution<size_t>(0, candidates.size() - 1)(random)];
+    if (BindUdpPort(port) == port) return port;
+  }
+  const int port = BindUdpPort(0);  // every candidate taken: one the kernel picks
+  if (port < 0) throw std::runtime_error("cannot bind a UDP socket to pick a port");
+  return port;
 }
 
 std::string LocalLcmUrl(int port) {

@@ -2,6 +2,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -90,8 +91,12 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
 // std::runtime_error naming a file it cannot write.
 void WriteProcessConfigs(const Experiment& experiment);
 
-// A UDP port no socket on this host is bound to, for a run's own LCM URL.
+// A UDP port no socket on this host is bound to, for a run's own LCM URL, outside the
+// kernel's ephemeral range (EphemeralPortRange) so no unbound sender is given it before
+// the run binds it.
 int PickFreeUdpPort();
+// net.ipv4.ip_local_port_range (default 32768..60999 when it cannot be read).
+std::pair<int, int> EphemeralPortRange();
 // udpm://239.255.76.67:PORT?ttl=0&recv_buf_size=8 MiB (TTL 0: packets never leave the host).
 std::string LocalLcmUrl(int port);
 
