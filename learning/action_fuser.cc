@@ -160,21 +160,25 @@ DeliveryCounts ActionFuser::Deliver(int stale) {
   DeliveryCounts counts;
   counts.stale = std::min<int>(std::max(stale, 0), static_cast<int>(incoming_.size()));
   incoming_.erase(incoming_.begin(), incoming_.begin() + counts.stale);
-  const size_t overlap = std::min(queue_.size(), incoming_.size());
+  // Queued actions for the ticks before the incoming chunk's first one run first.
+  const size_t ahead = std::min(static_cast<size_t>(std::max(-stale, 0)), queue_.size());
+  counts.early = std::max(-stale, 0) - static_cast<int>(ahead);
+  const size_t overlap = std::min(queue_.size() - ahead, incoming_.size());
   if (config_.overlap != OverlapMerge::kIncoming) {
     const double k_weight = std::exp(-config_.ensemble_k);  // ACT: the newer prediction's weight
     for (size_t j = 0; j < overlap; ++j) {
       // Weight of the incoming action at the j-th overlapping tick.
       const double w = config_.overlap == OverlapMerge::kLinear ? static_cast<double>(j + 1) / (overlap + 1)
                                                                 : k_weight / (1.0 + k_weight);
-      incoming_[j].action = Blend(incoming_[j].action, queue_[j].action, w);
+      incoming_[j].action = Blend(incoming_[j].action, queue_[ahead + j].action, w);
       incoming_[j].source = kSourceFused;
       ++fused_count_;
     }
     counts.merged = static_cast<int>(overlap);
   }
-  counts.superseded = static_cast<int>(queue_.size()) - counts.merged;
-  queue_ = std::move(incoming_);
+  counts.superseded = static_cast<int>(queue_.size() - ahead) - counts.merged;
+  queue_.resize(ahead);
+  queue_.insert(queue_.end(), incoming_.begin(), incoming_.end());
   incoming_.clear();
   delivery_ready_ = false;
   return counts;

@@ -44,6 +44,7 @@ struct DeliveryCounts {
   int superseded =
       0;           // queued actions replaced by incoming ones (OverlapMerge::kIncoming) or past the incoming horizon
   int merged = 0;  // ticks where an old and an incoming action were blended
+  int early = 0;   // ticks the incoming actions start before the ones they were predicted for
 };
 
 // The first decision id of a fuser's incarnation k (0 = first start, k = k-th respawn).
@@ -75,10 +76,13 @@ class ActionFuser {
   size_t queue_size() const { return queue_.size(); }
   // Deferred delivery only: a completed decision's actions await Deliver().
   bool HasDelivery() const { return delivery_ready_; }
-  // Deferred delivery: aligns the completed decision's actions to now, `stale` ticks after
-  // the observation they were computed from. The first `stale` are for ticks already past
-  // and are dropped; the next ones overlap what the queue still holds and are merged per
+  // Deferred delivery: aligns the completed decision's actions to now. `stale` is the
+  // number of its actions for ticks already past: the ticks since the observation they
+  // were computed from, less the model's action lead (ModelManifest::action_lead). Those
+  // are dropped; the next ones overlap what the queue still holds and are merged per
   // config.overlap; the rest follow. Queued actions past the incoming ones are dropped.
+  // A negative `stale` (a chunk that starts -stale ticks from now) keeps the queue's
+  // first -stale actions ahead of it; if the queue holds fewer, the chunk starts early.
   DeliveryCounts Deliver(int stale);
   // The next action; the queue must not be empty.
   ExecutableAction Pop();

@@ -26,6 +26,7 @@ void WriteManifest(const ModelManifest& m, const std::string& path) {
                          {"action_dim", m.action_dim},
                          {"model_config", m.model_config}};
   if (m.temporal_ensemble_decay >= 0) json["temporal_ensemble_decay"] = m.temporal_ensemble_decay;
+  if (m.action_lead != 0) json["action_lead"] = m.action_lead;
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path);
   out << json.dump(2) << '\n';
@@ -61,6 +62,7 @@ ModelManifest ReadManifest(const std::string& model_dir) {
     m.action_dim = field("action_dim");
     m.model_config = j.value("model_config", nlohmann::json::object());
     m.temporal_ensemble_decay = j.value("temporal_ensemble_decay", -1.0);
+    m.action_lead = j.value("action_lead", 0);
   } catch (const nlohmann::json::exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
   }
@@ -90,6 +92,10 @@ ModelManifest ReadManifest(const std::string& model_dir) {
   }
   if (m.executable < 1 || m.executable > m.chunk)
     throw std::invalid_argument(path + ": executable must be in 1..chunk");
+  if (m.action_lead < 0 || m.action_lead > kMaxActionLead) {
+    throw std::invalid_argument(path + ": action_lead is " + std::to_string(m.action_lead) + ", expected 0.." +
+                                std::to_string(kMaxActionLead) + " ticks");
+  }
   if (m.kind == "ems-model" && m.system != "s1" && m.system != "s2") {
     throw std::invalid_argument(path + ": system must be s1 or s2, got '" + m.system + "'");
   }

@@ -7,6 +7,8 @@
 
 namespace ems::learning {
 
+constexpr int kMaxActionLead = 20;  // ticks (1 s at 20 Hz)
+
 // The manifest that travels with every model file (manifest.json in the model folder).
 struct ModelManifest {
   std::string kind = "ems-model";    // ems-model (own LibTorch) or torchscript
@@ -24,6 +26,11 @@ struct ModelManifest {
   // >= 0: the policy executes one action per tick, the temporal ensemble (decay d, as ACT)
   // of every stored chunk that covers the tick; < 0: the chunk's rows as predicted.
   double temporal_ensemble_decay = -1.0;
+  // Ticks from the observation to the chunk's first action (the trainer's --target-shift):
+  // a model that predicts from an observation `action_lead` ticks old, for a fuser that
+  // asks for the next chunk while the queue still runs (prefetch); 0: the chunk starts at
+  // the observation's tick.
+  int action_lead = 0;
   nlohmann::json model_config;  // architecture (ems-model)
 };
 

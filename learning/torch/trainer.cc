@@ -300,6 +300,9 @@ void CheckSettings(const TrainConfig& config, const logger::TrainingDemos& demos
     throw std::invalid_argument("width must be a multiple of " + std::to_string(S2Config().heads) +
                                 " (the attention heads), at least 8, and layers >= 1");
   }
+  if (config.target_shift < 0 || config.target_shift > kMaxActionLead) {
+    throw std::invalid_argument("target_shift must be in 0.." + std::to_string(kMaxActionLead) + " ticks");
+  }
   if (config.system == "s2" && config.predicted != 0 && config.predicted < config.executable + config.redundant) {
     throw std::invalid_argument("predicted (" + std::to_string(config.predicted) +
                                 ") must be at least executable + redundant (" +
@@ -330,6 +333,7 @@ ModelManifest NewManifest(const TrainConfig& config, int chunk, const logger::Tr
   manifest.executable = config.system == "s2" && !config.ensemble ? config.executable : 1;
   manifest.vocabulary = vocabulary;
   manifest.action_dim = 7 * demos.num_arms;
+  manifest.action_lead = config.target_shift;
   ModelInputs inputs;
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
@@ -474,8 +478,9 @@ Samples IndexSamples(const TrainConfig& config, const logger::TrainingDemos& dem
       const int64_t i = begin + t;
       for (int k = 0; k < manifest.max_tokens; ++k) data.tokens[i][k] = tokens[k];
       for (int c = 0; c < chunk; ++c) {
-        data.targets[i][c] = begin + std::min(t + c, length - 1);
-        data.mask[i][c] = t + c < length ? 1.0f : 0.0f;
+        const int target = t + config.target_shift + c;  // the demo's tick this prediction is for
+        data.targets[i][c] = begin + std::min(target, length - 1);
+        data.mask[i][c] = target < length ? 1.0f : 0.0f;
       }
       (held_out ? samples.validation : samples.train).push_back(i);
     }
@@ -711,6 +716,7 @@ void WriteTrainingProvenance(const TrainConfig& config, const std::vector<std::s
       {"image_size", config.image_size},
       {"film", config.film},
       {"predicted", chunk},
+      {"target_shift", config.target_shift},
       {"normalise_loss", config.normalise_loss},
       {"aux_weight", config.aux_weight},
       {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(), motion_weight.data_ptr<float>() + 6)},

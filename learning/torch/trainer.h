@@ -26,6 +26,8 @@ struct TrainConfig {
   int warmup_steps = 500;                // warmup-cosine: optimiser steps of the linear warm-up
   int predicted = 0;                     // S2: actions predicted per chunk (0: executable + redundant); the
                                          // ones past executable + redundant are training targets only
+  int target_shift = 0;                  // each sample's targets are the actions from this many ticks after its
+                                         // observation (manifest action_lead: for prefetching fusers)
   bool film = false;                     // S2: the instruction modulates the conv stem (FiLM)
   int patch = 8;                         // S2: image patch side in px (tokens per view: (image_size / patch)^2)
   int keypoints = 0;                     // S2: > 0 adds a keypoint token per view (S2Config::keypoints);

@@ -15,6 +15,7 @@
 #include "ems/switch_decision_t.hpp"
 #include "learning/action_fuser.h"
 #include "learning/latency_model.h"
+#include "learning/model_manifest.h"
 #include "procs/runtime/flags.h"
 #include "procs/runtime/node/channels.h"
 #include "lcmtypes/convert.h"
@@ -57,22 +58,27 @@ delivered d = ceil(L / 50 ms) ticks later: their first d actions are for ticks a
 past and are dropped; the next ones overlap what the queue still holds and are merged
 (overlap: incoming only, the default; a linear ramp; or ACT's exp(-k i) weights with
 k = overlap_k, default 0.01), the motion entries only (the gripper is the incoming one).
+slow_action_lead / fast_action_lead (the launcher sets them from each model's manifest,
+action_lead): a chunk whose first action is for the tick that many after its
+observation's drops only the actions for ticks past, d - lead; with d < lead the queue's
+next lead - d actions run first (too few of them: the chunk starts early, counted).
 )";
 
 class FuserProcess {
  public:
-  FuserProcess(LcmNode& node, bool lockstep, learning::FuserConfig config, double rerequest_s, int hold_after,
-               learning::LatencyModel slow_latency, learning::LatencyModel fast_latency, int prefetch_ticks)
+  FuserProcess(LcmNode& node, const FuserProcessConfig& settings, learning::FuserConfig config)
       : node_(node),
-        lockstep_(lockstep),
+        lockstep_(settings.clock == "lockstep"),
         fusion_(config.fusion),
         continue_(config.deferred_delivery),
-        prefetch_ticks_(prefetch_ticks),
+        prefetch_ticks_(settings.prefetch_ticks),
+        slow_action_lead_(settings.slow_action_lead),
+        fast_action_lead_(settings.fast_action_lead),
         fuser_(config),
-        rerequest_s_(rerequest_s),
-        hold_after_(hold_after),
-        slow_latency_(std::move(slow_latency)),
-        fast_latency_(std::move(fast_latency)) {
+        rerequest_s_(settings.rerequest_s),
+        hold_after_(settings.hold_after),
+        slow_latency_(settings.slow_latency),
+        fast_latency_(settings.fast_latency) {
     action_dim_ = config.action_dim;
     last_gripper_.assign(action_dim_ / 7, -1.0f);
     if (!lockstep_ && continue_) {
@@ -81,6 +87,12 @@ class FuserProcess {
     if (prefetch_ticks_ < 0) throw std::invalid_argument("--prefetch-ticks must be >= 0");
     if (prefetch_ticks_ > 0 && !continue_)
       throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
+    for (const int lead : {slow_action_lead_, fast_action_lead_}) {
+      if (lead < 0 || lead > learning::kMaxActionLead) {
+        throw std::invalid_argument("action leads must be in 0.." + std::to_string(learning::kMaxActionLead));
+      }
+      if (lead > 0 && !continue_) throw std::invalid_argument("an action lead > 0 needs while_waiting continue");
+    }
     node_.Subscribe<robot_state_t>(channels::kRobotState, [this](const robot_state_t& m) { OnState(m); });
     node_.Subscribe<switch_decision_t>(channels::kSwitchDecision,
                                        [this](const switch_decision_t& m) { OnDecision(m); });
@@ -173,9 +185,11 @@ class FuserProcess {
   void TryCommandContinuing() {
     const int tick = *pending_tick_;
     if (fuser_.HasDelivery() && tick >= deliver_tick_) {
-      const learning::DeliveryCounts counts = fuser_.Deliver(tick - boundary_tick_);
+      // The chunk's first action is for the tick delivered_lead_ after its observation's.
+      const learning::DeliveryCounts counts = fuser_.Deliver(tick - boundary_tick_ - delivered_lead_);
       stale_dropped_ += counts.stale;
       superseded_ += counts.superseded;
+      early_ += counts.early;
     }
     if (fuser_.open_decision() == 0 && !fuser_.HasDelivery() &&
         fuser_.queue_size() <= static_cast<size_t>(prefetch_ticks_)) {
@@ -242,6 +256,7 @@ class FuserProcess {
     if (slow && fast_step) latency_ms = std::max(latency_ms, fast_latency_.SampleMs(episode_id_, decision_id));
     deliver_tick_ = boundary_tick_ + learning::LatencyTicks(latency_ms, robot::kControlPeriodMs);
     delivered_decision_ = decision_id;
+    delivered_lead_ = slow ? slow_action_lead_ : fast_action_lead_;
     // Realtime: the chunk waits out what is left of L since the boundary went out; a
     // real answer slower than L is not hidden but counted.
     deliver_time_s_ = 0.0;
@@ -298,8 +313,8 @@ class FuserProcess {
         "fused=" + std::to_string(fuser_.fused_count()) + " rerequests=" + std::to_string(rerequests_) +
         " holds=" + std::to_string(holds_) + " resent=" + std::to_string(resent_) +
         " idle=" + std::to_string(idle_ticks_) + " stale_dropped=" + std::to_string(stale_dropped_) +
-        " superseded=" + std::to_string(superseded_) + " latency_overruns=" + std::to_string(latency_overruns_) +
-        " late_chunks=" + std::to_string(late_chunks_);
+        " superseded=" + std::to_string(superseded_) + " early=" + std::to_string(early_) +
+        " latency_overruns=" + std::to_string(latency_overruns_) + " late_chunks=" + std::to_string(late_chunks_);
     if (latency_overruns_ > 0) {
       char last[48];
       std::snprintf(last, sizeof(last), " (last %.1f ms)", last_overrun_ms_);
@@ -310,8 +325,9 @@ class FuserProcess {
   LcmNode& node_;
   bool lockstep_;
   bool fusion_;
-  bool continue_;       // while_waiting: continue (deferred delivery)
-  int prefetch_ticks_;  // open the next decision when the queue holds this many actions or fewer
+  bool continue_;                            // while_waiting: continue (deferred delivery)
+  int prefetch_ticks_;                       // open the next decision when the queue holds this many actions or fewer
+  int slow_action_lead_, fast_action_lead_;  // ticks from a chunk's observation to its first action
   learning::ActionFuser fuser_;
   double rerequest_s_;
   int hold_after_;
@@ -334,6 +350,8 @@ class FuserProcess {
   int64_t latency_overruns_ = 0;    // realtime: decisions whose real answer took longer than modelled
   double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;
+  int delivered_lead_ = 0;  // the completed decision's system's action lead
+  int64_t early_ = 0;       // ticks a leading chunk started before its first action's tick (the queue ran dry)
   static constexpr int8_t kSlow = learning::kSystemSlow;
 };
 
@@ -365,9 +383,7 @@ int main(int argc, char** argv) {
     const char* incarnation = std::getenv("EMS_INCARNATION");
     config.first_decision_id = ems::learning::FirstDecisionId(incarnation ? std::atoll(incarnation) : 0);
     LcmNode node(flags.Get("name", "fuser"), flags.Get("lcm-url", ""), flags.Get("lcm-buses", ""));
-    FuserProcess process(node, settings.clock == "lockstep", config, settings.rerequest_s, settings.hold_after,
-                         ems::learning::LatencyModel(settings.slow_latency),
-                         ems::learning::LatencyModel(settings.fast_latency), settings.prefetch_ticks);
+    FuserProcess process(node, settings, config);
     node.Run([&] { process.Periodic(); }, 0.01);
     return 0;
   });

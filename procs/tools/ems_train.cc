@@ -16,7 +16,7 @@ constexpr const char* kUsage =
                  [--predicted N] [--film] [--patch PX] [--keypoints K] [--augment batch|sample]
                  [--encoder patches|keypoint-cnn] [--channels C] [--width W] [--layers L] [--ensemble]
                  [--normalise-loss]
-                 [--aux-weight W]
+                 [--aux-weight W] [--target-shift S]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
@@ -52,6 +52,10 @@ obs/goal_object_pos and obs/goal_destination_pos, written by ems dataset build f
 SIM_STATE), with weight W on its L1 in units of the data's spread. The head is a
 training signal only: the policy still acts from views, proprio and instruction.
 Each epoch reports the validation error of the predicted goal object position.
+--target-shift S (0..20) trains each sample to predict the actions from S ticks after
+its observation on (the manifest's action_lead): a model for a fuser that asks for the
+next chunk while the queue still runs (prefetch_ticks), whose chunk is then aligned to
+the ticks it was predicted for.
 )";
 }  // namespace
 
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
         argc, argv, kUsage,
         {"data",      "out",       "epochs",     "batch",   "lr",          "executable",   "redundant", "image-size",
          "max-demos", "threads",   "seed",       "init",    "lr-schedule", "warmup-steps", "predicted", "augment",
-         "patch",     "keypoints", "aux-weight", "encoder", "channels",    "width",        "layers"},
+         "patch",     "keypoints", "aux-weight", "encoder", "channels",    "width",        "layers",    "target-shift"},
         {"resume", "film", "normalise-loss", "ensemble"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     const std::string system = flags.positional()[0];
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
     config.width = flags.GetInt("width", config.width);
     config.layers = flags.GetInt("layers", config.layers);
     config.ensemble = flags.Has("ensemble");
+    config.target_shift = flags.GetInt("target-shift", config.target_shift);
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";
     for (int i = 1; i < argc; ++i) config.command_line += " " + std::string(argv[i]);

@@ -162,6 +162,54 @@ TEST(ActionFuserDeferred, IncomingSupersedesWhatTheQueueStillHolds) {
   EXPECT_FLOAT_EQ(run[0].action[6], -1.0f);
 }
 
+// A model with an action lead of 3 (trained with --target-shift 3) delivered 2 ticks
+// after its observation: its first action is for the tick after next, so the queue's
+// next action runs first and the chunk follows it whole.
+TEST(ActionFuserDeferred, AChunkThatLeadsItsObservationRunsAfterTheQueuedActionsBeforeIt) {
+  ActionFuser fuser(Deferred(OverlapMerge::kLinear));
+  fuser.StartEpisode();
+  SlowDecision(fuser, Chunk(5, 5, 0.9f, 1.0f));
+  fuser.Deliver(0);
+  fuser.Pop();
+  fuser.Pop();  // 3 old actions left
+  const int64_t next = SlowDecision(fuser, RampChunk(4, -1.0f));
+  const DeliveryCounts counts = fuser.Deliver(2 - 3);
+  EXPECT_EQ(counts.stale, 0);
+  EXPECT_EQ(counts.early, 0);
+  EXPECT_EQ(counts.merged, 2);  // the old queue's last two meet the chunk's first two
+  EXPECT_EQ(counts.superseded, 0);
+  const std::vector<ExecutableAction> run = Drain(fuser);
+  ASSERT_EQ(run.size(), 5u);  // 1 old ahead, then the 4 new
+  EXPECT_FLOAT_EQ(run[0].action[0], 0.9f);
+  EXPECT_EQ(run[0].decision_id, 1);
+  EXPECT_EQ(run[0].source, kSystemSlow);
+  // Incoming weights 1/3 and 2/3: 0.9 * 2/3 + 0 and 0.9 * 1/3 + 0.1 * 2/3.
+  EXPECT_FLOAT_EQ(run[1].action[0], 0.6f);
+  EXPECT_FLOAT_EQ(run[2].action[0], 0.3f + 0.2f / 3.0f);
+  EXPECT_EQ(run[1].source, kSourceFused);
+  EXPECT_FLOAT_EQ(run[3].action[0], 0.2f);
+  EXPECT_EQ(run[3].decision_id, next);
+  EXPECT_FLOAT_EQ(run[4].action[0], 0.3f);
+}
+
+TEST(ActionFuserDeferred, AChunkLeadingPastAnEmptyQueueStartsEarlyAndIsCounted) {
+  ActionFuser fuser(Deferred(OverlapMerge::kIncoming));
+  fuser.StartEpisode();
+  SlowDecision(fuser, Chunk(2, 2, 0.9f, 1.0f));
+  fuser.Deliver(0);
+  fuser.Pop();  // 1 old action left, the chunk is for 3 ticks from now
+  SlowDecision(fuser, RampChunk(3, 1.0f));
+  const DeliveryCounts counts = fuser.Deliver(-3);
+  EXPECT_EQ(counts.stale, 0);
+  EXPECT_EQ(counts.early, 2);
+  EXPECT_EQ(counts.superseded, 0);
+  const std::vector<ExecutableAction> run = Drain(fuser);
+  ASSERT_EQ(run.size(), 4u);
+  EXPECT_FLOAT_EQ(run[0].action[0], 0.9f);
+  EXPECT_FLOAT_EQ(run[1].action[0], 0.0f);
+  EXPECT_FLOAT_EQ(run[3].action[0], 0.2f);
+}
+
 TEST(ActionFuserDeferred, LinearOverlapRampsFromTheOldToTheNewAndTakesTheNewGripper) {
   ActionFuser fuser(Deferred(OverlapMerge::kLinear));
   fuser.StartEpisode();

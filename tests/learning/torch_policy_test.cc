@@ -199,6 +199,32 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
   }
 }
 
+// --target-shift 1: each observation learns the action of the tick after it. In the tiny
+// dataset brightness alternates tick by tick, so the shifted model answers a bright view
+// with the dark one's action (-0.5) and a dark view with +0.5, the unshifted model's cue
+// the other way round; its manifest records the lead, which the fuser aligns by.
+TEST(Trainer, ATargetShiftTeachesTheActionsAfterTheObservation) {
+  TrainConfig config = TinyTraining("s1", "s1_shift", 60);
+  config.batch_size = 16;
+  config.learning_rate = 3e-3;
+  config.image_size = 16;
+  config.validation_fraction = 0;
+  config.target_shift = 1;
+  const TrainResult result = Train(config);
+  EXPECT_LT(result.train_loss, 0.05);
+  EXPECT_EQ(ReadManifest(config.out_dir).action_lead, 1);
+  auto policy = MakePolicy(ModelPolicy("ems-model", 1, 0, config.out_dir));
+  policy->StartEpisode(kEpisode);
+  for (const bool bright : {true, false}) {
+    Observation observation = ViewsObservation(16, bright ? 230 : 20, 128);
+    observation.robot.finger_left_m = observation.robot.finger_right_m = 0.04;
+    EXPECT_NEAR(policy->Infer(observation).values[0], bright ? -0.5 : 0.5, 0.15) << "bright " << bright;
+  }
+  config.target_shift = kMaxActionLead + 1;
+  config.out_dir = Temp("s1_shift_bad");
+  ExpectRefused(config, "target_shift must be in 0..");
+}
+
 // The tiny dataset for two arms (stack_bowls_two): three views (agentview, both wrists),
 // the first arm's action as before, the second arm's first entry its negative; each
 // arm's gripper entry follows its own fingers (closed: +1), and the second arm's fingers
@@ -709,6 +735,16 @@ TEST(ModelFiles, MissingOrMismatchedModelsAreClearErrors) {
     FAIL();
   } catch (const std::invalid_argument& error) {
     EXPECT_NE(std::string(error.what()).find("action_dim is 9, an arm takes 7 (two arms 14)"), std::string::npos)
+        << error.what();
+  }
+  manifest.action_dim = 7;
+  manifest.action_lead = -2;
+  WriteManifest(manifest, dir + "/manifest.json");
+  try {
+    ReadManifest(dir);
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("action_lead is -2, expected 0..20 ticks"), std::string::npos)
         << error.what();
   }
 }

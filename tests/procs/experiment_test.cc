@@ -254,6 +254,34 @@ TEST(Experiment, RobotReachesTheArmDriverAndStateEstimatorAndMustMatchTheTasks) 
   EXPECT_NE(LoadError(rm75, {"suite=dual_arm"}).find("no camera 'eye_in_hand'"), std::string::npos);
 }
 
+// A model trained with a target shift (manifest action_lead) reaches the fuser as its
+// slot's lead, for a queue that runs on while it computes; with an arm that holds
+// meanwhile it is refused.
+TEST(Experiment, AModelsActionLeadReachesTheFuserAndNeedsAQueueThatContinues) {
+  const std::string model = ems::testing::TempPath("lead_model");
+  std::filesystem::remove_all(model);
+  std::filesystem::create_directories(model);
+  const std::string bundled = std::string(EMS_SOURCE_DIR) + "/models/s2";
+  std::filesystem::create_symlink(bundled + "/model.pt", model + "/model.pt");
+  nlohmann::json manifest = nlohmann::json::parse(std::ifstream(bundled + "/manifest.json"));
+  manifest["action_lead"] = 3;
+  std::ofstream(model + "/manifest.json") << manifest.dump();
+  const std::string path = WriteExperiment("lead", kRandom);
+  const std::vector<std::string> learned = {"slow_policy.kind=ems-model", "slow_policy.model=" + model,
+                                            "slow_policy.executable=8"};
+  EXPECT_NE(LoadError(path, learned)
+                .find("predicts from 3 ticks ahead of its observation (manifest action_lead, "
+                      "ems train --target-shift): it needs while_waiting: continue"),
+            std::string::npos)
+      << LoadError(path, learned);
+  std::vector<std::string> prefetching = learned;
+  prefetching.insert(prefetching.end(), {"while_waiting=continue", "prefetch_ticks=3"});
+  const Experiment experiment =
+      LoadExperiment(path, prefetching, "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  EXPECT_EQ(Process(experiment, "fuser").config["slow_action_lead"], 3);
+  EXPECT_EQ(Process(experiment, "fuser").config["fast_action_lead"], 0);
+}
+
 // A learned switcher decides on the state of the arms, and robot, it was trained for:
 // the launcher refuses any other.
 TEST(Experiment, ALearnedSwitcherMustReadTheTasksArmsAndRobot) {

@@ -970,12 +970,24 @@ Experiment LoadExperiment(const std::string& path, const std::vector<std::string
   for (const auto& [slot, policy] :
        {std::make_pair("slow_policy", &s.slow_policy), std::make_pair("fast_policy", &s.fast_policy)}) {
     if (policy->kind == "ems-model" || policy->kind == "torchscript") {
-      int action_dim = 0;
+      int action_dim = 0, action_lead = 0;
       try {
-        action_dim = learning::ReadManifest(policy->model_path).action_dim;
+        const learning::ModelManifest manifest = learning::ReadManifest(policy->model_path);
+        action_dim = manifest.action_dim;
+        action_lead = manifest.action_lead;
       } catch (const std::exception& error) {
         Fail(path, std::string(slot) + ".model", error.what());
       }
+      // A model trained to predict from an observation `action_lead` ticks old acts for a
+      // queue that runs on while it computes; an arm that holds meanwhile would run its
+      // chunk that many ticks late.
+      if (action_lead > 0 && s.fuser.while_waiting != "continue") {
+        Fail(path, std::string(slot) + ".model",
+             policy->model_path + " predicts from " + std::to_string(action_lead) +
+                 " ticks ahead of its observation (manifest action_lead, ems train --target-shift): it needs "
+                 "while_waiting: continue with prefetch_ticks");
+      }
+      (std::string(slot) == "slow_policy" ? s.fuser.slow_action_lead : s.fuser.fast_action_lead) = action_lead;
       if (action_dim != s.fuser.action_dim) {
         Fail(path, std::string(slot) + ".model",
              policy->model_path + " acts for " + std::to_string(action_dim / 7) + " arm(s), the tasks have " +

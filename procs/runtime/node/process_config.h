@@ -37,11 +37,15 @@ struct FuserProcessConfig {
   std::string overlap = "incoming";      // continue: incoming | linear | exponential merge of an overlap
   double overlap_k = 0.01;               // exponential: ACT's exp(-k i) weights
   int action_dim = 7;                    // 7 per arm (the launcher sets it from the tasks)
+  int slow_action_lead = 0;              // ticks from a slot's chunk's observation to its first action (the
+  int fast_action_lead = 0;              // launcher sets them from the models' manifests, action_lead)
 
   template <typename Archive>
   void Serialize(Archive* archive) {
     archive->Visit("clock", &clock);
     archive->Visit("action_dim", &action_dim);
+    archive->Visit("slow_action_lead", &slow_action_lead);
+    archive->Visit("fast_action_lead", &fast_action_lead);
     archive->Visit("fusion", &fusion);
     archive->Visit("rerequest_s", &rerequest_s);
     archive->Visit("hold_after", &hold_after);
