@@ -16,6 +16,9 @@ inline constexpr const char* kBoundary = "BOUNDARY";
 inline constexpr const char* kSwitchDecision = "SWITCH_DECISION";
 inline constexpr const char* kActionSlow = "ACTION_SLOW";
 inline constexpr const char* kActionFast = "ACTION_FAST";
+// while_waiting continue: the actions the fuser's queue still holds when a decision
+// opens (action_chunk_t, its decision_id), for a policy that predicts past them.
+inline constexpr const char* kFuserQueue = "FUSER_QUEUE";
 inline constexpr const char* kArmCommand = "ARM_COMMAND";
 inline constexpr const char* kJointCommand = "JOINT_COMMAND";
 inline constexpr const char* kDriverStatus = "DRIVER_STATUS";

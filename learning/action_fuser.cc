@@ -155,6 +155,12 @@ void ActionFuser::Complete() {
   needs_fast_step_ = false;
 }
 
+std::vector<float> ActionFuser::QueuedValues() const {
+  std::vector<float> values;
+  for (const ExecutableAction& queued : queue_) values.insert(values.end(), queued.action.begin(), queued.action.end());
+  return values;
+}
+
 DeliveryCounts ActionFuser::Deliver(int stale) {
   if (!HasDelivery()) throw std::logic_error("ActionFuser::Deliver without a completed decision");
   DeliveryCounts counts;

@@ -27,6 +27,7 @@ void WriteManifest(const ModelManifest& m, const std::string& path) {
                          {"model_config", m.model_config}};
   if (m.temporal_ensemble_decay >= 0) json["temporal_ensemble_decay"] = m.temporal_ensemble_decay;
   if (m.action_lead != 0) json["action_lead"] = m.action_lead;
+  if (m.queued_inputs != 0) json["queued_inputs"] = m.queued_inputs;
   std::ofstream out(path);
   if (!out) throw std::runtime_error("cannot write " + path);
   out << json.dump(2) << '\n';
@@ -63,6 +64,7 @@ ModelManifest ReadManifest(const std::string& model_dir) {
     m.model_config = j.value("model_config", nlohmann::json::object());
     m.temporal_ensemble_decay = j.value("temporal_ensemble_decay", -1.0);
     m.action_lead = j.value("action_lead", 0);
+    m.queued_inputs = j.value("queued_inputs", 0);
   } catch (const nlohmann::json::exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
   }
@@ -85,16 +87,21 @@ ModelManifest ReadManifest(const std::string& model_dir) {
                                 ", an arm takes 7 (two arms 14)");
   }
   if (m.kind == "ems-model" && !m.proprio_mean.empty() &&
-      m.proprio_mean.size() != static_cast<size_t>(kProprioDim) * (m.action_dim / 7)) {
+      m.proprio_mean.size() != static_cast<size_t>(kProprioDim + 7 * m.queued_inputs) * (m.action_dim / 7)) {
     throw std::invalid_argument(path + ": " + std::to_string(m.proprio_mean.size()) +
                                 " proprio_mean entries for action_dim " + std::to_string(m.action_dim) + " (" +
-                                std::to_string(kProprioDim) + " per arm)");
+                                std::to_string(kProprioDim) + " per arm, and 7 per arm for each of its " +
+                                std::to_string(m.queued_inputs) + " queued_inputs)");
   }
   if (m.executable < 1 || m.executable > m.chunk)
     throw std::invalid_argument(path + ": executable must be in 1..chunk");
   if (m.action_lead < 0 || m.action_lead > kMaxActionLead) {
     throw std::invalid_argument(path + ": action_lead is " + std::to_string(m.action_lead) + ", expected 0.." +
                                 std::to_string(kMaxActionLead) + " ticks");
+  }
+  if (m.queued_inputs < 0 || m.queued_inputs > m.action_lead) {
+    throw std::invalid_argument(path + ": queued_inputs is " + std::to_string(m.queued_inputs) + ", expected 0..action_lead (" +
+                                std::to_string(m.action_lead) + ")");
   }
   if (m.kind == "ems-model" && m.system != "s1" && m.system != "s2") {
     throw std::invalid_argument(path + ": system must be s1 or s2, got '" + m.system + "'");

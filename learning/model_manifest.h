@@ -31,6 +31,10 @@ struct ModelManifest {
   // asks for the next chunk while the queue still runs (prefetch); 0: the chunk starts at
   // the observation's tick.
   int action_lead = 0;
+  // > 0: the model also reads the actions the queue will run before its chunk's first
+  // (this many, 7 per arm each, after the proprio features; ems train --read-queue):
+  // what the arm does during the lead, which its observation cannot show.
+  int queued_inputs = 0;
   nlohmann::json model_config;  // architecture (ems-model)
 };
 

@@ -30,6 +30,10 @@ struct Observation {
   std::vector<robot::ArmState> further_arms;  // the others, in order (empty for one arm)
   std::vector<double> sim_qpos;               // privileged: the whole world, empty for learned policies
   std::vector<double> sim_qvel;
+  // The actions the fuser's queue still held when the decision opened, in the order they
+  // run (7 per arm each; the FUSER_QUEUE message): filled for a policy whose
+  // queued_inputs() > 0, which predicts past them.
+  std::vector<float> queued_actions;
 };
 
 struct EpisodeInfo {
@@ -57,6 +61,9 @@ class Policy {
   // Counters for the hosting process's status ("key=value ..."), e.g. a remote policy's
   // calls and failures by kind; empty for most kinds.
   virtual std::string status_detail() const { return ""; }
+  // > 0: Infer reads observation.queued_actions (a model trained with --read-queue), so
+  // the hosting process waits for the fuser's queue of the decision before it infers.
+  virtual int queued_inputs() const { return 0; }
 };
 
 // The fast slot's default noise_seed_offset (the slow slot's is 0): two experts in one

@@ -88,6 +88,7 @@ class TorchPolicy : public Policy {
       const std::array<float, kProprioDim> own = ProprioFeatures(pos, ori, fingers);
       features.insert(features.end(), own.begin(), own.end());
     }
+    AppendQueuedActions(observation.queued_actions, &features);
     for (size_t i = 0; i < features.size() && i < manifest_.proprio_mean.size(); ++i) {
       features[i] = (features[i] - manifest_.proprio_mean[i]) / manifest_.proprio_std[i];
     }
@@ -122,6 +123,7 @@ class TorchPolicy : public Policy {
 
   bool needs_images() const override { return true; }
   bool needs_sim_state() const override { return false; }
+  int queued_inputs() const override { return manifest_.queued_inputs; }
   std::string description() const override {
     // The network family, not the slot: a System 2 may be a larger keypoint CNN.
     const std::string& system = manifest_.system;
@@ -129,7 +131,9 @@ class TorchPolicy : public Policy {
     const std::string head = manifest_.kind + (network.empty() ? "" : " " + network) + " " + config_.model_path;
     if (ensembling()) return head + ", one action per tick, temporal ensemble of " + std::to_string(manifest_.chunk);
     return head + ", chunk " + std::to_string(executable_) + "+" + std::to_string(sent_ - executable_) +
-           (manifest_.chunk > sent_ ? " of " + std::to_string(manifest_.chunk) + " predicted" : "");
+           (manifest_.chunk > sent_ ? " of " + std::to_string(manifest_.chunk) + " predicted" : "") +
+           (manifest_.action_lead > 0 ? ", from " + std::to_string(manifest_.action_lead) + " ticks ahead" : "") +
+           (manifest_.queued_inputs > 0 ? ", reading the queue" : "");
   }
 
  private:
@@ -137,6 +141,22 @@ class TorchPolicy : public Policy {
   ModelManifest manifest_;
   std::unique_ptr<ChunkModel> model_;
   torch::jit::script::Module script_;
+  // The model's queued-action inputs: the queue's first queued_inputs actions; a queue
+  // that holds fewer (the episode's first decision) is padded with holds (no motion,
+  // the last queued gripper command, else open), which is what the arm does then.
+  void AppendQueuedActions(const std::vector<float>& queued, std::vector<float>* features) const {
+    const int k = manifest_.queued_inputs, width = 7 * arms_;
+    if (k == 0) return;
+    if (queued.size() % width != 0) {
+      throw std::invalid_argument("queued actions of " + std::to_string(queued.size()) + " values for " +
+                                  std::to_string(width) + " per action");
+    }
+    const size_t have = std::min(queued.size() / width, static_cast<size_t>(k));
+    features->insert(features->end(), queued.begin(), queued.begin() + have * width);
+    std::vector<float> hold(width, 0.0f);
+    for (int g = 6; g < width; g += 7) hold[g] = queued.empty() ? -1.0f : queued[queued.size() - width + g];
+    for (size_t j = have; j < static_cast<size_t>(k); ++j) features->insert(features->end(), hold.begin(), hold.end());
+  }
   bool ensembling() const { return manifest_.temporal_ensemble_decay >= 0 && executable_ == 1 && manifest_.chunk > 1; }
 
   std::vector<int64_t> tokens_;

@@ -164,8 +164,15 @@ ModelManifest InitialModel(const std::string& init_dir, const ModelManifest& wan
     config.erase("keypoints");
     config.erase("chunk");
     if (config.contains("inputs")) config["inputs"].erase("vocabulary_size");
+    // A fine-tuning may add the queued-action inputs (their weights start at zero).
+    if (config.contains("inputs") && init.queued_inputs == 0 && wanted.queued_inputs > 0) {
+      config["inputs"].erase("proprio_dim");
+    }
     return config;
   };
+  if (init.queued_inputs != 0 && init.queued_inputs != wanted.queued_inputs) {
+    mismatch("queued_inputs", std::to_string(init.queued_inputs), std::to_string(wanted.queued_inputs));
+  }
   if (architecture(init.model_config) != architecture(wanted.model_config)) {
     mismatch("model_config", init.model_config.dump(), wanted.model_config.dump());
   }
@@ -216,6 +223,16 @@ void RemapWordRows(const torch::Tensor& from, torch::Tensor& to, const std::vect
   }
 }
 
+// A layer that reads the proprio features, widened by the queued-action inputs after
+// them: the saved columns are copied, the new ones are zero. False unless `to` is
+// `from` with more input columns (the last dimension of a 2-D weight).
+bool ExtendInputColumns(const torch::Tensor& from, torch::Tensor& to) {
+  if (from.dim() != 2 || to.dim() != 2 || from.size(0) != to.size(0) || from.size(1) >= to.size(1)) return false;
+  to.zero_();
+  to.slice(1, 0, from.size(1)).copy_(from);
+  return true;
+}
+
 bool IsWordEmbedding(const std::string& key) {
   const std::string suffix = "word.weight";
   return key.size() >= suffix.size() && key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0 &&
@@ -229,7 +246,8 @@ bool IsWordEmbedding(const std::string& key) {
 // parameters only `model` has (an auxiliary head a fine-tuning adds) keep their
 // initialisation.
 void LoadMatching(ChunkModel& model, const std::string& system, const ModelManifest& init,
-                  const std::vector<std::string>& vocabulary, const std::string& path, int chunk) {
+                  const std::vector<std::string>& vocabulary, const std::string& path, int chunk,
+                  int queued_inputs) {
   const nlohmann::json& saved_config = init.model_config;
   std::unique_ptr<ChunkModel> saved = MakeChunkModel(system, saved_config);
   torch::serialize::InputArchive archive;
@@ -237,6 +255,7 @@ void LoadMatching(ChunkModel& model, const std::string& system, const ModelManif
   saved->module().load(archive);
   torch::NoGradGuard no_grad;
   const int saved_chunk = saved_config.at("chunk").get<int>();
+  const bool extends_inputs = init.queued_inputs == 0 && queued_inputs > 0;
   const auto copy_all = [&](const auto& from, auto to) {
     for (const auto& item : from) {
       torch::Tensor* target = to.find(item.key());
@@ -244,6 +263,8 @@ void LoadMatching(ChunkModel& model, const std::string& system, const ModelManif
         RemapWordRows(item.value(), *target, init.vocabulary, vocabulary);
       } else if (target != nullptr && target->sizes().equals(item.value().sizes())) {
         target->copy_(item.value());
+      } else if (target != nullptr && extends_inputs && ExtendInputColumns(item.value(), *target)) {
+        // the queued-action inputs' columns start at zero: the model answers as the saved one
       } else if (target == nullptr || !CopyChunkBlocks(item.value(), *target, saved_chunk, chunk)) {
         throw std::invalid_argument(path + ": its " + item.key() + " does not fit the model this training builds");
       }
@@ -300,6 +321,9 @@ void CheckSettings(const TrainConfig& config, const logger::TrainingDemos& demos
     throw std::invalid_argument("width must be a multiple of " + std::to_string(S2Config().heads) +
                                 " (the attention heads), at least 8, and layers >= 1");
   }
+  if (config.read_queue && config.target_shift < 1) {
+    throw std::invalid_argument("read_queue needs a target_shift >= 1 (the queued actions are those of the shift)");
+  }
   if (config.target_shift < 0 || config.target_shift > kMaxActionLead) {
     throw std::invalid_argument("target_shift must be in 0.." + std::to_string(kMaxActionLead) + " ticks");
   }
@@ -334,12 +358,13 @@ ModelManifest NewManifest(const TrainConfig& config, int chunk, const logger::Tr
   manifest.vocabulary = vocabulary;
   manifest.action_dim = 7 * demos.num_arms;
   manifest.action_lead = config.target_shift;
+  manifest.queued_inputs = config.read_queue ? config.target_shift : 0;
   ModelInputs inputs;
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
   inputs.max_tokens = manifest.max_tokens;
   inputs.num_views = static_cast<int>(demos.view_names.size());
-  inputs.proprio_dim = kProprioDim * demos.num_arms;
+  inputs.proprio_dim = (kProprioDim + 7 * manifest.queued_inputs) * demos.num_arms;
   inputs.action_dim = 7 * demos.num_arms;
   const int aux_dim = config.aux_weight > 0 ? 6 : 0;  // goal object and destination, xyz each
   if (config.system == "s2") {
@@ -412,12 +437,30 @@ void ChooseVocabulary(const StartPoint& start, ModelManifest* manifest) {
   manifest->model_config["inputs"]["vocabulary_size"] = static_cast<int>(words.size()) + 2;
 }
 
+// The queued-action inputs of every sample (N, k x action_dim): the demo's own actions
+// at ticks t .. t + k - 1 after its observation t (the last one repeated past its end),
+// which a leading model's queue runs before its chunk's first action.
+torch::Tensor QueuedActions(const logger::TrainingDemos& demos, int k) {
+  const int64_t n = static_cast<int64_t>(demos.samples());
+  const int width = 7 * demos.num_arms;
+  const torch::Tensor actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, width}, torch::kFloat);
+  torch::Tensor rows = torch::empty({n, k}, torch::kLong);
+  for (size_t d = 0; d < demos.demo_start.size(); ++d) {
+    const int begin = demos.demo_start[d], length = demos.demo_length[d];
+    for (int t = 0; t < length; ++t) {
+      for (int j = 0; j < k; ++j) rows[begin + t][j] = begin + std::min(t + j, length - 1);
+    }
+  }
+  return actions.index_select(0, rows.reshape({-1})).reshape({n, k * width});
+}
+
 // Proprio features, normalised. The normalisation is fixed when a training starts: from
 // the data, or from the model a fine-tuning starts from (its weights were learnt on it);
 // a resumed run keeps it. Sets the manifest's statistics.
 torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartPoint& start, ModelManifest* manifest) {
   const int64_t n = static_cast<int64_t>(demos.samples());
-  const int64_t rows = n * demos.num_arms, dim = kProprioDim * demos.num_arms;  // a row per arm and sample
+  const int64_t rows = n * demos.num_arms;  // a row per arm and sample
+  int64_t dim = kProprioDim * demos.num_arms;
   std::vector<float> features(static_cast<size_t>(rows) * kProprioDim);
   for (int64_t i = 0; i < rows; ++i) {
     double pos[3], ori[3], fingers[2];
@@ -427,14 +470,24 @@ torch::Tensor NormalisedProprio(const logger::TrainingDemos& demos, const StartP
     const auto f = ProprioFeatures(pos, ori, fingers);
     std::copy(f.begin(), f.end(), features.begin() + i * kProprioDim);
   }
-  const torch::Tensor proprio = torch::from_blob(features.data(), {n, dim}, torch::kFloat).clone();
+  torch::Tensor proprio = torch::from_blob(features.data(), {n, dim}, torch::kFloat).clone();
+  if (manifest->queued_inputs > 0) {
+    proprio = torch::cat({proprio, QueuedActions(demos, manifest->queued_inputs)}, 1);
+    dim = proprio.size(1);
+  }
   torch::Tensor mean = proprio.mean(0), std = proprio.std(0).clamp_min(1e-3);
   if (start.progress.contains("proprio_mean")) {
     mean = torch::tensor(start.progress.at("proprio_mean").get<std::vector<float>>(), torch::kFloat);
     std = torch::tensor(start.progress.at("proprio_std").get<std::vector<float>>(), torch::kFloat);
   } else if (start.fine_tuning) {
-    mean = torch::tensor(start.init.proprio_mean, torch::kFloat);
-    std = torch::tensor(start.init.proprio_std, torch::kFloat);
+    // A fine-tuning that adds the queued actions keeps the model's proprio statistics
+    // and takes the new inputs' from the data.
+    const torch::Tensor init_mean = torch::tensor(start.init.proprio_mean, torch::kFloat);
+    const torch::Tensor init_std = torch::tensor(start.init.proprio_std, torch::kFloat);
+    const int64_t have = init_mean.numel();
+    const bool extends = start.init.queued_inputs == 0 && manifest->queued_inputs > 0 && have < dim;
+    mean = extends ? torch::cat({init_mean, mean.slice(0, have)}) : init_mean;
+    std = extends ? torch::cat({init_std, std.slice(0, have)}) : init_std;
   }
   if (mean.numel() != dim || std.numel() != dim) {  // a checkpoint or model of other arms than the data's
     throw std::invalid_argument("the proprio normalisation of " +
@@ -550,7 +603,7 @@ Progress Restore(const TrainConfig& config, const StartPoint& start, const std::
                  restored.best_validation);
   } else if (start.fine_tuning) {
     LoadMatching(model, config.system, start.init, vocabulary, config.init_dir + "/" + start.init.weights,
-                 PredictedChunk(config));
+                 PredictedChunk(config), config.read_queue ? config.target_shift : 0);
     std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
                  start.initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
   }
@@ -717,6 +770,7 @@ void WriteTrainingProvenance(const TrainConfig& config, const std::vector<std::s
       {"film", config.film},
       {"predicted", chunk},
       {"target_shift", config.target_shift},
+      {"read_queue", config.read_queue},
       {"normalise_loss", config.normalise_loss},
       {"aux_weight", config.aux_weight},
       {"motion_loss_weight", std::vector<float>(motion_weight.data_ptr<float>(), motion_weight.data_ptr<float>() + 6)},

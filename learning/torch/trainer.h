@@ -26,6 +26,8 @@ struct TrainConfig {
   int warmup_steps = 500;                // warmup-cosine: optimiser steps of the linear warm-up
   int predicted = 0;                     // S2: actions predicted per chunk (0: executable + redundant); the
                                          // ones past executable + redundant are training targets only
+  bool read_queue = false;               // with target_shift S: the model also reads the S actions after its
+                                         // observation (the queue's, at run time; manifest queued_inputs)
   int target_shift = 0;                  // each sample's targets are the actions from this many ticks after its
                                          // observation (manifest action_lead: for prefetching fusers)
   bool film = false;                     // S2: the instruction modulates the conv stem (FiLM)

@@ -73,6 +73,16 @@ class PolicyProcess {
         TryInfer();
       });
     }
+    if (policy_->queued_inputs() > 0) {
+      node_.Subscribe<action_chunk_t>(channels::kFuserQueue, [this](const action_chunk_t& m) {
+        if (m.episode_id != episode_id_ || m.action_dim < 7 || m.action_dim % 7 != 0) {
+          ++node_.status().stale_messages;
+          return;
+        }
+        queue_ = m;
+        TryInfer();
+      });
+    }
   }
 
  private:
@@ -92,6 +102,7 @@ class PolicyProcess {
     policy_->StartEpisode(info);
     answered_.clear();
     pending_.reset();
+    queue_.reset();
   }
 
   void OnDecision(const switch_decision_t& m) {
@@ -137,12 +148,20 @@ class PolicyProcess {
     if (!pending_) return;
     const std::optional<int> tick = ObservationTick(pending_->tick);
     if (!tick) return;
+    // A policy that reads the queue infers once the fuser's queue of this decision is in.
+    const bool reads_queue = policy_->queued_inputs() > 0;
+    if (reads_queue && (!queue_ || queue_->decision_id != pending_->decision_id)) return;
     learning::Observation observation;
     observation.episode_id = episode_id_;
     observation.tick = *tick;
     observation.robot = ArmOf(*robot_state_, 0);
     for (int arm = 1; arm < robot_state_->num_arms; ++arm)
       observation.further_arms.push_back(ArmOf(*robot_state_, arm));
+    if (reads_queue) {
+      for (const std::vector<float>& action : queue_->actions) {
+        observation.queued_actions.insert(observation.queued_actions.end(), action.begin(), action.end());
+      }
+    }
     if (policy_->needs_sim_state()) {
       observation.sim_qpos = sim_state_->qpos;
       observation.sim_qvel = sim_state_->qvel;
@@ -195,6 +214,7 @@ class PolicyProcess {
   std::optional<robot_state_t> robot_state_;
   std::optional<sim_state_t> sim_state_;
   std::optional<camera_frame_t> cameras_;
+  std::optional<action_chunk_t> queue_;  // the fuser's queue at the newest decision (FUSER_QUEUE)
   bool lockstep_;
   int64_t inference_errors_ = 0;
 };

@@ -16,7 +16,7 @@ constexpr const char* kUsage =
                  [--predicted N] [--film] [--patch PX] [--keypoints K] [--augment batch|sample]
                  [--encoder patches|keypoint-cnn] [--channels C] [--width W] [--layers L] [--ensemble]
                  [--normalise-loss]
-                 [--aux-weight W] [--target-shift S]
+                 [--aux-weight W] [--target-shift S [--read-queue]]
 
 Behaviour cloning with an L1 loss on the action chunk, views resized to --image-size
 (default 48) with random-shift augmentation; every 10th demo is held out for the
@@ -55,7 +55,10 @@ Each epoch reports the validation error of the predicted goal object position.
 --target-shift S (0..20) trains each sample to predict the actions from S ticks after
 its observation on (the manifest's action_lead): a model for a fuser that asks for the
 next chunk while the queue still runs (prefetch_ticks), whose chunk is then aligned to
-the ticks it was predicted for.
+the ticks it was predicted for. --read-queue: the model also reads the S actions the
+queue runs meanwhile (the demo's own at training, the fuser's FUSER_QUEUE at run time;
+manifest queued_inputs), so it knows where the arm will be when its chunk starts; with
+--init from a model without them, their input weights start at zero.
 )";
 }  // namespace
 
@@ -67,7 +70,7 @@ int main(int argc, char** argv) {
         {"data",      "out",       "epochs",     "batch",   "lr",          "executable",   "redundant", "image-size",
          "max-demos", "threads",   "seed",       "init",    "lr-schedule", "warmup-steps", "predicted", "augment",
          "patch",     "keypoints", "aux-weight", "encoder", "channels",    "width",        "layers",    "target-shift"},
-        {"resume", "film", "normalise-loss", "ensemble"});
+        {"resume", "film", "normalise-loss", "ensemble", "read-queue"});
     if (flags.positional().size() != 1) throw std::invalid_argument("say which system: s2 or s1 (see --help)");
     const std::string system = flags.positional()[0];
     if (system != "s1" && system != "s2") throw std::invalid_argument("system must be s2 or s1");
@@ -114,6 +117,7 @@ int main(int argc, char** argv) {
     config.layers = flags.GetInt("layers", config.layers);
     config.ensemble = flags.Has("ensemble");
     config.target_shift = flags.GetInt("target-shift", config.target_shift);
+    config.read_queue = flags.Has("read-queue");
     // Recorded in provenance.json: the program's name, not where this machine built it.
     config.command_line = "ems train";
     for (int i = 1; i < argc; ++i) config.command_line += " " + std::string(argv[i]);

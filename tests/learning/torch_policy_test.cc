@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "learning/model_manifest.h"
+#include "learning/observation_features.h"
 #include "learning/policy.h"
 #include "learning/torch/trainer.h"
 #include "logger/episode_log.h"
@@ -223,6 +224,54 @@ TEST(Trainer, ATargetShiftTeachesTheActionsAfterTheObservation) {
   config.target_shift = kMaxActionLead + 1;
   config.out_dir = Temp("s1_shift_bad");
   ExpectRefused(config, "target_shift must be in 0..");
+}
+
+// --read-queue: a fine-tuning that adds the queued-action inputs starts as the model it
+// came from (their weights zero: at learning rate 0 it answers as that model whatever the
+// queue holds), normalises them by the data (the tiny demos' actions: entry 0 is +-0.5 in
+// equal numbers, the gripper -1 for 6 ticks and +1 for 6), and a queue of the wrong width
+// is refused.
+TEST(Trainer, AModelThatReadsTheQueueStartsAsTheOneItWasTunedFrom) {
+  TrainConfig base = TinyTraining("s1", "s1_queue_base", 1);
+  base.image_size = 16;
+  Train(base);
+  TrainConfig config = FineTuning(base, "s1_queue", base.out_dir);
+  config.target_shift = 1;
+  config.read_queue = true;
+  config.learning_rate = 0.0;
+  config.validation_fraction = 0;
+  Train(config);
+  const ModelManifest manifest = ReadManifest(config.out_dir);
+  EXPECT_EQ(manifest.action_lead, 1);
+  EXPECT_EQ(manifest.queued_inputs, 1);
+  ASSERT_EQ(manifest.proprio_mean.size(), static_cast<size_t>(kProprioDim + 7));
+  EXPECT_EQ(std::vector<float>(manifest.proprio_mean.begin(), manifest.proprio_mean.begin() + kProprioDim),
+            ReadManifest(base.out_dir).proprio_mean);
+  EXPECT_NEAR(manifest.proprio_mean[kProprioDim + 0], 0.0, 1e-6);
+  EXPECT_NEAR(manifest.proprio_std[kProprioDim + 0], 0.5, 0.01);
+  EXPECT_NEAR(manifest.proprio_mean[kProprioDim + 6], 0.0, 1e-6);
+  EXPECT_NEAR(manifest.proprio_std[kProprioDim + 6], 1.0, 0.02);
+  auto before = MakePolicy(ModelPolicy("ems-model", 1, 0, base.out_dir));
+  auto after = MakePolicy(ModelPolicy("ems-model", 1, 0, config.out_dir));
+  EXPECT_EQ(after->queued_inputs(), 1);
+  EXPECT_EQ(before->queued_inputs(), 0);
+  before->StartEpisode(kEpisode);
+  after->StartEpisode(kEpisode);
+  Observation observation = ViewsObservation(16, 230, 128);
+  const std::vector<float> reference = before->Infer(observation).values;
+  for (const std::vector<float>& queue : {std::vector<float>{}, std::vector<float>{0.9f, 0, 0, 0, 0, 0, 1.0f},
+                                          std::vector<float>{-0.7f, 0.2f, 0, 0, 0, 0, -1.0f}}) {
+    observation.queued_actions = queue;
+    const std::vector<float> values = after->Infer(observation).values;
+    ASSERT_EQ(values.size(), reference.size());
+    for (size_t i = 0; i < values.size(); ++i) EXPECT_NEAR(values[i], reference[i], 1e-5) << "entry " << i;
+  }
+  observation.queued_actions = {0.1f, 0.2f};
+  EXPECT_THROW(after->Infer(observation), std::invalid_argument);
+  TrainConfig unshifted = config;
+  unshifted.target_shift = 0;
+  unshifted.out_dir = Temp("s1_queue_bad");
+  ExpectRefused(unshifted, "read_queue needs a target_shift >= 1");
 }
 
 // The tiny dataset for two arms (stack_bowls_two): three views (agentview, both wrists),

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <set>
@@ -403,6 +404,51 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
   EXPECT_EQ(run.episode.at("idle_ticks").get<long long>(), 3);
   // 3 stale actions per decision that ran to its end (the running one is not counted).
   EXPECT_EQ(run.episode.at("dropped_actions").get<long long>(), 3 * (decisions - 1));
+}
+
+// A learned System 2 whose chunks lead their observation by 3 ticks (manifest action_lead,
+// here models/s2's weights under a manifest that says so), with a fixed 120 ms latency
+// and prefetch 3: each chunk is delivered 3 ticks after its observation, exactly when its
+// first action is due, so nothing is dropped; the decision opens with 3 actions left,
+// which run while it computes, and every decision runs all 8 of its actions.
+TEST_F(ProcessSet, PrefetchWithALeadingModelDropsNothingAndRunsWholeChunks) {
+  const std::string model = FreshRunDir("lead_model");
+  std::filesystem::create_directories(model);
+  const std::string bundled = std::string(EMS_SOURCE_DIR) + "/models/s2";
+  std::filesystem::create_symlink(bundled + "/model.pt", model + "/model.pt");
+  nlohmann::json manifest = nlohmann::json::parse(std::ifstream(bundled + "/manifest.json"));
+  manifest["action_lead"] = 3;
+  std::ofstream(model + "/manifest.json") << manifest.dump();
+  const std::string run = FreshRunDir("prefetch_lead");
+  const LaunchResult result = Launch(
+      "latency/s2_only_prefetch", {"--set", "tasks=[bottle_in_basket]", "--set", "trials=1", "--set",
+                                   "slow_policy.model=" + model, "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"},
+      run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
+  const std::vector<action_chunk_t> chunks = DecodeAll<action_chunk_t>(log, ch::kActionSlow);
+  ASSERT_FALSE(chunks.empty());
+  EXPECT_NE(chunks.front().model.find("chunk 8+1 of 10 predicted, from 3 ticks ahead"), std::string::npos)
+      << chunks.front().model;
+  const auto commands = CommandsByEpisode(log);
+  ASSERT_EQ(commands.size(), 1u);
+  std::map<int64_t, int> actions_per_decision;
+  for (const auto& [tick, sent] : commands.begin()->second) {
+    const int8_t expected = tick < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
+    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
+    if (tick >= 3) ++actions_per_decision[sent.front().decision_id];
+  }
+  const nlohmann::json episode = Results(run).at("episodes").at(0);
+  const long long decisions = static_cast<long long>(actions_per_decision.size());
+  ASSERT_GE(decisions, 2);
+  int k = 0, last_count = 0;
+  for (const auto& [decision, count] : actions_per_decision) {
+    if (++k < decisions) EXPECT_EQ(count, 8) << "decision " << decision;
+    last_count = count;
+  }
+  EXPECT_EQ(episode.at("steps").get<long long>(), 3 + 8 * (decisions - 1) + last_count);
+  EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 3);
+  EXPECT_EQ(episode.at("dropped_actions").get<long long>(), 0);
 }
 
 // Modelled latency, realtime, hold (issue 13): the fuser waits out a fixed 120 ms from

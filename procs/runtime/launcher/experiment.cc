@@ -794,8 +794,8 @@ ProcessSpec LinkRelay(Resolution& r, const std::string& name, const procs::Impai
   relay.name = name + "_link";
   relay.restart = restart;
   procs::RelayProcessConfig c;
-  c.to_remote = {procs::channels::kTask, procs::channels::kSwitchDecision, procs::channels::kRobotState,
-                 procs::channels::kSimState, procs::channels::kCameras};
+  c.to_remote = {procs::channels::kTask,     procs::channels::kSwitchDecision, procs::channels::kRobotState,
+                 procs::channels::kSimState, procs::channels::kCameras,        procs::channels::kFuserQueue};
   c.from_remote = {name == "slow_policy" ? procs::channels::kActionSlow : procs::channels::kActionFast,
                    procs::channels::kProcessStatus};
   c.link = link;
