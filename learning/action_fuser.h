@@ -44,7 +44,7 @@ struct DeliveryCounts {
   int superseded =
       0;           // queued actions replaced by incoming ones (OverlapMerge::kIncoming) or past the incoming horizon
   int merged = 0;  // ticks where an old and an incoming action were blended
-  int early = 0;   // ticks the incoming actions start before the ones they were predicted for
+  int early = 0;   // ticks between the queue's end and the incoming chunk's first (a dry queue)
 };
 
 // The first decision id of a fuser's incarnation k (0 = first start, k = k-th respawn).
@@ -84,7 +84,8 @@ class ActionFuser {
   // are dropped; the next ones overlap what the queue still holds and are merged per
   // config.overlap; the rest follow. Queued actions past the incoming ones are dropped.
   // A negative `stale` (a chunk that starts -stale ticks from now) keeps the queue's
-  // first -stale actions ahead of it; if the queue holds fewer, the chunk starts early.
+  // first -stale actions ahead of it; if the queue holds fewer, the shortfall is counted
+  // (early) and the chunk follows the queue at once (the fuser process holds those ticks).
   DeliveryCounts Deliver(int stale);
   // The next action; the queue must not be empty.
   ExecutableAction Pop();

@@ -61,7 +61,10 @@ k = overlap_k, default 0.01), the motion entries only (the gripper is the incomi
 slow_action_lead / fast_action_lead (the launcher sets them from each model's manifest,
 action_lead): a chunk whose first action is for the tick that many after its
 observation's drops only the actions for ticks past, d - lead; with d < lead the queue's
-next lead - d actions run first (too few of them: the chunk starts early, counted).
+next lead - d actions run first, and if it holds fewer the arm holds (WAIT, idle) until
+the chunk's first tick, as the model was told (counted as early in the status).
+Under continue every boundary (and each re-request) is preceded by FUSER_QUEUE, an
+action_chunk_t of the actions the queue still holds, for models that read the queue.
 )";
 
 class FuserProcess {
@@ -128,6 +131,7 @@ class FuserProcess {
       last_command_.reset();
       last_gripper_.assign(last_gripper_.size(), -1.0f);
       deliver_tick_ = -1;
+      lead_holds_ = 0;
       deliver_time_s_ = 0.0;
     }
     latest_state_tick_ = m.tick;
@@ -190,6 +194,7 @@ class FuserProcess {
       stale_dropped_ += counts.stale;
       superseded_ += counts.superseded;
       early_ += counts.early;
+      lead_holds_ = counts.early;  // the model was told the arm holds until its first action
     }
     if (fuser_.open_decision() == 0 && !fuser_.HasDelivery() &&
         fuser_.queue_size() <= static_cast<size_t>(prefetch_ticks_)) {
@@ -207,10 +212,11 @@ class FuserProcess {
       }
       return;
     }
-    if (fuser_.HasAction()) {
+    if (fuser_.HasAction() && lead_holds_ == 0) {
       const learning::ExecutableAction next = fuser_.Pop();
       PublishCommand(tick, next.source, next.action, next.decision_id);
     } else {
+      if (lead_holds_ > 0) --lead_holds_;
       // The queue ran dry before the modelled delivery: the arm holds (an idle tick).
       PublishCommand(tick, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
       ++idle_ticks_;
@@ -370,7 +376,8 @@ class FuserProcess {
   double last_overrun_ms_ = 0.0;
   int64_t delivered_decision_ = 0;
   int delivered_lead_ = 0;  // the completed decision's system's action lead
-  int64_t early_ = 0;       // ticks a leading chunk started before its first action's tick (the queue ran dry)
+  int64_t early_ = 0;       // ticks held before a leading chunk's first action because the queue ran dry
+  int lead_holds_ = 0;      // such ticks still to hold (WAIT, idle) before the queue runs on
   static constexpr int8_t kSlow = learning::kSystemSlow;
 };
 

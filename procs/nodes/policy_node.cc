@@ -40,6 +40,8 @@ executable actions of each chunk are executed, redundant more are predicted for 
 (the launcher's slow slot: 5 and 1; fast: 1 and 0). Lockstep infers on the decision
 tick's observation; realtime on the newest one. websocket: the settings of kind
 websocket (the experiment's slow_policy.websocket map; docs/remote_policies.md).
+A model that reads the queue (manifest queued_inputs, ems train --read-queue) infers
+once the fuser's FUSER_QUEUE of its decision is in too (while_waiting continue).
 A failed inference (a remote server's error, a timeout) is logged and counted
 (inference_errors in the status detail) and nothing is published: the fuser's
 re-request of the decision tries again.

@@ -192,7 +192,7 @@ TEST(ActionFuserDeferred, AChunkThatLeadsItsObservationRunsAfterTheQueuedActions
   EXPECT_FLOAT_EQ(run[4].action[0], 0.3f);
 }
 
-TEST(ActionFuserDeferred, AChunkLeadingPastAnEmptyQueueStartsEarlyAndIsCounted) {
+TEST(ActionFuserDeferred, AChunkLeadingPastTheQueuesEndCountsTheGap) {
   ActionFuser fuser(Deferred(OverlapMerge::kIncoming));
   fuser.StartEpisode();
   SlowDecision(fuser, Chunk(2, 2, 0.9f, 1.0f));

@@ -542,7 +542,8 @@ TEST(Experiment, NetworkPutsThePolicyOnItsOwnPortBehindARelay) {
   EXPECT_EQ(FlagValue(relay.argv, "--remote-buses"), remote_buses);
   EXPECT_EQ(FlagValue(relay.argv, "--config"), "/tmp/run/config/slow_policy_link.json");
   const auto c = learning::ConfigFromJson<procs::RelayProcessConfig>(relay.config, "relay");
-  EXPECT_EQ(c.to_remote, std::vector<std::string>({"TASK", "SWITCH_DECISION", "ROBOT_STATE", "SIM_STATE", "CAMERAS"}));
+  EXPECT_EQ(c.to_remote, std::vector<std::string>(
+                             {"TASK", "SWITCH_DECISION", "ROBOT_STATE", "SIM_STATE", "CAMERAS", "FUSER_QUEUE"}));
   EXPECT_EQ(c.from_remote, std::vector<std::string>({"ACTION_SLOW", "PROCESS_STATUS"}));
   EXPECT_EQ(c.link.delay_ms, 50);
   EXPECT_EQ(c.link.jitter_ms, 10);

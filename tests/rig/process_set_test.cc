@@ -414,16 +414,17 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
 TEST_F(ProcessSet, PrefetchWithALeadingModelDropsNothingAndRunsWholeChunks) {
   const std::string model = FreshRunDir("lead_model");
   std::filesystem::create_directories(model);
-  const std::string bundled = std::string(EMS_SOURCE_DIR) + "/models/s2";
+  const std::string bundled = SourceDir() + "/models/s2";
   std::filesystem::create_symlink(bundled + "/model.pt", model + "/model.pt");
   nlohmann::json manifest = nlohmann::json::parse(std::ifstream(bundled + "/manifest.json"));
   manifest["action_lead"] = 3;
   std::ofstream(model + "/manifest.json") << manifest.dump();
   const std::string run = FreshRunDir("prefetch_lead");
-  const LaunchResult result = Launch(
-      "latency/s2_only_prefetch", {"--set", "tasks=[bottle_in_basket]", "--set", "trials=1", "--set",
-                                   "slow_policy.model=" + model, "--set", "slow_policy.latency={kind: fixed, mean_ms: 120}"},
-      run);
+  const LaunchResult result =
+      Launch("latency/s2_only_prefetch",
+             {"--set", "tasks=[bottle_in_basket]", "--set", "trials=1", "--set", "slow_policy.model=" + model, "--set",
+              "slow_policy.latency={kind: fixed, mean_ms: 120}"},
+             run);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<LoggedEvent> log = ReadLog(run + "/log.lcm");
   const std::vector<action_chunk_t> chunks = DecodeAll<action_chunk_t>(log, ch::kActionSlow);
@@ -443,12 +444,34 @@ TEST_F(ProcessSet, PrefetchWithALeadingModelDropsNothingAndRunsWholeChunks) {
   ASSERT_GE(decisions, 2);
   int k = 0, last_count = 0;
   for (const auto& [decision, count] : actions_per_decision) {
-    if (++k < decisions) EXPECT_EQ(count, 8) << "decision " << decision;
+    if (++k < decisions) {
+      EXPECT_EQ(count, 8) << "decision " << decision;
+    }
     last_count = count;
   }
   EXPECT_EQ(episode.at("steps").get<long long>(), 3 + 8 * (decisions - 1) + last_count);
   EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 3);
   EXPECT_EQ(episode.at("dropped_actions").get<long long>(), 0);
+  // Each boundary's FUSER_QUEUE holds exactly the actions commanded at the ticks from it
+  // until its chunk's first (none at the first boundary, then the old chunk's last 3).
+  std::map<int64_t, action_chunk_t> queues;
+  for (const action_chunk_t& q : DecodeAll<action_chunk_t>(log, ch::kFuserQueue)) queues[q.decision_id] = q;
+  const auto& by_tick = commands.begin()->second;
+  int checked = 0;
+  for (const boundary_t& b : DecodeAll<boundary_t>(log, ch::kBoundary)) {
+    if (b.request_count != 1) continue;
+    ASSERT_TRUE(queues.count(b.decision_id)) << "no FUSER_QUEUE for decision " << b.decision_id;
+    const action_chunk_t& q = queues.at(b.decision_id);
+    EXPECT_EQ(q.observation_tick, b.tick);
+    EXPECT_EQ(q.num_actions, b.tick == 0 ? 0 : 3) << "boundary at tick " << b.tick;
+    for (int a = 0; a < q.num_actions; ++a) {
+      const auto command = by_tick.find(b.tick + a);
+      if (command == by_tick.end()) continue;  // the episode ended first
+      EXPECT_EQ(command->second.front().action, q.actions[a]) << "tick " << b.tick + a;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 3);
 }
 
 // Modelled latency, realtime, hold (issue 13): the fuser waits out a fixed 120 ms from

@@ -97,5 +97,6 @@ std::string LocalUrl(int port) { return launcher::LocalLcmUrl(port); }
 int FreePort() { return launcher::PickFreeUdpPort(); }
 
 std::string BinDir() { return EMS_BIN_DIR; }
+std::string SourceDir() { return EMS_SOURCE_DIR; }
 
 }  // namespace ems::rig_test

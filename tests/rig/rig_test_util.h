@@ -25,6 +25,8 @@ struct LaunchResult {
 // Runs `ems_launch` on an experiment file of experiments/ with extra arguments, to
 // completion. Output goes to `run_dir`.
 LaunchResult Launch(const std::string& experiment, const std::vector<std::string>& args, const std::string& run_dir);
+// The source tree (its experiments/ and models/).
+std::string SourceDir();
 
 // Starts `ems_launch` in the background; returns its pid. Output in run_dir/launch.out.
 pid_t LaunchInBackground(const std::string& experiment, const std::vector<std::string>& args,
