@@ -7,7 +7,7 @@
 # synchronous baseline (hold) and the same model without the queue input. Resumable per
 # step ($D/.done_*).
 #   experiments/pipeline/lead.sh [DATA_DIR]          (default: data/lead)
-#   TRIALS=50 (per task)
+#   TRIALS=50 (per task); ROWS=s2: the System 2 rows only
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data/lead}
@@ -44,7 +44,12 @@ row s2_lead3q experiments/latency/s2_only_prefetch.yaml --set slow_policy.model=
   --set slow_policy.executable=5 --set system=S2-prefetch-lead3-queue
 row s2_lead3 experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="$(realpath "$D/models/s2_lead3")" \
   --set slow_policy.executable=5 --set system=S2-prefetch-lead3
+row s2_lead3q_e3 experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="$(realpath "$D/models/s2_lead3q")" \
+  --set slow_policy.executable=3 --set system=S2-prefetch-lead3-queue-3
 row s2_prefetch experiments/latency/s2_only_prefetch.yaml
+experiments/pipeline/stage3_table.py --latency "$D"/eval_s2_hold "$D"/eval_s2_lead3q "$D"/eval_s2_lead3 \
+  "$D"/eval_s2_lead3q_e3 "$D"/eval_s2_prefetch | tee "$D/lead_table_s2.md"
+[[ ${ROWS:-all} == s2 ]] && exit 0
 S2Q=$(realpath "$D/models/s2_lead3q") S1Q=$(realpath "$D/models/s1_lead3q")
 PREFETCH=(--set while_waiting=continue --set prefetch_ticks=3 --set overlap=incoming)
 row s1_hold experiments/latency/s1_only.yaml
