@@ -173,12 +173,18 @@ void ExpectRefused(const TrainConfig& config, const std::string& expected) {
   }
 }
 
-TEST(Trainer, SystemOneFitsATinyDataset) {
-  TrainConfig config = TinyTraining("s1", "s1_fit", 60);
+// A System 1 fitted to the tiny dataset: 60 epochs, 16 px, no validation split.
+TrainConfig TinyFit(const std::string& name) {
+  TrainConfig config = TinyTraining("s1", name, 60);
   config.batch_size = 16;
   config.learning_rate = 3e-3;
   config.image_size = 16;
   config.validation_fraction = 0;
+  return config;
+}
+
+TEST(Trainer, SystemOneFitsATinyDataset) {
+  TrainConfig config = TinyFit("s1_fit");
   const TrainResult result = Train(config);
   EXPECT_LT(result.train_loss, 0.05) << "L1 on a 48-sample dataset with a visual cue";
   for (const char* file : {"model.pt", "manifest.json", "provenance.json", "checkpoint.pt", "progress.json"}) {
@@ -205,11 +211,7 @@ TEST(Trainer, SystemOneFitsATinyDataset) {
 // with the dark one's action (-0.5) and a dark view with +0.5, the unshifted model's cue
 // the other way round; its manifest records the lead, which the fuser aligns by.
 TEST(Trainer, ATargetShiftTeachesTheActionsAfterTheObservation) {
-  TrainConfig config = TinyTraining("s1", "s1_shift", 60);
-  config.batch_size = 16;
-  config.learning_rate = 3e-3;
-  config.image_size = 16;
-  config.validation_fraction = 0;
+  TrainConfig config = TinyFit("s1_shift");
   config.target_shift = 1;
   const TrainResult result = Train(config);
   EXPECT_LT(result.train_loss, 0.05);

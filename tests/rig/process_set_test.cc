@@ -358,6 +358,30 @@ LatencyRun RunTwiceWithLatency(const std::string& name, const std::vector<std::s
   return run;
 }
 
+// A prefetching run's commands after its first wait of `first_wait` ticks (WAIT, then
+// slow only): asserts that every decision but the last ran `per_decision` actions, and
+// that the episode's steps add up; returns the number of decisions and the last's actions.
+std::pair<long long, int> ExpectWholeDecisions(const std::map<int, std::vector<arm_command_t>>& ticks, int first_wait,
+                                               int per_decision, long long steps) {
+  std::map<int64_t, int> actions_per_decision;
+  for (const auto& [tick, sent] : ticks) {
+    const int8_t expected = tick < first_wait ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
+    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
+    if (tick >= first_wait) ++actions_per_decision[sent.front().decision_id];
+  }
+  const long long decisions = static_cast<long long>(actions_per_decision.size());
+  EXPECT_GE(decisions, 2);
+  int last_count = 0, k = 0;
+  for (const auto& [decision, count] : actions_per_decision) {
+    if (++k < decisions) {
+      EXPECT_EQ(count, per_decision) << "decision " << decision;
+    }
+    last_count = count;
+  }
+  EXPECT_EQ(steps, first_wait + per_decision * (decisions - 1) + last_count);
+  return {decisions, last_count};
+}
+
 // Modelled latency, lockstep, hold (issue 13): a fixed 120 ms slow latency delivers each
 // chunk 3 ticks after its boundary, so an S2-only expert episode runs as
 // (WAIT WAIT WAIT, 5 slow actions) per chunk; the same seeds give the same log twice.
@@ -382,23 +406,8 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
   const LatencyRun run = RunTwiceWithLatency("prefetch", {"--set", "slow_policy.executable=8", "--set",
                                                           "while_waiting=continue", "--set", "prefetch_ticks=3"});
   ASSERT_GT(run.steps, 0);
-  std::map<int64_t, int> actions_per_decision;
-  for (const auto& [tick, sent] : run.ticks) {
-    const int8_t expected = tick < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
-    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
-    if (tick >= 3) ++actions_per_decision[sent.front().decision_id];
-  }
   // Decision k (k = 0, 1, ...) runs ticks 3 + 5k .. 7 + 5k; the last may be cut short by the success.
-  const long long decisions = static_cast<long long>(actions_per_decision.size());
-  ASSERT_GE(decisions, 2);
-  int last_count = 0, k = 0;
-  for (const auto& [decision, count] : actions_per_decision) {
-    if (++k < decisions) {
-      EXPECT_EQ(count, 5) << "decision " << decision;
-    }
-    last_count = count;
-  }
-  EXPECT_EQ(run.steps, 3 + 5 * (decisions - 1) + last_count);
+  const auto [decisions, last_count] = ExpectWholeDecisions(run.ticks, 3, 5, run.steps);
   // The last decision opened its successor at its third action (3 left in the queue).
   EXPECT_EQ(run.episode.at("slow_calls").get<long long>(), decisions + (last_count >= 3 ? 1 : 0));
   EXPECT_EQ(run.episode.at("idle_ticks").get<long long>(), 3);
@@ -433,23 +442,8 @@ TEST_F(ProcessSet, PrefetchWithALeadingModelDropsNothingAndRunsWholeChunks) {
       << chunks.front().model;
   const auto commands = CommandsByEpisode(log);
   ASSERT_EQ(commands.size(), 1u);
-  std::map<int64_t, int> actions_per_decision;
-  for (const auto& [tick, sent] : commands.begin()->second) {
-    const int8_t expected = tick < 3 ? int8_t{arm_command_t::SOURCE_WAIT} : kSlow;
-    EXPECT_EQ(sent.front().source, expected) << "tick " << tick;
-    if (tick >= 3) ++actions_per_decision[sent.front().decision_id];
-  }
   const nlohmann::json episode = Results(run).at("episodes").at(0);
-  const long long decisions = static_cast<long long>(actions_per_decision.size());
-  ASSERT_GE(decisions, 2);
-  int k = 0, last_count = 0;
-  for (const auto& [decision, count] : actions_per_decision) {
-    if (++k < decisions) {
-      EXPECT_EQ(count, 8) << "decision " << decision;
-    }
-    last_count = count;
-  }
-  EXPECT_EQ(episode.at("steps").get<long long>(), 3 + 8 * (decisions - 1) + last_count);
+  ExpectWholeDecisions(commands.begin()->second, 3, 8, episode.at("steps").get<long long>());
   EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 3);
   EXPECT_EQ(episode.at("dropped_actions").get<long long>(), 0);
   // Each boundary's FUSER_QUEUE holds exactly the actions commanded at the ticks from it
