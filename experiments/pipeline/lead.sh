@@ -24,6 +24,8 @@ step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
 step s2_lead3 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2_lead3" --target-shift 3 "${COMMON[@]}"
 step s2_lead3q ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2_lead3q" --target-shift 3 --read-queue \
   "${COMMON[@]}"
+step s2_lead2q ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2_lead2q" --target-shift 2 --read-queue \
+  "${COMMON[@]}"
 # System 1 the same way, so that under prefetch its chunks follow the queue too (each fast
 # decision then runs its 4 actions, as under hold). A deviation: models/s1 was distilled
 # from System 2's rollouts (lost with that data), and this fine-tuning uses the expert's
@@ -46,9 +48,12 @@ row s2_lead3 experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="
   --set slow_policy.executable=5 --set system=S2-prefetch-lead3
 row s2_lead3q_e3 experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="$(realpath "$D/models/s2_lead3q")" \
   --set slow_policy.executable=3 --set system=S2-prefetch-lead3-queue-3
+# A lead of 2 with prefetch 2: exact at d = 2, one stale action at d = 3.
+row s2_lead2q experiments/latency/s2_only_prefetch.yaml --set slow_policy.model="$(realpath "$D/models/s2_lead2q")" \
+  --set slow_policy.executable=5 --set prefetch_ticks=2 --set system=S2-prefetch-2-lead2-queue
 row s2_prefetch experiments/latency/s2_only_prefetch.yaml
 experiments/pipeline/stage3_table.py --latency "$D"/eval_s2_hold "$D"/eval_s2_lead3q "$D"/eval_s2_lead3 \
-  "$D"/eval_s2_lead3q_e3 "$D"/eval_s2_prefetch | tee "$D/lead_table_s2.md"
+  "$D"/eval_s2_lead3q_e3 "$D"/eval_s2_lead2q "$D"/eval_s2_prefetch | tee "$D/lead_table_s2.md"
 [[ ${ROWS:-all} == s2 ]] && exit 0
 S2Q=$(realpath "$D/models/s2_lead3q") S1Q=$(realpath "$D/models/s1_lead3q")
 PREFETCH=(--set while_waiting=continue --set prefetch_ticks=3 --set overlap=incoming)
