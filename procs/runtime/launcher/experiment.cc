@@ -350,12 +350,11 @@ int PickFreeUdpPort() {
   // already in use" (seen once in the suite, 2026-12-25). Candidates: 10000 up to the
   // range's start and from its end to 65535, tried at random.
   const auto [low, high] = EphemeralPortRange();
-  std::vector<int> candidates;
-  for (int port = 10000; port < low; ++port) candidates.push_back(port);
-  for (int port = high + 1; port <= 65535; ++port) candidates.push_back(port);
+  const int below = std::max(0, low - 10000), above = std::max(0, 65535 - high);  // candidates either side
   std::mt19937 random(std::random_device{}() ^ static_cast<unsigned>(getpid()));
-  for (int attempt = 0; attempt < 200 && !candidates.empty(); ++attempt) {
-    const int port = candidates[std::uniform_int_distribution<size_t>(0, candidates.size() - 1)(random)];
+  for (int attempt = 0; attempt < 200 && below + above > 0; ++attempt) {
+    const int k = std::uniform_int_distribution<int>(0, below + above - 1)(random);
+    const int port = k < below ? 10000 + k : high + 1 + (k - below);
     if (BindUdpPort(port) == port) return port;
   }
   const int port = BindUdpPort(0);  // every candidate taken: one the kernel picks
@@ -848,13 +847,15 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
   // Each still gets its fair share; a mirror 19 nice levels below the rig lost 30 % of
   // its events beside a training, so that is not offered.
   const int mirror_boost = Boost(r, "mirror_priority_boost");
-  if (mirrored) {
-    ProcessSpec mirror = logger;
-    mirror.name = "lcm-logger-mirror";
+  // The mirror of `main`, logging into mirror/<its file's name>.
+  const auto mirror_of = [&](const ProcessSpec& main, const std::string& file_name) {
+    ProcessSpec mirror = main;
+    mirror.name = "lcm-logger-mirror" + main.name.substr(std::string("lcm-logger").size());
     mirror.priority_boost = mirror_boost;
-    mirror.argv.back() = r.run_dir + "/mirror/log.lcm";
-    loggers.push_back(mirror);
-  }
+    mirror.argv.back() = r.run_dir + "/mirror/" + file_name;
+    return mirror;
+  };
+  if (mirrored) loggers.push_back(mirror_of(logger, "log.lcm"));
   // One stock lcm-logger per bus of its own, into log.<CHANNEL>.lcm.
   for (const auto& [channel, port] : experiment.bus_ports) {
     if (channel == procs::channels::kCameras && !cameras) continue;
@@ -863,13 +864,8 @@ std::vector<ProcessSpec> Loggers(const Resolution& r, const Experiment& experime
     bus_logger.argv = {"lcm-logger",          "--lcm-url=" + buses::WithPort(url, port), "--force", "--quiet",
                        "--flush-interval=20", r.run_dir + "/log." + channel + ".lcm"};
     loggers.push_back(bus_logger);
-    if (mirrored && channel != procs::channels::kCameras) {
-      ProcessSpec bus_mirror = bus_logger;
-      bus_mirror.name = "lcm-logger-mirror-" + channel;
-      bus_mirror.priority_boost = mirror_boost;
-      bus_mirror.argv.back() = r.run_dir + "/mirror/log." + channel + ".lcm";
-      loggers.push_back(bus_mirror);
-    }
+    if (mirrored && channel != procs::channels::kCameras)
+      loggers.push_back(mirror_of(bus_logger, "log." + channel + ".lcm"));
   }
   return loggers;
 }
