@@ -155,10 +155,14 @@ void ActionFuser::Complete() {
   needs_fast_step_ = false;
 }
 
-std::vector<float> ActionFuser::QueuedValues() const {
-  std::vector<float> values;
-  for (const ExecutableAction& queued : queue_) values.insert(values.end(), queued.action.begin(), queued.action.end());
-  return values;
+ActionChunk ActionFuser::Queued() const {
+  ActionChunk chunk;
+  chunk.action_dim = config_.action_dim;
+  chunk.num_executable = static_cast<int>(queue_.size());
+  for (const ExecutableAction& queued : queue_) {
+    chunk.values.insert(chunk.values.end(), queued.action.begin(), queued.action.end());
+  }
+  return chunk;
 }
 
 DeliveryCounts ActionFuser::Deliver(int stale) {

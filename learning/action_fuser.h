@@ -74,8 +74,8 @@ class ActionFuser {
   void StartEpisode();
   bool HasAction() const { return !queue_.empty(); }
   size_t queue_size() const { return queue_.size(); }
-  // The queued actions' values in the order they run (action_dim each).
-  std::vector<float> QueuedValues() const;
+  // The queued actions in the order they run, as one chunk (all executable).
+  ActionChunk Queued() const;
   // Deferred delivery only: a completed decision's actions await Deliver().
   bool HasDelivery() const { return delivery_ready_; }
   // Deferred delivery: aligns the completed decision's actions to now. `stale` is the

@@ -246,8 +246,7 @@ bool IsWordEmbedding(const std::string& key) {
 // parameters only `model` has (an auxiliary head a fine-tuning adds) keep their
 // initialisation.
 void LoadMatching(ChunkModel& model, const std::string& system, const ModelManifest& init,
-                  const std::vector<std::string>& vocabulary, const std::string& path, int chunk,
-                  int queued_inputs) {
+                  const std::vector<std::string>& vocabulary, const std::string& path, int chunk, int queued_inputs) {
   const nlohmann::json& saved_config = init.model_config;
   std::unique_ptr<ChunkModel> saved = MakeChunkModel(system, saved_config);
   torch::serialize::InputArchive archive;
@@ -342,6 +341,9 @@ int PredictedChunk(const TrainConfig& config) {
   return config.predicted > 0 ? config.predicted : config.executable + config.redundant;
 }
 
+// The queued actions the model reads (manifest queued_inputs): those of its shift.
+int QueuedInputs(const TrainConfig& config) { return config.read_queue ? config.target_shift : 0; }
+
 // The model's manifest and architecture (model_config), before any normalisation.
 // Its inputs and outputs follow the data: its views, and 11 proprio features and 7
 // action entries per arm.
@@ -358,7 +360,7 @@ ModelManifest NewManifest(const TrainConfig& config, int chunk, const logger::Tr
   manifest.vocabulary = vocabulary;
   manifest.action_dim = 7 * demos.num_arms;
   manifest.action_lead = config.target_shift;
-  manifest.queued_inputs = config.read_queue ? config.target_shift : 0;
+  manifest.queued_inputs = QueuedInputs(config);
   ModelInputs inputs;
   inputs.image_size = config.image_size;
   inputs.vocabulary_size = static_cast<int>(vocabulary.size()) + 2;
@@ -444,14 +446,15 @@ torch::Tensor QueuedActions(const logger::TrainingDemos& demos, int k) {
   const int64_t n = static_cast<int64_t>(demos.samples());
   const int width = 7 * demos.num_arms;
   const torch::Tensor actions = torch::from_blob(const_cast<float*>(demos.actions.data()), {n, width}, torch::kFloat);
-  torch::Tensor rows = torch::empty({n, k}, torch::kLong);
+  std::vector<int64_t> rows(static_cast<size_t>(n) * k);
   for (size_t d = 0; d < demos.demo_start.size(); ++d) {
     const int begin = demos.demo_start[d], length = demos.demo_length[d];
     for (int t = 0; t < length; ++t) {
-      for (int j = 0; j < k; ++j) rows[begin + t][j] = begin + std::min(t + j, length - 1);
+      for (int j = 0; j < k; ++j) rows[static_cast<size_t>(begin + t) * k + j] = begin + std::min(t + j, length - 1);
     }
   }
-  return actions.index_select(0, rows.reshape({-1})).reshape({n, k * width});
+  const torch::Tensor index = torch::from_blob(rows.data(), {n * k}, torch::kLong);
+  return actions.index_select(0, index).reshape({n, k * width});
 }
 
 // Proprio features, normalised. The normalisation is fixed when a training starts: from
@@ -603,7 +606,7 @@ Progress Restore(const TrainConfig& config, const StartPoint& start, const std::
                  restored.best_validation);
   } else if (start.fine_tuning) {
     LoadMatching(model, config.system, start.init, vocabulary, config.init_dir + "/" + start.init.weights,
-                 PredictedChunk(config), config.read_queue ? config.target_shift : 0);
+                 PredictedChunk(config), QueuedInputs(config));
     std::fprintf(stderr, "starting from %s (weights %s)\n", config.init_dir.c_str(),
                  start.initialised_from.at("weights_fnv1a64").get<std::string>().c_str());
   }

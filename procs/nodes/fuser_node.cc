@@ -216,8 +216,9 @@ class FuserProcess {
       const learning::ExecutableAction next = fuser_.Pop();
       PublishCommand(tick, next.source, next.action, next.decision_id);
     } else {
+      // The queue ran dry before the modelled delivery, or before a leading chunk's first
+      // tick: the arm holds (an idle tick).
       if (lead_holds_ > 0) --lead_holds_;
-      // The queue ran dry before the modelled delivery: the arm holds (an idle tick).
       PublishCommand(tick, arm_command_t::SOURCE_WAIT, HoldAction(), delivered_decision_);
       ++idle_ticks_;
     }
@@ -285,20 +286,11 @@ class FuserProcess {
     // continue: what the queue will still run first, for a policy that predicts past it
     // (sent before the boundary, and again with each re-request).
     if (continue_) {
-      action_chunk_t queue{};
+      const int8_t source =
+          fuser_.previous_system() == kSlow ? action_chunk_t::SOURCE_SLOW : action_chunk_t::SOURCE_FAST;
+      action_chunk_t queue =
+          ToMessage(fuser_.Queued(), episode_id_, boundary_tick_, fuser_.open_decision(), source, 0, "fuser queue");
       queue.utime = static_cast<int64_t>(boundary_tick_) * robot::kControlPeriodUs;
-      queue.episode_id = episode_id_;
-      queue.observation_tick = boundary_tick_;
-      queue.decision_id = fuser_.open_decision();
-      queue.source = fuser_.previous_system() == kSlow ? action_chunk_t::SOURCE_SLOW : action_chunk_t::SOURCE_FAST;
-      queue.action_dim = action_dim_;
-      const std::vector<float> values = fuser_.QueuedValues();
-      queue.num_actions = static_cast<int32_t>(values.size() / action_dim_);
-      for (int a = 0; a < queue.num_actions; ++a) {
-        queue.actions.emplace_back(values.begin() + a * action_dim_, values.begin() + (a + 1) * action_dim_);
-      }
-      queue.num_executable = queue.num_actions;
-      queue.model = "fuser queue";
       node_.Publish(channels::kFuserQueue, queue);
     }
     boundary_t boundary{};

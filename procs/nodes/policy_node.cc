@@ -81,7 +81,12 @@ class PolicyProcess {
           ++node_.status().stale_messages;
           return;
         }
-        queue_ = m;
+        try {
+          queue_ = QueuedActions{m.decision_id, FromMessage(m).values};
+        } catch (const std::invalid_argument&) {  // ragged rows
+          ++node_.status().stale_messages;
+          return;
+        }
         TryInfer();
       });
     }
@@ -159,11 +164,7 @@ class PolicyProcess {
     observation.robot = ArmOf(*robot_state_, 0);
     for (int arm = 1; arm < robot_state_->num_arms; ++arm)
       observation.further_arms.push_back(ArmOf(*robot_state_, arm));
-    if (reads_queue) {
-      for (const std::vector<float>& action : queue_->actions) {
-        observation.queued_actions.insert(observation.queued_actions.end(), action.begin(), action.end());
-      }
-    }
+    if (reads_queue) observation.queued_actions = queue_->values;
     if (policy_->needs_sim_state()) {
       observation.sim_qpos = sim_state_->qpos;
       observation.sim_qvel = sim_state_->qvel;
@@ -216,7 +217,11 @@ class PolicyProcess {
   std::optional<robot_state_t> robot_state_;
   std::optional<sim_state_t> sim_state_;
   std::optional<camera_frame_t> cameras_;
-  std::optional<action_chunk_t> queue_;  // the fuser's queue at the newest decision (FUSER_QUEUE)
+  struct QueuedActions {
+    int64_t decision_id;
+    std::vector<float> values;  // row-major, the message's action_dim each
+  };
+  std::optional<QueuedActions> queue_;  // the fuser's queue at the newest decision (FUSER_QUEUE)
   bool lockstep_;
   int64_t inference_errors_ = 0;
 };
