@@ -6,21 +6,27 @@
 # 0.006 per idle tick prices a call of about 2.5 idle ticks near the 0.0148 dual ascent
 # found for the 0.13 share (docs/results.md). Then its held-out evaluation under the same
 # latency. Resumable per step ($D/.done_*); the training resumes from its checkpoint.
+# TICK_COST > 0 prices time itself instead: every tick of the episode, idle or not
+# (reward.tick_cost), so the switcher is trained for completion time at the success it
+# keeps; NAME keeps the variants apart in one DATA_DIR.
 #   experiments/pipeline/latency_switcher.sh [DATA_DIR]     (default: data)
-#   IDLE_TICK_COST=0.006 DQN_EPISODES=1500 TRIALS=50
+#   IDLE_TICK_COST=0.006 TICK_COST=0 NAME=switcher_dqn_idle DQN_EPISODES=1500 TRIALS=50
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
 mkdir -p "$D"
-IDLE_TICK_COST=${IDLE_TICK_COST:-0.006} DQN_EPISODES=${DQN_EPISODES:-1500} TRIALS=${TRIALS:-50}
+IDLE_TICK_COST=${IDLE_TICK_COST:-0.006} TICK_COST=${TICK_COST:-0} NAME=${NAME:-switcher_dqn_idle}
+DQN_EPISODES=${DQN_EPISODES:-1500} TRIALS=${TRIALS:-50}
 PIPELINE=latency_switcher
 source experiments/pipeline/step.sh
-name=switcher_dqn_idle
-echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\": 0, \"idle_tick_cost\": $IDLE_TICK_COST}," \
+name=$NAME
+suffix=${name#switcher_dqn_}
+echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\": 0, \"idle_tick_cost\": $IDLE_TICK_COST," \
+  "\"tick_cost\": $TICK_COST}," \
   "\"snapshot_every\": 250}" > "$D/${name}_config.json"
 args=(--algo dqn experiments/latency/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
       --set log.cameras=false)
 if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
-step dqn_idle ./ems train switcher "${args[@]}"
-step latency_ems_idle experiments/pipeline/evaluate.sh experiments/latency/ems.yaml "$D/latency_ems_idle" "$TRIALS" 2 -- \
-  --set switcher.model="$(realpath "$D/$name")" --set system=EMS-DQN-idle-cost-latency
+step "dqn_$suffix" ./ems train switcher "${args[@]}"
+step "latency_ems_$suffix" experiments/pipeline/evaluate.sh experiments/latency/ems.yaml "$D/latency_ems_$suffix" "$TRIALS" 2 -- \
+  --set switcher.model="$(realpath "$D/$name")" --set system="EMS-DQN-$suffix-cost-latency"

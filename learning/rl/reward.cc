@@ -70,7 +70,7 @@ std::vector<Transition> EpisodeTransitions(const std::vector<DecisionRecord>& de
     const auto idle = std::count_if(outcome.idle_ticks.begin(), outcome.idle_ticks.end(),
                                     [&](int tick) { return tick >= first_tick && tick < end_tick; });
     t.reward = per_tick * t.steps - (t.action == 1 ? config.slow_call_cost : 0.0) -
-               config.idle_tick_cost * static_cast<double>(idle);
+               config.idle_tick_cost * static_cast<double>(idle) - config.tick_cost * t.steps;
     if (last) {
       t.next_state = outcome.final_state.size() == t.state.size() ? outcome.final_state : t.state;  // unused: done
     } else {

@@ -17,13 +17,16 @@ namespace ems::learning::rl {
 // with gamma = 1 the return from tick t is exactly R (T - t) / T).
 // With modelled latency a slow call really costs the idle ticks it causes (the arm held
 // while its chunk is pending): idle_tick_cost is charged per idle tick to the decision
-// during which it falls (issue 13).
+// during which it falls (issue 13). tick_cost charges time itself: every executed tick
+// of the decision (idle ones included), so the return prefers the shorter episode of
+// two equal outcomes and the switcher learns completion time, not only success.
 // With target_slow_share in [0, 1] the slow call's cost is not fixed but a price that
 // online training sets (SlowCallPrice): slow_call_cost is then only its starting value.
 struct RewardConfig {
   double outcome_reward = 1.0;    // r: +r on success, -r on failure
   double slow_call_cost = 0.0;    // subtracted from every decision that calls the slow system
   double idle_tick_cost = 0.0;    // subtracted per idle (SOURCE_WAIT) tick within the decision
+  double tick_cost = 0.0;         // subtracted per tick of the decision, whatever ran it
   double target_slow_share = -1;  // < 0: fixed cost; else the share of executed ticks the slow system should run
   double cost_step = 0.5;         // dual-ascent step of the price per unit of share error, per episode
   double share_smoothing = 0.05;  // weight of each episode in the running slow share the price follows
@@ -34,6 +37,7 @@ struct RewardConfig {
     archive->Visit("outcome_reward", &outcome_reward);
     archive->Visit("slow_call_cost", &slow_call_cost);
     archive->Visit("idle_tick_cost", &idle_tick_cost);
+    archive->Visit("tick_cost", &tick_cost);
     archive->Visit("target_slow_share", &target_slow_share);
     archive->Visit("cost_step", &cost_step);
     archive->Visit("share_smoothing", &share_smoothing);

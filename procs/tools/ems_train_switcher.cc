@@ -46,7 +46,7 @@ dqn: runs the experiment as process sets with `switcher: {kind: dqn, train_dir: 
   dueling, target sync) and checkpoints DIR/checkpoint/ every 10 episodes and at the
   end. Training seeds start at --seed-base (default 0; evaluation uses 100000+).
   --config: JSON {"dqn": {...DqnConfig; "n_step": 1 (0: Monte-Carlo returns)}, "reward": {"outcome_reward", "slow_call_cost",
-  "idle_tick_cost", "target_slow_share", "cost_step", "share_smoothing", "max_cost"},
+  "idle_tick_cost", "tick_cost", "target_slow_share", "cost_step", "share_smoothing", "max_cost"},
   "checkpoint_every": N}. With target_slow_share in [0, 1] the slow call's cost is a
   price that dual ascent moves after every episode (cost += cost_step (episode's slow
   share of ticks - target), starting at slow_call_cost) until System 2 runs that share

@@ -13,7 +13,7 @@
 namespace {
 constexpr const char* kUsage = R"(usage: ems dataset transitions RUN_DIR|LOG... --out FILE.h5
                              [--outcome-reward R] [--slow-call-cost C] [--idle-tick-cost I]
-                             [--state-features arm1,held,since_slow,slow_calls,task]
+                             [--tick-cost K] [--state-features arm1,held,since_slow,slow_calls,task]
                              [--robot panda|rm75]
 
 Reads each run's log.lcm (or a .lcm file given directly) and writes one transition
@@ -23,7 +23,8 @@ infos/episode (learning/rl/transition_log.h). s_t is the switcher state of
 learning/rl/switcher_state.h from ROBOT_STATE at the boundary tick; the reward is
 R = +-outcome-reward (default 1) spread as R/T per tick, minus slow-call-cost
 (default 0) per slow decision and idle-tick-cost (default 0) per idle tick (commanded
-WAIT: a modelled inference pending) within the decision. Fault episodes and episodes without END are skipped
+WAIT: a modelled inference pending) within the decision, and tick-cost (default 0) per
+tick of the decision, whatever ran it (a price on completion time). Fault episodes and episodes without END are skipped
 and reported. Logs of S1-only, S2-only, fixed-schedule and learned-switcher runs mix.
 --state-features adds those groups of derived features after the 28 base ones (the
 slow calls so far come from the episode's logged decisions); arm1 adds the second
@@ -36,8 +37,9 @@ a task set for another robot is refused.
 int main(int argc, char** argv) {
   using namespace ems;
   return ems::procs::RunTool("ems dataset transitions", [&] {
-    procs::Flags flags(argc, argv, kUsage,
-                       {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost", "state-features", "robot"}, {});
+    procs::Flags flags(
+        argc, argv, kUsage,
+        {"out", "outcome-reward", "slow-call-cost", "idle-tick-cost", "tick-cost", "state-features", "robot"}, {});
     std::vector<std::string> inputs = flags.positional();
     if (!inputs.empty() && inputs.front() == "transitions") inputs.erase(inputs.begin());
     if (inputs.empty() || !flags.Has("out")) throw std::invalid_argument("need RUN_DIR... and --out (see --help)");
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
     reward.outcome_reward = flags.GetDouble("outcome-reward", reward.outcome_reward);
     reward.slow_call_cost = flags.GetDouble("slow-call-cost", reward.slow_call_cost);
     reward.idle_tick_cost = flags.GetDouble("idle-tick-cost", reward.idle_tick_cost);
+    reward.tick_cost = flags.GetDouble("tick-cost", reward.tick_cost);
     const learning::rl::SwitcherStateLayout layout(flags.GetList("state-features", {}), flags.Get("robot", "panda"));
     std::vector<learning::rl::TransitionEpisode> episodes;
     size_t transitions = 0, slow = 0;

@@ -70,6 +70,33 @@ TEST(SpreadReward, IdleTickCostChargesEachIdleTickToTheDecisionItFallsIn) {
   EXPECT_EQ(RewardConfigFromJson(ToJson(RewardConfig{1.0, 0.05, 0.01})).idle_tick_cost, 0.01);
 }
 
+TEST(SpreadReward, TickCostChargesEveryTickOfTheDecisionIdleOrNot) {
+  RewardConfig config;
+  config.tick_cost = 0.002;
+  config.idle_tick_cost = 0.01;
+  // As above: decisions at 0 (fast, 4 ticks), 4 (slow, 5 ticks, 3 of them idle), 9 (fast,
+  // 3 ticks, 1 idle); T = 12.
+  EpisodeOutcome outcome{12, true, "success", Vector::Ones(1), {11, 4, 5, 6}};
+  const std::vector<Transition> t = EpisodeTransitions(Decisions({0, 4, 9}, 12), outcome, config);
+  ASSERT_EQ(t.size(), 3u);
+  EXPECT_NEAR(t[0].reward, 4.0 / 12 - 4 * 0.002, 1e-12);
+  EXPECT_NEAR(t[1].reward, 5.0 / 12 - 3 * 0.01 - 5 * 0.002, 1e-12);
+  EXPECT_NEAR(t[2].reward, 3.0 / 12 - 0.01 - 3 * 0.002, 1e-12);
+  // The episode's return is the outcome minus the price of its length: of two successes,
+  // the shorter one returns more.
+  double sum = 0;
+  for (const Transition& x : t) sum += x.reward;
+  EXPECT_NEAR(sum, 1.0 - 4 * 0.01 - 12 * 0.002, 1e-12);
+  config.idle_tick_cost = 0;
+  const EpisodeOutcome longer{20, true, "success", Vector::Ones(1), {}};
+  double longer_sum = 0;
+  for (const Transition& x : EpisodeTransitions(Decisions({0, 4, 9}, 20), longer, config)) longer_sum += x.reward;
+  EXPECT_NEAR(longer_sum, 1.0 - 20 * 0.002, 1e-12);
+  RewardConfig parsed = RewardConfigFromJson(nlohmann::json{{"tick_cost", 0.003}});
+  EXPECT_EQ(parsed.tick_cost, 0.003);
+  EXPECT_EQ(RewardConfigFromJson(ToJson(config)).tick_cost, 0.002);
+}
+
 TEST(SpreadReward, IqlWithGammaOneLearnsQEqualToRRemainingFraction) {
   const std::vector<int> ticks = {0, 5, 10, 11, 12, 17, 22, 27};
   const int steps = 30;
