@@ -27,8 +27,8 @@ rl::Vector State(const SwitchInput& input, const rl::SwitcherStateLayout& layout
 
 class TrainedSwitcher : public Switcher {
  public:
-  TrainedSwitcher(const std::string& dir, const std::string& algorithm)
-      : model_(dir, algorithm), layout_(model_.manifest().layout()), algorithm_(algorithm) {}
+  TrainedSwitcher(const std::string& dir, const std::string& algorithm, double slow_bias)
+      : model_(dir, algorithm, slow_bias), layout_(model_.manifest().layout()), algorithm_(algorithm) {}
   void StartEpisode() override { history_.Reset(); }
   SwitchOutput Decide(const SwitchInput& input) override {
     const rl::Vector state = State(input, layout_, history_, model_.manifest().normalization);
@@ -89,14 +89,16 @@ class OnlineDqnSwitcher : public Switcher {
 std::unique_ptr<Switcher> MakeDqnSwitcher(const SwitcherConfig& config) {
   if (!config.train_dir.empty()) {
     if (!config.model_dir.empty()) throw std::invalid_argument("dqn switcher: set model or train_dir, not both");
+    if (config.slow_bias != 0)
+      throw std::invalid_argument("dqn switcher: slow_bias is for a trained model, not train_dir");
     return std::make_unique<OnlineDqnSwitcher>(config.train_dir);
   }
-  return std::make_unique<TrainedSwitcher>(config.model_dir, "dqn");
+  return std::make_unique<TrainedSwitcher>(config.model_dir, "dqn", config.slow_bias);
 }
 
 std::unique_ptr<Switcher> MakeIqlSwitcher(const SwitcherConfig& config) {
   if (!config.train_dir.empty()) throw std::invalid_argument("iql switcher: learns offline only (no train_dir)");
-  return std::make_unique<TrainedSwitcher>(config.model_dir, "iql");
+  return std::make_unique<TrainedSwitcher>(config.model_dir, "iql", config.slow_bias);
 }
 
 }  // namespace ems::learning

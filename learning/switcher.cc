@@ -124,6 +124,10 @@ const std::vector<SwitcherKind>& SwitcherKinds() {
 }
 
 std::unique_ptr<Switcher> MakeSwitcher(const SwitcherConfig& config) {
+  if (config.slow_bias != 0 && config.kind != "dqn" && config.kind != "iql") {
+    throw std::invalid_argument("switcher: slow_bias shifts a learned switcher's scores; kind '" + config.kind +
+                                "' has none");
+  }
   return FindKind(SwitcherKinds(), config.kind, "switcher").make(config);
 }
 

@@ -81,6 +81,7 @@ struct SwitcherConfig {
   uint64_t seed = 0;      // random: the draw hashes (seed, episode seed, task, decision)
   std::string model_dir;  // dqn, iql: the trained model folder (manifest.json + weights)
   std::string train_dir;  // dqn: learn online into this folder (train_config.json there)
+  double slow_bias = 0;   // dqn, iql model: added to the slow action's score (rl::SwitcherModel)
 
   template <typename Archive>
   void Serialize(Archive* archive) {
@@ -92,6 +93,7 @@ struct SwitcherConfig {
     archive->Visit("seed", &seed);
     archive->Visit("model", &model_dir);
     archive->Visit("train_dir", &train_dir);
+    archive->Visit("slow_bias", &slow_bias);
   }
 };
 

@@ -176,15 +176,14 @@ Vector IqlLearner::QValues(const Vector& state) {
 
 double IqlLearner::Value(const Vector& state) { return value_->Forward(state)(0, 0); }
 
+Vector IqlLearner::ActionScores(const Vector& state) {
+  if (config_.extraction == "greedy-q") return QValues(state);
+  return policy_->Forward(state).col(0);
+}
+
 int IqlLearner::Act(const Vector& state, Vector* q_values) {
   int action = 0;
-  if (config_.extraction == "greedy-q") {
-    const Vector q = QValues(state);
-    q.maxCoeff(&action);
-    if (q_values) *q_values = q;
-    return action;
-  }
-  policy_->Forward(state).col(0).maxCoeff(&action);
+  ActionScores(state).maxCoeff(&action);
   if (q_values) *q_values = QValues(state);
   return action;
 }

@@ -1,5 +1,6 @@
 #include "learning/rl/switcher_model.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -86,8 +87,9 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
   return m;
 }
 
-SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorithm)
-    : manifest_(ReadSwitcherManifest(dir, algorithm)) {
+SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorithm, double slow_bias)
+    : manifest_(ReadSwitcherManifest(dir, algorithm)), slow_bias_(slow_bias) {
+  if (!std::isfinite(slow_bias)) throw std::invalid_argument(dir + ": slow_bias must be a finite number");
   const std::string weights_path = dir + "/" + manifest_.weights;
   const nlohmann::json weights = ReadJsonFile(weights_path);
   try {
@@ -106,8 +108,12 @@ SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorith
 }
 
 int SwitcherModel::Decide(const Vector& state, Vector* q_values) {
-  if (dqn_) return dqn_->Act(state, false, q_values);
-  return iql_->Act(state, q_values);
+  Vector scores = dqn_ ? dqn_->QValues(state) : iql_->ActionScores(state);
+  if (q_values) *q_values = dqn_ ? scores : iql_->QValues(state);
+  scores(1) += slow_bias_;
+  int action = 0;
+  scores.maxCoeff(&action);
+  return action;
 }
 
 }  // namespace ems::learning::rl

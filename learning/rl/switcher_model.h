@@ -43,15 +43,19 @@ void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& manifest
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm);
 
 // A loaded model, deciding on normalised states (evaluation: no noise, no exploration).
+// slow_bias is added to the slow action's score (DQN: its Q; IQL: its policy logit, or
+// its Q with greedy-q extraction) before the argmax: > 0 calls System 2 more often,
+// < 0 less, 0 is the model as trained. A knob on the slow share at deployment.
 class SwitcherModel {
  public:
   // Throws std::invalid_argument naming the folder and what is wrong.
-  SwitcherModel(const std::string& dir, const std::string& algorithm);
+  SwitcherModel(const std::string& dir, const std::string& algorithm, double slow_bias = 0.0);
   int Decide(const Vector& state, Vector* q_values);
   const SwitcherManifest& manifest() const { return manifest_; }
 
  private:
   SwitcherManifest manifest_;
+  double slow_bias_ = 0.0;
   std::unique_ptr<DqnLearner> dqn_;
   std::unique_ptr<IqlLearner> iql_;
 };

@@ -77,6 +77,40 @@ TEST(LearnedSwitchers, EveryRegisteredKindMakesADecision) {
   }
 }
 
+// slow_bias moves the decision exactly where the slow score, shifted by it, crosses the
+// fast one: for DQN its Q-values (reported unshifted), for IQL its policy logits.
+TEST(LearnedSwitchers, SlowBiasShiftsTheSlowScoreBeforeTheArgmax) {
+  for (const std::string algorithm : {"dqn", "iql"}) {
+    const std::string dir = WriteModel("bias_" + algorithm, algorithm);
+    rl::IqlLearner iql(rl::kSwitcherStateDim, rl::IqlConfig());
+    if (algorithm == "iql") iql.LoadWeightsJson(rl::ReadJsonFile(dir + "/weights.json"));
+    SwitcherConfig config;
+    config.kind = algorithm;
+    config.model_dir = dir;
+    const SwitchInput input = Input(10, kSystemFast);
+    const SwitchOutput plain = MakeSwitcher(config)->Decide(input);
+    // (the output's state and Q-values are floats: 1e-3 is far above their rounding)
+    const rl::Vector state = Eigen::Map<const Eigen::VectorXf>(plain.state.data(), plain.state.size()).cast<double>();
+    const rl::Vector q = Eigen::Map<const Eigen::VectorXf>(plain.q_values.data(), plain.q_values.size()).cast<double>();
+    const rl::Vector scores = algorithm == "dqn" ? q : iql.ActionScores(state);
+    const double crossing = scores(0) - scores(1);  // slow wins once the bias exceeds this
+    for (const double offset : {-1e-3, 1e-3}) {
+      config.slow_bias = crossing + offset;
+      const SwitchOutput out = MakeSwitcher(config)->Decide(input);
+      EXPECT_EQ(out.system, offset > 0 ? kSystemSlow : kSystemFast) << algorithm << " bias " << config.slow_bias;
+      EXPECT_EQ(out.q_values, plain.q_values) << algorithm << ": the reported Q-values are the model's own";
+    }
+  }
+  SwitcherConfig config;
+  config.kind = "every-k";
+  config.slow_bias = 0.5;
+  EXPECT_NE(ErrorOf(config).find("kind 'every-k' has none"), std::string::npos) << ErrorOf(config);
+  config.kind = "dqn";
+  config.model_dir = WriteModel("bias_nan", "dqn");
+  config.slow_bias = std::nan("");
+  EXPECT_NE(ErrorOf(config).find("slow_bias must be a finite number"), std::string::npos) << ErrorOf(config);
+}
+
 TEST(LearnedSwitchers, MissingOrMismatchedModelIsAClearError) {
   SwitcherConfig config;
   config.kind = "dqn";

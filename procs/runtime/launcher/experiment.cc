@@ -89,7 +89,7 @@ arm_driver: {}             # the arm driver's section (procs::ArmDriverProcessCo
                            # collecting demonstrations, off), defaults from the struct
 switcher: {}               # learning::SwitcherConfig's keys (kind, every_k, slow_probability, seed, model:
                            # dqn/iql folder, train_dir: online dqn, slow_probabilities: random, one per
-                           # episode), defaults from the struct
+                           # episode, slow_bias: dqn/iql, added to the slow score), defaults from the struct
 timeouts: {}               # rerequest_s, hold_after (the fuser's), stall_s, startup_s (the runner's),
                            # republish_s (the sim's): defaults from their process sections
 restart: {}                # launcher::RestartPolicy's keys (when, backoff_initial_s, backoff_max_s,
