@@ -202,6 +202,7 @@ GroupMetrics Aggregate(const std::vector<const EpisodeMetrics*>& episodes, const
   if (std::isfinite(summary.rho_sw)) g.rho_sw = summary.rho_sw;
   g.f_action_measured_hz = summary.f_action_hz;
   g.mean_completion_s = summary.mean_completion_s;
+  g.mean_success_completion_s = summary.mean_success_completion_s;
   const double inference_s = inference_slow_s + inference_fast_s;
   g.f_action_chunk_hz = inference_s > 0 ? (executable_slow + executable_fast) / inference_s : 0;
   g.f_action_chunk_slow_hz = inference_slow_s > 0 ? executable_slow / inference_slow_s : 0;
@@ -240,6 +241,7 @@ nlohmann::json ToJson(const GroupMetrics& g) {
           {"f_action_chunk_fast_hz", g.f_action_chunk_fast_hz},
           {"mean_steps", g.mean_steps},
           {"mean_completion_s", g.mean_completion_s},
+          {"mean_success_completion_s", g.mean_success_completion_s},
           {"mean_wall_s", g.mean_wall_s},
           {"mean_wait_s", g.mean_wait_s},
           {"total_wait_s", g.total_wait_s},

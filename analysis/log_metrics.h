@@ -55,6 +55,7 @@ struct GroupMetrics {
   double f_action_chunk_hz = 0;     // N_chunk x f_infer: executable actions predicted / inference s
   double f_action_chunk_slow_hz = 0, f_action_chunk_fast_hz = 0;  // the same per system
   double mean_steps = 0, mean_completion_s = 0, mean_wall_s = 0;
+  double mean_success_completion_s = 0;  // completion over the successful episodes only
   double mean_wait_s = 0, total_wait_s = 0;
   long long idle_ticks = 0;  // ticks held for a pending modelled inference (SOURCE_WAIT)
   double mean_idle_ticks = 0;

@@ -80,17 +80,18 @@ void GroupRow(std::ostringstream& html, const std::string& name, const GroupMetr
        << "]</td><td>" << Rho(g.rho_sw) << "</td><td>" << g.n_slow << " / " << g.n_fast << " / " << g.n_fused
        << "</td><td>" << Format("%.1f", g.f_action_measured_hz) << "</td><td>" << Format("%.1f", g.f_action_chunk_hz)
        << "</td><td>" << Format("%.1f", g.mean_steps) << "</td><td>" << Format("%.2f", g.mean_completion_s)
-       << "</td><td>" << Format("%.2f", g.mean_wall_s) << "</td><td>" << Percentiles(g.latency_slow) << "</td><td>"
-       << Percentiles(g.latency_fast) << "</td><td>" << Format("%.3f", g.mean_wait_s) << "</td><td>"
-       << Format("%.1f", g.mean_idle_ticks) << "</td><td>" << Format("%.1f", g.mean_dropped_actions) << "</td><td>"
-       << Format("%.2f", g.slow_calls_per_episode) << "</td></tr>\n";
+       << "</td><td>" << Format("%.2f", g.mean_success_completion_s) << "</td><td>" << Format("%.2f", g.mean_wall_s)
+       << "</td><td>" << Percentiles(g.latency_slow) << "</td><td>" << Percentiles(g.latency_fast) << "</td><td>"
+       << Format("%.3f", g.mean_wait_s) << "</td><td>" << Format("%.1f", g.mean_idle_ticks) << "</td><td>"
+       << Format("%.1f", g.mean_dropped_actions) << "</td><td>" << Format("%.2f", g.slow_calls_per_episode)
+       << "</td></tr>\n";
 }
 
 const char* kGroupHeader =
     "<tr><th></th><th>successes</th><th>S.R. %</th><th>95 % Wilson</th><th>&rho;<sub>sw</sub></th>"
     "<th>actions slow / fast / fused</th><th>f<sub>action</sub> measured (Hz)</th>"
     "<th>f<sub>action</sub> = N<sub>chunk</sub>&times;f<sub>infer</sub> (Hz)</th><th>mean steps</th>"
-    "<th>completion (s)</th><th>wall (s)</th><th>slow latency p50/p90/p99 (ms)</th>"
+    "<th>completion (s)</th><th>completion of successes (s)</th><th>wall (s)</th><th>slow latency p50/p90/p99 (ms)</th>"
     "<th>fast latency p50/p90/p99 (ms)</th><th>empty-queue wait (s/episode)</th><th>idle ticks / episode</th>"
     "<th>dropped actions / episode</th><th>slow calls / episode</th></tr>\n";
 

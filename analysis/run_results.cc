@@ -20,7 +20,7 @@ RunSummary Summarize(const std::vector<EpisodeRecord>& episodes, const std::stri
   RunSummary summary;
   if (episodes.empty()) return summary;
   long long successes = 0, slow = 0, fast = 0, executed = 0;
-  double inference_s = 0, completion_s = 0;
+  double inference_s = 0, completion_s = 0, success_completion_s = 0;
   for (const EpisodeRecord& e : episodes) {
     successes += e.success;
     slow += e.n_slow_actions;
@@ -28,12 +28,14 @@ RunSummary Summarize(const std::vector<EpisodeRecord>& episodes, const std::stri
     executed += e.n_slow_actions + e.n_fast_actions + e.n_fused_actions;
     inference_s += e.inference_s_slow + e.inference_s_fast;
     completion_s += e.completion_s;
+    if (e.success) success_completion_s += e.completion_s;
   }
   summary.success_rate = static_cast<double>(successes) / episodes.size();
   summary.rho_sw = fast > 0 ? static_cast<double>(slow) / fast : std::numeric_limits<double>::infinity();
   const double denominator = clock == "lockstep" ? inference_s : completion_s;
   summary.f_action_hz = denominator > 0 ? executed / denominator : 0.0;
   summary.mean_completion_s = completion_s / episodes.size();
+  summary.mean_success_completion_s = successes > 0 ? success_completion_s / successes : 0.0;
   return summary;
 }
 
@@ -106,7 +108,8 @@ nlohmann::json ResultsJson(const std::string& experiment, const std::string& clo
   results["summary"] = {{"success_rate", s.success_rate},
                         {"rho_sw", std::isfinite(s.rho_sw) ? nlohmann::json(s.rho_sw) : nlohmann::json(nullptr)},
                         {"f_action_hz", s.f_action_hz},
-                        {"mean_completion_s", s.mean_completion_s}};
+                        {"mean_completion_s", s.mean_completion_s},
+                        {"mean_success_completion_s", s.mean_success_completion_s}};
   return results;
 }
 

@@ -58,7 +58,8 @@ struct RunSummary {
   double success_rate = 0;
   double rho_sw = 0;  // N_slow / N_fast over executed actions (fused excluded)
   double f_action_hz = 0;
-  double mean_completion_s = 0;
+  double mean_completion_s = 0;          // over every episode (a failure counts its whole length)
+  double mean_success_completion_s = 0;  // over the successful episodes only (0 without any)
 };
 
 // `clock` is "lockstep" or "realtime": f_action is executed actions / summed inference

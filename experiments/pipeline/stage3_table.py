@@ -8,7 +8,8 @@ and mean completion (sim s in lockstep), in markdown.
   experiments/pipeline/stage3_table.py EVAL_DIR... [--tasks] [--latency]
 --tasks adds one line per evaluation with its successes per task; --latency adds the
 modelled-latency columns (issue 13): idle ticks (the arm held waiting for a chunk) and
-stale actions dropped per episode, and each row's completion over the first row's.
+stale actions dropped per episode, each row's completion over the first row's, and the
+completion of the successful episodes alone (a failure's timeout left out) with its ratio.
 """
 import json
 import os
@@ -39,11 +40,12 @@ def main(argv):
     folders = [a for a in argv if a not in ("--tasks", "--latency")]
     if not folders:
         sys.exit(__doc__)
-    extra = " idle ticks / episode | dropped / episode | completion / first row |" if latency else ""
+    extra = (" idle ticks / episode | dropped / episode | completion / first row | completion of successes (s) |"
+             " ÷ first row |") if latency else ""
     print("| system | folder | successes | S.R. | 95 % Wilson | rho_sw | mean steps | slow calls / episode | completion (s) |"
           + extra)
-    print("|---|---|---|---|---|---|---|---|---|" + ("---|---|---|" if latency else ""))
-    first_completion = None
+    print("|---|---|---|---|---|---|---|---|---|" + ("---|---|---|---|---|" if latency else ""))
+    first_completion = first_success_completion = None
     task_lines = []
     for folder in folders:
         system, episodes = episodes_of(folder)
@@ -57,13 +59,15 @@ def main(argv):
         rho = "%.3f" % (slow / fast) if fast else "inf"
         completion = sum(e["completion_s"] for e in episodes) / n
         first_completion = first_completion or completion
+        success_completion = sum(e["completion_s"] for e in episodes if e["success"]) / max(successes, 1)
+        first_success_completion = first_success_completion or success_completion
         row = "| %s | `%s` | %d/%d | %.1f %% | [%.1f, %.1f] | %s | %.1f | %.2f | %.2f |" % (
             system, os.path.normpath(folder), successes, n, 100 * successes / n, 100 * low, 100 * high, rho,
             sum(e["steps"] for e in episodes) / n, sum(e["slow_calls"] for e in episodes) / n, completion)
         if latency:
-            row += " %.1f | %.1f | %.2f |" % (sum(e.get("idle_ticks", 0) for e in episodes) / n,
-                                             sum(e.get("dropped_actions", 0) for e in episodes) / n,
-                                             completion / first_completion)
+            row += " %.1f | %.1f | %.2f | %.2f | %.2f |" % (
+                sum(e.get("idle_ticks", 0) for e in episodes) / n, sum(e.get("dropped_actions", 0) for e in episodes) / n,
+                completion / first_completion, success_completion, success_completion / first_success_completion)
         print(row)
         by_task = {}
         for e in episodes:

@@ -40,10 +40,10 @@ size_t PrintRun(const ems::analysis::RunAnalysis& run, const std::string& dir) {
   const analysis::GroupMetrics& g = run.overall;
   std::printf(
       "%s (%s, %s): %d episodes, S.R. %.1f %% [%.1f, %.1f], rho_sw %s, f_action %.1f Hz measured / %.1f Hz "
-      "N_chunk x f_infer, completion %.2f s, slow calls/episode %.2f\n",
+      "N_chunk x f_infer, completion %.2f s (successes %.2f s), slow calls/episode %.2f\n",
       run.label.c_str(), dir.c_str(), run.clock.c_str(), g.trials, 100 * g.success_rate, 100 * g.wilson95.low,
       100 * g.wilson95.high, g.rho_sw ? std::to_string(*g.rho_sw).substr(0, 5).c_str() : "none", g.f_action_measured_hz,
-      g.f_action_chunk_hz, g.mean_completion_s, g.slow_calls_per_episode);
+      g.f_action_chunk_hz, g.mean_completion_s, g.mean_success_completion_s, g.slow_calls_per_episode);
   std::string phases;
   for (const std::string& phase : analysis::TaskPhases()) {
     const auto found = run.slow_timing.ticks_by_phase.find(phase);  // none for a sweep setting (no log)

@@ -10,6 +10,7 @@
 
 #include "lcmtypes/channels.h"
 #include "analysis/report.h"
+#include "analysis/run_results.h"
 #include "procs/runtime/node/channels.h"
 #include "tests/analysis/synthetic_run.h"
 #include "tests/test_temp.h"
@@ -42,6 +43,21 @@ TEST(SyntheticRun, CommittedFixtureIsWhatTheGeneratorWrites) {
     EXPECT_EQ(Slurp((dir / file).string()), Slurp(kFixture + "/" + file)) << file;
   }
   fs::remove_all(dir);
+}
+
+// Completion is averaged over every episode (a timeout counts its whole length) and,
+// separately, over the successful ones only: a failure moves the first, not the second.
+TEST(RunSummary, CompletionOfTheSuccessesLeavesTheFailuresOut) {
+  std::vector<EpisodeRecord> episodes(3);
+  episodes[0].success = true, episodes[0].completion_s = 2.0;
+  episodes[1].success = false, episodes[1].completion_s = 11.0;
+  episodes[2].success = true, episodes[2].completion_s = 3.0;
+  const RunSummary summary = Summarize(episodes, "lockstep");
+  EXPECT_DOUBLE_EQ(summary.mean_completion_s, 16.0 / 3);
+  EXPECT_DOUBLE_EQ(summary.mean_success_completion_s, 2.5);
+  EXPECT_DOUBLE_EQ(ResultsJson("e", "lockstep", "s", episodes)["summary"]["mean_success_completion_s"], 2.5);
+  episodes = {episodes[1]};
+  EXPECT_DOUBLE_EQ(Summarize(episodes, "lockstep").mean_success_completion_s, 0.0);  // none succeeded
 }
 
 TEST(RigChannels, AreTheChannelsOfTheProcessSet) {
@@ -119,6 +135,7 @@ TEST(RunAnalysis, RecomputesTheKnownMetricsOfTheFixture) {
   EXPECT_NEAR(all.f_action_chunk_slow_hz, 200, 1e-9);       // N_chunk 5 x f_infer 40 Hz
   EXPECT_NEAR(all.f_action_chunk_fast_hz, 625, 1e-9);
   EXPECT_DOUBLE_EQ(all.mean_completion_s, 0.5);
+  EXPECT_DOUBLE_EQ(all.mean_success_completion_s, (0.7 + 0.5) / 2);  // the fault episode left out
   EXPECT_DOUBLE_EQ(all.mean_steps, 10);
   EXPECT_NEAR(all.mean_wait_s, (0.062 + 1.006 + 0.051) / 3, 1e-9);
   EXPECT_DOUBLE_EQ(all.slow_calls_per_episode, 4.0 / 3.0);
