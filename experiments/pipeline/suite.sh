@@ -11,7 +11,13 @@
 #   - Stage III on the suite: the online DQN trained with the suite's two systems as the
 #     bundled one was, and its held-out evaluation.
 # Resumable like competent.sh: each step leaves DATA/.done_<step>.
+# single_arm (Table II's simple and hard bottle into basket) runs on the RM75: every
+# step gets robot=rm75, the Panda models are fine-tuned on the RM75's demonstrations
+# (their proprio, end-effector pose and fingers, and actions are the robot's tool
+# frame, not its joints), and the bundled switcher (its state normalised for the Panda's
+# joints) is left out: only the suite's own switcher runs.
 #   experiments/pipeline/suite.sh SUITE [DATA_DIR]     (default DATA_DIR: data/SUITE)
+#   DEMOS_PER_TASK=200 ROLLOUTS_PER_TASK=100 DQN_EPISODES=1500 THREADS=2
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 [[ $# -ge 1 ]] || { sed -n 2,15p "$0" >&2; exit 2; }
@@ -23,9 +29,13 @@ source experiments/pipeline/step.sh
 S2="$(realpath -m "$D/models/s2")"
 S1="$(realpath -m "$D/models/s1")"
 ON_SUITE=(--set suite="$SUITE")
+ROBOT=panda
+if [[ $SUITE == single_arm ]]; then ROBOT=rm75; fi
+[[ $SUITE != dual_arm ]] || { echo "suite.sh: dual_arm has its own pipeline (dual_arm.sh)" >&2; exit 2; }
+ON_SUITE+=(--set robot=$ROBOT)
 COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --aux-weight 0.3 --threads "${THREADS:-2}")
 
-step demos ./ems collect experiments/collect/stage1_dart.yaml "${ON_SUITE[@]}" --per-task 200 --out "$D/stage1" --parallel 2
+step demos ./ems collect experiments/collect/stage1_dart.yaml "${ON_SUITE[@]}" --per-task "${DEMOS_PER_TASK:-200}" --out "$D/stage1" --parallel 2
 step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
 # The dataset holds the frames: a stage's camera logs (about 5 GB per 1000 episodes) go
 # once it is built, unless KEEP_CAMERA_LOGS=1 (`ems video --rerender` renders an episode
@@ -45,7 +55,7 @@ step s2b ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2b" --init "$D/m
 step eval_s2b experiments/pipeline/evaluate.sh experiments/s2_only.yaml "$D/eval50_s2b" 50 2 -- "${ON_SUITE[@]}" \
   --set slow_policy.model="$S2"
 
-step rollouts ./ems collect experiments/collect/stage2_s2_rollouts.yaml "${ON_SUITE[@]}" --per-task 100 --max-rounds 2 \
+step rollouts ./ems collect experiments/collect/stage2_s2_rollouts.yaml "${ON_SUITE[@]}" --per-task "${ROLLOUTS_PER_TASK:-100}" --max-rounds 2 \
   --parallel 2 --set slow_policy.model="$S2" --out "$D/stage2"
 step dataset_s1 ./ems dataset build "$D"/stage2/round* --keep success --out "$D/stage2.h5"
 step drop_stage2_cameras drop_camera_logs "$D/stage2"
@@ -64,7 +74,9 @@ step eval_s1b experiments/pipeline/evaluate.sh experiments/s1_only.yaml "$D/eval
 BOTH=(--set slow_policy.model="$S2" --set fast_policy.model="$S1")
 step eval_fixed experiments/pipeline/evaluate.sh experiments/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
   "${ON_SUITE[@]}" "${BOTH[@]}"
-step eval_ems experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems" 50 2 -- "${ON_SUITE[@]}" "${BOTH[@]}"
+if [[ $ROBOT == panda ]]; then
+  step eval_ems experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems" 50 2 -- "${ON_SUITE[@]}" "${BOTH[@]}"
+fi
 
 # Stage III on this suite: the online enhanced DQN as the bundled switcher was trained
 # (experiments/pipeline/stage3.sh's base recipe: 1500 episodes on training seeds 30000+,
