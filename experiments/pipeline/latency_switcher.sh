@@ -8,9 +8,15 @@
 # latency. Resumable per step ($D/.done_*); the training resumes from its checkpoint.
 # TICK_COST > 0 prices time itself instead: every tick of the episode, idle or not
 # (reward.tick_cost), so the switcher is trained for completion time at the success it
-# keeps; NAME keeps the variants apart in one DATA_DIR.
+# keeps; NAME keeps the variants apart in one DATA_DIR. With BIASES (a comma-separated
+# list of switcher.slow_bias values) the held-out row's bias is chosen on validation seeds
+# 40000+ (20 trials per task) by select_switcher.py --objective completion: the fastest
+# mean completion among the biases within 2 points of S2-hold's success on those seeds.
 #   experiments/pipeline/latency_switcher.sh [DATA_DIR]     (default: data)
-#   IDLE_TICK_COST=0.006 TICK_COST=0 NAME=switcher_dqn_idle DQN_EPISODES=1500 TRIALS=50
+#   IDLE_TICK_COST=0.006 TICK_COST=0 NAME=switcher_dqn_idle DQN_EPISODES=1500 TRIALS=50 BIASES=
+# The time-priced switcher of docs/results.md ("A switcher priced on time"):
+#   IDLE_TICK_COST=0 TICK_COST=0.002 NAME=switcher_dqn_time2 BIASES=0,-0.01,-0.02,-0.03,-0.04,-0.06 \
+#     experiments/pipeline/latency_switcher.sh data/time
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
@@ -30,3 +36,12 @@ if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args
 step "dqn_$suffix" ./ems train switcher "${args[@]}"
 step "latency_ems_$suffix" experiments/pipeline/evaluate.sh experiments/latency/ems.yaml "$D/latency_ems_$suffix" "$TRIALS" 2 -- \
   --set switcher.model="$(realpath "$D/$name")" --set system="EMS-DQN-$suffix-cost-latency"
+[[ -n ${BIASES:-} ]] || exit 0
+step validation_s2_hold env SEED_BASE=40000 experiments/pipeline/evaluate.sh experiments/latency/s2_only.yaml \
+  "$D/validation_s2_hold" 20 2
+step "select_$suffix" experiments/pipeline/select_switcher.py "$D/$name" --experiment experiments/latency/ems.yaml \
+  --biases "$BIASES" --final-only --objective completion --baseline "$D/validation_s2_hold"
+bias=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["selected_slow_bias"])' "$D/$name/selection.json")
+step "latency_ems_${suffix}_selected" experiments/pipeline/evaluate.sh experiments/latency/ems.yaml \
+  "$D/latency_ems_${suffix}_selected" "$TRIALS" 2 -- --set switcher.model="$(realpath "$D/$name")" \
+  --set switcher.slow_bias="$bias" --set system="EMS-DQN-$suffix-cost-latency-bias$bias"
