@@ -11,8 +11,9 @@ copied to DIR/selected (a dqn model folder) and every figure goes to
 DIR/selection.json. Resumable: an evaluation with a report is not run again (the final
 model's again when training went on since: its episode count is kept beside it).
 
---biases B,... evaluates every model at each switcher.slow_bias (the selected bias is in
-selection.json; pass it as --set switcher.slow_bias=B); --final-only skips the
+--biases B,... evaluates every model at each switcher.slow_bias (added to the model's
+own manifest slow_bias); DIR/selected's manifest.json carries the chosen one, and
+selection.json names it. --final-only skips the
 snapshots. --objective completion chooses for time instead (issue 13): among the
 candidates whose success rate is at most --within points under the --baseline
 evaluation's (run on the same validation seeds), the lowest mean completion time.
@@ -122,8 +123,16 @@ def main():
     shutil.rmtree(selected, ignore_errors=True)
     os.makedirs(selected)
     source = os.path.join(ROOT, best["model"])
-    for f in ("manifest.json", "weights.json"):
-        shutil.copy(os.path.join(source, f), selected)
+    shutil.copy(os.path.join(source, "weights.json"), selected)
+    with open(os.path.join(source, "manifest.json")) as f:
+        manifest = json.load(f)
+    # the chosen bias adds to the model's own, as the evaluations' switcher.slow_bias did
+    bias = manifest.get("slow_bias", 0) + best["slow_bias"]
+    manifest.pop("slow_bias", None)
+    if bias != 0:
+        manifest["slow_bias"] = bias
+    with open(os.path.join(selected, "manifest.json"), "w") as f:
+        json.dump(manifest, f, indent=1)
     with open(os.path.join(train_dir, "selection.json"), "w") as f:
         json.dump({"seed_base": args.seed_base, "trials_per_task": args.trials, "max_rho_sw": args.max_rho,
                    "objective": args.objective, "baseline": baseline, "within_points": args.within,

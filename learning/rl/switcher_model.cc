@@ -35,13 +35,15 @@ void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& m, const
   nlohmann::json state = ToJson(m.normalization);
   state["features"] = m.features;
   WriteJsonFile(dir + "/" + m.weights, weights);
-  WriteJsonFile(dir + "/manifest.json", {{"format", kSwitcherModelFormat},
-                                         {"algorithm", m.algorithm},
-                                         {"actions", {"fast", "slow"}},
-                                         {"state", state},
-                                         {"config", m.config},
-                                         {"reward", ToJson(m.reward)},
-                                         {"weights", m.weights}});
+  nlohmann::json manifest = {{"format", kSwitcherModelFormat},
+                             {"algorithm", m.algorithm},
+                             {"actions", {"fast", "slow"}},
+                             {"state", state},
+                             {"config", m.config},
+                             {"reward", ToJson(m.reward)},
+                             {"weights", m.weights}};
+  if (m.slow_bias != 0) manifest["slow_bias"] = m.slow_bias;
+  WriteJsonFile(dir + "/manifest.json", manifest);
 }
 
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm) {
@@ -69,6 +71,7 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
     m.config = field("config");
     m.reward = RewardConfigFromJson(field("reward"));
     m.weights = field("weights").get<std::string>();
+    if (j.contains("slow_bias")) m.slow_bias = j["slow_bias"].get<double>();
   } catch (const nlohmann::json::exception& error) {
     throw std::invalid_argument(path + ": " + error.what());
   } catch (const std::invalid_argument& error) {
@@ -81,6 +84,7 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
         path + ": state.features " + nlohmann::json(m.features).dump() +
         " are not a switcher state of this build (learning/rl/switcher_state.h): " + error.what());
   }
+  if (!std::isfinite(m.slow_bias)) throw std::invalid_argument(path + ": slow_bias must be a finite number");
   if (!std::filesystem::exists(dir + "/" + m.weights)) {
     throw std::invalid_argument(path + ": weights file " + dir + "/" + m.weights + " is missing");
   }
@@ -88,7 +92,7 @@ SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string&
 }
 
 SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorithm, double slow_bias)
-    : manifest_(ReadSwitcherManifest(dir, algorithm)), slow_bias_(slow_bias) {
+    : manifest_(ReadSwitcherManifest(dir, algorithm)), slow_bias_(manifest_.slow_bias + slow_bias) {
   if (!std::isfinite(slow_bias)) throw std::invalid_argument(dir + ": slow_bias must be a finite number");
   const std::string weights_path = dir + "/" + manifest_.weights;
   const nlohmann::json weights = ReadJsonFile(weights_path);

@@ -32,6 +32,10 @@ struct SwitcherManifest {
   nlohmann::json config;  // ToJson(DqnConfig) or ToJson(IqlConfig)
   RewardConfig reward;
   std::string weights = "weights.json";
+  // Calibrated after training (experiments/pipeline/select_switcher.py): added to the
+  // slow score before the argmax, as switcher: {slow_bias} is (the two add up).
+  // Optional in manifest.json ("slow_bias"), 0 when absent.
+  double slow_bias = 0.0;
   SwitcherStateLayout layout() const { return SwitcherStateLayout::FromFeatureNames(features); }
 };
 
@@ -43,7 +47,7 @@ void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& manifest
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm);
 
 // A loaded model, deciding on normalised states (evaluation: no noise, no exploration).
-// slow_bias is added to the slow action's score (DQN: its Q; IQL: its policy logit, or
+// slow_bias (and the manifest's own) is added to the slow action's score (DQN: its Q; IQL: its policy logit, or
 // its Q with greedy-q extraction) before the argmax: > 0 calls System 2 more often,
 // < 0 less, 0 is the model as trained. A knob on the slow share at deployment.
 class SwitcherModel {

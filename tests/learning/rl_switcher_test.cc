@@ -101,6 +101,24 @@ TEST(LearnedSwitchers, SlowBiasShiftsTheSlowScoreBeforeTheArgmax) {
       EXPECT_EQ(out.q_values, plain.q_values) << algorithm << ": the reported Q-values are the model's own";
     }
   }
+  // A bias calibrated into the manifest acts the same, and the experiment's adds to it.
+  const std::string dir = WriteModel("bias_manifest", "dqn");
+  SwitcherConfig calibrated;
+  calibrated.kind = "dqn";
+  calibrated.model_dir = dir;
+  const SwitchOutput plain = MakeSwitcher(calibrated)->Decide(Input(10, kSystemFast));
+  const double crossing = plain.q_values[0] - plain.q_values[1];
+  nlohmann::json manifest = rl::ReadJsonFile(dir + "/manifest.json");
+  manifest["slow_bias"] = crossing + 1e-3;
+  rl::WriteJsonFile(dir + "/manifest.json", manifest);
+  EXPECT_EQ(rl::ReadSwitcherManifest(dir, "dqn").slow_bias, crossing + 1e-3);
+  EXPECT_EQ(MakeSwitcher(calibrated)->Decide(Input(10, kSystemFast)).system, kSystemSlow);
+  calibrated.slow_bias = -2e-3;
+  EXPECT_EQ(MakeSwitcher(calibrated)->Decide(Input(10, kSystemFast)).system, kSystemFast);
+  manifest["slow_bias"] = "high";
+  rl::WriteJsonFile(dir + "/manifest.json", manifest);
+  EXPECT_NE(ErrorOf(calibrated).find("manifest.json"), std::string::npos) << ErrorOf(calibrated);
+
   SwitcherConfig config;
   config.kind = "every-k";
   config.slow_bias = 0.5;
