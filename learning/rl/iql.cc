@@ -176,15 +176,17 @@ Vector IqlLearner::QValues(const Vector& state) {
 
 double IqlLearner::Value(const Vector& state) { return value_->Forward(state)(0, 0); }
 
-Vector IqlLearner::ActionScores(const Vector& state) {
-  if (config_.extraction == "greedy-q") return QValues(state);
-  return policy_->Forward(state).col(0);
+Vector IqlLearner::ActionScores(const Vector& state, Vector* q_values) {
+  const bool greedy = config_.extraction == "greedy-q";
+  Vector q;
+  if (greedy || q_values) q = QValues(state);  // computed once, whichever needs it
+  if (q_values) *q_values = q;
+  return greedy ? q : Vector(policy_->Forward(state).col(0));
 }
 
 int IqlLearner::Act(const Vector& state, Vector* q_values) {
   int action = 0;
-  ActionScores(state).maxCoeff(&action);
-  if (q_values) *q_values = QValues(state);
+  ActionScores(state, q_values).maxCoeff(&action);
   return action;
 }
 

@@ -71,9 +71,10 @@ class IqlLearner {
   IqlStats Update(const std::vector<Transition>& data);  // one step on a uniform batch of `data`
 
   int Act(const Vector& state, Vector* q_values = nullptr);  // argmax pi; q_values: min target Q
-  Vector ActionScores(const Vector& state);                  // what Act takes the argmax of (logits or Q)
-  Vector Policy(const Vector& state);                        // pi(. | s)
-  Vector QValues(const Vector& state);                       // min(Q1', Q2')(s, .)
+  // What Act takes the argmax of (policy logits, or Q with greedy-q); q_values: min target Q.
+  Vector ActionScores(const Vector& state, Vector* q_values = nullptr);
+  Vector Policy(const Vector& state);   // pi(. | s)
+  Vector QValues(const Vector& state);  // min(Q1', Q2')(s, .)
   double Value(const Vector& state);
 
   const IqlConfig& config() const { return config_; }

@@ -112,8 +112,9 @@ SwitcherModel::SwitcherModel(const std::string& dir, const std::string& algorith
 }
 
 int SwitcherModel::Decide(const Vector& state, Vector* q_values) {
-  Vector scores = dqn_ ? dqn_->QValues(state) : iql_->ActionScores(state);
-  if (q_values) *q_values = dqn_ ? scores : iql_->QValues(state);
+  Vector q;
+  Vector scores = dqn_ ? (q = dqn_->QValues(state)) : iql_->ActionScores(state, &q);
+  if (q_values) *q_values = q;
   scores(1) += slow_bias_;
   int action = 0;
   scores.maxCoeff(&action);

@@ -47,9 +47,10 @@ void WriteSwitcherModel(const std::string& dir, const SwitcherManifest& manifest
 SwitcherManifest ReadSwitcherManifest(const std::string& dir, const std::string& expected_algorithm);
 
 // A loaded model, deciding on normalised states (evaluation: no noise, no exploration).
-// slow_bias (and the manifest's own) is added to the slow action's score (DQN: its Q; IQL: its policy logit, or
-// its Q with greedy-q extraction) before the argmax: > 0 calls System 2 more often,
-// < 0 less, 0 is the model as trained. A knob on the slow share at deployment.
+// slow_bias, and the manifest's own, is added to the slow action's score (DQN: its Q;
+// IQL: its policy logit, or its Q with greedy-q extraction) before the argmax: > 0
+// calls System 2 more often, < 0 less, 0 is the model as trained. A knob on the slow
+// share at deployment.
 class SwitcherModel {
  public:
   // Throws std::invalid_argument naming the folder and what is wrong.
