@@ -173,6 +173,18 @@ class EpisodeCollector {
 
 }  // namespace
 
+std::string WhyNotConvertible(const EpisodeRecordLog& e) {
+  const std::string task = e.task.empty() ? "" : "(" + e.task + ") ";
+  if (!e.ended) return task + "has no END: " + std::to_string(e.ticks.size()) + " complete ticks not converted";
+  if (e.ticks.empty()) return task + "has no executed tick: skipped";
+  if (e.task.empty()) return "has no TASK message: skipped";
+  if (!e.incomplete_ticks.empty()) {
+    return "misses parts of " + std::to_string(e.incomplete_ticks.size()) + " ticks (first " +
+           std::to_string(e.incomplete_ticks.front()) + "): skipped";
+  }
+  return "";
+}
+
 EpisodeLog ReadEpisodes(const std::string& log_path) { return ReadEpisodes(log_path, ReadEpisodesOptions()); }
 
 EpisodeLog ReadEpisodes(const std::string& log_path, const ReadEpisodesOptions& options) {

@@ -67,6 +67,12 @@ struct EpisodeRecordLog {
   std::vector<int> incomplete_ticks;     // executed ticks missing an image, state or command
 };
 
+// Why an assembled episode cannot become a demo, "" when it can: no END (the run was
+// cut), no executed tick, no TASK message (lost: no task to label or replay it with), or
+// executed ticks that miss an image, state or command. The reason names the episode's
+// task when it has one.
+std::string WhyNotConvertible(const EpisodeRecordLog& episode);
+
 struct EpisodeLog {
   std::vector<EpisodeRecordLog> episodes;  // in episode order
   LcmLogReader::Summary summary;           // where reading stopped, events per channel

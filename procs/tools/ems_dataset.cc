@@ -53,27 +53,10 @@ void ScanInput(const std::string& input, bool keep_all, bool report, Take take) 
   const ems::logger::EpisodeLog log = ems::logger::ReadEpisodes(path.string());
   int kept = 0, incomplete = 0;
   for (const ems::logger::EpisodeRecordLog& e : log.episodes) {
-    if (!e.ended) {
-      ++incomplete;
-      if (report) {
-        std::printf("  %s: episode %lld (%s) has no END: %zu complete ticks not converted\n", path.c_str(),
-                    static_cast<long long>(e.episode_id), e.task.c_str(), e.ticks.size());
-      }
-      continue;
-    }
-    if (e.ticks.empty()) {
-      if (report) {
-        std::printf("  %s: episode %lld (%s) has no executed tick: skipped\n", path.c_str(),
-                    static_cast<long long>(e.episode_id), e.task.c_str());
-      }
-      ++incomplete;
-      continue;
-    }
-    if (!e.incomplete_ticks.empty()) {
-      if (report) {
-        std::printf("  %s: episode %lld misses parts of %zu ticks (first %d): skipped\n", path.c_str(),
-                    static_cast<long long>(e.episode_id), e.incomplete_ticks.size(), e.incomplete_ticks.front());
-      }
+    const std::string why = ems::logger::WhyNotConvertible(e);
+    if (!why.empty()) {
+      if (report)
+        std::printf("  %s: episode %lld %s\n", path.c_str(), static_cast<long long>(e.episode_id), why.c_str());
       ++incomplete;
       continue;
     }

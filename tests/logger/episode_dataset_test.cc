@@ -30,8 +30,9 @@ uint8_t Pixel(int tick, int view, int i) { return static_cast<uint8_t>(tick * 31
 // Episode 1: 5 executed ticks and an END; episode 2: 3 ticks, no END (the run was cut).
 // With two arms the second arm's values are the first's plus 1 (positions, joints) or
 // negated (actions), the views are agentview and both wrists, and episode 1's tick
-// `one_arm_command_at` (if any) gets a 7-entry command.
-void WriteRun(const std::string& path, int arms = 1, int one_arm_command_at = -1) {
+// `one_arm_command_at` (if any) gets a 7-entry command. Without `first_task`, episode 1's
+// TASK message is missing (lost on the bus).
+void WriteRun(const std::string& path, int arms = 1, int one_arm_command_at = -1, bool first_task = true) {
   LogWriter log(path);
   const std::vector<std::string> views =
       arms == 1 ? std::vector<std::string>{"agentview", "eye_in_hand"}
@@ -43,7 +44,7 @@ void WriteRun(const std::string& path, int arms = 1, int one_arm_command_at = -1
     task.task_name = "red_cube_on_plate";
     task.instruction = "put the red cube on the plate";
     task.seed = 40 + episode;
-    log.Write(ems::channels::kTask, task);
+    if (episode != 1 || first_task) log.Write(ems::channels::kTask, task);
     const int ticks = episode == 1 ? 5 : 3;
     for (int t = 0; t <= ticks; ++t) {
       camera_frame_t frame{};
@@ -218,6 +219,30 @@ TEST(EpisodeDataset, ACommandForFewerArmsThanTheStateLeavesItsTickIncomplete) {
   ASSERT_EQ(log.episodes.size(), 2u);
   EXPECT_EQ(log.episodes[0].ticks.size(), 4u);
   EXPECT_EQ(log.episodes[0].incomplete_ticks, std::vector<int>{3});
+}
+
+// Each reason an episode cannot become a demo, as `ems dataset` prints it.
+TEST(EpisodeDataset, AnEpisodeThatCannotConvertSaysWhy) {
+  const std::string log_path = Temp("why_run.lcm"), short_path = Temp("why_short_command.lcm"),
+                    lost_path = Temp("why_lost_task.lcm");
+  WriteRun(log_path);
+  const EpisodeLog log = ReadEpisodes(log_path);
+  ASSERT_EQ(log.episodes.size(), 2u);
+  EXPECT_EQ(WhyNotConvertible(log.episodes[0]), "");
+  EXPECT_EQ(WhyNotConvertible(log.episodes[1]), "(red_cube_on_plate) has no END: 3 complete ticks not converted");
+  EpisodeRecordLog no_ticks = log.episodes[0];
+  no_ticks.ticks.clear();
+  EXPECT_EQ(WhyNotConvertible(no_ticks), "(red_cube_on_plate) has no executed tick: skipped");
+
+  WriteRun(lost_path, 1, -1, false);
+  const EpisodeLog lost = ReadEpisodes(lost_path);
+  ASSERT_EQ(lost.episodes.size(), 2u);
+  EXPECT_EQ(lost.episodes[0].task, "");
+  EXPECT_EQ(lost.episodes[0].ticks.size(), 5u);  // complete but for its task
+  EXPECT_EQ(WhyNotConvertible(lost.episodes[0]), "has no TASK message: skipped");
+
+  WriteRun(short_path, 2, 3);
+  EXPECT_EQ(WhyNotConvertible(ReadEpisodes(short_path).episodes[0]), "misses parts of 1 ticks (first 3): skipped");
 }
 
 // Privileged series are stored as obs/<name> and read back as goal positions only when
