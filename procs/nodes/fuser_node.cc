@@ -32,7 +32,8 @@ constexpr const char* kUsage =
 FILE: the fuser's section as the launcher resolves it (the run folder's
 config/fuser.json; procs/runtime/node/process_config.h, FuserProcessConfig): clock,
 fusion, rerequest_s, hold_after, slow_latency and fast_latency ({kind, mean_ms, std_ms,
-min_ms, file, order, seed}), while_waiting, prefetch_ticks, overlap, overlap_k. A key
+min_ms, file, order, seed}), while_waiting, prefetch_ticks, fast_prefetch_ticks, overlap,
+overlap_k. A key
 left out keeps its default; without --config every key does.
 --print-config prints the defaults of that section as JSON (a file to start from).
 
@@ -52,7 +53,10 @@ whose real answer took longer than L runs as soon as it is complete and is count
 a latency overrun (the status detail gives the count and the last real latency).
 while_waiting continue: the arm keeps executing what the queue still holds while an
 inference is pending, and WAITs only when it runs dry. A decision opens when the queue
-holds prefetch_ticks actions or fewer (default 0: when it is empty); the tick waits
+holds prefetch_ticks actions or fewer (default 0: when it is empty), or
+fast_prefetch_ticks when they are the fast system's (default -1: prefetch_ticks; 0 lets a
+fast chunk run out before the next decision, as a fast call needs no prefetch when its
+latency is absorbed within the tick); the tick waits
 (in wall time) for the decision and chunks computed from its observation, which are
 delivered d = ceil(L / 50 ms) ticks later: their first d actions are for ticks already
 past and are dropped; the next ones overlap what the queue still holds and are merged
@@ -75,6 +79,7 @@ class FuserProcess {
         fusion_(config.fusion),
         continue_(config.deferred_delivery),
         prefetch_ticks_(settings.prefetch_ticks),
+        fast_prefetch_ticks_(settings.fast_prefetch_ticks < 0 ? settings.prefetch_ticks : settings.fast_prefetch_ticks),
         slow_action_lead_(settings.slow_action_lead),
         fast_action_lead_(settings.fast_action_lead),
         fuser_(config),
@@ -87,9 +92,10 @@ class FuserProcess {
     if (!lockstep_ && continue_) {
       throw std::invalid_argument("--while-waiting continue is built for the lockstep clock only");
     }
-    if (prefetch_ticks_ < 0) throw std::invalid_argument("--prefetch-ticks must be >= 0");
-    if (prefetch_ticks_ > 0 && !continue_)
-      throw std::invalid_argument("--prefetch-ticks needs --while-waiting continue");
+    if (prefetch_ticks_ < 0) throw std::invalid_argument("prefetch_ticks must be >= 0");
+    if (settings.fast_prefetch_ticks < -1) throw std::invalid_argument("fast_prefetch_ticks must be >= -1");
+    if ((prefetch_ticks_ > 0 || fast_prefetch_ticks_ > 0) && !continue_)
+      throw std::invalid_argument("prefetch_ticks and fast_prefetch_ticks need while_waiting continue");
     for (const int lead : {slow_action_lead_, fast_action_lead_}) {
       if (lead < 0 || lead > learning::kMaxActionLead) {
         throw std::invalid_argument("action leads must be in 0.." + std::to_string(learning::kMaxActionLead));
@@ -197,7 +203,8 @@ class FuserProcess {
       lead_holds_ = counts.early;  // the model was told the arm holds until its first action
     }
     if (fuser_.open_decision() == 0 && !fuser_.HasDelivery() &&
-        fuser_.queue_size() <= static_cast<size_t>(prefetch_ticks_)) {
+        fuser_.queue_size() <=
+            static_cast<size_t>(fuser_.previous_system() == kFast ? fast_prefetch_ticks_ : prefetch_ticks_)) {
       fuser_.OpenDecision();
       boundary_tick_ = tick;
       request_count_ = 1;
@@ -344,6 +351,7 @@ class FuserProcess {
   bool fusion_;
   bool continue_;                            // while_waiting: continue (deferred delivery)
   int prefetch_ticks_;                       // open the next decision when the queue holds this many actions or fewer
+  int fast_prefetch_ticks_;                  // ... when they are the fast system's
   int slow_action_lead_, fast_action_lead_;  // ticks from a chunk's observation to its first action
   learning::ActionFuser fuser_;
   double rerequest_s_;
@@ -371,6 +379,7 @@ class FuserProcess {
   int64_t early_ = 0;       // ticks held before a leading chunk's first action because the queue ran dry
   int lead_holds_ = 0;      // such ticks still to hold (WAIT, idle) before the queue runs on
   static constexpr int8_t kSlow = learning::kSystemSlow;
+  static constexpr int8_t kFast = learning::kSystemFast;
 };
 
 }  // namespace

@@ -494,6 +494,8 @@ TEST(Experiment, BadValuesAreErrorsNamingTheKeyBeforeAnyProcessStarts) {
       {"while_waiting=wander", "while_waiting: expected hold (the arm stands still"},
       {"prefetch_ticks=2", "prefetch_ticks: needs while_waiting: continue"},
       {"prefetch_ticks=-1", "prefetch_ticks: must be >= 0"},
+      {"fast_prefetch_ticks=2", "fast_prefetch_ticks: needs while_waiting: continue"},
+      {"fast_prefetch_ticks=-2", "fast_prefetch_ticks: must be >= 0, or -1 for prefetch_ticks"},
       {"overlap=average", "overlap: overlap must be incoming, linear or exponential, got 'average'"},
       {"overlap_k=-1", "overlap_k: must be a finite number >= 0"},
       {"processes.sim.network={delay_ms: 5}", "processes.sim.network: only a policy"},
@@ -589,12 +591,13 @@ TEST(Experiment, ModelledLatencyAndPrefetchReachTheFusersConfigFile) {
   EXPECT_THROW(LoadExperiment(path, {"while_waiting=continue", "clock=realtime"}, "/bin", ems::testing::TempDir(),
                               "udpm://239.255.76.67:7667?ttl=0"),
                std::invalid_argument);
-  const Experiment prefetch =
-      LoadExperiment(path, {"while_waiting=continue", "prefetch_ticks=3", "overlap=linear", "fusion=false"}, "/bin",
-                     ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
+  const Experiment prefetch = LoadExperiment(
+      path, {"while_waiting=continue", "prefetch_ticks=3", "fast_prefetch_ticks=0", "overlap=linear", "fusion=false"},
+      "/bin", ems::testing::TempDir(), "udpm://239.255.76.67:7667?ttl=0");
   const nlohmann::json& config = Process(prefetch, "fuser").config;
   EXPECT_EQ(config["while_waiting"], "continue");
   EXPECT_EQ(config["prefetch_ticks"], 3);
+  EXPECT_EQ(config["fast_prefetch_ticks"], 0);
   EXPECT_EQ(config["overlap"], "linear");
   EXPECT_EQ(config["overlap_k"], 0.01);
   EXPECT_EQ(config["fusion"], false);

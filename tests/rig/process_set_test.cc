@@ -415,6 +415,44 @@ TEST_F(ProcessSet, PrefetchHidesAModelledSlowLatencyAndDropsTheStaleActions) {
   EXPECT_EQ(run.episode.at("dropped_actions").get<long long>(), 3 * (decisions - 1));
 }
 
+// Prefetch for the fast slot (issue 13): System 1's latency is absorbed within the tick,
+// so a fast chunk needs no prefetch. With prefetch_ticks 3 alone an S1-only expert whose
+// slot executes 4 decides again after each chunk's first action (every decision runs one
+// action, the rest superseded); fast_prefetch_ticks 0 lets each chunk run out first
+// (every decision but the last runs 4), with no idle tick in either.
+TEST_F(ProcessSet, FastPrefetchZeroLetsAFastChunkRunOutBeforeTheNextDecision) {
+  for (const bool fast_prefetch_zero : {false, true}) {
+    std::vector<std::string> args = {"--set", "tasks=[blue_cube_in_bowl]", "--set", "trials=1",
+                                     "--set", "render.enabled=false",      "--set", "fast_policy.executable=4",
+                                     "--set", "while_waiting=continue",    "--set", "prefetch_ticks=3"};
+    if (fast_prefetch_zero) args.insert(args.end(), {"--set", "fast_prefetch_ticks=0"});
+    const std::string run = FreshRunDir(fast_prefetch_zero ? "fast_prefetch_0" : "fast_prefetch_default");
+    const LaunchResult result = Launch("expert/s1_only", args, run);
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    const auto commands = CommandsByEpisode(ReadLog(run + "/log.lcm"));
+    ASSERT_EQ(commands.size(), 1u);
+    const nlohmann::json episode = Results(run).at("episodes").at(0);
+    ASSERT_TRUE(episode.at("success").get<bool>()) << episode.dump();
+    const long long steps = episode.at("steps");
+    std::map<int64_t, int> actions_per_decision;
+    for (const auto& [tick, sent] : commands.begin()->second) {
+      EXPECT_EQ(sent.front().source, kFast) << "tick " << tick;
+      ++actions_per_decision[sent.front().decision_id];
+    }
+    const int per_decision = fast_prefetch_zero ? 4 : 1;
+    long long k = 0, ticks = 0;
+    for (const auto& [decision, count] : actions_per_decision) {
+      if (++k < static_cast<long long>(actions_per_decision.size())) {
+        EXPECT_EQ(count, per_decision) << "decision " << decision << (fast_prefetch_zero ? " (fast prefetch 0)" : "");
+      }
+      ticks += count;
+    }
+    EXPECT_EQ(ticks, steps);
+    EXPECT_EQ(static_cast<long long>(actions_per_decision.size()), (steps + per_decision - 1) / per_decision);
+    EXPECT_EQ(episode.at("idle_ticks").get<long long>(), 0);
+  }
+}
+
 // A learned System 2 whose chunks lead their observation by 3 ticks (manifest action_lead,
 // here models/s2's weights under a manifest that says so), with a fixed 120 ms latency
 // and prefetch 3: each chunk is delivered 3 ticks after its observation, exactly when its

@@ -81,6 +81,7 @@ fast_policy: {}            # learning::WebsocketPolicyConfig, docs/remote_polici
 latency_seed: 0            # seeds the modelled latencies (with episode and decision)
 while_waiting: ~           # while a modelled inference is pending the arm: holds, or continues with the queue
 prefetch_ticks: ~          # continue: open the next decision when the queue holds this many actions or fewer
+fast_prefetch_ticks: ~     # the same when the queue holds the fast system's actions (-1: prefetch_ticks)
 overlap: ~                 # continue: a delivered chunk meets the queue's actions: incoming, linear or exponential
 overlap_k: ~               # overlap: exponential: ACT's exp(-k i) weights
                            # (these four and fusion: procs::FuserProcessConfig's defaults)
@@ -135,7 +136,7 @@ YAML::Node Defaults() {
   defaults["arm_driver"] = ConfigToYaml(procs::ArmDriverProcessConfig(), {"clock", "robot"});
   const procs::FuserProcessConfig fuser;
   const YAML::Node fuser_yaml = ConfigToYaml(fuser);
-  for (const char* key : {"fusion", "while_waiting", "prefetch_ticks", "overlap", "overlap_k"}) {
+  for (const char* key : {"fusion", "while_waiting", "prefetch_ticks", "fast_prefetch_ticks", "overlap", "overlap_k"}) {
     defaults[key] = fuser_yaml[key];
   }
   const procs::RunnerProcessConfig runner;
@@ -563,6 +564,12 @@ procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string
   if (f.prefetch_ticks < 0) Fail(r.path, "prefetch_ticks", "must be >= 0");
   if (f.prefetch_ticks > 0 && f.while_waiting != "continue") {
     Fail(r.path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+  }
+  f.fast_prefetch_ticks = Get<int>(r.config["fast_prefetch_ticks"], r.path, "fast_prefetch_ticks");
+  if (f.fast_prefetch_ticks < -1) Fail(r.path, "fast_prefetch_ticks", "must be >= 0, or -1 for prefetch_ticks");
+  if (f.fast_prefetch_ticks > 0 && f.while_waiting != "continue") {
+    Fail(r.path, "fast_prefetch_ticks",
+         "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
   }
   f.overlap = Get<std::string>(r.config["overlap"], r.path, "overlap");
   try {

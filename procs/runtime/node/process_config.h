@@ -34,6 +34,7 @@ struct FuserProcessConfig {
   std::string while_waiting = "hold";    // hold: the arm stands while an inference is pending; continue: it
                                          // executes what the queue still holds
   int prefetch_ticks = 0;                // continue: open the next decision when the queue holds this many
+  int fast_prefetch_ticks = -1;          // the same for a queue of the fast system's actions (-1: prefetch_ticks)
   std::string overlap = "incoming";      // continue: incoming | linear | exponential merge of an overlap
   double overlap_k = 0.01;               // exponential: ACT's exp(-k i) weights
   int action_dim = 7;                    // 7 per arm (the launcher sets it from the tasks)
@@ -53,6 +54,7 @@ struct FuserProcessConfig {
     archive->Visit("fast_latency", &fast_latency);
     archive->Visit("while_waiting", &while_waiting);
     archive->Visit("prefetch_ticks", &prefetch_ticks);
+    archive->Visit("fast_prefetch_ticks", &fast_prefetch_ticks);
     archive->Visit("overlap", &overlap);
     archive->Visit("overlap_k", &overlap_k);
   }
