@@ -182,6 +182,20 @@ std::string WhyNotConvertible(const EpisodeRecordLog& e) {
     return "misses parts of " + std::to_string(e.incomplete_ticks.size()) + " ticks (first " +
            std::to_string(e.incomplete_ticks.front()) + "): skipped";
   }
+  // A log with SIM_STATE has it at every tick: one lost leaves the tick without its
+  // privileged labels (and a replay without its state).
+  int with_state = 0, first_without = -1;
+  for (const TickRecord& t : e.ticks) {
+    if (!t.sim_qpos.empty()) {
+      ++with_state;
+    } else if (first_without < 0) {
+      first_without = t.tick;
+    }
+  }
+  if (with_state > 0 && first_without >= 0) {
+    return "misses the SIM_STATE of " + std::to_string(e.ticks.size() - with_state) + " ticks (first " +
+           std::to_string(first_without) + "): skipped";
+  }
   return "";
 }
 

@@ -68,9 +68,9 @@ struct EpisodeRecordLog {
 };
 
 // Why an assembled episode cannot become a demo, "" when it can: no END (the run was
-// cut), no executed tick, no TASK message (lost: no task to label or replay it with), or
-// executed ticks that miss an image, state or command. The reason names the episode's
-// task when it has one.
+// cut), no executed tick, no TASK message (lost: no task to label or replay it with),
+// executed ticks that miss an image, state or command, or (in a log with SIM_STATE) ticks
+// that miss theirs. The reason names the episode's task when it has one.
 std::string WhyNotConvertible(const EpisodeRecordLog& episode);
 
 struct EpisodeLog {

@@ -233,6 +233,11 @@ TEST(EpisodeDataset, AnEpisodeThatCannotConvertSaysWhy) {
   EpisodeRecordLog no_ticks = log.episodes[0];
   no_ticks.ticks.clear();
   EXPECT_EQ(WhyNotConvertible(no_ticks), "(red_cube_on_plate) has no executed tick: skipped");
+  EpisodeRecordLog with_states = log.episodes[0];  // this log has no SIM_STATE: nothing is missed
+  for (TickRecord& t : with_states.ticks) t.sim_qpos = {0.5};
+  EXPECT_EQ(WhyNotConvertible(with_states), "");
+  with_states.ticks[2].sim_qpos.clear();
+  EXPECT_EQ(WhyNotConvertible(with_states), "misses the SIM_STATE of 1 ticks (first 2): skipped");
 
   WriteRun(lost_path, 1, -1, false);
   const EpisodeLog lost = ReadEpisodes(lost_path);
