@@ -12,8 +12,11 @@
 # list of switcher.slow_bias values) the held-out row's bias is chosen on validation seeds
 # 40000+ (20 trials per task) by select_switcher.py --objective completion: the fastest
 # mean completion among the biases within 2 points of S2-hold's success on those seeds.
+# EXPERIMENT is the experiment trained and evaluated (another pair of systems, e.g.
+# experiments/latency/ems_s1_v4.yaml).
 #   experiments/pipeline/latency_switcher.sh [DATA_DIR]     (default: data)
 #   IDLE_TICK_COST=0.006 TICK_COST=0 NAME=switcher_dqn_idle DQN_EPISODES=1500 TRIALS=50 BIASES=
+#   EXPERIMENT=experiments/latency/ems.yaml
 # The time-priced switcher of docs/results.md ("A switcher priced on time"):
 #   IDLE_TICK_COST=0 TICK_COST=0.002 NAME=switcher_dqn_time2 BIASES=0,-0.01,-0.02,-0.03,-0.04,-0.06 \
 #     experiments/pipeline/latency_switcher.sh data/time
@@ -22,7 +25,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data}
 mkdir -p "$D"
 IDLE_TICK_COST=${IDLE_TICK_COST:-0.006} TICK_COST=${TICK_COST:-0} NAME=${NAME:-switcher_dqn_idle}
-DQN_EPISODES=${DQN_EPISODES:-1500} TRIALS=${TRIALS:-50}
+DQN_EPISODES=${DQN_EPISODES:-1500} TRIALS=${TRIALS:-50} EXPERIMENT=${EXPERIMENT:-experiments/latency/ems.yaml}
 PIPELINE=latency_switcher
 source experiments/pipeline/step.sh
 name=$NAME
@@ -30,18 +33,18 @@ suffix=${name#switcher_dqn_}
 echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\": 0, \"idle_tick_cost\": $IDLE_TICK_COST," \
   "\"tick_cost\": $TICK_COST}," \
   "\"snapshot_every\": 250}" > "$D/${name}_config.json"
-args=(--algo dqn experiments/latency/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
+args=(--algo dqn "$EXPERIMENT" --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
       --set log.cameras=false)
 if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
 step "dqn_$suffix" ./ems train switcher "${args[@]}"
-step "latency_ems_$suffix" experiments/pipeline/evaluate.sh experiments/latency/ems.yaml "$D/latency_ems_$suffix" "$TRIALS" 2 -- \
+step "latency_ems_$suffix" experiments/pipeline/evaluate.sh "$EXPERIMENT" "$D/latency_ems_$suffix" "$TRIALS" 2 -- \
   --set switcher.model="$(realpath "$D/$name")" --set system="EMS-DQN-$suffix-cost-latency"
 [[ -n ${BIASES:-} ]] || exit 0
 step validation_s2_hold env SEED_BASE=40000 experiments/pipeline/evaluate.sh experiments/latency/s2_only.yaml \
   "$D/validation_s2_hold" 20 2
-step "select_$suffix" experiments/pipeline/select_switcher.py "$D/$name" --experiment experiments/latency/ems.yaml \
+step "select_$suffix" experiments/pipeline/select_switcher.py "$D/$name" --experiment "$EXPERIMENT" \
   --biases "$BIASES" --final-only --objective completion --baseline "$D/validation_s2_hold"
 bias=$(python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["selected_slow_bias"])' "$D/$name/selection.json")
-step "latency_ems_${suffix}_selected" experiments/pipeline/evaluate.sh experiments/latency/ems.yaml \
+step "latency_ems_${suffix}_selected" experiments/pipeline/evaluate.sh "$EXPERIMENT" \
   "$D/latency_ems_${suffix}_selected" "$TRIALS" 2 -- --set switcher.model="$(realpath "$D/$name")" \
   --set switcher.slow_bias="$bias" --set system="EMS-DQN-$suffix-cost-latency-bias$bias"
