@@ -1,9 +1,12 @@
 # ems.yaml with the bundled models/s1_v4 as System 1 (issue 13): System 1 trained on the
 # expert's Stage I demonstrations (64 px, 90.2 % alone, docs/results.md "System 1 at
 # 90.2 %"), not distilled from System 2 like models/s1 (84 %). Its real inference is
-# about 10 ms (./ems bench policies), the profile's BC-ViLT latency. The switcher must be
-# one trained with this pair (experiments/pipeline/latency_switcher.sh with
-# EXPERIMENT=experiments/latency/ems_s1_v4.yaml).
+# about 10 ms (./ems bench policies), the profile's BC-ViLT latency. The switcher,
+# models/switcher_dqn_latency, was trained with this pair under this latency, its reward
+# priced on time (tick_cost 0.002), and its slow_bias (-0.04, in its manifest) chosen on
+# validation seeds for completion time (experiments/pipeline/latency_switcher.sh with
+# EXPERIMENT=experiments/latency/ems_s1_v4.yaml; its provenance.json).
+#   experiments/pipeline/evaluate.sh experiments/latency/ems_s1_v4.yaml OUT 50 2
 # ems with the paper's systems' inference latency modelled (issue 13), lockstep, the
 # arm holding while a chunk is computed (while_waiting: hold, LIBERO's synchronous loop).
 # System 2 as PI0: ~10 Hz inference, one 5-action chunk per ~100 ms (the source work;
@@ -22,6 +25,6 @@ slow_policy: {kind: ems-model, model: models/s2, executable: 5, redundant: 1,
               latency: {kind: normal, mean_ms: 100, std_ms: 10, min_ms: 60}}
 fast_policy: {kind: ems-model, model: models/s1_v4, executable: 4, redundant: 0,
               latency: {kind: normal, mean_ms: 10, std_ms: 2, min_ms: 5}}
-switcher: {kind: dqn, model: models/switcher_dqn}
+switcher: {kind: dqn, model: models/switcher_dqn_latency}
 latency_seed: 1
 while_waiting: hold
