@@ -16,7 +16,7 @@
 # experiments/latency/ems_s1_v4.yaml).
 #   experiments/pipeline/latency_switcher.sh [DATA_DIR]     (default: data)
 #   IDLE_TICK_COST=0.006 TICK_COST=0 NAME=switcher_dqn_idle DQN_EPISODES=1500 TRIALS=50 BIASES=
-#   EXPERIMENT=experiments/latency/ems.yaml
+#   EXPERIMENT=experiments/latency/ems.yaml STATE_FEATURES=
 # The time-priced switcher of docs/results.md ("A switcher priced on time"):
 #   IDLE_TICK_COST=0 TICK_COST=0.002 NAME=switcher_dqn_time2 BIASES=0,-0.01,-0.02,-0.03,-0.04,-0.06 \
 #     experiments/pipeline/latency_switcher.sh data/time
@@ -30,9 +30,12 @@ PIPELINE=latency_switcher
 source experiments/pipeline/step.sh
 name=$NAME
 suffix=${name#switcher_dqn_}
+# STATE_FEATURES: switcher-state groups after the base 28 (e.g. task,held), comma-separated.
+features=""
+[[ -z ${STATE_FEATURES:-} ]] || features=", \"state_features\": [\"${STATE_FEATURES//,/\", \"}\"]"
 echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\": 0, \"idle_tick_cost\": $IDLE_TICK_COST," \
   "\"tick_cost\": $TICK_COST}," \
-  "\"snapshot_every\": 250}" > "$D/${name}_config.json"
+  "\"snapshot_every\": 250$features}" > "$D/${name}_config.json"
 args=(--algo dqn "$EXPERIMENT" --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
       --set log.cameras=false)
 if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
