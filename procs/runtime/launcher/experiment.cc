@@ -15,6 +15,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "lcmtypes/buses.h"
 #include "learning/action_fuser.h"
@@ -562,14 +563,13 @@ procs::FuserProcessConfig ReadFuserConfig(const Resolution& r, const std::string
   }
   f.prefetch_ticks = Get<int>(r.config["prefetch_ticks"], r.path, "prefetch_ticks");
   if (f.prefetch_ticks < 0) Fail(r.path, "prefetch_ticks", "must be >= 0");
-  if (f.prefetch_ticks > 0 && f.while_waiting != "continue") {
-    Fail(r.path, "prefetch_ticks", "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
-  }
   f.fast_prefetch_ticks = Get<int>(r.config["fast_prefetch_ticks"], r.path, "fast_prefetch_ticks");
   if (f.fast_prefetch_ticks < -1) Fail(r.path, "fast_prefetch_ticks", "must be >= 0, or -1 for prefetch_ticks");
-  if (f.fast_prefetch_ticks > 0 && f.while_waiting != "continue") {
-    Fail(r.path, "fast_prefetch_ticks",
-         "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+  for (const auto& [key, ticks] : {std::pair<const char*, int>{"prefetch_ticks", f.prefetch_ticks},
+                                   std::pair<const char*, int>{"fast_prefetch_ticks", f.fast_prefetch_ticks}}) {
+    if (ticks > 0 && f.while_waiting != "continue") {
+      Fail(r.path, key, "needs while_waiting: continue (a hold arm has no queue left to run while waiting)");
+    }
   }
   f.overlap = Get<std::string>(r.config["overlap"], r.path, "overlap");
   try {
