@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Table II's dual-arm row ("Stack Bowls Two" on two RM75s), learned:
-#   - Stage I: 100 bimanual expert demonstrations under the DART disturbance, through
-#     the process set (14-D actions, agentview and both wrists logged);
+#   - Stage I: bimanual expert demonstrations under the DART disturbance, through the
+#     process set (14-D actions, agentview and both wrists logged);
 #   - System 2: the keypoint CNN on the three views (22 proprio features, 14-D
 #     actions) predicting 20-action chunks, the slot executing 10 (the paper's chunk 20);
 #   - System 1: ACT-style, a small transformer (width 64, 2 layers) predicting 20-action
@@ -10,7 +10,11 @@
 #   - held-out evaluations, 50 trials: S2-only, S1-only, fixed every-4.
 # From scratch: a one-arm model has other input and output sizes. Resumable like
 # competent.sh: each step leaves DATA/.done_<step>.
+# First pass (2026-12-24): 100 demos, System 2 6 + 10 epochs, ACT 5 epochs: every
+# learned row 0/50 (System 2 set the left bowl down a few cm beside the mat). This
+# recipe has 5 times the demos and trains System 2 12 epochs in one cosine schedule.
 #   experiments/pipeline/dual_arm.sh [DATA_DIR]     (default data/dual_arm)
+#   DEMOS_PER_TASK=500 S2_EPOCHS=12 S1_EPOCHS=8 THREADS=2 COLLECT_SETS=2
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data/dual_arm}
@@ -21,21 +25,18 @@ S2="$(realpath -m "$D/models/s2")"
 S1="$(realpath -m "$D/models/s1")"
 COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --aux-weight 0.3 --threads "${THREADS:-2}")
 
-step demos ./ems collect experiments/dual_arm/collect_dart.yaml --per-task 100 --out "$D/stage1" --parallel "${COLLECT_SETS:-2}"
+step demos ./ems collect experiments/dual_arm/collect_dart.yaml --per-task "${DEMOS_PER_TASK:-500}" --out "$D/stage1" \
+  --parallel "${COLLECT_SETS:-2}"
 step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
-step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs 6 --image-size 64 --predicted 20 \
-  --warmup-steps 300 "${COMMON[@]}" --resume
+# The dataset holds the frames; the camera logs go unless KEEP_CAMERA_LOGS=1.
+drop_camera_logs() { [[ ${KEEP_CAMERA_LOGS:-0} == 1 ]] || rm -f "$1"/round*/log.CAMERAS.lcm; }
+step drop_stage1_cameras drop_camera_logs "$D/stage1"
+step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs "${S2_EPOCHS:-12}" --image-size 64 \
+  --predicted 20 --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s2 experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2" 50 2 -- \
   --set slow_policy.model="$S2"
-# Measured: 0/50 (released off target 38, dropped 8, never grasped 3); its losses still
-# falling (validation L1 0.0785): 10 more epochs from it.
-S2="$(realpath -m "$D/models/s2b")"
-step s2b ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2b" --init "$D/models/s2" --epochs 10 --image-size 64 \
-  --predicted 20 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
-step eval_s2b experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2b" 50 2 -- \
-  --set slow_policy.model="$S2"
-step s1 ./ems train s2 --data "$D/stage1.h5" --out "$D/models/s1" --epochs 5 --image-size 48 --ensemble --predicted 20 \
-  --width 64 --layers 2 --warmup-steps 300 "${COMMON[@]}" --resume
+step s1 ./ems train s2 --data "$D/stage1.h5" --out "$D/models/s1" --epochs "${S1_EPOCHS:-8}" --image-size 48 --ensemble \
+  --predicted 20 --width 64 --layers 2 --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s1 experiments/pipeline/evaluate.sh experiments/dual_arm/s1_only.yaml "$D/eval50_s1" 50 2 -- \
   --set fast_policy.model="$S1"
 step eval_fixed experiments/pipeline/evaluate.sh experiments/dual_arm/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
