@@ -41,3 +41,16 @@ step eval_s1 experiments/pipeline/evaluate.sh experiments/dual_arm/s1_only.yaml 
   --set fast_policy.model="$S1"
 step eval_fixed experiments/pipeline/evaluate.sh experiments/dual_arm/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
   --set slow_policy.model="$S2" --set fast_policy.model="$S1"
+
+# Stage III: online EMS-DQN with these two systems (both arms' states, the slow call
+# priced towards 0.13 of the ticks; DQN_EPISODES=300), and its held-out evaluation.
+DQN_CONFIG="$D/switcher_dqn_config.json"
+echo '{"dqn": {"updates_per_transition": 2, "n_step": 1}, "reward": {"slow_call_cost": 0.01,' \
+  '"target_slow_share": 0.13, "cost_step": 0.02}, "state_features": ["held"], "checkpoint_every": 10,' \
+  '"snapshot_every": 100}' > "$DQN_CONFIG"
+DQN_ARGS=(--algo dqn experiments/dual_arm/ems.yaml --episodes "${DQN_EPISODES:-300}" --out "$D/switcher_dqn"
+          --seed-base 30000 --set log.cameras=false --set slow_policy.model="$S2" --set fast_policy.model="$S1")
+if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then DQN_ARGS+=(--resume); else DQN_ARGS+=(--config "$DQN_CONFIG"); fi
+step dqn ./ems train switcher "${DQN_ARGS[@]}"
+step eval_ems experiments/pipeline/evaluate.sh experiments/dual_arm/ems.yaml "$D/eval50_ems" 50 2 -- \
+  --set slow_policy.model="$S2" --set fast_policy.model="$S1" --set switcher.model="$(realpath -m "$D/switcher_dqn")"
