@@ -12,9 +12,10 @@
 # competent.sh: each step leaves DATA/.done_<step>.
 # First pass (2026-12-24): 100 demos, System 2 6 + 10 epochs, ACT 5 epochs: every
 # learned row 0/50 (System 2 set the left bowl down a few cm beside the mat). This
-# recipe has 5 times the demos and trains System 2 12 epochs in one cosine schedule.
+# recipe has 5 times the demos and trains System 2 12 epochs in one cosine schedule,
+# then 8 more; Stage III (steps dqn, eval_ems) at the end.
 #   experiments/pipeline/dual_arm.sh [DATA_DIR]     (default data/dual_arm)
-#   DEMOS_PER_TASK=500 S2_EPOCHS=12 S1_EPOCHS=8 THREADS=2 COLLECT_SETS=2
+#   DEMOS_PER_TASK=500 S2_EPOCHS=12 S2B_EPOCHS=8 S1_EPOCHS=8 DQN_EPISODES=300 THREADS=2 COLLECT_SETS=2
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 D=${1:-data/dual_arm}
@@ -34,6 +35,13 @@ step drop_stage1_cameras drop_camera_logs "$D/stage1"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs "${S2_EPOCHS:-12}" --image-size 64 \
   --predicted 20 --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s2 experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2" 50 2 -- \
+  --set slow_policy.model="$S2"
+# Measured (2026-12-25, 500 demos): 22/50, failing at the stack (the right bowl let go
+# a few cm short), its losses still falling: 8 more epochs from it.
+S2="$(realpath -m "$D/models/s2b")"
+step s2b ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2b" --init "$D/models/s2" --epochs "${S2B_EPOCHS:-8}" \
+  --image-size 64 --predicted 20 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
+step eval_s2b experiments/pipeline/evaluate.sh experiments/dual_arm/s2_only.yaml "$D/eval50_s2b" 50 2 -- \
   --set slow_policy.model="$S2"
 step s1 ./ems train s2 --data "$D/stage1.h5" --out "$D/models/s1" --epochs "${S1_EPOCHS:-8}" --image-size 48 --ensemble \
   --predicted 20 --width 64 --layers 2 --warmup-steps 300 "${COMMON[@]}" --resume
