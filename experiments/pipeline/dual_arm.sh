@@ -29,8 +29,6 @@ COMMON=(--film --augment sample --normalise-loss --lr-schedule warmup-cosine --a
 step demos ./ems collect experiments/dual_arm/collect_dart.yaml --per-task "${DEMOS_PER_TASK:-500}" --out "$D/stage1" \
   --parallel "${COLLECT_SETS:-2}"
 step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
-# The dataset holds the frames; the camera logs go unless KEEP_CAMERA_LOGS=1.
-drop_camera_logs() { [[ ${KEEP_CAMERA_LOGS:-0} == 1 ]] || rm -f "$1"/round*/log.CAMERAS.lcm; }
 step drop_stage1_cameras drop_camera_logs "$D/stage1"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --epochs "${S2_EPOCHS:-12}" --image-size 64 \
   --predicted 20 --warmup-steps 300 "${COMMON[@]}" --resume
@@ -58,7 +56,7 @@ echo '{"dqn": {"updates_per_transition": 2, "n_step": 1}, "reward": {"slow_call_
   '"snapshot_every": 100}' > "$DQN_CONFIG"
 DQN_ARGS=(--algo dqn experiments/dual_arm/ems.yaml --episodes "${DQN_EPISODES:-300}" --out "$D/switcher_dqn"
           --seed-base 30000 --set log.cameras=false --set slow_policy.model="$S2" --set fast_policy.model="$S1")
-if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then DQN_ARGS+=(--resume); else DQN_ARGS+=(--config "$DQN_CONFIG"); fi
+switcher_start DQN_ARGS "$D/switcher_dqn" "$DQN_CONFIG"
 step dqn ./ems train switcher "${DQN_ARGS[@]}"
 step eval_ems experiments/pipeline/evaluate.sh experiments/dual_arm/ems.yaml "$D/eval50_ems" 50 2 -- \
   --set slow_policy.model="$S2" --set fast_policy.model="$S1" --set switcher.model="$(realpath -m "$D/switcher_dqn")"

@@ -19,7 +19,7 @@ echo '{"dqn": {"updates_per_transition": 2}, "reward": {"slow_call_cost": 0, "ta
   '"cost_step": 0.02}, "state_features": ["held"], "checkpoint_every": 10}' > "$D/switcher_dqn_config.json"
 args=(--algo dqn experiments/dual_arm/ems_expert_s2.yaml --episodes "$EPISODES" --out "$D/switcher_dqn"
       --seed-base 30000 --set log.cameras=false --set fast_policy.model="$S1")
-if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/switcher_dqn_config.json"); fi
+switcher_start args "$D/switcher_dqn" "$D/switcher_dqn_config.json"
 step dqn ./ems train switcher "${args[@]}"
 step eval_fixed experiments/pipeline/evaluate.sh experiments/dual_arm/ems_expert_s2.yaml "$D/eval50_fixed" 50 2 -- \
   --set fast_policy.model="$S1" --set switcher.kind=every-k --set switcher.every_k=4 --set 'switcher.model=""' \

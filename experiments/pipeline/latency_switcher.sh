@@ -38,7 +38,7 @@ echo "{\"dqn\": {\"updates_per_transition\": 2}, \"reward\": {\"slow_call_cost\"
   "\"snapshot_every\": 250$features}" > "$D/${name}_config.json"
 args=(--algo dqn "$EXPERIMENT" --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
       --set log.cameras=false)
-if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
+switcher_start args "$D/$name" "$D/${name}_config.json"
 step "dqn_$suffix" ./ems train switcher "${args[@]}"
 step "latency_ems_$suffix" experiments/pipeline/evaluate.sh "$EXPERIMENT" "$D/latency_ems_$suffix" "$TRIALS" 2 -- \
   --set switcher.model="$(realpath "$D/$name")" --set system="EMS-DQN-$suffix-cost-latency"

@@ -80,7 +80,7 @@ train_dqn() {
     "\"state_features\": $features, \"snapshot_every\": $DQN_SNAPSHOT_EVERY}" > "$D/${name}_config.json"
   local args=(--algo dqn experiments/ems.yaml --episodes "$DQN_EPISODES" --out "$D/$name" --seed-base 30000
               --set log.cameras=false)
-  if [[ -e "$D/$name/checkpoint/trainer.json" ]]; then args+=(--resume); else args+=(--config "$D/${name}_config.json"); fi
+  switcher_start args "$D/$name" "$D/${name}_config.json"
   step "${name#switcher_}" ./ems train switcher "${args[@]}"
   local system=EMS-DQN
   [[ $name == switcher_dqn ]] || system="EMS-DQN-${name#switcher_dqn_}"

@@ -40,7 +40,6 @@ step dataset ./ems dataset build "$D"/stage1/round* --out "$D/stage1.h5"
 # The dataset holds the frames: a stage's camera logs (about 5 GB per 1000 episodes) go
 # once it is built, unless KEEP_CAMERA_LOGS=1 (`ems video --rerender` renders an episode
 # again from its log.lcm).
-drop_camera_logs() { [[ ${KEEP_CAMERA_LOGS:-0} == 1 ]] || rm -f "$1"/round*/log.CAMERAS.lcm; }
 step drop_stage1_cameras drop_camera_logs "$D/stage1"
 step s2 ./ems train s1 --data "$D/stage1.h5" --out "$D/models/s2" --init models/s2 --epochs 2 --image-size 64 \
   --predicted 10 --warmup-steps 200 --lr 3e-4 "${COMMON[@]}" --resume
@@ -87,7 +86,7 @@ echo '{"dqn": {"updates_per_transition": 2, "n_step": 1}, "reward": {"slow_call_
   '"target_slow_share": 0.13, "cost_step": 0.02}, "state_features": [], "snapshot_every": 250}' > "$DQN_CONFIG"
 DQN_ARGS=(--algo dqn experiments/ems.yaml --episodes "${DQN_EPISODES:-1500}" --out "$D/switcher_dqn" --seed-base 30000
           --set log.cameras=false "${ON_SUITE[@]}" "${BOTH[@]}")
-if [[ -e "$D/switcher_dqn/checkpoint/trainer.json" ]]; then DQN_ARGS+=(--resume); else DQN_ARGS+=(--config "$DQN_CONFIG"); fi
+switcher_start DQN_ARGS "$D/switcher_dqn" "$DQN_CONFIG"
 step dqn ./ems train switcher "${DQN_ARGS[@]}"
 step eval_ems_dqn experiments/pipeline/evaluate.sh experiments/ems.yaml "$D/eval50_ems_dqn" 50 2 -- "${ON_SUITE[@]}" \
   "${BOTH[@]}" --set switcher.model="$(realpath -m "$D/switcher_dqn")" --set system=EMS-DQN-$SUITE
