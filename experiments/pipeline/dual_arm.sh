@@ -7,7 +7,8 @@
 #   - System 1: ACT-style, a small transformer (width 64, 2 layers) predicting 20-action
 #     chunks, one action per tick as their temporal ensemble (the paper's ACT), trained
 #     on the same demonstrations (ACT is an imitation learner);
-#   - held-out evaluations, 50 trials: S2-only, S1-only, fixed every-4.
+#   - held-out evaluations, 50 trials: S2-only, S1-only (ensembled, and executing 10 of
+#     its 20 actions), fixed every-4.
 # From scratch: a one-arm model has other input and output sizes. Resumable like
 # competent.sh: each step leaves DATA/.done_<step>.
 # First pass (2026-12-24): 100 demos, System 2 6 + 10 epochs, ACT 5 epochs: every
@@ -45,6 +46,11 @@ step s1 ./ems train s2 --data "$D/stage1.h5" --out "$D/models/s1" --epochs "${S1
   --predicted 20 --width 64 --layers 2 --warmup-steps 300 "${COMMON[@]}" --resume
 step eval_s1 experiments/pipeline/evaluate.sh experiments/dual_arm/s1_only.yaml "$D/eval50_s1" 50 2 -- \
   --set fast_policy.model="$S1"
+# The same System 1 committing to its chunk, 10 of 20 open-loop (no ensemble): on the
+# single arm, re-planning every tick was far under executing the chunk (docs/results.md,
+# "Temporal ensemble": models/s1_v4 16 % ensembled, 90.2 % executing 4 of 4).
+step eval_s1_chunk experiments/pipeline/evaluate.sh experiments/dual_arm/s1_only.yaml "$D/eval50_s1_chunk" 50 2 -- \
+  --set fast_policy.model="$S1" --set fast_policy.executable=10
 step eval_fixed experiments/pipeline/evaluate.sh experiments/dual_arm/fixed_switching.yaml "$D/eval50_fixed" 50 2 -- \
   --set slow_policy.model="$S2" --set fast_policy.model="$S1"
 

@@ -114,8 +114,9 @@ class TorchPolicy : public Policy {
     chunk.values.assign(out.data_ptr<float>(),
                         out.data_ptr<float>() + (ensembling() ? manifest_.chunk : sent_) * width);
     if (ensembling()) {
-      // One action per tick: this tick's row of every stored prediction, averaged.
-      chunk.values = ensemble_.Add(observation.tick, chunk.values, width);
+      // One action per tick: the step towards the mean of every stored prediction's target
+      // for this tick.
+      chunk.values = ensemble_.Add(observation.tick, chunk.values, MeasuredTcpPoses(observation));
       chunk.num_executable = 1;
     }
     return chunk;
@@ -156,6 +157,18 @@ class TorchPolicy : public Policy {
     std::vector<float> hold(width, 0.0f);
     for (int g = 6; g < width; g += 7) hold[g] = queued.empty() ? -1.0f : queued[queued.size() - width + g];
     for (size_t j = have; j < static_cast<size_t>(k); ++j) features->insert(features->end(), hold.begin(), hold.end());
+  }
+  static std::vector<Eigen::Isometry3d> MeasuredTcpPoses(const Observation& observation) {
+    std::vector<Eigen::Isometry3d> poses;
+    for (size_t arm = 0; arm <= observation.further_arms.size(); ++arm) {
+      const robot::ArmState& r = arm == 0 ? observation.robot : observation.further_arms[arm - 1];
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.translation() = r.ee_position_m;
+      const double angle = r.ee_axis_angle_rad.norm();
+      if (angle > 1e-12) pose.linear() = Eigen::AngleAxisd(angle, r.ee_axis_angle_rad / angle).toRotationMatrix();
+      poses.push_back(pose);
+    }
+    return poses;
   }
   bool ensembling() const { return manifest_.temporal_ensemble_decay >= 0 && executable_ == 1 && manifest_.chunk > 1; }
 

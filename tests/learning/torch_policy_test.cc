@@ -11,6 +11,7 @@
 #include "learning/model_manifest.h"
 #include "learning/observation_features.h"
 #include "learning/policy.h"
+#include "learning/temporal_ensemble.h"
 #include "learning/torch/trainer.h"
 #include "logger/episode_log.h"
 #include "logger/hdf5_dataset.h"
@@ -466,14 +467,21 @@ TEST(Trainer, SystemTwoWithFilmAndALongerPredictedChunk) {
 }
 
 // The model in `dir` (its manifest asks for temporal ensembling) executes one action per
-// tick: on the first tick row 0 of its chunk, on the next (same views) row 1 of that
-// chunk (weight 1) and row 0 of the new one (weight exp(-0.01)), against the raw
-// `chunk` rows of the same weights with the ensemble switched off.
+// tick. On the first tick: row 0 of its chunk, the gripper as its sign. On the next (same
+// views, the arm not moved): the step towards the mean of the targets of that chunk's
+// rows 0-1 and the new row 0 (weights 1 and exp(-0.01)), the gripper their vote. Checked
+// against the raw `chunk` rows of the same weights with the ensemble switched off,
+// integrated from the observed TCP pose.
 void ExpectEnsembleOfRawRows(const std::string& dir, const std::string& raw_name, int chunk) {
   const ModelManifest manifest = ReadManifest(dir);
   auto policy = MakePolicy(ModelPolicy("ems-model", 1, 0, dir));
   policy->StartEpisode(kEpisode);
   Observation observation = ViewsObservation(16, 120, 60);
+  observation.robot.ee_position_m = Eigen::Vector3d(0.1, -0.05, 0.3);
+  observation.robot.ee_axis_angle_rad = Eigen::Vector3d(M_PI, 0.0, 0.0);  // pointing down
+  Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
+  tcp.translation() = observation.robot.ee_position_m;
+  tcp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   const ActionChunk first = policy->Infer(observation);
   ExpectValidChunk(first, 1, 1);
   const std::string raw_dir = Temp(raw_name);
@@ -487,11 +495,17 @@ void ExpectEnsembleOfRawRows(const std::string& dir, const std::string& raw_name
   ASSERT_EQ(raw.num_actions(), chunk);
   observation.tick = 1;
   const ActionChunk second = policy->Infer(observation);
-  const double w = std::exp(-0.01);
+  TemporalEnsemble expected(0.01);
+  expected.Add(0, raw.values, {tcp});
+  const std::vector<float> want = expected.Add(1, raw.values, {tcp});
+  auto vote = [](float g) { return g > 0 ? 1.0 : g < 0 ? -1.0 : 0.0; };
   for (int i = 0; i < 7; ++i) {
-    EXPECT_NEAR(first.values[i], raw.Row(0)[i], 1e-6);
-    EXPECT_NEAR(second.values[i], (raw.Row(1)[i] + w * raw.Row(0)[i]) / (1 + w), 1e-5) << i;
+    EXPECT_NEAR(first.values[i], i < 6 ? raw.Row(0)[i] : vote(raw.Row(0)[6]), 1e-5) << i;
+    EXPECT_NEAR(second.values[i], want[i], 1e-5) << i;
   }
+  // The gripper command is the weighted vote of row 1 and the new row 0.
+  const double w = std::exp(-0.01);
+  EXPECT_NEAR(second.values[6], (vote(raw.Row(1)[6]) + w * vote(raw.Row(0)[6])) / (1 + w), 1e-5);
 }
 
 // S1 with FiLM and 3 predicted actions executes one per tick: the temporal ensemble of
