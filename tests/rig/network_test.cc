@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <utility>
 #include <set>
 #include <string>
 #include <vector>
@@ -29,14 +30,16 @@ namespace {
 
 namespace ch = procs::channels;
 
-// SIM_STATE payload per tick (the first of each tick: later ones are re-publications).
-std::map<int, std::vector<double>> StatesByTick(const std::string& run) {
-  std::map<int, std::vector<double>> states;
+// SIM_STATE payload per episode and tick (the first of each: later ones are re-publications);
+// a state the log lost shows as its (episode, tick) missing.
+std::map<std::pair<int64_t, int>, std::vector<double>> StatesByTick(const std::string& run) {
+  std::map<std::pair<int64_t, int>, std::vector<double>> states;
   for (const sim_state_t& m : DecodeAll<sim_state_t>(ReadLog(run + "/log.lcm"), ch::kSimState)) {
-    if (states.count(m.tick)) continue;
+    const std::pair<int64_t, int> key(m.episode_id, m.tick);
+    if (states.count(key)) continue;  // re-published after a wait: the same state
     std::vector<double> payload = m.qpos;
     payload.insert(payload.end(), m.qvel.begin(), m.qvel.end());
-    states[m.tick] = payload;
+    states[key] = payload;
   }
   return states;
 }
@@ -224,7 +227,10 @@ void ExpectSameEpisodes(const std::string& one, const std::string& two) {
       EXPECT_EQ(a["episodes"][e][field], b["episodes"][e][field]) << field << " of episode " << e;
     }
   }
-  EXPECT_EQ(StatesByTick(one), StatesByTick(two));
+  const auto states = StatesByTick(one);
+  EXPECT_EQ(states.size(), a["episodes"][0]["steps"].get<size_t>() + a["episodes"][1]["steps"].get<size_t>() + 2)
+      << "one state per tick of each episode, its reset (tick 0) included";
+  EXPECT_EQ(states, StatesByTick(two));
 }
 
 // The slow policy on a host of its own (hosts: {gpu: {netns: ...}}, processes.slow_policy.host:
