@@ -29,10 +29,10 @@ std::vector<float> TemporalEnsemble::Add(int tick, const std::vector<float>& row
   std::vector<Eigen::Isometry3d> reached = poses;
   for (int r = 0; r < prediction.num_rows; ++r) {
     for (size_t a = 0; a < arms; ++a) {
-      robot::ArmAction action;
-      for (int k = 0; k < robot::kSingleArmActionDim; ++k) {
-        action[k] = rows[r * width + a * robot::kSingleArmActionDim + k];
-      }
+      const robot::ArmAction action =
+          Eigen::Map<const Eigen::Matrix<float, robot::kSingleArmActionDim, 1>>(
+              rows.data() + r * width + a * robot::kSingleArmActionDim)
+              .cast<double>();
       // Row r is applied where rows 0..r-1 took the arm.
       reached[a] = robot::ActionToTargetPose(reached[a], action, osc_);
       prediction.targets.push_back(reached[a]);

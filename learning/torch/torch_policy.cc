@@ -81,7 +81,7 @@ class TorchPolicy : public Policy {
     }
     std::vector<float> features;
     for (int arm = 0; arm < arms; ++arm) {
-      const robot::ArmState& r = arm == 0 ? observation.robot : observation.further_arms[arm - 1];
+      const robot::ArmState& r = Arm(observation, arm);
       const double pos[3] = {r.ee_position_m.x(), r.ee_position_m.y(), r.ee_position_m.z()};
       const double ori[3] = {r.ee_axis_angle_rad.x(), r.ee_axis_angle_rad.y(), r.ee_axis_angle_rad.z()};
       const double fingers[2] = {r.finger_left_m, r.finger_right_m};
@@ -158,14 +158,15 @@ class TorchPolicy : public Policy {
     for (int g = 6; g < width; g += 7) hold[g] = queued.empty() ? -1.0f : queued[queued.size() - width + g];
     for (size_t j = have; j < static_cast<size_t>(k); ++j) features->insert(features->end(), hold.begin(), hold.end());
   }
+  static const robot::ArmState& Arm(const Observation& observation, size_t arm) {
+    return arm == 0 ? observation.robot : observation.further_arms[arm - 1];
+  }
   static std::vector<Eigen::Isometry3d> MeasuredTcpPoses(const Observation& observation) {
     std::vector<Eigen::Isometry3d> poses;
     for (size_t arm = 0; arm <= observation.further_arms.size(); ++arm) {
-      const robot::ArmState& r = arm == 0 ? observation.robot : observation.further_arms[arm - 1];
       Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-      pose.translation() = r.ee_position_m;
-      const double angle = r.ee_axis_angle_rad.norm();
-      if (angle > 1e-12) pose.linear() = Eigen::AngleAxisd(angle, r.ee_axis_angle_rad / angle).toRotationMatrix();
+      pose.translation() = Arm(observation, arm).ee_position_m;
+      pose.linear() = Arm(observation, arm).ee_orientation.normalized().toRotationMatrix();
       poses.push_back(pose);
     }
     return poses;

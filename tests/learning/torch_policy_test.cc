@@ -478,10 +478,12 @@ void ExpectEnsembleOfRawRows(const std::string& dir, const std::string& raw_name
   policy->StartEpisode(kEpisode);
   Observation observation = ViewsObservation(16, 120, 60);
   observation.robot.ee_position_m = Eigen::Vector3d(0.1, -0.05, 0.3);
-  observation.robot.ee_axis_angle_rad = Eigen::Vector3d(M_PI, 0.0, 0.0);  // pointing down
+  const Eigen::AngleAxisd down(M_PI, Eigen::Vector3d::UnitX());  // pointing down
+  observation.robot.ee_orientation = Eigen::Quaterniond(down);
+  observation.robot.ee_axis_angle_rad = down.axis() * down.angle();
   Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
   tcp.translation() = observation.robot.ee_position_m;
-  tcp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  tcp.linear() = down.toRotationMatrix();
   const ActionChunk first = policy->Infer(observation);
   ExpectValidChunk(first, 1, 1);
   const std::string raw_dir = Temp(raw_name);
